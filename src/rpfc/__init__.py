@@ -1,0 +1,65 @@
+"""rpfc — Robust Predictive Functional Control (Masuda & Uchiyama, Drones 2025, 9(7), 506).
+
+The public API is re-exported here; see the README for a tour.
+"""
+
+from rpfc.control import (
+    PFC,
+    RPFC,
+    SIGMA_REFERENCES,
+    ClosedLoopReport,
+    PFCDesign,
+    PFCState,
+    RPFCDesign,
+    RPFCState,
+    closed_loop,
+    design_pfc,
+    design_rpfc,
+    paper_switching_matrix,
+    pfc_step,
+    rpfc_initial_state,
+    rpfc_step,
+    sliding_dynamics,
+    switching_matrix_lq,
+    switching_matrix_place,
+)
+from rpfc.errors import (
+    ControllerStateError,
+    DesignError,
+    RpfcError,
+    ScenarioError,
+    SimulationError,
+    UnstableDesignWarning,
+)
+from rpfc.linear import DiscreteModel
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PFC",
+    "RPFC",
+    "SIGMA_REFERENCES",
+    "ClosedLoopReport",
+    "ControllerStateError",
+    "DesignError",
+    "DiscreteModel",
+    "PFCDesign",
+    "PFCState",
+    "RPFCDesign",
+    "RPFCState",
+    "RpfcError",
+    "ScenarioError",
+    "SimulationError",
+    "UnstableDesignWarning",
+    "__version__",
+    "closed_loop",
+    "design_pfc",
+    "design_rpfc",
+    "paper_switching_matrix",
+    "pfc_step",
+    "rpfc_initial_state",
+    "rpfc_step",
+    "sliding_dynamics",
+    "switching_matrix_lq",
+    "switching_matrix_place",
+]

@@ -1,0 +1,104 @@
+"""The ``rpfc`` command line: one entry point, one subcommand per job.
+
+    rpfc design PLANT.toml [--json FILE]
+    rpfc simulate SCENARIO.toml [--json FILE] [--csv FILE] [--plot FILE]
+    rpfc reproduce [--out DIR] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from rich.console import Console
+
+from rpfc.errors import RpfcError
+
+__all__ = ["main"]
+
+
+def _console() -> Console:
+    return Console(highlight=False)
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    from rpfc.control.rpfc import RPFC
+    from rpfc.designfile import design_summary, load_design_file
+    from rpfc.io import write_json
+
+    con = _console()
+    controller = load_design_file(args.file)
+    summary = design_summary(controller)
+    info = summary["controller"]
+    con.print(f"[bold]{info['kind'].upper()}[/] design from {args.file}")
+    con.print(
+        f"  plant n = {summary['plant']['n']}, m = {summary['plant']['m']}, "
+        f"dt = {summary['plant']['dt']} s\n  coincidence points {tuple(info['coincidence_points'])}, "
+        f"T = {info['time_constant']} s; cond(beta) = {info['beta_condition']:.4g}"
+    )
+    if isinstance(controller, RPFC):
+        con.print(
+            f"  sigma points {tuple(info['sigma_coincidence_points'])}, "
+            f"T_sigma = {info['sigma_time_constant']} s, reading {info['sigma_reference']!r}, "
+            f"cond(gamma) = {info['gamma_condition']:.4g}"
+        )
+    matrices = [("Kx", summary["Kx"]), ("Kc", summary["Kc"])]
+    if "Ksigma" in info:
+        matrices.append(("Ksigma (u1 = Ksigma sigma)", info["Ksigma"]))
+    for name, rows in matrices:
+        con.print(f"  {name} =")
+        for row in rows:
+            con.print("    [" + "  ".join(f"{v: .6g}" for v in row) + "]", soft_wrap=True)
+    from rpfc.control.stability import closed_loop
+
+    con.print(str(closed_loop(controller)))
+    if args.json:
+        write_json(args.json, summary)
+        con.print(f"wrote {args.json}")
+    return 0 if summary["stable"] else 3
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``rpfc`` command."""
+    parser = argparse.ArgumentParser(
+        prog="rpfc",
+        description="Robust Predictive Functional Control: design, simulate, reproduce the paper.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("design", help="design a PFC/RPFC controller from a TOML file")
+    p.add_argument("file", type=Path, help="plant and controller TOML file")
+    p.add_argument("--json", type=Path, help="also write the report as JSON")
+    p.set_defaults(func=_cmd_design)
+
+    try:
+        from rpfc import _cli_flight
+
+        _cli_flight.register(sub)
+    except ImportError:  # pragma: no cover - flight system not installed
+        pass
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``rpfc`` command; return the exit code.
+
+    Exit codes: 0 success, 2 bad input (a one-line reason on stderr), 3 an unstable
+    design or a diverged flight.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except RpfcError as exc:
+        print(f"rpfc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # pragma: no cover - interactive
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

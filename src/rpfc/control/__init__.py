@@ -1,0 +1,40 @@
+"""PFC and RPFC: offline design, online step, stability and switching-surface design."""
+
+from rpfc.control.hypersurface import (
+    paper_switching_matrix,
+    sliding_dynamics,
+    switching_matrix_lq,
+    switching_matrix_place,
+)
+from rpfc.control.pfc import PFC, PFCDesign, PFCState, design_pfc, pfc_step
+from rpfc.control.rpfc import (
+    RPFC,
+    SIGMA_REFERENCES,
+    RPFCDesign,
+    RPFCState,
+    design_rpfc,
+    rpfc_initial_state,
+    rpfc_step,
+)
+from rpfc.control.stability import ClosedLoopReport, closed_loop
+
+__all__ = [
+    "PFC",
+    "RPFC",
+    "SIGMA_REFERENCES",
+    "ClosedLoopReport",
+    "PFCDesign",
+    "PFCState",
+    "RPFCDesign",
+    "RPFCState",
+    "closed_loop",
+    "design_pfc",
+    "design_rpfc",
+    "paper_switching_matrix",
+    "pfc_step",
+    "rpfc_initial_state",
+    "rpfc_step",
+    "sliding_dynamics",
+    "switching_matrix_lq",
+    "switching_matrix_place",
+]

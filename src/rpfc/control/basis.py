@@ -1,0 +1,235 @@
+"""Prediction with polynomial basis functions (SPEC.md §2-3, paper eqs. 13-20 and 41-47).
+
+The future input over the horizon is a polynomial in time,
+``u^(k+j|k) = sum_p mu_p(k) (j dt)^p`` for ``p = 0 .. N-1``, and the predicted output is
+``y^(k+i|k) = C A^i x(k) + sum_p beta_p(i) mu_p`` with
+
+    beta_p(i) = sum_{j=0}^{i-1} C A^(i-1-j) B (j dt)^p                        (13)-(15)
+
+(the printed eq. 12 has the power ``j-1``; it must be ``i-j`` as in eq. 11). The same
+construction with ``S`` in place of ``C`` gives gamma (eqs. 41-43).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.errors import DesignError
+
+__all__ = [
+    "DEFAULT_MAX_CONDITION",
+    "basis_matrix",
+    "check_coincidence_points",
+    "check_time_constant",
+    "invert_checked",
+    "markov_parameters",
+    "power_stack",
+    "response_lambda",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Largest accepted condition number of beta or gamma (2-norm). Above it the inverse
+#: loses more than about 12 of 16 significant digits.
+DEFAULT_MAX_CONDITION = 1e12
+
+
+def check_coincidence_points(
+    points: Sequence[int] | NDArray[np.integer], name: str, count: int | None = None
+) -> tuple[int, ...]:
+    """Validate coincidence points: positive integers (samples), strictly increasing.
+
+    Parameters
+    ----------
+    points : sequence of int
+        Sample offsets ``i_1 < i_2 < ... < i_N`` from the current step.
+    name : str
+        Parameter name for the error message.
+    count : int, optional
+        Required number of points (the number of basis functions), if fixed.
+
+    Returns
+    -------
+    tuple of int
+
+    Raises
+    ------
+    DesignError
+        If the points are not positive integers, not strictly increasing, or their
+        number differs from ``count``.
+
+    Examples
+    --------
+    >>> check_coincidence_points([80, 90, 150], "coincidence_points")
+    (80, 90, 150)
+    """
+    if isinstance(points, (str, bytes)) or not hasattr(points, "__len__"):
+        raise DesignError(f"{name} must be a sequence of positive integers, got {points!r}")
+    values: list[int] = []
+    for p in points:
+        if isinstance(p, (bool, np.bool_)):
+            raise DesignError(f"{name} must be positive integers (samples), got {tuple(points)!r}")
+        if isinstance(p, (int, np.integer)):
+            v = int(p)
+        elif isinstance(p, (float, np.floating)) and float(p).is_integer():
+            v = int(p)
+        else:
+            raise DesignError(
+                f"{name} must be positive integers (numbers of samples), got {tuple(points)!r}"
+            )
+        if v <= 0:
+            raise DesignError(
+                f"{name} must be positive integers (numbers of samples), got {tuple(points)!r}"
+            )
+        values.append(v)
+    if not values:
+        raise DesignError(f"{name} must hold at least one point, got {tuple(points)!r}")
+    if count is not None and len(values) != count:
+        raise DesignError(
+            f"{name} must hold {count} point(s) (one per basis function), got {len(values)}"
+        )
+    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
+        raise DesignError(f"{name} must be strictly increasing, got {tuple(values)!r}")
+    return tuple(values)
+
+
+def check_time_constant(value: float, name: str) -> float:
+    """Validate a time constant in seconds (finite, > 0).
+
+    Examples
+    --------
+    >>> check_time_constant(0.2, "time_constant")
+    0.2
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise DesignError(f"{name} must be a positive number of seconds, got {value!r}") from exc
+    if not np.isfinite(v) or v <= 0.0:
+        raise DesignError(f"{name} must be a positive number of seconds, got {value!r}")
+    return v
+
+
+def response_lambda(points: Sequence[int], dt: float, time_constant: float) -> FloatArray:
+    """``lambda(i) = 1 - exp(-i dt / T)`` at each point (eq. 18, and eq. 45 with T_sigma).
+
+    Examples
+    --------
+    >>> response_lambda([1, 2], 1.0, 1.0).round(4).tolist()
+    [0.6321, 0.8647]
+    """
+    i = np.asarray(points, dtype=float)
+    return np.asarray(1.0 - np.exp(-i * dt / time_constant), dtype=np.float64)
+
+
+def markov_parameters(M: FloatArray, A: FloatArray, B: FloatArray, count: int) -> FloatArray:
+    """``H[q] = M A^q B`` for ``q = 0 .. count-1`` as an array of shape (count, r, m).
+
+    Examples
+    --------
+    >>> H = markov_parameters(np.eye(1), np.array([[2.0]]), np.eye(1), 3)
+    >>> H.ravel().tolist()
+    [1.0, 2.0, 4.0]
+    """
+    H = np.empty((count, M.shape[0], B.shape[1]))
+    AqB = np.array(B, dtype=float)
+    for q in range(count):
+        H[q] = M @ AqB
+        AqB = A @ AqB
+    return H
+
+
+def power_stack(M: FloatArray, A: FloatArray, points: Sequence[int]) -> FloatArray:
+    """Stack ``[M A^i_1; M A^i_2; ...]`` (the free-response rows of eqs. 19 and 46).
+
+    Examples
+    --------
+    >>> power_stack(np.eye(1), np.array([[2.0]]), [1, 3]).ravel().tolist()
+    [2.0, 8.0]
+    """
+    rows = [M @ np.linalg.matrix_power(A, int(i)) for i in points]
+    return np.vstack(rows)
+
+
+def basis_matrix(
+    M: FloatArray, A: FloatArray, B: FloatArray, points: Sequence[int], dt: float
+) -> FloatArray:
+    """The square basis matrix beta (eq. 20) or gamma (eq. 47).
+
+    Block ``(j, p)`` is ``sum_{l=0}^{i_j - 1} M A^(i_j - 1 - l) B (l dt)^p`` for the
+    ``j``-th point and basis order ``p = 0 .. N-1`` (``0^0 = 1``).
+
+    Parameters
+    ----------
+    M : ndarray, shape (r, n)
+        Output map: ``C`` for beta, ``S`` for gamma.
+    A, B : ndarray
+        Model matrices.
+    points : sequence of int
+        The N coincidence points.
+    dt : float
+        Sampling time.
+
+    Returns
+    -------
+    ndarray, shape (N r, N m)
+
+    Examples
+    --------
+    Integrator ``x+ = x + u``: ``beta_0(i) = i`` and ``beta_1(i) = sum_l l = i(i-1)/2``.
+
+    >>> basis_matrix(np.eye(1), np.eye(1), np.eye(1), [2, 4], 1.0).tolist()
+    [[2.0, 1.0], [4.0, 6.0]]
+    """
+    N = len(points)
+    r, m = M.shape[0], B.shape[1]
+    H = markov_parameters(M, A, B, max(points))
+    beta = np.empty((N * r, N * m))
+    orders = np.arange(N)
+    for j, i in enumerate(points):
+        lags = np.arange(i) * dt  # l dt for l = 0 .. i-1
+        weights = lags[:, None] ** orders[None, :]  # (i, N), 0**0 = 1
+        H_rev = H[i - 1 :: -1] if i > 0 else H[:0]  # H[i-1-l] for l = 0 .. i-1
+        block = np.einsum("lrm,lp->rpm", H_rev, weights)  # (r, N, m)
+        beta[j * r : (j + 1) * r, :] = block.reshape(r, N * m)
+    return beta
+
+
+def invert_checked(
+    matrix: FloatArray,
+    name: str,
+    points_name: str,
+    points: Sequence[int],
+    max_condition: float = DEFAULT_MAX_CONDITION,
+) -> tuple[FloatArray, float]:
+    """Invert beta or gamma, refusing singular or ill-conditioned matrices.
+
+    Returns
+    -------
+    inverse : ndarray
+    condition : float
+        The 2-norm condition number.
+
+    Raises
+    ------
+    DesignError
+        Naming the matrix, its condition number and the points to change.
+
+    Examples
+    --------
+    >>> inv, cond = invert_checked(np.diag([1.0, 2.0]), "beta", "coincidence_points", [1, 2])
+    >>> cond
+    2.0
+    """
+    s = np.linalg.svd(matrix, compute_uv=False)
+    cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
+    if not np.isfinite(cond) or cond > max_condition:
+        raise DesignError(
+            f"{name} is singular or ill-conditioned (condition number {cond:.3g} > "
+            f"{max_condition:.0e}) for {points_name}={tuple(points)!r}; spread the points "
+            "further apart or change their number"
+        )
+    return np.linalg.inv(matrix), cond

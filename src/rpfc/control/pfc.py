@@ -1,0 +1,330 @@
+"""Predictive Functional Control: offline design and the online law (SPEC.md §2, eqs. 16-22).
+
+Offline, :func:`design_pfc` computes beta (eq. 20), its inverse and the stacked free
+response ``[C A^i_1; ...]``. Online, :func:`pfc_step` evaluates eqs. 17, 21 and 22:
+
+    r   = (yc - y) lambda(i_j)                    stacked over the N points   (17)
+    mu  = beta^-1 ( r - [C A^i_j] x + [y; ...; y] )                           (21)
+    u   = I_u mu = mu_0                                                       (22)
+
+Because the law is linear it equals ``u = Kx x + Kc yc`` with the closed-form gains
+``Kx = I_u beta^-1 [C (1 - lambda_j) - C A^i_j]_j`` and ``Kc = I_u beta^-1 [lambda_j I]_j``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.control.basis import (
+    DEFAULT_MAX_CONDITION,
+    basis_matrix,
+    check_coincidence_points,
+    check_time_constant,
+    invert_checked,
+    power_stack,
+    response_lambda,
+)
+from rpfc.errors import DesignError, UnstableDesignWarning
+from rpfc.linear import DiscreteModel
+
+__all__ = ["PFC", "PFCDesign", "PFCState", "check_vector", "design_pfc", "pfc_step"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _frozen(a: ArrayLike) -> FloatArray:
+    arr = np.array(a, dtype=np.float64)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class PFCDesign:
+    """Every offline matrix of a PFC design (immutable).
+
+    Attributes
+    ----------
+    model : DiscreteModel
+        The prediction model.
+    coincidence_points : tuple of int
+        ``i_1 < ... < i_N`` in samples; N is also the number of basis functions.
+    time_constant : float
+        T of the reference trajectory, s (eq. 18).
+    lam : ndarray, shape (N,)
+        ``lambda(i_j) = 1 - exp(-i_j dt / T)``.
+    beta, beta_inv : ndarray, shape (N m, N m)
+        Basis matrix (eq. 20) and its inverse.
+    beta_condition : float
+        2-norm condition number of beta.
+    free_response : ndarray, shape (N m, n)
+        ``[C A^i_1; ...; C A^i_N]``.
+    input_rows : ndarray, shape (m, N m)
+        ``I_u beta^-1`` (eq. 22): the rows of beta^-1 that give mu_0.
+    Kx : ndarray, shape (m, n)
+        State gain of the equivalent linear law.
+    Kc : ndarray, shape (m, m)
+        Command gain of the equivalent linear law.
+    """
+
+    model: DiscreteModel
+    coincidence_points: tuple[int, ...]
+    time_constant: float
+    lam: FloatArray
+    beta: FloatArray
+    beta_inv: FloatArray
+    beta_condition: float
+    free_response: FloatArray
+    input_rows: FloatArray
+    Kx: FloatArray
+    Kc: FloatArray
+
+
+@dataclass(frozen=True)
+class PFCState:
+    """PFC has no internal state; this empty record keeps the step signature uniform."""
+
+
+def design_pfc(
+    model: DiscreteModel,
+    coincidence_points: Sequence[int],
+    time_constant: float,
+    *,
+    basis_functions: int | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+    warn_unstable: bool = True,
+) -> PFCDesign:
+    """Design a PFC controller offline (eqs. 13-22).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        Square discrete plant.
+    coincidence_points : sequence of int
+        Strictly increasing sample offsets; their number N is the number of
+        polynomial basis functions (orders 0 .. N-1). The paper uses 3.
+    time_constant : float
+        Reference-trajectory time constant T in seconds (> 0).
+    basis_functions : int, optional
+        If given, the required number of points (a consistency check).
+    max_condition : float, optional
+        Largest accepted condition number of beta.
+    warn_unstable : bool, optional
+        Emit :class:`~rpfc.UnstableDesignWarning` if ``A + B Kx`` is not Schur stable.
+
+    Returns
+    -------
+    PFCDesign
+
+    Raises
+    ------
+    DesignError
+        Invalid points, time constant or an ill-conditioned beta.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_pfc(m, (80, 90, 150), 0.2)
+    >>> d.Kx.shape, d.Kc.shape
+    ((1, 2), (1, 1))
+    """
+    if not isinstance(model, DiscreteModel):
+        raise DesignError(f"model must be a DiscreteModel, got {type(model).__name__}")
+    points = check_coincidence_points(coincidence_points, "coincidence_points", basis_functions)
+    T = check_time_constant(time_constant, "time_constant")
+    A, B, C, dt, m = model.A, model.B, model.C, model.dt, model.m
+    beta = basis_matrix(C, A, B, points, dt)
+    beta_inv, cond = invert_checked(beta, "beta", "coincidence_points", points, max_condition)
+    lam = response_lambda(points, dt, T)
+    free = power_stack(C, A, points)
+    rows = beta_inv[:m, :]  # I_u beta^-1
+    N = len(points)
+    # Closed-form gains: mu = beta^-1 ( kron(lam, yc - Cx) - free x + kron(1, C x) )
+    Wx = np.vstack([(1.0 - lam[j]) * C - free[j * m : (j + 1) * m] for j in range(N)])
+    Kx = rows @ Wx
+    Kc = rows @ np.kron(lam.reshape(-1, 1), np.eye(m))
+    design = PFCDesign(
+        model=model,
+        coincidence_points=points,
+        time_constant=T,
+        lam=_frozen(lam),
+        beta=_frozen(beta),
+        beta_inv=_frozen(beta_inv),
+        beta_condition=cond,
+        free_response=_frozen(free),
+        input_rows=_frozen(rows),
+        Kx=_frozen(Kx),
+        Kc=_frozen(Kc),
+    )
+    if warn_unstable:
+        rho = float(np.max(np.abs(np.linalg.eigvals(A + B @ Kx))))
+        if rho >= 1.0:
+            warnings.warn(
+                f"PFC closed loop A + B Kx is unstable (spectral radius {rho:.6g} >= 1) for "
+                f"coincidence_points={points}, time_constant={T}",
+                UnstableDesignWarning,
+                stacklevel=2,
+            )
+    return design
+
+
+def check_vector(value: ArrayLike, size: int, name: str) -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``size``, or raise DesignError.
+
+    Examples
+    --------
+    >>> check_vector([1, 2], 2, "x").tolist()
+    [1.0, 2.0]
+    """
+    try:
+        v = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise DesignError(f"{name} must be a numeric vector of length {size}") from exc
+    if v.ndim > 1 and v.size == size:
+        v = v.reshape(-1)
+    if v.shape != (size,):
+        raise DesignError(f"{name} must have shape ({size},), got {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise DesignError(f"{name} has non-finite entries: {v.tolist()}")
+    return v
+
+
+def pfc_step(
+    design: PFCDesign,
+    state: PFCState | None,
+    x: ArrayLike,
+    yc: ArrayLike,
+    *,
+    check: bool = True,
+) -> tuple[FloatArray, PFCState]:
+    """One PFC step, eqs. 17, 21, 22 (pure function).
+
+    Parameters
+    ----------
+    design : PFCDesign
+    state : PFCState or None
+        Unused (PFC is memoryless); returned unchanged.
+    x : array_like, shape (n,)
+        Measured state x(k).
+    yc : array_like, shape (m,)
+        Command yc(k).
+    check : bool, optional
+        Validate shapes and finiteness (default). Hot loops that already
+        validated their inputs may pass False.
+
+    Returns
+    -------
+    u : ndarray, shape (m,)
+    state : PFCState
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_pfc(m, (80, 90, 150), 0.2)
+    >>> u, _ = pfc_step(d, None, [0.0, 0.0], [1.0])
+    >>> bool(np.allclose(u, d.Kc @ [1.0]))
+    True
+    """
+    model = design.model
+    if check:
+        x = check_vector(x, model.n, "x")
+        yc = check_vector(yc, model.m, "yc")
+    else:
+        x = np.asarray(x, dtype=np.float64)
+        yc = np.asarray(yc, dtype=np.float64)
+    y = model.C @ x
+    N = len(design.coincidence_points)
+    r = np.outer(design.lam, yc - y).ravel()  # (17) stacked over the points
+    rhs = r - design.free_response @ x + np.tile(y, N)  # (21)
+    u = design.input_rows @ rhs  # (22) u = I_u mu
+    return u, state if state is not None else PFCState()
+
+
+class PFC:
+    """Predictive Functional Control (thin stateful wrapper around :func:`pfc_step`).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        Square discrete plant.
+    coincidence_points : sequence of int
+        N strictly increasing sample offsets (N basis functions); default usage 3.
+    time_constant : float
+        Reference-trajectory time constant T, s.
+    **options
+        Passed to :func:`design_pfc` (``basis_functions``, ``max_condition``,
+        ``warn_unstable``).
+
+    Attributes
+    ----------
+    design : PFCDesign
+    Kx, Kc : ndarray
+        Gains of the equivalent law ``u = Kx x + Kc yc``.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, PFC
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> c = PFC(m, (80, 90, 150), 0.2)
+    >>> c.reset([0.0, 0.0])
+    >>> u = c.step([0.0, 0.0], [1.0])
+    >>> u.shape
+    (1,)
+    """
+
+    def __init__(
+        self,
+        model: DiscreteModel,
+        coincidence_points: Sequence[int],
+        time_constant: float,
+        **options: object,
+    ) -> None:
+        self.design = design_pfc(model, coincidence_points, time_constant, **options)  # type: ignore[arg-type]
+        self._state = PFCState()
+
+    @classmethod
+    def from_design(cls, design: PFCDesign) -> PFC:
+        """Wrap an existing :class:`PFCDesign` without redesigning."""
+        obj = cls.__new__(cls)
+        obj.design = design
+        obj._state = PFCState()
+        return obj
+
+    @property
+    def model(self) -> DiscreteModel:
+        """The prediction model."""
+        return self.design.model
+
+    @property
+    def Kx(self) -> FloatArray:
+        """State gain of ``u = Kx x + Kc yc``."""
+        return self.design.Kx
+
+    @property
+    def Kc(self) -> FloatArray:
+        """Command gain of ``u = Kx x + Kc yc``."""
+        return self.design.Kc
+
+    def reset(self, x0: ArrayLike | None = None) -> None:
+        """Reset the controller (PFC is memoryless; ``x0`` is only validated)."""
+        if x0 is not None:
+            check_vector(x0, self.design.model.n, "x0")
+        self._state = PFCState()
+
+    def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
+        """Compute u(k) from the measured state x(k) and the command yc(k)."""
+        u, self._state = pfc_step(self.design, self._state, x, yc)
+        return u
+
+    def __repr__(self) -> str:
+        d = self.design
+        return (
+            f"PFC(n={d.model.n}, m={d.model.m}, coincidence_points={d.coincidence_points}, "
+            f"time_constant={d.time_constant})"
+        )

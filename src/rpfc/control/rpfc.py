@@ -1,0 +1,477 @@
+"""Robust Predictive Functional Control (SPEC.md §3, paper eqs. 23-49).
+
+``u = u0 + u1`` (23). ``u0`` is the PFC law of :mod:`rpfc.control.pfc`. ``u1`` drives the
+integral-sliding-mode switching function
+
+    sigma(k) = S x(k) - z(k),   z(0) = S x(0)                                   (25)
+    z(k+1)   = z(k) + S [ (A - I) x(k) + B u0(k) ]                             (26), (37)
+
+to zero with a second predictive law on ``sigma^(k+i|k) = sigma(k) + sum_p gamma_p(i) nu_p``
+(38-43): ``u1 = I_u gamma^-1 [c_j sigma(k)]_j`` (48-49), where ``c_j`` depends on the
+reading of the garbled sigma target (eq. 44), see :data:`SIGMA_REFERENCES`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.control.basis import (
+    DEFAULT_MAX_CONDITION,
+    basis_matrix,
+    check_coincidence_points,
+    check_time_constant,
+    invert_checked,
+    response_lambda,
+)
+from rpfc.control.pfc import PFCDesign, _frozen, check_vector, design_pfc, pfc_step
+from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning
+from rpfc.linear import DiscreteModel, as_matrix
+
+__all__ = [
+    "RPFC",
+    "SIGMA_REFERENCES",
+    "RPFCDesign",
+    "RPFCState",
+    "design_rpfc",
+    "rpfc_initial_state",
+    "rpfc_step",
+    "sigma_coefficients",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: The three readings of the sigma target at the sigma coincidence points (SPEC.md §3):
+#: ``decay`` sigma exp(-i dt/T_sigma) (natural reading, default for new designs);
+#: ``printed`` -lambda_sigma sigma (what eq. 51 prints); ``zero`` 0 (fitted; paper preset).
+SIGMA_REFERENCES = ("decay", "printed", "zero")
+
+
+def sigma_coefficients(reading: str, lam_sigma: FloatArray) -> FloatArray:
+    """Coefficients ``c_j`` with ``gamma nu = [c_j sigma(k)]_j`` for a sigma reading.
+
+    Parameters
+    ----------
+    reading : {"decay", "printed", "zero"}
+    lam_sigma : ndarray
+        ``lambda_sigma(is_j) = 1 - exp(-is_j dt / T_sigma)``.
+
+    Examples
+    --------
+    >>> sigma_coefficients("zero", np.array([0.5, 0.9])).tolist()
+    [-1.0, -1.0]
+    >>> sigma_coefficients("printed", np.array([0.5])).tolist()
+    [-1.5]
+    """
+    if reading == "decay":
+        return -lam_sigma
+    if reading == "printed":
+        return -(1.0 + lam_sigma)
+    if reading == "zero":
+        return -np.ones_like(lam_sigma)
+    raise DesignError(
+        f"sigma_reference must be one of {', '.join(map(repr, SIGMA_REFERENCES))}, got {reading!r}"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class RPFCDesign:
+    """Every offline matrix of an RPFC design (immutable).
+
+    Attributes
+    ----------
+    pfc : PFCDesign
+        The u0 law (identical to PFC).
+    switching_matrix : ndarray, shape (m, n)
+        S of ``sigma = S x - z``.
+    sigma_coincidence_points : tuple of int
+        Points for sigma; their number is the number of basis functions of u1.
+    sigma_time_constant : float
+        T_sigma, s.
+    sigma_reference : str
+        One of :data:`SIGMA_REFERENCES`.
+    lam_sigma : ndarray
+        ``lambda_sigma(is_j)``.
+    sigma_coefficients : ndarray
+        ``c_j`` of the chosen reading.
+    gamma, gamma_inv : ndarray
+        Basis matrix of sigma (eq. 47) and its inverse.
+    gamma_condition : float
+    sigma_input_rows : ndarray, shape (m, Ns m)
+        ``I_u gamma^-1``.
+    Ksigma : ndarray, shape (m, m)
+        ``u1 = Ksigma sigma(k)``, i.e. ``I_u gamma^-1 [c_j I]_j``.
+    SAmI : ndarray, shape (m, n)
+        ``S (A - I)`` for the z update (37).
+    SB : ndarray, shape (m, m)
+        ``S B``.
+    """
+
+    pfc: PFCDesign
+    switching_matrix: FloatArray
+    sigma_coincidence_points: tuple[int, ...]
+    sigma_time_constant: float
+    sigma_reference: str
+    lam_sigma: FloatArray
+    sigma_coefficients: FloatArray
+    gamma: FloatArray
+    gamma_inv: FloatArray
+    gamma_condition: float
+    sigma_input_rows: FloatArray
+    Ksigma: FloatArray
+    SAmI: FloatArray
+    SB: FloatArray
+
+    @property
+    def model(self) -> DiscreteModel:
+        """The prediction model."""
+        return self.pfc.model
+
+    @property
+    def Kx(self) -> FloatArray:
+        """State gain of u0 (same as PFC)."""
+        return self.pfc.Kx
+
+    @property
+    def Kc(self) -> FloatArray:
+        """Command gain of u0 (same as PFC)."""
+        return self.pfc.Kc
+
+
+@dataclass(frozen=True, eq=False)
+class RPFCState:
+    """Running state of RPFC.
+
+    Attributes
+    ----------
+    z : ndarray, shape (m,)
+        Auxiliary variable for the next step (z(k+1) after step k; z(0) = S x(0)).
+    u0, u1, sigma : ndarray, shape (m,)
+        Values computed at the last step (zeros after a reset).
+    """
+
+    z: FloatArray
+    u0: FloatArray
+    u1: FloatArray
+    sigma: FloatArray
+
+
+def design_rpfc(
+    model: DiscreteModel,
+    coincidence_points: Sequence[int],
+    time_constant: float,
+    switching_matrix: ArrayLike,
+    sigma_coincidence_points: Sequence[int],
+    sigma_time_constant: float,
+    sigma_reference: str = "decay",
+    *,
+    basis_functions: int | None = None,
+    max_condition: float = DEFAULT_MAX_CONDITION,
+    warn_unstable: bool = True,
+) -> RPFCDesign:
+    """Design an RPFC controller offline (eqs. 23-51).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        Square discrete plant.
+    coincidence_points, time_constant
+        The u0 (PFC) law, as in :func:`~rpfc.control.pfc.design_pfc`.
+    switching_matrix : array_like, shape (m, n)
+        S; ``S B`` must be invertible. See :mod:`rpfc.control.hypersurface`.
+    sigma_coincidence_points : sequence of int
+        Strictly increasing points for the sigma prediction.
+    sigma_time_constant : float
+        T_sigma in seconds (used by the "decay" and "printed" readings).
+    sigma_reference : {"decay", "printed", "zero"}, optional
+        Reading of the sigma target (SPEC.md §3). "zero" is the paper preset.
+    basis_functions, max_condition, warn_unstable
+        As in :func:`~rpfc.control.pfc.design_pfc`.
+
+    Returns
+    -------
+    RPFCDesign
+
+    Raises
+    ------
+    DesignError
+        Any invalid parameter; S of the wrong shape or ``S B`` singular; gamma
+        ill-conditioned; unknown ``sigma_reference``.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5, "zero")
+    >>> d.Ksigma.shape
+    (1, 1)
+    """
+    if sigma_reference not in SIGMA_REFERENCES:
+        raise DesignError(
+            "sigma_reference must be one of "
+            f"{', '.join(map(repr, SIGMA_REFERENCES))}, got {sigma_reference!r}"
+        )
+    pfc = design_pfc(
+        model,
+        coincidence_points,
+        time_constant,
+        basis_functions=basis_functions,
+        max_condition=max_condition,
+        warn_unstable=False,
+    )
+    A, B, dt, n, m = model.A, model.B, model.dt, model.n, model.m
+    S = as_matrix(switching_matrix, "switching_matrix")
+    if S.shape != (m, n):
+        raise DesignError(f"switching_matrix must have shape (m, n) = ({m}, {n}), got {S.shape}")
+    SB = S @ B
+    sb_s = np.linalg.svd(SB, compute_uv=False)
+    sb_cond = float(sb_s[0] / sb_s[-1]) if sb_s[-1] > 0 else float("inf")
+    if not np.isfinite(sb_cond) or sb_cond > max_condition:
+        raise DesignError(
+            f"switching_matrix S gives a singular S B (condition number {sb_cond:.3g}); "
+            "S must act on the states the input drives (S B invertible)"
+        )
+    spoints = check_coincidence_points(sigma_coincidence_points, "sigma_coincidence_points")
+    Ts = check_time_constant(sigma_time_constant, "sigma_time_constant")
+    gamma = basis_matrix(S, A, B, spoints, dt)
+    gamma_inv, gcond = invert_checked(
+        gamma, "gamma", "sigma_coincidence_points", spoints, max_condition
+    )
+    lam_s = response_lambda(spoints, dt, Ts)
+    c = sigma_coefficients(sigma_reference, lam_s)
+    srows = gamma_inv[:m, :]
+    Ksigma = srows @ np.kron(c.reshape(-1, 1), np.eye(m))
+    design = RPFCDesign(
+        pfc=pfc,
+        switching_matrix=S,
+        sigma_coincidence_points=spoints,
+        sigma_time_constant=Ts,
+        sigma_reference=sigma_reference,
+        lam_sigma=_frozen(lam_s),
+        sigma_coefficients=_frozen(c),
+        gamma=_frozen(gamma),
+        gamma_inv=_frozen(gamma_inv),
+        gamma_condition=gcond,
+        sigma_input_rows=_frozen(srows),
+        Ksigma=_frozen(Ksigma),
+        SAmI=_frozen(S @ (A - np.eye(n))),
+        SB=_frozen(SB),
+    )
+    if warn_unstable:
+        from rpfc.control.stability import closed_loop
+
+        report = closed_loop(design)
+        if not report.stable:
+            warnings.warn(
+                f"RPFC closed loop Ae + Be Fe is unstable (spectral radius "
+                f"{report.spectral_radius:.6g} >= 1)",
+                UnstableDesignWarning,
+                stacklevel=2,
+            )
+    return design
+
+
+def rpfc_initial_state(design: RPFCDesign, x0: ArrayLike) -> RPFCState:
+    """State after a reset at x0: ``z(0) = S x(0)`` (eq. 26).
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5)
+    >>> rpfc_initial_state(d, [1.0, 2.0]).z.tolist()
+    [21.0]
+    """
+    x = check_vector(x0, design.model.n, "x0")
+    zeros = np.zeros(design.model.m)
+    return RPFCState(z=design.switching_matrix @ x, u0=zeros, u1=zeros, sigma=zeros)
+
+
+def rpfc_step(
+    design: RPFCDesign,
+    state: RPFCState,
+    x: ArrayLike,
+    yc: ArrayLike,
+    *,
+    check: bool = True,
+) -> tuple[FloatArray, RPFCState]:
+    """One RPFC step, eqs. 23, 25, 37, 48-49 (pure function).
+
+    Parameters
+    ----------
+    design : RPFCDesign
+    state : RPFCState
+        From :func:`rpfc_initial_state` or the previous step.
+    x : array_like, shape (n,)
+        Measured state x(k).
+    yc : array_like, shape (m,)
+        Command yc(k).
+    check : bool, optional
+        Validate shapes and finiteness (default).
+
+    Returns
+    -------
+    u : ndarray, shape (m,)
+        ``u0 + u1``.
+    state : RPFCState
+        ``z(k+1)`` and this step's ``u0``, ``u1``, ``sigma``.
+
+    Examples
+    --------
+    On the nominal model sigma stays zero, so u1 = 0:
+
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5)
+    >>> s = rpfc_initial_state(d, [0.0, 0.0])
+    >>> u, s = rpfc_step(d, s, [0.0, 0.0], [1.0])
+    >>> s.u1.tolist()
+    [0.0]
+    """
+    if not isinstance(state, RPFCState):
+        raise ControllerStateError(
+            "rpfc_step needs an RPFCState; call rpfc_initial_state(design, x0) first"
+        )
+    if check:
+        x = check_vector(x, design.model.n, "x")
+        yc = check_vector(yc, design.model.m, "yc")
+    else:
+        x = np.asarray(x, dtype=np.float64)
+    u0, _ = pfc_step(design.pfc, None, x, yc, check=False)  # (48) first block = PFC
+    sigma = design.switching_matrix @ x - state.z  # (25)
+    # (48)-(49): gamma nu = [r_sigma_j - sigma]_j = [c_j sigma]_j
+    u1 = design.sigma_input_rows @ np.outer(design.sigma_coefficients, sigma).ravel()
+    z_next = state.z + design.SAmI @ x + design.SB @ u0  # (37): u0 only
+    return u0 + u1, RPFCState(z=z_next, u0=u0, u1=u1, sigma=sigma)
+
+
+class RPFC:
+    """Robust PFC (thin stateful wrapper around :func:`rpfc_step`).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+    coincidence_points : sequence of int
+    time_constant : float
+    switching_matrix : array_like, shape (m, n)
+    sigma_coincidence_points : sequence of int
+    sigma_time_constant : float
+    sigma_reference : {"decay", "printed", "zero"}, optional
+    **options
+        Passed to :func:`design_rpfc`.
+
+    Attributes
+    ----------
+    design : RPFCDesign
+    u0, u1, sigma : ndarray
+        Values of the last step.
+    z : ndarray
+        The auxiliary variable carried to the next step (S x0 after ``reset``).
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, RPFC
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> c = RPFC(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5, "zero")
+    >>> c.reset([0.0, 0.0])
+    >>> u = c.step([0.0, 0.0], [1.0])
+    >>> bool(np.allclose(u, c.u0 + c.u1))
+    True
+    """
+
+    def __init__(
+        self,
+        model: DiscreteModel,
+        coincidence_points: Sequence[int],
+        time_constant: float,
+        switching_matrix: ArrayLike,
+        sigma_coincidence_points: Sequence[int],
+        sigma_time_constant: float,
+        sigma_reference: str = "decay",
+        **options: object,
+    ) -> None:
+        self.design = design_rpfc(
+            model,
+            coincidence_points,
+            time_constant,
+            switching_matrix,
+            sigma_coincidence_points,
+            sigma_time_constant,
+            sigma_reference,
+            **options,  # type: ignore[arg-type]
+        )
+        self._state: RPFCState | None = None
+
+    @classmethod
+    def from_design(cls, design: RPFCDesign) -> RPFC:
+        """Wrap an existing :class:`RPFCDesign` without redesigning."""
+        obj = cls.__new__(cls)
+        obj.design = design
+        obj._state = None
+        return obj
+
+    @property
+    def model(self) -> DiscreteModel:
+        """The prediction model."""
+        return self.design.model
+
+    @property
+    def Kx(self) -> FloatArray:
+        """State gain of u0."""
+        return self.design.Kx
+
+    @property
+    def Kc(self) -> FloatArray:
+        """Command gain of u0."""
+        return self.design.Kc
+
+    def _need_state(self) -> RPFCState:
+        if self._state is None:
+            raise ControllerStateError("RPFC.step called before reset(x0); call reset(x0) first")
+        return self._state
+
+    @property
+    def state(self) -> RPFCState:
+        """The current :class:`RPFCState` (raises before ``reset``)."""
+        return self._need_state()
+
+    @property
+    def z(self) -> FloatArray:
+        """Auxiliary variable carried to the next step."""
+        return self._need_state().z
+
+    @property
+    def u0(self) -> FloatArray:
+        """Nominal (PFC) part of the last input."""
+        return self._need_state().u0
+
+    @property
+    def u1(self) -> FloatArray:
+        """Sliding part of the last input."""
+        return self._need_state().u1
+
+    @property
+    def sigma(self) -> FloatArray:
+        """Switching function at the last step."""
+        return self._need_state().sigma
+
+    def reset(self, x0: ArrayLike) -> None:
+        """Start at state x0: ``z = S x0``."""
+        self._state = rpfc_initial_state(self.design, x0)
+
+    def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
+        """Compute u(k) = u0 + u1 from x(k) and yc(k); updates z."""
+        u, self._state = rpfc_step(self.design, self._need_state(), x, yc)
+        return u
+
+    def __repr__(self) -> str:
+        d = self.design
+        return (
+            f"RPFC(n={d.model.n}, m={d.model.m}, coincidence_points={d.pfc.coincidence_points}, "
+            f"sigma_coincidence_points={d.sigma_coincidence_points}, "
+            f"sigma_reference={d.sigma_reference!r})"
+        )
