@@ -32,6 +32,15 @@ from rpfc.errors import (
     UnstableDesignWarning,
 )
 from rpfc.linear import DiscreteModel
+from rpfc.quadrotor import QuadrotorParams
+from rpfc.sim import (
+    FlightResult,
+    FlightStatus,
+    Scenario,
+    load_scenario,
+    paper_scenario,
+    simulate,
+)
 
 __version__ = "0.1.0"
 
@@ -43,11 +52,15 @@ __all__ = [
     "ControllerStateError",
     "DesignError",
     "DiscreteModel",
+    "FlightResult",
+    "FlightStatus",
     "PFCDesign",
     "PFCState",
+    "QuadrotorParams",
     "RPFCDesign",
     "RPFCState",
     "RpfcError",
+    "Scenario",
     "ScenarioError",
     "SimulationError",
     "UnstableDesignWarning",
@@ -55,10 +68,13 @@ __all__ = [
     "closed_loop",
     "design_pfc",
     "design_rpfc",
+    "load_scenario",
+    "paper_scenario",
     "paper_switching_matrix",
     "pfc_step",
     "rpfc_initial_state",
     "rpfc_step",
+    "simulate",
     "sliding_dynamics",
     "switching_matrix_lq",
     "switching_matrix_place",

@@ -1,0 +1,315 @@
+"""The flight-control cascade (SPEC.md §6, paper §3.3), each stage a pure function.
+
+Within one sample, in this order:
+
+1. ``f_u = translational controller(x_t, zeta_c)``           (PFC or RPFC)
+2. ``f = f_u - M g e3``, ``F_z = ||f||``                          (76), (82)
+3. ``Phi_c = asin(f_y / F_z)``, ``Theta_c = atan(f_x / f_z)``, ``Psi_c = 0``  (83)-(85)
+4. ``M_c = rotational controller(x_r, eta_c)``,  ``x_r = [eta; R_r(eta) Om]``
+5. mixer: rotor speed commands from ``F_z`` and ``M_c``          (86)-(89)
+
+Rotor numbering and arm layout (body frame forward-right-down, eq. 62): rotor 1 on +x
+(front), 2 on +y (right), 3 on -x (rear), 4 on -y (left); rotors 1 and 3 produce a
+counter-torque of ``+C_D O^2`` about ``z_body``, rotors 2 and 4 ``-C_D O^2``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.control.law import LoopDesign, LoopState, initial_state, law_step
+from rpfc.control.pfc import check_vector
+from rpfc.quadrotor.dynamics import STATE_SIZE, euler_rates
+from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M, QuadrotorParams
+
+__all__ = [
+    "FlightControlOutput",
+    "FlightController",
+    "FlightControllerDesign",
+    "FlightControllerState",
+    "attitude_command",
+    "flight_control_initial_state",
+    "flight_control_step",
+    "mixer",
+    "rotor_forces",
+    "split_state",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]:
+    """Euler-angle command and total thrust from the desired force (eqs. 76, 82-85).
+
+    ``f = f_u - M g e3`` is the force the propellers must produce in the inertial
+    frame; with ``Psi = 0`` the third column of ``R_t`` gives
+    ``f = F_z [-sin(Theta) cos(Phi); sin(Phi); -cos(Theta) cos(Phi)]``.
+
+    Parameters
+    ----------
+    f_u : ndarray, shape (3,)
+        Output of the translational controller, N (inertial frame).
+    p : ndarray
+        Packed vehicle parameters.
+
+    Returns
+    -------
+    eta_c : ndarray, shape (3,)
+        (Phi_c, Theta_c, Psi_c = 0), rad.
+    F_z : float
+        Total thrust magnitude, N.
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> eta_c, Fz = attitude_command(np.zeros(3), QuadrotorParams().as_vector())
+    >>> eta_c.tolist(), round(Fz, 6)
+    ([0.0, 0.0, 0.0], 4.903325)
+    """
+    fx = f_u[0]
+    fy = f_u[1]
+    fz = f_u[2] - p[P_M] * p[P_G]  # (76)
+    Fz = math.sqrt(fx * fx + fy * fy + fz * fz)  # (82)
+    eta_c = np.zeros(3)
+    if Fz > 0.0:
+        s = fy / Fz
+        eta_c[0] = math.asin(min(1.0, max(-1.0, s)))  # (83)
+    if fz != 0.0:
+        eta_c[1] = math.atan(fx / fz)  # (84)
+    elif fx != 0.0:
+        eta_c[1] = -math.copysign(0.5 * math.pi, fx)
+    return eta_c, Fz  # Psi_c = 0 (85)
+
+
+def mixer(Fz: float, moment: FloatArray, p: FloatArray) -> tuple[FloatArray, bool]:
+    """Rotor speed commands, the exact inverse of eqs. 61-62 (eqs. 86-89).
+
+    A negative squared speed is clipped to zero (the rotors cannot reverse);
+    the returned flag says when that happened.
+
+    Parameters
+    ----------
+    Fz : float
+        Total thrust, N.
+    moment : ndarray, shape (3,)
+        Body moment command (M_x, M_y, M_z), N m.
+    p : ndarray
+        Packed vehicle parameters.
+
+    Returns
+    -------
+    omega_c : ndarray, shape (4,)
+        Rotor speed commands, rad/s.
+    clipped : bool
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> par = QuadrotorParams()
+    >>> w, clipped = mixer(par.mass * par.gravity, np.zeros(3), par.as_vector())
+    >>> w.round(2).tolist(), clipped
+    ([495.14, 495.14, 495.14, 495.14], False)
+    """
+    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
+    t = Fz / (4.0 * cl)
+    mx = moment[0] / (2.0 * arm * cl)
+    my = moment[1] / (2.0 * arm * cl)
+    mz = moment[2] / (4.0 * cd)
+    sq = np.empty(4)
+    sq[0] = t + my + mz  # (86)
+    sq[1] = t - mx - mz  # (87)
+    sq[2] = t - my + mz  # (88)
+    sq[3] = t + mx - mz  # (89)
+    clipped = False
+    out = np.empty(4)
+    for i in range(4):
+        if sq[i] < 0.0:
+            clipped = True
+            out[i] = 0.0
+        else:
+            out[i] = math.sqrt(sq[i])
+    return out, clipped
+
+
+def rotor_forces(omega: ArrayLike, p: FloatArray) -> tuple[float, FloatArray]:
+    """Total thrust and body moment of the rotors at speeds ``omega`` (eqs. 61-62).
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> T, M = rotor_forces([100.0, 0.0, 0.0, 0.0], QuadrotorParams().as_vector())
+    >>> round(T, 6), M.round(6).tolist()
+    (0.05, [0.0, 0.01, 0.005])
+    """
+    o = np.asarray(omega, dtype=float) ** 2
+    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
+    thrust = cl * float(o.sum())
+    moment = np.array(
+        [arm * cl * (o[3] - o[1]), arm * cl * (o[0] - o[2]), cd * (o[0] - o[1] + o[2] - o[3])]
+    )
+    return thrust, moment
+
+
+@dataclass(frozen=True, eq=False)
+class FlightControllerDesign:
+    """The two loop designs and the nominal vehicle they were designed for.
+
+    Attributes
+    ----------
+    translational : PFCDesign or RPFCDesign
+        Position loop on ``x_t = [zeta; zeta_dot]``, output ``f_u`` (N).
+    rotational : PFCDesign or RPFCDesign
+        Attitude loop on ``x_r = [eta; eta_dot]``, output the body moment (N m).
+    params : QuadrotorParams
+        Vehicle used by the attitude-command generator and the mixer.
+    """
+
+    translational: LoopDesign
+    rotational: LoopDesign
+    params: QuadrotorParams
+
+    @property
+    def param_vector(self) -> FloatArray:
+        """Packed vehicle parameters."""
+        return self.params.as_vector()
+
+
+@dataclass(frozen=True, eq=False)
+class FlightControllerState:
+    """States of both loops."""
+
+    translational: LoopState
+    rotational: LoopState
+
+
+@dataclass(frozen=True, eq=False)
+class FlightControlOutput:
+    """Everything one cascade step computes.
+
+    Attributes
+    ----------
+    rotor_command : ndarray, shape (4,)
+        O_c1..O_c4, rad/s.
+    force : ndarray, shape (3,)
+        f_u from the translational loop, N (inertial).
+    thrust : float
+        F_z, N.
+    attitude_command : ndarray, shape (3,)
+        eta_c, rad.
+    moment : ndarray, shape (3,)
+        M_c from the rotational loop, N m (body).
+    clipped : bool
+        True when the mixer clipped a negative squared speed.
+    """
+
+    rotor_command: FloatArray
+    force: FloatArray
+    thrust: float
+    attitude_command: FloatArray
+    moment: FloatArray
+    clipped: bool
+
+
+def split_state(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Controller states ``x_t = [zeta; zeta_dot]`` and ``x_r = [eta; eta_dot]``."""
+    x_t = x[0:6].copy()
+    x_r = np.empty(6)
+    x_r[0:3] = x[6:9]
+    x_r[3:6] = euler_rates(x[6], x[7], x[9:12])
+    return x_t, x_r
+
+
+def flight_control_initial_state(
+    design: FlightControllerDesign, x: ArrayLike
+) -> FlightControllerState:
+    """Reset both loops at the vehicle state ``x`` (16,)."""
+    xv = check_vector(x, STATE_SIZE, "x")
+    x_t, x_r = split_state(xv)
+    return FlightControllerState(
+        translational=initial_state(design.translational, x_t),
+        rotational=initial_state(design.rotational, x_r),
+    )
+
+
+def flight_control_step(
+    design: FlightControllerDesign,
+    state: FlightControllerState,
+    x: FloatArray,
+    zeta_c: FloatArray,
+) -> tuple[FlightControlOutput, FlightControllerState]:
+    """One sample of the cascade (steps 1-5 above), a pure function.
+
+    Parameters
+    ----------
+    design : FlightControllerDesign
+    state : FlightControllerState
+    x : ndarray, shape (16,)
+        Vehicle state.
+    zeta_c : ndarray, shape (3,)
+        Position command, m (inertial, NED).
+
+    Returns
+    -------
+    FlightControlOutput, FlightControllerState
+    """
+    p = design.param_vector
+    x_t, x_r = split_state(x)
+    f_u, st_t = law_step(design.translational, state.translational, x_t, zeta_c, check=False)
+    eta_c, Fz = attitude_command(f_u, p)
+    M_c, st_r = law_step(design.rotational, state.rotational, x_r, eta_c, check=False)
+    omega_c, clipped = mixer(Fz, M_c, p)
+    out = FlightControlOutput(
+        rotor_command=omega_c, force=f_u, thrust=Fz, attitude_command=eta_c, moment=M_c,
+        clipped=clipped,
+    )
+    return out, FlightControllerState(translational=st_t, rotational=st_r)
+
+
+class FlightController:
+    """Stateful wrapper of :func:`flight_control_step`.
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> from rpfc.quadrotor.models import translational_model, rotational_model
+    >>> from rpfc.quadrotor.dynamics import hover_state
+    >>> from rpfc import design_pfc
+    >>> par = QuadrotorParams()
+    >>> fc = FlightController(FlightControllerDesign(
+    ...     design_pfc(translational_model(par, 0.01), (80, 90, 150), 0.2),
+    ...     design_pfc(rotational_model(par, 0.01), (15, 20, 100), 0.05), par))
+    >>> x = hover_state(par)
+    >>> fc.reset(x)
+    >>> fc.step(x, np.zeros(3)).rotor_command.round(2).tolist()
+    [495.14, 495.14, 495.14, 495.14]
+    """
+
+    def __init__(self, design: FlightControllerDesign) -> None:
+        self.design = design
+        self._state: FlightControllerState | None = None
+
+    def reset(self, x: ArrayLike) -> None:
+        """Reset both loops at the vehicle state ``x``."""
+        self._state = flight_control_initial_state(self.design, x)
+
+    @property
+    def state(self) -> FlightControllerState:
+        """Current loop states."""
+        if self._state is None:
+            from rpfc.errors import ControllerStateError
+
+            raise ControllerStateError("FlightController.step called before reset(x0)")
+        return self._state
+
+    def step(self, x: ArrayLike, zeta_c: ArrayLike) -> FlightControlOutput:
+        """Rotor commands (and intermediate signals) for state ``x`` and command ``zeta_c``."""
+        xv = check_vector(x, STATE_SIZE, "x")
+        zc = check_vector(zeta_c, 3, "zeta_c")
+        out, self._state = flight_control_step(self.design, self.state, xv, zc)
+        return out
+
+

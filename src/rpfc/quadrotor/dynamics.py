@@ -1,0 +1,176 @@
+"""Nonlinear 6-DOF quadrotor dynamics with first-order rotor lag (SPEC.md §5, eqs. 56-69).
+
+Frames: the inertial frame is NED-like (z down, gravity ``+g e3``); the body frame is
+forward-right-down and thrust acts along ``-z_body``. Euler angles ``eta = (Phi, Theta, Psi)``
+in the Z-Y-X order. State vector (length 16)::
+
+    0-2   zeta = (x, y, z)          inertial position, m
+    3-5   zeta_dot                  inertial velocity, m/s
+    6-8   eta  = (Phi, Theta, Psi)  Euler angles, rad
+    9-11  Om   = (P, Q, R)          body rates, rad/s
+    12-15 (O1, O2, O3, O4)          rotor speeds, rad/s
+
+Input vector ``w`` (length 10), held over an integration step::
+
+    0-3   rotor speed commands O_c1..O_c4, rad/s
+    4-6   disturbance force F_d, N, BODY frame
+    7-9   disturbance moment M_d, N m, BODY frame
+
+These functions use only scalar ``math`` and small arrays so that the compiled engine
+can run exactly this code under numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_JXX, P_JYY, P_JZZ, P_L, P_M, P_TAU
+
+__all__ = [
+    "INPUT_SIZE",
+    "STATE_SIZE",
+    "euler_rates",
+    "hover_state",
+    "quadrotor_derivative",
+    "rotation_body_to_inertial",
+]
+
+FloatArray = NDArray[np.float64]
+
+STATE_SIZE = 16
+INPUT_SIZE = 10
+
+
+def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArray:
+    """``R_t(eta)``, body -> inertial (eq. 63).
+
+    Examples
+    --------
+    >>> R = rotation_body_to_inertial(0.1, 0.2, 0.3)
+    >>> bool(np.allclose(R @ R.T, np.eye(3)))
+    True
+    """
+    cph, sph = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cps, sps = math.cos(psi), math.sin(psi)
+    R = np.empty((3, 3))
+    R[0, 0] = cps * cth
+    R[0, 1] = cps * sth * sph - sps * cph
+    R[0, 2] = cps * sth * cph + sps * sph
+    R[1, 0] = sps * cth
+    R[1, 1] = sps * sth * sph + cps * cph
+    R[1, 2] = sps * sth * cph - cps * sph
+    R[2, 0] = -sth
+    R[2, 1] = cth * sph
+    R[2, 2] = cth * cph
+    return R
+
+
+def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
+    """``eta_dot = R_r(eta) Om`` (eq. 64); singular at ``Theta = +-90 deg``.
+
+    Examples
+    --------
+    >>> euler_rates(0.0, 0.0, np.array([0.1, 0.2, 0.3])).tolist()
+    [0.1, 0.2, 0.3]
+    """
+    cph, sph = math.cos(phi), math.sin(phi)
+    cth, tth = math.cos(theta), math.tan(theta)
+    p, q, r = omega[0], omega[1], omega[2]
+    out = np.empty(3)
+    out[0] = p + sph * tth * q + cph * tth * r
+    out[1] = cph * q - sph * r
+    out[2] = (sph * q + cph * r) / cth
+    return out
+
+
+def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:
+    """Time derivative of the 16-state quadrotor (eqs. 56, 61-64, 67, 69).
+
+    Parameters
+    ----------
+    x : ndarray, shape (16,)
+        State (see the module docstring).
+    w : ndarray, shape (10,)
+        Rotor speed commands, body disturbance force and moment.
+    p : ndarray, shape (9,)
+        Packed parameters, :meth:`QuadrotorParams.as_vector`.
+
+    Returns
+    -------
+    ndarray, shape (16,)
+
+    Examples
+    --------
+    At hover the derivative vanishes:
+
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> par = QuadrotorParams()
+    >>> x = hover_state(par)
+    >>> w = np.concatenate([x[12:], np.zeros(6)])
+    >>> bool(np.allclose(quadrotor_derivative(x, w, par.as_vector()), 0.0, atol=1e-12))
+    True
+    """
+    mass, arm, cl, cd, tau, g = p[P_M], p[P_L], p[P_CL], p[P_CD], p[P_TAU], p[P_G]
+    jxx, jyy, jzz = p[P_JXX], p[P_JYY], p[P_JZZ]
+    phi, theta, psi = x[6], x[7], x[8]
+    P, Q, R = x[9], x[10], x[11]
+    o1s, o2s, o3s, o4s = x[12] * x[12], x[13] * x[13], x[14] * x[14], x[15] * x[15]
+
+    # Body force: propellers (61) + disturbance; thrust along -z_body.
+    fx = w[4]
+    fy = w[5]
+    fz = -cl * (o1s + o2s + o3s + o4s) + w[6]
+    # Body moment (62) + disturbance.
+    mx = arm * cl * (o4s - o2s) + w[7]
+    my = arm * cl * (o1s - o3s) + w[8]
+    mz = cd * (o1s - o2s + o3s - o4s) + w[9]
+
+    cph, sph = math.cos(phi), math.sin(phi)
+    cth, sth = math.cos(theta), math.sin(theta)
+    cps, sps = math.cos(psi), math.sin(psi)
+
+    dx = np.empty(16)
+    dx[0] = x[3]
+    dx[1] = x[4]
+    dx[2] = x[5]
+    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67)
+    dx[3] = (cps * cth * fx + (cps * sth * sph - sps * cph) * fy
+             + (cps * sth * cph + sps * sph) * fz) / mass
+    dx[4] = (sps * cth * fx + (sps * sth * sph + cps * cph) * fy
+             + (sps * sth * cph - cps * sph) * fz) / mass
+    dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz) / mass
+    # eta_dot = R_r(eta) Om   (64)
+    tth = sth / cth
+    dx[6] = P + sph * tth * Q + cph * tth * R
+    dx[7] = cph * Q - sph * R
+    dx[8] = (sph * Q + cph * R) / cth
+    # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
+    dx[9] = ((jyy - jzz) * Q * R + mx) / jxx
+    dx[10] = ((jzz - jxx) * R * P + my) / jyy
+    dx[11] = ((jxx - jyy) * P * Q + mz) / jzz
+    # Rotor lag (69)
+    dx[12] = (w[0] - x[12]) / tau
+    dx[13] = (w[1] - x[13]) / tau
+    dx[14] = (w[2] - x[14]) / tau
+    dx[15] = (w[3] - x[15]) / tau
+    return dx
+
+
+def hover_state(params: object, position: FloatArray | None = None) -> FloatArray:
+    """Hover at rest: zero velocity, attitude and rates, every rotor at the hover speed.
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> hover_state(QuadrotorParams())[12:].round(2).tolist()
+    [495.14, 495.14, 495.14, 495.14]
+    """
+    x = np.zeros(STATE_SIZE)
+    if position is not None:
+        x[0:3] = position
+    x[12:16] = params.hover_speed  # type: ignore[attr-defined]
+    return x

@@ -1,0 +1,249 @@
+"""Flight results: time series, metrics, status, and the scenario that produced them."""
+
+from __future__ import annotations
+
+import csv
+import enum
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.errors import SimulationError
+from rpfc.io import atomic_path, atomic_write_text
+from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
+from rpfc.sim.scenario import Scenario, load_scenario
+
+__all__ = ["FlightResult", "FlightStatus"]
+
+FloatArray = NDArray[np.float64]
+
+
+class FlightStatus(enum.StrEnum):
+    """How a flight ended.
+
+    ``OK`` — the whole duration was flown. The others stop the flight and keep the
+    record up to the last finite sample: ``NON_FINITE`` (NaN/inf in the state),
+    ``ATTITUDE_SINGULAR`` (|Theta| reached the limit near 90 deg where R_r is singular),
+    ``POSITION_DIVERGED`` (|zeta| beyond the position bound).
+    """
+
+    OK = "ok"
+    NON_FINITE = "non_finite"
+    ATTITUDE_SINGULAR = "attitude_singular"
+    POSITION_DIVERGED = "position_diverged"
+
+    @property
+    def diverged(self) -> bool:
+        """True for every status but OK."""
+        return self is not FlightStatus.OK
+
+
+#: Names of the per-loop RPFC signals recorded when present.
+LOOP_SIGNALS = ("u0", "u1", "sigma")
+
+
+@dataclass(eq=False)
+class FlightResult:
+    """One flight: time series (rows are samples k), metrics and status.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    t : ndarray, shape (K,)
+        Sample times, s.
+    state : ndarray, shape (K, 16)
+        Vehicle state (see :mod:`rpfc.quadrotor.dynamics`).
+    position_command : ndarray, shape (K, 3)
+        zeta_c, m.
+    attitude_command : ndarray, shape (K, 3)
+        eta_c, rad.
+    rotor_command : ndarray, shape (K, 4)
+        O_c, rad/s.
+    force : ndarray, shape (K, 3)
+        f_u of the translational loop, N.
+    moment : ndarray, shape (K, 3)
+        M_c of the rotational loop, N m.
+    loops : dict
+        For RPFC: ``{"translational": {"u0":..,"u1":..,"sigma":..}, "rotational": {...}}``.
+    status : FlightStatus
+    status_step : int or None
+        Sample index where the flight stopped (None if OK).
+    message : str
+        One-line reason.
+    clipped_steps : int
+        Samples where the mixer clipped a negative squared rotor speed.
+    engine : str
+        Which simulator produced it.
+    elapsed : float
+        Wall time of the flight loop, s.
+    """
+
+    scenario: Scenario
+    t: FloatArray
+    state: FloatArray
+    position_command: FloatArray
+    attitude_command: FloatArray
+    rotor_command: FloatArray
+    force: FloatArray
+    moment: FloatArray
+    loops: dict[str, dict[str, FloatArray]] = field(default_factory=dict)
+    status: FlightStatus = FlightStatus.OK
+    status_step: int | None = None
+    message: str = ""
+    clipped_steps: int = 0
+    engine: str = "python"
+    elapsed: float = 0.0
+
+    # ------------------------------------------------------------------ views
+    @property
+    def position(self) -> FloatArray:
+        """zeta, m."""
+        return self.state[:, 0:3]
+
+    @property
+    def attitude(self) -> FloatArray:
+        """eta = (Phi, Theta, Psi), rad."""
+        return self.state[:, 6:9]
+
+    @property
+    def rotor_speed(self) -> FloatArray:
+        """Actual rotor speeds O_1..O_4, rad/s."""
+        return self.state[:, 12:16]
+
+    @property
+    def ok(self) -> bool:
+        """True when the whole flight was flown."""
+        return self.status is FlightStatus.OK
+
+    @property
+    def ise(self) -> dict[str, float]:
+        """ISE per output (x, y, z, phi, theta, psi) over the recorded samples."""
+        e = np.hstack([self.position_command - self.position,
+                       self.attitude_command - self.attitude])
+        return {k: float(v) for k, v in zip(ISE_KEYS, np.sum(e * e, axis=0), strict=True)}
+
+    @property
+    def msv(self) -> dict[str, float]:
+        """MSV per rotor (omega1..omega4) over the recorded samples, (rad/s)^2."""
+        s = self.rotor_speed
+        return {k: float(v) for k, v in zip(MSV_KEYS, np.mean(s * s, axis=0), strict=True)}
+
+    # ------------------------------------------------------------------ exports
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON run record: controller, condition, status, ise, msv (+ details)."""
+        return {
+            "name": self.scenario.name,
+            "controller": self.scenario.controller.kind,
+            "condition": self.scenario.condition,
+            "status": self.status.value,
+            "status_step": self.status_step,
+            "message": self.message,
+            "ise": self.ise,
+            "msv": self.msv,
+            "clipped_steps": self.clipped_steps,
+            "engine": self.engine,
+            "samples": int(self.t.size),
+        }
+
+    def columns(self) -> dict[str, FloatArray]:
+        """All time series as named columns (the CSV layout)."""
+        cols: dict[str, FloatArray] = {"t": self.t}
+        names = {
+            "position": ("x", "y", "z"),
+            "velocity": ("vx", "vy", "vz"),
+            "attitude": ("phi", "theta", "psi"),
+            "rate": ("p", "q", "r"),
+        }
+        for i, n in enumerate(names["position"]):
+            cols[n] = self.state[:, i]
+        for i, n in enumerate(names["velocity"]):
+            cols[n] = self.state[:, 3 + i]
+        for i, n in enumerate(names["attitude"]):
+            cols[n] = self.state[:, 6 + i]
+        for i, n in enumerate(names["rate"]):
+            cols[n] = self.state[:, 9 + i]
+        for i, n in enumerate(("x_c", "y_c", "z_c")):
+            cols[n] = self.position_command[:, i]
+        for i, n in enumerate(("phi_c", "theta_c", "psi_c")):
+            cols[n] = self.attitude_command[:, i]
+        for i in range(4):
+            cols[f"omega{i + 1}"] = self.rotor_speed[:, i]
+        for i in range(4):
+            cols[f"omega{i + 1}_c"] = self.rotor_command[:, i]
+        for i, a in enumerate("xyz"):
+            cols[f"f_u_{a}"] = self.force[:, i]
+        for i, a in enumerate("xyz"):
+            cols[f"M_c_{a}"] = self.moment[:, i]
+        for loop, sig in self.loops.items():
+            for name, arr in sig.items():
+                for i in range(arr.shape[1]):
+                    cols[f"{loop}_{name}_{i + 1}"] = arr[:, i]
+        return cols
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the time series as CSV (atomically)."""
+        cols = self.columns()
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(cols.keys())
+        data = np.column_stack(list(cols.values()))
+        for row in data:
+            w.writerow([repr(float(v)) for v in row])
+        return atomic_write_text(path, buf.getvalue())
+
+    def save(self, path: str | Path) -> Path:
+        """Save to a NumPy ``.npz`` archive with the scenario and metadata as JSON."""
+        arrays = {
+            "t": self.t, "state": self.state, "position_command": self.position_command,
+            "attitude_command": self.attitude_command, "rotor_command": self.rotor_command,
+            "force": self.force, "moment": self.moment,
+        }
+        for loop, sig in self.loops.items():
+            for name, arr in sig.items():
+                arrays[f"loop__{loop}__{name}"] = arr
+        meta = {
+            "scenario": self.scenario.to_dict(), "status": self.status.value,
+            "status_step": self.status_step, "message": self.message,
+            "clipped_steps": self.clipped_steps, "engine": self.engine, "elapsed": self.elapsed,
+        }
+        arrays["meta"] = np.array(json.dumps(meta))
+        target = Path(path)
+        if target.suffix != ".npz":
+            target = target.with_suffix(".npz")
+        with atomic_path(target) as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+        return target
+
+    @classmethod
+    def load(cls, path: str | Path) -> FlightResult:
+        """Load a result written by :meth:`save`."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise SimulationError(f"cannot read flight result {path}: {exc}") from exc
+        meta = json.loads(str(data.pop("meta")))
+        loops: dict[str, dict[str, FloatArray]] = {}
+        for key in [k for k in data if k.startswith("loop__")]:
+            _, loop, name = key.split("__")
+            loops.setdefault(loop, {})[name] = data.pop(key)
+        return cls(
+            scenario=load_scenario(meta["scenario"]), loops=loops,
+            status=FlightStatus(meta["status"]), status_step=meta["status_step"],
+            message=meta["message"], clipped_steps=meta["clipped_steps"],
+            engine=meta["engine"], elapsed=meta["elapsed"], **data,
+        )
+
+    def summary(self) -> str:
+        """Two lines: status and metrics."""
+        ise = ", ".join(f"{k} {v:.3f}" for k, v in self.ise.items())
+        msv = ", ".join(f"{k} {v:,.0f}" for k, v in self.msv.items())
+        head = f"{self.scenario.name}: {self.status.value}"
+        if not self.ok:
+            head += f" at step {self.status_step} (t = {self.t[-1]:.2f} s): {self.message}"
+        return f"{head}\n  ISE {ise}\n  MSV {msv}"

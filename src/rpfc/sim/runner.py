@@ -1,0 +1,163 @@
+"""Run one flight: the readable Python engine (SPEC.md §5-7).
+
+Per sample k (the control period dt): the cascade computes rotor commands from the state
+x(k) and the command zeta_c(k); the metrics record sample k; the plant is integrated
+from k to k+1 with the rotor commands and the disturbance held (RK4 by default).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from rpfc.control.rpfc import RPFCDesign, RPFCState
+from rpfc.errors import ScenarioError, SimulationError
+from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
+from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state, quadrotor_derivative
+from rpfc.quadrotor.integrators import INTEGRATORS
+from rpfc.sim.result import LOOP_SIGNALS, FlightResult, FlightStatus
+from rpfc.sim.scenario import Scenario, load_scenario
+
+__all__ = ["ENGINES", "FlightLimits", "simulate", "signals_of"]
+
+#: Available engines.
+ENGINES = ("python",)
+
+#: |Theta| at which a flight stops: R_r(eta) is singular at 90 deg.
+ATTITUDE_LIMIT = math.radians(85.0)
+#: |zeta| (m) beyond which a flight is declared diverged.
+POSITION_BOUND = 1.0e3
+
+
+class FlightLimits:
+    """Divergence limits: ``attitude`` (rad, |Theta|) and ``position`` (m, |zeta|)."""
+
+    def __init__(self, attitude: float = ATTITUDE_LIMIT, position: float = POSITION_BOUND) -> None:
+        self.attitude = attitude
+        self.position = position
+
+
+def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Sample times, position commands, body force and moment disturbances for a scenario.
+
+    Returns
+    -------
+    t : (K,), zeta_c : (K, 3), F_d : (K, 3), M_d : (K, 3)
+    """
+    t = np.arange(scenario.simulation.samples) * scenario.simulation.dt
+    zeta_c = np.asarray(scenario.command.build()(t), dtype=float)
+    Fd, Md = (np.asarray(a, dtype=float) for a in scenario.disturbance.build()(t))
+    for name, arr in (("command", zeta_c), ("disturbance force", Fd), ("disturbance moment", Md)):
+        if arr.shape != (t.size, 3):
+            raise ScenarioError(f"{name} must give shape ({t.size}, 3), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ScenarioError(f"{name} has non-finite values")
+    return t, zeta_c, Fd, Md
+
+
+def simulate(
+    scenario: Scenario | dict[str, Any] | str,
+    engine: str = "python",
+    *,
+    limits: FlightLimits | None = None,
+) -> FlightResult:
+    """Fly one scenario and return its :class:`FlightResult`.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict or path
+        Validated through :func:`~rpfc.load_scenario`.
+    engine : {"python"}, optional
+        The simulator.
+    limits : FlightLimits, optional
+        Divergence limits.
+
+    Returns
+    -------
+    FlightResult
+        ``status`` is "ok" or why the flight stopped; the record is kept up to there.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(
+    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=1.0))
+    >>> r = rpfc.simulate(s)
+    >>> r.status.value, r.t.size
+    ('ok', 101)
+    """
+    scenario = load_scenario(scenario)
+    if engine not in ENGINES:
+        raise SimulationError(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}")
+    lim = limits or FlightLimits()
+    sim = scenario.simulation
+    dt = sim.dt
+    t, zeta_c, Fd, Md = signals_of(scenario)
+    K = t.size
+    design = scenario.flight_controller()
+    p = scenario.vehicle.as_vector()
+    integrate = INTEGRATORS[sim.integrator]
+
+    X = np.empty((K, STATE_SIZE))
+    eta_c = np.empty((K, 3))
+    omega_c = np.empty((K, 4))
+    f_u = np.empty((K, 3))
+    M_c = np.empty((K, 3))
+    loop_names = [name for name, d in (("translational", design.translational),
+                                       ("rotational", design.rotational))
+                  if isinstance(d, RPFCDesign)]
+    loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
+
+    x = hover_state(scenario.vehicle)
+    state = flight_control_initial_state(design, x)
+    w = np.empty(10)
+    status, status_step, message, clipped = FlightStatus.OK, None, "", 0
+    recorded = K
+    start = time.perf_counter()
+    for k in range(K):
+        out, state = flight_control_step(design, state, x, zeta_c[k])
+        X[k] = x
+        eta_c[k] = out.attitude_command
+        omega_c[k] = out.rotor_command
+        f_u[k] = out.force
+        M_c[k] = out.moment
+        clipped += out.clipped
+        for name in loop_names:
+            st = getattr(state, name)
+            assert isinstance(st, RPFCState)
+            rec = loops[name]
+            rec["u0"][k], rec["u1"][k], rec["sigma"][k] = st.u0, st.u1, st.sigma
+        if k == K - 1:
+            break
+        w[0:4] = out.rotor_command
+        w[4:7] = Fd[k]
+        w[7:10] = Md[k]
+        x = integrate(quadrotor_derivative, x, w, p, dt)
+        reason = _check(x, lim)
+        if reason is not None:
+            status, message = reason
+            status_step, recorded = k + 1, k + 1
+            break
+    elapsed = time.perf_counter() - start
+    n = recorded
+    return FlightResult(
+        scenario=scenario, t=t[:n], state=X[:n], position_command=zeta_c[:n],
+        attitude_command=eta_c[:n], rotor_command=omega_c[:n], force=f_u[:n], moment=M_c[:n],
+        loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
+        status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
+        engine=engine, elapsed=elapsed,
+    )
+
+
+def _check(x: np.ndarray, lim: FlightLimits) -> tuple[FlightStatus, str] | None:
+    if not np.all(np.isfinite(x)):
+        return FlightStatus.NON_FINITE, "the state became non-finite"
+    if abs(x[7]) >= lim.attitude:
+        return (FlightStatus.ATTITUDE_SINGULAR,
+                f"|Theta| reached {math.degrees(abs(x[7])):.1f} deg (R_r is singular at 90 deg)")
+    if math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > lim.position:
+        return FlightStatus.POSITION_DIVERGED, f"|zeta| exceeded {lim.position:g} m"
+    return None

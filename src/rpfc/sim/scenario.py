@@ -1,0 +1,628 @@
+"""Scenarios: TOML files (or dicts) validated into frozen dataclasses, and the paper presets.
+
+Schema (every key optional; defaults are the paper's Tables 1-4, fitted readings)::
+
+    name = "..."                 description = "..."        condition = 1 | 2 | 3 (optional)
+    [simulation]  duration (s), dt (s), integrator ("rk4" | "euler")
+    [vehicle]     mass, arm_length, inertia (3), lift_coefficient, drag_coefficient,
+                  rotor_time_constant, gravity
+    [command]     kind ("paper" | "as-printed" | "hover" | "step"), amplitude (3, m),
+                  angular_frequency (rad/s), start (s, step only)
+    [disturbance] kind ("none" | "constant" | "periodic"), force (3, N, body),
+                  moment (3, N m, body), angular_frequency (rad/s)
+    [controller]  kind ("pfc" | "rpfc")
+    [controller.translational] / [controller.rotational]
+                  coincidence_points, time_constant, switching_matrix,
+                  sigma_coincidence_points, sigma_time_constant, sigma_reference
+
+An unknown key, a wrong type or a wrong shape raises :class:`~rpfc.ScenarioError`
+naming the key and the allowed values.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rpfc.control.hypersurface import paper_switching_matrix
+from rpfc.control.law import LoopDesign
+from rpfc.control.pfc import design_pfc
+from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
+from rpfc.errors import DesignError, ScenarioError
+from rpfc.linear import DiscreteModel
+from rpfc.quadrotor.cascade import FlightControllerDesign
+from rpfc.quadrotor.integrators import INTEGRATORS
+from rpfc.quadrotor.models import rotational_model, translational_model
+from rpfc.quadrotor.params import QuadrotorParams
+from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
+from rpfc.sim.disturbances import (
+    ConstantDisturbance,
+    Disturbance,
+    NoDisturbance,
+    PeriodicDisturbance,
+)
+
+__all__ = [
+    "PAPER_VARIANTS",
+    "CommandSpec",
+    "ControllerSpec",
+    "DisturbanceSpec",
+    "LoopSettings",
+    "Scenario",
+    "SimulationSettings",
+    "load_scenario",
+    "paper_scenario",
+    "scenario_to_toml",
+]
+
+Vec3 = tuple[float, float, float]
+
+COMMAND_KINDS = ("paper", "as-printed", "hover", "step")
+DISTURBANCE_KINDS = ("none", "constant", "periodic")
+CONTROLLER_KINDS = ("pfc", "rpfc")
+
+#: Paper-scenario variants: the fitted reading, and the printed Table 1/4 and eq. 90.
+PAPER_VARIANTS = ("paper", "as-printed-disturbance", "as-printed-command", "as-printed")
+
+# Table 1 disturbance magnitudes and the fitted frequency (SPEC.md §7).
+PAPER_FORCE = 0.5  # N per axis
+PAPER_MOMENT = 0.07  # N m per axis
+PAPER_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 10.0  # rad/s (fitted; Table 1 prints 2 pi / 3)
+PRINTED_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 3.0
+
+
+# ----------------------------------------------------------------------------- dataclasses
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Time grid and integrator.
+
+    Attributes
+    ----------
+    duration : float
+        Flight length, s (samples ``k = 0 .. duration/dt``; 100 s -> 10,001 samples).
+    dt : float
+        Control and integration period, s.
+    integrator : str
+        "rk4" (default) or "euler".
+    """
+
+    duration: float = 100.0
+    dt: float = 0.01
+    integrator: str = "rk4"
+
+    def __post_init__(self) -> None:
+        for key in ("duration", "dt"):
+            v = getattr(self, key)
+            if not math.isfinite(v) or v <= 0:
+                raise ScenarioError(f"simulation.{key} must be positive (s), got {v!r}")
+        if self.integrator not in INTEGRATORS:
+            raise ScenarioError(
+                f"simulation.integrator must be one of {', '.join(map(repr, INTEGRATORS))}, "
+                f"got {self.integrator!r}"
+            )
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            raise ScenarioError(
+                f"simulation.duration ({self.duration}) must be a whole number of dt ({self.dt})"
+            )
+
+    @property
+    def samples(self) -> int:
+        """Number of samples, ``duration / dt + 1``."""
+        return int(round(self.duration / self.dt)) + 1
+
+
+@dataclass(frozen=True)
+class CommandSpec:
+    """Position command.
+
+    Attributes
+    ----------
+    kind : str
+        "paper" (eq. 90 fitted), "as-printed" (eq. 90 as printed), "hover", "step".
+    amplitude : tuple of 3 float
+        (c_x, c_y, c_z), m; for "step" the target position (NED); ignored by
+        "hover", which holds the start position (the origin).
+    angular_frequency : float
+        w_c, rad/s.
+    start : float
+        Step time, s ("step" only).
+    """
+
+    kind: str = "paper"
+    amplitude: Vec3 = (2.5, 2.5, 2.0)
+    angular_frequency: float = 2.0 * math.pi / 100.0
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in COMMAND_KINDS:
+            raise ScenarioError(
+                f"command.kind must be one of {', '.join(map(repr, COMMAND_KINDS))}, "
+                f"got {self.kind!r}"
+            )
+
+    def build(self) -> Command:
+        """The command component."""
+        if self.kind == "paper":
+            return PaperCommand(self.amplitude, self.angular_frequency)
+        if self.kind == "as-printed":
+            return AsPrintedCommand(self.amplitude, self.angular_frequency)
+        if self.kind == "hover":
+            return HoverCommand()
+        return StepCommand(self.amplitude, self.start)
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """Body-frame disturbance.
+
+    Attributes
+    ----------
+    kind : str
+        "none", "constant" (Condition 2) or "periodic" (Condition 3: force cos, moment sin).
+    force : tuple of 3 float
+        F_d amplitude, N, body frame.
+    moment : tuple of 3 float
+        M_d amplitude, N m, body frame.
+    angular_frequency : float
+        w_d, rad/s ("periodic" only).
+    """
+
+    kind: str = "none"
+    force: Vec3 = (0.0, 0.0, 0.0)
+    moment: Vec3 = (0.0, 0.0, 0.0)
+    angular_frequency: float = PAPER_DISTURBANCE_FREQUENCY
+
+    def __post_init__(self) -> None:
+        if self.kind not in DISTURBANCE_KINDS:
+            raise ScenarioError(
+                f"disturbance.kind must be one of {', '.join(map(repr, DISTURBANCE_KINDS))}, "
+                f"got {self.kind!r}"
+            )
+
+    def build(self) -> Disturbance:
+        """The disturbance component."""
+        if self.kind == "none":
+            return NoDisturbance()
+        if self.kind == "constant":
+            return ConstantDisturbance(self.force, self.moment)
+        return PeriodicDisturbance(self.force, self.moment, self.angular_frequency)
+
+
+@dataclass(frozen=True)
+class LoopSettings:
+    """Parameters of one loop's PFC/RPFC (Tables 2-3).
+
+    Attributes
+    ----------
+    coincidence_points : tuple of int
+        Samples.
+    time_constant : float
+        T, s.
+    switching_matrix : tuple of tuples
+        S (3 x 6), RPFC only.
+    sigma_coincidence_points : tuple of int
+        RPFC only.
+    sigma_time_constant : float
+        T_sigma, s, RPFC only.
+    sigma_reference : str
+        "decay", "printed" or "zero" (fitted paper preset).
+    """
+
+    coincidence_points: tuple[int, ...]
+    time_constant: float
+    switching_matrix: tuple[tuple[float, ...], ...] = field(
+        default_factory=lambda: tuple(map(tuple, paper_switching_matrix().tolist()))
+    )
+    sigma_coincidence_points: tuple[int, ...] = (100, 110, 200)
+    sigma_time_constant: float = 0.5
+    sigma_reference: str = "zero"
+
+    def __post_init__(self) -> None:
+        if self.sigma_reference not in SIGMA_REFERENCES:
+            raise ScenarioError(
+                "sigma_reference must be one of "
+                f"{', '.join(map(repr, SIGMA_REFERENCES))}, got {self.sigma_reference!r}"
+            )
+
+    @classmethod
+    def paper_translational(cls) -> LoopSettings:
+        """Table 2."""
+        return cls((80, 90, 150), 0.2, sigma_coincidence_points=(100, 110, 200),
+                   sigma_time_constant=0.5)
+
+    @classmethod
+    def paper_rotational(cls) -> LoopSettings:
+        """Table 3."""
+        return cls((15, 20, 100), 0.05, sigma_coincidence_points=(15, 20, 100),
+                   sigma_time_constant=0.2)
+
+    def design(self, model: DiscreteModel, kind: str, loop: str) -> LoopDesign:
+        """Design this loop's PFC or RPFC on ``model``; errors name the loop."""
+        try:
+            if kind == "pfc":
+                return design_pfc(model, self.coincidence_points, self.time_constant)
+            return design_rpfc(
+                model, self.coincidence_points, self.time_constant,
+                np.asarray(self.switching_matrix, dtype=float),
+                self.sigma_coincidence_points, self.sigma_time_constant,
+                self.sigma_reference,
+            )
+        except DesignError as exc:
+            raise ScenarioError(f"controller.{loop}: {exc}") from exc
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Controller kind and the two loops' settings."""
+
+    kind: str = "rpfc"
+    translational: LoopSettings = field(default_factory=LoopSettings.paper_translational)
+    rotational: LoopSettings = field(default_factory=LoopSettings.paper_rotational)
+
+    def __post_init__(self) -> None:
+        if self.kind not in CONTROLLER_KINDS:
+            raise ScenarioError(
+                f"controller.kind must be one of {', '.join(map(repr, CONTROLLER_KINDS))}, "
+                f"got {self.kind!r}"
+            )
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete flight: settings, vehicle, command, disturbance, controller.
+
+    Examples
+    --------
+    >>> s = paper_scenario("rpfc", 2)
+    >>> s.controller.kind, s.disturbance.kind, s.simulation.samples
+    ('rpfc', 'constant', 10001)
+    """
+
+    name: str = "custom"
+    description: str = ""
+    condition: int | None = None
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)
+    command: CommandSpec = field(default_factory=CommandSpec)
+    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+
+    def flight_controller(self) -> FlightControllerDesign:
+        """Design both loops on the linear models of this scenario's vehicle."""
+        dt = self.simulation.dt
+        kind = self.controller.kind
+        return FlightControllerDesign(
+            translational=self.controller.translational.design(
+                translational_model(self.vehicle, dt), kind, "translational"),
+            rotational=self.controller.rotational.design(
+                rotational_model(self.vehicle, dt), kind, "rotational"),
+            params=self.vehicle,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dictionary in the TOML schema (round-trips via :func:`load_scenario`)."""
+        d: dict[str, Any] = {"name": self.name}
+        if self.description:
+            d["description"] = self.description
+        if self.condition is not None:
+            d["condition"] = self.condition
+        d["simulation"] = asdict(self.simulation)
+        d["vehicle"] = self.vehicle.to_dict()
+        d["command"] = _lists(asdict(self.command))
+        d["disturbance"] = _lists(asdict(self.disturbance))
+        d["controller"] = {
+            "kind": self.controller.kind,
+            "translational": _lists(asdict(self.controller.translational)),
+            "rotational": _lists(asdict(self.controller.rotational)),
+        }
+        return d
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with top-level fields replaced (``dataclasses.replace``)."""
+        return replace(self, **changes)
+
+
+def _lists(d: dict[str, Any]) -> dict[str, Any]:
+    def conv(v: Any) -> Any:
+        if isinstance(v, tuple):
+            return [conv(e) for e in v]
+        return v
+
+    return {k: conv(v) for k, v in d.items()}
+
+
+# ----------------------------------------------------------------------------- validation
+
+
+def _check_keys(table: Any, allowed: tuple[str, ...], where: str) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ScenarioError(f"[{where}] must be a table, got {type(table).__name__}")
+    extra = sorted(set(table) - set(allowed))
+    if extra:
+        raise ScenarioError(
+            f"unknown key {where + '.' if where != 'top level' else ''}{extra[0]!s}; "
+            f"allowed keys in [{where}]: {', '.join(allowed)}"
+        )
+    return table
+
+
+def _number(v: Any, key: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ScenarioError(f"{key} must be a number, got {v!r}")
+    return float(v)
+
+
+def _int(v: Any, key: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ScenarioError(f"{key} must be an integer, got {v!r}")
+    return int(v)
+
+
+def _string(v: Any, key: str, allowed: tuple[str, ...] | None = None) -> str:
+    if not isinstance(v, str):
+        raise ScenarioError(f"{key} must be a string, got {v!r}")
+    if allowed is not None and v not in allowed:
+        raise ScenarioError(f"{key} must be one of {', '.join(map(repr, allowed))}, got {v!r}")
+    return v
+
+
+def _vector(v: Any, key: str, size: int | None = 3) -> tuple[float, ...]:
+    if not isinstance(v, (list, tuple)):
+        raise ScenarioError(f"{key} must be a list of {size or 'some'} numbers, got {v!r}")
+    if size is not None and len(v) != size:
+        raise ScenarioError(f"{key} must have {size} entries, got {len(v)}")
+    return tuple(_number(e, f"{key}[{i}]") for i, e in enumerate(v))
+
+
+def _int_vector(v: Any, key: str) -> tuple[int, ...]:
+    if not isinstance(v, (list, tuple)) or not v:
+        raise ScenarioError(f"{key} must be a non-empty list of integers, got {v!r}")
+    return tuple(_int(e, f"{key}[{i}]") for i, e in enumerate(v))
+
+
+def _matrix(v: Any, key: str, shape: tuple[int, int]) -> tuple[tuple[float, ...], ...]:
+    if not isinstance(v, (list, tuple)) or len(v) != shape[0]:
+        raise ScenarioError(f"{key} must be a {shape[0]} x {shape[1]} matrix (list of rows)")
+    return tuple(_vector(row, f"{key}[{i}]", shape[1]) for i, row in enumerate(v))
+
+
+def _parse_loop(table: Any, where: str, base: LoopSettings) -> LoopSettings:
+    allowed = tuple(LoopSettings.__dataclass_fields__)
+    t = _check_keys(table, allowed, where)
+    kw: dict[str, Any] = {}
+    for key, v in t.items():
+        full = f"{where}.{key}"
+        if key in ("coincidence_points", "sigma_coincidence_points"):
+            kw[key] = _int_vector(v, full)
+        elif key in ("time_constant", "sigma_time_constant"):
+            kw[key] = _number(v, full)
+        elif key == "switching_matrix":
+            kw[key] = _matrix(v, full, (3, 6))
+        elif key == "sigma_reference":
+            kw[key] = _string(v, full, SIGMA_REFERENCES)
+    return replace(base, **kw)
+
+
+def _parse(data: dict[str, Any]) -> Scenario:
+    top = ("name", "description", "condition", "simulation", "vehicle", "command",
+           "disturbance", "controller")
+    _check_keys(data, top, "top level")
+    kw: dict[str, Any] = {}
+    if "name" in data:
+        kw["name"] = _string(data["name"], "name")
+    if "description" in data:
+        kw["description"] = _string(data["description"], "description")
+    if "condition" in data:
+        kw["condition"] = _int(data["condition"], "condition")
+
+    if "simulation" in data:
+        t = _check_keys(data["simulation"], ("duration", "dt", "integrator"), "simulation")
+        skw: dict[str, Any] = {}
+        for key in ("duration", "dt"):
+            if key in t:
+                skw[key] = _number(t[key], f"simulation.{key}")
+        if "integrator" in t:
+            skw["integrator"] = _string(t["integrator"], "simulation.integrator",
+                                        tuple(INTEGRATORS))
+        kw["simulation"] = SimulationSettings(**skw)
+
+    if "vehicle" in data:
+        fields = tuple(QuadrotorParams.__dataclass_fields__)
+        t = _check_keys(data["vehicle"], fields, "vehicle")
+        vkw: dict[str, Any] = {}
+        for key, v in t.items():
+            vkw[key] = _vector(v, "vehicle.inertia") if key == "inertia" else _number(
+                v, f"vehicle.{key}")
+        kw["vehicle"] = QuadrotorParams(**vkw)
+
+    if "command" in data:
+        t = _check_keys(data["command"], ("kind", "amplitude", "angular_frequency", "start"),
+                        "command")
+        ckw: dict[str, Any] = {}
+        if "kind" in t:
+            ckw["kind"] = _string(t["kind"], "command.kind", COMMAND_KINDS)
+        if "amplitude" in t:
+            ckw["amplitude"] = _vector(t["amplitude"], "command.amplitude")
+        for key in ("angular_frequency", "start"):
+            if key in t:
+                ckw[key] = _number(t[key], f"command.{key}")
+        kw["command"] = CommandSpec(**ckw)
+
+    if "disturbance" in data:
+        t = _check_keys(data["disturbance"], ("kind", "force", "moment", "angular_frequency"),
+                        "disturbance")
+        dkw: dict[str, Any] = {}
+        if "kind" in t:
+            dkw["kind"] = _string(t["kind"], "disturbance.kind", DISTURBANCE_KINDS)
+        for key in ("force", "moment"):
+            if key in t:
+                dkw[key] = _vector(t[key], f"disturbance.{key}")
+        if "angular_frequency" in t:
+            dkw["angular_frequency"] = _number(t["angular_frequency"],
+                                               "disturbance.angular_frequency")
+        kw["disturbance"] = DisturbanceSpec(**dkw)
+
+    if "controller" in data:
+        t = _check_keys(data["controller"], ("kind", "translational", "rotational"), "controller")
+        ctl = ControllerSpec()
+        ckw2: dict[str, Any] = {}
+        if "kind" in t:
+            ckw2["kind"] = _string(t["kind"], "controller.kind", CONTROLLER_KINDS)
+        if "translational" in t:
+            ckw2["translational"] = _parse_loop(t["translational"], "controller.translational",
+                                                ctl.translational)
+        if "rotational" in t:
+            ckw2["rotational"] = _parse_loop(t["rotational"], "controller.rotational",
+                                             ctl.rotational)
+        kw["controller"] = ControllerSpec(**ckw2)
+    return Scenario(**kw)
+
+
+def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
+    """Load and validate a scenario from a TOML file, a dictionary or a Scenario.
+
+    Parameters
+    ----------
+    source : path, dict or Scenario
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Unknown key, wrong type or shape (naming the key), unreadable file.
+
+    Examples
+    --------
+    >>> s = load_scenario({"controller": {"kind": "pfc"}, "disturbance": {"kind": "constant",
+    ...                    "force": [0.5, -0.5, 0.5], "moment": [0.07, 0.07, -0.07]}})
+    >>> s.controller.kind, s.disturbance.force
+    ('pfc', (0.5, -0.5, 0.5))
+    >>> load_scenario({"simulation": {"step": 1}})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]: duration, dt, integrator
+    """
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, dict):
+        return _parse(source)
+    path = Path(source)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise ScenarioError(f"scenario file not found: {path}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path} is not valid TOML: {exc}") from exc
+    scenario = _parse(data)
+    if scenario.name == "custom":
+        scenario = replace(scenario, name=path.stem)
+    return scenario
+
+
+def paper_scenario(controller: str, condition: int, variant: str = "paper") -> Scenario:
+    """One of the paper's six flights (Tables 1-4), or an "as printed" variant.
+
+    Parameters
+    ----------
+    controller : {"pfc", "rpfc"}
+    condition : {1, 2, 3}
+        1 nominal, 2 constant, 3 periodic disturbance (Table 4).
+    variant : str, optional
+        "paper" — the fitted reading that reproduces Tables 5-6 (SPEC.md §7);
+        "as-printed-disturbance" — Table 1/4 as printed (all components positive,
+        w_d = 2 pi / 3); "as-printed-command" — eq. 90 as printed (diverges);
+        "as-printed" — both.
+
+    Returns
+    -------
+    Scenario
+
+    Examples
+    --------
+    >>> paper_scenario("pfc", 3).disturbance.moment
+    (0.07, 0.07, -0.07)
+    """
+    if controller not in CONTROLLER_KINDS:
+        raise ScenarioError(f"controller must be 'pfc' or 'rpfc', got {controller!r}")
+    if condition not in (1, 2, 3):
+        raise ScenarioError(f"condition must be 1, 2 or 3, got {condition!r}")
+    if variant not in PAPER_VARIANTS:
+        raise ScenarioError(
+            f"variant must be one of {', '.join(map(repr, PAPER_VARIANTS))}, got {variant!r}"
+        )
+    printed_dist = variant in ("as-printed-disturbance", "as-printed")
+    printed_cmd = variant in ("as-printed-command", "as-printed")
+    f, mo = PAPER_FORCE, PAPER_MOMENT
+    if printed_dist:
+        force, moment, wd = (f, f, f), (mo, mo, mo), PRINTED_DISTURBANCE_FREQUENCY
+    else:
+        force, moment, wd = (f, -f, f), (mo, mo, -mo), PAPER_DISTURBANCE_FREQUENCY
+    kind = {1: "none", 2: "constant", 3: "periodic"}[condition]
+    disturbance = (DisturbanceSpec() if condition == 1
+                   else DisturbanceSpec(kind, force, moment, wd))
+    titles = {1: "nominal", 2: "constant disturbance", 3: "periodic disturbance"}
+    suffix = "" if variant == "paper" else f"-{variant}"
+    return Scenario(
+        name=f"paper-{controller}-condition{condition}{suffix}",
+        description=f"Masuda & Uchiyama (2025), {controller.upper()}, Condition {condition} "
+        f"({titles[condition]}){'' if variant == 'paper' else ', ' + variant}",
+        condition=condition,
+        command=CommandSpec(kind="as-printed" if printed_cmd else "paper"),
+        disturbance=disturbance,
+        controller=ControllerSpec(kind=controller),
+    )
+
+
+# ----------------------------------------------------------------------------- TOML output
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(e) for e in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def scenario_to_toml(scenario: Scenario) -> str:
+    """The scenario as TOML text (round-trips via :func:`load_scenario`).
+
+    Examples
+    --------
+    >>> text = scenario_to_toml(paper_scenario("pfc", 1))
+    >>> load_scenario(tomllib.loads(text)) == paper_scenario("pfc", 1)
+    True
+    """
+    d = scenario.to_dict()
+    lines: list[str] = []
+
+    def emit(table: dict[str, Any], prefix: str) -> None:
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        subs = {k: v for k, v in table.items() if isinstance(v, dict)}
+        if prefix and scalars:
+            lines.append(f"\n[{prefix}]")
+        for k, v in scalars.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+        for k, v in subs.items():
+            emit(v, f"{prefix}.{k}" if prefix else k)
+
+    emit(d, "")
+    return "\n".join(lines).lstrip("\n") + "\n"
