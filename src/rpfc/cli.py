@@ -20,7 +20,7 @@ __all__ = ["main"]
 
 
 def _console() -> Console:
-    return Console(highlight=False)
+    return Console(highlight=False, soft_wrap=True)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:

@@ -98,20 +98,26 @@ def test_rpfc_step_equals_Fe_and_independent_eq48(problem):
     x = rng.normal(size=n)
     c.reset(x)
     np.testing.assert_allclose(c.z, S @ x, rtol=1e-12, atol=1e-12)
-    z = c.z.copy()
     for _ in range(4):
+        z = c.z.copy()  # z(k), the value this step uses
         u = c.step(x, np.zeros(m))
-        scale = 1e-9 * max(1.0, np.abs(Fe).sum() * max(np.abs(x).max(), np.abs(z).max()))
-        np.testing.assert_allclose(np.concatenate([c.u0, c.u1]), Fe @ np.concatenate([x, z]), atol=scale)
+        xz = np.concatenate([x, z])
+        scale = 1e-9 * max(1.0, np.abs(Fe).sum() * np.abs(xz).max())
+        np.testing.assert_allclose(np.concatenate([c.u0, c.u1]), Fe @ xz, rtol=0, atol=scale)
         np.testing.assert_allclose(u, c.u0 + c.u1, rtol=1e-15, atol=1e-15)
         # Independent eq. 25 and eq. 48: sigma = S x - z; u1 = I_u gamma^-1 [c_j sigma]_j.
         sigma = S @ x - z
-        np.testing.assert_allclose(c.sigma, sigma, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            c.sigma, sigma, rtol=0, atol=1e-13 * max(1.0, np.abs(S).sum() * np.abs(xz).max())
+        )
         nu = np.linalg.solve(gamma_ref, np.concatenate([cjj * sigma for cjj in cj]))
-        np.testing.assert_allclose(c.u1, nu[:m], atol=scale)
+        np.testing.assert_allclose(c.u1, nu[:m], rtol=0, atol=scale)
         # Independent eq. 37: z(k+1) = z(k) + S [(A - I) x(k) + B u0(k)].
-        z = z + S @ ((A - np.eye(n)) @ x + B @ c.u0)
-        np.testing.assert_allclose(c.z, z, rtol=1e-10, atol=1e-10 * max(1.0, np.abs(z).max()))
+        z_next = z + S @ ((A - np.eye(n)) @ x + B @ c.u0)
+        z_scale = np.abs(z).max() + np.abs(S).sum() * (
+            np.abs(A - np.eye(n)).sum() * np.abs(x).max() + np.abs(B).sum() * np.abs(c.u0).max()
+        )
+        np.testing.assert_allclose(c.z, z_next, rtol=0, atol=1e-13 * max(1.0, z_scale))
         # A disturbed plant, so sigma leaves 0 and the u1 law is exercised.
         x = A @ x + B @ u + B @ rng.normal(size=m)
 

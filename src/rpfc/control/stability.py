@@ -169,7 +169,9 @@ def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopRe
     rho = float(np.max(np.abs(eig)))
     dt = design.model.dt
     with np.errstate(divide="ignore"):
-        poles = np.log(eig) / dt
+        logs = np.log(eig)  # log(0) = -inf + 0j
+    # Divide the parts separately: complex division of -inf + 0j gives -inf + nan j.
+    poles = (logs.real / dt + 1j * (logs.imag / dt)).astype(np.complex128)
     return ClosedLoopReport(
         kind=kind,
         matrix=matrix,

@@ -1,0 +1,94 @@
+"""Flight subcommands of the ``rpfc`` command: ``simulate`` and ``reproduce``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+__all__ = ["register"]
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from rpfc.io import write_json
+    from rpfc.sim.runner import simulate
+    from rpfc.sim.scenario import load_scenario
+
+    con = Console(highlight=False, soft_wrap=True)
+    scenario = load_scenario(args.scenario)
+    con.print(f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
+              f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ...")
+    result = simulate(scenario, engine=args.engine)
+    con.print(result.summary())
+    if result.clipped_steps:
+        con.print(f"  note: the mixer clipped a negative squared rotor speed on "
+                  f"{result.clipped_steps} sample(s)")
+    if args.json:
+        write_json(args.json, {"runs": [result.to_dict()]})
+        con.print(f"wrote {args.json}")
+    if args.csv:
+        result.to_csv(args.csv)
+        con.print(f"wrote {args.csv}")
+    if args.plot:
+        from rpfc.report.plots import plot_flight, save_figure
+
+        save_figure(plot_flight(result), args.plot)
+        con.print(f"wrote {args.plot}")
+    if not result.ok:
+        import sys
+
+        print(f"rpfc simulate: flight {result.status.value} at step {result.status_step} "
+              f"(t = {result.t[-1]:.2f} s): {result.message}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from rpfc.io import write_json
+    from rpfc.report.reproduce import PAPER_RUNS, reproduce
+    from rpfc.report.tables import rich_table
+
+    con = Console(highlight=False, soft_wrap=True)
+    t0 = time.perf_counter()
+    count = {"n": 0}
+
+    def progress(ctrl: str, cond: int, r: Any) -> None:
+        count["n"] += 1
+        con.print(f"  [{count['n']}/{len(PAPER_RUNS)}] {ctrl.upper():4} condition {cond}: "
+                  f"{r.status.value}, {r.elapsed:.2f} s")
+
+    con.print(f"rpfc reproduce: six paper flights ({args.engine} engine) -> {args.out}/")
+    rep = reproduce(args.out, engine=args.engine, on_flight=progress)
+    con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
+    con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
+    con.print(f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; flights "
+              f"{rep.flight_seconds:.2f} s, total {time.perf_counter() - t0:.2f} s")
+    for name, path in rep.files.items():
+        con.print(f"  wrote {path}" if name != "report" else f"  [bold]report: {path}[/]")
+    if args.json:
+        write_json(args.json, rep.runs_json())
+        con.print(f"  wrote {args.json}")
+    bad = [r for r in rep.results.values() if not r.ok]
+    return 3 if bad else 0
+
+
+def register(sub: Any) -> None:
+    """Add the flight subcommands to the ``rpfc`` parser."""
+    from rpfc.sim.runner import ENGINES
+
+    p = sub.add_parser("simulate", help="fly one scenario file and report ISE and MSV")
+    p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/)")
+    p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
+    p.add_argument("--csv", type=Path, help="write the time series as CSV")
+    p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
+    p.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="simulator")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    p.add_argument("--json", type=Path, help="also write the runs JSON here")
+    p.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="simulator")
+    p.set_defaults(func=_cmd_reproduce)
