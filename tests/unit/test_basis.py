@@ -130,7 +130,9 @@ def test_beta_gamma_and_free_response_match_simulation(seed, n, m, points, spoin
 
 def test_response_lambda_closed_form():
     lam = response_lambda([80, 90, 150], 0.01, 0.2)
-    np.testing.assert_allclose(lam, [1 - np.exp(-4.0), 1 - np.exp(-4.5), 1 - np.exp(-7.5)], rtol=1e-15)
+    np.testing.assert_allclose(
+        lam, [1 - np.exp(-4.0), 1 - np.exp(-4.5), 1 - np.exp(-7.5)], rtol=1e-15
+    )
 
 
 def test_equal_points_rejected_not_silently_singular():

@@ -39,7 +39,12 @@ def reference_gains(A, B, C, dt, points, T):
         for p in range(N):
             acc = np.zeros((m, m))
             for j in range(i):
-                acc += C @ np.linalg.matrix_power(A, i - 1 - j) @ B * (1.0 if p == 0 else (j * dt) ** p)
+                acc += (
+                    C
+                    @ np.linalg.matrix_power(A, i - 1 - j)
+                    @ B
+                    * (1.0 if p == 0 else (j * dt) ** p)
+                )
             beta[jj * m : (jj + 1) * m, p * m : (p + 1) * m] = acc
         W[jj * m : (jj + 1) * m] = (1 - lam[jj]) * C - C @ np.linalg.matrix_power(A, i)
     Linv = np.linalg.inv(beta)[:m]
@@ -85,7 +90,8 @@ def test_design_without_json_and_pfc_kind(tmp_path, capsys):
     assert main(["design", str(f)]) == 0
     out = capsys.readouterr().out
     assert "PFC closed loop: STABLE" in out
-    assert "Kx" in out and "Kc" in out
+    assert "Kx =" in out
+    assert "Kc =" in out
 
 
 def test_design_paper_translational_example(capsys):
@@ -98,7 +104,10 @@ def test_design_paper_translational_example(capsys):
     ("text", "needle"),
     [
         (GOOD.replace("dt = 0.01", "dt = 0.01\nfoo = 1"), "'foo'"),
-        (GOOD.replace("time_constant = 0.2", "time_constant = 0.2\ncoincidence_pts = [1]"), "'coincidence_pts'"),
+        (
+            GOOD.replace("time_constant = 0.2", "time_constant = 0.2\ncoincidence_pts = [1]"),
+            "'coincidence_pts'",
+        ),
         (GOOD + "\n[extra]\na = 1\n", "'extra'"),
     ],
 )

@@ -51,7 +51,7 @@ def test_error_hierarchy():
 
 
 def test_non_square_plant():
-    with pytest.raises(DesignError, match="square.*B has 2 input.*C has 1 output"):
+    with pytest.raises(DesignError, match=r"square.*B has 2 input.*C has 1 output"):
         DiscreteModel(np.eye(3), np.ones((3, 2)), np.ones((1, 3)), DT)
     with pytest.raises(DesignError, match="square"):
         DiscreteModel.from_continuous(np.eye(3), np.ones((3, 1)), np.ones((2, 3)), DT)
@@ -62,7 +62,12 @@ def test_non_square_plant():
     [
         (np.ones((2, 3)), np.ones((2, 1)), np.ones((1, 3)), r"A must be square .* shape \(2, 3\)"),
         (np.eye(2), np.ones((3, 1)), np.ones((1, 2)), r"B must have n = 2 rows .* shape \(3, 1\)"),
-        (np.eye(2), np.ones((2, 1)), np.ones((1, 3)), r"C must have n = 2 columns .* shape \(1, 3\)"),
+        (
+            np.eye(2),
+            np.ones((2, 1)),
+            np.ones((1, 3)),
+            r"C must have n = 2 columns .* shape \(1, 3\)",
+        ),
         (np.ones((2, 2, 2)), np.ones((2, 1)), np.ones((1, 2)), "A must be 2-D"),
         (np.zeros((0, 0)), np.ones((2, 1)), np.ones((1, 2)), "A must not be empty"),
         ("abc", np.ones((2, 1)), np.ones((1, 2)), "A must be a numeric array"),
@@ -96,9 +101,7 @@ def test_dt_not_positive(dt):
 # ------------------------------------------------------------ coincidence points
 
 
-@pytest.mark.parametrize(
-    "points", [(80, 80, 150), (90, 80, 150), (150, 90, 80)]
-)
+@pytest.mark.parametrize("points", [(80, 80, 150), (90, 80, 150), (150, 90, 80)])
 def test_points_not_strictly_increasing(points):
     with pytest.raises(DesignError, match="coincidence_points must be strictly increasing"):
         design_pfc(di(), points, 0.2)
@@ -140,7 +143,7 @@ def test_points_wrong_count():
 def test_time_constants_not_positive(T):
     with pytest.raises(DesignError, match="time_constant must be a positive number"):
         design_pfc(di(), (80, 90, 150), T)
-    with pytest.raises(DesignError, match="^time_constant must be a positive number"):
+    with pytest.raises(DesignError, match=r"^time_constant must be a positive number"):
         design_rpfc(**rpfc_args(time_constant=T))
     with pytest.raises(DesignError, match="sigma_time_constant must be a positive number"):
         design_rpfc(**rpfc_args(sigma_time_constant=T))
@@ -156,7 +159,9 @@ def test_beta_singular_when_CB_is_zero():
     model = DiscreteModel([[1.0, 1.0], [0.0, 1.0]], [[0.0], [1.0]], [[1.0, 0.0]], 1.0)
     assert basis_matrix(model.C, model.A, model.B, (1, 2), 1.0)[0].tolist() == [0.0, 0.0]
     with pytest.raises(
-        DesignError, match=r"beta is singular or ill-conditioned \(condition number inf.*coincidence_points=\(1, 2\)"
+        DesignError,
+        match=r"beta is singular or ill-conditioned \(condition number inf"
+        r".*coincidence_points=\(1, 2\)",
     ):
         design_pfc(model, (1, 2), 1.0)
     with pytest.raises(DesignError, match=r"beta .*condition number inf"):
@@ -174,7 +179,8 @@ def test_beta_ill_conditioned_reports_the_condition_number():
         [
             [
                 sum(
-                    (C @ np.linalg.matrix_power(A, i - 1 - j) @ B)[0, 0] * (1.0 if p == 0 else (j * DT) ** p)
+                    (C @ np.linalg.matrix_power(A, i - 1 - j) @ B)[0, 0]
+                    * (1.0 if p == 0 else (j * DT) ** p)
                     for j in range(i)
                 )
                 for p in range(3)
@@ -194,7 +200,8 @@ def test_gamma_singular():
     model = DiscreteModel([[-1.0]], [[1.0]], [[1.0]], 1.0)
     with pytest.raises(
         DesignError,
-        match=r"gamma is singular or ill-conditioned \(condition number inf.*sigma_coincidence_points=\(2,\)",
+        match=r"gamma is singular or ill-conditioned \(condition number inf"
+        r".*sigma_coincidence_points=\(2,\)",
     ):
         design_rpfc(model, (1,), 1.0, [[1.0]], (2,), 1.0)
 
@@ -220,14 +227,18 @@ def test_SB_singular():
         design_rpfc(model, (2, 3), 1.0, [[1.0, 0.0]], (2, 3), 1.0)
     # MIMO: rank-deficient S B.
     I2, Z2 = np.eye(2), np.zeros((2, 2))
-    model2 = DiscreteModel.from_continuous(np.block([[Z2, I2], [Z2, Z2]]), np.vstack([Z2, I2]), np.hstack([I2, Z2]), DT)
+    model2 = DiscreteModel.from_continuous(
+        np.block([[Z2, I2], [Z2, Z2]]), np.vstack([Z2, I2]), np.hstack([I2, Z2]), DT
+    )
     with pytest.raises(DesignError, match="singular S B"):
         design_rpfc(model2, (80, 90, 150), 0.2, [[1, 0, 1, 1], [1, 0, 1, 1]], (100, 110, 200), 0.5)
 
 
 @pytest.mark.parametrize("reading", ["Decay", "exp", "", None, 0])
 def test_unknown_sigma_reference(reading):
-    with pytest.raises(DesignError, match="sigma_reference must be one of 'decay', 'printed', 'zero'"):
+    with pytest.raises(
+        DesignError, match="sigma_reference must be one of 'decay', 'printed', 'zero'"
+    ):
         design_rpfc(**rpfc_args(sigma_reference=reading))
     with pytest.raises(DesignError, match="sigma_reference must be one of"):
         RPFC(**rpfc_args(sigma_reference=reading))

@@ -109,7 +109,9 @@ def equivalent_control_eigs_matrix(model, S):
 
 def test_place_complex_pair():
     rng = np.random.default_rng(5)
-    model = DiscreteModel(rng.normal(size=(4, 4)), rng.normal(size=(4, 1)), rng.normal(size=(1, 4)), 0.1)
+    model = DiscreteModel(
+        rng.normal(size=(4, 4)), rng.normal(size=(4, 1)), rng.normal(size=(1, 4)), 0.1
+    )
     poles = np.array([0.5 + 0.3j, 0.5 - 0.3j, -0.2])
     S = switching_matrix_place(model, poles)
     got = np.linalg.eigvals(sliding_dynamics(model, S))
@@ -141,13 +143,13 @@ def test_lq_scalar_reduced_problem_closed_form_and_scipy():
     # Scalar DARE with cross term, multiplied out:
     # c^2 P^2 - (r (a^2 - 1) + q c^2 - 2 a c s) P - (q r - s^2) = 0; stabilising root > 0.
     coeffs = [c**2, -(r * (a**2 - 1) + q * c**2 - 2 * a * c * s), -(q * r - s**2)]
-    P = max(np.roots(coeffs).real)
-    assert P > 0
-    P_scipy = scipy.linalg.solve_discrete_are(
+    p_hand = max(np.roots(coeffs).real)
+    assert p_hand > 0
+    p_scipy = scipy.linalg.solve_discrete_are(
         np.array([[a]]), np.array([[c]]), np.array([[q]]), np.array([[r]]), s=np.array([[s]])
     )[0, 0]
-    assert P == pytest.approx(P_scipy, rel=1e-9)
-    K = (a * c * P + s) / (r + c**2 * P)
+    assert p_hand == pytest.approx(p_scipy, rel=1e-9)
+    K = (a * c * p_hand + s) / (r + c**2 * p_hand)
     S_ref = K * bp + b  # x2 = -K x1  <=>  [K, 1] [x1; x2] = 0
     # S is defined up to a scalar factor: normalise both so that S b = 1.
     np.testing.assert_allclose(S[0] / (S[0] @ b), S_ref, rtol=1e-9, atol=1e-12)
@@ -160,7 +162,9 @@ def test_lq_scalar_reduced_problem_closed_form_and_scipy():
 @given(st.integers(0, 2**32 - 1), st.integers(2, 5), st.integers(1, 2))
 def test_lq_random_models_stable_and_match_independent_dare(seed, n, m):
     rng = np.random.default_rng(seed)
-    model = DiscreteModel(rng.normal(size=(n, n)), rng.normal(size=(n, m)), rng.normal(size=(m, n)), 0.1)
+    model = DiscreteModel(
+        rng.normal(size=(n, n)), rng.normal(size=(n, m)), rng.normal(size=(m, n)), 0.1
+    )
     G = rng.normal(size=(n, n))
     Q = G @ G.T + 0.5 * np.eye(n)
     try:
@@ -171,7 +175,9 @@ def test_lq_random_models_stable_and_match_independent_dare(seed, n, m):
     k = n - m
     if k == 0:
         # No sliding dynamics: any invertible S; (S B)^-1 S = B^-1.
-        np.testing.assert_allclose(np.linalg.solve(S @ model.B, S), np.linalg.inv(model.B), atol=1e-8)
+        np.testing.assert_allclose(
+            np.linalg.solve(S @ model.B, S), np.linalg.inv(model.B), atol=1e-8
+        )
         return
     # Independent regular form from scipy's orth/null_space (different bases than QR):
     # the optimal surface is basis independent, so (S B)^-1 S must agree.
@@ -190,7 +196,9 @@ def test_lq_random_models_stable_and_match_independent_dare(seed, n, m):
     S_ref = np.hstack([K, np.eye(m)]) @ Tm
     norm = np.linalg.solve(S @ model.B, S)
     norm_ref = np.linalg.solve(S_ref @ model.B, S_ref)
-    np.testing.assert_allclose(norm, norm_ref, rtol=1e-6, atol=1e-6 * max(1.0, np.abs(norm_ref).max()))
+    np.testing.assert_allclose(
+        norm, norm_ref, rtol=1e-6, atol=1e-6 * max(1.0, np.abs(norm_ref).max())
+    )
 
 
 def test_lq_rejects_bad_Q():

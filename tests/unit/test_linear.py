@@ -53,7 +53,7 @@ def test_zoh_first_order_closed_form():
 def test_from_continuous_matches_scipy_cont2discrete(seed, n, m, dt):
     A, B, C = _random_continuous(seed, n, m)
     model = DiscreteModel.from_continuous(A, B, C, dt)
-    Ad, Bd, Cd, Dd, dt_out = scipy.signal.cont2discrete(
+    Ad, Bd, Cd, _, dt_out = scipy.signal.cont2discrete(
         (A, B, C, np.zeros((m, m))), dt, method="zoh"
     )
     np.testing.assert_allclose(model.A, Ad, rtol=1e-12, atol=1e-12)

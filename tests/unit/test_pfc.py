@@ -20,7 +20,12 @@ def reference_mu(A, B, C, dt, points, T, x, yc):
         for p in range(N):
             acc = np.zeros((m, m))
             for j in range(i):
-                acc += C @ np.linalg.matrix_power(A, i - 1 - j) @ B * (1.0 if p == 0 else (j * dt) ** p)
+                acc += (
+                    C
+                    @ np.linalg.matrix_power(A, i - 1 - j)
+                    @ B
+                    * (1.0 if p == 0 else (j * dt) ** p)
+                )
             beta[jj * m : (jj + 1) * m, p * m : (p + 1) * m] = acc
         free[jj * m : (jj + 1) * m] = C @ np.linalg.matrix_power(A, i)
     y = C @ x
@@ -116,7 +121,13 @@ def one_point_law_scalar(a, b, dt, h, T, x, yc):
 
 @pytest.mark.parametrize(
     ("a", "b", "h", "T"),
-    [(0.9, 0.5, 1, 0.3), (0.9, 0.5, 7, 0.3), (0.98, 2.0, 30, 1.0), (1.0, 0.1, 12, 0.2), (1.1, 1.0, 4, 0.5)],
+    [
+        (0.9, 0.5, 1, 0.3),
+        (0.9, 0.5, 7, 0.3),
+        (0.98, 2.0, 30, 1.0),
+        (1.0, 0.1, 12, 0.2),
+        (1.1, 1.0, 4, 0.5),
+    ],
 )
 def test_one_point_pfc_first_order_plant_by_hand(a, b, h, T):
     dt = 0.05
@@ -127,7 +138,9 @@ def test_one_point_pfc_first_order_plant_by_hand(a, b, h, T):
         for yc in (-1.0, 0.0, 2.5):
             u = c.step([x], [yc])
             assert u.shape == (1,)
-            assert u[0] == pytest.approx(one_point_law_scalar(a, b, dt, h, T, x, yc), rel=1e-12, abs=1e-12)
+            assert u[0] == pytest.approx(
+                one_point_law_scalar(a, b, dt, h, T, x, yc), rel=1e-12, abs=1e-12
+            )
     # The gains are the coefficients of x and yc in the hand-derived law.
     beta0 = b * h if a == 1.0 else b * (1.0 - a**h) / (1.0 - a)
     assert c.Kx[0, 0] == pytest.approx((np.exp(-h * dt / T) - a**h) / beta0, rel=1e-12)
@@ -181,8 +194,10 @@ def test_pfc_wrapper_attributes_and_from_design():
     model = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
     c = PFC(model, (80, 90, 150), 0.2)
     assert c.model is model
-    assert c.Kx is c.design.Kx and c.Kc is c.design.Kc
-    assert c.Kx.shape == (1, 2) and c.Kc.shape == (1, 1)
+    assert c.Kx is c.design.Kx
+    assert c.Kc is c.design.Kc
+    assert c.Kx.shape == (1, 2)
+    assert c.Kc.shape == (1, 1)
     c2 = PFC.from_design(c.design)
     x, yc = np.array([0.3, -0.1]), np.array([1.0])
     np.testing.assert_array_equal(c2.step(x, yc), c.step(x, yc))

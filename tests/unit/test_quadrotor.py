@@ -54,13 +54,13 @@ def test_hover_is_an_equilibrium_and_hover_speed_closed_form():
     x = hover_state(PAR)
     assert x[12] == pytest.approx(math.sqrt(0.5 * 9.80665 / (4 * 5e-6)))
     assert x[12] ** 2 == pytest.approx(245166.25)
-    w = np.concatenate([x[12:], np.zeros(6)])
+    w = np.concatenate([x[12:], np.zeros(9)])
     assert_allclose(quadrotor_derivative(x, w, P), 0.0, atol=1e-12)
 
 
 def test_free_fall_accelerates_at_g_down():
     x = np.zeros(16)
-    dx = quadrotor_derivative(x, np.zeros(10), P)
+    dx = quadrotor_derivative(x, np.zeros(13), P)
     assert_allclose(dx[3:6], [0.0, 0.0, 9.80665])
 
 
@@ -69,7 +69,7 @@ def test_free_fall_accelerates_at_g_down():
 def test_body_disturbance_force_is_rotated_to_inertial(phi, theta, psi, f):
     x = np.zeros(16)
     x[6:9] = [phi, theta, psi]
-    w = np.zeros(10)
+    w = np.zeros(13)
     w[4:7] = f
     dx = quadrotor_derivative(x, w, P)
     R = Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix()
@@ -84,7 +84,7 @@ def test_euler_equation_and_rotor_moments(om, rotors, md):
     x = np.zeros(16)
     x[9:12] = om
     x[12:16] = rotors
-    w = np.zeros(10)
+    w = np.zeros(13)
     w[0:4] = rotors
     w[7:10] = md
     J = np.diag(PAR.inertia)
@@ -100,7 +100,7 @@ def test_euler_equation_and_rotor_moments(om, rotors, md):
 def test_rotor_lag_rk4_matches_its_closed_form():
     # for x' = (c - x)/tau, one RK4 step multiplies the error by R(h) = sum_{j<=4} (-h)^j / j!
     x = np.zeros(16)
-    w = np.zeros(10)
+    w = np.zeros(13)
     w[0:4] = 100.0
     dt = 0.01
     for _ in range(10):

@@ -41,14 +41,19 @@ TABLE2 = {
 
 
 def basis_by_sums(M, A, B, points, dt):
-    n, m = B.shape
+    m = B.shape[1]
     r, N = M.shape[0], len(points)
     out = np.zeros((N * r, N * m))
     for jj, i in enumerate(points):
         for p in range(N):
             acc = np.zeros((r, m))
             for j in range(i):
-                acc += M @ np.linalg.matrix_power(A, i - 1 - j) @ B * (1.0 if p == 0 else (j * dt) ** p)
+                acc += (
+                    M
+                    @ np.linalg.matrix_power(A, i - 1 - j)
+                    @ B
+                    * (1.0 if p == 0 else (j * dt) ** p)
+                )
             out[jj * r : (jj + 1) * r, p * m : (p + 1) * m] = acc
     return out
 
@@ -143,7 +148,9 @@ def test_rpfc_u0_is_exactly_the_pfc_law(problem):
 
 def _command(k: int) -> np.ndarray:
     t = 0.01 * k
-    return np.array([2.5 * np.sin(2 * np.pi * t / 10), 2.5 * (1 - np.cos(2 * np.pi * t / 10)), -2.0])
+    return np.array(
+        [2.5 * np.sin(2 * np.pi * t / 10), 2.5 * (1 - np.cos(2 * np.pi * t / 10)), -2.0]
+    )
 
 
 @pytest.mark.parametrize("reading", SIGMA_REFERENCES)

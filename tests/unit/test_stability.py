@@ -36,7 +36,9 @@ def paper_translational() -> DiscreteModel:
 def paper_rotational() -> DiscreteModel:
     J = np.diag([0.008, 0.009, 0.015])
     A = np.block([[Z3, I3], [Z3, Z3]])
-    return DiscreteModel.from_continuous(A, np.vstack([Z3, np.linalg.inv(J)]), np.hstack([I3, Z3]), 0.01)
+    return DiscreteModel.from_continuous(
+        A, np.vstack([Z3, np.linalg.inv(J)]), np.hstack([I3, Z3]), 0.01
+    )
 
 
 TABLE2 = ((80, 90, 150), 0.2, (100, 110, 200), 0.5)
@@ -44,14 +46,19 @@ TABLE3 = ((15, 20, 100), 0.05, (15, 20, 100), 0.2)
 
 
 def basis_by_sums(M, A, B, points, dt):
-    n, m = B.shape
+    m = B.shape[1]
     r, N = M.shape[0], len(points)
     out = np.zeros((N * r, N * m))
     for jj, i in enumerate(points):
         for p in range(N):
             acc = np.zeros((r, m))
             for j in range(i):
-                acc += M @ np.linalg.matrix_power(A, i - 1 - j) @ B * (1.0 if p == 0 else (j * dt) ** p)
+                acc += (
+                    M
+                    @ np.linalg.matrix_power(A, i - 1 - j)
+                    @ B
+                    * (1.0 if p == 0 else (j * dt) ** p)
+                )
             out[jj * r : (jj + 1) * r, p * m : (p + 1) * m] = acc
     return out
 
@@ -68,7 +75,9 @@ def reference_closed_loop(model, points, T, S, spoints, Ts, reading):
     c = {"decay": -lam_s, "printed": -(1.0 + lam_s), "zero": -np.ones(Ns)}[reading]
     W_top = np.vstack(
         [
-            np.hstack([C @ ((1 - lam[j]) * np.eye(n) - np.linalg.matrix_power(A, i)), np.zeros((m, m))])
+            np.hstack(
+                [C @ ((1 - lam[j]) * np.eye(n) - np.linalg.matrix_power(A, i)), np.zeros((m, m))]
+            )
             for j, i in enumerate(points)
         ]
     )
@@ -176,7 +185,9 @@ def test_closed_loop_matrix_reproduces_simulation(problem):
     # Eq. 50-51 built independently give the same matrix.
     Ae, Be, Fe = reference_closed_loop(model, points, T, S, spoints, Ts, reading)
     ref_M = Ae + Be @ Fe
-    np.testing.assert_allclose(rep.matrix, ref_M, rtol=1e-7, atol=1e-9 * max(1.0, np.abs(ref_M).max()))
+    np.testing.assert_allclose(
+        rep.matrix, ref_M, rtol=1e-7, atol=1e-9 * max(1.0, np.abs(ref_M).max())
+    )
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
@@ -238,6 +249,30 @@ def test_nonminimum_phase_plant_with_first_point_one_is_unstable_and_warns():
     assert not closed_loop(design_pfc(model, (1, 5, 10), T, warn_unstable=False)).stable
 
 
+def test_open_loop_unstable_oscillator_with_a_far_point_is_unstable_and_warns():
+    # A = 1.05 R(0.3): an unstable oscillatory plant (|eig| = 1.05). One far point h = 20.
+    r, th, dt, h, T = 1.05, 0.3, 0.1, 20, 1.0
+    A = r * np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    B, C = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]])
+    np.testing.assert_allclose(np.abs(np.linalg.eigvals(A)), [r, r], rtol=1e-14)
+    model = DiscreteModel(A, B, C, dt)
+    with pytest.warns(UnstableDesignWarning, match="spectral radius"):
+        pfc = PFC(model, (h,), T)
+    rep = closed_loop(pfc)
+    assert not rep.stable
+    # Independent: the one-point law u = beta0^-1 [(1 - lambda) C - C A^h] x + ..., by hand.
+    beta0 = sum(C @ np.linalg.matrix_power(A, j) @ B for j in range(h))
+    lam = 1.0 - np.exp(-h * dt / T)
+    Kx_hand = np.linalg.solve(beta0, (1 - lam) * C - C @ np.linalg.matrix_power(A, h))
+    rho_hand = np.max(np.abs(np.linalg.eigvals(A + B @ Kx_hand)))
+    assert rho_hand > 1.1
+    assert rep.spectral_radius == pytest.approx(rho_hand, rel=1e-9)
+    with pytest.warns(UnstableDesignWarning, match="RPFC closed loop"):
+        rp = RPFC(model, (h,), T, [[1.0, 1.0]], (5,), 0.5, "zero")
+    assert not closed_loop(rp).stable
+    assert closed_loop(rp).spectral_radius >= rho_hand * (1 - 1e-9)
+
+
 # ------------------------------------------------------------ report
 
 
@@ -266,7 +301,9 @@ def test_report_contents():
 
 def test_report_for_pfc_has_no_augmented_matrices():
     rep = closed_loop(design_pfc(paper_translational(), TABLE2[0], TABLE2[1]))
-    assert rep.Fe is None and rep.Ae is None and rep.Be is None
+    assert rep.Fe is None
+    assert rep.Ae is None
+    assert rep.Be is None
     assert rep.matrix.shape == (6, 6)
 
 

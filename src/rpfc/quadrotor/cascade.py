@@ -142,12 +142,12 @@ def rotor_forces(omega: ArrayLike, p: FloatArray) -> tuple[float, FloatArray]:
     --------
     >>> from rpfc.quadrotor.params import QuadrotorParams
     >>> T, M = rotor_forces([100.0, 0.0, 0.0, 0.0], QuadrotorParams().as_vector())
-    >>> round(T, 6), M.round(6).tolist()
+    >>> round(float(T), 6), M.round(6).tolist()
     (0.05, [0.0, 0.01, 0.005])
     """
     o = np.asarray(omega, dtype=float) ** 2
     cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
-    thrust = cl * float(o.sum())
+    thrust = float(cl * o.sum())
     moment = np.array(
         [arm * cl * (o[3] - o[1]), arm * cl * (o[0] - o[2]), cd * (o[0] - o[1] + o[2] - o[3])]
     )

@@ -10,11 +10,12 @@ in the Z-Y-X order. State vector (length 16)::
     9-11  Om   = (P, Q, R)          body rates, rad/s
     12-15 (O1, O2, O3, O4)          rotor speeds, rad/s
 
-Input vector ``w`` (length 10), held over an integration step::
+Input vector ``w`` (length 13), held over an integration step::
 
     0-3   rotor speed commands O_c1..O_c4, rad/s
     4-6   disturbance force F_d, N, BODY frame
     7-9   disturbance moment M_d, N m, BODY frame
+    10-12 disturbance force, N, INERTIAL frame (e.g. wind; zero in the paper)
 
 These functions use only scalar ``math`` and small arrays so that the compiled engine
 can run exactly this code under numba.
@@ -35,13 +36,14 @@ __all__ = [
     "euler_rates",
     "hover_state",
     "quadrotor_derivative",
+    "quadrotor_derivative_into",
     "rotation_body_to_inertial",
 ]
 
 FloatArray = NDArray[np.float64]
 
 STATE_SIZE = 16
-INPUT_SIZE = 10
+INPUT_SIZE = 13
 
 
 def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArray:
@@ -87,32 +89,30 @@ def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
     return out
 
 
-def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:
-    """Time derivative of the 16-state quadrotor (eqs. 56, 61-64, 67, 69).
+def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
+    """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69).
+
+    This is the one implementation of the physics: :func:`quadrotor_derivative` and the
+    compiled engine both call it.
 
     Parameters
     ----------
     x : ndarray, shape (16,)
         State (see the module docstring).
-    w : ndarray, shape (10,)
-        Rotor speed commands, body disturbance force and moment.
+    w : ndarray, shape (13,)
+        Rotor speed commands, body disturbance force and moment, inertial force.
     p : ndarray, shape (9,)
         Packed parameters, :meth:`QuadrotorParams.as_vector`.
-
-    Returns
-    -------
-    ndarray, shape (16,)
+    dx : ndarray, shape (16,)
+        Output.
 
     Examples
     --------
-    At hover the derivative vanishes:
-
     >>> from rpfc.quadrotor.params import QuadrotorParams
-    >>> par = QuadrotorParams()
-    >>> x = hover_state(par)
-    >>> w = np.concatenate([x[12:], np.zeros(6)])
-    >>> bool(np.allclose(quadrotor_derivative(x, w, par.as_vector()), 0.0, atol=1e-12))
-    True
+    >>> dx = np.empty(16)
+    >>> quadrotor_derivative_into(np.zeros(16), np.zeros(13), QuadrotorParams().as_vector(), dx)
+    >>> float(dx[5])
+    9.80665
     """
     mass, arm, cl, cd, tau, g = p[P_M], p[P_L], p[P_CL], p[P_CD], p[P_TAU], p[P_G]
     jxx, jyy, jzz = p[P_JXX], p[P_JYY], p[P_JZZ]
@@ -133,16 +133,15 @@ def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatAr
     cth, sth = math.cos(theta), math.sin(theta)
     cps, sps = math.cos(psi), math.sin(psi)
 
-    dx = np.empty(16)
     dx[0] = x[3]
     dx[1] = x[4]
     dx[2] = x[5]
-    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67)
+    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
     dx[3] = (cps * cth * fx + (cps * sth * sph - sps * cph) * fy
-             + (cps * sth * cph + sps * sph) * fz) / mass
+             + (cps * sth * cph + sps * sph) * fz + w[10]) / mass
     dx[4] = (sps * cth * fx + (sps * sth * sph + cps * cph) * fy
-             + (sps * sth * cph - cps * sph) * fz) / mass
-    dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz) / mass
+             + (sps * sth * cph - cps * sph) * fz + w[11]) / mass
+    dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12]) / mass
     # eta_dot = R_r(eta) Om   (64)
     tth = sth / cth
     dx[6] = P + sph * tth * Q + cph * tth * R
@@ -157,6 +156,37 @@ def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatAr
     dx[13] = (w[1] - x[13]) / tau
     dx[14] = (w[2] - x[14]) / tau
     dx[15] = (w[3] - x[15]) / tau
+
+
+def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:
+    """Time derivative of the 16-state quadrotor (eqs. 56, 61-64, 67, 69).
+
+    Parameters
+    ----------
+    x : ndarray, shape (16,)
+        State (see the module docstring).
+    w : ndarray, shape (13,)
+        Rotor speed commands, body disturbance force and moment, inertial force.
+    p : ndarray, shape (9,)
+        Packed parameters, :meth:`QuadrotorParams.as_vector`.
+
+    Returns
+    -------
+    ndarray, shape (16,)
+
+    Examples
+    --------
+    At hover the derivative vanishes:
+
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> par = QuadrotorParams()
+    >>> x = hover_state(par)
+    >>> w = np.concatenate([x[12:], np.zeros(9)])
+    >>> bool(np.allclose(quadrotor_derivative(x, w, par.as_vector()), 0.0, atol=1e-12))
+    True
+    """
+    dx = np.empty(16)
+    quadrotor_derivative_into(x, w, p, dx)
     return dx
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -50,16 +51,16 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 #: Command lines: black dashed (the paper's Figures 5-7).
-COMMAND_STYLE: dict[str, object] = {"color": "black", "linestyle": "--", "linewidth": 1.0,
+COMMAND_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.0,
                                     "zorder": 3}
 #: Output (response) lines: red solid.
-OUTPUT_STYLE: dict[str, object] = {"color": "tab:red", "linestyle": "-", "linewidth": 1.4,
+OUTPUT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "-", "linewidth": 1.4,
                                    "zorder": 2}
 #: One colour per rotor, Omega_1..Omega_4.
 ROTOR_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple")
 #: One dash pattern per rotor, so rotors flying at the same speed stay visible.
-ROTOR_LINESTYLES = ("-", "--", "-.", ":")
-_STOP_STYLE: dict[str, object] = {"color": "0.35", "linestyle": ":", "linewidth": 1.5}
+ROTOR_LINESTYLES: tuple[Literal["-", "--", "-.", ":"], ...] = ("-", "--", "-.", ":")
+_STOP_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": ":", "linewidth": 1.5}
 
 _POSITION_NAMES = ("x", "y", "z")
 _ATTITUDE_NAMES = (r"$\Phi$", r"$\Theta$", r"$\Psi$")
@@ -99,7 +100,7 @@ def _mark_stop(ax: Axes, result: FlightResult) -> Line2D | None:
     """Vertical line at the stop time of a diverged flight; None for a whole flight."""
     if result.ok:
         return None
-    return ax.axvline(float(result.t[-1]), label=_stop_label(result), **_STOP_STYLE)  # type: ignore[arg-type]
+    return ax.axvline(float(result.t[-1]), label=_stop_label(result), **_STOP_STYLE)
 
 
 def _time_span(ax: Axes, result: FlightResult) -> None:
@@ -123,7 +124,7 @@ def _label_curves(ax: Axes, t: FloatArray, Y: FloatArray, names: Sequence[str]) 
         if others:
             gap = np.min(np.abs(Y[lo:hi, others] - Y[lo:hi, [j]]), axis=1)
             k = lo + int(np.argmax(gap))
-            above = np.all(Y[k, others] <= Y[k, j])
+            above = bool(np.all(Y[k, others] <= Y[k, j]))
         else:
             k, above = n // 2, True
         y = float(Y[k, j]) + (offset if above else -offset)
@@ -138,9 +139,9 @@ def _draw_tracking(ax: Axes, result: FlightResult, command: FloatArray, output: 
     """Three commands (dashed black), three outputs (solid red), the stop line, labels."""
     t = result.t
     n = _samples(result)
-    cmd_lines = [ax.plot(t, command[:n, i], label=f"{name} command", **COMMAND_STYLE)[0]  # type: ignore[arg-type]
+    cmd_lines = [ax.plot(t, command[:n, i], label=f"{name} command", **COMMAND_STYLE)[0]
                  for i, name in enumerate(names)]
-    out_lines = [ax.plot(t, output[:n, i], label=name, **OUTPUT_STYLE)[0]  # type: ignore[arg-type]
+    out_lines = [ax.plot(t, output[:n, i], label=name, **OUTPUT_STYLE)[0]
                  for i, name in enumerate(names)]
     stop = _mark_stop(ax, result)
     _label_curves(ax, t, np.asarray(output[:n], dtype=float), names)
@@ -175,7 +176,7 @@ def _draw_rotors(ax: Axes, result: FlightResult, *, legend: bool = True) -> None
     ax.set_ylabel("rotor speed, rad/s")
     if legend or stop is not None:
         handles = list(ax.lines) if legend else ([stop] if stop is not None else [])
-        ax.legend(handles, [h.get_label() for h in handles], loc="best", fontsize=8,
+        ax.legend(handles, [str(h.get_label()) for h in handles], loc="best", fontsize=8,
                   ncols=2 if legend else 1)
 
 
@@ -285,8 +286,8 @@ def plot_trajectory(result: FlightResult, ax: Axes3D | None = None) -> Figure:
         raise ValueError("ax must be a 3-D axes: create it with add_subplot(projection='3d')")
     n = _samples(result)
     c, p = result.position_command[:n], result.position
-    ax.plot(c[:, 0], c[:, 1], -c[:, 2], label="command", **COMMAND_STYLE)  # type: ignore[arg-type]
-    ax.plot(p[:, 0], p[:, 1], -p[:, 2], label="output", **OUTPUT_STYLE)  # type: ignore[arg-type]
+    ax.plot(c[:, 0], c[:, 1], -c[:, 2], label="command", **COMMAND_STYLE)
+    ax.plot(p[:, 0], p[:, 1], -p[:, 2], label="output", **OUTPUT_STYLE)
     if not result.ok:
         ax.scatter([p[-1, 0]], [p[-1, 1]], [-p[-1, 2]], marker="x", s=40,
                    color=str(_STOP_STYLE["color"]), label=_stop_label(result))
@@ -356,7 +357,7 @@ def figure_condition(rpfc_result: FlightResult, pfc_result: FlightResult,
     _share_3d_limits(traj)
     _share_ylim(pos)
     _share_ylim(att)
-    handles = [Line2D([], [], **COMMAND_STYLE), Line2D([], [], **OUTPUT_STYLE)]  # type: ignore[arg-type]
+    handles = [Line2D([], [], **COMMAND_STYLE), Line2D([], [], **OUTPUT_STYLE)]
     fig.legend(handles, ["command", "output"], loc="outside lower center", ncols=2)
     fig.suptitle(f"Condition {condition}: position and attitude"
                  + "".join(f"; {r.scenario.controller.kind.upper()}{_status_suffix(r)}"

@@ -2,9 +2,11 @@
 
 The contract (users may add their own): a disturbance is any object with a method
 ``__call__(self, t: ndarray) -> tuple[ndarray, ndarray]`` mapping times (s, shape (K,))
-to the force F_d (N) and the moment M_d (N m), each of shape (K, 3), both in the BODY
-frame (forward-right-down). They enter the dynamics as ``F = F_p + F_d`` and
-``M = M_p + M_d`` (eqs. 58-59) and are held over each integration step.
+to the force F_d (N) and the moment M_d (N m), each of shape (K, 3). The moment is in
+the BODY frame (forward-right-down); the force is in the body frame too unless the
+component has an attribute ``frame = "inertial"``. They enter the dynamics as
+``F = F_p + F_d`` and ``M = M_p + M_d`` (eqs. 58-59) and are held over each
+integration step.
 
 The paper's conditions (Table 4, fitted signs, SPEC.md §7):
 
@@ -49,12 +51,19 @@ class Disturbance(Protocol):
 class NoDisturbance:
     """Condition 1: no disturbance.
 
+    Attributes
+    ----------
+    frame : str
+        Always "body".
+
     Examples
     --------
     >>> f, m = NoDisturbance()(np.zeros(2))
     >>> f.shape, float(abs(m).sum())
     ((2, 3), 0.0)
     """
+
+    frame: str = "body"
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         k = np.asarray(t).size
@@ -74,6 +83,7 @@ class ConstantDisturbance:
 
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    frame: str = "body"
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         k = np.asarray(t).size
@@ -96,6 +106,7 @@ class PeriodicDisturbance:
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_frequency: float = 2.0 * math.pi / 10.0
+    frame: str = "body"
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         wt = self.angular_frequency * np.asarray(t, dtype=float)

@@ -81,6 +81,8 @@ class FlightResult:
         Which simulator produced it.
     elapsed : float
         Wall time of the flight loop, s.
+    notes : list of str
+        Remarks, e.g. why the compiled engine was not used.
     """
 
     scenario: Scenario
@@ -98,6 +100,7 @@ class FlightResult:
     clipped_steps: int = 0
     engine: str = "python"
     elapsed: float = 0.0
+    notes: list[str] = field(default_factory=list)
 
     # ------------------------------------------------------------------ views
     @property

@@ -16,15 +16,15 @@ import numpy as np
 from rpfc.control.rpfc import RPFCDesign, RPFCState
 from rpfc.errors import ScenarioError, SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
-from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state, quadrotor_derivative
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.sim.result import LOOP_SIGNALS, FlightResult, FlightStatus
 from rpfc.sim.scenario import Scenario, load_scenario
 
 __all__ = ["ENGINES", "FlightLimits", "simulate", "signals_of"]
 
-#: Available engines.
-ENGINES = ("python",)
+#: Engines: "auto" picks "compiled" wherever it supports the scenario, else "python".
+ENGINES = ("auto", "compiled", "python")
 
 #: |Theta| at which a flight stops: R_r(eta) is singular at 90 deg.
 ATTITUDE_LIMIT = math.radians(85.0)
@@ -40,27 +40,38 @@ class FlightLimits:
         self.position = position
 
 
-def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Sample times, position commands, body force and moment disturbances for a scenario.
+def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample times, position commands and the disturbance inputs of a scenario.
 
     Returns
     -------
-    t : (K,), zeta_c : (K, 3), F_d : (K, 3), M_d : (K, 3)
+    t : (K,)
+    zeta_c : (K, 3)
+    disturbance : (K, 9)
+        Body force, body moment and inertial force per sample (``w[4:13]`` of the
+        dynamics' input vector).
     """
     t = np.arange(scenario.simulation.samples) * scenario.simulation.dt
     zeta_c = np.asarray(scenario.command.build()(t), dtype=float)
-    Fd, Md = (np.asarray(a, dtype=float) for a in scenario.disturbance.build()(t))
-    for name, arr in (("command", zeta_c), ("disturbance force", Fd), ("disturbance moment", Md)):
+    component = scenario.disturbance.build()
+    F, M = (np.asarray(a, dtype=float) for a in component(t))
+    for name, arr in (("command", zeta_c), ("disturbance force", F), ("disturbance moment", M)):
         if arr.shape != (t.size, 3):
             raise ScenarioError(f"{name} must give shape ({t.size}, 3), got {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise ScenarioError(f"{name} has non-finite values")
-    return t, zeta_c, Fd, Md
+    D = np.zeros((t.size, 9))
+    D[:, 3:6] = M
+    if getattr(component, "frame", "body") == "inertial":
+        D[:, 6:9] = F
+    else:
+        D[:, 0:3] = F
+    return t, zeta_c, D
 
 
 def simulate(
     scenario: Scenario | dict[str, Any] | str,
-    engine: str = "python",
+    engine: str | None = None,
     *,
     limits: FlightLimits | None = None,
 ) -> FlightResult:
@@ -70,8 +81,10 @@ def simulate(
     ----------
     scenario : Scenario, dict or path
         Validated through :func:`~rpfc.load_scenario`.
-    engine : {"python"}, optional
-        The simulator.
+    engine : {"auto", "compiled", "python"}, optional
+        The simulator; default the scenario's ``simulation.engine`` ("auto": the
+        compiled engine wherever it supports the scenario, else Python, with the reason
+        in ``result.notes``). Both give the same record to within 1e-9.
     limits : FlightLimits, optional
         Divergence limits.
 
@@ -90,15 +103,27 @@ def simulate(
     ('ok', 101)
     """
     scenario = load_scenario(scenario)
+    engine = scenario.simulation.engine if engine is None else engine
     if engine not in ENGINES:
         raise SimulationError(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}")
     lim = limits or FlightLimits()
+    notes: list[str] = []
+    if engine in ("auto", "compiled"):
+        from rpfc.sim import compiled
+
+        reason = compiled.unsupported_reason(scenario)
+        if reason is None:
+            return _from_compiled(scenario, compiled.fly_compiled(scenario, lim))
+        if engine == "compiled":
+            raise SimulationError(f"the compiled engine cannot fly this scenario: {reason}")
+        notes.append(f"fell back to the Python engine: {reason}")
+    engine = "python"
     sim = scenario.simulation
     dt = sim.dt
-    t, zeta_c, Fd, Md = signals_of(scenario)
+    t, zeta_c, D = signals_of(scenario)
     K = t.size
     design = scenario.flight_controller()
-    p = scenario.vehicle.as_vector()
+    p = scenario.plant_vehicle.as_vector()
     integrate = INTEGRATORS[sim.integrator]
 
     X = np.empty((K, STATE_SIZE))
@@ -111,9 +136,9 @@ def simulate(
                   if isinstance(d, RPFCDesign)]
     loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
 
-    x = hover_state(scenario.vehicle)
+    x = hover_state(scenario.plant_vehicle)
     state = flight_control_initial_state(design, x)
-    w = np.empty(10)
+    w = np.empty(INPUT_SIZE)
     status, status_step, message, clipped = FlightStatus.OK, None, "", 0
     recorded = K
     start = time.perf_counter()
@@ -133,8 +158,7 @@ def simulate(
         if k == K - 1:
             break
         w[0:4] = out.rotor_command
-        w[4:7] = Fd[k]
-        w[7:10] = Md[k]
+        w[4:13] = D[k]
         x = integrate(quadrotor_derivative, x, w, p, dt)
         reason = _check(x, lim)
         if reason is not None:
@@ -148,7 +172,31 @@ def simulate(
         attitude_command=eta_c[:n], rotor_command=omega_c[:n], force=f_u[:n], moment=M_c[:n],
         loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
         status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
-        engine=engine, elapsed=elapsed,
+        engine=engine, elapsed=elapsed, notes=notes,
+    )
+
+
+_MESSAGES = {
+    FlightStatus.NON_FINITE: "the state became non-finite",
+    FlightStatus.ATTITUDE_SINGULAR: "|Theta| reached the attitude limit (R_r is singular at 90 deg)",
+    FlightStatus.POSITION_DIVERGED: "|zeta| exceeded the position bound",
+}
+
+
+def _from_compiled(scenario: Scenario, out: dict[str, Any]) -> FlightResult:
+    status = FlightStatus(out["status"])
+    is_t, is_r = out["rpfc"]
+    loops: dict[str, dict[str, np.ndarray]] = {}
+    for name, flag, rec in (("translational", is_t, out["RT"]), ("rotational", is_r, out["RR"])):
+        if flag:
+            loops[name] = {s: np.ascontiguousarray(rec[:, i, :]) for i, s in enumerate(LOOP_SIGNALS)}
+    message = "" if status is FlightStatus.OK else _MESSAGES[status]
+    return FlightResult(
+        scenario=scenario, t=out["t"], state=out["X"], position_command=out["zeta_c"],
+        attitude_command=out["eta_c"], rotor_command=out["omega_c"], force=out["f_u"],
+        moment=out["M_c"], loops=loops, status=status, status_step=out["status_step"],
+        message=message, clipped_steps=out["clipped"], engine="compiled",
+        elapsed=out["elapsed"],
     )
 
 

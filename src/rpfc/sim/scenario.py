@@ -3,13 +3,17 @@
 Schema (every key optional; defaults are the paper's Tables 1-4, fitted readings)::
 
     name = "..."                 description = "..."        condition = 1 | 2 | 3 (optional)
-    [simulation]  duration (s), dt (s), integrator ("rk4" | "euler")
+    [simulation]  duration (s), dt (s), integrator ("rk4" | "euler"),
+                  engine ("auto" | "compiled" | "python")
     [vehicle]     mass, arm_length, inertia (3), lift_coefficient, drag_coefficient,
                   rotor_time_constant, gravity
     [command]     kind ("paper" | "as-printed" | "hover" | "step"), amplitude (3, m),
                   angular_frequency (rad/s), start (s, step only)
     [disturbance] kind ("none" | "constant" | "periodic"), force (3, N, body),
-                  moment (3, N m, body), angular_frequency (rad/s)
+                  moment (3, N m, body), angular_frequency (rad/s),
+                  frame ("body" | "inertial": frame of the force)
+    [mismatch]    mass, inertia, lift_coefficient, drag_coefficient, rotor_time_constant:
+                  scale factors of the simulated plant the controllers do not know about
     [controller]  kind ("pfc" | "rpfc")
     [controller.translational] / [controller.rotational]
                   coincidence_points, time_constant, switching_matrix,
@@ -53,6 +57,7 @@ __all__ = [
     "ControllerSpec",
     "DisturbanceSpec",
     "LoopSettings",
+    "MismatchSpec",
     "Scenario",
     "SimulationSettings",
     "load_scenario",
@@ -64,6 +69,8 @@ Vec3 = tuple[float, float, float]
 
 COMMAND_KINDS = ("paper", "as-printed", "hover", "step")
 DISTURBANCE_KINDS = ("none", "constant", "periodic")
+FRAMES = ("body", "inertial")
+ENGINE_NAMES = ("auto", "compiled", "python")
 CONTROLLER_KINDS = ("pfc", "rpfc")
 
 #: Paper-scenario variants: the fitted reading, and the printed Table 1/4 and eq. 90.
@@ -91,11 +98,14 @@ class SimulationSettings:
         Control and integration period, s.
     integrator : str
         "rk4" (default) or "euler".
+    engine : str
+        "auto" (compiled wherever supported), "compiled" or "python".
     """
 
     duration: float = 100.0
     dt: float = 0.01
     integrator: str = "rk4"
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
         for key in ("duration", "dt"):
@@ -106,6 +116,11 @@ class SimulationSettings:
             raise ScenarioError(
                 f"simulation.integrator must be one of {', '.join(map(repr, INTEGRATORS))}, "
                 f"got {self.integrator!r}"
+            )
+        if self.engine not in ENGINE_NAMES:
+            raise ScenarioError(
+                f"simulation.engine must be one of {', '.join(map(repr, ENGINE_NAMES))}, "
+                f"got {self.engine!r}"
             )
         steps = self.duration / self.dt
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
@@ -173,12 +188,16 @@ class DisturbanceSpec:
         M_d amplitude, N m, body frame.
     angular_frequency : float
         w_d, rad/s ("periodic" only).
+    frame : str
+        Frame of the force: "body" (the paper) or "inertial" (e.g. a wind force).
+        The moment is always in the body frame.
     """
 
     kind: str = "none"
     force: Vec3 = (0.0, 0.0, 0.0)
     moment: Vec3 = (0.0, 0.0, 0.0)
     angular_frequency: float = PAPER_DISTURBANCE_FREQUENCY
+    frame: str = "body"
 
     def __post_init__(self) -> None:
         if self.kind not in DISTURBANCE_KINDS:
@@ -186,14 +205,53 @@ class DisturbanceSpec:
                 f"disturbance.kind must be one of {', '.join(map(repr, DISTURBANCE_KINDS))}, "
                 f"got {self.kind!r}"
             )
+        if self.frame not in FRAMES:
+            raise ScenarioError(
+                f"disturbance.frame must be one of {', '.join(map(repr, FRAMES))}, "
+                f"got {self.frame!r}"
+            )
 
     def build(self) -> Disturbance:
         """The disturbance component."""
         if self.kind == "none":
             return NoDisturbance()
         if self.kind == "constant":
-            return ConstantDisturbance(self.force, self.moment)
-        return PeriodicDisturbance(self.force, self.moment, self.angular_frequency)
+            return ConstantDisturbance(self.force, self.moment, self.frame)
+        return PeriodicDisturbance(self.force, self.moment, self.angular_frequency, self.frame)
+
+    def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
+        """A copy with the force and moment amplitudes multiplied by factors."""
+        return replace(self, force=tuple(force * v for v in self.force),  # type: ignore[arg-type]
+                       moment=tuple(moment * v for v in self.moment))
+
+
+@dataclass(frozen=True)
+class MismatchSpec:
+    """Plant-vs-model mismatch: the simulated vehicle is ``vehicle`` with these scale
+    factors applied, while the controllers, the attitude-command generator and the mixer
+    keep using ``vehicle`` (a mismatch the controller does not know about).
+
+    Attributes
+    ----------
+    mass, inertia, lift_coefficient, drag_coefficient, rotor_time_constant : float
+        Dimensionless factors (1 = no mismatch); ``inertia`` scales all three moments.
+    """
+
+    mass: float = 1.0
+    inertia: float = 1.0
+    lift_coefficient: float = 1.0
+    drag_coefficient: float = 1.0
+    rotor_time_constant: float = 1.0
+
+    def __post_init__(self) -> None:
+        for key, v in asdict(self).items():
+            if not math.isfinite(v) or v <= 0:
+                raise ScenarioError(f"mismatch.{key} must be a positive factor, got {v!r}")
+
+    @property
+    def is_identity(self) -> bool:
+        """True when every factor is 1."""
+        return all(v == 1.0 for v in asdict(self).values())
 
 
 @dataclass(frozen=True)
@@ -294,6 +352,14 @@ class Scenario:
     command: CommandSpec = field(default_factory=CommandSpec)
     disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
+    mismatch: MismatchSpec = field(default_factory=MismatchSpec)
+
+    @property
+    def plant_vehicle(self) -> QuadrotorParams:
+        """The simulated vehicle: ``vehicle`` with the mismatch factors applied."""
+        if self.mismatch.is_identity:
+            return self.vehicle
+        return self.vehicle.scaled(**asdict(self.mismatch))
 
     def flight_controller(self) -> FlightControllerDesign:
         """Design both loops on the linear models of this scenario's vehicle."""
@@ -323,6 +389,8 @@ class Scenario:
             "translational": _lists(asdict(self.controller.translational)),
             "rotational": _lists(asdict(self.controller.rotational)),
         }
+        if not self.mismatch.is_identity:
+            d["mismatch"] = asdict(self.mismatch)
         return d
 
     def replace(self, **changes: Any) -> Scenario:
@@ -413,7 +481,7 @@ def _parse_loop(table: Any, where: str, base: LoopSettings) -> LoopSettings:
 
 def _parse(data: dict[str, Any]) -> Scenario:
     top = ("name", "description", "condition", "simulation", "vehicle", "command",
-           "disturbance", "controller")
+           "disturbance", "controller", "mismatch")
     _check_keys(data, top, "top level")
     kw: dict[str, Any] = {}
     if "name" in data:
@@ -424,7 +492,8 @@ def _parse(data: dict[str, Any]) -> Scenario:
         kw["condition"] = _int(data["condition"], "condition")
 
     if "simulation" in data:
-        t = _check_keys(data["simulation"], ("duration", "dt", "integrator"), "simulation")
+        t = _check_keys(data["simulation"], ("duration", "dt", "integrator", "engine"),
+                        "simulation")
         skw: dict[str, Any] = {}
         for key in ("duration", "dt"):
             if key in t:
@@ -432,6 +501,8 @@ def _parse(data: dict[str, Any]) -> Scenario:
         if "integrator" in t:
             skw["integrator"] = _string(t["integrator"], "simulation.integrator",
                                         tuple(INTEGRATORS))
+        if "engine" in t:
+            skw["engine"] = _string(t["engine"], "simulation.engine", ENGINE_NAMES)
         kw["simulation"] = SimulationSettings(**skw)
 
     if "vehicle" in data:
@@ -457,8 +528,8 @@ def _parse(data: dict[str, Any]) -> Scenario:
         kw["command"] = CommandSpec(**ckw)
 
     if "disturbance" in data:
-        t = _check_keys(data["disturbance"], ("kind", "force", "moment", "angular_frequency"),
-                        "disturbance")
+        t = _check_keys(data["disturbance"],
+                        ("kind", "force", "moment", "angular_frequency", "frame"), "disturbance")
         dkw: dict[str, Any] = {}
         if "kind" in t:
             dkw["kind"] = _string(t["kind"], "disturbance.kind", DISTURBANCE_KINDS)
@@ -468,7 +539,14 @@ def _parse(data: dict[str, Any]) -> Scenario:
         if "angular_frequency" in t:
             dkw["angular_frequency"] = _number(t["angular_frequency"],
                                                "disturbance.angular_frequency")
+        if "frame" in t:
+            dkw["frame"] = _string(t["frame"], "disturbance.frame", FRAMES)
         kw["disturbance"] = DisturbanceSpec(**dkw)
+
+    if "mismatch" in data:
+        fields = tuple(MismatchSpec.__dataclass_fields__)
+        t = _check_keys(data["mismatch"], fields, "mismatch")
+        kw["mismatch"] = MismatchSpec(**{k: _number(v, f"mismatch.{k}") for k, v in t.items()})
 
     if "controller" in data:
         t = _check_keys(data["controller"], ("kind", "translational", "rotational"), "controller")
@@ -511,7 +589,7 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
     >>> load_scenario({"simulation": {"step": 1}})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]: duration, dt, integrator
+    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]: duration, dt, integrator, engine
     """
     if isinstance(source, Scenario):
         return source

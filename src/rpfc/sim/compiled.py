@@ -1,0 +1,269 @@
+"""The compiled flight engine (numba): a whole flight in one kernel, no Python per step.
+
+It runs the same functions as the readable Python engine, compiled: the dynamics
+(:func:`~rpfc.quadrotor.dynamics.quadrotor_derivative_into`), the attitude-command
+generator and the mixer (:mod:`rpfc.quadrotor.cascade`) and the PFC/RPFC law in gain
+form (:func:`~rpfc.control.kernel.gain_law_into`, proven equal to eqs. 21/48 by the
+tests). The integrators are the same RK4 / Euler formulas with preallocated stages.
+
+Compilation is cached on disk (``cache=True``; every jitted function here is a
+module-level function, never a closure, so cache entries cannot be confused).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.control.kernel import gain_law_into, gain_pack
+from rpfc.quadrotor.cascade import attitude_command, mixer
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative_into
+
+__all__ = ["STATUS_CODES", "available", "fly_compiled", "unsupported_reason"]
+
+FloatArray = NDArray[np.float64]
+
+try:  # numba is a core dependency, but keep the package importable without it
+    import numba
+
+    _HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - depends on the environment
+    numba = None
+    _HAVE_NUMBA = False
+
+#: Kernel status codes -> FlightStatus values.
+STATUS_CODES = ("ok", "non_finite", "attitude_singular", "position_diverged")
+INTEGRATOR_CODES = {"rk4": 0, "euler": 1}
+
+
+def available() -> bool:
+    """True if numba can be imported (the compiled engine can run)."""
+    return _HAVE_NUMBA and os.environ.get("RPFC_DISABLE_NUMBA", "") != "1"
+
+
+def unsupported_reason(scenario: Any) -> str | None:
+    """Why the compiled engine cannot fly ``scenario``, or None if it can."""
+    if not available():
+        return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
+    if scenario.simulation.integrator not in INTEGRATOR_CODES:
+        return f"integrator {scenario.simulation.integrator!r} has no compiled version"
+    return None
+
+
+def _jit(f: Any) -> Any:
+    return numba.njit(cache=True, nogil=True)(f) if _HAVE_NUMBA else f
+
+
+_deriv = _jit(quadrotor_derivative_into)
+_attitude = _jit(attitude_command)
+_mixer = _jit(mixer)
+_law = _jit(gain_law_into)
+
+
+def _step_py(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, integrator: int,
+             k1: FloatArray, k2: FloatArray, k3: FloatArray, k4: FloatArray,
+             tmp: FloatArray) -> None:
+    """Advance ``x`` in place by one RK4 (0) or Euler (1) step, inputs held."""
+    n = x.shape[0]
+    if integrator == 1:
+        _deriv(x, w, p, k1)
+        for i in range(n):
+            x[i] = x[i] + dt * k1[i]
+        return
+    _deriv(x, w, p, k1)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k1[i]
+    _deriv(tmp, w, p, k2)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k2[i]
+    _deriv(tmp, w, p, k3)
+    for i in range(n):
+        tmp[i] = x[i] + dt * k3[i]
+    _deriv(tmp, w, p, k4)
+    for i in range(n):
+        x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+_step = _jit(_step_py)
+
+
+def _controller_states(x: FloatArray, xt: FloatArray, xr: FloatArray) -> None:
+    """x_t = [zeta; zeta_dot], x_r = [eta; R_r(eta) Om] (same as cascade.split_state)."""
+    for i in range(6):
+        xt[i] = x[i]
+    phi, th = x[6], x[7]
+    cph, sph = math.cos(phi), math.sin(phi)
+    cth, tth = math.cos(th), math.tan(th)
+    p, q, r = x[9], x[10], x[11]
+    xr[0] = x[6]
+    xr[1] = x[7]
+    xr[2] = x[8]
+    xr[3] = p + sph * tth * q + cph * tth * r
+    xr[4] = cph * q - sph * r
+    xr[5] = (sph * q + cph * r) / cth
+
+
+_split = _jit(_controller_states)
+
+
+def _check_code(x: FloatArray, att_limit: float, pos_limit: float) -> int:
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return 1
+    if abs(x[7]) >= att_limit:
+        return 2
+    if math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > pos_limit:
+        return 3
+    return 0
+
+
+_check = _jit(_check_code)
+
+
+def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
+            p_ctrl: FloatArray, dt: float, integrator: int, LT: Any, LR: Any,
+            att_limit: float, pos_limit: float, record: bool,
+            X: FloatArray, ETAC: FloatArray, OMC: FloatArray, FU: FloatArray, MC: FloatArray,
+            RT: FloatArray, RR: FloatArray, metrics: FloatArray) -> tuple[int, int, int, int]:
+    """One flight. Returns (status code, status step, clipped samples, samples recorded).
+
+    ``metrics`` (12) receives ISE x..psi (6), sum of O_i^2 (4), max tilt (rad), max rotor
+    speed (rad/s). With ``record`` False only the metrics are produced.
+    """
+    K = zc.shape[0]
+    x = x0.copy()
+    xt = np.empty(6)
+    xr = np.empty(6)
+    w = np.zeros(D.shape[1] + 4)
+    k1 = np.empty(x.shape[0])
+    k2 = np.empty(x.shape[0])
+    k3 = np.empty(x.shape[0])
+    k4 = np.empty(x.shape[0])
+    tmp = np.empty(x.shape[0])
+    zt = np.zeros(3)
+    zr = np.zeros(3)
+    ut = np.empty(3)
+    u0t = np.empty(3)
+    u1t = np.empty(3)
+    st = np.empty(3)
+    ur = np.empty(3)
+    u0r = np.empty(3)
+    u1r = np.empty(3)
+    sr = np.empty(3)
+    for i in range(metrics.shape[0]):
+        metrics[i] = 0.0
+    _split(x, xt, xr)
+    # z(0) = S x(0) for RPFC loops (eq. 26)
+    for i in range(3):
+        a = 0.0
+        b = 0.0
+        for j in range(6):
+            a += LT[3][i, j] * xt[j]
+            b += LR[3][i, j] * xr[j]
+        zt[i] = a
+        zr[i] = b
+    status = 0
+    status_step = -1
+    clipped = 0
+    n = K
+    for k in range(K):
+        if k > 0:
+            _split(x, xt, xr)
+        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], zt, xt, zc[k], u0t, u1t, st, ut)
+        eta_c, Fz = _attitude(ut, p_ctrl)
+        _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], zr, xr, eta_c, u0r, u1r, sr, ur)
+        oc, cl = _mixer(Fz, ur, p_ctrl)
+        if cl:
+            clipped += 1
+        # metrics of sample k
+        for i in range(3):
+            e = zc[k, i] - x[i]
+            metrics[i] += e * e
+            e = eta_c[i] - x[6 + i]
+            metrics[3 + i] += e * e
+        for i in range(4):
+            o = x[12 + i]
+            metrics[6 + i] += o * o
+            if abs(o) > metrics[11]:
+                metrics[11] = abs(o)
+        c = math.cos(x[6]) * math.cos(x[7])
+        tilt = math.acos(min(1.0, max(-1.0, c)))
+        if tilt > metrics[10]:
+            metrics[10] = tilt
+        if record:
+            for i in range(x.shape[0]):
+                X[k, i] = x[i]
+            for i in range(3):
+                ETAC[k, i] = eta_c[i]
+                FU[k, i] = ut[i]
+                MC[k, i] = ur[i]
+                RT[k, 0, i] = u0t[i]
+                RT[k, 1, i] = u1t[i]
+                RT[k, 2, i] = st[i]
+                RR[k, 0, i] = u0r[i]
+                RR[k, 1, i] = u1r[i]
+                RR[k, 2, i] = sr[i]
+            for i in range(4):
+                OMC[k, i] = oc[i]
+        if k == K - 1:
+            break
+        for i in range(4):
+            w[i] = oc[i]
+        for i in range(D.shape[1]):
+            w[4 + i] = D[k, i]
+        _step(x, w, p_plant, dt, integrator, k1, k2, k3, k4, tmp)
+        code = _check(x, att_limit, pos_limit)
+        if code != 0:
+            status = code
+            status_step = k + 1
+            n = k + 1
+            break
+    return status, status_step, clipped, n
+
+
+_fly = _jit(_fly_py)
+
+
+def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> dict[str, Any]:
+    """Run the compiled kernel for a validated scenario.
+
+    Returns a dict with the recorded arrays (trimmed), ``metrics``, ``status``,
+    ``status_step``, ``clipped`` and ``elapsed``.
+    """
+    from rpfc.sim.runner import signals_of
+
+    t, zc, D = signals_of(scenario)
+    K = t.size
+    design = scenario.flight_controller()
+    LT, LR = gain_pack(design.translational), gain_pack(design.rotational)
+    p_plant = scenario.plant_vehicle.as_vector()
+    p_ctrl = scenario.vehicle.as_vector()
+    x0 = hover_state(scenario.plant_vehicle)
+    rows = K if record else 1
+    X = np.empty((rows, STATE_SIZE))
+    ETAC = np.empty((rows, 3))
+    OMC = np.empty((rows, 4))
+    FU = np.empty((rows, 3))
+    MC = np.empty((rows, 3))
+    RT = np.empty((rows, 3, 3))
+    RR = np.empty((rows, 3, 3))
+    metrics = np.zeros(12)
+    assert D.shape[1] + 4 == INPUT_SIZE
+    start = time.perf_counter()
+    status, step, clipped, n = _fly(
+        x0, np.ascontiguousarray(zc), np.ascontiguousarray(D), p_plant, p_ctrl,
+        scenario.simulation.dt, INTEGRATOR_CODES[scenario.simulation.integrator], LT, LR,
+        limits.attitude, limits.position, record, X, ETAC, OMC, FU, MC, RT, RR, metrics)
+    elapsed = time.perf_counter() - start
+    return {
+        "t": t[:n], "zeta_c": zc[:n], "X": X[:n], "eta_c": ETAC[:n], "omega_c": OMC[:n],
+        "f_u": FU[:n], "M_c": MC[:n], "RT": RT[:n], "RR": RR[:n], "metrics": metrics,
+        "status": STATUS_CODES[status], "status_step": None if step < 0 else int(step),
+        "clipped": int(clipped), "elapsed": elapsed,
+        "rpfc": (LT[0], LR[0]),
+    }
