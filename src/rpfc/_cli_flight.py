@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -17,11 +18,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(highlight=False, soft_wrap=True)
+    con = Console(highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns))
     scenario = load_scenario(args.scenario)
     con.print(f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
               f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ...")
     result = simulate(scenario, engine=args.engine)
+    con.print(f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms")
+    for note in result.notes:
+        con.print(f"  note: {note}")
     con.print(result.summary())
     if result.clipped_steps:
         con.print(f"  note: the mixer clipped a negative squared rotor speed on "
@@ -51,21 +55,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from rpfc.report.reproduce import PAPER_RUNS, reproduce
     from rpfc.report.tables import rich_table
 
-    con = Console(highlight=False, soft_wrap=True)
+    con = Console(highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns))
     t0 = time.perf_counter()
     count = {"n": 0}
 
     def progress(ctrl: str, cond: int, r: Any) -> None:
         count["n"] += 1
         con.print(f"  [{count['n']}/{len(PAPER_RUNS)}] {ctrl.upper():4} condition {cond}: "
-                  f"{r.status.value}, {r.elapsed:.2f} s")
+                  f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine})")
 
-    con.print(f"rpfc reproduce: six paper flights ({args.engine} engine) -> {args.out}/")
-    rep = reproduce(args.out, engine=args.engine, on_flight=progress)
+    engine = args.engine or "auto"
+    con.print(f"rpfc reproduce: six paper flights (engine {engine}) -> {args.out}/")
+    rep = reproduce(args.out, engine=engine, on_flight=progress)
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
-    con.print(f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; flights "
-              f"{rep.flight_seconds:.2f} s, total {time.perf_counter() - t0:.2f} s")
+    con.print(f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
+              f"flights took {rep.flight_seconds:.3f} s, everything {time.perf_counter() - t0:.2f} s")
     for name, path in rep.files.items():
         con.print(f"  wrote {path}" if name != "report" else f"  [bold]report: {path}[/]")
     if args.json:
@@ -84,11 +89,13 @@ def register(sub: Any) -> None:
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
     p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
-    p.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="simulator")
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     p.add_argument("--json", type=Path, help="also write the runs JSON here")
-    p.add_argument("--engine", choices=ENGINES, default=ENGINES[0], help="simulator")
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_reproduce)

@@ -41,7 +41,9 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
     >>> pack[0], pack[1].shape, pack[3].shape
     (False, (1, 1), (1, 1))
     """
-    c = np.ascontiguousarray
+    def c(a: FloatArray) -> FloatArray:  # writable C-contiguous copy: one numba type
+        return np.array(a, dtype=np.float64, order="C", copy=True)
+
     if isinstance(design, RPFCDesign):
         return (True, c(design.Kx), c(design.Kc), c(design.switching_matrix), c(design.Ksigma),
                 c(design.SAmI), c(design.SB))

@@ -32,14 +32,39 @@ __all__ = [
     "FlightControllerDesign",
     "FlightControllerState",
     "attitude_command",
+    "attitude_command_into",
     "flight_control_initial_state",
     "flight_control_step",
     "mixer",
+    "mixer_into",
     "rotor_forces",
     "split_state",
 ]
 
 FloatArray = NDArray[np.float64]
+
+
+def attitude_command_into(f_u: FloatArray, p: FloatArray, eta_c: FloatArray) -> float:
+    """Write the Euler-angle command into ``eta_c``; return the thrust F_z (eqs. 76, 82-85).
+
+    The one implementation of the attitude-command generator (the compiled engine runs
+    it too); :func:`attitude_command` allocates and calls it.
+    """
+    fx = f_u[0]
+    fy = f_u[1]
+    fz = f_u[2] - p[P_M] * p[P_G]  # (76)
+    Fz = math.sqrt(fx * fx + fy * fy + fz * fz)  # (82)
+    eta_c[0] = 0.0
+    eta_c[1] = 0.0
+    eta_c[2] = 0.0  # Psi_c = 0 (85)
+    if Fz > 0.0:
+        s = fy / Fz
+        eta_c[0] = math.asin(min(1.0, max(-1.0, s)))  # (83)
+    if fz != 0.0:
+        eta_c[1] = math.atan(fx / fz)  # (84)
+    elif fx != 0.0:
+        eta_c[1] = -math.copysign(0.5 * math.pi, fx)
+    return Fz
 
 
 def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]:
@@ -70,19 +95,38 @@ def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]
     >>> eta_c.tolist(), round(Fz, 6)
     ([0.0, 0.0, 0.0], 4.903325)
     """
-    fx = f_u[0]
-    fy = f_u[1]
-    fz = f_u[2] - p[P_M] * p[P_G]  # (76)
-    Fz = math.sqrt(fx * fx + fy * fy + fz * fz)  # (82)
-    eta_c = np.zeros(3)
-    if Fz > 0.0:
-        s = fy / Fz
-        eta_c[0] = math.asin(min(1.0, max(-1.0, s)))  # (83)
-    if fz != 0.0:
-        eta_c[1] = math.atan(fx / fz)  # (84)
-    elif fx != 0.0:
-        eta_c[1] = -math.copysign(0.5 * math.pi, fx)
-    return eta_c, Fz  # Psi_c = 0 (85)
+    eta_c = np.empty(3)
+    Fz = attitude_command_into(f_u, p, eta_c)
+    return eta_c, Fz
+
+
+def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray) -> bool:
+    """Write the rotor speed commands into ``omega_c`` (eqs. 86-89); return True if clipped.
+
+    The one implementation of the mixer (the compiled engine runs it too);
+    :func:`mixer` allocates and calls it.
+    """
+    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
+    t = Fz / (4.0 * cl)
+    mx = moment[0] / (2.0 * arm * cl)
+    my = moment[1] / (2.0 * arm * cl)
+    mz = moment[2] / (4.0 * cd)
+    clipped = False
+    for i in range(4):
+        if i == 0:
+            sq = t + my + mz  # (86)
+        elif i == 1:
+            sq = t - mx - mz  # (87)
+        elif i == 2:
+            sq = t - my + mz  # (88)
+        else:
+            sq = t + mx - mz  # (89)
+        if sq < 0.0:
+            clipped = True
+            omega_c[i] = 0.0
+        else:
+            omega_c[i] = math.sqrt(sq)
+    return clipped
 
 
 def mixer(Fz: float, moment: FloatArray, p: FloatArray) -> tuple[FloatArray, bool]:
@@ -114,25 +158,9 @@ def mixer(Fz: float, moment: FloatArray, p: FloatArray) -> tuple[FloatArray, boo
     >>> w.round(2).tolist(), clipped
     ([495.14, 495.14, 495.14, 495.14], False)
     """
-    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
-    t = Fz / (4.0 * cl)
-    mx = moment[0] / (2.0 * arm * cl)
-    my = moment[1] / (2.0 * arm * cl)
-    mz = moment[2] / (4.0 * cd)
-    sq = np.empty(4)
-    sq[0] = t + my + mz  # (86)
-    sq[1] = t - mx - mz  # (87)
-    sq[2] = t - my + mz  # (88)
-    sq[3] = t + mx - mz  # (89)
-    clipped = False
-    out = np.empty(4)
-    for i in range(4):
-        if sq[i] < 0.0:
-            clipped = True
-            out[i] = 0.0
-        else:
-            out[i] = math.sqrt(sq[i])
-    return out, clipped
+    omega_c = np.empty(4)
+    clipped = mixer_into(Fz, moment, p, omega_c)
+    return omega_c, clipped
 
 
 def rotor_forces(omega: ArrayLike, p: FloatArray) -> tuple[float, FloatArray]:

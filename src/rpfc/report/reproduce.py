@@ -45,7 +45,7 @@ class Reproduction:
 
 
 def run_paper_flights(
-    engine: str = "python",
+    engine: str = "auto",
     on_flight: Callable[[str, int, FlightResult], None] | None = None,
 ) -> dict[tuple[str, int], FlightResult]:
     """Fly the six paper scenarios; ``on_flight`` is called after each."""
@@ -61,7 +61,7 @@ def run_paper_flights(
 def reproduce(
     out_dir: str | Path = "results",
     *,
-    engine: str = "python",
+    engine: str = "auto",
     figures: bool = True,
     on_flight: Callable[[str, int, FlightResult], None] | None = None,
 ) -> Reproduction:
@@ -104,7 +104,8 @@ def reproduce(
     scen = paper_scenario("rpfc", 2).to_dict()
     settings = {k: scen[k] for k in ("simulation", "vehicle", "command", "controller")}
     settings["disturbance (Conditions 2-3, body frame)"] = scen["disturbance"]
-    settings["engine"] = engine
+    used = sorted({r.engine for r in results.values()})
+    settings["engine"] = ", ".join(used)
     notes = [
         f"{rep.passed} of {len(cells)} cells meet their fidelity target "
         "(PFC ISE cells >= 0.1 within 1 %; RPFC x, y within 5 %, z within 10 %, attitude "
@@ -113,7 +114,7 @@ def reproduce(
         "case (x, y ISE +2.7 %), which nothing in the text explains; the ISE in x and y is "
         "almost pure steady tracking lag set by the u0 gains alone. rpfc does not tune "
         "towards it (SPEC.md §8).",
-        f"Flights took {flight_seconds:.2f} s in total with the {engine} engine.",
+        f"Flights took {flight_seconds:.3f} s in total with the {', '.join(used)} engine.",
     ]
     files["report"] = write_report(
         out / "report.html",

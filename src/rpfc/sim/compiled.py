@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.control.kernel import gain_law_into, gain_pack
-from rpfc.quadrotor.cascade import attitude_command, mixer
+from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative_into
 
 __all__ = ["STATUS_CODES", "available", "fly_compiled", "unsupported_reason"]
@@ -55,14 +55,19 @@ def unsupported_reason(scenario: Any) -> str | None:
     return None
 
 
-def _jit(f: Any) -> Any:
-    return numba.njit(cache=True, nogil=True)(f) if _HAVE_NUMBA else f
+def _jit(f: Any, inline: bool = False) -> Any:
+    # Small helpers are inlined at the numba IR level: a call with many array arguments
+    # otherwise costs ~200 ns in reference counting, more than the arithmetic.
+    if not _HAVE_NUMBA:
+        return f
+    return numba.njit(cache=True, nogil=True, error_model="numpy",
+                      inline="always" if inline else "never")(f)
 
 
-_deriv = _jit(quadrotor_derivative_into)
-_attitude = _jit(attitude_command)
-_mixer = _jit(mixer)
-_law = _jit(gain_law_into)
+_deriv = _jit(quadrotor_derivative_into, inline=True)
+_attitude = _jit(attitude_command_into, inline=True)
+_mixer = _jit(mixer_into, inline=True)
+_law = _jit(gain_law_into, inline=True)
 
 
 def _step_py(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, integrator: int,
@@ -89,11 +94,14 @@ def _step_py(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, integrator:
         x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-_step = _jit(_step_py)
+_step = _jit(_step_py, inline=True)
 
 
-def _controller_states(x: FloatArray, xt: FloatArray, xr: FloatArray) -> None:
-    """x_t = [zeta; zeta_dot], x_r = [eta; R_r(eta) Om] (same as cascade.split_state)."""
+def _controller_states(x: FloatArray, xt: FloatArray, xr: FloatArray) -> float:
+    """x_t = [zeta; zeta_dot], x_r = [eta; R_r(eta) Om] (as cascade.split_state).
+
+    Returns cos(Phi) cos(Theta), the cosine of the tilt (for the max-tilt metric).
+    """
     for i in range(6):
         xt[i] = x[i]
     phi, th = x[6], x[7]
@@ -106,9 +114,10 @@ def _controller_states(x: FloatArray, xt: FloatArray, xr: FloatArray) -> None:
     xr[3] = p + sph * tth * q + cph * tth * r
     xr[4] = cph * q - sph * r
     xr[5] = (sph * q + cph * r) / cth
+    return cph * cth
 
 
-_split = _jit(_controller_states)
+_split = _jit(_controller_states, inline=True)
 
 
 def _check_code(x: FloatArray, att_limit: float, pos_limit: float) -> int:
@@ -122,7 +131,7 @@ def _check_code(x: FloatArray, att_limit: float, pos_limit: float) -> int:
     return 0
 
 
-_check = _jit(_check_code)
+_check = _jit(_check_code, inline=True)
 
 
 def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
@@ -157,7 +166,11 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     sr = np.empty(3)
     for i in range(metrics.shape[0]):
         metrics[i] = 0.0
-    _split(x, xt, xr)
+    ctilt = _split(x, xt, xr)
+    min_ctilt = 1.0
+    eta_c = np.empty(3)
+    oc = np.empty(4)
+    yc = np.empty(3)
     # z(0) = S x(0) for RPFC loops (eq. 26)
     for i in range(3):
         a = 0.0
@@ -173,12 +186,13 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     n = K
     for k in range(K):
         if k > 0:
-            _split(x, xt, xr)
-        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], zt, xt, zc[k], u0t, u1t, st, ut)
-        eta_c, Fz = _attitude(ut, p_ctrl)
+            ctilt = _split(x, xt, xr)
+        for i in range(3):
+            yc[i] = zc[k, i]
+        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], zt, xt, yc, u0t, u1t, st, ut)
+        Fz = _attitude(ut, p_ctrl, eta_c)
         _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], zr, xr, eta_c, u0r, u1r, sr, ur)
-        oc, cl = _mixer(Fz, ur, p_ctrl)
-        if cl:
+        if _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k
         for i in range(3):
@@ -191,10 +205,8 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
             metrics[6 + i] += o * o
             if abs(o) > metrics[11]:
                 metrics[11] = abs(o)
-        c = math.cos(x[6]) * math.cos(x[7])
-        tilt = math.acos(min(1.0, max(-1.0, c)))
-        if tilt > metrics[10]:
-            metrics[10] = tilt
+        if ctilt < min_ctilt:
+            min_ctilt = ctilt
         if record:
             for i in range(x.shape[0]):
                 X[k, i] = x[i]
@@ -223,6 +235,7 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
             status_step = k + 1
             n = k + 1
             break
+    metrics[10] = math.acos(min(1.0, max(-1.0, min_ctilt)))
     return status, status_step, clipped, n
 
 

@@ -113,7 +113,7 @@ def simulate(
 
         reason = compiled.unsupported_reason(scenario)
         if reason is None:
-            return _from_compiled(scenario, compiled.fly_compiled(scenario, lim))
+            return _from_compiled(scenario, compiled.fly_compiled(scenario, lim), lim)
         if engine == "compiled":
             raise SimulationError(f"the compiled engine cannot fly this scenario: {reason}")
         notes.append(f"fell back to the Python engine: {reason}")
@@ -176,21 +176,14 @@ def simulate(
     )
 
 
-_MESSAGES = {
-    FlightStatus.NON_FINITE: "the state became non-finite",
-    FlightStatus.ATTITUDE_SINGULAR: "|Theta| reached the attitude limit (R_r is singular at 90 deg)",
-    FlightStatus.POSITION_DIVERGED: "|zeta| exceeded the position bound",
-}
-
-
-def _from_compiled(scenario: Scenario, out: dict[str, Any]) -> FlightResult:
+def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: FlightLimits) -> FlightResult:
     status = FlightStatus(out["status"])
     is_t, is_r = out["rpfc"]
     loops: dict[str, dict[str, np.ndarray]] = {}
     for name, flag, rec in (("translational", is_t, out["RT"]), ("rotational", is_r, out["RR"])):
         if flag:
             loops[name] = {s: np.ascontiguousarray(rec[:, i, :]) for i, s in enumerate(LOOP_SIGNALS)}
-    message = "" if status is FlightStatus.OK else _MESSAGES[status]
+    message = status_message(status, lim)
     return FlightResult(
         scenario=scenario, t=out["t"], state=out["X"], position_command=out["zeta_c"],
         attitude_command=out["eta_c"], rotor_command=out["omega_c"], force=out["f_u"],
@@ -202,10 +195,22 @@ def _from_compiled(scenario: Scenario, out: dict[str, Any]) -> FlightResult:
 
 def _check(x: np.ndarray, lim: FlightLimits) -> tuple[FlightStatus, str] | None:
     if not np.all(np.isfinite(x)):
-        return FlightStatus.NON_FINITE, "the state became non-finite"
-    if abs(x[7]) >= lim.attitude:
-        return (FlightStatus.ATTITUDE_SINGULAR,
-                f"|Theta| reached {math.degrees(abs(x[7])):.1f} deg (R_r is singular at 90 deg)")
-    if math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > lim.position:
-        return FlightStatus.POSITION_DIVERGED, f"|zeta| exceeded {lim.position:g} m"
-    return None
+        status = FlightStatus.NON_FINITE
+    elif abs(x[7]) >= lim.attitude:
+        status = FlightStatus.ATTITUDE_SINGULAR
+    elif math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > lim.position:
+        status = FlightStatus.POSITION_DIVERGED
+    else:
+        return None
+    return status, status_message(status, lim)
+
+
+def status_message(status: FlightStatus, lim: FlightLimits) -> str:
+    """The one-line reason for a status (the same from both engines)."""
+    return {
+        FlightStatus.OK: "",
+        FlightStatus.NON_FINITE: "the state became non-finite",
+        FlightStatus.ATTITUDE_SINGULAR: f"|Theta| reached {math.degrees(lim.attitude):.0f} deg "
+        "(R_r is singular at 90 deg)",
+        FlightStatus.POSITION_DIVERGED: f"|zeta| exceeded {lim.position:g} m",
+    }[status]

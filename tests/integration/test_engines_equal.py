@@ -1,0 +1,88 @@
+"""The compiled engine mirrors the Python engine (issue 4): every recorded signal equal.
+
+"Within 1e-9 relative" is measured per signal column against that column's largest
+magnitude over the flight (a signal that crosses zero has no meaningful pointwise
+relative error): ``|compiled - python| <= 1e-9 * max|python|``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rpfc import load_scenario, paper_scenario, simulate
+from rpfc.sim import compiled
+
+pytestmark = [
+    pytest.mark.integration,
+    pytest.mark.skipif(not compiled.available(), reason="numba not available"),
+]
+
+RTOL = 1e-9
+
+
+def assert_same_record(a, b):
+    assert a.engine == "compiled" and b.engine == "python"
+    assert a.status == b.status and a.status_step == b.status_step
+    assert a.clipped_steps == b.clipped_steps
+    pairs = [("t", a.t[:, None], b.t[:, None]), ("state", a.state, b.state),
+             ("position_command", a.position_command, b.position_command),
+             ("attitude_command", a.attitude_command, b.attitude_command),
+             ("rotor_command", a.rotor_command, b.rotor_command),
+             ("force", a.force, b.force), ("moment", a.moment, b.moment)]
+    assert set(a.loops) == set(b.loops)
+    for loop in a.loops:
+        for sig in a.loops[loop]:
+            pairs.append((f"{loop}.{sig}", a.loops[loop][sig], b.loops[loop][sig]))
+    for name, x, y in pairs:
+        assert x.shape == y.shape, name
+        scale = np.maximum(np.abs(y).max(axis=0), 1e-300)
+        err = (np.abs(x - y).max(axis=0) / scale).max()
+        assert err <= RTOL, (name, err)
+    for key in a.ise:
+        assert a.ise[key] == pytest.approx(b.ise[key], rel=RTOL, abs=1e-12)
+    for key in a.msv:
+        assert a.msv[key] == pytest.approx(b.msv[key], rel=RTOL)
+
+
+@pytest.mark.parametrize("ctrl", ["pfc", "rpfc"])
+@pytest.mark.parametrize("cond", [1, 2, 3])
+def test_paper_flights_equal(ctrl, cond):
+    s = paper_scenario(ctrl, cond)
+    assert_same_record(simulate(s, engine="compiled"), simulate(s, engine="python"))
+
+
+def _random_scenario(seed: int):
+    rng = np.random.default_rng(seed)
+    kind = ["none", "constant", "periodic"][rng.integers(3)]
+    return load_scenario({
+        "name": f"random-{seed}",
+        "simulation": {"duration": 5.0, "integrator": ["rk4", "euler"][rng.integers(2)]},
+        "vehicle": {"mass": float(rng.uniform(0.4, 0.7))},
+        "mismatch": {"mass": float(rng.uniform(0.8, 1.2)), "inertia": float(rng.uniform(0.8, 1.2)),
+                     "rotor_time_constant": float(rng.uniform(0.5, 2.0))},
+        "command": {"kind": ["paper", "step", "hover"][rng.integers(3)],
+                    "amplitude": rng.uniform(-2, 2, 3).tolist()},
+        "disturbance": {"kind": kind, "force": rng.uniform(-1, 1, 3).tolist(),
+                        "moment": rng.uniform(-0.1, 0.1, 3).tolist(),
+                        "angular_frequency": float(rng.uniform(0.2, 3.0)),
+                        "frame": ["body", "inertial"][rng.integers(2)]},
+        "controller": {"kind": ["pfc", "rpfc"][rng.integers(2)],
+                       "translational": {"sigma_reference": ["decay", "printed", "zero"][
+                           rng.integers(3)]},
+                       "rotational": {"time_constant": float(rng.uniform(0.03, 0.1))}},
+    })
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_scenarios_equal(seed):
+    s = _random_scenario(seed)
+    assert_same_record(simulate(s, engine="compiled"), simulate(s, engine="python"))
+
+
+def test_diverging_flight_equal():
+    s = paper_scenario("rpfc", 1, "as-printed-command")
+    a, b = simulate(s, engine="compiled"), simulate(s, engine="python")
+    assert not a.ok
+    assert_same_record(a, b)
+    assert a.message == b.message
