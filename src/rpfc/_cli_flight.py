@@ -80,6 +80,54 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 3 if bad else 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from rpfc.campaign import load_campaign, run_campaign
+
+    con = Console(highlight=False, soft_wrap=True)
+    spec = load_campaign(args.campaign)
+    out = args.out or Path("campaigns-out") / spec.name
+    con.print(f"campaign {spec.name}: {spec.size} flights, parameters "
+              f"{', '.join(spec.parameter_names) or '(none)'} -> {out}/")
+    rate_col = TextColumn("{task.fields[rate]}")
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  rate_col, TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                  console=con, transient=False) as progress:
+        task = progress.add_task("flights", total=spec.size, rate="")
+        t0 = time.perf_counter()
+        flown = {"n": 0}
+
+        def on_chunk(n: int, total: int) -> None:
+            flown["n"] += n
+            el = time.perf_counter() - t0
+            progress.update(task, advance=n, rate=f"{flown['n'] / el:,.0f} flights/s"
+                            if el > 0 else "")
+
+        res = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
+                           dask_local=args.dask_local, resume=args.resume,
+                           chunk_size=args.chunk_size, threads=args.threads,
+                           plots=not args.no_plots, on_chunk=on_chunk)
+    con.print(f"{res.mode}: computed {res.flown} flights in {res.seconds:.2f} s "
+              f"({res.flights_per_second:,.0f} flights/s); reused {res.reused_chunks} chunk(s)")
+    for kind, e in res.summary["controllers"].items():
+        m = e["metrics"]
+        pos = ", ".join(f"{k.removeprefix('ise_')} {m[k]['median']:.3g}"
+                        for k in ("ise_x", "ise_y", "ise_z") if k in m)
+        con.print(f"  {kind.upper():4} {e['runs']} runs, diverged {100 * e['diverged_share']:.1f} %, "
+                  f"errors {e['errors']}; median ISE {pos}")
+    for name, path in res.files.items():
+        con.print(f"  wrote {path}")
+    return 0
+
+
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     from rpfc.sim.runner import ENGINES
@@ -99,3 +147,17 @@ def register(sub: Any) -> None:
     p.add_argument("--engine", choices=ENGINES, default=None,
                    help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("campaign", help="run a robustness campaign (many flights, summarized)")
+    p.add_argument("campaign", type=Path, help="campaign TOML file (see campaigns/)")
+    p.add_argument("--out", type=Path, help="output folder (default campaigns-out/NAME)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--workers", type=int, help="local process pool of N workers")
+    mode.add_argument("--scheduler", help="address of an existing Dask scheduler")
+    mode.add_argument("--dask-local", type=int, metavar="N",
+                      help="start a Dask LocalCluster with N workers")
+    p.add_argument("--resume", action="store_true", help="finish an interrupted campaign")
+    p.add_argument("--chunk-size", type=int, default=250, help="runs per chunk (default 250)")
+    p.add_argument("--threads", type=int, help="numba threads in serial mode (default all)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=_cmd_campaign)
