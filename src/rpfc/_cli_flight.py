@@ -18,7 +18,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns))
+    con = Console(highlight=False, soft_wrap=True,
+                  width=max(110, shutil.get_terminal_size().columns))
     scenario = load_scenario(args.scenario)
     con.print(f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
               f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ...")
@@ -55,7 +56,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from rpfc.report.reproduce import PAPER_RUNS, reproduce
     from rpfc.report.tables import rich_table
 
-    con = Console(highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns))
+    con = Console(highlight=False, soft_wrap=True,
+                  width=max(110, shutil.get_terminal_size().columns))
     t0 = time.perf_counter()
     count = {"n": 0}
 
@@ -70,7 +72,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
     con.print(f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
-              f"flights took {rep.flight_seconds:.3f} s, everything {time.perf_counter() - t0:.2f} s")
+              f"flights took {rep.flight_seconds:.3f} s, "
+              f"everything {time.perf_counter() - t0:.2f} s")
     for name, path in rep.files.items():
         con.print(f"  wrote {path}" if name != "report" else f"  [bold]report: {path}[/]")
     if args.json:
@@ -121,9 +124,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         m = e["metrics"]
         pos = ", ".join(f"{k.removeprefix('ise_')} {m[k]['median']:.3g}"
                         for k in ("ise_x", "ise_y", "ise_z") if k in m)
-        con.print(f"  {kind.upper():4} {e['runs']} runs, diverged {100 * e['diverged_share']:.1f} %, "
+        con.print(f"  {kind.upper():4} {e['runs']} runs, "
+                  f"diverged {100 * e['diverged_share']:.1f} %, "
                   f"errors {e['errors']}; median ISE {pos}")
-    for name, path in res.files.items():
+    for path in res.files.values():
         con.print(f"  wrote {path}")
     return 0
 

@@ -35,7 +35,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     con.print(f"[bold]{info['kind'].upper()}[/] design from {args.file}")
     con.print(
         f"  plant n = {summary['plant']['n']}, m = {summary['plant']['m']}, "
-        f"dt = {summary['plant']['dt']} s\n  coincidence points {tuple(info['coincidence_points'])}, "
+        f"dt = {summary['plant']['dt']} s\n"
+        f"  coincidence points {tuple(info['coincidence_points'])}, "
         f"T = {info['time_constant']} s; cond(beta) = {info['beta_condition']:.4g}"
     )
     if isinstance(controller, RPFC):

@@ -65,7 +65,8 @@ def _switching(spec: Any, model: DiscreteModel) -> Any:
         method = spec.get("method")
         if method == "place":
             _unknown(spec, {"method", "poles"}, "controller.switching_matrix")
-            return switching_matrix_place(model, _require(spec, "poles", "controller.switching_matrix"))
+            poles = _require(spec, "poles", "controller.switching_matrix")
+            return switching_matrix_place(model, poles)
         if method == "lq":
             _unknown(spec, {"method", "Q", "R"}, "controller.switching_matrix")
             return switching_matrix_lq(model, spec.get("Q"), spec.get("R"))

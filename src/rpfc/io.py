@@ -76,7 +76,9 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
     return atomic_write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
-def write_with(path: str | os.PathLike[str], writer: Callable[[IO[Any]], None], mode: str = "w") -> Path:
+def write_with(
+    path: str | os.PathLike[str], writer: Callable[[IO[Any]], None], mode: str = "w"
+) -> Path:
     """Open a temporary file, let ``writer`` fill it, then rename it onto ``path``."""
     with atomic_path(path) as tmp, open(tmp, mode) as fh:
         writer(fh)

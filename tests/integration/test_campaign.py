@@ -175,6 +175,7 @@ def test_kill_and_resume_recomputes_only_missing_chunks(tmp_path):
     assert res.computed_chunks == 16 - len(done_before)
     for name, (mtime, data) in done_before.items():
         p = chunks / name
-        assert p.stat().st_mtime_ns == mtime and p.read_bytes() == data
+        assert p.stat().st_mtime_ns == mtime
+        assert p.read_bytes() == data
     fresh = run_campaign(spec, tmp_path / "fresh", chunk_size=1, plots=False)
     assert res.rows == fresh.rows

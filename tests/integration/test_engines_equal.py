@@ -22,8 +22,10 @@ RTOL = 1e-9
 
 
 def assert_same_record(a, b):
-    assert a.engine == "compiled" and b.engine == "python"
-    assert a.status == b.status and a.status_step == b.status_step
+    assert a.engine == "compiled"
+    assert b.engine == "python"
+    assert a.status == b.status
+    assert a.status_step == b.status_step
     assert a.clipped_steps == b.clipped_steps
     pairs = [("t", a.t[:, None], b.t[:, None]), ("state", a.state, b.state),
              ("position_command", a.position_command, b.position_command),

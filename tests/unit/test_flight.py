@@ -50,8 +50,10 @@ def test_ise_and_msv_definitions_on_the_record():
 def test_as_printed_command_diverges_with_status_and_keeps_record():
     s = paper_scenario("rpfc", 1, "as-printed-command")
     r = simulate(s)
-    assert r.status is not FlightStatus.OK and r.status.diverged
-    assert r.status_step is not None and 0 < r.status_step < 10000
+    assert r.status is not FlightStatus.OK
+    assert r.status.diverged
+    assert r.status_step is not None
+    assert 0 < r.status_step < 10000
     assert r.t.size == r.status_step == r.state.shape[0]
     assert np.all(np.isfinite(r.state))
     assert r.message
@@ -65,7 +67,8 @@ def test_result_save_load_round_trip(tmp_path):
     assert back.scenario == r.scenario
     assert_allclose(back.state, r.state)
     assert_allclose(back.loops["rotational"]["u1"], r.loops["rotational"]["u1"])
-    assert back.ise == r.ise and back.status == r.status
+    assert back.ise == r.ise
+    assert back.status == r.status
     assert not list(tmp_path.glob(".*tmp"))
 
 
@@ -89,7 +92,9 @@ def test_cli_simulate_writes_json_csv_and_exit_codes(tmp_path, capsys):
     assert main(["simulate", str(scen), "--json", str(js), "--csv", str(cs)]) == 0
     data = json.loads(js.read_text())
     run = data["runs"][0]
-    assert run["controller"] == "pfc" and run["condition"] == 2 and run["status"] == "ok"
+    assert run["controller"] == "pfc"
+    assert run["condition"] == 2
+    assert run["status"] == "ok"
     assert set(run["ise"]) == {"x", "y", "z", "phi", "theta", "psi"}
     assert set(run["msv"]) == {"omega1", "omega2", "omega3", "omega4"}
     assert "ISE" in capsys.readouterr().out

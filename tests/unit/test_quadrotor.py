@@ -114,7 +114,9 @@ def test_rotor_lag_rk4_matches_its_closed_form():
 
 @pytest.mark.parametrize(("step", "order"), [(rk4_step, 4), (euler_step, 1)])
 def test_integrator_convergence_order(step, order):
-    f = lambda x, w, p: np.array([x[1], -x[0]])  # harmonic oscillator
+    def f(x, w, p):  # harmonic oscillator
+        return np.array([x[1], -x[0]])
+
     errors = []
     for n in (20, 40):
         dt = 1.0 / n

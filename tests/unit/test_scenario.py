@@ -52,7 +52,8 @@ def test_disturbance_conditions_table4_fitted_signs():
 
 def test_condition1_has_no_disturbance():
     f, m = paper_scenario("rpfc", 1).disturbance.build()(np.linspace(0, 100, 11))
-    assert not f.any() and not m.any()
+    assert not f.any()
+    assert not m.any()
 
 
 def test_as_printed_disturbance_variant():
@@ -123,8 +124,8 @@ def test_scenario_errors_name_the_key(data, match):
 
 def test_design_errors_are_reported_with_the_loop():
     s = load_scenario({"controller": {"translational": {"coincidence_points": [90, 80, 150]}}})
-    with pytest.raises(ScenarioError, match="controller.translational: coincidence_points must be "
-                       "strictly increasing"):
+    with pytest.raises(ScenarioError, match=r"controller\.translational: coincidence_points "
+                       "must be strictly increasing"):
         s.flight_controller()
 
 
@@ -148,4 +149,5 @@ def test_paper_scenario_arguments_checked():
 
 def test_constant_disturbance_is_user_component():
     f, m = ConstantDisturbance((1.0, 2.0, 3.0))(np.zeros(4))
-    assert f.shape == (4, 3) and not m.any()
+    assert f.shape == (4, 3)
+    assert not m.any()

@@ -11,8 +11,8 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,7 +26,7 @@ from rpfc.sim import compiled
 from rpfc.sim.runner import FlightLimits
 from rpfc.sim.scenario import LoopSettings, Scenario
 
-__all__ = ["BatchOutput", "METRIC_NAMES", "fly_batch"]
+__all__ = ["METRIC_NAMES", "BatchOutput", "fly_batch"]
 
 FloatArray = NDArray[np.float64]
 
@@ -115,6 +115,11 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         clipped[r] = cl
 
 
+# Typed for mypy only: jitted, these are numba dispatchers; without numba, the plain
+# functions (and ``range`` for ``prange``).
+numba_prange: type[range]
+_fill: Callable[..., None]
+_batch: Callable[..., None]
 if compiled._HAVE_NUMBA:
     import numba
 
@@ -185,7 +190,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
                 packs.append(pk)
                 rp[r, j] = pk[0]
                 Kx[r, j], Kc[r, j], S[r, j], Ks[r, j], SAmI[r, j], SB[r, j] = pk[1:]
-        except Exception as exc:  # noqa: BLE001 - recorded as the run's status
+        except Exception as exc:  # recorded as the run's status
             bad[r], messages[r] = True, str(exc)
             continue
         c, d = sc.command, sc.disturbance
@@ -232,8 +237,8 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
     metrics[:, 10] = np.degrees(metrics[:, 10])
     names: list[str] = []
     steps: list[int | None] = []
-    from rpfc.sim.runner import status_message
     from rpfc.sim.result import FlightStatus
+    from rpfc.sim.runner import status_message
 
     for r in range(R):
         if bad[r]:

@@ -336,9 +336,9 @@ def _write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any
                                                  out / "ise_distributions.png")
         for key in spec.parameter_names:
             vals = [r.get(key) for r in rows]
-            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-                if len(set(vals)) > 1:
-                    safe = key.replace(".", "_")
-                    files[f"vs_{safe}"] = save_figure(plot_metric_vs_parameter(rows, key),
-                                                      out / f"metric_vs_{safe}.png")
+            numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
+            if numeric and len(set(vals)) > 1:
+                safe = key.replace(".", "_")
+                files[f"vs_{safe}"] = save_figure(plot_metric_vs_parameter(rows, key),
+                                                  out / f"metric_vs_{safe}.png")
     return files

@@ -270,8 +270,8 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
     random: dict[str, dict[str, Any]] = {}
     for key, dist in rand_t.items():
         if not isinstance(dist, dict) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
-            raise ScenarioError(
-                f"random.{key} must be one of {{{', '.join(d + ' = [...]' for d in DISTRIBUTIONS)}}}")
+            choices = ", ".join(d + " = [...]" for d in DISTRIBUTIONS)
+            raise ScenarioError(f"random.{key} must be one of {{{choices}}}")
         (kind, args), = dist.items()
         if not isinstance(args, list) or (kind != "choice" and len(args) != 2) or not args:
             raise ScenarioError(f"random.{key}.{kind} needs a list of parameters, got {args!r}")

@@ -13,6 +13,8 @@ construction with ``S`` in place of ``C`` gives gamma (eqs. 41-43).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,9 +74,9 @@ def check_coincidence_points(
     for p in points:
         if isinstance(p, (bool, np.bool_)):
             raise DesignError(f"{name} must be positive integers (samples), got {tuple(points)!r}")
-        if isinstance(p, (int, np.integer)):
-            v = int(p)
-        elif isinstance(p, (float, np.floating)) and float(p).is_integer():
+        if isinstance(p, (int, np.integer)) or (
+            isinstance(p, (float, np.floating)) and float(p).is_integer()
+        ):
             v = int(p)
         else:
             raise DesignError(
@@ -91,7 +93,7 @@ def check_coincidence_points(
         raise DesignError(
             f"{name} must hold {count} point(s) (one per basis function), got {len(values)}"
         )
-    if any(b <= a for a, b in zip(values, values[1:], strict=False)):
+    if any(b <= a for a, b in pairwise(values)):
         raise DesignError(f"{name} must be strictly increasing, got {tuple(values)!r}")
     return tuple(values)
 
@@ -232,4 +234,4 @@ def invert_checked(
             f"{max_condition:.0e}) for {points_name}={tuple(points)!r}; spread the points "
             "further apart or change their number"
         )
-    return np.linalg.inv(matrix), cond
+    return cast(FloatArray, np.linalg.inv(matrix)), cond

@@ -66,7 +66,7 @@ def regular_form(model: DiscreteModel) -> tuple[FloatArray, FloatArray]:
     >>> bool(np.allclose((T @ m.B)[0], 0.0))
     True
     """
-    n, m = model.n, model.m
+    m = model.m
     if np.linalg.matrix_rank(model.B) < m:
         raise DesignError("B must have full column rank to design a switching surface")
     Q, _ = np.linalg.qr(model.B, mode="complete")
@@ -116,7 +116,9 @@ def switching_matrix_place(model: DiscreteModel, poles: ArrayLike) -> FloatArray
         else:
             K = scipy.signal.place_poles(A11, A12, p).gain_matrix
     except ValueError as exc:
-        raise DesignError(f"cannot place poles {p.tolist()} on the sliding dynamics: {exc}") from exc
+        raise DesignError(
+            f"cannot place poles {p.tolist()} on the sliding dynamics: {exc}"
+        ) from exc
     return _surface_from_gain(T, np.real(K), m)
 
 

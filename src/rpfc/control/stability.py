@@ -152,6 +152,9 @@ def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopRe
     (True, (2, 2))
     """
     design = controller.design if isinstance(controller, (PFC, RPFC)) else controller
+    Ae: FloatArray | None
+    Be: FloatArray | None
+    Fe: FloatArray | None
     if isinstance(design, RPFCDesign):
         Ae, Be, Fe = rpfc_augmented(design)
         matrix = Ae + Be @ Fe

@@ -1,4 +1,7 @@
-"""The paper's quadrotor (SPEC.md §5-6): parameters, dynamics, integrators, linear models, cascade."""
+"""The paper's quadrotor (SPEC.md §5-6).
+
+Parameters, dynamics, integrators, linear models and the control cascade.
+"""
 
 from rpfc.quadrotor.cascade import (
     FlightController,

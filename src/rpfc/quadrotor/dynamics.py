@@ -28,7 +28,18 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_JXX, P_JYY, P_JZZ, P_L, P_M, P_TAU
+from rpfc.quadrotor.params import (
+    P_CD,
+    P_CL,
+    P_G,
+    P_JXX,
+    P_JYY,
+    P_JZZ,
+    P_L,
+    P_M,
+    P_TAU,
+    QuadrotorParams,
+)
 
 __all__ = [
     "INPUT_SIZE",
@@ -190,7 +201,7 @@ def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatAr
     return dx
 
 
-def hover_state(params: object, position: FloatArray | None = None) -> FloatArray:
+def hover_state(params: QuadrotorParams, position: FloatArray | None = None) -> FloatArray:
     """Hover at rest: zero velocity, attitude and rates, every rotor at the hover speed.
 
     Examples
@@ -202,5 +213,5 @@ def hover_state(params: object, position: FloatArray | None = None) -> FloatArra
     x = np.zeros(STATE_SIZE)
     if position is not None:
         x[0:3] = position
-    x[12:16] = params.hover_speed  # type: ignore[attr-defined]
+    x[12:16] = params.hover_speed
     return x

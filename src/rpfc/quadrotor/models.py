@@ -17,10 +17,10 @@ __all__ = ["rotational_model", "translational_model"]
 
 
 def _double_integrator(gain: np.ndarray, dt: float) -> DiscreteModel:
-    Z, I = np.zeros((3, 3)), np.eye(3)
-    A = np.block([[Z, I], [Z, Z]])
+    Z, I3 = np.zeros((3, 3)), np.eye(3)
+    A = np.block([[Z, I3], [Z, Z]])
     B = np.vstack([Z, gain])
-    C = np.hstack([I, Z])
+    C = np.hstack([I3, Z])
     return DiscreteModel.from_continuous(A, B, C, dt)
 
 

@@ -11,7 +11,18 @@ from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
 
-__all__ = ["P_CD", "P_CL", "P_G", "P_JXX", "P_JYY", "P_JZZ", "P_L", "P_M", "P_TAU", "QuadrotorParams"]
+__all__ = [
+    "P_CD",
+    "P_CL",
+    "P_G",
+    "P_JXX",
+    "P_JYY",
+    "P_JZZ",
+    "P_L",
+    "P_M",
+    "P_TAU",
+    "QuadrotorParams",
+]
 
 # Indices into the packed parameter vector used by the pure (and compiled) dynamics.
 P_M, P_L, P_JXX, P_JYY, P_JZZ, P_CL, P_CD, P_TAU, P_G = range(9)
@@ -57,7 +68,9 @@ class QuadrotorParams:
         try:
             inertia = tuple(float(v) for v in self.inertia)
         except (TypeError, ValueError) as exc:
-            raise ScenarioError(f"vehicle.inertia must be 3 numbers (kg m^2), got {self.inertia!r}") from exc
+            raise ScenarioError(
+                f"vehicle.inertia must be 3 numbers (kg m^2), got {self.inertia!r}"
+            ) from exc
         if len(inertia) != 3:
             raise ScenarioError(f"vehicle.inertia must be 3 numbers (kg m^2), got {self.inertia!r}")
         object.__setattr__(self, "inertia", inertia)

@@ -7,9 +7,13 @@ import html
 import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from rpfc.report.paper import PAPER_ISE, PAPER_MSV, Tolerance, ise_tolerance, msv_tolerance
 from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
+
+if TYPE_CHECKING:
+    from rich.table import Table
 
 __all__ = ["Cell", "comparison_cells", "table_csv", "table_html", "table_markdown"]
 
@@ -167,7 +171,7 @@ def table_html(cells: Sequence[Cell], table: int) -> str:
         body) + "</tbody></table>"
 
 
-def rich_table(cells: Sequence[Cell], table: int, title: str):  # type: ignore[no-untyped-def]
+def rich_table(cells: Sequence[Cell], table: int, title: str) -> Table:
     """A :class:`rich.table.Table` for the terminal."""
     from rich.table import Table
 

@@ -30,11 +30,10 @@ FloatArray = NDArray[np.float64]
 
 try:  # numba is a core dependency, but keep the package importable without it
     import numba
-
-    _HAVE_NUMBA = True
 except ImportError:  # pragma: no cover - depends on the environment
-    numba = None
     _HAVE_NUMBA = False
+else:
+    _HAVE_NUMBA = True
 
 #: Kernel status codes -> FlightStatus values.
 STATUS_CODES = ("ok", "non_finite", "attitude_singular", "position_diverged")

@@ -18,7 +18,9 @@ ISE_KEYS = ("x", "y", "z", "phi", "theta", "psi")
 MSV_KEYS = ("omega1", "omega2", "omega3", "omega4")
 
 
-def ise(command: ArrayLike, output: ArrayLike, keys: tuple[str, ...] = ISE_KEYS) -> dict[str, float]:
+def ise(
+    command: ArrayLike, output: ArrayLike, keys: tuple[str, ...] = ISE_KEYS
+) -> dict[str, float]:
     """Integral (sum) of squared error per channel.
 
     Examples

@@ -21,7 +21,7 @@ from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.sim.result import LOOP_SIGNALS, FlightResult, FlightStatus
 from rpfc.sim.scenario import Scenario, load_scenario
 
-__all__ = ["ENGINES", "FlightLimits", "simulate", "signals_of"]
+__all__ = ["ENGINES", "FlightLimits", "signals_of", "simulate"]
 
 #: Engines: "auto" picks "compiled" wherever it supports the scenario, else "python".
 ENGINES = ("auto", "compiled", "python")
@@ -51,8 +51,8 @@ def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         Body force, body moment and inertial force per sample (``w[4:13]`` of the
         dynamics' input vector).
     """
-    t = np.arange(scenario.simulation.samples) * scenario.simulation.dt
-    zeta_c = np.asarray(scenario.command.build()(t), dtype=float)
+    t = np.arange(scenario.simulation.samples, dtype=np.float64) * scenario.simulation.dt
+    zeta_c = np.asarray(scenario.command.build()(t), dtype=np.float64)
     component = scenario.disturbance.build()
     F, M = (np.asarray(a, dtype=float) for a in component(t))
     for name, arr in (("command", zeta_c), ("disturbance force", F), ("disturbance moment", M)):
@@ -105,7 +105,9 @@ def simulate(
     scenario = load_scenario(scenario)
     engine = scenario.simulation.engine if engine is None else engine
     if engine not in ENGINES:
-        raise SimulationError(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}")
+        raise SimulationError(
+            f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}"
+        )
     lim = limits or FlightLimits()
     notes: list[str] = []
     if engine in ("auto", "compiled"):
@@ -160,9 +162,9 @@ def simulate(
         w[0:4] = out.rotor_command
         w[4:13] = D[k]
         x = integrate(quadrotor_derivative, x, w, p, dt)
-        reason = _check(x, lim)
-        if reason is not None:
-            status, message = reason
+        stop = _check(x, lim)
+        if stop is not None:
+            status, message = stop
             status_step, recorded = k + 1, k + 1
             break
     elapsed = time.perf_counter() - start
@@ -182,7 +184,8 @@ def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: FlightLimits) -
     loops: dict[str, dict[str, np.ndarray]] = {}
     for name, flag, rec in (("translational", is_t, out["RT"]), ("rotational", is_r, out["RR"])):
         if flag:
-            loops[name] = {s: np.ascontiguousarray(rec[:, i, :]) for i, s in enumerate(LOOP_SIGNALS)}
+            loops[name] = {s: np.ascontiguousarray(rec[:, i, :])
+                           for i, s in enumerate(LOOP_SIGNALS)}
     message = status_message(status, lim)
     return FlightResult(
         scenario=scenario, t=out["t"], state=out["X"], position_command=out["zeta_c"],

@@ -29,7 +29,7 @@ import math
 import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -131,7 +131,7 @@ class SimulationSettings:
     @property
     def samples(self) -> int:
         """Number of samples, ``duration / dt + 1``."""
-        return int(round(self.duration / self.dt)) + 1
+        return round(self.duration / self.dt) + 1
 
 
 @dataclass(frozen=True)
@@ -221,8 +221,8 @@ class DisturbanceSpec:
 
     def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
         """A copy with the force and moment amplitudes multiplied by factors."""
-        return replace(self, force=tuple(force * v for v in self.force),  # type: ignore[arg-type]
-                       moment=tuple(moment * v for v in self.moment))
+        return replace(self, force=cast(Vec3, tuple(force * v for v in self.force)),
+                       moment=cast(Vec3, tuple(moment * v for v in self.moment)))
 
 
 @dataclass(frozen=True)
@@ -589,7 +589,8 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
     >>> load_scenario({"simulation": {"step": 1}})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]: duration, dt, integrator, engine
+    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]:
+    duration, dt, integrator, engine
     """
     if isinstance(source, Scenario):
         return source

@@ -1,0 +1,5 @@
+"""C export of PFC/RPFC controllers and of the whole flight controller."""
+
+from rpfc.codegen.export import ExportResult, c_literal, export_c, export_flight_controller
+
+__all__ = ["ExportResult", "c_literal", "export_c", "export_flight_controller"]
