@@ -3,6 +3,9 @@
     rpfc design PLANT.toml [--json FILE]
     rpfc simulate SCENARIO.toml [--json FILE] [--csv FILE] [--plot FILE]
     rpfc reproduce [--out DIR] [--json FILE]
+    rpfc campaign CAMPAIGN.toml [--out DIR] [--workers N | --scheduler ADDR | --dask-local N]
+    rpfc export-c (DESIGN.toml | SCENARIO.toml) --out DIR [--name NAME] [--precision P]
+                  [--flight-controller | --loop translational|rotational]
 """
 
 from __future__ import annotations
@@ -61,6 +64,49 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0 if summary["stable"] else 3
 
 
+def _cmd_export_c(args: argparse.Namespace) -> int:
+    import tomllib
+
+    from rpfc.codegen import export_c, export_flight_controller
+    from rpfc.errors import DesignError
+
+    con = _console()
+    try:
+        with Path(args.file).open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise DesignError(f"file not found: {args.file}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignError(f"{args.file} is not valid TOML: {exc}") from exc
+    is_design = "plant" in data
+    if is_design:
+        if args.flight_controller or args.loop:
+            raise DesignError("--flight-controller and --loop need a SCENARIO file, not a design")
+        from rpfc.designfile import controller_from_dict
+
+        res = export_c(controller_from_dict(data), args.out, name=args.name or "rpfc_controller",
+                       precision=args.precision)
+    else:
+        from rpfc.sim.scenario import load_scenario
+
+        scenario = load_scenario(args.file)
+        if args.flight_controller:
+            res = export_flight_controller(scenario, args.out, name=args.name or "rpfc_flight",
+                                           precision=args.precision)
+        elif args.loop:
+            fc = scenario.flight_controller()
+            res = export_c(getattr(fc, args.loop), args.out,
+                           name=args.name or f"rpfc_{args.loop}", precision=args.precision)
+        else:
+            raise DesignError("a scenario file needs --flight-controller (the whole cascade) or "
+                              "--loop translational|rotational (one controller)")
+    con.print(f"exported {res.name} ({res.precision}) to {res.out_dir}/:")
+    for fname in sorted(res.files):
+        con.print(f"  {fname}")
+    con.print(f"build: make -C {res.out_dir} && {res.out_dir}/example")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rpfc`` command."""
     parser = argparse.ArgumentParser(
@@ -73,6 +119,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", type=Path, help="plant and controller TOML file")
     p.add_argument("--json", type=Path, help="also write the report as JSON")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("export-c", help="export a controller (or the flight controller) as C99")
+    p.add_argument("file", type=Path, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--name", help="C identifier prefixing every symbol")
+    p.add_argument("--precision", choices=("double", "float"), default="double")
+    p.add_argument("--flight-controller", action="store_true",
+                   help="export a scenario's whole cascade (translational, attitude command, "
+                   "rotational, mixer)")
+    p.add_argument("--loop", choices=("translational", "rotational"),
+                   help="export one loop of a scenario as a controller")
+    p.set_defaults(func=_cmd_export_c)
 
     try:
         from rpfc import _cli_flight

@@ -95,7 +95,7 @@ def _fill_signals_py(cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArra
 def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
               pc: FloatArray, dt: FloatArray, K: NDArray[np.int64], integ: NDArray[np.int64],
               rp: NDArray[np.bool_], Kx: FloatArray, Kc: FloatArray, S: FloatArray,
-              Ks: FloatArray, SAmI: FloatArray, SB: FloatArray, att_limit: float,
+              Ks: FloatArray, AmI: FloatArray, Bm: FloatArray, att_limit: float,
               pos_limit: float, metrics: FloatArray, status: NDArray[np.int64],
               step: NDArray[np.int64], clipped: NDArray[np.int64]) -> None:
     R = cmd.shape[0]
@@ -103,8 +103,8 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         zc = np.empty((K[r], 3))
         D = np.empty((K[r], 9))
         _fill(cmd[r], dist[r], dt[r], zc, D)
-        LT = (rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], SAmI[r, 0], SB[r, 0])
-        LR = (rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], SAmI[r, 1], SB[r, 1])
+        LT = (rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
+        LR = (rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
         dummy2 = np.empty((1, 3))
         st, sp, cl, _ = compiled._fly(
             x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, att_limit, pos_limit, False,
@@ -172,8 +172,8 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
     Kc = np.zeros((R, 2, 3, 3))
     S = np.zeros((R, 2, 3, 6))
     Ks = np.zeros((R, 2, 3, 3))
-    SAmI = np.zeros((R, 2, 3, 6))
-    SB = np.zeros((R, 2, 3, 3))
+    AmI = np.zeros((R, 2, 3, 6))  # S (A - I)
+    Bm = np.zeros((R, 2, 3, 3))  # S B
     messages = [""] * R
     bad = np.zeros(R, dtype=bool)
     for r, sc in enumerate(scenarios):
@@ -189,7 +189,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
                 pk = gain_pack(design)
                 packs.append(pk)
                 rp[r, j] = pk[0]
-                Kx[r, j], Kc[r, j], S[r, j], Ks[r, j], SAmI[r, j], SB[r, j] = pk[1:]
+                Kx[r, j], Kc[r, j], S[r, j], Ks[r, j], AmI[r, j], Bm[r, j] = pk[1:]
         except Exception as exc:  # recorded as the run's status
             bad[r], messages[r] = True, str(exc)
             continue
@@ -211,7 +211,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
     start = time.perf_counter()
     if good.any():
         idx = np.flatnonzero(good)
-        sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, SAmI, SB)]
+        sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm)]
         m_sub = np.zeros((idx.size, 12))
         st_sub = np.zeros(idx.size, dtype=np.int64)
         sp_sub = np.full(idx.size, -1, dtype=np.int64)

@@ -57,7 +57,7 @@ def c_literal(value: float, precision: str) -> str:
     Examples
     --------
     >>> c_literal(2.0, "double"), c_literal(0.1, "float"), c_literal(-1e-20, "double")
-    ('2.0', '0.100000001f', '-1.0000000000000001e-20')
+    ('2.0', '0.100000001f', '-9.9999999999999995e-21')
     """
     v = float(value)
     if not math.isfinite(v):

@@ -8,6 +8,19 @@ Because both laws are linear, the eq. 21 / eq. 48 step equals
     z    <- z + S (A - I) x + S B u0          (37)
     u     = u0 + u1                           (23)
 
+Here sigma is carried instead of z, by the algebraically identical recursion
+
+    sigma(k) = sigma(k-1) + (S x(k) - S x(k-1)) - q(k-1),
+    q(k)     = S (A - I) x(k) + S B u0(k),     sigma(0) = 0 (z(0) = S x(0)),  q(-1) = 0
+
+with ``S x(k-1)`` kept from the previous step (``z(k) = S x(k) - sigma(k)``), and the
+increments summed with Kahan compensation. Under a constant disturbance sigma settles at
+``-Ksigma^-1 d`` (several units in the paper's loops) while its increments are tiny, so
+plain accumulation, of z or of sigma, rounds every step the same way: an exported
+single-precision flight controller drifted by 3e-3 in sigma (4e-5 relative in the rotor
+commands) in 20 s. With the rounding of ``S x`` telescoping and the sum compensated the
+drift stays at the rounding of one step.
+
 :func:`gain_law_into` is the one implementation of this form: the compiled flight engine
 runs it under numba and the C export generates the same loops. Its equality with
 :func:`~rpfc.control.pfc.pfc_step` / :func:`~rpfc.control.rpfc.rpfc_step` is a tested
@@ -22,11 +35,11 @@ from numpy.typing import NDArray
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 
-__all__ = ["GainPack", "gain_law_into", "gain_pack"]
+__all__ = ["GainPack", "gain_law_into", "gain_law_reset", "gain_pack"]
 
 FloatArray = NDArray[np.float64]
 
-#: (is_rpfc, Kx, Kc, S, Ksigma, S(A-I), S B) — every array C-contiguous float64.
+#: (is_rpfc, Kx, Kc, S, Ksigma, S (A - I), S B) — every array C-contiguous float64.
 GainPack = tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
@@ -41,6 +54,7 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
     >>> pack[0], pack[1].shape, pack[3].shape
     (False, (1, 1), (1, 1))
     """
+
     def c(a: FloatArray) -> FloatArray:  # writable C-contiguous copy: one numba type
         return np.array(a, dtype=np.float64, order="C", copy=True)
 
@@ -52,6 +66,20 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
             np.zeros((m, n)), np.zeros((m, m)))
 
 
+def gain_law_reset(S: FloatArray, x0: FloatArray, sigma: FloatArray, Sx_prev: FloatArray,
+                   q: FloatArray, comp: FloatArray) -> None:
+    """Reset the carried state at x0: sigma = 0 (z = S x0), S x(-1) = S x0, q(-1) = 0."""
+    m, n = S.shape
+    for i in range(m):
+        a = 0.0
+        for j in range(n):
+            a += S[i, j] * x0[j]
+        Sx_prev[i] = a
+        sigma[i] = 0.0
+        q[i] = 0.0
+        comp[i] = 0.0
+
+
 def gain_law_into(
     is_rpfc: bool,
     Kx: FloatArray,
@@ -60,25 +88,28 @@ def gain_law_into(
     Ks: FloatArray,
     SAmI: FloatArray,
     SB: FloatArray,
-    z: FloatArray,
+    sigma: FloatArray,
+    Sx_prev: FloatArray,
+    q: FloatArray,
+    comp: FloatArray,
     x: FloatArray,
     yc: FloatArray,
     u0: FloatArray,
     u1: FloatArray,
-    sigma: FloatArray,
     u: FloatArray,
 ) -> None:
-    """One step of the law in gain form; writes u0, u1, sigma, u and updates z in place.
+    """One step of the law in gain form; writes u0, u1, u and updates sigma, Sx_prev, q
+    and the Kahan compensation ``comp``.
 
-    For PFC (``is_rpfc`` False) u1 and sigma are set to zero and z is untouched.
+    For PFC (``is_rpfc`` False) u1 and sigma are zero.
 
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
     >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
     >>> pk = gain_pack(d)
-    >>> z, u0, u1, s, u = (np.zeros(1) for _ in range(5))
-    >>> gain_law_into(*pk, z, np.zeros(1), np.ones(1), u0, u1, s, u)
+    >>> s, sxp, q, c, u0, u1, u = (np.zeros(1) for _ in range(7))
+    >>> gain_law_into(*pk, s, sxp, q, c, np.zeros(1), np.ones(1), u0, u1, u)
     >>> u.round(4).tolist()
     [0.6321]
     """
@@ -92,22 +123,27 @@ def gain_law_into(
         u0[i] = a
     if is_rpfc:
         for i in range(m):
-            a = -z[i]
+            sx = 0.0
             for j in range(n):
-                a += S[i, j] * x[j]
-            sigma[i] = a
+                sx += S[i, j] * x[j]
+            # sigma += (S x(k) - S x(k-1)) - q(k-1), compensated   (25) with (37)
+            y = ((sx - Sx_prev[i]) - q[i]) - comp[i]
+            t = sigma[i] + y
+            comp[i] = (t - sigma[i]) - y
+            sigma[i] = t
+            Sx_prev[i] = sx
         for i in range(m):
             a = 0.0
             for j in range(m):
                 a += Ks[i, j] * sigma[j]
-            u1[i] = a
+            u1[i] = a  # (48)-(49)
         for i in range(m):
-            a = z[i]
+            a = 0.0
             for j in range(n):
                 a += SAmI[i, j] * x[j]
             for j in range(m):
                 a += SB[i, j] * u0[j]
-            z[i] = a
+            q[i] = a  # z(k+1) - z(k), eq. (37)
     else:
         for i in range(m):
             u1[i] = 0.0

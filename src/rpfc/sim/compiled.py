@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.control.kernel import gain_law_into, gain_pack
+from rpfc.control.kernel import gain_law_into, gain_law_reset, gain_pack
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative_into
 
@@ -67,6 +67,7 @@ _deriv = _jit(quadrotor_derivative_into, inline=True)
 _attitude = _jit(attitude_command_into, inline=True)
 _mixer = _jit(mixer_into, inline=True)
 _law = _jit(gain_law_into, inline=True)
+_law_reset = _jit(gain_law_reset, inline=True)
 
 
 def _step_py(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, integrator: int,
@@ -153,16 +154,20 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     k3 = np.empty(x.shape[0])
     k4 = np.empty(x.shape[0])
     tmp = np.empty(x.shape[0])
-    zt = np.zeros(3)
-    zr = np.zeros(3)
+    st = np.zeros(3)  # sigma of each loop
+    sr = np.zeros(3)
+    xpt = np.empty(3)  # S x(k-1) of each loop
+    xpr = np.empty(3)
+    rt = np.empty(3)  # q(k-1) = z(k) - z(k-1) of each loop
+    rr = np.empty(3)
+    ct = np.empty(3)  # Kahan compensation of each loop's sigma sum
+    cr = np.empty(3)
     ut = np.empty(3)
     u0t = np.empty(3)
     u1t = np.empty(3)
-    st = np.empty(3)
     ur = np.empty(3)
     u0r = np.empty(3)
     u1r = np.empty(3)
-    sr = np.empty(3)
     for i in range(metrics.shape[0]):
         metrics[i] = 0.0
     ctilt = _split(x, xt, xr)
@@ -170,15 +175,9 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     eta_c = np.empty(3)
     oc = np.empty(4)
     yc = np.empty(3)
-    # z(0) = S x(0) for RPFC loops (eq. 26)
-    for i in range(3):
-        a = 0.0
-        b = 0.0
-        for j in range(6):
-            a += LT[3][i, j] * xt[j]
-            b += LR[3][i, j] * xr[j]
-        zt[i] = a
-        zr[i] = b
+    # z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0
+    _law_reset(LT[3], xt, st, xpt, rt, ct)
+    _law_reset(LR[3], xr, sr, xpr, rr, cr)
     status = 0
     status_step = -1
     clipped = 0
@@ -188,9 +187,10 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
             ctilt = _split(x, xt, xr)
         for i in range(3):
             yc[i] = zc[k, i]
-        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], zt, xt, yc, u0t, u1t, st, ut)
+        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], st, xpt, rt, ct, xt, yc, u0t, u1t, ut)
         Fz = _attitude(ut, p_ctrl, eta_c)
-        _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], zr, xr, eta_c, u0r, u1r, sr, ur)
+        _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], sr, xpr, rr, cr, xr, eta_c, u0r, u1r,
+             ur)
         if _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k

@@ -1,0 +1,114 @@
+"""Exported C step cost (issue 5): ns per step in C beside the Python step, and code size.
+
+    python benchmarks/bench_codegen.py
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+
+import rpfc
+from rpfc.codegen import export_c, export_flight_controller
+
+HARNESS = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <time.h>
+#include "NAME.h"
+int main(void) {
+    NAME_state s; NAME_real x[NX], yc[NY], u[NU]; long i, n = REPS; int j;
+    struct timespec t0, t1; double acc = 0.0, best = 1e30; int rep;
+    for (j = 0; j < NX; ++j) x[j] = (NAME_real)(0.01 * (j + 1));
+    for (j = 0; j < NY; ++j) yc[j] = (NAME_real)1;
+    FILL
+    NAME_reset(&s, x);
+    for (rep = 0; rep < 5; ++rep) {
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (i = 0; i < n; ++i) {
+            x[0] = (NAME_real)(1e-9 * (double)i);
+            NAME_step(&s, x, yc, u);
+            acc += u[0];
+        }
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        double ns = ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / (double)n;
+        if (ns < best) best = ns;
+    }
+    printf("%.2f %g\n", best, acc);
+    return 0;
+}
+"""
+
+
+def c_step_ns(res, nx: int, ny: int, nu: int, fill: str = "", reps: int = 2_000_000) -> float:
+    src = (HARNESS.replace("NAME", res.name).replace("NX", str(nx)).replace("NY", str(ny))
+           .replace("NU", str(nu)).replace("REPS", str(reps)).replace("FILL", fill))
+    d = Path(res.out_dir)
+    (d / "bench.c").write_text(src)
+    exe = d / "bench"
+    subprocess.run(["cc", "-std=c99", "-O2", "-o", str(exe), "bench.c", f"{res.name}.c", "-lm"],
+                   cwd=d, check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    return float(out.split()[0])
+
+
+def obj_size(res) -> str:
+    d = Path(res.out_dir)
+    subprocess.run(["cc", "-std=c99", "-O2", "-c", "-o", "obj.o", f"{res.name}.c"], cwd=d,
+                   check=True)
+    out = subprocess.run(["size", "obj.o"], cwd=d, capture_output=True, text=True).stdout
+    text, data, bss = out.splitlines()[1].split()[:3]
+    return f"text {text} B, data {data} B, bss {bss} B"
+
+
+def py_step_us(ctrl, x, yc, n: int = 20000) -> float:
+    t0 = time.perf_counter()
+    for _ in range(n):
+        ctrl.step(x, yc)
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def main() -> None:
+    par = rpfc.QuadrotorParams()
+    mt = rpfc.quadrotor.translational_model(par, 0.01)
+    S = rpfc.paper_switching_matrix()
+    ctrls = {
+        "PFC (translational, n=6, m=3)": rpfc.PFC(mt, (80, 90, 150), 0.2),
+        "RPFC (translational, n=6, m=3)": rpfc.RPFC(mt, (80, 90, 150), 0.2, S, (100, 110, 200),
+                                                    0.5, "zero"),
+    }
+    print("per-step cost, C at -O2 (best of 5 x 2e6 steps) vs the Python class step")
+    for label, ctrl in ctrls.items():
+        x, yc = np.full(6, 0.01), np.ones(3)
+        ctrl.reset(np.zeros(6))
+        py = py_step_us(ctrl, x, yc)
+        for prec in ("double", "float"):
+            res = export_c(ctrl, tempfile.mkdtemp(), name="bench_ctrl", precision=prec)
+            ns = c_step_ns(res, 6, 3, 3)
+            print(f"  {label:32} {prec:6}: C {ns:6.1f} ns, Python {py:6.2f} us "
+                  f"({py * 1e3 / ns:6.0f} x); object {obj_size(res)}")
+    for prec in ("double", "float"):
+        res = export_flight_controller(rpfc.paper_scenario("rpfc", 2), tempfile.mkdtemp(),
+                                       name="bench_fc", precision=prec)
+        fill = "for (j = 12; j < 16; ++j) x[j] = (bench_fc_real)495.0;"
+        ns = c_step_ns(res, 16, 3, 4, fill=fill)
+        fc = rpfc.quadrotor.FlightController(rpfc.paper_scenario("rpfc", 2).flight_controller())
+        xs = rpfc.quadrotor.hover_state(par)
+        fc.reset(xs)
+        t0 = time.perf_counter()
+        for _ in range(5000):
+            fc.step(xs, np.zeros(3))
+        py = (time.perf_counter() - t0) / 5000 * 1e6
+        print(f"  {'flight controller (RPFC both loops)':32} {prec:6}: C {ns:6.1f} ns, "
+              f"Python {py:6.2f} us ({py * 1e3 / ns:6.0f} x); object {obj_size(res)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,143 @@
+"""Build an exported controller with the system C compiler and call it from Python.
+
+Used by the tests (generated code against the Python step) and available to users who
+want the same proof for their own exports.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.codegen.export import ExportResult
+from rpfc.errors import DesignError
+
+__all__ = ["STRICT_FLAGS", "CController", "CFlightController", "build_shared", "find_compiler"]
+
+#: The warning flags the generated code must compile cleanly with.
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+def find_compiler() -> str | None:
+    """Path of ``cc`` (or ``gcc``/``clang``), or None if there is no C compiler."""
+    for cc in ("cc", "gcc", "clang"):
+        path = shutil.which(cc)
+        if path:
+            return path
+    return None
+
+
+def build_shared(export: ExportResult, *, defines: tuple[str, ...] = (), opt: str = "-O2",
+                 suffix: str = "") -> Path:
+    """Compile ``NAME.c`` into a shared library with :data:`STRICT_FLAGS`.
+
+    Raises
+    ------
+    DesignError
+        If no compiler exists or compilation fails (the compiler output is included).
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise DesignError("no C compiler found (cc, gcc or clang)")
+    src = export.out_dir / f"{export.name}.c"
+    lib = export.out_dir / f"lib{export.name}{suffix}.so"
+    cmd = [cc, *STRICT_FLAGS, opt, "-fPIC", "-shared", *(f"-D{d}" for d in defines),
+           "-o", str(lib), str(src), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0 or proc.stderr.strip():
+        raise DesignError(f"compilation failed or warned:\n{' '.join(cmd)}\n{proc.stderr}")
+    return lib
+
+
+def _real(precision: str) -> Any:
+    return ctypes.c_double if precision == "double" else ctypes.c_float
+
+
+class CController:
+    """ctypes view of an exported PFC/RPFC controller (``NAME_reset`` / ``NAME_step``)."""
+
+    def __init__(self, lib_path: Path, name: str, nx: int, nu: int, precision: str) -> None:
+        real = _real(precision)
+        self._np = np.float64 if precision == "double" else np.float32
+
+        class State(ctypes.Structure):
+            _fields_ = [("u0", real * nu), ("u1", real * nu), ("sigma", real * nu),
+                        ("sx_prev", real * nu), ("q", real * nu), ("comp", real * nu),
+                        ("status", ctypes.c_int)]
+
+        self.lib = ctypes.CDLL(str(lib_path))
+        self.nx, self.nu = nx, nu
+        self.state = State()
+        self._reset = getattr(self.lib, f"{name}_reset")
+        self._step = getattr(self.lib, f"{name}_step")
+        ptr = ctypes.POINTER(real)
+        self._reset.argtypes = [ctypes.POINTER(State), ptr]
+        self._step.argtypes = [ctypes.POINTER(State), ptr, ptr, ptr]
+        self._ptr = ptr
+
+    def _arr(self, v: ArrayLike, n: int) -> NDArray[Any]:
+        return np.ascontiguousarray(np.asarray(v, dtype=self._np).reshape(n))
+
+    def reset(self, x0: ArrayLike) -> None:
+        """Call ``NAME_reset``."""
+        a = self._arr(x0, self.nx)
+        self._reset(ctypes.byref(self.state), a.ctypes.data_as(self._ptr))
+
+    def step(self, x: ArrayLike, yc: ArrayLike) -> NDArray[np.float64]:
+        """Call ``NAME_step``; return u as float64."""
+        a, b = self._arr(x, self.nx), self._arr(yc, self.nu)
+        u = np.zeros(self.nu, dtype=self._np)
+        self._step(ctypes.byref(self.state), a.ctypes.data_as(self._ptr),
+                   b.ctypes.data_as(self._ptr), u.ctypes.data_as(self._ptr))
+        return u.astype(np.float64)
+
+    def field(self, name: str) -> NDArray[np.float64]:
+        """A state member (u0, u1, sigma, sx_prev, q) as float64."""
+        return np.array(getattr(self.state, name)[:], dtype=np.float64)
+
+
+class CFlightController:
+    """ctypes view of an exported flight controller."""
+
+    def __init__(self, lib_path: Path, name: str, precision: str) -> None:
+        real = _real(precision)
+        self._np = np.float64 if precision == "double" else np.float32
+
+        class Loop(ctypes.Structure):
+            _fields_ = [("u0", real * 3), ("u1", real * 3), ("sigma", real * 3),
+                        ("sx_prev", real * 3), ("q", real * 3), ("comp", real * 3)]
+
+        class State(ctypes.Structure):
+            _fields_ = [("translational", Loop), ("rotational", Loop), ("force", real * 3),
+                        ("thrust", real), ("attitude_command", real * 3),
+                        ("moment", real * 3), ("clipped", ctypes.c_int),
+                        ("status", ctypes.c_int)]
+
+        self.lib = ctypes.CDLL(str(lib_path))
+        self.state = State()
+        self._reset = getattr(self.lib, f"{name}_reset")
+        self._step = getattr(self.lib, f"{name}_step")
+        ptr = ctypes.POINTER(real)
+        self._reset.argtypes = [ctypes.POINTER(State), ptr]
+        self._step.argtypes = [ctypes.POINTER(State), ptr, ptr, ptr]
+        self._ptr = ptr
+
+    def reset(self, x0: ArrayLike) -> None:
+        """Call ``NAME_reset``."""
+        a = np.ascontiguousarray(np.asarray(x0, dtype=self._np).reshape(16))
+        self._reset(ctypes.byref(self.state), a.ctypes.data_as(self._ptr))
+
+    def step(self, x: ArrayLike, zeta_c: ArrayLike) -> NDArray[np.float64]:
+        """Call ``NAME_step``; return the rotor commands as float64."""
+        a = np.ascontiguousarray(np.asarray(x, dtype=self._np).reshape(16))
+        b = np.ascontiguousarray(np.asarray(zeta_c, dtype=self._np).reshape(3))
+        out = np.zeros(4, dtype=self._np)
+        self._step(ctypes.byref(self.state), a.ctypes.data_as(self._ptr),
+                   b.ctypes.data_as(self._ptr), out.ctypes.data_as(self._ptr))
+        return out.astype(np.float64)

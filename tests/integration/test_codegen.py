@@ -1,0 +1,213 @@
+"""Generated C against the Python step (issue 5).
+
+Tolerances: double within 1e-12 relative, float within 1e-5 relative, measured per
+output channel against the largest magnitude of that channel over the run (u crosses
+zero, where a pointwise relative error means nothing).
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+import rpfc
+from rpfc.codegen import export_c, export_flight_controller
+from rpfc.codegen.check import (
+    STRICT_FLAGS,
+    CController,
+    CFlightController,
+    build_shared,
+    find_compiler,
+)
+from rpfc.control.law import initial_state, law_step
+from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
+
+pytestmark = [
+    pytest.mark.integration,
+    pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc/gcc/clang) found"),
+]
+
+TOL = {"double": 1e-12, "float": 1e-5}
+# The float RPFC flight controller over a whole 100 s flight: sigma sums the increments
+# q = S (A - I) x + S B u0 of 10,000 steps, and single precision rounds each q by about
+# 6e-8 |q| with a consistent sign while the trajectory changes slowly, so the float
+# controller's sigma drifts from the double design's (measured 2.2e-4 in the rotor
+# commands at t = 100 s, 1.0e-5 at 20 s; the PFC flight controller, without an integral
+# state, stays at 5e-7). The law itself meets 1e-5 (test above); this bound is the
+# single-precision integration, not an implementation difference.
+FLOAT_RPFC_FLIGHT_TOL = 1e-3
+PAR = rpfc.QuadrotorParams()
+S = rpfc.paper_switching_matrix()
+
+
+def _controllers():
+    mt = rpfc.quadrotor.translational_model(PAR, 0.01)
+    mr = rpfc.quadrotor.rotational_model(PAR, 0.01)
+    return {
+        "pfc_t": rpfc.PFC(mt, (80, 90, 150), 0.2),
+        "rpfc_t": rpfc.RPFC(mt, (80, 90, 150), 0.2, S, (100, 110, 200), 0.5, "zero"),
+        "rpfc_r": rpfc.RPFC(mr, (15, 20, 100), 0.05, S, (15, 20, 100), 0.2, "decay"),
+        "rpfc_di": rpfc.RPFC(rpfc.DiscreteModel.from_continuous(
+            [[0, 1], [0, -0.5]], [[0], [2]], [[1, 0]], 0.02), (5, 12, 30), 0.1, [[1.0, 4.0]],
+            (6, 15), 0.3, "printed"),
+    }
+
+
+def _close(ours, ref, tol):
+    ours, ref = np.asarray(ours), np.asarray(ref)
+    scale = np.maximum(np.abs(ref).max(axis=0), 1e-300)
+    return float((np.abs(ours - ref).max(axis=0) / scale).max()) <= tol
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("key", list(_controllers()))
+def test_exported_step_equals_python_step(tmp_path, key, precision):
+    ctrl = _controllers()[key]
+    d = ctrl.design
+    res = export_c(ctrl, tmp_path, name=key, precision=precision)
+    c = CController(build_shared(res), key, d.model.n, d.model.m, precision)
+    rng = np.random.default_rng(abs(hash((key, precision))) % 2**32)
+    x0 = rng.normal(size=d.model.n)
+    c.reset(x0)
+    state = initial_state(d, x0)
+    U_c, U_p, extra_c, extra_p = [], [], [], []
+    for _ in range(1000):
+        x = rng.normal(size=d.model.n)
+        yc = rng.normal(size=d.model.m)
+        if precision == "float":  # both sides see the same (float-representable) inputs
+            x, yc = x.astype(np.float32).astype(float), yc.astype(np.float32).astype(float)
+        U_c.append(c.step(x, yc))
+        u, state = law_step(d, state, x, yc)
+        U_p.append(u)
+        if isinstance(d, rpfc.RPFCDesign):
+            z_c = c.field("sx_prev") - c.field("sigma") + c.field("q")  # z(k+1)
+            extra_c.append(np.concatenate([c.field(n) for n in ("u0", "u1", "sigma")] + [z_c]))
+            extra_p.append(np.concatenate([state.u0, state.u1, state.sigma, state.z]))
+    assert _close(U_c, U_p, TOL[precision])
+    if extra_c:
+        assert _close(extra_c, extra_p, TOL[precision])
+
+
+def test_generated_files_have_no_dynamic_memory_or_division_in_the_step(tmp_path):
+    for key, ctrl in _controllers().items():
+        res = export_c(ctrl, tmp_path / key, name=key)
+        for path in res.files.values():
+            text = path.read_text()
+            assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", text), path
+        src = (tmp_path / key / f"{key}.c").read_text()
+        step = src[src.index(f"void {key}_step"):]
+        body = step.split("#endif", 1)[-1]  # after the optional input checks
+        assert "/" not in body.replace("/*", "").replace("*/", "")
+        assert "#include <math.h>" not in src.split("#ifdef")[0]
+        header = (tmp_path / key / f"{key}.h").read_text()
+        for sym in (f"typedef double {key}_real;", f"{key.upper()}_NX", f"{key.upper()}_NU",
+                    f"{key.upper()}_NY", f"}} {key}_state;", f"static const {key}_real {key}_Kx"):
+            assert sym in header, sym
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_example_builds_with_make_and_runs(tmp_path, precision):
+    ctrl = _controllers()["rpfc_t"]
+    res = export_c(ctrl, tmp_path, name="ex", precision=precision)
+    out = subprocess.run(["make", "-s"], cwd=tmp_path, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == ""
+    run = subprocess.run([str(tmp_path / "example")], capture_output=True, text=True)
+    assert run.returncode == 0
+    lines = run.stdout.strip().splitlines()
+    y_final = float(lines[-1].split()[2])
+    # independent check: the same closed loop in Python (y after 200 steps)
+    m = ctrl.design.model
+    c = rpfc.RPFC.from_design(ctrl.design)
+    x = np.zeros(m.n)
+    c.reset(x)
+    for _ in range(201):
+        u = c.step(x, np.ones(m.m))
+        y0 = (m.C @ x)[0]
+        x = m.A @ x + m.B @ u
+    assert y_final == pytest.approx(y0, abs=2e-6)
+    assert (res.out_dir / "CMakeLists.txt").exists()
+
+
+def test_check_inputs_flag_rejects_non_finite(tmp_path):
+    ctrl = _controllers()["rpfc_t"]
+    res = export_c(ctrl, tmp_path, name="chk")
+    c = CController(build_shared(res, defines=("CHK_CHECK_INPUTS",), suffix="_chk"), "chk", 6, 3,
+                    "double")
+    c.reset(np.zeros(6))
+    u = c.step(np.full(6, np.nan), np.zeros(3))
+    assert c.state.status == 1
+    assert u.tolist() == [0.0, 0.0, 0.0]
+    c2 = CController(build_shared(res), "chk", 6, 3, "double")  # without the flag: no check
+    c2.reset(np.zeros(6))
+    c2.step(np.ones(6), np.zeros(3))
+    assert c2.state.status == 0
+
+
+@pytest.mark.parametrize(("ctrl", "precision"), [("rpfc", "double"), ("pfc", "double"),
+                                                 ("pfc", "float"), ("rpfc", "float")])
+def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ctrl, precision):
+    from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
+
+    scen = rpfc.paper_scenario(ctrl, 2)
+    design = scen.flight_controller()
+    res = export_flight_controller(scen, tmp_path, name="fc", precision=precision)
+    c = CFlightController(build_shared(res), "fc", precision)
+    t = np.arange(scen.simulation.samples) * scen.simulation.dt
+    zc = scen.command.build()(t)
+    F, M = scen.disturbance.build()(t)
+    p = PAR.as_vector()
+    x = hover_state(PAR)
+    c.reset(x)
+    st = flight_control_initial_state(design, x)
+    ours, ref = [], []
+    w = np.zeros(13)
+    rnd = (lambda a: a.astype(np.float32).astype(float)) if precision == "float" else (
+        lambda a: a)
+    for k in range(t.size):  # the whole flight, closed through the Python plant with C's commands
+        xin, zin = rnd(x), rnd(zc[k])  # both controllers see the same inputs
+        oc = c.step(xin, zin)
+        out, st = flight_control_step(design, st, xin, zin)
+        ours.append(oc)
+        ref.append(out.rotor_command)
+        w[0:4], w[4:7], w[7:10] = oc, F[k], M[k]
+        x = rk4_step(quadrotor_derivative, x, w, p, 0.01)
+    tol = FLOAT_RPFC_FLIGHT_TOL if (precision, ctrl) == ("float", "rpfc") else TOL[precision]
+    assert _close(ours, ref, tol)
+    assert np.all(np.isfinite(x))
+
+
+def test_strict_flags_are_the_issue_flags():
+    assert STRICT_FLAGS == ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+def test_bad_export_arguments(tmp_path):
+    ctrl = _controllers()["pfc_t"]
+    with pytest.raises(rpfc.DesignError, match="name must be a C identifier"):
+        export_c(ctrl, tmp_path, name="1bad-name")
+    with pytest.raises(rpfc.DesignError, match="precision must be 'double' or 'float'"):
+        export_c(ctrl, tmp_path, precision="half")
+    with pytest.raises(rpfc.DesignError, match="expected a PFC, RPFC"):
+        export_c("nope", tmp_path)
+
+
+def test_cli_export_c(tmp_path, capsys):
+    from rpfc.cli import main
+
+    assert main(["export-c", "examples/double_integrator.toml", "--out", str(tmp_path / "a"),
+                 "--name", "di", "--precision", "float"]) == 0
+    header = (tmp_path / "a" / "di.h").read_text()
+    assert "typedef float di_real;" in header
+    assert "#define DI_NX 2" in header
+    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--flight-controller",
+                 "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "b" / "rpfc_flight.c").exists()
+    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--loop", "rotational",
+                 "--out", str(tmp_path / "c")]) == 0
+    assert "#define RPFC_ROTATIONAL_NX 6" in (tmp_path / "c" / "rpfc_rotational.h").read_text()
+    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--out",
+                 str(tmp_path / "d")]) == 2
+    assert "needs --flight-controller" in capsys.readouterr().err
