@@ -95,6 +95,7 @@ def test_rows_identical_serial_pool_and_dask(tmp_path):
     assert _rows(tmp_path / "serial") == _rows(tmp_path / "dask")
     assert len(a.rows) == 12
     assert {r["status"] for r in a.rows} <= {"ok", "position_diverged", "attitude_singular",
+                                             "tilt_exceeded",
                                              "non_finite"}
 
 

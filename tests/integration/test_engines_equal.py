@@ -27,6 +27,7 @@ def assert_same_record(a, b):
     assert a.status == b.status
     assert a.status_step == b.status_step
     assert a.clipped_steps == b.clipped_steps
+    assert a.rotor_saturation == b.rotor_saturation
     pairs = [("t", a.t[:, None], b.t[:, None]), ("state", a.state, b.state),
              ("position_command", a.position_command, b.position_command),
              ("attitude_command", a.attitude_command, b.attitude_command),
@@ -69,6 +70,15 @@ def _random_scenario(seed: int):
                         "moment": rng.uniform(-0.1, 0.1, 3).tolist(),
                         "angular_frequency": float(rng.uniform(0.2, 3.0)),
                         "frame": ["body", "inertial"][rng.integers(2)]},
+        "actuators": {"omega_min": float(rng.uniform(0, 300)),
+                      "omega_max": float(rng.uniform(560, 900)),
+                      "delay": 0.01 * int(rng.integers(0, 4))},
+        "sensors": ({"position_noise": 0.005, "velocity_noise": 0.01, "attitude_noise": 0.002,
+                     "rate_noise": 0.01, "seed": seed} if rng.integers(2) else {}),
+        "wind": ({"steady": rng.uniform(-3, 3, 3).tolist(), "turbulence": "light",
+                  "gusts": [{"start": 1.0, "length": 1.5, "amplitude": [0.0, 4.0, 0.0]}],
+                  "seed": seed} if rng.integers(2) else {}),
+        "limits": {"tilt": float(rng.uniform(20, 60))},
         "controller": {"kind": ["pfc", "rpfc"][rng.integers(2)],
                        "translational": {"sigma_reference": ["decay", "printed", "zero"][
                            rng.integers(3)]},
@@ -76,7 +86,7 @@ def _random_scenario(seed: int):
     })
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(12))
 def test_random_scenarios_equal(seed):
     s = _random_scenario(seed)
     assert_same_record(simulate(s, engine="compiled"), simulate(s, engine="python"))

@@ -23,7 +23,7 @@ from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim import compiled
-from rpfc.sim.runner import FlightLimits
+from rpfc.sim.runner import plant_options
 from rpfc.sim.scenario import LoopSettings, Scenario
 
 __all__ = ["METRIC_NAMES", "BatchOutput", "fly_batch"]
@@ -95,8 +95,8 @@ def _fill_signals_py(cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArra
 def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
               pc: FloatArray, dt: FloatArray, K: NDArray[np.int64], integ: NDArray[np.int64],
               rp: NDArray[np.bool_], Kx: FloatArray, Kc: FloatArray, S: FloatArray,
-              Ks: FloatArray, AmI: FloatArray, Bm: FloatArray, att_limit: float,
-              pos_limit: float, metrics: FloatArray, status: NDArray[np.int64],
+              Ks: FloatArray, AmI: FloatArray, Bm: FloatArray, opts: FloatArray,
+              metrics: FloatArray, sat: FloatArray, status: NDArray[np.int64],
               step: NDArray[np.int64], clipped: NDArray[np.int64]) -> None:
     R = cmd.shape[0]
     for r in numba_prange(R):
@@ -107,9 +107,10 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         LR = (rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
         dummy2 = np.empty((1, 3))
         st, sp, cl, _ = compiled._fly(
-            x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, att_limit, pos_limit, False,
+            x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, opts[r],
+            np.zeros((1, STATE_SIZE)), False, False,
             np.empty((1, STATE_SIZE)), dummy2, np.empty((1, 4)), dummy2, dummy2,
-            np.empty((1, 3, 3)), np.empty((1, 3, 3)), metrics[r])
+            np.empty((1, 3, 3)), np.empty((1, 3, 3)), metrics[r], sat[r])
         status[r] = st
         step[r] = sp
         clipped[r] = cl
@@ -137,6 +138,7 @@ class BatchOutput:
     """Per-run outputs of :func:`fly_batch`."""
 
     metrics: FloatArray  # (R, 12) in METRIC_NAMES order (MSV already divided by samples)
+    saturation: FloatArray  # (R, 4) share of samples each rotor was saturated
     status: list[str]
     status_step: list[int | None]
     clipped: NDArray[np.int64]
@@ -144,21 +146,28 @@ class BatchOutput:
     elapsed: float
 
 
-def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | None = None,
-              threads: int | None = None) -> BatchOutput:
+def batchable(scenario: Scenario) -> bool:
+    """True if the in-kernel signal generation covers the scenario (no wind, no noise)."""
+    return not scenario.wind.active and not scenario.sensors.active
+
+
+def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = None
+              ) -> BatchOutput:
     """Fly many scenarios in one compiled call; entries that are exceptions (a run whose
     scenario could not be built) are reported with status "error".
+
+    Runs with wind or measurement noise (whose signals are precomputed arrays) are flown
+    one by one through the same compiled kernel.
 
     Parameters
     ----------
     scenarios : list
         Validated scenarios (built-in command and disturbance kinds).
-    limits : FlightLimits, optional
     threads : int, optional
         numba threads for the ``prange`` over runs (default: numba's setting).
     """
-    lim = limits or FlightLimits()
     R = len(scenarios)
+    opts = np.zeros((R, 7))
     cmd = np.zeros((R, 6))
     dist = np.zeros((R, 9))
     x0 = np.zeros((R, STATE_SIZE))
@@ -176,9 +185,33 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
     Bm = np.zeros((R, 2, 3, 3))  # S B
     messages = [""] * R
     bad = np.zeros(R, dtype=bool)
+    single = np.zeros(R, dtype=bool)
+    metrics = np.zeros((R, 12))
+    sat = np.zeros((R, 4))
+    status = np.zeros(R, dtype=np.int64)
+    step = np.full(R, -1, dtype=np.int64)
+    clipped = np.zeros(R, dtype=np.int64)
+    start = time.perf_counter()
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             bad[r], messages[r] = True, str(sc)
+            continue
+        if sc.controller.kind not in ("pfc", "rpfc"):
+            bad[r], messages[r] = True, f"controller kind {sc.controller.kind!r} is not compiled"
+            continue
+        if not batchable(sc):
+            try:
+                out = compiled.fly_compiled(sc, sc.limits, record=False)
+            except Exception as exc:  # noqa: BLE001 - recorded as the run's status
+                bad[r], messages[r] = True, str(exc)
+                continue
+            single[r] = True
+            metrics[r] = out["metrics"]
+            sat[r] = out["sat"]
+            status[r] = compiled.STATUS_CODES.index(out["status"])
+            step[r] = -1 if out["status_step"] is None else out["status_step"]
+            clipped[r] = out["clipped"]
+            K[r] = sc.simulation.samples
             continue
         try:
             packs = []
@@ -203,16 +236,17 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
         dt[r] = sc.simulation.dt
         K[r] = sc.simulation.samples
         integ[r] = compiled.INTEGRATOR_CODES[sc.simulation.integrator]
-    metrics = np.zeros((R, 12))
-    status = np.zeros(R, dtype=np.int64)
-    step = np.full(R, -1, dtype=np.int64)
-    clipped = np.zeros(R, dtype=np.int64)
-    good = ~bad
-    start = time.perf_counter()
+        try:
+            opts[r] = plant_options(sc, sc.limits)
+        except Exception as exc:  # noqa: BLE001
+            bad[r], messages[r] = True, str(exc)
+    good = ~bad & ~single
     if good.any():
         idx = np.flatnonzero(good)
-        sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm)]
+        sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm,
+                                opts)]
         m_sub = np.zeros((idx.size, 12))
+        s_sub = np.zeros((idx.size, 4))
         st_sub = np.zeros(idx.size, dtype=np.int64)
         sp_sub = np.full(idx.size, -1, dtype=np.int64)
         cl_sub = np.zeros(idx.size, dtype=np.int64)
@@ -223,17 +257,19 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
             old = numba.get_num_threads()
             numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
         try:
-            _batch(*sub, lim.attitude, lim.position, m_sub, st_sub, sp_sub, cl_sub)
+            _batch(*sub, m_sub, s_sub, st_sub, sp_sub, cl_sub)
         finally:
             if old is not None:
                 import numba
 
                 numba.set_num_threads(old)
         metrics[idx], status[idx], step[idx], clipped[idx] = m_sub, st_sub, sp_sub, cl_sub
+        sat[idx] = s_sub
     elapsed = time.perf_counter() - start
     # MSV: the kernel sums O^2 over the recorded samples
     n_rec = np.where(step >= 0, step, K).astype(float)
     metrics[:, 6:10] /= n_rec[:, None]
+    sat /= n_rec[:, None]
     metrics[:, 10] = np.degrees(metrics[:, 10])
     names: list[str] = []
     steps: list[int | None] = []
@@ -249,6 +285,8 @@ def fly_batch(scenarios: list[Scenario | BaseException], limits: FlightLimits | 
         s = compiled.STATUS_CODES[int(status[r])]
         names.append(s)
         steps.append(None if step[r] < 0 else int(step[r]))
-        messages[r] = status_message(FlightStatus(s), lim)
-    return BatchOutput(metrics=metrics, status=names, status_step=steps, clipped=clipped,
-                       messages=messages, elapsed=elapsed)
+        sc = scenarios[r]
+        assert not isinstance(sc, BaseException)
+        messages[r] = status_message(FlightStatus(s), sc.limits)
+    return BatchOutput(metrics=metrics, saturation=sat, status=names, status_step=steps,
+                       clipped=clipped, messages=messages, elapsed=elapsed)

@@ -85,6 +85,8 @@ def compute_chunk(spec: CampaignSpec, runs: list[RunSpec], threads: int | None =
         for name, value in zip(METRIC_NAMES, out.metrics[j], strict=True):
             row[name] = float(value)
         row["clipped_steps"] = int(out.clipped[j])
+        for i in range(4):
+            row[f"saturation_omega{i + 1}"] = float(out.saturation[j, i])
         rows.append(row)
     return rows
 

@@ -36,7 +36,7 @@ else:
     _HAVE_NUMBA = True
 
 #: Kernel status codes -> FlightStatus values.
-STATUS_CODES = ("ok", "non_finite", "attitude_singular", "position_diverged")
+STATUS_CODES = ("ok", "non_finite", "attitude_singular", "position_diverged", "tilt_exceeded")
 INTEGRATOR_CODES = {"rk4": 0, "euler": 1}
 
 
@@ -51,6 +51,8 @@ def unsupported_reason(scenario: Any) -> str | None:
         return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
     if scenario.simulation.integrator not in INTEGRATOR_CODES:
         return f"integrator {scenario.simulation.integrator!r} has no compiled version"
+    if scenario.controller.kind not in ("pfc", "rpfc"):
+        return f"controller kind {scenario.controller.kind!r} has no compiled version"
     return None
 
 
@@ -120,13 +122,16 @@ def _controller_states(x: FloatArray, xt: FloatArray, xr: FloatArray) -> float:
 _split = _jit(_controller_states, inline=True)
 
 
-def _check_code(x: FloatArray, att_limit: float, pos_limit: float) -> int:
+def _check_code(x: FloatArray, opts: FloatArray, tilt_count: int) -> int:
+    """Status code after a step (same order of checks as the Python engine)."""
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
             return 1
-    if abs(x[7]) >= att_limit:
+    if abs(x[7]) >= opts[6]:
         return 2
-    if math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > pos_limit:
+    if tilt_count >= opts[4]:
+        return 4
+    if math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > opts[5]:
         return 3
     return 0
 
@@ -136,16 +141,21 @@ _check = _jit(_check_code, inline=True)
 
 def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
             p_ctrl: FloatArray, dt: float, integrator: int, LT: Any, LR: Any,
-            att_limit: float, pos_limit: float, record: bool,
+            opts: FloatArray, noise: FloatArray, has_noise: bool, record: bool,
             X: FloatArray, ETAC: FloatArray, OMC: FloatArray, FU: FloatArray, MC: FloatArray,
-            RT: FloatArray, RR: FloatArray, metrics: FloatArray) -> tuple[int, int, int, int]:
+            RT: FloatArray, RR: FloatArray, metrics: FloatArray, sat: FloatArray
+            ) -> tuple[int, int, int, int]:
     """One flight. Returns (status code, status step, clipped samples, samples recorded).
 
-    ``metrics`` (12) receives ISE x..psi (6), sum of O_i^2 (4), max tilt (rad), max rotor
-    speed (rad/s). With ``record`` False only the metrics are produced.
+    ``opts`` = [omega_min, omega_max, delay steps, tilt (rad), tilt steps, position (m),
+    attitude singular (rad)]; ``noise`` (K, 16) is added to the state fed to the
+    controllers when ``has_noise``. ``metrics`` (12) receives ISE x..psi (6), sum of
+    O_i^2 (4), max tilt (rad), max rotor speed (rad/s); ``sat`` (4) the saturated samples
+    per rotor. With ``record`` False only the metrics are produced.
     """
     K = zc.shape[0]
     x = x0.copy()
+    xm = x0.copy()
     xt = np.empty(6)
     xr = np.empty(6)
     w = np.zeros(D.shape[1] + 4)
@@ -168,29 +178,49 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     ur = np.empty(3)
     u0r = np.empty(3)
     u1r = np.empty(3)
-    for i in range(metrics.shape[0]):
-        metrics[i] = 0.0
-    ctilt = _split(x, xt, xr)
-    min_ctilt = 1.0
     eta_c = np.empty(3)
     oc = np.empty(4)
     yc = np.empty(3)
+    omin, omax = opts[0], opts[1]
+    delay = int(opts[2])
+    queue = np.empty((delay + 1, 4))  # ring buffer of commands in flight
+    for j in range(delay + 1):
+        for i in range(4):
+            queue[j, i] = x0[12 + i]
+    for i in range(metrics.shape[0]):
+        metrics[i] = 0.0
+    for i in range(4):
+        sat[i] = 0.0
+    if has_noise:
+        for i in range(x.shape[0]):
+            xm[i] = x[i] + noise[0, i]
+    ctilt = _split(xm, xt, xr)
+    min_ctilt = 1.0
     # z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0
     _law_reset(LT[3], xt, st, xpt, rt, ct)
     _law_reset(LR[3], xr, sr, xpr, rr, cr)
     status = 0
     status_step = -1
     clipped = 0
+    tilt_count = 0
     n = K
     for k in range(K):
         if k > 0:
-            ctilt = _split(x, xt, xr)
+            if has_noise:
+                for i in range(x.shape[0]):
+                    xm[i] = x[i] + noise[k, i]
+                ctilt = _split(xm, xt, xr)
+            else:
+                ctilt = _split(x, xt, xr)
+        if has_noise:
+            ctilt = math.cos(x[6]) * math.cos(x[7])  # the metric uses the true state
         for i in range(3):
             yc[i] = zc[k, i]
-        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], st, xpt, rt, ct, xt, yc, u0t, u1t, ut)
+        _law(LT[0], LT[1], LT[2], LT[3], LT[4], LT[5], LT[6], st, xpt, rt, ct, xt, yc, u0t, u1t,
+             ut)
         Fz = _attitude(ut, p_ctrl, eta_c)
-        _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], sr, xpr, rr, cr, xr, eta_c, u0r, u1r,
-             ur)
+        _law(LR[0], LR[1], LR[2], LR[3], LR[4], LR[5], LR[6], sr, xpr, rr, cr, xr, eta_c, u0r,
+             u1r, ur)
         if _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k
@@ -221,14 +251,30 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
                 RR[k, 2, i] = sr[i]
             for i in range(4):
                 OMC[k, i] = oc[i]
+        # actuator delay and saturation in the plant
+        slot = k % (delay + 1)
+        for i in range(4):
+            queue[slot, i] = oc[i]
+        old = (k + 1) % (delay + 1) if delay > 0 else slot
+        for i in range(4):
+            a = queue[old, i]
+            if a < omin:
+                a = omin
+                sat[i] += 1.0
+            elif a > omax:
+                a = omax
+                sat[i] += 1.0
+            w[i] = a
         if k == K - 1:
             break
-        for i in range(4):
-            w[i] = oc[i]
         for i in range(D.shape[1]):
             w[4 + i] = D[k, i]
         _step(x, w, p_plant, dt, integrator, k1, k2, k3, k4, tmp)
-        code = _check(x, att_limit, pos_limit)
+        if abs(x[6]) > opts[3] or abs(x[7]) > opts[3]:
+            tilt_count += 1
+        else:
+            tilt_count = 0
+        code = _check(x, opts, tilt_count)
         if code != 0:
             status = code
             status_step = k + 1
@@ -245,9 +291,9 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> dict[str, A
     """Run the compiled kernel for a validated scenario.
 
     Returns a dict with the recorded arrays (trimmed), ``metrics``, ``status``,
-    ``status_step``, ``clipped`` and ``elapsed``.
+    ``status_step``, ``clipped``, ``sat`` and ``elapsed``.
     """
-    from rpfc.sim.runner import signals_of
+    from rpfc.sim.runner import measurement_noise, plant_options, signals_of
 
     t, zc, D = signals_of(scenario)
     K = t.size
@@ -256,6 +302,9 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> dict[str, A
     p_plant = scenario.plant_vehicle.as_vector()
     p_ctrl = scenario.vehicle.as_vector()
     x0 = hover_state(scenario.plant_vehicle)
+    opts = plant_options(scenario, limits)
+    noise = measurement_noise(scenario)
+    has_noise = noise is not None
     rows = K if record else 1
     X = np.empty((rows, STATE_SIZE))
     ETAC = np.empty((rows, 3))
@@ -265,17 +314,19 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> dict[str, A
     RT = np.empty((rows, 3, 3))
     RR = np.empty((rows, 3, 3))
     metrics = np.zeros(12)
+    sat = np.zeros(4)
     assert D.shape[1] + 4 == INPUT_SIZE
     start = time.perf_counter()
     status, step, clipped, n = _fly(
         x0, np.ascontiguousarray(zc), np.ascontiguousarray(D), p_plant, p_ctrl,
         scenario.simulation.dt, INTEGRATOR_CODES[scenario.simulation.integrator], LT, LR,
-        limits.attitude, limits.position, record, X, ETAC, OMC, FU, MC, RT, RR, metrics)
+        opts, noise if has_noise else np.zeros((1, STATE_SIZE)), has_noise, record,
+        X, ETAC, OMC, FU, MC, RT, RR, metrics, sat)
     elapsed = time.perf_counter() - start
     return {
         "t": t[:n], "zeta_c": zc[:n], "X": X[:n], "eta_c": ETAC[:n], "omega_c": OMC[:n],
         "f_u": FU[:n], "M_c": MC[:n], "RT": RT[:n], "RR": RR[:n], "metrics": metrics,
         "status": STATUS_CODES[status], "status_step": None if step < 0 else int(step),
-        "clipped": int(clipped), "elapsed": elapsed,
+        "clipped": int(clipped), "sat": sat, "elapsed": elapsed,
         "rpfc": (LT[0], LR[0]),
     }

@@ -27,15 +27,26 @@ class FlightStatus(enum.StrEnum):
     """How a flight ended.
 
     ``OK`` — the whole duration was flown. The others stop the flight and keep the
-    record up to the last finite sample: ``NON_FINITE`` (NaN/inf in the state),
-    ``ATTITUDE_SINGULAR`` (|Theta| reached the limit near 90 deg where R_r is singular),
-    ``POSITION_DIVERGED`` (|zeta| beyond the position bound).
+    record up to the last sample before the failure: ``NON_FINITE`` (NaN/inf in the
+    state), ``ATTITUDE_SINGULAR`` (|Theta| reached the limit near 90 deg where R_r is
+    singular), ``POSITION_DIVERGED`` (|zeta| beyond the position bound),
+    ``TILT_EXCEEDED`` (|roll| or |pitch| beyond the tilt limit for the tilt time, by
+    default 60 deg for 0.3 s as PX4's failure detector). Rotor saturation is not fatal:
+    it is a flag with the share of time per rotor (:attr:`FlightResult.rotor_saturation`).
     """
 
     OK = "ok"
     NON_FINITE = "non_finite"
     ATTITUDE_SINGULAR = "attitude_singular"
     POSITION_DIVERGED = "position_diverged"
+    TILT_EXCEEDED = "tilt_exceeded"
+
+    @property
+    def exit_code(self) -> int:
+        """CLI exit code: 0 ok, 3 non_finite, 4 tilt_exceeded, 5 position_diverged,
+        6 attitude_singular."""
+        return {"ok": 0, "non_finite": 3, "tilt_exceeded": 4, "position_diverged": 5,
+                "attitude_singular": 6}[self.value]
 
     @property
     def diverged(self) -> bool:
@@ -83,6 +94,12 @@ class FlightResult:
         Wall time of the flight loop, s.
     notes : list of str
         Remarks, e.g. why the compiled engine was not used.
+    rotor_saturation : tuple of 4 float
+        Share of samples in which the plant saturated each rotor's command to
+        ``[omega_min, omega_max]`` (0 without actuator limits).
+    step_time : dict
+        Per-loop controller compute time of each step, s (Python engine only, when
+        ``simulate(..., time_steps=True)``).
     """
 
     scenario: Scenario
@@ -101,6 +118,8 @@ class FlightResult:
     engine: str = "python"
     elapsed: float = 0.0
     notes: list[str] = field(default_factory=list)
+    rotor_saturation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    step_time: dict[str, FloatArray] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ views
     @property
@@ -117,6 +136,18 @@ class FlightResult:
     def rotor_speed(self) -> FloatArray:
         """Actual rotor speeds O_1..O_4, rad/s."""
         return self.state[:, 12:16]
+
+    @property
+    def rotor_saturated(self) -> bool:
+        """True if any rotor command was saturated by the plant."""
+        return any(v > 0 for v in self.rotor_saturation)
+
+    @property
+    def status_time(self) -> float | None:
+        """Time (s) at which the flight stopped, or None if it was flown whole."""
+        if self.status_step is None:
+            return None
+        return float(self.status_step * self.scenario.simulation.dt)
 
     @property
     def ok(self) -> bool:
@@ -145,10 +176,13 @@ class FlightResult:
             "condition": self.scenario.condition,
             "status": self.status.value,
             "status_step": self.status_step,
+            "status_time": self.status_time,
             "message": self.message,
             "ise": self.ise,
             "msv": self.msv,
             "clipped_steps": self.clipped_steps,
+            "rotor_saturated": self.rotor_saturated,
+            "rotor_saturation": list(self.rotor_saturation),
             "engine": self.engine,
             "samples": int(self.t.size),
         }
@@ -213,6 +247,7 @@ class FlightResult:
             "scenario": self.scenario.to_dict(), "status": self.status.value,
             "status_step": self.status_step, "message": self.message,
             "clipped_steps": self.clipped_steps, "engine": self.engine, "elapsed": self.elapsed,
+            "rotor_saturation": list(self.rotor_saturation), "notes": self.notes,
         }
         arrays["meta"] = np.array(json.dumps(meta))
         target = Path(path)
@@ -239,7 +274,9 @@ class FlightResult:
             scenario=load_scenario(meta["scenario"]), loops=loops,
             status=FlightStatus(meta["status"]), status_step=meta["status_step"],
             message=meta["message"], clipped_steps=meta["clipped_steps"],
-            engine=meta["engine"], elapsed=meta["elapsed"], **data,
+            engine=meta["engine"], elapsed=meta["elapsed"],
+            rotor_saturation=tuple(meta.get("rotor_saturation", (0.0,) * 4)),
+            notes=meta.get("notes", []), **data,
         )
 
     def summary(self) -> str:
@@ -248,5 +285,8 @@ class FlightResult:
         msv = ", ".join(f"{k} {v:,.0f}" for k, v in self.msv.items())
         head = f"{self.scenario.name}: {self.status.value}"
         if not self.ok:
-            head += f" at step {self.status_step} (t = {self.t[-1]:.2f} s): {self.message}"
+            head += f" at step {self.status_step} (t = {self.status_time:.2f} s): {self.message}"
+        if self.rotor_saturated:
+            share = ", ".join(f"{100 * v:.1f} %" for v in self.rotor_saturation)
+            head += f"\n  rotor_saturated: share of time per rotor {share}"
         return f"{head}\n  ISE {ise}\n  MSV {msv}"

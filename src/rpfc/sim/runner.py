@@ -18,6 +18,7 @@ from rpfc.errors import ScenarioError, SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative
 from rpfc.quadrotor.integrators import INTEGRATORS
+from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.result import LOOP_SIGNALS, FlightResult, FlightStatus
 from rpfc.sim.scenario import Scenario, load_scenario
 
@@ -26,18 +27,8 @@ __all__ = ["ENGINES", "FlightLimits", "signals_of", "simulate"]
 #: Engines: "auto" picks "compiled" wherever it supports the scenario, else "python".
 ENGINES = ("auto", "compiled", "python")
 
-#: |Theta| at which a flight stops: R_r(eta) is singular at 90 deg.
-ATTITUDE_LIMIT = math.radians(85.0)
-#: |zeta| (m) beyond which a flight is declared diverged.
-POSITION_BOUND = 1.0e3
-
-
-class FlightLimits:
-    """Divergence limits: ``attitude`` (rad, |Theta|) and ``position`` (m, |zeta|)."""
-
-    def __init__(self, attitude: float = ATTITUDE_LIMIT, position: float = POSITION_BOUND) -> None:
-        self.attitude = attitude
-        self.position = position
+#: Failure limits (alias kept for callers): see :class:`rpfc.sim.conditions.LimitsSpec`.
+FlightLimits = LimitsSpec
 
 
 def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -66,14 +57,32 @@ def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         D[:, 6:9] = F
     else:
         D[:, 0:3] = F
+    if scenario.wind.active:
+        D[:, 6:9] += scenario.wind.force(t, scenario.simulation.dt)
     return t, zeta_c, D
+
+
+def plant_options(scenario: Scenario, limits: LimitsSpec) -> np.ndarray:
+    """[omega_min, omega_max, delay steps, tilt (rad), tilt steps, position (m),
+    attitude singular (rad)] — the plant-side settings both engines use."""
+    a = scenario.actuators
+    return np.concatenate([[a.omega_min, a.omega_max, a.delay_steps(scenario.simulation.dt)],
+                           limits.vector(scenario.simulation.dt)])
+
+
+def measurement_noise(scenario: Scenario) -> np.ndarray | None:
+    """(K, 16) noise on the state fed to the controllers, or None."""
+    if not scenario.sensors.active:
+        return None
+    return scenario.sensors.noise(scenario.simulation.samples)
 
 
 def simulate(
     scenario: Scenario | dict[str, Any] | str,
     engine: str | None = None,
     *,
-    limits: FlightLimits | None = None,
+    limits: LimitsSpec | None = None,
+    time_steps: bool = False,
 ) -> FlightResult:
     """Fly one scenario and return its :class:`FlightResult`.
 
@@ -85,8 +94,10 @@ def simulate(
         The simulator; default the scenario's ``simulation.engine`` ("auto": the
         compiled engine wherever it supports the scenario, else Python, with the reason
         in ``result.notes``). Both give the same record to within 1e-9.
-    limits : FlightLimits, optional
-        Divergence limits.
+    limits : LimitsSpec, optional
+        Failure limits; default the scenario's ``[limits]``.
+    time_steps : bool, optional
+        Record each loop's controller compute time per step (Python engine).
 
     Returns
     -------
@@ -108,9 +119,9 @@ def simulate(
         raise SimulationError(
             f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}"
         )
-    lim = limits or FlightLimits()
+    lim = limits or scenario.limits
     notes: list[str] = []
-    if engine in ("auto", "compiled"):
+    if engine in ("auto", "compiled") and not time_steps:
         from rpfc.sim import compiled
 
         reason = compiled.unsupported_reason(scenario)
@@ -119,10 +130,15 @@ def simulate(
         if engine == "compiled":
             raise SimulationError(f"the compiled engine cannot fly this scenario: {reason}")
         notes.append(f"fell back to the Python engine: {reason}")
+    elif engine == "compiled":
+        raise SimulationError("time_steps=True needs the Python engine")
     engine = "python"
     sim = scenario.simulation
     dt = sim.dt
     t, zeta_c, D = signals_of(scenario)
+    noise = measurement_noise(scenario)
+    opts = plant_options(scenario, lim)
+    omin, omax, delay = opts[0], opts[1], int(opts[2])
     K = t.size
     design = scenario.flight_controller()
     p = scenario.plant_vehicle.as_vector()
@@ -137,15 +153,25 @@ def simulate(
                                        ("rotational", design.rotational))
                   if isinstance(d, RPFCDesign)]
     loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
+    times = np.empty(K) if time_steps else None
 
     x = hover_state(scenario.plant_vehicle)
-    state = flight_control_initial_state(design, x)
+    state = flight_control_initial_state(design, x if noise is None else x + noise[0])
+    queue = [x[12:16].copy() for _ in range(delay)]  # commands in flight (actuator delay)
     w = np.empty(INPUT_SIZE)
+    sat = np.zeros(4)
+    tilt_count = 0
     status, status_step, message, clipped = FlightStatus.OK, None, "", 0
     recorded = K
     start = time.perf_counter()
     for k in range(K):
-        out, state = flight_control_step(design, state, x, zeta_c[k])
+        x_meas = x if noise is None else x + noise[k]
+        if times is not None:
+            t0 = time.perf_counter()
+            out, state = flight_control_step(design, state, x_meas, zeta_c[k])
+            times[k] = time.perf_counter() - t0
+        else:
+            out, state = flight_control_step(design, state, x_meas, zeta_c[k])
         X[k] = x
         eta_c[k] = out.attitude_command
         omega_c[k] = out.rotor_command
@@ -157,14 +183,24 @@ def simulate(
             assert isinstance(st, RPFCState)
             rec = loops[name]
             rec["u0"][k], rec["u1"][k], rec["sigma"][k] = st.u0, st.u1, st.sigma
+        queue.append(out.rotor_command)
+        applied = queue.pop(0)
+        for i in range(4):  # the plant saturates the rotor commands
+            a = applied[i]
+            if a < omin:
+                a, sat[i] = omin, sat[i] + 1
+            elif a > omax:
+                a, sat[i] = omax, sat[i] + 1
+            w[i] = a
         if k == K - 1:
             break
-        w[0:4] = out.rotor_command
         w[4:13] = D[k]
         x = integrate(quadrotor_derivative, x, w, p, dt)
-        stop = _check(x, lim)
+        tilt_count = tilt_count + 1 if max(abs(x[6]), abs(x[7])) > opts[3] else 0
+        stop = _check(x, opts, tilt_count)
         if stop is not None:
-            status, message = stop
+            status = stop
+            message = status_message(status, lim)
             status_step, recorded = k + 1, k + 1
             break
     elapsed = time.perf_counter() - start
@@ -175,10 +211,12 @@ def simulate(
         loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
         status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
         engine=engine, elapsed=elapsed, notes=notes,
+        rotor_saturation=tuple(float(v) / n for v in sat),  # type: ignore[arg-type]
+        step_time={} if times is None else {"controller": times[:n]},
     )
 
 
-def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: FlightLimits) -> FlightResult:
+def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: LimitsSpec) -> FlightResult:
     status = FlightStatus(out["status"])
     is_t, is_r = out["rpfc"]
     loops: dict[str, dict[str, np.ndarray]] = {}
@@ -193,27 +231,30 @@ def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: FlightLimits) -
         moment=out["M_c"], loops=loops, status=status, status_step=out["status_step"],
         message=message, clipped_steps=out["clipped"], engine="compiled",
         elapsed=out["elapsed"],
+        rotor_saturation=tuple(float(v) / max(1, out["t"].size) for v in out["sat"]),
     )
 
 
-def _check(x: np.ndarray, lim: FlightLimits) -> tuple[FlightStatus, str] | None:
+def _check(x: np.ndarray, opts: np.ndarray, tilt_count: int) -> FlightStatus | None:
     if not np.all(np.isfinite(x)):
-        status = FlightStatus.NON_FINITE
-    elif abs(x[7]) >= lim.attitude:
-        status = FlightStatus.ATTITUDE_SINGULAR
-    elif math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > lim.position:
-        status = FlightStatus.POSITION_DIVERGED
-    else:
-        return None
-    return status, status_message(status, lim)
+        return FlightStatus.NON_FINITE
+    if abs(x[7]) >= opts[6]:
+        return FlightStatus.ATTITUDE_SINGULAR
+    if tilt_count >= opts[4]:
+        return FlightStatus.TILT_EXCEEDED
+    if math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > opts[5]:
+        return FlightStatus.POSITION_DIVERGED
+    return None
 
 
-def status_message(status: FlightStatus, lim: FlightLimits) -> str:
+def status_message(status: FlightStatus, lim: LimitsSpec) -> str:
     """The one-line reason for a status (the same from both engines)."""
     return {
         FlightStatus.OK: "",
         FlightStatus.NON_FINITE: "the state became non-finite",
-        FlightStatus.ATTITUDE_SINGULAR: f"|Theta| reached {math.degrees(lim.attitude):.0f} deg "
+        FlightStatus.ATTITUDE_SINGULAR: f"|Theta| reached {lim.attitude_singular:g} deg "
         "(R_r is singular at 90 deg)",
+        FlightStatus.TILT_EXCEEDED: f"|roll| or |pitch| exceeded {lim.tilt:g} deg for "
+        f"{lim.tilt_time:g} s",
         FlightStatus.POSITION_DIVERGED: f"|zeta| exceeded {lim.position:g} m",
     }[status]

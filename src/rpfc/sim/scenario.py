@@ -14,6 +14,7 @@ Schema (every key optional; defaults are the paper's Tables 1-4, fitted readings
                   frame ("body" | "inertial": frame of the force)
     [mismatch]    mass, inertia, lift_coefficient, drag_coefficient, rotor_time_constant:
                   scale factors of the simulated plant the controllers do not know about
+    [actuators] [sensors] [limits] [wind]   see :mod:`rpfc.sim.conditions`
     [controller]  kind ("pfc" | "rpfc")
     [controller.translational] / [controller.rotational]
                   coincidence_points, time_constant, switching_matrix,
@@ -43,6 +44,8 @@ from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
+from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec, parse_simple
+from rpfc.sim.wind import Gust, WindSpec
 from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
 from rpfc.sim.disturbances import (
     ConstantDisturbance,
@@ -353,6 +356,10 @@ class Scenario:
     disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     mismatch: MismatchSpec = field(default_factory=MismatchSpec)
+    actuators: ActuatorSpec = field(default_factory=ActuatorSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
+    limits: LimitsSpec = field(default_factory=LimitsSpec)
+    wind: WindSpec = field(default_factory=WindSpec)
 
     @property
     def plant_vehicle(self) -> QuadrotorParams:
@@ -391,6 +398,18 @@ class Scenario:
         }
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
+        for key, default in (("actuators", ActuatorSpec()), ("sensors", SensorSpec()),
+                             ("limits", LimitsSpec())):
+            value = getattr(self, key)
+            if value != default:
+                d[key] = {k: v for k, v in asdict(value).items()
+                          if v != getattr(default, k)}
+        if self.wind != WindSpec():
+            w = _lists(asdict(self.wind))
+            w["gusts"] = [_lists(asdict(g)) for g in self.wind.gusts]
+            if not w["gusts"]:
+                del w["gusts"]
+            d["wind"] = w
         return d
 
     def replace(self, **changes: Any) -> Scenario:
@@ -479,9 +498,48 @@ def _parse_loop(table: Any, where: str, base: LoopSettings) -> LoopSettings:
     return replace(base, **kw)
 
 
+TURBULENCE = ("none", "light", "moderate", "severe", "custom")
+
+
+def _parse_wind(table: Any) -> WindSpec:
+    t = _check_keys(table, tuple(WindSpec.__dataclass_fields__), "wind")
+    kw: dict[str, Any] = {}
+    for key, v in t.items():
+        full = f"wind.{key}"
+        if key == "steady":
+            kw[key] = _vector(v, full)
+        elif key == "turbulence":
+            kw[key] = _string(v, full, TURBULENCE)
+        elif key == "seed":
+            kw[key] = _int(v, full)
+        elif key == "gusts":
+            if not isinstance(v, list):
+                raise ScenarioError("wind.gusts must be a list of {start, length, amplitude}")
+            gusts = []
+            for i, g in enumerate(v):
+                gt = _check_keys(g, ("start", "length", "amplitude"), f"wind.gusts[{i}]")
+                try:
+                    gusts.append(Gust(_number(gt["start"], f"wind.gusts[{i}].start"),
+                                      _number(gt["length"], f"wind.gusts[{i}].length"),
+                                      _vector(gt["amplitude"], f"wind.gusts[{i}].amplitude")))
+                except KeyError as exc:
+                    raise ScenarioError(f"wind.gusts[{i}] is missing {exc.args[0]!r}") from exc
+                if gusts[-1].length <= 0:
+                    raise ScenarioError(f"wind.gusts[{i}].length must be positive")
+            kw[key] = tuple(gusts)
+        else:
+            kw[key] = _number(v, full)
+    spec = WindSpec(**kw)
+    if spec.turbulence != "none" and spec.airspeed <= 0:
+        raise ScenarioError("wind.airspeed must be positive for turbulence")
+    if spec.turbulence == "custom" and spec.w20 <= 0:
+        raise ScenarioError("wind.w20 must be positive for turbulence = 'custom'")
+    return spec
+
+
 def _parse(data: dict[str, Any]) -> Scenario:
     top = ("name", "description", "condition", "simulation", "vehicle", "command",
-           "disturbance", "controller", "mismatch")
+           "disturbance", "controller", "mismatch", "actuators", "sensors", "limits", "wind")
     _check_keys(data, top, "top level")
     kw: dict[str, Any] = {}
     if "name" in data:
@@ -542,6 +600,13 @@ def _parse(data: dict[str, Any]) -> Scenario:
         if "frame" in t:
             dkw["frame"] = _string(t["frame"], "disturbance.frame", FRAMES)
         kw["disturbance"] = DisturbanceSpec(**dkw)
+
+    for key, cls in (("actuators", ActuatorSpec), ("sensors", SensorSpec),
+                     ("limits", LimitsSpec)):
+        if key in data:
+            kw[key] = parse_simple(cls, data[key], key, _check_keys, _number, _int)
+    if "wind" in data:
+        kw["wind"] = _parse_wind(data["wind"])
 
     if "mismatch" in data:
         fields = tuple(MismatchSpec.__dataclass_fields__)
@@ -678,6 +743,8 @@ def _toml_value(v: Any) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(e) for e in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(e)}" for k, e in v.items()) + "}"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 

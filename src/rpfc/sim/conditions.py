@@ -1,0 +1,142 @@
+"""Flight conditions beyond the paper: actuators, sensors, failure limits (and wind, in
+:mod:`rpfc.sim.wind`), as frozen dataclasses with units, parsed from scenario tables.
+
+    [actuators]  omega_min (rad/s, 0), omega_max (rad/s, inf), delay (s, 0)
+    [sensors]    position_noise (m), velocity_noise (m/s), attitude_noise (rad),
+                 rate_noise (rad/s) — standard deviations of white noise on the state fed
+                 to the controllers; seed
+    [limits]     tilt (deg, 60), tilt_time (s, 0.3), position (m, 1000),
+                 attitude_singular (deg, 85)
+    [wind]       steady (3, m/s), turbulence ("none" | "light" | "moderate" | "severe" |
+                 "custom"), w20 (m/s), altitude (m), airspeed (m/s), drag (N s/m), seed,
+                 gusts = [{start, length, amplitude}, ...]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.errors import ScenarioError
+
+__all__ = ["ActuatorSpec", "LimitsSpec", "SensorSpec"]
+
+
+@dataclass(frozen=True)
+class ActuatorSpec:
+    """Rotor limits and delay of the simulated plant (the controller does not know them).
+
+    Attributes
+    ----------
+    omega_min, omega_max : float
+        Rotor speed limits, rad/s: the plant saturates the command to this range.
+    delay : float
+        Actuator delay, s (a whole number of dt): the command computed at step k acts
+        from step k + delay/dt.
+    """
+
+    omega_min: float = 0.0
+    omega_max: float = math.inf
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.omega_min < self.omega_max):
+            raise ScenarioError(
+                f"actuators: need 0 <= omega_min < omega_max, got {self.omega_min}, "
+                f"{self.omega_max}")
+        if not math.isfinite(self.delay) or self.delay < 0:
+            raise ScenarioError(f"actuators.delay must be >= 0 s, got {self.delay!r}")
+
+    def delay_steps(self, dt: float) -> int:
+        """The delay in samples (raises if it is not a whole number of dt)."""
+        steps = self.delay / dt
+        if abs(steps - round(steps)) > 1e-6:
+            raise ScenarioError(f"actuators.delay ({self.delay} s) must be a multiple of dt "
+                                f"({dt} s)")
+        return round(steps)
+
+    @property
+    def active(self) -> bool:
+        """True if the plant saturates or delays."""
+        return self.omega_min > 0 or math.isfinite(self.omega_max) or self.delay > 0
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """Measurement noise on the state fed to the controllers (standard deviations)."""
+
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+    attitude_noise: float = 0.0
+    rate_noise: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for k in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise"):
+            v = getattr(self, k)
+            if not math.isfinite(v) or v < 0:
+                raise ScenarioError(f"sensors.{k} must be >= 0, got {v!r}")
+
+    @property
+    def active(self) -> bool:
+        """True if any noise is set."""
+        return any(v > 0 for v in (self.position_noise, self.velocity_noise,
+                                   self.attitude_noise, self.rate_noise))
+
+    def noise(self, samples: int) -> NDArray[np.float64]:
+        """Noise added to the 16-state (K, 16); rotor speeds are not measured (zero)."""
+        rng = np.random.default_rng(self.seed)
+        std = np.zeros(16)
+        std[0:3], std[3:6] = self.position_noise, self.velocity_noise
+        std[6:9], std[9:12] = self.attitude_noise, self.rate_noise
+        return rng.standard_normal((samples, 16)) * std[None, :]
+
+
+@dataclass(frozen=True)
+class LimitsSpec:
+    """Failure detection.
+
+    Attributes
+    ----------
+    tilt : float
+        |roll| or |pitch| beyond this (deg) for ``tilt_time`` stops the flight with
+        status "tilt_exceeded" (as PX4's failure detector: 60 deg, 0.3 s).
+    tilt_time : float
+        s.
+    position : float
+        |zeta| beyond this (m) stops the flight: "position_diverged".
+    attitude_singular : float
+        |Theta| at which R_r is about to be singular (deg): "attitude_singular".
+    """
+
+    tilt: float = 60.0
+    tilt_time: float = 0.3
+    position: float = 1000.0
+    attitude_singular: float = 85.0
+
+    def __post_init__(self) -> None:
+        for k in ("tilt", "tilt_time", "position", "attitude_singular"):
+            v = getattr(self, k)
+            if not (v > 0):
+                raise ScenarioError(f"limits.{k} must be positive, got {v!r}")
+        if self.attitude_singular >= 90:
+            raise ScenarioError("limits.attitude_singular must be below 90 deg")
+
+    def vector(self, dt: float) -> NDArray[np.float64]:
+        """[tilt (rad), tilt samples, position (m), attitude_singular (rad)]."""
+        return np.array([math.radians(self.tilt), max(1, math.ceil(self.tilt_time / dt - 1e-9)),
+                         self.position, math.radians(self.attitude_singular)])
+
+
+def parse_simple(cls: Any, table: Any, where: str, check_keys: Any, number: Any,
+                 integer: Any) -> Any:
+    """Parse a table of numbers (and an integer ``seed``) into ``cls``."""
+    fields = tuple(cls.__dataclass_fields__)
+    t = check_keys(table, fields, where)
+    kw = {k: (integer(v, f"{where}.{k}") if k == "seed" else number(v, f"{where}.{k}"))
+          for k, v in t.items()}
+    return cls(**kw)
