@@ -196,8 +196,9 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         if isinstance(sc, BaseException):
             bad[r], messages[r] = True, str(sc)
             continue
-        if sc.controller.kind not in ("pfc", "rpfc"):
-            bad[r], messages[r] = True, f"controller kind {sc.controller.kind!r} is not compiled"
+        reason = compiled.unsupported_reason(sc)
+        if reason is not None:
+            bad[r], messages[r] = True, reason
             continue
         if not batchable(sc):
             try:

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
+from rpfc.errors import DesignError
 
 __all__ = ["GainPack", "gain_law_into", "gain_law_reset", "gain_pack"]
 
@@ -58,6 +59,9 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
     def c(a: FloatArray) -> FloatArray:  # writable C-contiguous copy: one numba type
         return np.array(a, dtype=np.float64, order="C", copy=True)
 
+    if not isinstance(design, (PFCDesign, RPFCDesign)):
+        raise DesignError(f"the gain form exists for PFC and RPFC designs, not "
+                          f"{type(design).__name__}")
     if isinstance(design, RPFCDesign):
         return (True, c(design.Kx), c(design.Kc), c(design.switching_matrix), c(design.Ksigma),
                 c(design.SAmI), c(design.SB))

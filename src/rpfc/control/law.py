@@ -1,6 +1,13 @@
-"""Uniform access to the PFC and RPFC laws, so a loop can hold either design."""
+"""Uniform access to the loop laws, so a loop of the cascade can hold any of them.
+
+PFC and RPFC designs dispatch to :func:`pfc_step` / :func:`rpfc_step`; any other design
+object (the baselines in :mod:`rpfc.baselines`) provides the same two methods itself:
+``initial_state(x0) -> state`` and ``step(state, x, yc) -> (u, state)``.
+"""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -11,8 +18,8 @@ from rpfc.errors import DesignError
 
 __all__ = ["LoopDesign", "LoopState", "initial_state", "law_step"]
 
-LoopDesign = PFCDesign | RPFCDesign
-LoopState = PFCState | RPFCState
+LoopDesign = Any  # PFCDesign | RPFCDesign | a baseline design (see the module docstring)
+LoopState = Any
 
 
 def initial_state(design: LoopDesign, x0: ArrayLike) -> LoopState:
@@ -30,7 +37,10 @@ def initial_state(design: LoopDesign, x0: ArrayLike) -> LoopState:
     if isinstance(design, PFCDesign):
         check_vector(x0, design.model.n, "x0")
         return PFCState()
-    raise DesignError(f"expected a PFCDesign or RPFCDesign, got {type(design).__name__}")
+    if hasattr(design, "initial_state") and hasattr(design, "step"):
+        return design.initial_state(x0)
+    raise DesignError(f"expected a loop design (PFC, RPFC or a baseline), got "
+                      f"{type(design).__name__}")
 
 
 def law_step(
@@ -47,5 +57,7 @@ def law_step(
     [0.6321]
     """
     if isinstance(design, RPFCDesign):
-        return rpfc_step(design, state, x, yc, check=check)  # type: ignore[arg-type]
-    return pfc_step(design, state, x, yc, check=check)  # type: ignore[arg-type]
+        return rpfc_step(design, state, x, yc, check=check)
+    if isinstance(design, PFCDesign):
+        return pfc_step(design, state, x, yc, check=check)
+    return design.step(state, x, yc)  # type: ignore[no-any-return]

@@ -51,8 +51,11 @@ def unsupported_reason(scenario: Any) -> str | None:
         return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
     if scenario.simulation.integrator not in INTEGRATOR_CODES:
         return f"integrator {scenario.simulation.integrator!r} has no compiled version"
-    if scenario.controller.kind not in ("pfc", "rpfc"):
-        return f"controller kind {scenario.controller.kind!r} has no compiled version"
+    c = scenario.controller
+    for loop in ("translational", "rotational"):
+        kind = getattr(c, loop).kind or c.kind
+        if kind not in ("pfc", "rpfc"):
+            return f"controller kind {kind!r} ({loop} loop) has no compiled version"
     return None
 
 

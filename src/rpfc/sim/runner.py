@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from rpfc.control.rpfc import RPFCDesign, RPFCState
+from rpfc.control.rpfc import RPFCState
 from rpfc.errors import ScenarioError, SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative
@@ -149,14 +149,13 @@ def simulate(
     omega_c = np.empty((K, 4))
     f_u = np.empty((K, 3))
     M_c = np.empty((K, 3))
-    loop_names = [name for name, d in (("translational", design.translational),
-                                       ("rotational", design.rotational))
-                  if isinstance(d, RPFCDesign)]
-    loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
     times = np.empty(K) if time_steps else None
 
     x = hover_state(scenario.plant_vehicle)
     state = flight_control_initial_state(design, x if noise is None else x + noise[0])
+    loop_names = [name for name in ("translational", "rotational")
+                  if isinstance(getattr(state, name), RPFCState)]  # RPFC and ISMC loops
+    loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
     queue = [x[12:16].copy() for _ in range(delay)]  # commands in flight (actuator delay)
     w = np.empty(INPUT_SIZE)
     sat = np.zeros(4)

@@ -74,7 +74,7 @@ COMMAND_KINDS = ("paper", "as-printed", "hover", "step")
 DISTURBANCE_KINDS = ("none", "constant", "periodic")
 FRAMES = ("body", "inertial")
 ENGINE_NAMES = ("auto", "compiled", "python")
-CONTROLLER_KINDS = ("pfc", "rpfc")
+CONTROLLER_KINDS = ("pfc", "rpfc", "mpc", "pid", "ismc", "ismc-bl")
 
 #: Paper-scenario variants: the fitted reading, and the printed Table 1/4 and eq. 90.
 PAPER_VARIANTS = ("paper", "as-printed-disturbance", "as-printed-command", "as-printed")
@@ -275,6 +275,22 @@ class LoopSettings:
         T_sigma, s, RPFC only.
     sigma_reference : str
         "decay", "printed" or "zero" (fitted paper preset).
+    kind : str
+        This loop's controller ("" = the ``[controller] kind``): "pfc", "rpfc", "mpc",
+        "pid", "ismc" (sign reaching law) or "ismc-bl" (boundary layer).
+    horizon : int
+        MPC horizon N, steps.
+    input_bound : float
+        MPC and PID symmetric input bound |u_i| <= bound (inf: none), in the loop's input
+        units (N for the translational loop, N m for the rotational loop).
+    input_weight : float
+        MPC R = input_weight I (0: tuned to the PFC speed, see :mod:`rpfc.baselines.mpc`).
+    switching_gain : float
+        ISMC eps, sigma units per s.
+    boundary_layer : float
+        ISMC "ismc-bl" phi, sigma units.
+    reaching_rate : float
+        ISMC q, 1/s (0: 1 / sigma_time_constant).
     """
 
     coincidence_points: tuple[int, ...]
@@ -285,6 +301,13 @@ class LoopSettings:
     sigma_coincidence_points: tuple[int, ...] = (100, 110, 200)
     sigma_time_constant: float = 0.5
     sigma_reference: str = "zero"
+    kind: str = ""
+    horizon: int = 20
+    input_bound: float = math.inf
+    input_weight: float = 0.0
+    switching_gain: float = 20.0
+    boundary_layer: float = 0.05
+    reaching_rate: float = 0.0
 
     def __post_init__(self) -> None:
         if self.sigma_reference not in SIGMA_REFERENCES:
@@ -292,30 +315,57 @@ class LoopSettings:
                 "sigma_reference must be one of "
                 f"{', '.join(map(repr, SIGMA_REFERENCES))}, got {self.sigma_reference!r}"
             )
+        if self.kind not in ("", *CONTROLLER_KINDS):
+            raise ScenarioError(
+                f"loop kind must be one of {', '.join(map(repr, CONTROLLER_KINDS))}, "
+                f"got {self.kind!r}")
 
     @classmethod
     def paper_translational(cls) -> LoopSettings:
-        """Table 2."""
+        """Table 2 (and the baselines' settings for this loop: |f_u,i| <= 0.5 M g, which
+        keeps the thrust pointing up, and eps = 2 for ISMC)."""
         return cls((80, 90, 150), 0.2, sigma_coincidence_points=(100, 110, 200),
-                   sigma_time_constant=0.5)
+                   sigma_time_constant=0.5, input_bound=0.5 * 0.5 * 9.80665,
+                   switching_gain=2.0)
 
     @classmethod
     def paper_rotational(cls) -> LoopSettings:
-        """Table 3."""
+        """Table 3 (and the baselines' settings for this loop: ISMC eps = 100, so that
+        eps dt exceeds the paper's matched moment disturbance |S B d| = 0.875, and a
+        boundary layer of twice eps dt)."""
         return cls((15, 20, 100), 0.05, sigma_coincidence_points=(15, 20, 100),
-                   sigma_time_constant=0.2)
+                   sigma_time_constant=0.2, switching_gain=100.0, boundary_layer=2.0)
 
     def design(self, model: DiscreteModel, kind: str, loop: str) -> LoopDesign:
-        """Design this loop's PFC or RPFC on ``model``; errors name the loop."""
+        """Design this loop's controller on ``model``; errors name the loop.
+
+        ``kind`` is the scenario's controller kind; this loop's own ``kind`` wins.
+        """
+        kind = self.kind or kind
         try:
+            if kind == "rpfc":
+                return design_rpfc(
+                    model, self.coincidence_points, self.time_constant,
+                    np.asarray(self.switching_matrix, dtype=float),
+                    self.sigma_coincidence_points, self.sigma_time_constant,
+                    self.sigma_reference,
+                )
+            pfc = design_pfc(model, self.coincidence_points, self.time_constant)
             if kind == "pfc":
-                return design_pfc(model, self.coincidence_points, self.time_constant)
-            return design_rpfc(
-                model, self.coincidence_points, self.time_constant,
-                np.asarray(self.switching_matrix, dtype=float),
-                self.sigma_coincidence_points, self.sigma_time_constant,
-                self.sigma_reference,
-            )
+                return pfc
+            from rpfc import baselines
+
+            if kind == "mpc":
+                return baselines.design_mpc(
+                    model, self.horizon, R=self.input_weight if self.input_weight > 0 else None,
+                    u_min=-self.input_bound, u_max=self.input_bound, like=pfc)
+            if kind == "pid":
+                return baselines.design_pid(model, like=pfc, u_min=-self.input_bound,
+                                            u_max=self.input_bound)
+            rate = self.reaching_rate if self.reaching_rate > 0 else 1 / self.sigma_time_constant
+            return baselines.design_ismc(
+                pfc, np.asarray(self.switching_matrix, dtype=float), rate, self.switching_gain,
+                self.boundary_layer if kind == "ismc-bl" else None)
         except DesignError as exc:
             raise ScenarioError(f"controller.{loop}: {exc}") from exc
 
@@ -495,6 +545,16 @@ def _parse_loop(table: Any, where: str, base: LoopSettings) -> LoopSettings:
             kw[key] = _matrix(v, full, (3, 6))
         elif key == "sigma_reference":
             kw[key] = _string(v, full, SIGMA_REFERENCES)
+        elif key == "kind":
+            kw[key] = _string(v, full, ("", *CONTROLLER_KINDS))
+        elif key == "horizon":
+            kw[key] = _int(v, full)
+            if kw[key] < 1:
+                raise ScenarioError(f"{full} must be a positive integer, got {v!r}")
+        else:  # input_bound, input_weight, switching_gain, boundary_layer, reaching_rate
+            kw[key] = _number(v, full)
+            if not kw[key] >= 0:
+                raise ScenarioError(f"{full} must be >= 0, got {v!r}")
     return replace(base, **kw)
 
 
