@@ -46,8 +46,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         import sys
 
         print(f"rpfc simulate: flight {result.status.value} at step {result.status_step} "
-              f"(t = {result.t[-1]:.2f} s): {result.message}", file=sys.stderr)
-        return 3
+              f"(t = {result.status_time:.2f} s): {result.message}", file=sys.stderr)
+        return result.status.exit_code
     return 0
 
 
@@ -132,6 +132,49 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from rich.table import Table
+
+    from rpfc.io import write_json
+    from rpfc.report.compare import compare, write_comparison
+    from rpfc.sim.scenario import load_scenario
+
+    con = Console(highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns))
+    scenario = load_scenario(args.scenario)
+    kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
+    con.print(f"comparing {', '.join(kinds)} on {scenario.name} (Python engine, timed) ...")
+    cmp = compare(scenario, kinds)
+    tab = Table(title=f"{scenario.name}: value (ratio to RPFC)", title_justify="left")
+    tab.add_column("metric")
+    for k in kinds:
+        tab.add_column(k.upper(), justify="right")
+    m = cmp.metrics
+
+    def cell(k: str, group: str, key: str, fmt: str = "{:.4g}") -> str:
+        v = m[k][group][key]
+        ratio = m[k].get("ratio_to_rpfc")
+        r = None if ratio is None else ratio[group][key]
+        return fmt.format(v) + ("" if r is None else f" ({r:.3g}x)")
+
+    tab.add_row("status", *[m[k]["status"] for k in kinds])
+    for key in ("x", "y", "z", "phi", "theta", "psi"):
+        tab.add_row(f"ISE {key}", *[cell(k, "ise", key) for k in kinds])
+    for key in ("omega1", "omega2", "omega3", "omega4"):
+        tab.add_row(f"MSV {key}", *[f"{m[k]['msv'][key]:,.0f}" for k in kinds])
+    for key in ("rotor", "force", "moment"):
+        tab.add_row(f"chattering {key}", *[cell(k, "chattering", key) for k in kinds])
+    tab.add_row("step median, us", *[f"{m[k]['step_time_us']['median']:.1f}" for k in kinds])
+    tab.add_row("step p99, us", *[f"{m[k]['step_time_us']['p99']:.1f}" for k in kinds])
+    con.print(tab)
+    if args.out:
+        for path in write_comparison(cmp, args.out).values():
+            con.print(f"  wrote {path}")
+    if args.json:
+        write_json(args.json, cmp.to_json())
+        con.print(f"  wrote {args.json}")
+    return 0
+
+
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     from rpfc.sim.runner import ENGINES
@@ -151,6 +194,14 @@ def register(sub: Any) -> None:
     p.add_argument("--engine", choices=ENGINES, default=None,
                    help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("--controllers", default="pfc,rpfc,mpc,pid,ismc",
+                   help="comma-separated kinds: pfc, rpfc, mpc, pid, ismc, ismc-bl")
+    p.add_argument("--json", type=Path, help="write the comparison as JSON")
+    p.add_argument("--out", type=Path, help="folder for compare.json, compare.md, compare.png")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("campaign", help="run a robustness campaign (many flights, summarized)")
     p.add_argument("campaign", type=Path, help="campaign TOML file (see campaigns/)")

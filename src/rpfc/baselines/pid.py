@@ -3,20 +3,24 @@
     r(k) = r(k-1) + (1 - exp(-dt / T)) (yc(k) - r(k-1))   setpoint prefilter (T of the PFC
                                                          reference trajectory, r(0) = y(0))
     e = r - y,   y = C x
-    d(k) = a d(k-1) - (Kd / (Tf + dt)) (y(k) - y(k-1)),   a = Tf / (Tf + dt)
+    d(k) = a d(k-1) - (1 - a) Kd y_dot(k),   a = Tf / (Tf + dt)
+    (derivative on the measured rate y_dot, filtered; for loops whose state holds
+    ``x = [y; y_dot]``, the rate is measured, as a gyro measures body rates; otherwise
+    ``y_dot`` is the backward difference ``(y(k) - y(k-1)) / dt``)
     v = Kp e + I + d,   u = clip(v, u_min, u_max)
     I <- I + Ki dt e    only when u is not saturated, or when e drives u back inside
                         (conditional integration anti-windup)
 
 Tuning rule (documented, for double-integrator-like loops ``x = [y; y_dot]``, ``C = [I 0]``
 such as the paper's): the PD part is PFC's own state feedback, ``Kp = -diag(Kx[:, :m])``,
-``Kd = -diag(Kx[:, m:])`` (the same nominal bandwidth and damping), the integral is slow
-against it, ``Ki = Kp omega / 5`` with ``omega = -ln(rho) / dt`` the continuous equivalent
+``Kd = -diag(Kx[:, m:])`` (the same nominal bandwidth and damping), the integral a decade
+slower, ``Ki = Kp omega / 10`` with ``omega = -ln(rho) / dt`` the continuous equivalent
 of the PFC closed loop's spectral radius rho, the derivative filter is
 ``Tf = 0.1 / omega``, and the setpoint is filtered with the PFC design's reference time
 constant T (the same exponential reference trajectory, so a step command does not kick
-the P term). (A triple pole at -omega was tried first: with the rotor lag it limit-cycles
-in the attitude loop.)
+the P term). (Tried and rejected: a triple pole at -omega limit-cycles in the attitude
+loop with the rotor lag; ``Ki = Kp omega / 5`` with PID in both loops limit-cycles at
++-30 deg under Dryden turbulence.)
 """
 
 from __future__ import annotations
@@ -71,7 +75,7 @@ def pid_gains_like(pfc: PFCDesign) -> tuple[FloatArray, FloatArray, FloatArray, 
     Kd = -np.diag(pfc.Kx[:, m:]).copy()
     if np.any(Kp <= 0) or np.any(Kd < 0):
         raise DesignError("the PFC gains do not give a positive PD; give the PID gains")
-    return Kp, Kp * omega / 5.0, Kd, np.full(m, 0.1 / omega)
+    return Kp, Kp * omega / 10.0, Kd, np.full(m, 0.1 / omega)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +90,8 @@ class PIDDesign:
     u_min, u_max : ndarray, shape (m,)
     setpoint_time_constant : float
         T of the setpoint prefilter, s (0: none).
+    rate_measured : bool
+        The state holds ``x = [y; y_dot]``: the derivative uses the measured rate.
     """
 
     model: DiscreteModel
@@ -96,6 +102,7 @@ class PIDDesign:
     u_min: FloatArray
     u_max: FloatArray
     setpoint_time_constant: float = 0.0
+    rate_measured: bool = False
 
     @property
     def Kx(self) -> FloatArray:
@@ -126,7 +133,13 @@ class PIDDesign:
             r = ycv
         e = r - y
         a = self.Tf / (self.Tf + dt)
-        d = a * state.derivative - (self.Kd / (self.Tf + dt)) * (y - state.y_prev)
+        m = self.model.m
+        xv = np.asarray(x, dtype=float)
+        if self.rate_measured:
+            ydot = xv[m:2 * m]
+        else:
+            ydot = (y - state.y_prev) / dt
+        d = a * state.derivative - (1.0 - a) * self.Kd * ydot
         v = self.Kp * e + state.integral + d
         u = np.clip(v, self.u_min, self.u_max)
         free = (u == v) | (np.sign(e) != np.sign(v - u))
@@ -162,4 +175,6 @@ def design_pid(model: DiscreteModel, Kp: ArrayLike | None = None, Ki: ArrayLike 
         raise DesignError("Tf must be positive")
     lo = np.broadcast_to(np.asarray(u_min, float), (m,)).copy()
     hi = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
-    return PIDDesign(model, *arr, u_min=lo, u_max=hi, setpoint_time_constant=T)
+    rate = model.n == 2 * m and np.allclose(model.C, np.hstack([np.eye(m), np.zeros((m, m))]))
+    return PIDDesign(model, *arr, u_min=lo, u_max=hi, setpoint_time_constant=T,
+                     rate_measured=bool(rate))

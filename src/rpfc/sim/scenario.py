@@ -74,7 +74,7 @@ COMMAND_KINDS = ("paper", "as-printed", "hover", "step")
 DISTURBANCE_KINDS = ("none", "constant", "periodic")
 FRAMES = ("body", "inertial")
 ENGINE_NAMES = ("auto", "compiled", "python")
-CONTROLLER_KINDS = ("pfc", "rpfc", "mpc", "pid", "ismc", "ismc-bl")
+CONTROLLER_KINDS: tuple[str, ...] = ("pfc", "rpfc", "mpc", "pid", "ismc", "ismc-bl")
 
 #: Paper-scenario variants: the fitted reading, and the printed Table 1/4 and eq. 90.
 PAPER_VARIANTS = ("paper", "as-printed-disturbance", "as-printed-command", "as-printed")

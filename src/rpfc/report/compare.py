@@ -1,0 +1,200 @@
+"""Side-by-side comparison of controllers on one scenario (``rpfc compare``).
+
+Metrics per controller: status, ISE per output, MSV per rotor, the chattering index
+(total variation per second of the rotor commands, mean over rotors, and of the loop
+outputs f_u and M_c, mean over axes), the per-step controller compute time (median and
+p99 of the whole cascade step, Python engine), and each metric's ratio to RPFC.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from rpfc.errors import ScenarioError
+from rpfc.sim.result import FlightResult
+from rpfc.sim.runner import simulate
+from rpfc.sim.scenario import CONTROLLER_KINDS, ControllerSpec, Scenario
+
+__all__ = ["Comparison", "chattering", "compare", "plot_comparison"]
+
+
+def chattering(result: FlightResult) -> dict[str, float]:
+    """Total variation per second: rotor commands (rad/s^2, mean over rotors), f_u (N/s)
+    and M_c (N m/s), mean over axes.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> s = rpfc.paper_scenario("rpfc", 1).replace(
+    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=1.0))
+    >>> sorted(chattering(rpfc.simulate(s)))
+    ['force', 'moment', 'rotor']
+    """
+    span = max(float(result.t[-1] - result.t[0]), result.scenario.simulation.dt)
+
+    def tv(a: np.ndarray) -> float:
+        return float(np.abs(np.diff(a, axis=0)).sum(axis=0).mean() / span) if len(a) > 1 else 0.0
+
+    return {"rotor": tv(result.rotor_command), "force": tv(result.force),
+            "moment": tv(result.moment)}
+
+
+@dataclass
+class Comparison:
+    """Flights and metrics of :func:`compare`."""
+
+    scenario: Scenario
+    results: dict[str, FlightResult]
+    metrics: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"controllers": {kind: {...}}}`` (the documented shape)."""
+        return {"scenario": self.scenario.name, "controllers": self.metrics}
+
+
+def _ratio(value: float, ref: float) -> float | None:
+    if ref == 0 or not np.isfinite(ref):
+        return None
+    return float(value / ref)
+
+
+def compare(scenario: Scenario, controllers: list[str]) -> Comparison:
+    """Fly ``scenario`` once per controller kind (both loops) and collect the metrics.
+
+    Every flight uses the Python engine so that the per-step compute time is measured the
+    same way for all controllers.
+    """
+    bad = [c for c in controllers if c not in CONTROLLER_KINDS]
+    if bad:
+        raise ScenarioError(f"unknown controller(s) {', '.join(bad)}; choose from "
+                            f"{', '.join(CONTROLLER_KINDS)}")
+    if not controllers:
+        raise ScenarioError("give at least one controller")
+    results: dict[str, FlightResult] = {}
+    base = scenario.controller
+    for kind in controllers:
+        ctl = ControllerSpec(kind=kind,
+                             translational=_loop(base.translational),
+                             rotational=_loop(base.rotational))
+        results[kind] = simulate(scenario.replace(controller=ctl), engine="python",
+                                 time_steps=True)
+    cmp = Comparison(scenario=scenario, results=results)
+    for kind, r in results.items():
+        st = r.step_time["controller"] * 1e6
+        cmp.metrics[kind] = {
+            "status": r.status.value, "status_time": r.status_time, "message": r.message,
+            "ise": r.ise, "msv": r.msv, "chattering": chattering(r),
+            "step_time_us": {"median": float(np.median(st)),
+                             "p99": float(np.percentile(st, 99))},
+            "rotor_saturated": r.rotor_saturated, "clipped_steps": r.clipped_steps,
+        }
+    ref = cmp.metrics.get("rpfc")
+    for m in cmp.metrics.values():
+        if ref is None:
+            m["ratio_to_rpfc"] = None
+            continue
+        m["ratio_to_rpfc"] = {
+            "ise": {k: _ratio(v, ref["ise"][k]) for k, v in m["ise"].items()},
+            "msv": {k: _ratio(v, ref["msv"][k]) for k, v in m["msv"].items()},
+            "chattering": {k: _ratio(v, ref["chattering"][k])
+                           for k, v in m["chattering"].items()},
+            "step_time_median": _ratio(m["step_time_us"]["median"],
+                                       ref["step_time_us"]["median"]),
+        }
+    return cmp
+
+
+def _loop(settings: Any) -> Any:
+    from dataclasses import replace
+
+    return replace(settings, kind="")
+
+
+COLORS = {"pfc": "tab:blue", "rpfc": "tab:red", "mpc": "tab:green", "pid": "tab:orange",
+          "ismc": "tab:purple", "ismc-bl": "tab:brown"}
+
+
+def plot_comparison(cmp: Comparison) -> Figure:
+    """Positions, attitude and rotor 1 speed of every controller, overlaid; command dashed.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(
+    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=0.5))
+    >>> len(plot_comparison(compare(s, ["pfc", "rpfc"])).axes)
+    8
+    """
+    fig = Figure(figsize=(13, 8), layout="constrained")
+    axes = fig.subplots(2, 4).T.ravel()  # columns: x/phi, y/theta, z/psi, rotor/tv
+    labels = [("x, m", 0, "position"), ("phi, deg", 0, "attitude"),
+              ("y, m", 1, "position"), ("theta, deg", 1, "attitude"),
+              ("z (NED), m", 2, "position"), ("psi, deg", 2, "attitude")]
+    first = next(iter(cmp.results.values()))
+    for ax, (label, i, what) in zip(axes[:6], labels, strict=True):
+        for kind, r in cmp.results.items():
+            y = r.position[:, i] if what == "position" else np.degrees(r.attitude[:, i])
+            ax.plot(r.t, y, color=COLORS.get(kind, "k"), lw=1.0, label=kind.upper())
+        if what == "position":
+            ax.plot(first.t, first.position_command[:, i], "k--", lw=0.8, label="command")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    for kind, r in cmp.results.items():
+        axes[6].plot(r.t, r.rotor_speed[:, 0], color=COLORS.get(kind, "k"), lw=0.8,
+                     label=kind.upper())
+    axes[6].set_ylabel("omega1, rad/s")
+    axes[6].grid(True, alpha=0.3)
+    kinds = list(cmp.metrics)
+    tv = [cmp.metrics[k]["chattering"]["rotor"] for k in kinds]
+    axes[7].bar([k.upper() for k in kinds], tv, color=[COLORS.get(k, "k") for k in kinds])
+    axes[7].set_yscale("log")
+    axes[7].set_ylabel("rotor command TV, rad/s^2")
+    axes[7].set_title("chattering index")
+    for ax in axes[:7]:
+        ax.set_xlabel("time, s")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{cmp.scenario.name}: controllers compared")
+    return fig
+
+
+def comparison_markdown(cmp: Comparison) -> str:
+    """The comparison table as Markdown."""
+    kinds = list(cmp.metrics)
+    head = ["metric", *[k.upper() for k in kinds]]
+    rows: list[list[str]] = []
+    m = cmp.metrics
+    rows.append(["status", *[m[k]["status"] for k in kinds]])
+    for key in ("x", "y", "z", "phi", "theta", "psi"):
+        rows.append([f"ISE {key}", *[_cell(m[k]["ise"][key], m[k], "ise", key) for k in kinds]])
+    for key in ("omega1", "omega2", "omega3", "omega4"):
+        rows.append([f"MSV {key}", *[f"{m[k]['msv'][key]:,.0f}" for k in kinds]])
+    for key, unit in (("rotor", "rad/s^2"), ("force", "N/s"), ("moment", "N m/s")):
+        rows.append([f"TV {key}, {unit}", *[_cell(m[k]["chattering"][key], m[k], "chattering",
+                                                   key) for k in kinds]])
+    rows.append(["step median, us", *[f"{m[k]['step_time_us']['median']:.1f}" for k in kinds]])
+    rows.append(["step p99, us", *[f"{m[k]['step_time_us']['p99']:.1f}" for k in kinds]])
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out) + "\n\n(value, and in brackets the ratio to RPFC)\n"
+
+
+def _cell(v: float, entry: dict[str, Any], group: str, key: str) -> str:
+    ratio = entry.get("ratio_to_rpfc")
+    r = None if ratio is None else ratio[group][key]
+    return f"{v:.4g}" + ("" if r is None else f" ({r:.3g}x)")
+
+
+def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
+    """Write compare.json, compare.md and compare.png into ``out_dir``."""
+    from rpfc.io import atomic_write_text, write_json
+    from rpfc.report.plots import save_figure
+
+    out = Path(out_dir)
+    return {"json": write_json(out / "compare.json", cmp.to_json()),
+            "markdown": atomic_write_text(out / "compare.md", comparison_markdown(cmp)),
+            "figure": save_figure(plot_comparison(cmp), out / "compare.png")}
