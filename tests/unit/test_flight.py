@@ -104,7 +104,9 @@ def test_cli_simulate_writes_json_csv_and_exit_codes(tmp_path, capsys):
     assert "unknown key vehicle.mas" in capsys.readouterr().err
     div = tmp_path / "div.toml"
     div.write_text(rpfc.sim.scenario_to_toml(paper_scenario("pfc", 1, "as-printed-command")))
-    assert main(["simulate", str(div)]) == 3
+    expected = simulate(paper_scenario("pfc", 1, "as-printed-command")).status
+    assert expected.diverged
+    assert main(["simulate", str(div)]) == expected.exit_code
     err = capsys.readouterr().err
-    assert "diverged" in err or "non_finite" in err or "singular" in err
+    assert expected.value in err
     assert len(err.strip().splitlines()) == 1

@@ -105,7 +105,7 @@ def test_toml_round_trip():
         ({"simulation": {"integrator": "rk45"}}, "simulation.integrator must be one of"),
         ({"simulation": {"dt": 0.0}}, "simulation.dt must be positive"),
         ({"simulation": {"duration": 1.005, "dt": 0.01}}, "whole number of dt"),
-        ({"controller": {"kind": "mpc"}}, "controller.kind must be one of 'pfc', 'rpfc'"),
+        ({"controller": {"kind": "lqr"}}, "controller.kind must be one of 'pfc', 'rpfc', 'mpc'"),
         ({"controller": {"translational": {"coincidence_points": [1.5, 2]}}},
          "controller.translational.coincidence_points\\[0\\] must be an integer"),
         ({"controller": {"rotational": {"switching_matrix": [[1, 0]]}}},

@@ -168,7 +168,7 @@ class MPCDesign:
         xv = np.asarray(x, dtype=float)
         q, lo, up = self._vectors(xv, np.asarray(yc, dtype=float))
         state.solver.update(q=q, l=lo, u=up)
-        res = state.solver.solve()
+        res = state.solver.solve(raise_error=False)
         state.status = str(res.info.status)
         state.iterations = int(res.info.iter)
         n, N, m = self.model.n, self.horizon, self.model.m

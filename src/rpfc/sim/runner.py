@@ -138,7 +138,7 @@ def simulate(
     t, zeta_c, D = signals_of(scenario)
     noise = measurement_noise(scenario)
     opts = plant_options(scenario, lim)
-    omin, omax, delay = opts[0], opts[1], int(opts[2])
+    delay = int(opts[2])
     K = t.size
     design = scenario.flight_controller()
     p = scenario.plant_vehicle.as_vector()
@@ -159,10 +159,35 @@ def simulate(
     queue = [x[12:16].copy() for _ in range(delay)]  # commands in flight (actuator delay)
     w = np.empty(INPUT_SIZE)
     sat = np.zeros(4)
-    tilt_count = 0
-    status, status_step, message, clipped = FlightStatus.OK, None, "", 0
-    recorded = K
     start = time.perf_counter()
+    with np.errstate(all="ignore"):  # a diverging flight is reported by its status
+        recorded, status, status_step, clipped = _loop(
+            K, design, state, x, noise, zeta_c, D, opts, queue, w, sat, integrate, p, dt,
+            X, eta_c, omega_c, f_u, M_c, loops, loop_names, times)
+    message = status_message(status, lim) if status is not FlightStatus.OK else ""
+    elapsed = time.perf_counter() - start
+    n = recorded
+    return FlightResult(
+        scenario=scenario, t=t[:n], state=X[:n], position_command=zeta_c[:n],
+        attitude_command=eta_c[:n], rotor_command=omega_c[:n], force=f_u[:n], moment=M_c[:n],
+        loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
+        status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
+        engine=engine, elapsed=elapsed, notes=notes,
+        rotor_saturation=tuple(float(v) / n for v in sat),  # type: ignore[arg-type]
+        step_time={} if times is None else {"controller": times[:n]},
+    )
+
+
+def _loop(K: int, design: Any, state: Any, x: np.ndarray, noise: np.ndarray | None,
+          zeta_c: np.ndarray, D: np.ndarray, opts: np.ndarray, queue: list[np.ndarray],
+          w: np.ndarray, sat: np.ndarray, integrate: Any, p: np.ndarray, dt: float,
+          X: np.ndarray, eta_c: np.ndarray, omega_c: np.ndarray, f_u: np.ndarray,
+          M_c: np.ndarray, loops: dict[str, dict[str, np.ndarray]], loop_names: list[str],
+          times: np.ndarray | None) -> tuple[int, FlightStatus, int | None, int]:
+    """The Python engine's flight loop; returns (samples recorded, status, step, clipped)."""
+    omin, omax = opts[0], opts[1]
+    tilt_count = 0
+    clipped = 0
     for k in range(K):
         x_meas = x if noise is None else x + noise[k]
         if times is not None:
@@ -194,25 +219,15 @@ def simulate(
         if k == K - 1:
             break
         w[4:13] = D[k]
-        x = integrate(quadrotor_derivative, x, w, p, dt)
+        try:
+            x = integrate(quadrotor_derivative, x, w, p, dt)
+        except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
+            return k + 1, FlightStatus.NON_FINITE, k + 1, clipped
         tilt_count = tilt_count + 1 if max(abs(x[6]), abs(x[7])) > opts[3] else 0
         stop = _check(x, opts, tilt_count)
         if stop is not None:
-            status = stop
-            message = status_message(status, lim)
-            status_step, recorded = k + 1, k + 1
-            break
-    elapsed = time.perf_counter() - start
-    n = recorded
-    return FlightResult(
-        scenario=scenario, t=t[:n], state=X[:n], position_command=zeta_c[:n],
-        attitude_command=eta_c[:n], rotor_command=omega_c[:n], force=f_u[:n], moment=M_c[:n],
-        loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
-        status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
-        engine=engine, elapsed=elapsed, notes=notes,
-        rotor_saturation=tuple(float(v) / n for v in sat),  # type: ignore[arg-type]
-        step_time={} if times is None else {"controller": times[:n]},
-    )
+            return k + 1, stop, k + 1, clipped
+    return K, FlightStatus.OK, None, clipped
 
 
 def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: LimitsSpec) -> FlightResult:
