@@ -139,7 +139,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from rpfc.report.compare import compare, write_comparison
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns))
+    con = Console(highlight=False, soft_wrap=True,
+                  width=max(120, shutil.get_terminal_size().columns))
     scenario = load_scenario(args.scenario)
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
     con.print(f"comparing {', '.join(kinds)} on {scenario.name} (Python engine, timed) ...")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -50,7 +51,8 @@ def test_each_failure_status(tables, status, engine, tmp_path, capsys):
         assert run["status"] == status
         assert run["status_time"] == pytest.approx(r.status_time)
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and status in err[0]
+        assert len(err) == 1
+        assert status in err[0]
 
 
 def test_tilt_must_last_the_tilt_time():
@@ -106,7 +108,7 @@ def test_dryden_spectrum_matches_the_analytic_psd():
         assert v[:, i].std() == pytest.approx(sig[i], rel=0.05)
         measured = P[:, i] / (2 * np.pi)  # per Hz -> per rad/s
         theory = dryden_psd(2 * np.pi * f, L[i], sig[i], V, "u" if axis == "u" else "v")
-        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        for lo, hi in itertools.pairwise(edges):
             band = (f >= lo) & (f < hi)
             assert measured[band].mean() == pytest.approx(theory[band].mean(), rel=0.10)
 
@@ -133,7 +135,8 @@ def test_wind_pushes_pfc_off_track_more_than_rpfc():
     s = load_scenario("scenarios/dryden-gust-rpfc.toml")
     rp = simulate(s)
     pf = simulate(s.replace(controller=rpfc.sim.ControllerSpec(kind="pfc")))
-    assert rp.ok and pf.ok
+    assert rp.ok
+    assert pf.ok
     assert rp.ise["y"] < pf.ise["y"]
 
 

@@ -13,6 +13,7 @@ systems", IEEE Trans. Ind. Electron. 42(2), 1995.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -116,4 +117,5 @@ def design_ismc(pfc: PFCDesign, switching_matrix: ArrayLike, reaching_rate: floa
         raise DesignError(f"boundary_layer must be positive, got {boundary_layer!r}")
     return ISMCDesign(pfc=pfc, switching_matrix=S, reaching_rate=float(reaching_rate),
                       switching_gain=float(switching_gain), boundary_layer=boundary_layer,
-                      SB_inv=np.linalg.inv(SB), SAmI=S @ (model.A - np.eye(model.n)), SB=SB)
+                      SB_inv=cast(FloatArray, np.linalg.inv(SB)),
+                      SAmI=S @ (model.A - np.eye(model.n)), SB=SB)

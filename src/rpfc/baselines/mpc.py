@@ -154,7 +154,7 @@ class MPCDesign:
         return MPCState(solver=solver)
 
     def _vectors(self, x: FloatArray, yc: FloatArray) -> tuple[FloatArray, ...]:
-        n, m, N = self.model.n, self.model.m, self.horizon
+        n, N = self.model.n, self.horizon
         ts = self.target @ yc
         xs, us = ts[:n], ts[n:]
         q = np.concatenate([np.tile(-self.Q @ xs, N), -self.P @ xs, np.tile(-self.R @ us, N)])

@@ -135,10 +135,7 @@ class PIDDesign:
         a = self.Tf / (self.Tf + dt)
         m = self.model.m
         xv = np.asarray(x, dtype=float)
-        if self.rate_measured:
-            ydot = xv[m:2 * m]
-        else:
-            ydot = (y - state.y_prev) / dt
+        ydot = xv[m:2 * m] if self.rate_measured else (y - state.y_prev) / dt
         d = a * state.derivative - (1.0 - a) * self.Kd * ydot
         v = self.Kp * e + state.integral + d
         u = np.clip(v, self.u_min, self.u_max)
@@ -164,6 +161,7 @@ def design_pid(model: DiscreteModel, Kp: ArrayLike | None = None, Ki: ArrayLike 
     T = 0.0
     if like is not None:
         T = like.time_constant
+    gains: tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike]
     if like is not None and Kp is None:
         gains = pid_gains_like(like)
     else:
@@ -176,5 +174,5 @@ def design_pid(model: DiscreteModel, Kp: ArrayLike | None = None, Ki: ArrayLike 
     lo = np.broadcast_to(np.asarray(u_min, float), (m,)).copy()
     hi = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
     rate = model.n == 2 * m and np.allclose(model.C, np.hstack([np.eye(m), np.zeros((m, m))]))
-    return PIDDesign(model, *arr, u_min=lo, u_max=hi, setpoint_time_constant=T,
-                     rate_measured=bool(rate))
+    return PIDDesign(model, Kp=arr[0], Ki=arr[1], Kd=arr[2], Tf=arr[3], u_min=lo, u_max=hi,
+                     setpoint_time_constant=T, rate_measured=bool(rate))

@@ -203,7 +203,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         if not batchable(sc):
             try:
                 out = compiled.fly_compiled(sc, sc.limits, record=False)
-            except Exception as exc:  # noqa: BLE001 - recorded as the run's status
+            except Exception as exc:  # recorded as the run's status
                 bad[r], messages[r] = True, str(exc)
                 continue
             single[r] = True
@@ -239,7 +239,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         integ[r] = compiled.INTEGRATOR_CODES[sc.simulation.integrator]
         try:
             opts[r] = plant_options(sc, sc.limits)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             bad[r], messages[r] = True, str(exc)
     good = ~bad & ~single
     if good.any():

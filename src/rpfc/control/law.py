@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.control.pfc import PFCDesign, PFCState, check_vector, pfc_step
-from rpfc.control.rpfc import RPFCDesign, RPFCState, rpfc_initial_state, rpfc_step
+from rpfc.control.rpfc import RPFCDesign, rpfc_initial_state, rpfc_step
 from rpfc.errors import DesignError
 
 __all__ = ["LoopDesign", "LoopState", "initial_state", "law_step"]
@@ -60,4 +60,4 @@ def law_step(
         return rpfc_step(design, state, x, yc, check=check)
     if isinstance(design, PFCDesign):
         return pfc_step(design, state, x, yc, check=check)
-    return design.step(state, x, yc)  # type: ignore[no-any-return]
+    return design.step(state, x, yc)

@@ -44,15 +44,15 @@ from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
-from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec, parse_simple
-from rpfc.sim.wind import Gust, WindSpec
 from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
+from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec, parse_simple
 from rpfc.sim.disturbances import (
     ConstantDisturbance,
     Disturbance,
     NoDisturbance,
     PeriodicDisturbance,
 )
+from rpfc.sim.wind import Gust, WindSpec
 
 __all__ = [
     "PAPER_VARIANTS",
@@ -519,6 +519,11 @@ def _vector(v: Any, key: str, size: int | None = 3) -> tuple[float, ...]:
     return tuple(_number(e, f"{key}[{i}]") for i, e in enumerate(v))
 
 
+def _vector3(v: Any, key: str) -> tuple[float, float, float]:
+    x, y, z = _vector(v, key, 3)
+    return x, y, z
+
+
 def _int_vector(v: Any, key: str) -> tuple[int, ...]:
     if not isinstance(v, (list, tuple)) or not v:
         raise ScenarioError(f"{key} must be a non-empty list of integers, got {v!r}")
@@ -581,7 +586,7 @@ def _parse_wind(table: Any) -> WindSpec:
                 try:
                     gusts.append(Gust(_number(gt["start"], f"wind.gusts[{i}].start"),
                                       _number(gt["length"], f"wind.gusts[{i}].length"),
-                                      _vector(gt["amplitude"], f"wind.gusts[{i}].amplitude")))
+                                      _vector3(gt["amplitude"], f"wind.gusts[{i}].amplitude")))
                 except KeyError as exc:
                     raise ScenarioError(f"wind.gusts[{i}] is missing {exc.args[0]!r}") from exc
                 if gusts[-1].length <= 0:

@@ -33,8 +33,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+from scipy.linalg import expm
 
 __all__ = ["Gust", "WindSpec", "dryden_parameters", "dryden_psd", "dryden_velocity"]
 
@@ -109,7 +109,7 @@ def dryden_velocity(t_count: int, dt: float, altitude: float, w20: float, airspe
     if airspeed <= 0:
         raise ValueError("airspeed must be positive")
     L, s = dryden_parameters(altitude, w20)
-    warm = int(math.ceil(10 * float(L.max()) / airspeed / dt))
+    warm = math.ceil(10 * float(L.max()) / airspeed / dt)
     noise = rng.standard_normal((warm + t_count, 3)) * math.sqrt(math.pi / dt)
     out = np.zeros((t_count, 3))
     for i, axis in enumerate(("u", "v", "w")):
@@ -118,7 +118,7 @@ def dryden_velocity(t_count: int, dt: float, altitude: float, w20: float, airspe
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A * dt
         M[:n, n:] = B * dt
-        E = scipy.linalg.expm(M)
+        E = expm(M)
         Ad, Bd = E[:n, :n], E[:n, n:]
         num, den = scipy.signal.ss2tf(Ad, Bd, C, np.zeros((1, 1)))
         y = scipy.signal.lfilter(num[0], den, noise[:, i])
