@@ -94,14 +94,15 @@ def main() -> None:
 
         @numba.njit
         def loop(pk, reps):
-            z = np.zeros(3)
+            s, sxp, q, c = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
             xx = np.full(6, 0.1)
             y = np.ones(3)
-            u0, u1, s, u = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+            u0, u1, u = np.empty(3), np.empty(3), np.empty(3)
             acc = 0.0
             for i in range(reps):
                 xx[0] = i * 1e-9
-                law(pk[0], pk[1], pk[2], pk[3], pk[4], pk[5], pk[6], z, xx, y, u0, u1, s, u)
+                law(pk[0], pk[1], pk[2], pk[3], pk[4], pk[5], pk[6], s, sxp, q, c, xx, y, u0,
+                    u1, u)
                 acc += u[0]
             return acc
 

@@ -180,3 +180,23 @@ def test_kill_and_resume_recomputes_only_missing_chunks(tmp_path):
         assert p.read_bytes() == data
     fresh = run_campaign(spec, tmp_path / "fresh", chunk_size=1, plots=False)
     assert res.rows == fresh.rows
+
+
+def test_fast_parameter_path_equals_the_toml_round_trip():
+    from rpfc.campaign.spec import _fast_apply
+
+    base = paper_scenario("rpfc", 2)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        params = {"controller.kind": ["pfc", "rpfc"][rng.integers(2)],
+                  "mismatch.mass": float(rng.uniform(0.8, 1.2)),
+                  "mismatch.rotor_time_constant": float(rng.uniform(0.8, 1.2)),
+                  "vehicle.arm_length": float(rng.uniform(0.15, 0.25)),
+                  "disturbance.angular_frequency": float(rng.uniform(0.1, 2.0)),
+                  "controller.rotational.time_constant": float(rng.uniform(0.03, 0.08)),
+                  "actuators.omega_max": float(rng.uniform(700, 900)),
+                  "disturbance.scale": float(rng.uniform(0, 2))}
+        fast = apply_parameters(base, params)
+        assert _fast_apply(base, params) is not None
+        slow = apply_parameters(base, {**params, "condition": 2})  # forces the TOML path
+        assert fast == slow

@@ -105,12 +105,10 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         _fill(cmd[r], dist[r], dt[r], zc, D)
         LT = (rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
         LR = (rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
-        dummy2 = np.empty((1, 3))
         st, sp, cl, _ = compiled._fly(
             x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, opts[r],
-            np.zeros((1, STATE_SIZE)), False, False,
-            np.empty((1, STATE_SIZE)), dummy2, np.empty((1, 4)), dummy2, dummy2,
-            np.empty((1, 3, 3)), np.empty((1, 3, 3)), metrics[r], sat[r])
+            np.zeros((1, STATE_SIZE)), False, False, np.empty((1, compiled.RECORD_WIDTH)),
+            metrics[r], sat[r])
         status[r] = st
         step[r] = sp
         clipped[r] = cl

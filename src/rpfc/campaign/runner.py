@@ -237,9 +237,17 @@ def run_campaign(
             for fut in das_completed(list(futs)):
                 done(futs[fut], fut.result())
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            import logging
+
+            quiet = logging.getLogger("distributed")
+            level = quiet.level
+            quiet.setLevel(logging.CRITICAL)  # workers may log a heartbeat error on shutdown
+            try:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+            finally:
+                quiet.setLevel(level)
     else:
         for i in pending:
             done(i, compute_chunk(spec, chunks[i], threads))

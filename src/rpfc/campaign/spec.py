@@ -165,8 +165,66 @@ def _set(d: dict[str, Any], dotted: str, value: Any) -> None:
     node[parts[-1]] = value
 
 
+_FAST_SECTIONS = ("mismatch", "vehicle", "actuators", "sensors", "limits", "command",
+                  "disturbance")
+
+
+def _fast_apply(base: Scenario, params: dict[str, Any]) -> Scenario | None:
+    """Apply scalar parameters with ``dataclasses.replace`` (each dataclass validates its
+    own fields); None when a parameter needs the general path (the TOML round trip)."""
+    import dataclasses
+
+    changes: dict[str, Any] = {}
+    loops: dict[str, Any] = {}
+    kind = None
+    for key, value in params.items():
+        if key in SPECIAL_KEYS[1:]:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            return None
+        parts = key.split(".")
+        if parts == ["controller", "kind"] and isinstance(value, str):
+            kind = value
+            continue
+        if len(parts) == 3 and parts[0] == "controller" and parts[1] in ("translational",
+                                                                          "rotational"):
+            obj = loops.get(parts[1], getattr(base.controller, parts[1]))
+            target = "loop"
+        elif len(parts) == 2 and parts[0] in _FAST_SECTIONS:
+            obj = changes.get(parts[0], getattr(base, parts[0]))
+            target = "section"
+        else:
+            return None
+        field_name = parts[-1]
+        if field_name not in obj.__dataclass_fields__ or field_name == "inertia":
+            return None
+        current = getattr(obj, field_name)
+        if isinstance(current, str) != isinstance(value, str) or isinstance(current, tuple):
+            return None
+        if isinstance(current, int) and not isinstance(current, bool):
+            if not isinstance(value, int):
+                return None
+        else:
+            value = value if isinstance(value, str) else float(value)
+        new = dataclasses.replace(obj, **{field_name: value})
+        if target == "loop":
+            loops[parts[1]] = new
+        else:
+            changes[parts[0]] = new
+    if kind is not None or loops:
+        ctl_changes: dict[str, Any] = dict(loops)
+        if kind is not None:
+            ctl_changes["kind"] = kind
+        changes["controller"] = dataclasses.replace(base.controller, **ctl_changes)
+    return dataclasses.replace(base, **changes)
+
+
 def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     """The scenario ``base`` with the campaign parameters applied and validated.
+
+    Scalar parameters of the scenario's sections take a fast path (``dataclasses.replace``,
+    the same values as the general path: a TOML round trip through
+    :func:`~rpfc.load_scenario`, which lists, ``condition`` and other keys take).
 
     Examples
     --------
@@ -174,6 +232,10 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     >>> s.disturbance.force, s.condition
     ((1.0, -1.0, 1.0), 2)
     """
+    if "condition" not in params:
+        fast = _fast_apply(base, params)
+        if fast is not None:
+            return _scale(fast, params)
     d = copy.deepcopy(base.to_dict())
     if "condition" in params:
         cond = int(params["condition"])
@@ -185,7 +247,10 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
         if key in SPECIAL_KEYS:
             continue
         _set(d, key, value)
-    scenario = load_scenario(d)
+    return _scale(load_scenario(d), params)
+
+
+def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     fs = float(params.get("disturbance.scale", 1.0))
     f = fs * float(params.get("disturbance.force_scale", 1.0))
     m = fs * float(params.get("disturbance.moment_scale", 1.0))
