@@ -65,19 +65,12 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
-    import tomllib
-
     from rpfc.codegen import export_c, export_flight_controller
     from rpfc.errors import DesignError
+    from rpfc.io import read_toml
 
     con = _console()
-    try:
-        with Path(args.file).open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise DesignError(f"file not found: {args.file}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError(f"{args.file} is not valid TOML: {exc}") from exc
+    data = read_toml(args.file, DesignError, "design or scenario")
     is_design = "plant" in data
     if is_design:
         if args.flight_controller or args.loop:

@@ -21,7 +21,6 @@ Example (``examples/double_integrator.toml``)::
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ from rpfc.control.hypersurface import switching_matrix_lq, switching_matrix_plac
 from rpfc.control.pfc import PFC
 from rpfc.control.rpfc import RPFC
 from rpfc.errors import DesignError
+from rpfc.io import read_toml
 from rpfc.linear import DiscreteModel
 
 __all__ = ["controller_from_dict", "load_design_file"]
@@ -132,13 +132,7 @@ def load_design_file(path: str | Path) -> PFC | RPFC:
         If the file cannot be read or parsed, or its content is invalid.
     """
     p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise DesignError(f"design file not found: {p}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError(f"{p} is not valid TOML: {exc}") from exc
+    data = read_toml(p, DesignError, "design")
     return controller_from_dict(data)
 
 

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_path", "atomic_write_text", "write_json"]
+__all__ = ["atomic_path", "atomic_write_text", "read_toml", "write_json"]
 
 
 @contextmanager
@@ -74,6 +74,33 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
     {'a': 1}
     """
     return atomic_write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def read_toml(path: str | os.PathLike[str], error: type[Exception], what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing file or bad TOML raises ``error`` naming ``what``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.toml"
+    >>> _ = p.write_text("x = 1")
+    >>> read_toml(p, ValueError, "scenario")
+    {'x': 1}
+    >>> read_toml(p.with_name("missing.toml"), ValueError, "scenario")
+    Traceback (most recent call last):
+    ...
+    ValueError: scenario file not found: ...missing.toml
+    """
+    import tomllib
+
+    target = Path(path)
+    try:
+        with target.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError as exc:
+        raise error(f"{what} file not found: {target}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{target} is not valid TOML: {exc}") from exc
 
 
 def write_with(

@@ -41,7 +41,6 @@ import copy
 import hashlib
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from rpfc.errors import ScenarioError
+from rpfc.io import read_toml
 from rpfc.sim.scenario import PAPER_VARIANTS, Scenario, load_scenario, paper_scenario
 
 __all__ = ["CampaignSpec", "RunSpec", "apply_parameters", "load_campaign"]
@@ -299,13 +299,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         data, here = source, folder or Path.cwd()
     else:
         path = Path(source)
-        try:
-            with path.open("rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError as exc:
-            raise ScenarioError(f"campaign file not found: {path}") from exc
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{path} is not valid TOML: {exc}") from exc
+        data = read_toml(path, ScenarioError, "campaign")
         here = path.parent
     allowed = ("name", "description", "base", "seed", "grid", "random")
     extra = sorted(set(data) - set(allowed))

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
 from rpfc.io import atomic_path, atomic_write_text
-from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
+from rpfc.sim.metrics import ise, msv
 from rpfc.sim.scenario import Scenario, load_scenario
 
 __all__ = ["FlightResult", "FlightStatus"]
@@ -157,15 +157,13 @@ class FlightResult:
     @property
     def ise(self) -> dict[str, float]:
         """ISE per output (x, y, z, phi, theta, psi) over the recorded samples."""
-        e = np.hstack([self.position_command - self.position,
-                       self.attitude_command - self.attitude])
-        return {k: float(v) for k, v in zip(ISE_KEYS, np.sum(e * e, axis=0), strict=True)}
+        return ise(np.hstack([self.position_command, self.attitude_command]),
+                   np.hstack([self.position, self.attitude]))
 
     @property
     def msv(self) -> dict[str, float]:
         """MSV per rotor (omega1..omega4) over the recorded samples, (rad/s)^2."""
-        s = self.rotor_speed
-        return {k: float(v) for k, v in zip(MSV_KEYS, np.mean(s * s, axis=0), strict=True)}
+        return msv(self.rotor_speed)
 
     # ------------------------------------------------------------------ exports
     def to_dict(self) -> dict[str, Any]:

@@ -27,7 +27,6 @@ naming the key and the allowed values.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, cast
@@ -39,6 +38,7 @@ from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
 from rpfc.errors import DesignError, ScenarioError
+from rpfc.io import read_toml
 from rpfc.linear import DiscreteModel
 from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
@@ -727,13 +727,7 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
     if isinstance(source, dict):
         return _parse(source)
     path = Path(source)
-    try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ScenarioError(f"scenario file not found: {path}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path} is not valid TOML: {exc}") from exc
+    data = read_toml(path, ScenarioError, "scenario")
     scenario = _parse(data)
     if scenario.name == "custom":
         scenario = replace(scenario, name=path.stem)
@@ -818,6 +812,7 @@ def scenario_to_toml(scenario: Scenario) -> str:
 
     Examples
     --------
+    >>> import tomllib
     >>> text = scenario_to_toml(paper_scenario("pfc", 1))
     >>> load_scenario(tomllib.loads(text)) == paper_scenario("pfc", 1)
     True
