@@ -130,6 +130,34 @@ def load_design_file(path: str | Path) -> PFC | RPFC:
     ------
     DesignError
         If the file cannot be read or parsed, or its content is invalid.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "di.toml"
+    >>> _ = path.write_text('''
+    ... [plant]
+    ... form = "continuous"
+    ... A = [[0.0, 1.0], [0.0, 0.0]]
+    ... B = [[0.0], [1.0]]
+    ... C = [[1.0, 0.0]]
+    ... dt = 0.01
+    ...
+    ... [controller]
+    ... kind = "rpfc"
+    ... coincidence_points = [80, 90, 150]
+    ... time_constant = 0.2
+    ... switching_matrix = {method = "place", poles = [0.999]}
+    ... sigma_coincidence_points = [100, 110, 200]
+    ... sigma_time_constant = 0.5
+    ... ''')
+    >>> c = load_design_file(path)
+    >>> type(c).__name__, c.design.sigma_reference, c.design.switching_matrix.shape
+    ('RPFC', 'decay', (1, 2))
+    >>> load_design_file(path.with_name("missing.toml"))
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: design file not found: ...missing.toml
     """
     p = Path(path)
     data = read_toml(p, DesignError, "design")

@@ -22,24 +22,96 @@ __all__ = [
 
 
 class RpfcError(Exception):
-    """Base class of every error raised on purpose by rpfc."""
+    """Base class of every error raised on purpose by rpfc.
+
+    Examples
+    --------
+    One ``except`` clause catches every rpfc error, whatever its kind:
+
+    >>> import rpfc
+    >>> try:
+    ...     rpfc.load_scenario({"simulation": {"step": 1}})
+    ... except rpfc.RpfcError as exc:
+    ...     print(f"{type(exc).__name__}: {exc}")
+    ScenarioError: unknown key simulation.step; allowed keys in [simulation]: ...
+    >>> all(issubclass(e, RpfcError) for e in (DesignError, ScenarioError,
+    ...                                        ControllerStateError, SimulationError))
+    True
+    """
 
 
 class DesignError(RpfcError, ValueError):
-    """An offline design (plant, coincidence points, S, ...) or a step input is invalid."""
+    """An offline design (plant, coincidence points, S, ...) or a step input is invalid.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, design_pfc
+    >>> design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], -1.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: time_constant must be a positive number of seconds, got -1.0
+    >>> issubclass(DesignError, ValueError)
+    True
+    """
 
 
 class ScenarioError(RpfcError, ValueError):
-    """A scenario file or dictionary is invalid; the message names the key."""
+    """A scenario file or dictionary is invalid; the message names the key.
+
+    Examples
+    --------
+    >>> from rpfc.sim import SimulationSettings
+    >>> SimulationSettings(duration=-1.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: simulation.duration must be positive (s), got -1.0
+    """
 
 
 class ControllerStateError(RpfcError, RuntimeError):
-    """A stateful controller was used out of order (e.g. ``step`` before ``reset``)."""
+    """A stateful controller was used out of order (e.g. ``step`` before ``reset``).
+
+    Examples
+    --------
+    >>> from rpfc import RPFC, DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> c = RPFC(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5)
+    >>> c.step([0.0, 0.0], [1.0])
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ControllerStateError: RPFC.step called before reset(x0); call reset(x0) first
+    """
 
 
 class SimulationError(RpfcError, RuntimeError):
-    """A simulation could not be run (not raised for divergence: that is a status)."""
+    """A simulation could not be run (not raised for divergence: that is a status).
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> rpfc.simulate(rpfc.paper_scenario("pfc", 1), engine="fast")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.SimulationError: engine must be one of 'auto', 'compiled', 'python', got 'fast'
+    """
 
 
 class UnstableDesignWarning(UserWarning):
-    """The designed closed loop has an eigenvalue on or outside the unit circle."""
+    """The designed closed loop has an eigenvalue on or outside the unit circle.
+
+    Examples
+    --------
+    A non-minimum-phase plant (zero at z = 2) with a first coincidence point at 1: the
+    law inverts the plant, and the design is returned with a warning.
+
+    >>> import warnings
+    >>> from rpfc import DiscreteModel, closed_loop, design_pfc
+    >>> m = DiscreteModel([[0.5, 0.0], [0.0, 0.8]], [[1.0], [1.0]], [[5.0, -4.0]], 0.1)
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     d = design_pfc(m, (1, 5, 10), 0.3)
+    >>> caught[0].category.__name__, str(caught[0].message)
+    ('UnstableDesignWarning', 'PFC closed loop A + B Kx is unstable (spectral radius 2 >= 1) ...')
+    >>> closed_loop(d).stable
+    False
+    """

@@ -43,6 +43,23 @@ class ISMCDesign:
         eps, units of sigma per s.
     boundary_layer : float or None
         phi (None: the sign function).
+
+    Examples
+    --------
+    At the reset sigma is zero, so the sliding part u1 vanishes and u = u0 (PFC); a state
+    the model did not predict (here a velocity of 0.1 since the reset at rest) gives
+    ``sigma = S x - z = 1`` and the reaching law
+    ``u1 = (S B)^-1 (-q dt - eps dt) = -0.07 / 0.10005``:
+
+    >>> from rpfc import DiscreteModel, design_pfc
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_ismc(design_pfc(m, (80, 90, 150), 0.2), [[1.0, 10.0]], 2.0, 5.0)
+    >>> u, s = d.step(d.initial_state([0.0, 0.0]), [0.0, 0.0], [1.0])
+    >>> bool(np.allclose(u, d.Kc @ [1.0])), s.u1.tolist()
+    (True, [0.0])
+    >>> u, s = d.step(d.initial_state([0.0, 0.0]), [0.0, 0.1], [0.0])
+    >>> round(float(s.sigma[0]), 6), round(float(s.u1[0]), 4)
+    (1.0, -0.6997)
     """
 
     pfc: PFCDesign

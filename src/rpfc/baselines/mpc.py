@@ -114,6 +114,22 @@ class MPCDesign:
         Maps yc to ``[x_s; u_s]``.
     settings : dict
         OSQP settings.
+
+    Examples
+    --------
+    Without active bounds the first input is the LQ law ``u = Kx x + Kc yc``; a bound
+    clips it:
+
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_mpc(m, horizon=10)
+    >>> s = d.initial_state([0.0, 0.0])
+    >>> u, s = d.step(s, [0.0, 0.0], [1.0])
+    >>> s.status, bool(np.allclose(u, d.Kc @ [1.0], atol=1e-4))
+    ('solved', True)
+    >>> b = design_mpc(m, horizon=10, u_min=-0.5, u_max=0.5)
+    >>> u, _ = b.step(b.initial_state([0.0, 0.0]), [0.0, 0.0], [1.0])
+    >>> round(float(u[0]), 4)
+    0.5
     """
 
     model: DiscreteModel

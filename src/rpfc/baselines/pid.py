@@ -92,6 +92,19 @@ class PIDDesign:
         T of the setpoint prefilter, s (0: none).
     rate_measured : bool
         The state holds ``x = [y; y_dot]``: the derivative uses the measured rate.
+
+    Examples
+    --------
+    A unit error asks for ``Kp e = 2``; the bound clips it to 1, and the integral is
+    frozen while the error pushes further into saturation (anti-windup):
+
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_pid(m, 2.0, 1.0, 0.0, 0.01, u_min=-1.0, u_max=1.0)
+    >>> d.rate_measured
+    True
+    >>> u, s = d.step(d.initial_state([0.0, 0.0]), [0.0, 0.0], [1.0])
+    >>> u.tolist(), s.integral.tolist()
+    ([1.0], [0.0])
     """
 
     model: DiscreteModel

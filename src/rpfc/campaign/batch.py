@@ -163,6 +163,21 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         Validated scenarios (built-in command and disturbance kinds).
     threads : int, optional
         numba threads for the ``prange`` over runs (default: numba's setting).
+
+    Examples
+    --------
+    Two 0.5 s flights and a run whose scenario could not be built:
+
+    >>> import rpfc
+    >>> from rpfc.sim.scenario import ControllerSpec, SimulationSettings
+    >>> s = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.5))
+    >>> out = fly_batch([s, s.replace(controller=ControllerSpec(kind="rpfc")),
+    ...                  ValueError("bad run")], threads=1)
+    >>> out.status, out.messages[2], out.metrics.shape
+    (['ok', 'ok', 'error'], 'bad run', (3, 12))
+    >>> ise_z = out.metrics[:, METRIC_NAMES.index("ise_z")]
+    >>> bool(ise_z[0] > 0), bool(ise_z[1] > 0), bool(np.isnan(ise_z[2]))
+    (True, True, True)
     """
     R = len(scenarios)
     opts = np.zeros((R, 7))

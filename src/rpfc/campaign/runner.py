@@ -38,7 +38,16 @@ DEFAULT_CHUNK = 250
 
 @dataclass
 class CampaignResult:
-    """What :func:`run_campaign` produced."""
+    """What :func:`run_campaign` produced.
+
+    Examples
+    --------
+    >>> r = CampaignResult(out_dir=Path("out"), rows=[], summary={}, flown=100, seconds=2.0)
+    >>> r.flights_per_second, r.mode
+    (50.0, 'serial')
+    >>> CampaignResult(Path("out"), [], {}).flights_per_second  # nothing flown yet
+    nan
+    """
 
     out_dir: Path
     rows: list[dict[str, Any]]
@@ -64,7 +73,27 @@ def _jsonable(v: Any) -> Any:
 
 def compute_chunk(spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None
                   ) -> list[dict[str, Any]]:
-    """Fly the runs of one chunk; one row per run (a run that raises gets status "error")."""
+    """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
+
+    Examples
+    --------
+    A two-run campaign on a 0.5 s base flight, written as a scenario file:
+
+    >>> import pathlib, tempfile
+    >>> import rpfc
+    >>> from rpfc.campaign import load_campaign
+    >>> from rpfc.sim.scenario import SimulationSettings, scenario_to_toml
+    >>> base = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.5))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "base.toml"
+    >>> _ = path.write_text(scenario_to_toml(base))
+    >>> spec = load_campaign({"name": "t", "base": str(path),
+    ...                       "grid": {"controller.kind": ["pfc", "rpfc"]}})
+    >>> rows = compute_chunk(spec, spec.runs(), threads=1)
+    >>> [(r["run"], r["controller"], r["status"]) for r in rows]
+    [(0, 'pfc', 'ok'), (1, 'rpfc', 'ok')]
+    >>> rows[0]["status_step"], "ise_z" in rows[0], "saturation_omega4" in rows[0]
+    (-1, True, True)
+    """
     scenarios: list[Any] = []
     for run in runs:
         try:
@@ -190,6 +219,29 @@ def run_campaign(
         Write the summary figures.
     on_chunk : callable, optional
         Called with (flights done in this chunk, total flights) after each chunk.
+
+    Examples
+    --------
+    Two 0.5 s flights into a fresh folder; running again with ``resume=True`` reuses the
+    finished chunk instead of flying it again:
+
+    >>> import pathlib, tempfile
+    >>> import rpfc
+    >>> from rpfc.campaign import load_campaign
+    >>> from rpfc.sim.scenario import SimulationSettings, scenario_to_toml
+    >>> base = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.5))
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (tmp / "base.toml").write_text(scenario_to_toml(base))
+    >>> spec = load_campaign({"name": "t", "base": "base.toml",
+    ...                       "grid": {"controller.kind": ["pfc", "rpfc"]}}, folder=tmp)
+    >>> res = run_campaign(spec, tmp / "out", plots=False, threads=1)
+    >>> res.flown, res.computed_chunks, sorted(res.files)
+    (2, 1, ['csv', 'parquet', 'summary_json', 'summary_md'])
+    >>> [(r["controller"], r["status"]) for r in res.rows]
+    [('pfc', 'ok'), ('rpfc', 'ok')]
+    >>> again = run_campaign(spec, tmp / "out", resume=True, plots=False)
+    >>> again.flown, again.reused_chunks, again.rows == res.rows
+    (0, 1, True)
     """
     if chunk_size < 1:
         raise ScenarioError(f"chunk_size must be positive, got {chunk_size}")
@@ -280,7 +332,22 @@ METRICS_SUMMARIZED = (*METRIC_NAMES, "clipped_steps")
 
 def summarize(rows: Iterable[dict[str, Any]], spec: CampaignSpec | None = None) -> dict[str, Any]:
     """Per controller kind: runs, share diverged, errors, and median/p95/max of each metric
-    over the runs that flew the whole duration."""
+    over the runs that flew the whole duration.
+
+    Examples
+    --------
+    A diverged run counts in ``diverged_share`` but not in the metrics:
+
+    >>> def row(status, value):
+    ...     return {"controller": "pfc", "status": status,
+    ...             **dict.fromkeys(METRICS_SUMMARIZED, value)}
+    >>> s = summarize([row("ok", 1.0), row("ok", 3.0), row("tilt_exceeded", 99.0)])
+    >>> e = s["controllers"]["pfc"]
+    >>> e["runs"], e["ok"], round(e["diverged_share"], 4), e["errors"]
+    (3, 2, 0.3333, 0)
+    >>> e["metrics"]["ise_x"]
+    {'median': 2.0, 'p95': 2.9, 'max': 3.0}
+    """
     rows = list(rows)
     out: dict[str, Any] = {"runs": len(rows), "controllers": {}}
     if spec is not None:

@@ -61,7 +61,24 @@ DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: its index, the parameter values and its seed."""
+    """One run: its index, the parameter values and its seed.
+
+    Examples
+    --------
+    Each run draws its random parameters from its own child of the campaign's
+    SeedSequence; ``seed`` identifies that child (its first 63-bit word):
+
+    >>> c = load_campaign({"name": "t", "base": "paper-pfc-condition1", "seed": 1,
+    ...                    "random": {"draws": 2, "mismatch.mass": {"uniform": [0.9, 1.1]}}})
+    >>> r = c.runs()[1]
+    >>> r.index, list(r.parameters), 0.9 <= r.parameters["mismatch.mass"] <= 1.1
+    (1, ['mismatch.mass'], True)
+    >>> child = np.random.SeedSequence(1).spawn(2)[1]
+    >>> r.seed == int(child.generate_state(1, np.uint64)[0]) & ((1 << 63) - 1)
+    True
+    >>> c.scenario(r).mismatch.mass == r.parameters["mismatch.mass"]
+    True
+    """
 
     index: int
     parameters: dict[str, Any]
@@ -89,6 +106,17 @@ class CampaignSpec:
         Share draw j (and its seed) across grid points.
     source : dict
         The parsed file (for the manifest and its hash).
+
+    Examples
+    --------
+    >>> c = load_campaign({"name": "t", "base": "paper-pfc-condition1",
+    ...                    "grid": {"controller.kind": ["pfc", "rpfc"], "condition": [1, 2]}})
+    >>> c.size, c.draws, c.parameter_names
+    (4, 1, ['controller.kind', 'condition'])
+    >>> [(r.parameters["controller.kind"], c.scenario(r).disturbance.kind) for r in c.runs()]
+    [('pfc', 'none'), ('pfc', 'constant'), ('rpfc', 'none'), ('rpfc', 'constant')]
+    >>> CampaignSpec(name="one", base=paper_scenario("pfc", 1)).size
+    1
     """
 
     name: str

@@ -30,7 +30,20 @@ _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 @dataclass
 class ExportResult:
-    """What an export wrote."""
+    """What an export wrote.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rpfc import DiscreteModel, PFC
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> res = export_c(PFC(m, (80, 90, 150), 0.2), tempfile.mkdtemp(), name="di",
+    ...                precision="float")
+    >>> res.name, res.precision, res.files["di.h"].name
+    ('di', 'float', 'di.h')
+    >>> all(p.parent == res.out_dir and p.is_file() for p in res.files.values())
+    True
+    """
 
     name: str
     out_dir: Path

@@ -72,7 +72,18 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
 
 def gain_law_reset(S: FloatArray, x0: FloatArray, sigma: FloatArray, Sx_prev: FloatArray,
                    q: FloatArray, comp: FloatArray) -> None:
-    """Reset the carried state at x0: sigma = 0 (z = S x0), S x(-1) = S x0, q(-1) = 0."""
+    """Reset the carried state at x0: sigma = 0 (z = S x0), S x(-1) = S x0, q(-1) = 0.
+
+    Every output array is written in place (the Kahan compensation ``comp`` too).
+
+    Examples
+    --------
+    >>> S = np.array([[1.0, 10.0]])
+    >>> sigma, Sx_prev, q, comp = np.ones(1), np.zeros(1), np.ones(1), np.ones(1)
+    >>> gain_law_reset(S, np.array([1.0, 2.0]), sigma, Sx_prev, q, comp)
+    >>> Sx_prev.tolist(), sigma.tolist(), q.tolist(), comp.tolist()
+    ([21.0], [0.0], [0.0], [0.0])
+    """
     m, n = S.shape
     for i in range(m):
         a = 0.0

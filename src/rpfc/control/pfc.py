@@ -69,6 +69,20 @@ class PFCDesign:
         State gain of the equivalent linear law.
     Kc : ndarray, shape (m, m)
         Command gain of the equivalent linear law.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_pfc(m, (80, 90, 150), 0.2)
+    >>> d.beta.shape, d.free_response.shape, d.input_rows.shape
+    ((3, 3), (3, 2), (1, 3))
+    >>> d.lam.round(4).tolist()  # 1 - exp(-i dt / T) at i = 80, 90, 150
+    [0.9817, 0.9889, 0.9994]
+    >>> d.Kx[0, 0] = 0.0
+    Traceback (most recent call last):
+    ...
+    ValueError: assignment destination is read-only
     """
 
     model: DiscreteModel
@@ -86,7 +100,18 @@ class PFCDesign:
 
 @dataclass(frozen=True)
 class PFCState:
-    """PFC has no internal state; this empty record keeps the step signature uniform."""
+    """PFC has no internal state; this empty record keeps the step signature uniform.
+
+    Examples
+    --------
+    :func:`pfc_step` hands the state back unchanged:
+
+    >>> from rpfc import DiscreteModel
+    >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
+    >>> u, state = pfc_step(d, PFCState(), [0.0], [1.0])
+    >>> state == PFCState(), u.round(4).tolist()
+    (True, [0.6321])
+    """
 
 
 def design_pfc(

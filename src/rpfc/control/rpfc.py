@@ -109,6 +109,18 @@ class RPFCDesign:
         ``S (A - I)`` for the z update (37).
     SB : ndarray, shape (m, m)
         ``S B``.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5, "zero")
+    >>> d.sigma_coefficients.tolist(), d.gamma.shape
+    ([-1.0, -1.0, -1.0], (3, 3))
+    >>> d.SB.round(8).tolist()  # S B = 1 * dt^2 / 2 + 10 * dt
+    [[0.10005]]
+    >>> bool(np.array_equal(d.Kx, d.pfc.Kx))  # u0 is the PFC law
+    True
     """
 
     pfc: PFCDesign
@@ -152,6 +164,18 @@ class RPFCState:
         Auxiliary variable for the next step (z(k+1) after step k; z(0) = S x(0)).
     u0, u1, sigma : ndarray, shape (m,)
         Values computed at the last step (zeros after a reset).
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> d = design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5)
+    >>> s = rpfc_initial_state(d, [1.0, 2.0])
+    >>> s.z.tolist(), s.u0.tolist(), s.sigma.tolist()
+    ([21.0], [0.0], [0.0])
+    >>> u, s = rpfc_step(d, s, [1.0, 2.0], [0.0])
+    >>> bool(np.allclose(u, s.u0 + s.u1)), s.z.shape
+    (True, (1,))
     """
 
     z: FloatArray

@@ -49,6 +49,18 @@ class ClosedLoopReport:
         RPFC feedback on ``[x; z]`` (eq. 52); None for PFC.
     Ae, Be : ndarray or None
         RPFC augmented matrices (eq. 50); None for PFC.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, design_rpfc
+    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    >>> rep = closed_loop(design_rpfc(m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5))
+    >>> rep.kind, rep.stable, rep.matrix.shape, rep.Fe.shape
+    ('rpfc', True, (3, 3), (2, 3))
+    >>> bool(rep.spectral_radius == abs(rep.eigenvalues[0])), sorted(rep.gain_norms())
+    (True, ['Fe', 'Kc', 'Kx'])
+    >>> str(rep).splitlines()[0]
+    'RPFC closed loop: STABLE (spectral radius ..., dt = 0.01 s)'
     """
 
     kind: str

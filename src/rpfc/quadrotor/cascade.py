@@ -232,6 +232,27 @@ class FlightControlOutput:
         M_c from the rotational loop, N m (body).
     clipped : bool
         True when the mixer clipped a negative squared speed.
+
+    Examples
+    --------
+    At hover on the command, the thrust carries the weight and the attitude command is
+    level:
+
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> from rpfc.quadrotor.models import translational_model, rotational_model
+    >>> from rpfc.quadrotor.dynamics import hover_state
+    >>> from rpfc import design_pfc
+    >>> par = QuadrotorParams()
+    >>> fc = FlightController(FlightControllerDesign(
+    ...     design_pfc(translational_model(par, 0.01), (80, 90, 150), 0.2),
+    ...     design_pfc(rotational_model(par, 0.01), (15, 20, 100), 0.05), par))
+    >>> x = hover_state(par)
+    >>> fc.reset(x)
+    >>> out = fc.step(x, np.zeros(3))
+    >>> bool(np.isclose(out.thrust, par.mass * par.gravity)), out.clipped
+    (True, False)
+    >>> out.rotor_command.shape, bool(np.abs(out.attitude_command).max() < 1e-12)
+    ((4,), True)
     """
 
     rotor_command: FloatArray

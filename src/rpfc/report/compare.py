@@ -30,8 +30,9 @@ def chattering(result: FlightResult) -> dict[str, float]:
     Examples
     --------
     >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
     >>> s = rpfc.paper_scenario("rpfc", 1).replace(
-    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=1.0))
+    ...     simulation=SimulationSettings(duration=1.0))
     >>> sorted(chattering(rpfc.simulate(s)))
     ['force', 'moment', 'rotor']
     """
@@ -46,7 +47,21 @@ def chattering(result: FlightResult) -> dict[str, float]:
 
 @dataclass
 class Comparison:
-    """Flights and metrics of :func:`compare`."""
+    """Flights and metrics of :func:`compare`.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(simulation=SimulationSettings(duration=0.5))
+    >>> cmp = compare(s, ["pfc"])
+    >>> list(cmp.results), cmp.results["pfc"].t.size
+    (['pfc'], 51)
+    >>> j = cmp.to_json()
+    >>> j["scenario"], j["controllers"]["pfc"]["status"], j["controllers"]["pfc"]["ratio_to_rpfc"]
+    ('paper-rpfc-condition2', 'ok', None)
+    """
 
     scenario: Scenario
     results: dict[str, FlightResult]
@@ -68,6 +83,24 @@ def compare(scenario: Scenario, controllers: list[str]) -> Comparison:
 
     Every flight uses the Python engine so that the per-step compute time is measured the
     same way for all controllers.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(simulation=SimulationSettings(duration=0.5))
+    >>> cmp = compare(s, ["pfc", "rpfc"])
+    >>> [cmp.metrics[k]["status"] for k in ("pfc", "rpfc")]
+    ['ok', 'ok']
+    >>> cmp.metrics["rpfc"]["ratio_to_rpfc"]["ise"]["z"]
+    1.0
+    >>> sorted(cmp.metrics["pfc"]["step_time_us"])
+    ['median', 'p99']
+    >>> compare(s, ["lqr"])
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: unknown controller(s) lqr; choose from pfc, rpfc, mpc, pid, ...
     """
     bad = [c for c in controllers if c not in CONTROLLER_KINDS]
     if bad:
@@ -125,8 +158,9 @@ def plot_comparison(cmp: Comparison) -> Figure:
     Examples
     --------
     >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
     >>> s = rpfc.paper_scenario("rpfc", 2).replace(
-    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=0.5))
+    ...     simulation=SimulationSettings(duration=0.5))
     >>> len(plot_comparison(compare(s, ["pfc", "rpfc"])).axes)
     8
     """

@@ -47,7 +47,16 @@ PAPER_MSV: dict[str, dict[int, dict[str, float]]] = {
 
 @dataclass(frozen=True)
 class Tolerance:
-    """A fidelity target: ``relative`` (fraction) or, for tiny cells, ``absolute``."""
+    """A fidelity target: ``relative`` (fraction) or, for tiny cells, ``absolute``.
+
+    Examples
+    --------
+    >>> t = Tolerance(relative=0.05)
+    >>> str(t), t.accepts(104.0, 100.0), t.accepts(106.0, 100.0)
+    ('5 %', True, False)
+    >>> str(Tolerance(absolute=0.05))
+    '±0.05 abs'
+    """
 
     relative: float | None = None
     absolute: float | None = None

@@ -24,7 +24,17 @@ LABELS = {"x": "x", "y": "y", "z": "z", "phi": "Φ", "theta": "Θ", "psi": "Ψ",
 
 @dataclass(frozen=True)
 class Cell:
-    """One table cell: paper value, ours, and whether the fidelity target is met."""
+    """One table cell: paper value, ours, and whether the fidelity target is met.
+
+    Examples
+    --------
+    >>> c = Cell(table=5, controller="pfc", condition=2, key="x", paper=2.0, ours=2.01,
+    ...          tolerance=Tolerance(relative=0.01))
+    >>> round(c.difference, 6), round(c.relative, 6), c.passed
+    (0.01, 0.005, True)
+    >>> Cell(5, "rpfc", 2, "phi", 0.0, 0.02, Tolerance(absolute=0.05)).relative is None
+    True
+    """
 
     table: int  # 5 (ISE) or 6 (MSV)
     controller: str

@@ -28,7 +28,22 @@ FloatArray = NDArray[np.float64]
 
 @runtime_checkable
 class Command(Protocol):
-    """Interface of a position command: times (s) -> positions (m), shape (K, 3)."""
+    """Interface of a position command: times (s) -> positions (m), shape (K, 3).
+
+    Examples
+    --------
+    Any object with such a ``__call__`` is a command, e.g. a climb at 0.5 m/s (NED: up is
+    negative z):
+
+    >>> class Climb:
+    ...     def __call__(self, t):
+    ...         t = np.asarray(t, dtype=float)
+    ...         return np.column_stack([np.zeros_like(t), np.zeros_like(t), -0.5 * t])
+    >>> isinstance(Climb(), Command), isinstance(StepCommand(), Command)
+    (True, True)
+    >>> Climb()(np.array([1.0, 2.0])).tolist()
+    [[0.0, 0.0, -0.5], [0.0, 0.0, -1.0]]
+    """
 
     def __call__(self, t: FloatArray) -> FloatArray:  # pragma: no cover - protocol
         """Positions at the times ``t``."""

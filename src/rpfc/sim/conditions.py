@@ -37,6 +37,20 @@ class ActuatorSpec:
     delay : float
         Actuator delay, s (a whole number of dt): the command computed at step k acts
         from step k + delay/dt.
+
+    Examples
+    --------
+    >>> a = ActuatorSpec(omega_max=800.0, delay=0.02)
+    >>> a.active, a.delay_steps(0.01), ActuatorSpec().active
+    (True, 2, False)
+    >>> ActuatorSpec(delay=0.015).delay_steps(0.01)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: actuators.delay (0.015 s) must be a multiple of dt (0.01 s)
+    >>> ActuatorSpec(omega_min=900.0, omega_max=800.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: actuators: need 0 <= omega_min < omega_max, got 900.0, 800.0
     """
 
     omega_min: float = 0.0
@@ -67,7 +81,19 @@ class ActuatorSpec:
 
 @dataclass(frozen=True)
 class SensorSpec:
-    """Measurement noise on the state fed to the controllers (standard deviations)."""
+    """Measurement noise on the state fed to the controllers (standard deviations).
+
+    Examples
+    --------
+    Only the noisy states get noise, reproducibly from the seed:
+
+    >>> s = SensorSpec(position_noise=0.01, seed=3)
+    >>> n = s.noise(5)
+    >>> s.active, n.shape, bool(np.all(n[:, 3:] == 0)), bool(np.all(n[:, :3] != 0))
+    (True, (5, 16), True, True)
+    >>> bool(np.array_equal(n, s.noise(5))), SensorSpec().active
+    (True, False)
+    """
 
     position_noise: float = 0.0
     velocity_noise: float = 0.0
@@ -111,6 +137,15 @@ class LimitsSpec:
         |zeta| beyond this (m) stops the flight: "position_diverged".
     attitude_singular : float
         |Theta| at which R_r is about to be singular (deg): "attitude_singular".
+
+    Examples
+    --------
+    >>> [round(float(v), 4) for v in LimitsSpec().vector(0.01)]  # rad, samples, m, rad
+    [1.0472, 30.0, 1000.0, 1.4835]
+    >>> LimitsSpec(attitude_singular=95.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: limits.attitude_singular must be below 90 deg
     """
 
     tilt: float = 60.0

@@ -40,7 +40,23 @@ FloatArray = NDArray[np.float64]
 
 @runtime_checkable
 class Disturbance(Protocol):
-    """Interface: times (s) -> (force N, moment N m), body frame, each shape (K, 3)."""
+    """Interface: times (s) -> (force N, moment N m), body frame, each shape (K, 3).
+
+    Examples
+    --------
+    A user-defined constant push of 0.2 N north, declared in the inertial frame:
+
+    >>> class Push:
+    ...     frame = "inertial"
+    ...     def __call__(self, t):
+    ...         k = np.asarray(t).size
+    ...         return np.tile([0.2, 0.0, 0.0], (k, 1)), np.zeros((k, 3))
+    >>> isinstance(Push(), Disturbance), isinstance(NoDisturbance(), Disturbance)
+    (True, True)
+    >>> f, m = Push()(np.zeros(4))
+    >>> f.shape, m.shape, f[0].tolist()
+    ((4, 3), (4, 3), [0.2, 0.0, 0.0])
+    """
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:  # pragma: no cover
         """Force and moment at the times ``t``."""

@@ -33,6 +33,14 @@ class FlightStatus(enum.StrEnum):
     ``TILT_EXCEEDED`` (|roll| or |pitch| beyond the tilt limit for the tilt time, by
     default 60 deg for 0.3 s as PX4's failure detector). Rotor saturation is not fatal:
     it is a flag with the share of time per rotor (:attr:`FlightResult.rotor_saturation`).
+
+    Examples
+    --------
+    >>> s = FlightStatus("tilt_exceeded")
+    >>> s is FlightStatus.TILT_EXCEEDED, s.diverged, s.exit_code
+    (True, True, 4)
+    >>> FlightStatus.OK == "ok", FlightStatus.OK.diverged, FlightStatus.OK.exit_code
+    (True, False, 0)
     """
 
     OK = "ok"
@@ -100,6 +108,20 @@ class FlightResult:
     step_time : dict
         Per-loop controller compute time of each step, s (Python engine only, when
         ``simulate(..., time_steps=True)``).
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(simulation=SimulationSettings(duration=0.5))
+    >>> r = rpfc.simulate(s)
+    >>> r.ok, r.status_time, r.t.shape, r.state.shape, r.rotor_speed.shape
+    (True, None, (51,), (51, 16), (51, 4))
+    >>> list(r.ise), sorted(r.loops["translational"])
+    (['x', 'y', 'z', 'phi', 'theta', 'psi'], ['sigma', 'u0', 'u1'])
+    >>> d = r.to_dict()
+    >>> d["controller"], d["condition"], d["status"], d["samples"]
+    ('rpfc', 2, 'ok', 51)
     """
 
     scenario: Scenario

@@ -107,8 +107,9 @@ def simulate(
     Examples
     --------
     >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
     >>> s = rpfc.paper_scenario("rpfc", 2).replace(
-    ...     simulation=rpfc.sim.scenario.SimulationSettings(duration=1.0))
+    ...     simulation=SimulationSettings(duration=1.0))
     >>> r = rpfc.simulate(s)
     >>> r.status.value, r.t.size
     ('ok', 101)

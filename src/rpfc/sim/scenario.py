@@ -103,6 +103,15 @@ class SimulationSettings:
         "rk4" (default) or "euler".
     engine : str
         "auto" (compiled wherever supported), "compiled" or "python".
+
+    Examples
+    --------
+    >>> SimulationSettings(duration=0.5).samples
+    51
+    >>> SimulationSettings(duration=0.505)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: simulation.duration (0.505) must be a whole number of dt (0.01)
     """
 
     duration: float = 100.0
@@ -152,6 +161,16 @@ class CommandSpec:
         w_c, rad/s.
     start : float
         Step time, s ("step" only).
+
+    Examples
+    --------
+    >>> c = CommandSpec(kind="step", amplitude=(1.0, 0.0, -1.0), start=0.5)
+    >>> type(c.build()).__name__, c.build()(np.array([0.0, 1.0])).tolist()
+    ('StepCommand', [[0.0, 0.0, 0.0], [1.0, 0.0, -1.0]])
+    >>> CommandSpec(kind="circle")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: command.kind must be one of 'paper', 'as-printed', 'hover', ...
     """
 
     kind: str = "paper"
@@ -194,6 +213,19 @@ class DisturbanceSpec:
     frame : str
         Frame of the force: "body" (the paper) or "inertial" (e.g. a wind force).
         The moment is always in the body frame.
+
+    Examples
+    --------
+    >>> d = DisturbanceSpec("constant", force=(0.5, -0.5, 0.5), moment=(0.07, 0.07, -0.07))
+    >>> d.scaled(force=2.0).force, d.scaled(force=2.0).moment
+    ((1.0, -1.0, 1.0), (0.07, 0.07, -0.07))
+    >>> f, m = d.build()(np.zeros(2))
+    >>> f.shape, m[0].tolist()
+    ((2, 3), [0.07, 0.07, -0.07])
+    >>> DisturbanceSpec(frame="earth")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: disturbance.frame must be one of 'body', 'inertial', got 'earth'
     """
 
     kind: str = "none"
@@ -291,6 +323,22 @@ class LoopSettings:
         ISMC "ismc-bl" phi, sigma units.
     reaching_rate : float
         ISMC q, 1/s (0: 1 / sigma_time_constant).
+
+    Examples
+    --------
+    The scenario's controller kind designs the loop unless the loop names its own:
+
+    >>> loop = LoopSettings.paper_translational()
+    >>> model = translational_model(QuadrotorParams(), 0.01)
+    >>> d = loop.design(model, "rpfc", "translational")
+    >>> type(d).__name__, d.Ksigma.shape, d.pfc.coincidence_points
+    ('RPFCDesign', (3, 3), (80, 90, 150))
+    >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational")).__name__
+    'PIDDesign'
+    >>> LoopSettings((80, 90, 150), -1.0).design(model, "pfc", "translational")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: controller.translational: time_constant must be a positive ...
     """
 
     coincidence_points: tuple[int, ...]
@@ -372,7 +420,20 @@ class LoopSettings:
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """Controller kind and the two loops' settings."""
+    """Controller kind and the two loops' settings.
+
+    Examples
+    --------
+    The loops default to the paper's Tables 2 and 3:
+
+    >>> c = ControllerSpec(kind="pfc")
+    >>> c.translational.coincidence_points, c.rotational.time_constant
+    ((80, 90, 150), 0.05)
+    >>> ControllerSpec(kind="lqr")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: controller.kind must be one of 'pfc', 'rpfc', ..., got 'lqr'
+    """
 
     kind: str = "rpfc"
     translational: LoopSettings = field(default_factory=LoopSettings.paper_translational)

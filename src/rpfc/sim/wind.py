@@ -128,7 +128,17 @@ def dryden_velocity(t_count: int, dt: float, altitude: float, w20: float, airspe
 
 @dataclass(frozen=True)
 class Gust:
-    """A "1 - cosine" discrete gust: start (s), length (s), amplitude (3, m/s, NED)."""
+    """A "1 - cosine" discrete gust: start (s), length (s), amplitude (3, m/s, NED).
+
+    Examples
+    --------
+    Zero before and at the start, the full amplitude halfway, zero again at the end:
+
+    >>> g = Gust(start=1.0, length=2.0, amplitude=(4.0, 0.0, -1.0))
+    >>> v = g(np.array([0.0, 1.0, 1.5, 2.0, 3.0]))
+    >>> v.shape, v[:, 0].round(6).tolist()
+    ((5, 3), [0.0, 0.0, 2.0, 4.0, 0.0])
+    """
 
     start: float
     length: float
@@ -164,6 +174,17 @@ class WindSpec:
         k_w, N s/m: force = k_w v_wind (inertial frame).
     seed : int
         Seed of the turbulence Generator.
+
+    Examples
+    --------
+    >>> w = WindSpec(steady=(2.0, 0.0, 0.0), drag=0.1)
+    >>> w.active, w.force(np.zeros(2), 0.01).tolist(), WindSpec().active
+    (True, [[0.2, 0.0, 0.0], [0.2, 0.0, 0.0]], False)
+    >>> t = np.arange(200) * 0.01
+    >>> light = WindSpec(turbulence="light", seed=1)
+    >>> v = light.velocity(t, 0.01)
+    >>> v.shape, bool(np.array_equal(v, light.velocity(t, 0.01)))
+    ((200, 3), True)
     """
 
     steady: tuple[float, float, float] = (0.0, 0.0, 0.0)
