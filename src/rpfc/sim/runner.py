@@ -133,102 +133,100 @@ def simulate(
         notes.append(f"fell back to the Python engine: {reason}")
     elif engine == "compiled":
         raise SimulationError("time_steps=True needs the Python engine")
-    engine = "python"
-    sim = scenario.simulation
-    dt = sim.dt
-    t, zeta_c, D = signals_of(scenario)
-    noise = measurement_noise(scenario)
-    opts = plant_options(scenario, lim)
-    delay = int(opts[2])
-    K = t.size
-    design = scenario.flight_controller()
-    p = scenario.plant_vehicle.as_vector()
-    integrate = INTEGRATORS[sim.integrator]
-
-    X = np.empty((K, STATE_SIZE))
-    eta_c = np.empty((K, 3))
-    omega_c = np.empty((K, 4))
-    f_u = np.empty((K, 3))
-    M_c = np.empty((K, 3))
-    times = np.empty(K) if time_steps else None
-
-    x = hover_state(scenario.plant_vehicle)
-    state = flight_control_initial_state(design, x if noise is None else x + noise[0])
-    loop_names = [name for name in ("translational", "rotational")
-                  if isinstance(getattr(state, name), RPFCState)]  # RPFC and ISMC loops
-    loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS} for name in loop_names}
-    queue = [x[12:16].copy() for _ in range(delay)]  # commands in flight (actuator delay)
-    w = np.empty(INPUT_SIZE)
-    sat = np.zeros(4)
-    start = time.perf_counter()
+    flight = _PythonFlight(scenario, lim, time_steps)
     with np.errstate(all="ignore"):  # a diverging flight is reported by its status
-        recorded, status, status_step, clipped = _loop(
-            K, design, state, x, noise, zeta_c, D, opts, queue, w, sat, integrate, p, dt,
-            X, eta_c, omega_c, f_u, M_c, loops, loop_names, times)
-    message = status_message(status, lim) if status is not FlightStatus.OK else ""
-    elapsed = time.perf_counter() - start
-    n = recorded
-    return FlightResult(
-        scenario=scenario, t=t[:n], state=X[:n], position_command=zeta_c[:n],
-        attitude_command=eta_c[:n], rotor_command=omega_c[:n], force=f_u[:n], moment=M_c[:n],
-        loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
-        status=status, status_step=status_step, message=message, clipped_steps=int(clipped),
-        engine=engine, elapsed=elapsed, notes=notes,
-        rotor_saturation=tuple(float(v) / n for v in sat),  # type: ignore[arg-type]
-        step_time={} if times is None else {"controller": times[:n]},
-    )
+        return flight.run(notes)
 
 
-def _loop(K: int, design: Any, state: Any, x: np.ndarray, noise: np.ndarray | None,
-          zeta_c: np.ndarray, D: np.ndarray, opts: np.ndarray, queue: list[np.ndarray],
-          w: np.ndarray, sat: np.ndarray, integrate: Any, p: np.ndarray, dt: float,
-          X: np.ndarray, eta_c: np.ndarray, omega_c: np.ndarray, f_u: np.ndarray,
-          M_c: np.ndarray, loops: dict[str, dict[str, np.ndarray]], loop_names: list[str],
-          times: np.ndarray | None) -> tuple[int, FlightStatus, int | None, int]:
-    """The Python engine's flight loop; returns (samples recorded, status, step, clipped)."""
-    omin, omax = opts[0], opts[1]
-    tilt_count = 0
-    clipped = 0
-    for k in range(K):
-        x_meas = x if noise is None else x + noise[k]
-        if times is not None:
-            t0 = time.perf_counter()
-            out, state = flight_control_step(design, state, x_meas, zeta_c[k])
-            times[k] = time.perf_counter() - t0
-        else:
-            out, state = flight_control_step(design, state, x_meas, zeta_c[k])
-        X[k] = x
-        eta_c[k] = out.attitude_command
-        omega_c[k] = out.rotor_command
-        f_u[k] = out.force
-        M_c[k] = out.moment
-        clipped += out.clipped
-        for name in loop_names:
+class _PythonFlight:
+    """The readable engine: the inputs of one flight, its record, and the loop."""
+
+    def __init__(self, scenario: Scenario, lim: LimitsSpec, time_steps: bool) -> None:
+        self.scenario, self.lim = scenario, lim
+        self.t, self.zeta_c, self.D = signals_of(scenario)
+        self.noise = measurement_noise(scenario)
+        self.opts = plant_options(scenario, lim)
+        self.design = scenario.flight_controller()
+        self.p = scenario.plant_vehicle.as_vector()
+        self.integrate = INTEGRATORS[scenario.simulation.integrator]
+        K = self.t.size
+        self.X = np.empty((K, STATE_SIZE))
+        self.eta_c = np.empty((K, 3))
+        self.omega_c = np.empty((K, 4))
+        self.f_u = np.empty((K, 3))
+        self.M_c = np.empty((K, 3))
+        self.times = np.empty(K) if time_steps else None
+        self.sat = np.zeros(4)
+        self.clipped = 0
+
+    def _record(self, k: int, x: np.ndarray, out: Any, state: Any,
+                loops: dict[str, dict[str, np.ndarray]]) -> None:
+        self.X[k] = x
+        self.eta_c[k] = out.attitude_command
+        self.omega_c[k] = out.rotor_command
+        self.f_u[k] = out.force
+        self.M_c[k] = out.moment
+        self.clipped += out.clipped
+        for name, rec in loops.items():
             st = getattr(state, name)
-            assert isinstance(st, RPFCState)
-            rec = loops[name]
             rec["u0"][k], rec["u1"][k], rec["sigma"][k] = st.u0, st.u1, st.sigma
-        queue.append(out.rotor_command)
-        applied = queue.pop(0)
-        for i in range(4):  # the plant saturates the rotor commands
-            a = applied[i]
+
+    def _apply(self, command: np.ndarray, w: np.ndarray) -> None:
+        """The plant saturates the (delayed) rotor command into ``w[0:4]``."""
+        omin, omax = self.opts[0], self.opts[1]
+        for i in range(4):
+            a = command[i]
             if a < omin:
-                a, sat[i] = omin, sat[i] + 1
+                a, self.sat[i] = omin, self.sat[i] + 1
             elif a > omax:
-                a, sat[i] = omax, sat[i] + 1
+                a, self.sat[i] = omax, self.sat[i] + 1
             w[i] = a
-        if k == K - 1:
-            break
-        w[4:13] = D[k]
-        try:
-            x = integrate(quadrotor_derivative, x, w, p, dt)
-        except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
-            return k + 1, FlightStatus.NON_FINITE, k + 1, clipped
-        tilt_count = tilt_count + 1 if max(abs(x[6]), abs(x[7])) > opts[3] else 0
-        stop = _check(x, opts, tilt_count)
-        if stop is not None:
-            return k + 1, stop, k + 1, clipped
-    return K, FlightStatus.OK, None, clipped
+
+    def run(self, notes: list[str]) -> FlightResult:
+        """Fly; per sample: control, record, delay and saturate, integrate, check."""
+        K, noise, opts = self.t.size, self.noise, self.opts
+        x = hover_state(self.scenario.plant_vehicle)
+        state = flight_control_initial_state(self.design, x if noise is None else x + noise[0])
+        loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS}
+                 for name in ("translational", "rotational")
+                 if isinstance(getattr(state, name), RPFCState)}  # RPFC and ISMC loops
+        queue = [x[12:16].copy() for _ in range(int(opts[2]))]  # commands in flight (delay)
+        w = np.empty(INPUT_SIZE)
+        status, status_step, n, tilt_count = FlightStatus.OK, None, K, 0
+        start = time.perf_counter()
+        for k in range(K):
+            x_meas = x if noise is None else x + noise[k]
+            t0 = time.perf_counter()
+            out, state = flight_control_step(self.design, state, x_meas, self.zeta_c[k])
+            if self.times is not None:
+                self.times[k] = time.perf_counter() - t0
+            self._record(k, x, out, state, loops)
+            queue.append(out.rotor_command)
+            self._apply(queue.pop(0), w)
+            if k == K - 1:
+                break
+            w[4:13] = self.D[k]
+            try:
+                x = self.integrate(quadrotor_derivative, x, w, self.p, self.scenario.simulation.dt)
+            except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
+                status, status_step, n = FlightStatus.NON_FINITE, k + 1, k + 1
+                break
+            tilt_count = tilt_count + 1 if max(abs(x[6]), abs(x[7])) > opts[3] else 0
+            stop = _check(x, opts, tilt_count)
+            if stop is not None:
+                status, status_step, n = stop, k + 1, k + 1
+                break
+        elapsed = time.perf_counter() - start
+        return FlightResult(
+            scenario=self.scenario, t=self.t[:n], state=self.X[:n],
+            position_command=self.zeta_c[:n], attitude_command=self.eta_c[:n],
+            rotor_command=self.omega_c[:n], force=self.f_u[:n], moment=self.M_c[:n],
+            loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
+            status=status, status_step=status_step, message=status_message(status, self.lim),
+            clipped_steps=int(self.clipped), engine="python", elapsed=elapsed, notes=notes,
+            rotor_saturation=tuple(float(v) / n for v in self.sat),  # type: ignore[arg-type]
+            step_time={} if self.times is None else {"controller": self.times[:n]},
+        )
 
 
 def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: LimitsSpec) -> FlightResult:
