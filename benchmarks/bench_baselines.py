@@ -11,6 +11,7 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
+from _compiled_law import compiled_law_ns
 
 import rpfc
 from rpfc.baselines import design_mpc
@@ -43,36 +44,9 @@ def main() -> None:
     t_rpfc = per_step_us(rpfc_step, 5000)
     print("translational loop (n = 6, m = 3), per-step cost, median of 5:")
     print(f"  RPFC rpfc_step (Python)            {t_rpfc:9.2f} us")
-    from rpfc.sim import compiled
 
-    t_comp_ns = None
-    if compiled.available():
-        import numba
-
-        from rpfc.control.kernel import gain_pack
-
-        law = compiled._law
-        pk = gain_pack(rd)
-
-        @numba.njit
-        def loop(pk, reps):
-            s, sxp, q, c = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
-            x = np.full(6, 0.1)
-            y = np.ones(3)
-            u0, u1, u = np.empty(3), np.empty(3), np.empty(3)
-            acc = 0.0
-            for i in range(reps):
-                x[0] = i * 1e-9
-                law(pk[0], pk[1], pk[2], pk[3], pk[4], pk[5], pk[6], s, sxp, q, c, x, y, u0,
-                    u1, u)
-                acc += u[0]
-            return acc
-
-        loop(pk, 10)
-        reps = 2_000_000
-        t0 = time.perf_counter()
-        loop(pk, reps)
-        t_comp_ns = (time.perf_counter() - t0) / reps * 1e9
+    t_comp_ns = compiled_law_ns(rd)
+    if t_comp_ns is not None:
         print(f"  RPFC law in the compiled loop      {t_comp_ns / 1e3:9.3f} us  "
               f"({t_comp_ns:.0f} ns)")
     for N in (20, 150):

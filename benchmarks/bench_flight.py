@@ -16,6 +16,7 @@ import time
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
+from _compiled_law import compiled_law_ns
 
 import rpfc
 from rpfc.sim import compiled
@@ -84,33 +85,8 @@ def main() -> None:
           f"{per_call(lambda: rpfc.pfc_step(pd, None, x, yc, check=False)):7.2f} us")
     print(f"  rpfc_step (check=False)        "
           f"{per_call(lambda: rpfc.rpfc_step(rd, state, x, yc, check=False)):7.2f} us")
-    if compiled.available():
-        import numba
-
-        from rpfc.control.kernel import gain_pack
-
-        law = compiled._law
-        pk = gain_pack(rd)
-
-        @numba.njit
-        def loop(pk, reps):
-            s, sxp, q, c = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
-            xx = np.full(6, 0.1)
-            y = np.ones(3)
-            u0, u1, u = np.empty(3), np.empty(3), np.empty(3)
-            acc = 0.0
-            for i in range(reps):
-                xx[0] = i * 1e-9
-                law(pk[0], pk[1], pk[2], pk[3], pk[4], pk[5], pk[6], s, sxp, q, c, xx, y, u0,
-                    u1, u)
-                acc += u[0]
-            return acc
-
-        loop(pk, 10)
-        reps = 2_000_000
-        t0 = time.perf_counter()
-        loop(pk, reps)
-        ns = (time.perf_counter() - t0) / reps * 1e9
+    ns = compiled_law_ns(rd)
+    if ns is not None:
         print(f"  RPFC law inside compiled code  {ns / 1e3:7.3f} us  ({ns:.0f} ns)\n")
 
     # 3. Compile time: cold (empty cache) and cached, in fresh processes

@@ -1,0 +1,39 @@
+"""Shared by the benchmark scripts: the cost of the gain-form law inside compiled code."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from rpfc.control.kernel import gain_pack
+from rpfc.sim import compiled
+
+
+def compiled_law_ns(design, reps: int = 2_000_000) -> float | None:
+    """Nanoseconds per call of the RPFC/PFC law inside a numba loop (None without numba)."""
+    if not compiled.available():
+        return None
+    import numba
+
+    law = compiled._law
+    pk = gain_pack(design)
+    m, n = design.Kx.shape
+
+    @numba.njit
+    def loop(pk, reps):
+        s, sxp, q, c = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+        x = np.full(n, 0.1)
+        y = np.ones(m)
+        u0, u1, u = np.empty(m), np.empty(m), np.empty(m)
+        acc = 0.0
+        for i in range(reps):
+            x[0] = i * 1e-9
+            law(pk[0], pk[1], pk[2], pk[3], pk[4], pk[5], pk[6], s, sxp, q, c, x, y, u0, u1, u)
+            acc += u[0]
+        return acc
+
+    loop(pk, 10)
+    t0 = time.perf_counter()
+    loop(pk, reps)
+    return (time.perf_counter() - t0) / reps * 1e9
