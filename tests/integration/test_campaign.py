@@ -200,3 +200,20 @@ def test_fast_parameter_path_equals_the_toml_round_trip():
         assert _fast_apply(base, params) is not None
         slow = apply_parameters(base, {**params, "condition": 2})  # forces the TOML path
         assert fast == slow
+
+
+def test_campaign_with_wind_noise_and_actuator_limits(tmp_path):
+    from rpfc import simulate
+
+    d = _campaign(tmp_path)
+    d["grid"] = {"controller.kind": ["pfc", "rpfc"], "wind.turbulence": ["none", "light"]}
+    d["random"] = {"draws": 1, "sensors.position_noise": {"uniform": [0.0, 0.01]},
+                   "actuators.omega_max": {"uniform": [800.0, 900.0]}}
+    spec = load_campaign(d)
+    res = run_campaign(spec, tmp_path / "out", plots=False)
+    assert len(res.rows) == 4
+    for run, row in zip(spec.runs(), res.rows, strict=True):
+        r = simulate(spec.scenario(run), engine="python")
+        assert row["status"] == r.status.value
+        assert row["ise_y"] == pytest.approx(r.ise["y"], rel=1e-9)
+        assert row["saturation_omega1"] == pytest.approx(r.rotor_saturation[0])
