@@ -23,6 +23,7 @@ from rpfc import (
     pfc_step,
     rpfc_step,
 )
+from strategies import rpfc_problems
 
 I3, Z3 = np.eye(3), np.zeros((3, 3))
 S_PAPER = np.hstack([I3, 10 * I3])
@@ -128,24 +129,8 @@ def test_paper_loops_are_stable(name, model_fn, params):
 
 @st.composite
 def problems(draw):
-    seed = draw(st.integers(0, 2**32 - 1))
-    n = draw(st.integers(2, 5))
-    m = draw(st.integers(1, 2))
-    N = draw(st.integers(1, 3))
-    Ns = draw(st.integers(1, 3))
-    points = sorted(draw(st.lists(st.integers(1, 25), min_size=N, max_size=N, unique=True)))
-    spoints = sorted(draw(st.lists(st.integers(1, 25), min_size=Ns, max_size=Ns, unique=True)))
-    reading = draw(st.sampled_from(SIGMA_REFERENCES))
-    dt = draw(st.sampled_from([0.01, 0.05, 0.1]))
-    T = draw(st.floats(0.02, 2.0))
-    Ts = draw(st.floats(0.02, 2.0))
-    rng = np.random.default_rng(seed)
-    A = rng.normal(size=(n, n))
-    A *= rng.uniform(0.3, 1.05) / max(np.max(np.abs(np.linalg.eigvals(A))), 1e-9)
-    B = rng.normal(size=(n, m))
-    C = rng.normal(size=(m, n))
-    S = rng.normal(size=(m, n))
-    return DiscreteModel(A, B, C, dt), S, tuple(points), T, tuple(spoints), Ts, reading, rng
+    A, B, C, S, dt, points, T, spoints, Ts, reading, rng = draw(rpfc_problems())
+    return DiscreteModel(A, B, C, dt), S, points, T, spoints, Ts, reading, rng
 
 
 @settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])

@@ -55,6 +55,18 @@ def build_shared(export: ExportResult, *, defines: tuple[str, ...] = (), opt: st
     return lib
 
 
+def _bind(lib_path: Path, name: str, state_type: Any, real: Any) -> tuple[Any, Any, Any, Any]:
+    """Load the library and type ``NAME_reset(state*, real*)`` and
+    ``NAME_step(state*, real*, real*, real*)``; return (lib, reset, step, real pointer)."""
+    lib = ctypes.CDLL(str(lib_path))
+    ptr = ctypes.POINTER(real)
+    reset = getattr(lib, f"{name}_reset")
+    step = getattr(lib, f"{name}_step")
+    reset.argtypes = [ctypes.POINTER(state_type), ptr]
+    step.argtypes = [ctypes.POINTER(state_type), ptr, ptr, ptr]
+    return lib, reset, step, ptr
+
+
 def _real(precision: str) -> Any:
     return ctypes.c_double if precision == "double" else ctypes.c_float
 
@@ -71,15 +83,9 @@ class CController:
                         ("sx_prev", real * nu), ("q", real * nu), ("comp", real * nu),
                         ("status", ctypes.c_int)]
 
-        self.lib = ctypes.CDLL(str(lib_path))
         self.nx, self.nu = nx, nu
         self.state = State()
-        self._reset = getattr(self.lib, f"{name}_reset")
-        self._step = getattr(self.lib, f"{name}_step")
-        ptr = ctypes.POINTER(real)
-        self._reset.argtypes = [ctypes.POINTER(State), ptr]
-        self._step.argtypes = [ctypes.POINTER(State), ptr, ptr, ptr]
-        self._ptr = ptr
+        self.lib, self._reset, self._step, self._ptr = _bind(lib_path, name, State, real)
 
     def _arr(self, v: ArrayLike, n: int) -> NDArray[Any]:
         return np.ascontiguousarray(np.asarray(v, dtype=self._np).reshape(n))
@@ -119,14 +125,8 @@ class CFlightController:
                         ("moment", real * 3), ("clipped", ctypes.c_int),
                         ("status", ctypes.c_int)]
 
-        self.lib = ctypes.CDLL(str(lib_path))
         self.state = State()
-        self._reset = getattr(self.lib, f"{name}_reset")
-        self._step = getattr(self.lib, f"{name}_step")
-        ptr = ctypes.POINTER(real)
-        self._reset.argtypes = [ctypes.POINTER(State), ptr]
-        self._step.argtypes = [ctypes.POINTER(State), ptr, ptr, ptr]
-        self._ptr = ptr
+        self.lib, self._reset, self._step, self._ptr = _bind(lib_path, name, State, real)
 
     def reset(self, x0: ArrayLike) -> None:
         """Call ``NAME_reset``."""
