@@ -1,4 +1,4 @@
-"""RPFC vs OSQP-MPC per-step cost (issue 6): Python level and compiled, N = 20 and 150.
+"""RPFC vs OSQP-MPC per-step cost: Python level and compiled, N = 20 and 150.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_baselines.py
 """

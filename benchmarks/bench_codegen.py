@@ -1,4 +1,4 @@
-"""Exported C step cost (issue 5): ns per step in C beside the Python step, and code size.
+"""Exported C step cost: ns per step in C beside the Python step, and code size.
 
     python benchmarks/bench_codegen.py
 """

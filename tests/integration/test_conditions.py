@@ -1,4 +1,4 @@
-"""Flight conditions closer to real flight, and failure detection (issue 6)."""
+"""Flight conditions closer to real flight, and failure detection."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
-"""The paper's Tables 5-6 and qualitative claims on the real six flights (SPEC.md §8).
+"""The paper's Tables 5-6 and qualitative claims on the real six flights (docs/fidelity.md).
 
-Tolerances are the project's fidelity targets (issue 3), defined once in
+Tolerances are the project's fidelity targets, defined once in
 :mod:`rpfc.report.paper` and restated here: PFC ISE cells >= 0.1 within 1 %; RPFC x, y
 within 5 %, z within 10 %, attitude cells >= 0.1 within 25 %; cells printed below 0.1
 within 0.05 absolute; every MSV cell within 0.01 %.

@@ -1,4 +1,4 @@
-"""The paper's quadrotor (SPEC.md §5-6).
+"""The paper's quadrotor (paper §3; conventions in docs/conventions.md).
 
 Parameters, dynamics, integrators, linear models and the control cascade.
 """

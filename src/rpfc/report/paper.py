@@ -1,6 +1,6 @@
 """The paper's published numbers (Tables 5 and 6), the fidelity targets, and its errata.
 
-Values are transcribed from Masuda & Uchiyama (2025), Tables 5-6 (SPEC.md §8).
+Values are transcribed from Masuda & Uchiyama (2025), Tables 5-6 (see docs/fidelity.md).
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ SMALL_CELL_TOLERANCE = 0.05
 
 
 def ise_tolerance(controller: str, output: str, paper_value: float) -> Tolerance:
-    """The fidelity target of one Table 5 cell (issue 3).
+    """The fidelity target of one Table 5 cell (docs/fidelity.md).
 
     PFC cells >= 0.1 within 1 %; RPFC x, y within 5 %, z within 10 %, attitude cells
     >= 0.1 within 25 %; cells < 0.1 within 0.05 absolute.
@@ -121,7 +121,7 @@ def msv_tolerance() -> Tolerance:
     return Tolerance(relative=1e-4)
 
 
-#: The paper's errata and the reading rpfc implements (SPEC.md §9; fitted = reproduces
+#: The paper's errata and the reading rpfc implements (docs/readings.md; fitted = reproduces
 #: Tables 5-6).
 ERRATA: list[tuple[str, str]] = [
     ("Eqs. 12, 39, 40: the power of A is printed j-1",

@@ -113,7 +113,7 @@ def reproduce(
         "Known gap: the paper's RPFC is slightly slower than its PFC even in the nominal "
         "case (x, y ISE +2.7 %), which nothing in the text explains; the ISE in x and y is "
         "almost pure steady tracking lag set by the u0 gains alone. rpfc does not tune "
-        "towards it (SPEC.md §8).",
+        "towards it (see docs/fidelity.md).",
         f"Flights took {flight_seconds:.3f} s in total with the {', '.join(used)} engine.",
     ]
     files["report"] = write_report(
