@@ -13,7 +13,7 @@ systems", IEEE Trans. Ind. Electron. 42(2), 1995.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import cast
+from typing import ClassVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from rpfc.control.pfc import PFCDesign, check_vector, pfc_step
 from rpfc.control.rpfc import RPFCState
 from rpfc.errors import DesignError
-from rpfc.linear import as_matrix
+from rpfc.linear import DiscreteModel, as_matrix
 
 __all__ = ["ISMCDesign", "design_ismc"]
 
@@ -71,8 +71,11 @@ class ISMCDesign:
     SAmI: FloatArray
     SB: FloatArray
 
+    #: States carry u0, u1 and sigma (see :class:`~rpfc.control.law.LoopLaw`).
+    records_sliding: ClassVar[bool] = True
+
     @property
-    def model(self):  # type: ignore[no-untyped-def]
+    def model(self) -> DiscreteModel:
         """The prediction model."""
         return self.pfc.model
 
@@ -92,8 +95,12 @@ class ISMCDesign:
         zero = np.zeros(self.model.m)
         return RPFCState(z=self.switching_matrix @ x, u0=zero, u1=zero, sigma=zero)
 
-    def step(self, state: RPFCState, x: ArrayLike, yc: ArrayLike) -> tuple[FloatArray, RPFCState]:
-        """One ISMC step."""
+    def step(self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *,
+             check: bool = True) -> tuple[FloatArray, RPFCState]:
+        """One ISMC step (pure: returns the new state)."""
+        if check:
+            x = check_vector(x, self.model.n, "x")
+            yc = check_vector(yc, self.model.m, "yc")
         xv = np.asarray(x, dtype=float)
         u0, _ = pfc_step(self.pfc, None, xv, yc, check=False)
         sigma = self.switching_matrix @ xv - state.z

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg
@@ -145,6 +145,9 @@ class MPCDesign:
     _P_qp: Any = None
     _A_qp: Any = None
 
+    #: No sliding part (see :class:`~rpfc.control.law.LoopLaw`).
+    records_sliding: ClassVar[bool] = False
+
     @property
     def Kx(self) -> FloatArray:
         """State gain of the unconstrained law (-K), for reports."""
@@ -179,8 +182,15 @@ class MPCDesign:
         up = np.concatenate([leq, np.tile(self.u_max, N)])
         return q, lo, up
 
-    def step(self, state: MPCState, x: ArrayLike, yc: ArrayLike) -> tuple[FloatArray, MPCState]:
-        """Solve the QP for x(k), yc(k) (warm-started) and return u_0."""
+    def step(self, state: MPCState, x: ArrayLike, yc: ArrayLike, *,
+             check: bool = True) -> tuple[FloatArray, MPCState]:
+        """Solve the QP for x(k), yc(k) (warm-started) and return u_0.
+
+        The OSQP workspace in ``state`` is updated in place and returned.
+        """
+        if check:
+            x = check_vector(x, self.model.n, "x")
+            yc = check_vector(yc, self.model.m, "yc")
         xv = np.asarray(x, dtype=float)
         q, lo, up = self._vectors(xv, np.asarray(yc, dtype=float))
         state.solver.update(q=q, l=lo, u=up)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -117,6 +118,9 @@ class PIDDesign:
     setpoint_time_constant: float = 0.0
     rate_measured: bool = False
 
+    #: No sliding part (see :class:`~rpfc.control.law.LoopLaw`).
+    records_sliding: ClassVar[bool] = False
+
     @property
     def Kx(self) -> FloatArray:
         """Proportional state gain (for reports): -Kp C."""
@@ -134,8 +138,12 @@ class PIDDesign:
         y = self.model.C @ x
         return PIDState(np.zeros(m), np.zeros(m), y, y.copy())
 
-    def step(self, state: PIDState, x: ArrayLike, yc: ArrayLike) -> tuple[FloatArray, PIDState]:
-        """One PID step."""
+    def step(self, state: PIDState, x: ArrayLike, yc: ArrayLike, *,
+             check: bool = True) -> tuple[FloatArray, PIDState]:
+        """One PID step (pure: returns the new state)."""
+        if check:
+            x = check_vector(x, self.model.n, "x")
+            yc = check_vector(yc, self.model.m, "yc")
         dt = self.model.dt
         y = self.model.C @ np.asarray(x, dtype=float)
         ycv = np.asarray(yc, dtype=float)

@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import PFC, PFCDesign
 from rpfc.control.rpfc import RPFC, RPFCDesign
 from rpfc.errors import DesignError
@@ -104,7 +103,7 @@ def _check_precision(precision: str) -> str:
     return precision
 
 
-def _design_of(controller: Any) -> LoopDesign:
+def _design_of(controller: Any) -> PFCDesign | RPFCDesign:
     if isinstance(controller, (PFC, RPFC)):
         return controller.design
     if isinstance(controller, (PFCDesign, RPFCDesign)):
@@ -112,7 +111,7 @@ def _design_of(controller: Any) -> LoopDesign:
     raise DesignError(f"expected a PFC, RPFC or their design, got {type(controller).__name__}")
 
 
-def _describe(d: LoopDesign) -> str:
+def _describe(d: PFCDesign | RPFCDesign) -> str:
     base = d.pfc if isinstance(d, RPFCDesign) else d
     text = (f"{'RPFC' if isinstance(d, RPFCDesign) else 'PFC'}, n = {base.model.n}, "
             f"m = {base.model.m}, dt = {base.model.dt:g} s, coincidence points "
@@ -124,7 +123,8 @@ def _describe(d: LoopDesign) -> str:
     return text
 
 
-def _loop_matrices(d: LoopDesign, prefix: str, precision: str, full: bool) -> list[dict[str, Any]]:
+def _loop_matrices(d: PFCDesign | RPFCDesign, prefix: str, precision: str,
+                   full: bool) -> list[dict[str, Any]]:
     rp = isinstance(d, RPFCDesign)
     m, n = d.Kx.shape
     mats = [_matrix(f"{prefix}Kx", d.Kx, "state gain of u0", precision),
@@ -245,26 +245,33 @@ def export_flight_controller(source: Any, out_dir: str | Path, name: str = "rpfc
     else:
         raise DesignError(f"expected a Scenario or FlightControllerDesign, got "
                           f"{type(source).__name__}")
-    for loop, d in (("translational", design.translational), ("rotational", design.rotational)):
+    loops: dict[str, PFCDesign | RPFCDesign] = {}
+    for loop in ("translational", "rotational"):
+        d = getattr(design, loop)
+        if not isinstance(d, (PFCDesign, RPFCDesign)):
+            raise DesignError(f"{loop} loop: the C export needs a PFC or RPFC design, got "
+                              f"{type(d).__name__}")
         if d.Kx.shape != (3, 6):
             raise DesignError(f"{loop} loop must have 6 states and 3 inputs, got {d.Kx.shape}")
+        loops[loop] = d
+    t_design, r_design = loops["translational"], loops["rotational"]
     par = design.params
     lit = lambda v: c_literal(v, precision)  # noqa: E731
     env = _env()
     ctx = {
         **_common(precision), "name": name, "NAME": name.upper(),
-        "t_kind": "RPFC" if isinstance(design.translational, RPFCDesign) else "PFC",
-        "r_kind": "RPFC" if isinstance(design.rotational, RPFCDesign) else "PFC",
-        "t_rpfc": int(isinstance(design.translational, RPFCDesign)),
-        "r_rpfc": int(isinstance(design.rotational, RPFCDesign)),
-        "scenario_comment": scen_comment, "t_comment": _describe(design.translational),
-        "r_comment": _describe(design.rotational),
-        "dt_literal": lit(design.translational.model.dt),
+        "t_kind": "RPFC" if t_design.records_sliding else "PFC",
+        "r_kind": "RPFC" if r_design.records_sliding else "PFC",
+        "t_rpfc": int(t_design.records_sliding),
+        "r_rpfc": int(r_design.records_sliding),
+        "scenario_comment": scen_comment, "t_comment": _describe(t_design),
+        "r_comment": _describe(r_design),
+        "dt_literal": lit(t_design.model.dt),
         "mass": lit(par.mass), "gravity": lit(par.gravity), "arm": lit(par.arm_length),
         "cl": lit(par.lift_coefficient), "cd": lit(par.drag_coefficient),
         "hover": lit(par.hover_speed),
-        "matrices": (_loop_matrices(design.translational, "T_", precision, full=True)
-                     + _loop_matrices(design.rotational, "R_", precision, full=True)),
+        "matrices": (_loop_matrices(t_design, "T_", precision, full=True)
+                     + _loop_matrices(r_design, "R_", precision, full=True)),
         "ldlibs": "-lm",
     }
     files = {

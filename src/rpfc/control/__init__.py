@@ -6,6 +6,7 @@ from rpfc.control.hypersurface import (
     switching_matrix_lq,
     switching_matrix_place,
 )
+from rpfc.control.law import LoopLaw, SlidingState
 from rpfc.control.pfc import PFC, PFCDesign, PFCState, design_pfc, pfc_step
 from rpfc.control.rpfc import (
     RPFC,
@@ -23,10 +24,12 @@ __all__ = [
     "RPFC",
     "SIGMA_REFERENCES",
     "ClosedLoopReport",
+    "LoopLaw",
     "PFCDesign",
     "PFCState",
     "RPFCDesign",
     "RPFCState",
+    "SlidingState",
     "closed_loop",
     "design_pfc",
     "design_rpfc",

@@ -1,29 +1,132 @@
-"""Uniform access to the loop laws, so a loop of the cascade can hold any of them.
+"""The loop-law protocol: what a loop of the cascade needs from its controller.
 
-PFC and RPFC designs dispatch to :func:`pfc_step` / :func:`rpfc_step`; any other design
-object (the baselines in :mod:`rpfc.baselines`) provides the same two methods itself:
-``initial_state(x0) -> state`` and ``step(state, x, yc) -> (u, state)``.
+A loop holds a frozen design object that knows its prediction model, the gains of its
+linear part, how to reset and how to step. :class:`~rpfc.PFCDesign`,
+:class:`~rpfc.RPFCDesign` and the baselines of :mod:`rpfc.baselines` (MPC, PID, ISMC)
+all implement :class:`LoopLaw`; the step is a pure function of the design, the state, the
+measured state x(k) and the command yc(k), and returns the new state.
+
+:func:`initial_state` and :func:`law_step` are the same two calls as plain functions.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.control.pfc import PFCDesign, PFCState, check_vector, pfc_step
-from rpfc.control.rpfc import RPFCDesign, rpfc_initial_state, rpfc_step
 from rpfc.errors import DesignError
+from rpfc.linear import DiscreteModel
 
-__all__ = ["LoopDesign", "LoopState", "initial_state", "law_step"]
+__all__ = ["LoopDesign", "LoopLaw", "LoopState", "SlidingState", "initial_state", "law_step"]
 
-LoopDesign = Any  # PFCDesign | RPFCDesign | a baseline design (see the module docstring)
+FloatArray = NDArray[np.float64]
+
+StateT = TypeVar("StateT")
+
+
+@runtime_checkable
+class LoopLaw(Protocol[StateT]):
+    """A discrete control law ``u(k) = law(state, x(k), yc(k))`` of one cascade loop.
+
+    Attributes
+    ----------
+    model : DiscreteModel
+        The prediction model of the loop (n states, m inputs = m outputs, dt in s).
+    Kx : ndarray, shape (m, n)
+        State gain of the law's linear part ``u = Kx x + Kc yc`` (for reports; for
+        RPFC and ISMC the gain of u0).
+    Kc : ndarray, shape (m, m)
+        Command gain of the same linear part.
+    records_sliding : bool
+        True when the law has an integral sliding part: then every state it returns is
+        a :class:`SlidingState` (``u0``, ``u1``, ``sigma`` of the last step), which a
+        flight records per loop.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, design_pfc
+    >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
+    >>> isinstance(d, LoopLaw), d.records_sliding
+    (True, False)
+    >>> u, state = d.step(d.initial_state([0.0]), [0.0], [1.0])
+    >>> u.round(4).tolist()
+    [0.6321]
+    """
+
+    @property
+    def model(self) -> DiscreteModel:
+        """The prediction model."""
+        ...
+
+    @property
+    def Kx(self) -> FloatArray:
+        """State gain of the linear part, shape (m, n)."""
+        ...
+
+    @property
+    def Kc(self) -> FloatArray:
+        """Command gain of the linear part, shape (m, m)."""
+        ...
+
+    @property
+    def records_sliding(self) -> bool:
+        """Whether the states carry ``u0``, ``u1`` and ``sigma`` (a sliding part)."""
+        ...
+
+    def initial_state(self, x0: ArrayLike) -> StateT:
+        """The state after a reset at the measured state ``x0``, shape (n,)."""
+        ...
+
+    def step(
+        self, state: StateT, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, StateT]:
+        """One step: the input u(k), shape (m,), and the new state (pure).
+
+        ``check=False`` skips validating the shapes and finiteness of ``x`` and ``yc``
+        (hot loops that already validated them).
+        """
+        ...
+
+
+@runtime_checkable
+class SlidingState(Protocol):
+    """The state of a law with a sliding part (RPFC, ISMC): values of its last step.
+
+    Attributes
+    ----------
+    u0 : ndarray, shape (m,)
+        Nominal (PFC) input (eq. 23).
+    u1 : ndarray, shape (m,)
+        Sliding input (eq. 23).
+    sigma : ndarray, shape (m,)
+        Switching function ``S x - z`` (eq. 25).
+    """
+
+    @property
+    def u0(self) -> FloatArray: ...
+
+    @property
+    def u1(self) -> FloatArray: ...
+
+    @property
+    def sigma(self) -> FloatArray: ...
+
+
+#: Any loop law (the name other modules use for a loop's design).
+LoopDesign = LoopLaw[Any]
+#: The state of a loop law (its type depends on the law).
 LoopState = Any
 
 
-def initial_state(design: LoopDesign, x0: ArrayLike) -> LoopState:
-    """The state after a reset at ``x0`` for either design.
+def initial_state(design: LoopLaw[StateT], x0: ArrayLike) -> StateT:
+    """The state after a reset at ``x0``: ``design.initial_state(x0)``.
+
+    Raises
+    ------
+    DesignError
+        ``design`` is not a loop law.
 
     Examples
     --------
@@ -32,21 +135,16 @@ def initial_state(design: LoopDesign, x0: ArrayLike) -> LoopState:
     >>> initial_state(design_pfc(m, [2], 1.0), [0.0])
     PFCState()
     """
-    if isinstance(design, RPFCDesign):
-        return rpfc_initial_state(design, x0)
-    if isinstance(design, PFCDesign):
-        check_vector(x0, design.model.n, "x0")
-        return PFCState()
-    if hasattr(design, "initial_state") and hasattr(design, "step"):
-        return design.initial_state(x0)
-    raise DesignError(f"expected a loop design (PFC, RPFC or a baseline), got "
-                      f"{type(design).__name__}")
+    if not isinstance(design, LoopLaw):
+        raise DesignError(f"expected a loop design (PFC, RPFC or a baseline), got "
+                          f"{type(design).__name__}")
+    return design.initial_state(x0)
 
 
 def law_step(
-    design: LoopDesign, state: LoopState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
-) -> tuple[NDArray[np.float64], LoopState]:
-    """One step of either law: :func:`pfc_step` or :func:`rpfc_step`.
+    design: LoopLaw[StateT], state: StateT, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+) -> tuple[FloatArray, StateT]:
+    """One step of any loop law: ``design.step(state, x, yc, check=check)``.
 
     Examples
     --------
@@ -56,8 +154,4 @@ def law_step(
     >>> law_step(d, initial_state(d, [0.0]), [0.0], [1.0])[0].round(4).tolist()
     [0.6321]
     """
-    if isinstance(design, RPFCDesign):
-        return rpfc_step(design, state, x, yc, check=check)
-    if isinstance(design, PFCDesign):
-        return pfc_step(design, state, x, yc, check=check)
-    return design.step(state, x, yc)
+    return design.step(state, x, yc, check=check)

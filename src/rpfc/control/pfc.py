@@ -16,10 +16,12 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc.control.augmented import spectral_radius
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
@@ -96,6 +98,20 @@ class PFCDesign:
     input_rows: FloatArray
     Kx: FloatArray
     Kc: FloatArray
+
+    #: PFC has no sliding part (see :class:`~rpfc.control.law.LoopLaw`).
+    records_sliding: ClassVar[bool] = False
+
+    def initial_state(self, x0: ArrayLike) -> PFCState:
+        """The (empty) state after a reset; ``x0``, shape (n,), is only validated."""
+        check_vector(x0, self.model.n, "x0")
+        return PFCState()
+
+    def step(
+        self, state: PFCState | None, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, PFCState]:
+        """One step of the law: :func:`pfc_step`."""
+        return pfc_step(self, state, x, yc, check=check)
 
 
 @dataclass(frozen=True)
@@ -187,7 +203,7 @@ def design_pfc(
         Kc=_frozen(Kc),
     )
     if warn_unstable:
-        rho = float(np.max(np.abs(np.linalg.eigvals(A + B @ Kx))))
+        rho = spectral_radius(A + B @ Kx)
         if rho >= 1.0:
             warnings.warn(
                 f"PFC closed loop A + B Kx is unstable (spectral radius {rho:.6g} >= 1) for "

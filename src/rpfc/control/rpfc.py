@@ -16,10 +16,12 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc.control.augmented import augmented_matrices, spectral_radius
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
@@ -152,6 +154,19 @@ class RPFCDesign:
     def Kc(self) -> FloatArray:
         """Command gain of u0 (same as PFC)."""
         return self.pfc.Kc
+
+    #: States carry u0, u1 and sigma (see :class:`~rpfc.control.law.LoopLaw`).
+    records_sliding: ClassVar[bool] = True
+
+    def initial_state(self, x0: ArrayLike) -> RPFCState:
+        """The state after a reset at ``x0``: :func:`rpfc_initial_state`."""
+        return rpfc_initial_state(self, x0)
+
+    def step(
+        self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, RPFCState]:
+        """One step of the law: :func:`rpfc_step`."""
+        return rpfc_step(self, state, x, yc, check=check)
 
 
 @dataclass(frozen=True, eq=False)
@@ -286,13 +301,11 @@ def design_rpfc(
         SB=_frozen(SB),
     )
     if warn_unstable:
-        from rpfc.control.stability import closed_loop
-
-        report = closed_loop(design)
-        if not report.stable:
+        Ae, Be, Fe = augmented_matrices(A, B, S, pfc.Kx, Ksigma)  # (50)-(51)
+        rho = spectral_radius(Ae + Be @ Fe)
+        if not rho < 1.0:  # (53)
             warnings.warn(
-                f"RPFC closed loop Ae + Be Fe is unstable (spectral radius "
-                f"{report.spectral_radius:.6g} >= 1)",
+                f"RPFC closed loop Ae + Be Fe is unstable (spectral radius {rho:.6g} >= 1)",
                 UnstableDesignWarning,
                 stacklevel=2,
             )

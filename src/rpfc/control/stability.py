@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc.control.augmented import augmented_matrices
 from rpfc.control.pfc import PFC, PFCDesign
 from rpfc.control.rpfc import RPFC, RPFCDesign
 from rpfc.errors import DesignError
@@ -135,13 +136,8 @@ def rpfc_augmented(design: RPFCDesign) -> tuple[FloatArray, FloatArray, FloatArr
     [(3, 3), (3, 2), (2, 3)]
     """
     model = design.model
-    A, B, n, m = model.A, model.B, model.n, model.m
-    S = design.switching_matrix
-    Ae = np.block([[A, np.zeros((n, m))], [S @ (A - np.eye(n)), np.eye(m)]])
-    Be = np.block([[B, B], [S @ B, np.zeros((m, m))]])
-    Ks = design.Ksigma
-    Fe = np.block([[design.Kx, np.zeros((m, m))], [Ks @ S, -Ks]])
-    return Ae, Be, Fe
+    return augmented_matrices(model.A, model.B, design.switching_matrix, design.Kx,
+                              design.Ksigma)
 
 
 def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopReport:

@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from rpfc.control.rpfc import RPFCState
 from rpfc.errors import ScenarioError, SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative
@@ -189,7 +188,7 @@ class _PythonFlight:
         state = flight_control_initial_state(self.design, x if noise is None else x + noise[0])
         loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS}
                  for name in ("translational", "rotational")
-                 if isinstance(getattr(state, name), RPFCState)}  # RPFC and ISMC loops
+                 if getattr(self.design, name).records_sliding}  # RPFC and ISMC loops
         queue = [x[12:16].copy() for _ in range(int(opts[2]))]  # commands in flight (delay)
         w = np.empty(INPUT_SIZE)
         status, status_step, n, tilt_count = FlightStatus.OK, None, K, 0

@@ -1,0 +1,67 @@
+"""The RPFC closed loop on ``[x; z]`` as plain matrices (paper eqs. 50-53).
+
+    Ae = [A, 0; S (A - I), I],   Be = [B, B; S B, 0]                             (50)
+    Fe = [Kx, 0; Ksigma S, -Ksigma]                                               (51)
+
+so that ``[x; z](k+1) = (Ae + Be Fe) [x; z](k)`` with ``yc = 0`` (52), stable iff every
+eigenvalue has magnitude below 1 (53). :func:`~rpfc.control.rpfc.design_rpfc` uses these
+to warn about an unstable design, :func:`~rpfc.control.stability.closed_loop` to report.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["augmented_matrices", "spectral_radius"]
+
+FloatArray = NDArray[np.float64]
+
+
+def augmented_matrices(
+    A: FloatArray, B: FloatArray, S: FloatArray, Kx: FloatArray, Ksigma: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``Ae``, ``Be`` (eq. 50) and ``Fe`` (eq. 51) from the model, S and the gains.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+    B : ndarray, shape (n, m)
+    S : ndarray, shape (m, n)
+        Switching matrix of ``sigma = S x - z``.
+    Kx : ndarray, shape (m, n)
+        State gain of u0.
+    Ksigma : ndarray, shape (m, m)
+        ``u1 = Ksigma sigma``.
+
+    Returns
+    -------
+    Ae : ndarray, shape (n + m, n + m)
+    Be : ndarray, shape (n + m, 2 m)
+    Fe : ndarray, shape (2 m, n + m)
+
+    Examples
+    --------
+    A scalar plant ``x+ = x + u`` with ``S = 1``, ``Kx = -0.5``, ``Ksigma = -1``:
+
+    >>> one = np.eye(1)
+    >>> Ae, Be, Fe = augmented_matrices(one, one, one, -0.5 * one, -one)
+    >>> Ae.tolist(), Be.tolist(), Fe.tolist()
+    ([[1.0, 0.0], [0.0, 1.0]], [[1.0, 1.0], [1.0, 0.0]], [[-0.5, 0.0], [-1.0, 1.0]])
+    """
+    n, m = B.shape
+    Ae = np.block([[A, np.zeros((n, m))], [S @ (A - np.eye(n)), np.eye(m)]])
+    Be = np.block([[B, B], [S @ B, np.zeros((m, m))]])
+    Fe = np.block([[Kx, np.zeros((m, m))], [Ksigma @ S, -Ksigma]])
+    return Ae, Be, Fe
+
+
+def spectral_radius(matrix: FloatArray) -> float:
+    """Largest eigenvalue magnitude of a square matrix.
+
+    Examples
+    --------
+    >>> spectral_radius(np.array([[0.5, 1.0], [0.0, -0.8]]))
+    0.8
+    """
+    return float(np.max(np.abs(np.linalg.eigvals(matrix))))
