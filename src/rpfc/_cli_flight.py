@@ -10,6 +10,8 @@ from typing import Any
 
 from rich.console import Console
 
+from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
+
 __all__ = ["register"]
 
 
@@ -178,28 +180,26 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
-    from rpfc.sim.runner import ENGINES
-
     p = sub.add_parser("simulate", help="fly one scenario file and report ISE and MSV")
     p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/)")
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
     p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
-    p.add_argument("--engine", choices=ENGINES, default=None,
+    p.add_argument("--engine", choices=ENGINE_NAMES, default=None,
                    help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     p.add_argument("--json", type=Path, help="also write the runs JSON here")
-    p.add_argument("--engine", choices=ENGINES, default=None,
+    p.add_argument("--engine", choices=ENGINE_NAMES, default=None,
                    help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
     p.add_argument("scenario", type=Path, help="scenario TOML file")
     p.add_argument("--controllers", default="pfc,rpfc,mpc,pid,ismc",
-                   help="comma-separated kinds: pfc, rpfc, mpc, pid, ismc, ismc-bl")
+                   help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)}")
     p.add_argument("--json", type=Path, help="write the comparison as JSON")
     p.add_argument("--out", type=Path, help="folder for compare.json, compare.md, compare.png")
     p.set_defaults(func=_cmd_compare)

@@ -17,9 +17,14 @@ from pathlib import Path
 
 from rich.console import Console
 
+from rpfc import _cli_flight
 from rpfc.errors import RpfcError
 
-__all__ = ["main"]
+__all__ = ["OPTIONAL_EXTRAS", "main"]
+
+#: Optional dependencies (top-level module name) -> the extra that installs them.
+OPTIONAL_EXTRAS = {"osqp": "baselines", "dask": "distributed", "distributed": "distributed",
+                   "control": "control"}
 
 
 def _console() -> Console:
@@ -27,7 +32,6 @@ def _console() -> Console:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from rpfc.control.rpfc import RPFC
     from rpfc.designfile import design_summary, load_design_file
     from rpfc.io import write_json
 
@@ -42,7 +46,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
         f"  coincidence points {tuple(info['coincidence_points'])}, "
         f"T = {info['time_constant']} s; cond(beta) = {info['beta_condition']:.4g}"
     )
-    if isinstance(controller, RPFC):
+    if info["kind"] == "rpfc":
         con.print(
             f"  sigma points {tuple(info['sigma_coincidence_points'])}, "
             f"T_sigma = {info['sigma_time_constant']} s, reading {info['sigma_reference']!r}, "
@@ -125,20 +129,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="export one loop of a scenario as a controller")
     p.set_defaults(func=_cmd_export_c)
 
-    try:
-        from rpfc import _cli_flight
-
-        _cli_flight.register(sub)
-    except ImportError:  # pragma: no cover - flight system not installed
-        pass
+    _cli_flight.register(sub)
     return parser
+
+
+def _missing_extra(exc: ImportError) -> str | None:
+    """The extra that installs the module whose import failed, if it is optional."""
+    top = (exc.name or "").partition(".")[0]
+    return OPTIONAL_EXTRAS.get(top)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``rpfc`` command; return the exit code.
 
-    Exit codes: 0 success, 2 bad input (a one-line reason on stderr), 3 an unstable
-    design or a diverged flight.
+    Exit codes: 0 success, 2 bad input or a missing optional extra (a one-line reason
+    on stderr), 3 an unstable design or a diverged flight.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -146,6 +151,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except RpfcError as exc:
         print(f"rpfc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        extra = _missing_extra(exc)
+        if extra is None:  # not an optional dependency: a broken install, show it
+            raise
+        print(f"rpfc {args.command}: error: this needs the optional module {exc.name!r}: "
+              f"pip install 'rpfc[{extra}]'", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("interrupted", file=sys.stderr)
