@@ -86,17 +86,24 @@ def _rows(path: Path) -> list[dict]:
 
 
 def test_rows_identical_serial_pool_and_dask(tmp_path):
+    from rpfc import simulate
+
     spec = load_campaign(_campaign(tmp_path))
     a = run_campaign(spec, tmp_path / "serial", chunk_size=5, plots=False)
     b = run_campaign(spec, tmp_path / "pool", workers=2, chunk_size=5, plots=False)
-    pytest.importorskip("dask.distributed")
-    c = run_campaign(spec, tmp_path / "dask", dask_local=2, chunk_size=5, plots=False)
-    assert a.rows == b.rows == c.rows
-    assert _rows(tmp_path / "serial") == _rows(tmp_path / "dask")
+    distributed = pytest.importorskip("dask.distributed")
+    # our own cluster on a free dashboard port (":8787" may be taken on this machine)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=":0") as cluster:
+        c = run_campaign(spec, tmp_path / "dask", scheduler=cluster.scheduler_address,
+                         chunk_size=5, plots=False)
+    assert c.mode.startswith("dask")
     assert len(a.rows) == 12
-    assert {r["status"] for r in a.rows} <= {"ok", "position_diverged", "attitude_singular",
-                                             "tilt_exceeded",
-                                             "non_finite"}
+    assert a.rows == b.rows == c.rows  # every field of every run, in run order
+    assert _rows(tmp_path / "serial") == _rows(tmp_path / "pool") == _rows(tmp_path / "dask")
+    # each run's status is the one a single flight of its scenario gets (Python engine)
+    single = [simulate(spec.scenario(run), engine="python").status.value for run in spec.runs()]
+    assert [r["status"] for r in a.rows] == [r["status"] for r in c.rows] == single
 
 
 def test_campaign_rows_match_single_flights(tmp_path):

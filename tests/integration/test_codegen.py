@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 import subprocess
+import zlib
 
 import numpy as np
 import pytest
@@ -69,7 +70,7 @@ def test_exported_step_equals_python_step(tmp_path, key, precision):
     d = ctrl.design
     res = export_c(ctrl, tmp_path, name=key, precision=precision)
     c = CController(build_shared(res), key, d.model.n, d.model.m, precision)
-    rng = np.random.default_rng(abs(hash((key, precision))) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{key}/{precision}".encode()))  # stable seed
     x0 = rng.normal(size=d.model.n)
     c.reset(x0)
     state = initial_state(d, x0)

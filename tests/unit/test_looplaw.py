@@ -139,3 +139,15 @@ def test_mypy_sees_every_design_as_a_loop_law() -> None:
         capture_output=True, text=True, cwd=root, timeout=600, check=False,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("kind", ["mpc", "pid", "ismc"])
+def test_c_export_of_a_baseline_loop_is_a_design_error(kind: str, tmp_path: Path) -> None:
+    import dataclasses
+
+    from rpfc.codegen import export_flight_controller
+
+    base = rpfc.paper_scenario("rpfc", 1)
+    scenario = base.replace(controller=dataclasses.replace(base.controller, kind=kind))
+    with pytest.raises(DesignError, match="translational loop: the C export needs a PFC or RPFC"):
+        export_flight_controller(scenario, tmp_path)

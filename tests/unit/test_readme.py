@@ -16,8 +16,11 @@ def test_readme_python_example_runs(capsys):
     assert len([ln for ln in code.splitlines() if ln.strip() and not ln.startswith("#")]) <= 12
     exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
-    assert "STABLE" in out
+    # the verdict line of closed_loop (a substring test would also accept "UNSTABLE")
+    assert re.search(r"^RPFC closed loop: STABLE \(spectral radius 0\.\d+, dt = 0\.01 s\)$",
+                     out, re.M), out
     assert "'x':" in out
+    assert out.rstrip().endswith(" ok"), out  # the flight's status
 
 
 def test_readme_mentions_shipped_files():
