@@ -128,12 +128,11 @@ def typed_laws() -> list[LoopLaw[Any]]:
     return [pfc, rp, mpc, pid, ismc]
 
 
-@pytest.mark.integration
 def test_mypy_sees_every_design_as_a_loop_law() -> None:
     pytest.importorskip("mypy")
     root = Path(__file__).resolve().parents[2]
     proc = subprocess.run(
-        [sys.executable, "-m", "mypy", "--no-incremental", "--follow-imports=silent",
+        [sys.executable, "-m", "mypy", "--follow-imports=silent",
          "--ignore-missing-imports", "--disallow-untyped-defs", "--warn-unused-ignores",
          str(Path(__file__).resolve())],
         capture_output=True, text=True, cwd=root, timeout=600, check=False,
