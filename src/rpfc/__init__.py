@@ -3,6 +3,8 @@
 The public API is re-exported here; see the README for a tour.
 """
 
+from importlib.metadata import version as _metadata_version
+
 from rpfc.control import (
     PFC,
     RPFC,
@@ -42,7 +44,7 @@ from rpfc.sim import (
     simulate,
 )
 
-__version__ = "0.1.0"
+__version__ = _metadata_version("rpfc")  # pyproject.toml is the one place that says it
 
 __all__ = [
     "PFC",

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from rpfc import __version__
 from rpfc.errors import RpfcError
 
 __all__ = ["main"]
@@ -106,6 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="rpfc",
         description="Robust Predictive Functional Control: design, simulate, reproduce the paper.",
     )
+    parser.add_argument("--version", action="version", version=f"rpfc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("design", help="design a PFC/RPFC controller from a TOML file")

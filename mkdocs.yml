@@ -1,0 +1,81 @@
+site_name: rpfc
+site_description: Robust Predictive Functional Control (PFC/RPFC) for square linear plants and quadrotor flight
+docs_dir: docs
+site_dir: site
+strict: true
+
+theme:
+  name: material
+  font: false            # no Google Fonts download: the build and the site work offline
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+
+plugins:
+  - search
+  - autorefs
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_submodules: false
+            members_order: source
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+            signature_crossrefs: true
+            show_symbol_type_heading: true
+            show_symbol_type_toc: true
+            filters: ["!^_"]
+            heading_level: 2
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+  - pymdownx.inlinehilite
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+nav:
+  - Home: index.md
+  - User guide:
+      - Designing a controller: guide/design.md
+      - Flying the quadrotor: guide/simulate.md
+      - Reproducing the paper: guide/reproduce.md
+      - Campaigns: guide/campaigns.md
+      - C export: guide/export-c.md
+      - How does RPFC compare?: guide/compare.md
+      - Performance: guide/performance.md
+  - Reference:
+      - Conventions: conventions.md
+      - Equation map: equations.md
+      - Readings and errata: readings.md
+      - Fidelity (Tables 5-6): fidelity.md
+      - Statuses and exit codes: failures.md
+      - File reference: files.md
+  - API:
+      - Overview: api/index.md
+      - rpfc.control: api/control.md
+      - rpfc.linear: api/linear.md
+      - rpfc.quadrotor: api/quadrotor.md
+      - rpfc.sim: api/sim.md
+      - rpfc.campaign: api/campaign.md
+      - rpfc.codegen: api/codegen.md
+      - rpfc.report: api/report.md
+      - rpfc.baselines: api/baselines.md
+      - rpfc.errors and rpfc.io: api/errors.md
+  - Changelog: changelog.md
