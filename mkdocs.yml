@@ -35,6 +35,7 @@ plugins:
             show_symbol_type_heading: true
             show_symbol_type_toc: true
             filters: ["!^_"]
+            show_if_no_docstring: true
             heading_level: 2
 
 markdown_extensions:
