@@ -3,6 +3,8 @@ site_description: Robust Predictive Functional Control (PFC/RPFC) for square lin
 docs_dir: docs
 site_dir: site
 strict: true
+exclude_docs: |
+  *.py
 
 theme:
   name: material
@@ -22,6 +24,9 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - griffe_sphinx                     # "#:" comments above constants as docstrings
+              - docs/griffe_sphinx_roles.py       # :func:`x` roles as links
             docstring_style: numpy
             show_source: false
             show_root_heading: true
