@@ -18,7 +18,9 @@ import griffe
 #: An index expression of a constant, e.g. PAPER_ISE[controller][condition], which Markdown
 #: would otherwise read as a reference link.
 INDEXED_CONSTANT = re.compile(r"(?<![`\w])([A-Z][A-Z0-9_]*(?:\[\w+\])+)")
-ROLE = re.compile(r":(?:py:)?(?:func|class|mod|attr|meth|data|exc|obj|const):`(~?)([\w.]+)(?:\(\))?`")
+ROLE = re.compile(
+    r":(?:py:)?(?:func|class|mod|attr|meth|data|exc|obj|const):`(~?)([\w.]+)(?:\(\))?`"
+)
 
 
 def _resolve(collection: Any, path: str) -> str | None:
