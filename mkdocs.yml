@@ -39,7 +39,7 @@ plugins:
             signature_crossrefs: true
             show_symbol_type_heading: true
             show_symbol_type_toc: true
-            filters: ["!^_"]
+            filters: public
             show_if_no_docstring: true
             heading_level: 2
 
