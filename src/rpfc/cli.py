@@ -17,7 +17,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from rpfc import _cli_flight
+from rpfc import __version__, _cli_flight
 from rpfc.errors import RpfcError
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
@@ -110,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="rpfc",
         description="Robust Predictive Functional Control: design, simulate, reproduce the paper.",
     )
+    parser.add_argument("--version", action="version", version=f"rpfc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("design", help="design a PFC/RPFC controller from a TOML file")
