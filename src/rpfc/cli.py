@@ -100,6 +100,20 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from rpfc.schema import KINDS, json_schema_text, markdown_reference
+
+    if args.markdown:
+        sys.stdout.write(markdown_reference())
+        return 0
+    if args.kind not in KINDS:
+        print(f"rpfc schema: error: the file kind must be one of {', '.join(KINDS)}, "
+              f"got {args.kind!r}", file=sys.stderr)
+        return 2
+    sys.stdout.write(json_schema_text(args.kind))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rpfc`` command."""
     parser = argparse.ArgumentParser(
@@ -124,6 +138,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--loop", choices=("translational", "rotational"),
                    help="export one loop of a scenario as a controller")
     p.set_defaults(func=_cmd_export_c)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of a file kind (for an editor) "
+                       "or, with --markdown, the key reference")
+    p.add_argument("kind", nargs="?", default="", help="scenario, design or campaign")
+    p.add_argument("--markdown", action="store_true",
+                   help="print the key reference of every file kind (docs/files.md)")
+    p.set_defaults(func=_cmd_schema)
 
     try:
         from rpfc import _cli_flight

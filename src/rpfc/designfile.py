@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pydantic
 
 from rpfc.control.hypersurface import switching_matrix_lq, switching_matrix_place
 from rpfc.control.pfc import PFC
@@ -32,48 +33,26 @@ from rpfc.control.rpfc import RPFC
 from rpfc.errors import DesignError
 from rpfc.io import read_toml
 from rpfc.linear import DiscreteModel
+from rpfc.schema.design import DESIGN_TAGS, DesignFile, LQMethod, PlaceMethod, RPFCTable
+from rpfc.schema.types import error_message
 
-__all__ = ["controller_from_dict", "load_design_file"]
-
-_PLANT_KEYS = {"form", "A", "B", "C", "dt"}
-_PFC_KEYS = {"kind", "coincidence_points", "time_constant"}
-_RPFC_KEYS = _PFC_KEYS | {
-    "switching_matrix",
-    "sigma_coincidence_points",
-    "sigma_time_constant",
-    "sigma_reference",
-}
+__all__ = ["controller_from_dict", "load_design_file", "validate_design"]
 
 
-def _require(table: dict[str, Any], key: str, where: str) -> Any:
-    if key not in table:
-        raise DesignError(f"[{where}] is missing the key {key!r}")
-    return table[key]
+def validate_design(data: Any) -> DesignFile:
+    """Validate a parsed design file against its declaration (:mod:`rpfc.schema.design`).
 
-
-def _unknown(table: dict[str, Any], allowed: set[str], where: str) -> None:
-    extra = sorted(set(table) - allowed)
-    if extra:
-        raise DesignError(
-            f"[{where}] has unknown key(s) {', '.join(map(repr, extra))}; "
-            f"allowed: {', '.join(sorted(allowed))}"
-        )
-
-
-def _switching(spec: Any, model: DiscreteModel) -> Any:
-    if isinstance(spec, dict):
-        method = spec.get("method")
-        if method == "place":
-            _unknown(spec, {"method", "poles"}, "controller.switching_matrix")
-            poles = _require(spec, "poles", "controller.switching_matrix")
-            return switching_matrix_place(model, poles)
-        if method == "lq":
-            _unknown(spec, {"method", "Q", "R"}, "controller.switching_matrix")
-            return switching_matrix_lq(model, spec.get("Q"), spec.get("R"))
-        raise DesignError(
-            f"controller.switching_matrix.method must be 'place' or 'lq', got {method!r}"
-        )
-    return spec
+    Raises
+    ------
+    DesignError
+        Naming the dotted key at fault (unknown, missing, wrong type or shape).
+    """
+    if not isinstance(data, dict):
+        raise DesignError(f"a design must be a table, got {type(data).__name__}")
+    try:
+        return DesignFile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise DesignError(error_message(exc, DesignFile, tags=DESIGN_TAGS)) from None
 
 
 def controller_from_dict(data: dict[str, Any]) -> PFC | RPFC:
@@ -86,41 +65,30 @@ def controller_from_dict(data: dict[str, Any]) -> PFC | RPFC:
     ...     "controller": {"kind": "pfc", "coincidence_points": [3], "time_constant": 2.0}})
     >>> type(c).__name__
     'PFC'
+    >>> controller_from_dict({"plant": {"A": [[1.0]], "B": [[1.0]], "C": [[1.0]], "dt": 1.0},
+    ...                       "controller": {"coincidence_points": [3], "time_constant": True}})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: controller.time_constant must be a number (s), got True
     """
-    _unknown(data, {"plant", "controller"}, "top level")
-    plant = _require(data, "plant", "top level")
-    ctrl = _require(data, "controller", "top level")
-    if not isinstance(plant, dict) or not isinstance(ctrl, dict):
-        raise DesignError("[plant] and [controller] must be tables")
-    _unknown(plant, _PLANT_KEYS, "plant")
-    form = plant.get("form", "discrete")
-    args = [_require(plant, k, "plant") for k in ("A", "B", "C", "dt")]
-    if form == "continuous":
-        model = DiscreteModel.from_continuous(*args)
-    elif form == "discrete":
-        model = DiscreteModel(*args)
+    design = validate_design(data)
+    plant, ctrl = design.plant, design.controller
+    A, B, C = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
+    if plant.form == "continuous":
+        model = DiscreteModel.from_continuous(A, B, C, plant.dt)
     else:
-        raise DesignError(f"plant.form must be 'continuous' or 'discrete', got {form!r}")
-    kind = ctrl.get("kind", "pfc")
-    if kind == "pfc":
-        _unknown(ctrl, _PFC_KEYS, "controller")
-        return PFC(
-            model,
-            _require(ctrl, "coincidence_points", "controller"),
-            _require(ctrl, "time_constant", "controller"),
-        )
-    if kind == "rpfc":
-        _unknown(ctrl, _RPFC_KEYS, "controller")
-        return RPFC(
-            model,
-            _require(ctrl, "coincidence_points", "controller"),
-            _require(ctrl, "time_constant", "controller"),
-            _switching(_require(ctrl, "switching_matrix", "controller"), model),
-            _require(ctrl, "sigma_coincidence_points", "controller"),
-            _require(ctrl, "sigma_time_constant", "controller"),
-            ctrl.get("sigma_reference", "decay"),
-        )
-    raise DesignError(f"controller.kind must be 'pfc' or 'rpfc', got {kind!r}")
+        model = DiscreteModel(A, B, C, plant.dt)
+    if not isinstance(ctrl, RPFCTable):
+        return PFC(model, ctrl.coincidence_points, ctrl.time_constant)
+    spec = ctrl.switching_matrix
+    if isinstance(spec, PlaceMethod):
+        switching: Any = switching_matrix_place(model, spec.poles)
+    elif isinstance(spec, LQMethod):
+        switching = switching_matrix_lq(model, spec.Q, spec.R)
+    else:
+        switching = spec
+    return RPFC(model, ctrl.coincidence_points, ctrl.time_constant, switching,
+                ctrl.sigma_coincidence_points, ctrl.sigma_time_constant, ctrl.sigma_reference)
 
 
 def load_design_file(path: str | Path) -> PFC | RPFC:

@@ -103,12 +103,12 @@ def test_design_paper_translational_example(capsys):
 @pytest.mark.parametrize(
     ("text", "needle"),
     [
-        (GOOD.replace("dt = 0.01", "dt = 0.01\nfoo = 1"), "'foo'"),
+        (GOOD.replace("dt = 0.01", "dt = 0.01\nfoo = 1"), "plant.foo; allowed keys in [plant]"),
         (
             GOOD.replace("time_constant = 0.2", "time_constant = 0.2\ncoincidence_pts = [1]"),
-            "'coincidence_pts'",
+            "controller.coincidence_pts; allowed keys in [controller]",
         ),
-        (GOOD + "\n[extra]\na = 1\n", "'extra'"),
+        (GOOD + "\n[extra]\na = 1\n", "unknown key extra; allowed keys in [top level]"),
     ],
 )
 def test_unknown_key_exits_2_and_names_it(tmp_path, capsys, text, needle):
@@ -143,7 +143,7 @@ def test_missing_key_exits_2_and_names_it(tmp_path, capsys, text, needle):
     ("text", "needle"),
     [
         ("[plant\n", "not valid TOML"),
-        (GOOD.replace("dt = 0.01", "dt = 0.0"), "dt must be a positive number"),
+        (GOOD.replace("dt = 0.01", "dt = 0.0"), "plant.dt must be positive (s), got 0.0"),
         (GOOD.replace('form = "continuous"', 'form = "analog"'), "plant.form"),
         (GOOD.replace('kind = "pfc"', 'kind = "mpc"'), "controller.kind"),
         (GOOD.replace("[80, 90, 150]", "[80, 80, 150]"), "strictly increasing"),
@@ -172,7 +172,8 @@ def test_switching_matrix_methods_in_toml(tmp_path, capsys):
     capsys.readouterr()
     f.write_text(base + 'switching_matrix = {method = "magic"}\n')
     assert main(["design", str(f)]) == 2
-    assert "'place' or 'lq'" in capsys.readouterr().err
+    assert "controller.switching_matrix.method must be one of 'place', 'lq'" in (
+        capsys.readouterr().err)
 
 
 def test_unstable_design_exits_3(tmp_path, capsys):

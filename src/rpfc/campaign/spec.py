@@ -37,7 +37,8 @@ comparison.
 
 from __future__ import annotations
 
-import copy
+import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -46,17 +47,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pydantic
 
 from rpfc.errors import ScenarioError
 from rpfc.io import read_toml
-from rpfc.sim.scenario import PAPER_VARIANTS, Scenario, load_scenario, paper_scenario
+from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, CampaignFile
+from rpfc.schema.types import error_message
+from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario, parse_preset_name
 
-__all__ = ["CampaignSpec", "RunSpec", "apply_parameters", "load_campaign"]
+__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignSpec", "RunSpec", "apply_parameters",
+           "load_campaign"]
 
 _SEED_MASK = (1 << 63) - 1  # fits a signed 64-bit column (Parquet, CSV readers)
-SPECIAL_KEYS = ("condition", "disturbance.scale", "disturbance.force_scale",
-                "disturbance.moment_scale")
-DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
 
 
 @dataclass(frozen=True)
@@ -183,99 +185,73 @@ def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
     return args[int(rng.integers(len(args)))]
 
 
-def _set(d: dict[str, Any], dotted: str, value: Any) -> None:
-    parts = dotted.split(".")
-    node = d
-    for part in parts[:-1]:
-        if part not in node or not isinstance(node[part], dict):
-            node[part] = {}
-        node = node[part]
-    node[parts[-1]] = value
+@functools.cache
+def _field_names(cls: Any) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
 
 
-_FAST_SECTIONS = ("mismatch", "vehicle", "actuators", "sensors", "limits", "command",
-                  "disturbance")
-
-
-def _fast_apply(base: Scenario, params: dict[str, Any]) -> Scenario | None:
-    """Apply scalar parameters with ``dataclasses.replace`` (each dataclass validates its
-    own fields); None when a parameter needs the general path (the TOML round trip)."""
-    import dataclasses
-
-    changes: dict[str, Any] = {}
-    loops: dict[str, Any] = {}
-    kind = None
-    for key, value in params.items():
-        if key in SPECIAL_KEYS[1:]:
+def _nest(params: dict[str, Any]) -> dict[str, Any]:
+    """``{"a.b": 1, "a.c": 2}`` -> ``{"a": {"b": 1, "c": 2}}`` (special keys left out)."""
+    tree: dict[str, Any] = {}
+    for dotted, value in params.items():
+        if dotted in SPECIAL_KEYS:
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-            return None
-        parts = key.split(".")
-        if parts == ["controller", "kind"] and isinstance(value, str):
-            kind = value
-            continue
-        if len(parts) == 3 and parts[0] == "controller" and parts[1] in ("translational",
-                                                                          "rotational"):
-            obj = loops.get(parts[1], getattr(base.controller, parts[1]))
-            target = "loop"
-        elif len(parts) == 2 and parts[0] in _FAST_SECTIONS:
-            obj = changes.get(parts[0], getattr(base, parts[0]))
-            target = "section"
-        else:
-            return None
-        field_name = parts[-1]
-        if field_name not in obj.__dataclass_fields__ or field_name == "inertia":
-            return None
-        current = getattr(obj, field_name)
-        if isinstance(current, str) != isinstance(value, str) or isinstance(current, tuple):
-            return None
-        if isinstance(current, int) and not isinstance(current, bool):
-            if not isinstance(value, int):
-                return None
-        else:
-            value = value if isinstance(value, str) else float(value)
-        new = dataclasses.replace(obj, **{field_name: value})
-        if target == "loop":
-            loops[parts[1]] = new
-        else:
-            changes[parts[0]] = new
-    if kind is not None or loops:
-        ctl_changes: dict[str, Any] = dict(loops)
-        if kind is not None:
-            ctl_changes["kind"] = kind
-        changes["controller"] = dataclasses.replace(base.controller, **ctl_changes)
-    return dataclasses.replace(base, **changes)
+        *parents, last = dotted.split(".")
+        node = tree
+        for part in parents:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"campaign parameter {dotted!r}: {part} is not a table")
+        node[last] = value
+    return tree
+
+
+def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
+    """``obj`` (a declared section) with ``changes`` applied, validated by its declaration."""
+    cls: Any = type(obj)
+    values = {name: getattr(obj, name) for name in _field_names(cls)}
+    for name, value in changes.items():
+        current = values.get(name)
+        if isinstance(value, dict) and dataclasses.is_dataclass(current):
+            value = _with(current, value, f"{where}{name}.")
+        values[name] = value  # an unknown name is refused by the validation below
+    try:
+        return cls.__pydantic_validator__.validate_python(values)
+    except pydantic.ValidationError as exc:
+        raise ScenarioError(error_message(exc, cls, where.rstrip("."))) from None
 
 
 def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
-    """The scenario ``base`` with the campaign parameters applied and validated.
+    """The scenario ``base`` with the campaign parameters applied, each section validated
+    by its declaration (the same validation as a scenario file).
 
-    Scalar parameters of the scenario's sections take a fast path (``dataclasses.replace``,
-    the same values as the general path: a TOML round trip through
-    :func:`~rpfc.load_scenario`, which lists, ``condition`` and other keys take).
+    ``condition`` sets the paper condition's disturbance (for the run's controller kind)
+    before the other keys apply; ``disturbance.scale`` (and ``force_scale``,
+    ``moment_scale``) multiply the disturbance afterwards.
 
     Examples
     --------
     >>> s = apply_parameters(paper_scenario("rpfc", 1), {"condition": 2, "disturbance.scale": 2.0})
     >>> s.disturbance.force, s.condition
     ((1.0, -1.0, 1.0), 2)
+    >>> apply_parameters(s, {"mismatch.mass": True})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: mismatch.mass must be a number, got True
     """
-    if "condition" not in params:
-        fast = _fast_apply(base, params)
-        if fast is not None:
-            return _scale(fast, params)
-    d = copy.deepcopy(base.to_dict())
+    changes = _nest(params)
     if "condition" in params:
-        cond = int(params["condition"])
+        cond = params["condition"]
+        if isinstance(cond, bool) or not isinstance(cond, int):
+            raise ScenarioError(f"condition must be 1, 2 or 3, got {cond!r}")
         ctrl = params.get("controller.kind", base.controller.kind)
-        ref = paper_scenario(ctrl, cond).to_dict()
-        d["disturbance"] = ref["disturbance"]
-        d["condition"] = cond
-    for key, value in params.items():
-        if key in SPECIAL_KEYS:
-            continue
-        _set(d, key, value)
-    return _scale(load_scenario(d), params)
+        ref = paper_scenario(ctrl, cond)
+        changes.setdefault("disturbance", {})
+        changes["disturbance"] = {**dataclasses.asdict(ref.disturbance),
+                                  **changes["disturbance"]}
+        changes["condition"] = cond
+    scenario = _with(base, changes, "") if changes else base
+    return _scale(scenario, params)
 
 
 def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
@@ -287,20 +263,12 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     return scenario
 
 
-def _base_scenario(value: Any, folder: Path) -> Scenario:
-    if not isinstance(value, str):
-        raise ScenarioError(f"base must be a preset name or a scenario file, got {value!r}")
+def _base_scenario(value: str, folder: Path) -> Scenario:
     if value.startswith("paper-") and not value.endswith(".toml"):
-        parts = value.split("-")
         try:
-            ctrl, cond = parts[1], int(parts[2].removeprefix("condition"))
-        except (IndexError, ValueError) as exc:
-            raise ScenarioError(
-                f"base preset must look like 'paper-rpfc-condition2', got {value!r}") from exc
-        variant = "-".join(parts[3:]) or "paper"
-        if variant not in PAPER_VARIANTS:
-            raise ScenarioError(f"base preset variant must be one of {PAPER_VARIANTS}")
-        return paper_scenario(ctrl, cond, variant)
+            return paper_scenario(*parse_preset_name(value))
+        except ScenarioError as exc:
+            raise ScenarioError(f"base: {exc}") from None
     path = Path(value)
     if not path.is_absolute():
         path = folder / path
@@ -329,44 +297,19 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         path = Path(source)
         data = read_toml(path, ScenarioError, "campaign")
         here = path.parent
-    allowed = ("name", "description", "base", "seed", "grid", "random")
-    extra = sorted(set(data) - set(allowed))
-    if extra:
-        raise ScenarioError(f"unknown campaign key {extra[0]!r}; allowed: {', '.join(allowed)}")
-    if "base" not in data:
-        raise ScenarioError("campaign needs a 'base' scenario (preset name or file)")
-    base = _base_scenario(data["base"], here)
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ScenarioError(f"seed must be a non-negative integer, got {seed!r}")
-    grid_t = data.get("grid", {})
-    if not isinstance(grid_t, dict):
-        raise ScenarioError("[grid] must be a table of key = [values]")
-    grid: dict[str, list[Any]] = {}
-    for key, values in grid_t.items():
-        if not isinstance(values, list) or not values:
-            raise ScenarioError(f"grid.{key} must be a non-empty list of values")
-        grid[key] = values
-    rand_t = dict(data.get("random", {}))
-    draws = rand_t.pop("draws", 1)
-    paired = rand_t.pop("paired", False)
-    if not isinstance(paired, bool):
-        raise ScenarioError(f"random.paired must be true or false, got {paired!r}")
-    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
-        raise ScenarioError(f"random.draws must be a positive integer, got {draws!r}")
-    random: dict[str, dict[str, Any]] = {}
-    for key, dist in rand_t.items():
-        if not isinstance(dist, dict) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
-            choices = ", ".join(d + " = [...]" for d in DISTRIBUTIONS)
-            raise ScenarioError(f"random.{key} must be one of {{{choices}}}")
-        (kind, args), = dist.items()
-        if not isinstance(args, list) or (kind != "choice" and len(args) != 2) or not args:
-            raise ScenarioError(f"random.{key}.{kind} needs a list of parameters, got {args!r}")
-        random[key] = {kind: args}
-    name = data.get("name", "campaign" if isinstance(source, dict) else Path(source).stem)
-    spec = CampaignSpec(name=str(name), description=str(data.get("description", "")), base=base,
-                        seed=seed, grid=grid, random=random, draws=draws, paired=paired,
+    try:
+        declared = CampaignFile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise ScenarioError("campaign " + error_message(exc, CampaignFile)) from None
+    base = _base_scenario(declared.base, here)
+    random = {name: dict([dist.pick()])
+              for name, dist in (declared.random.__pydantic_extra__ or {}).items()}
+    name = declared.name or ("campaign" if isinstance(source, dict) else Path(source).stem)
+    spec = CampaignSpec(name=name, description=declared.description, base=base,
+                        seed=declared.seed, grid=dict(declared.grid), random=random,
+                        draws=declared.random.draws, paired=declared.random.paired,
                         source=data)
+    grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()
     seen: set[str] = set()

@@ -1,15 +1,17 @@
-"""Vehicle parameters (paper Table 1) as a frozen dataclass with units."""
+"""Vehicle parameters (paper Table 1): the ``[vehicle]`` declaration, with units."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
+import pydantic
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
+from rpfc.schema.types import Number, Vec3, declared, key
 
 __all__ = [
     "P_CD",
@@ -28,7 +30,7 @@ __all__ = [
 P_M, P_L, P_JXX, P_JYY, P_JZZ, P_CL, P_CD, P_TAU, P_G = range(9)
 
 
-@dataclass(frozen=True)
+@declared("vehicle", ScenarioError)
 class QuadrotorParams:
     """Quadrotor parameters; the defaults are the paper's Table 1.
 
@@ -56,34 +58,33 @@ class QuadrotorParams:
     495.14
     """
 
-    mass: float = 0.5
-    arm_length: float = 0.2
-    inertia: tuple[float, float, float] = field(default=(0.008, 0.009, 0.015))
-    lift_coefficient: float = 5.0e-6
-    drag_coefficient: float = 5.0e-7
-    rotor_time_constant: float = 0.02
-    gravity: float = 9.80665
+    mass: Number = key("M, the vehicle's mass", "kg", default=0.5, gt=0, allow_inf_nan=False)
+    arm_length: Number = key(
+        "L, rotor axis to centre of mass", "m", default=0.2, gt=0, allow_inf_nan=False
+    )
+    inertia: Vec3 = key(
+        "(Jxx, Jyy, Jzz), the diagonal inertia tensor", "kg m^2", default=(0.008, 0.009, 0.015)
+    )
+    lift_coefficient: Number = key(
+        "C_L: thrust per rotor = C_L Omega^2", "N s^2", default=5.0e-6, gt=0, allow_inf_nan=False
+    )
+    drag_coefficient: Number = key(
+        "C_D: counter-torque per rotor = C_D Omega^2",
+        "N m s^2",
+        default=5.0e-7,
+        gt=0,
+        allow_inf_nan=False,
+    )
+    rotor_time_constant: Number = key(
+        "T_Omega, the first-order rotor lag (eq. 69)", "s", default=0.02, gt=0, allow_inf_nan=False
+    )
+    gravity: Number = key("g", "m/s^2", default=9.80665, gt=0, allow_inf_nan=False)
 
-    def __post_init__(self) -> None:
-        try:
-            inertia = tuple(float(v) for v in self.inertia)
-        except (TypeError, ValueError) as exc:
-            raise ScenarioError(
-                f"vehicle.inertia must be 3 numbers (kg m^2), got {self.inertia!r}"
-            ) from exc
-        if len(inertia) != 3:
-            raise ScenarioError(f"vehicle.inertia must be 3 numbers (kg m^2), got {self.inertia!r}")
-        object.__setattr__(self, "inertia", inertia)
-        for name in ("mass", "arm_length", "lift_coefficient", "drag_coefficient",
-                     "rotor_time_constant", "gravity"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ScenarioError(f"vehicle.{name} must be a number, got {value!r}")
-            if not math.isfinite(value) or value <= 0:
-                raise ScenarioError(f"vehicle.{name} must be positive and finite, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if any(not math.isfinite(v) or v <= 0 for v in inertia):
-            raise ScenarioError(f"vehicle.inertia entries must be positive, got {inertia!r}")
+    @pydantic.model_validator(mode="after")
+    def _positive_inertia(self) -> Any:
+        if any(not math.isfinite(v) or v <= 0 for v in self.inertia):
+            raise ValueError(f"inertia entries must be positive, got {self.inertia!r}")
+        return self
 
     @classmethod
     def paper(cls) -> QuadrotorParams:
@@ -99,21 +100,30 @@ class QuadrotorParams:
         """Pack into the float vector the pure dynamics take (indices ``P_*``)."""
         jxx, jyy, jzz = self.inertia
         return np.array(
-            [self.mass, self.arm_length, jxx, jyy, jzz, self.lift_coefficient,
-             self.drag_coefficient, self.rotor_time_constant, self.gravity],
+            [
+                self.mass,
+                self.arm_length,
+                jxx,
+                jyy,
+                jzz,
+                self.lift_coefficient,
+                self.drag_coefficient,
+                self.rotor_time_constant,
+                self.gravity,
+            ],
             dtype=np.float64,
         )
 
     def scaled(self, **factors: float) -> QuadrotorParams:
         """A copy with fields multiplied by factors (e.g. ``mass=1.2``), for mismatch studies."""
         values = asdict(self)
-        for key, f in factors.items():
-            if key not in values:
-                raise ScenarioError(f"unknown vehicle parameter {key!r}")
-            if key == "inertia":
-                values[key] = tuple(v * f for v in values[key])
+        for name, f in factors.items():
+            if name not in values:
+                raise ScenarioError(f"unknown vehicle parameter {name!r}")
+            if name == "inertia":
+                values[name] = tuple(v * f for v in values[name])
             else:
-                values[key] = values[key] * f
+                values[name] = values[name] * f
         return QuadrotorParams(**values)
 
     def to_dict(self) -> dict[str, Any]:

@@ -10,23 +10,27 @@
     [wind]       steady (3, m/s), turbulence ("none" | "light" | "moderate" | "severe" |
                  "custom"), w20 (m/s), altitude (m), airspeed (m/s), drag (N s/m), seed,
                  gusts = [{start, length, amplitude}, ...]
+
+The declarations (pydantic dataclasses) validate both the file tables and Python
+construction; see ``docs/files.md`` for every key.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pydantic
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
+from rpfc.schema.types import Integer, Number, declared, key
 
 __all__ = ["ActuatorSpec", "LimitsSpec", "SensorSpec"]
 
 
-@dataclass(frozen=True)
+@declared("actuators", ScenarioError)
 class ActuatorSpec:
     """Rotor limits and delay of the simulated plant (the controller does not know them).
 
@@ -50,27 +54,34 @@ class ActuatorSpec:
     >>> ActuatorSpec(omega_min=900.0, omega_max=800.0)
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: actuators: need 0 <= omega_min < omega_max, got 900.0, 800.0
+    rpfc.errors.ScenarioError: actuators.omega_min (900.0) must be below omega_max (800.0)
     """
 
-    omega_min: float = 0.0
-    omega_max: float = math.inf
-    delay: float = 0.0
+    omega_min: Number = key(
+        "lowest rotor speed the plant allows", "rad/s", default=0.0, ge=0, allow_inf_nan=False
+    )
+    omega_max: Number = key(
+        "highest rotor speed the plant allows (inf: none)", "rad/s", default=math.inf, gt=0
+    )
+    delay: Number = key(
+        "actuator delay, a whole number of dt", "s", default=0.0, ge=0, allow_inf_nan=False
+    )
 
-    def __post_init__(self) -> None:
-        if not (0.0 <= self.omega_min < self.omega_max):
-            raise ScenarioError(
-                f"actuators: need 0 <= omega_min < omega_max, got {self.omega_min}, "
-                f"{self.omega_max}")
-        if not math.isfinite(self.delay) or self.delay < 0:
-            raise ScenarioError(f"actuators.delay must be >= 0 s, got {self.delay!r}")
+    @pydantic.model_validator(mode="after")
+    def _ordered(self) -> Any:
+        if not self.omega_min < self.omega_max:
+            raise ValueError(
+                f"omega_min ({self.omega_min}) must be below omega_max ({self.omega_max})"
+            )
+        return self
 
     def delay_steps(self, dt: float) -> int:
         """The delay in samples (raises if it is not a whole number of dt)."""
         steps = self.delay / dt
         if abs(steps - round(steps)) > 1e-6:
-            raise ScenarioError(f"actuators.delay ({self.delay} s) must be a multiple of dt "
-                                f"({dt} s)")
+            raise ScenarioError(
+                f"actuators.delay ({self.delay} s) must be a multiple of dt ({dt} s)"
+            )
         return round(steps)
 
     @property
@@ -79,7 +90,7 @@ class ActuatorSpec:
         return self.omega_min > 0 or math.isfinite(self.omega_max) or self.delay > 0
 
 
-@dataclass(frozen=True)
+@declared("sensors", ScenarioError)
 class SensorSpec:
     """Measurement noise on the state fed to the controllers (standard deviations).
 
@@ -95,23 +106,32 @@ class SensorSpec:
     (True, False)
     """
 
-    position_noise: float = 0.0
-    velocity_noise: float = 0.0
-    attitude_noise: float = 0.0
-    rate_noise: float = 0.0
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for k in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise"):
-            v = getattr(self, k)
-            if not math.isfinite(v) or v < 0:
-                raise ScenarioError(f"sensors.{k} must be >= 0, got {v!r}")
+    position_noise: Number = key(
+        "standard deviation of the position noise", "m", default=0.0, ge=0, allow_inf_nan=False
+    )
+    velocity_noise: Number = key(
+        "standard deviation of the velocity noise", "m/s", default=0.0, ge=0, allow_inf_nan=False
+    )
+    attitude_noise: Number = key(
+        "standard deviation of the attitude noise", "rad", default=0.0, ge=0, allow_inf_nan=False
+    )
+    rate_noise: Number = key(
+        "standard deviation of the body-rate noise", "rad/s", default=0.0, ge=0, allow_inf_nan=False
+    )
+    seed: Integer = key("seed of the noise generator", default=0)
 
     @property
     def active(self) -> bool:
         """True if any noise is set."""
-        return any(v > 0 for v in (self.position_noise, self.velocity_noise,
-                                   self.attitude_noise, self.rate_noise))
+        return any(
+            v > 0
+            for v in (
+                self.position_noise,
+                self.velocity_noise,
+                self.attitude_noise,
+                self.rate_noise,
+            )
+        )
 
     def noise(self, samples: int) -> NDArray[np.float64]:
         """Noise added to the 16-state (K, 16); rotor speeds are not measured (zero)."""
@@ -122,7 +142,7 @@ class SensorSpec:
         return rng.standard_normal((samples, 16)) * std[None, :]
 
 
-@dataclass(frozen=True)
+@declared("limits", ScenarioError)
 class LimitsSpec:
     """Failure detection.
 
@@ -145,33 +165,34 @@ class LimitsSpec:
     >>> LimitsSpec(attitude_singular=95.0)
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: limits.attitude_singular must be below 90 deg
+    rpfc.errors.ScenarioError: limits.attitude_singular must be below 90.0 (deg), got 95.0
     """
 
-    tilt: float = 60.0
-    tilt_time: float = 0.3
-    position: float = 1000.0
-    attitude_singular: float = 85.0
-
-    def __post_init__(self) -> None:
-        for k in ("tilt", "tilt_time", "position", "attitude_singular"):
-            v = getattr(self, k)
-            if not (v > 0):
-                raise ScenarioError(f"limits.{k} must be positive, got {v!r}")
-        if self.attitude_singular >= 90:
-            raise ScenarioError("limits.attitude_singular must be below 90 deg")
+    tilt: Number = key(
+        "|roll| or |pitch| beyond this for tilt_time stops the flight (tilt_exceeded)",
+        "deg",
+        default=60.0,
+        gt=0,
+    )
+    tilt_time: Number = key("how long the tilt may exceed the limit", "s", default=0.3, gt=0)
+    position: Number = key(
+        "|zeta| beyond this stops the flight (position_diverged)", "m", default=1000.0, gt=0
+    )
+    attitude_singular: Number = key(
+        "|Theta| at which R_r is about to be singular (attitude_singular)",
+        "deg",
+        default=85.0,
+        gt=0,
+        lt=90,
+    )
 
     def vector(self, dt: float) -> NDArray[np.float64]:
         """[tilt (rad), tilt samples, position (m), attitude_singular (rad)]."""
-        return np.array([math.radians(self.tilt), max(1, math.ceil(self.tilt_time / dt - 1e-9)),
-                         self.position, math.radians(self.attitude_singular)])
-
-
-def parse_simple(cls: Any, table: Any, where: str, check_keys: Any, number: Any,
-                 integer: Any) -> Any:
-    """Parse a table of numbers (and an integer ``seed``) into ``cls``."""
-    fields = tuple(cls.__dataclass_fields__)
-    t = check_keys(table, fields, where)
-    kw = {k: (integer(v, f"{where}.{k}") if k == "seed" else number(v, f"{where}.{k}"))
-          for k, v in t.items()}
-    return cls(**kw)
+        return np.array(
+            [
+                math.radians(self.tilt),
+                max(1, math.ceil(self.tilt_time / dt - 1e-9)),
+                self.position,
+                math.radians(self.attitude_singular),
+            ]
+        )

@@ -30,11 +30,16 @@ the vehicle's own velocity is not modelled), with ``k_w`` = ``drag`` in N s/m.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from typing import Annotated, Any
 
 import numpy as np
+import pydantic
 from numpy.typing import NDArray
 from scipy.linalg import expm
+
+from rpfc.errors import ScenarioError
+from rpfc.schema.types import Integer, Number, OneOf, Vec3, declared, key
+from rpfc.sim.kinds import TURBULENCE_KINDS
 
 __all__ = ["Gust", "WindSpec", "dryden_parameters", "dryden_psd", "dryden_velocity"]
 
@@ -126,7 +131,7 @@ def dryden_velocity(t_count: int, dt: float, altitude: float, w20: float, airspe
     return out
 
 
-@dataclass(frozen=True)
+@declared("gust", ScenarioError)
 class Gust:
     """A "1 - cosine" discrete gust: start (s), length (s), amplitude (3, m/s, NED).
 
@@ -140,9 +145,9 @@ class Gust:
     ((5, 3), [0.0, 0.0, 2.0, 4.0, 0.0])
     """
 
-    start: float
-    length: float
-    amplitude: tuple[float, float, float]
+    start: Number = key(meaning="gust start time", units="s", allow_inf_nan=False)
+    length: Number = key(meaning="gust length", units="s", gt=0, allow_inf_nan=False)
+    amplitude: Vec3 = key(meaning="peak wind velocity, NED", units="m/s")
 
     def __call__(self, t: FloatArray) -> FloatArray:
         t = np.asarray(t, dtype=float)
@@ -152,7 +157,7 @@ class Gust:
         return shape[:, None] * np.asarray(self.amplitude, dtype=float)[None, :]
 
 
-@dataclass(frozen=True)
+@declared("wind", ScenarioError)
 class WindSpec:
     """Wind for a flight (all optional; default no wind).
 
@@ -187,14 +192,29 @@ class WindSpec:
     ((200, 3), True)
     """
 
-    steady: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    turbulence: str = "none"
-    w20: float = 0.0
-    altitude: float = 10.0
-    airspeed: float = 5.0
-    gusts: tuple[Gust, ...] = field(default_factory=tuple)
-    drag: float = 0.1
-    seed: int = 0
+    steady: Vec3 = key("mean wind, inertial NED", "m/s", default=(0.0, 0.0, 0.0))
+    turbulence: Annotated[str, OneOf(TURBULENCE_KINDS)] = key(
+        "Dryden turbulence: light, moderate, severe (W20 = 15, 30, 45 kt) or custom",
+        default="none")
+    w20: Number = key("wind speed at 20 ft for turbulence = custom", "m/s", default=0.0,
+                      allow_inf_nan=False)
+    altitude: Number = key("altitude of the Dryden scale lengths", "m", default=10.0,
+                           allow_inf_nan=False)
+    airspeed: Number = key("V of the Dryden filters (speed relative to the air)", "m/s",
+                           default=5.0, allow_inf_nan=False)
+    gusts: tuple[Gust, ...] = key("1 - cosine discrete gusts: [{start, length, amplitude}, "
+                                  "...]", factory=tuple)
+    drag: Number = key("k_w: wind force = k_w v_wind, inertial frame", "N s/m", default=0.1,
+                       allow_inf_nan=False)
+    seed: Integer = key("seed of the turbulence generator", default=0)
+
+    @pydantic.model_validator(mode="after")
+    def _turbulence_needs(self) -> Any:
+        if self.turbulence != "none" and self.airspeed <= 0:
+            raise ValueError("airspeed must be positive for turbulence")
+        if self.turbulence == "custom" and self.w20 <= 0:
+            raise ValueError("w20 must be positive for turbulence = 'custom'")
+        return self
 
     @property
     def active(self) -> bool:

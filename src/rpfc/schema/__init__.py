@@ -1,0 +1,78 @@
+"""One declared schema per file kind: scenario, design, campaign.
+
+The declarations are pydantic v2 dataclasses (:mod:`rpfc.sim.specs`,
+:mod:`rpfc.sim.loops`, :mod:`rpfc.sim.conditions`, :mod:`rpfc.sim.wind`,
+:mod:`rpfc.quadrotor.params`, :mod:`rpfc.schema.design`, :mod:`rpfc.schema.campaign`).
+From them come the validation of files and of Python construction (unknown key, wrong
+type, bool or string where a number is meant, wrong shape, out of range: a
+:class:`~rpfc.ScenarioError` or :class:`~rpfc.DesignError` naming the dotted key), the
+defaults, the JSON Schema of each kind (:func:`json_schema`, ``rpfc schema KIND``) and the
+key reference ``docs/files.md`` (:func:`markdown_reference`).
+
+Why pydantic and not msgspec (measured on the same small declaration, 2 cores shared):
+
+* messages: pydantic reports each error as data (location tuple, type, allowed values,
+  the offending input), so the message names the dotted key, the allowed values and the
+  value given, e.g. ``simulation.integrator must be one of 'rk4', 'euler', got 'x'``;
+  msgspec gives one string, ``Invalid enum value 'x' - at `$.sim.integrator```, without the
+  allowed values, and only the first error;
+* the Python API: a pydantic dataclass validates in its constructor (``dt=True`` is
+  refused) and stays a real dataclass (``dataclasses.replace``, ``asdict``, hashable,
+  frozen); a ``msgspec.Struct`` does not validate when constructed in Python
+  (``Sim(dt=True)`` is accepted), so the API would need a second, hand-written path;
+* speed: msgspec converts a small nested dict in 0.9 us, pydantic in 3.0 us; on the
+  campaign path (``benchmarks/bench_schema.py``) the pydantic version costs less than the
+  code it replaced (numbers in that script's docstring).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+__all__ = ["KINDS", "json_schema", "json_schema_text", "markdown_reference"]
+
+#: The file kinds that have a schema.
+KINDS: tuple[str, ...] = ("scenario", "design", "campaign")
+
+
+def _root(kind: str) -> Any:
+    if kind == "scenario":
+        from rpfc.sim.specs import Scenario
+
+        return Scenario
+    if kind == "design":
+        from rpfc.schema.design import DesignFile
+
+        return DesignFile
+    if kind == "campaign":
+        from rpfc.schema.campaign import CampaignFile
+
+        return CampaignFile
+    raise ValueError(f"schema kind must be one of {', '.join(map(repr, KINDS))}, got {kind!r}")
+
+
+def json_schema(kind: str) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one file kind, generated from its declaration.
+
+    Examples
+    --------
+    >>> s = json_schema("scenario")
+    >>> s["additionalProperties"], sorted(s["properties"])[:3]
+    (False, ['actuators', 'command', 'condition'])
+    """
+    from rpfc.schema.generate import schema_of
+
+    return schema_of(_root(kind), kind)
+
+
+def json_schema_text(kind: str) -> str:
+    """:func:`json_schema` as indented JSON text (what ``rpfc schema KIND`` prints)."""
+    return json.dumps(json_schema(kind), indent=2, allow_nan=False) + "\n"
+
+
+def markdown_reference() -> str:
+    """The key reference of every file kind (``docs/files.md``) as Markdown text."""
+    from rpfc.schema.reference import markdown
+
+    return markdown({kind: json_schema(kind) for kind in KINDS})

@@ -1,0 +1,136 @@
+"""The campaign file declaration: a base scenario, the grid and the random draws.
+
+The parameter names (the keys of ``[grid]`` and ``[random]``) are the scenario's dotted
+keys, taken from its declaration, plus the special keys of :data:`SPECIAL_KEYS`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+from typing import Annotated, Any
+
+import pydantic
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
+
+from rpfc.schema.types import Finite, Integer, Text, key
+
+__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignFile", "Distribution", "parameter_keys"]
+
+#: Campaign-only parameters: the paper condition's disturbance, and factors on it.
+SPECIAL_KEYS = (
+    "condition",
+    "disturbance.scale",
+    "disturbance.force_scale",
+    "disturbance.moment_scale",
+)
+#: The distributions of a ``[random]`` parameter.
+DISTRIBUTIONS = ("uniform", "loguniform", "normal", "choice")
+
+
+@functools.cache
+def parameter_keys() -> tuple[str, ...]:
+    """Every dotted scenario key a campaign may vary, and the special keys.
+
+    Examples
+    --------
+    >>> keys = parameter_keys()
+    >>> "controller.translational.time_constant" in keys, "vehicle.inertia" in keys
+    (True, True)
+    """
+    from rpfc.sim.specs import Scenario
+
+    def walk(cls: Any, prefix: str) -> list[str]:
+        out: list[str] = []
+        for name, info in cls.__pydantic_fields__.items():
+            sub = info.annotation
+            if isinstance(sub, type) and hasattr(sub, "__pydantic_fields__"):
+                out += walk(sub, f"{prefix}{name}.")
+            else:
+                out.append(prefix + name)
+        return out
+
+    keys = [k for k in walk(Scenario, "") if k not in ("name", "description")]
+    return tuple(dict.fromkeys([*keys, *SPECIAL_KEYS]))
+
+
+def _known(names: Any) -> Any:
+    known = parameter_keys()
+    for name in names:
+        if name not in known:
+            close = difflib.get_close_matches(name, known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(
+                f"@: unknown parameter {name!r}{hint}; the parameters are the "
+                "scenario's dotted keys (docs/files.md) and "
+                f"{', '.join(SPECIAL_KEYS)}"
+            )
+    return names
+
+
+Pair = Annotated[tuple[Finite, Finite], Field(description="[lo, hi] or [mean, std]")]
+
+
+class Distribution(BaseModel):
+    """One distribution: exactly one of uniform, loguniform, normal, choice."""
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, json_schema_extra={"minProperties": 1, "maxProperties": 1}
+    )
+
+    uniform: Pair | None = key("uniform on [lo, hi]", default=None)
+    loguniform: Pair | None = key("log-uniform on [lo, hi] (0 < lo)", default=None)
+    normal: Pair | None = key("normal with [mean, std]", default=None)
+    choice: Annotated[list[Any], Field(min_length=1)] | None = key(
+        "one of the listed values, equally likely", default=None
+    )
+
+    @pydantic.model_validator(mode="after")
+    def _exactly_one(self) -> Any:
+        if len(self.model_fields_set) != 1:
+            raise ValueError(
+                "@ must be one of {" + ", ".join(d + " = [...]" for d in DISTRIBUTIONS) + "}"
+            )
+        return self
+
+    def pick(self) -> tuple[str, Any]:
+        """(name, parameters) of the distribution."""
+        (name,) = self.model_fields_set
+        return name, getattr(self, name)
+
+
+class RandomTable(BaseModel):
+    """``[random]``: draws, pairing, and one distribution per varied parameter."""
+
+    model_config = ConfigDict(
+        extra="allow", frozen=True, json_schema_extra={"propertyNames": {"enum": []}}
+    )
+    __pydantic_extra__: dict[str, Distribution] = Field(init=False)
+
+    draws: Integer = key("random draws per grid point", default=1, ge=1)
+    paired: Annotated[bool, Strict()] = key(
+        "true: draw j is the same at every grid point (a paired comparison)", default=False
+    )
+
+    @pydantic.model_validator(mode="after")
+    def _known_parameters(self) -> Any:
+        _known(self.__pydantic_extra__ or {})
+        return self
+
+
+class CampaignFile(BaseModel):
+    """A campaign file."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, title="Campaign")
+
+    base: Text = key(
+        meaning="the scenario every run starts from: a paper preset name "
+        "(paper-rpfc-condition2[-variant]) or a scenario file (relative path)"
+    )
+    name: Text | None = key("the campaign's name (the file's stem when omitted)", default=None)
+    description: Text = key("one line on what the campaign studies", default="")
+    seed: Integer = key("root entropy of numpy.random.SeedSequence", default=0, ge=0)
+    grid: Annotated[
+        dict[str, Annotated[list[Any], Field(min_length=1)]], AfterValidator(_known)
+    ] = key(factory=dict, meaning="full factorial: parameter = [values]")
+    random: RandomTable = key(factory=RandomTable, meaning="random draws per grid point")

@@ -1,0 +1,143 @@
+"""The design file declaration (``rpfc design FILE``): a linear plant and one PFC/RPFC.
+
+Example (``examples/double_integrator.toml``)::
+
+    [plant]
+    form = "continuous"        # "continuous" (ZOH at dt) or "discrete"
+    A = [[0.0, 1.0], [0.0, 0.0]]
+    B = [[0.0], [1.0]]
+    C = [[1.0, 0.0]]
+    dt = 0.01                  # s
+
+    [controller]
+    kind = "rpfc"              # "pfc" or "rpfc"
+    coincidence_points = [80, 90, 150]
+    time_constant = 0.2        # s
+    switching_matrix = [[1.0, 10.0]]   # or {method = "place", poles = [...]} / {method = "lq"}
+    sigma_coincidence_points = [100, 110, 200]
+    sigma_time_constant = 0.5  # s
+    sigma_reference = "decay"  # "decay" | "printed" | "zero"
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Discriminator, Tag
+
+from rpfc.control.rpfc import SIGMA_REFERENCES
+from rpfc.schema.types import Finite, Matrix, Number, OneOf, Points, key
+
+__all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable"]
+
+_CONFIG = ConfigDict(extra="forbid", frozen=True)
+
+
+class Plant(BaseModel):
+    """``[plant]``: x(k+1) = A x(k) + B u(k), y = C x (or the continuous form, ZOH at dt)."""
+
+    model_config = _CONFIG
+
+    form: Annotated[str, OneOf(("continuous", "discrete"))] = key(
+        "continuous: A, B are the continuous-time matrices (zero-order hold at "
+        "dt); discrete: as given",
+        default="discrete",
+    )
+    A: Matrix = key(meaning="state matrix, n x n (a list of rows)")
+    B: Matrix = key(meaning="input matrix, n x m")
+    C: Matrix = key(meaning="output matrix, m x n (square plant: as many outputs as inputs)")
+    dt: Number = key(meaning="sampling time", units="s", gt=0, allow_inf_nan=False)
+
+
+class PlaceMethod(BaseModel):
+    """S by pole placement of the sliding dynamics."""
+
+    model_config = _CONFIG
+    method: Literal["place"] = key(meaning="place the sliding poles")
+    poles: Annotated[
+        list[Finite], key(meaning="discrete-time poles of the sliding dynamics (n - m of them)")
+    ]
+
+
+class LQMethod(BaseModel):
+    """S from an LQ design."""
+
+    model_config = _CONFIG
+    method: Literal["lq"] = key(meaning="LQ-optimal sliding surface")
+    Q: Matrix | None = key("state weight, n x n (default identity)", default=None)
+    R: Matrix | None = key("input weight, m x m (default identity)", default=None)
+
+
+def _switching_tag(value: Any) -> str:
+    if isinstance(value, dict):
+        return str(value.get("method", "?"))
+    return "matrix"
+
+
+Switching = Annotated[
+    Annotated[Matrix, Tag("matrix")]
+    | Annotated[PlaceMethod, Tag("place")]
+    | Annotated[LQMethod, Tag("lq")],
+    Discriminator(
+        _switching_tag,
+        custom_error_type="switching_method",
+        custom_error_message="@.method must be one of 'place', 'lq' (or S as a matrix)",
+    ),
+]
+
+
+class PFCTable(BaseModel):
+    """``[controller]`` of kind pfc."""
+
+    model_config = _CONFIG
+    kind: Literal["pfc"] = key("the controller: pfc or rpfc", default="pfc")
+    coincidence_points: Points = key(
+        meaning="coincidence points; their number is the number of basis functions", units="samples"
+    )
+    time_constant: Number = key(meaning="T, the reference trajectory's time constant", units="s")
+
+
+class RPFCTable(PFCTable):
+    """``[controller]`` of kind rpfc."""
+
+    kind: Literal["rpfc"] = key(meaning="the controller: pfc or rpfc")  # type: ignore[assignment]
+    switching_matrix: Switching = key(
+        meaning="S (m x n) as a list of rows, or "
+        '{method = "place", poles = [...]} or '
+        '{method = "lq"}'
+    )
+    sigma_coincidence_points: Points = key(
+        meaning="coincidence points of the sigma law", units="samples"
+    )
+    sigma_time_constant: Number = key(
+        meaning="T_sigma, the time constant of sigma's reference", units="s"
+    )
+    sigma_reference: Annotated[str, OneOf(SIGMA_REFERENCES)] = key(
+        "reading of sigma's reference (eq. 44)", default="decay"
+    )
+
+
+def _kind_tag(value: Any) -> str:
+    if isinstance(value, dict):
+        return str(value.get("kind", "pfc"))
+    return "pfc"
+
+
+#: Union tags that appear in error locations (left out of the dotted key).
+DESIGN_TAGS = frozenset({"pfc", "rpfc", "matrix", "place", "lq"})
+
+
+class DesignFile(BaseModel):
+    """A design file: ``[plant]`` and ``[controller]``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, title="Design")
+
+    plant: Plant = key(meaning="the linear plant")
+    controller: Annotated[
+        Annotated[PFCTable, Tag("pfc")] | Annotated[RPFCTable, Tag("rpfc")],
+        Discriminator(
+            _kind_tag,
+            custom_error_type="controller_kind",
+            custom_error_message="@.kind must be one of 'pfc', 'rpfc'",
+        ),
+    ] = key(meaning="the controller and its parameters")

@@ -1,0 +1,98 @@
+"""JSON Schema (draft 2020-12) of each file kind, generated from its declaration.
+
+Two touches on pydantic's output: a non-finite default (``inf``, which JSON cannot hold)
+becomes ``"x-default": "inf"``, and the scenario's two controller loops get their own
+definitions whose defaults are the loop's preset (Tables 2 and 3) and whose keys are all
+optional (a loop table overrides its preset key by key).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import asdict
+from typing import Any
+
+import pydantic
+from pydantic.json_schema import GenerateJsonSchema
+
+__all__ = ["schema_of"]
+
+DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
+
+def _finite_defaults(node: Any) -> Any:
+    if isinstance(node, dict):
+        out = {k: _finite_defaults(v) for k, v in node.items()}
+        d = node.get("default")
+        if isinstance(d, float) and not math.isfinite(d):
+            del out["default"]
+            out["x-default"] = repr(d)
+        return out
+    if isinstance(node, list):
+        return [_finite_defaults(v) for v in node]
+    return node
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, (tuple, list)):
+        return [_plain(e) for e in v]
+    return v
+
+
+def _loops(schema: dict[str, Any]) -> None:
+    from rpfc.sim.loops import LoopSettings
+
+    defs = schema["$defs"]
+    generic = defs.pop("LoopSettings")
+    ctl = defs["ControllerSpec"]["properties"]
+    for loop, preset, title in (("translational", LoopSettings.paper_translational(),
+                                 "TranslationalLoop"),
+                                ("rotational", LoopSettings.paper_rotational(),
+                                 "RotationalLoop")):
+        d = copy.deepcopy(generic)
+        d.pop("required", None)
+        d["title"] = title
+        d["description"] = (f"[controller.{loop}]: the {loop} loop; keys omitted keep the "
+                            f"preset ({'Table 2' if loop == 'translational' else 'Table 3'})")
+        for name, value in asdict(preset).items():
+            prop = d["properties"][name]
+            prop.pop("default", None)
+            prop.pop("x-default", None)
+            if value is None:
+                prop["x-default"] = "input_weight_fraction * M g"
+            elif isinstance(value, float) and not math.isfinite(value):
+                prop["x-default"] = repr(value)
+            else:
+                prop["default"] = _plain(value)
+        defs[title] = d
+        ctl[loop] = {"$ref": f"#/$defs/{title}"}
+
+
+def _campaign(schema: dict[str, Any]) -> None:
+    from rpfc.schema.campaign import parameter_keys
+
+    keys = list(parameter_keys())
+    schema["properties"]["grid"]["propertyNames"] = {"enum": keys}
+    random = schema["$defs"]["RandomTable"]
+    random["propertyNames"] = {"enum": ["draws", "paired", *keys]}
+
+
+def schema_of(root: Any, kind: str) -> dict[str, Any]:
+    """The JSON Schema of the declaration ``root`` (kind ``scenario``, ``design`` or
+    ``campaign``)."""
+    generated = pydantic.TypeAdapter(root).json_schema(schema_generator=GenerateJsonSchema)
+    schema = _finite_defaults(generated)
+    for definition in schema.get("$defs", {}).values():
+        if "description" in definition:  # a class docstring: its first paragraph
+            definition["description"] = " ".join(
+                definition["description"].split("\n\n")[0].split())
+    if kind == "scenario":
+        _loops(schema)
+    elif kind == "campaign":
+        _campaign(schema)
+    title = {"scenario": "rpfc scenario file", "design": "rpfc design file",
+             "campaign": "rpfc campaign file"}[kind]
+    return {"$schema": DIALECT, "title": title,
+            "description": f"{title} (TOML); every key is described in docs/files.md",
+            **{k: v for k, v in schema.items() if k not in ("title", "description")}}

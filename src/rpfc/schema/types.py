@@ -1,0 +1,272 @@
+"""Building blocks of the file declarations: strict scalar types, sized vectors, kinds,
+the ``key(...)`` field helper (default, meaning, units, range) and the translation of
+pydantic's validation errors into one-line messages that name the dotted key.
+
+The declarations use pydantic v2 dataclasses (see :mod:`rpfc.schema` for why).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import typing
+from collections.abc import Callable
+from typing import Annotated, Any, TypeVar
+
+import pydantic
+from pydantic import AllowInfNan, BeforeValidator, ConfigDict, Field, Strict, ValidationError
+from pydantic.json_schema import JsonDict
+from pydantic_core import PydanticCustomError, core_schema
+
+__all__ = [
+    "CONFIG",
+    "Finite",
+    "Integer",
+    "Matrix",
+    "Matrix3x6",
+    "Number",
+    "OneOf",
+    "Points",
+    "Text",
+    "Vec3",
+    "declared",
+    "error_message",
+    "key",
+]
+
+#: Unknown keys are refused; assignment is impossible (the dataclasses are frozen).
+CONFIG = ConfigDict(extra="forbid", arbitrary_types_allowed=False)
+
+#: A number: an int or a float (never a bool, never a string); ints become floats.
+Number = Annotated[float, Strict()]
+#: A finite number (not inf, not nan).
+Finite = Annotated[float, Strict(), AllowInfNan(False)]
+#: An integer (never a bool, never a float such as 1.0).
+Integer = Annotated[int, Strict()]
+#: A string.
+Text = Annotated[str, Strict()]
+
+T = TypeVar("T")
+
+
+@dataclasses.dataclass(frozen=True)
+class OneOf:
+    """``Annotated[str, OneOf(("a", "b"))]``: one of the listed names (a JSON Schema enum)."""
+
+    choices: tuple[str, ...]
+
+    def __get_pydantic_core_schema__(self, source: Any, handler: Any) -> core_schema.CoreSchema:
+        return core_schema.literal_schema(list(self.choices))
+
+
+def _length_check(size: int, shape: str) -> Callable[[Any], Any]:
+    def check(value: Any) -> Any:
+        if not isinstance(value, (list, tuple)):
+            raise PydanticCustomError(
+                "not_a_list", "@ must be {shape}, got {got}", {"shape": shape, "got": repr(value)}
+            )
+        if len(value) != size:
+            raise PydanticCustomError(
+                "wrong_length",
+                "@ must have {size} entries ({shape}), got {actual}",
+                {"size": size, "shape": shape, "actual": len(value)},
+            )
+        return value
+
+    return check
+
+
+#: Three numbers (a vector: x, y, z or NED components).
+Vec3 = Annotated[
+    tuple[Finite, Finite, Finite],
+    BeforeValidator(_length_check(3, "a list of 3 numbers")),
+]
+#: A non-empty list of integers (coincidence points, samples).
+Points = Annotated[tuple[Integer, ...], Field(min_length=1)]
+
+
+def _matrix_check(rows: int, cols: int) -> Callable[[Any], Any]:
+    def check(value: Any) -> Any:
+        if (
+            not isinstance(value, (list, tuple))
+            or len(value) != rows
+            or any(isinstance(r, (list, tuple)) and len(r) != cols for r in value)
+        ):
+            raise PydanticCustomError(
+                "matrix_shape",
+                "@ must be a {rows} x {cols} matrix (a list of {rows} rows of {cols} numbers)",
+                {"rows": rows, "cols": cols},
+            )
+        return value
+
+    return check
+
+
+#: The 3 x 6 switching matrix S of a quadrotor loop, as a list of rows.
+Matrix3x6 = Annotated[
+    tuple[Annotated[tuple[Finite, ...], Field(min_length=6, max_length=6)], ...],
+    Field(min_length=3, max_length=3),
+    BeforeValidator(_matrix_check(3, 6)),
+]
+#: A matrix of any shape, as a list of rows of numbers.
+Matrix = Annotated[list[list[Finite]], Field(min_length=1)]
+
+
+def key(
+    meaning: str = "",
+    units: str = "",
+    *,
+    default: Any = dataclasses.MISSING,
+    factory: Callable[[], Any] | None = None,
+    **constraints: Any,
+) -> Any:
+    """A declared key: its default, one-line meaning, units and range constraints
+    (``gt``, ``ge``, ``lt``, ``allow_inf_nan``, ...), as a pydantic ``Field``."""
+    extra = typing.cast("JsonDict", {"units": units}) if units else None
+    description = f"{meaning} ({units})" if units else meaning
+    description = description[:1].upper() + description[1:]
+    if factory is not None:
+        return Field(
+            default_factory=factory, description=description, json_schema_extra=extra, **constraints
+        )
+    if default is dataclasses.MISSING:
+        return Field(description=description, json_schema_extra=extra, **constraints)
+    return Field(default, description=description, json_schema_extra=extra, **constraints)
+
+
+@typing.dataclass_transform(frozen_default=True, field_specifiers=(dataclasses.field, Field, key))
+def declared(where: str, error: type[Exception]) -> Callable[[type[T]], type[T]]:
+    """Make ``cls`` a frozen pydantic dataclass whose constructor raises ``error`` (naming
+    ``where.<key>``) instead of pydantic's ValidationError: the Python API validates
+    exactly as the file parser does."""
+
+    def wrap(cls: type[T]) -> type[T]:
+        pcls = pydantic.dataclasses.dataclass(frozen=True, config=CONFIG)(cls)
+        init = pcls.__init__
+        names = tuple(f.name for f in dataclasses.fields(pcls) if f.init)
+
+        @functools.wraps(init)
+        def __init__(self: Any, *args: Any, **kwargs: Any) -> None:  # noqa: N807
+            if args:  # by name, so that an error names the key, not the position
+                if len(args) > len(names):
+                    raise error(
+                        f"{where or 'Scenario'} takes at most {len(names)} "
+                        f"positional values, got {len(args)}"
+                    )
+                given = dict(zip(names, args, strict=False))
+                twice = sorted(set(given) & set(kwargs))
+                if twice:
+                    raise error(f"{where}.{twice[0]} is given twice (by position and by name)")
+                kwargs = {**given, **kwargs}
+            try:
+                init(self, **kwargs)
+            except ValidationError as exc:
+                raise error(error_message(exc, pcls, where)) from None
+
+        pcls.__init__ = __init__  # type: ignore[method-assign]
+        return typing.cast("type[T]", pcls)
+
+    return wrap
+
+
+# ----------------------------------------------------------------------------- messages
+
+
+def _dotted(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def _class_at(root: Any, loc: tuple[Any, ...]) -> Any:
+    cls = root
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        fields = getattr(cls, "__pydantic_fields__", None)
+        if fields is None or part not in fields:
+            return None
+        cls = _inner_class(fields[part].annotation)
+    return cls
+
+
+def _inner_class(tp: Any) -> Any:
+    if isinstance(tp, type) and hasattr(tp, "__pydantic_fields__"):
+        return tp
+    for arg in typing.get_args(tp):
+        found = _inner_class(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _allowed(expected: str) -> str:
+    head, _, last = expected.rpartition(" or ")
+    return f"{head}, {last}" if head else expected
+
+
+def _one(err: Any, root: Any, prefix: str, tags: frozenset[str]) -> str:
+    loc = tuple(p for p in err["loc"] if p not in tags)
+    full = tuple(prefix.split(".")) + loc if prefix else loc
+    name = _dotted(full)
+    got = err.get("input")
+    kind = err["type"]
+    ctx = err.get("ctx", {})
+    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        parent = _class_at(root, loc[:-1])
+        where = _dotted(full[:-1]) or "top level"
+        allowed = ", ".join(parent.__pydantic_fields__) if parent is not None else "?"
+        return f"unknown key {name}; allowed keys in [{where}]: {allowed}"
+    if kind in ("missing", "missing_argument", "missing_keyword_only_argument"):
+        return f"[{_dotted(full[:-1]) or 'top level'}] is missing the key {full[-1]!r}"
+    units = ""
+    cls = _class_at(root, loc[:-1])
+    if cls is not None and loc and isinstance(loc[-1], str):
+        info = cls.__pydantic_fields__.get(loc[-1])
+        extra = getattr(info, "json_schema_extra", None)
+        if isinstance(extra, dict) and extra.get("units") not in (None, "", "1"):
+            units = f" ({extra['units']})"
+    messages = {
+        "float_type": f"{name} must be a number{units}, got {got!r}",
+        "int_type": f"{name} must be an integer, got {got!r}",
+        "string_type": f"{name} must be a string, got {got!r}",
+        "bool_type": f"{name} must be true or false, got {got!r}",
+        "tuple_type": f"{name} must be a list, got {got!r}",
+        "list_type": f"{name} must be a list, got {got!r}",
+        "dict_type": f"[{name}] must be a table, got {got!r}",
+        "dataclass_type": f"[{name}] must be a table, got {got!r}",
+        "model_type": f"[{name}] must be a table, got {got!r}",
+        "literal_error": f"{name} must be one of {_allowed(ctx.get('expected', ''))}, got {got!r}",
+        "greater_than": (
+            f"{name} must be positive{units}, got {got!r}"
+            if ctx.get("gt") == 0
+            else f"{name} must be > {ctx.get('gt')}{units}, got {got!r}"
+        ),
+        "greater_than_equal": f"{name} must be >= {ctx.get('ge')}{units}, got {got!r}",
+        "less_than": f"{name} must be below {ctx.get('lt')}{units}, got {got!r}",
+        "less_than_equal": f"{name} must be <= {ctx.get('le')}{units}, got {got!r}",
+        "finite_number": f"{name} must be a finite number{units}, got {got!r}",
+        "too_short": f"{name} must have at least {ctx.get('min_length')} entries, got "
+        f"{ctx.get('actual_length')}",
+        "too_long": f"{name} must have at most {ctx.get('max_length')} entries, got "
+        f"{ctx.get('actual_length')}",
+    }
+    if kind in messages:
+        return messages[kind]
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    if "@" in msg:
+        return msg.replace("@", name)
+    return f"{name}.{msg}" if name else msg
+
+
+def error_message(
+    exc: ValidationError, root: Any, prefix: str = "", tags: frozenset[str] = frozenset()
+) -> str:
+    """The first error of ``exc`` as one line naming the dotted key (``prefix`` + its
+    location in ``root``) and, where there are some, the allowed values."""
+    errors = exc.errors(include_url=False)
+    return _one(errors[0], root, prefix, tags)

@@ -1,0 +1,263 @@
+"""Declarations of the controller sections: ``[controller]`` and its two loops'
+``[controller.translational]`` / ``[controller.rotational]`` (Tables 2-3)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, field
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BeforeValidator
+
+from rpfc.control.hypersurface import paper_switching_matrix
+from rpfc.control.law import LoopDesign
+from rpfc.control.pfc import design_pfc
+from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
+from rpfc.errors import DesignError, ScenarioError
+from rpfc.linear import DiscreteModel
+from rpfc.schema.types import Integer, Matrix3x6, Number, OneOf, Points, declared, key
+from rpfc.sim.kinds import CONTROLLER_KINDS
+
+__all__ = ["ControllerSpec", "LoopSettings"]
+
+#: The paper's baselines bound each translational input to this fraction of the weight.
+WEIGHT_FRACTION = 0.5
+
+
+def _paper_s() -> tuple[tuple[float, ...], ...]:
+    return tuple(map(tuple, paper_switching_matrix().tolist()))
+
+
+@declared("loop", ScenarioError)
+class LoopSettings:
+    """Parameters of one loop's PFC/RPFC (Tables 2-3) and of the baselines.
+
+    Attributes
+    ----------
+    coincidence_points : tuple of int
+        Samples.
+    time_constant : float
+        T, s.
+    switching_matrix : tuple of tuples
+        S (3 x 6), RPFC only.
+    sigma_coincidence_points : tuple of int
+        RPFC only.
+    sigma_time_constant : float
+        T_sigma, s, RPFC only.
+    sigma_reference : str
+        "decay", "printed" or "zero" (fitted paper preset).
+    kind : str
+        This loop's controller ("" = the ``[controller] kind``).
+    horizon : int
+        MPC horizon N, steps.
+    input_bound : float or None
+        MPC and PID symmetric input bound |u_i| <= bound (inf: none), in the loop's input
+        units (N translational, N m rotational). None (translational loop only): the
+        weight fraction ``input_weight_fraction`` M g of the scenario's vehicle.
+    input_weight_fraction : float
+        The fraction of M g that ``input_bound = None`` means, 1.
+    input_weight : float
+        MPC R = input_weight I (0: tuned to the PFC speed, see :mod:`rpfc.baselines.mpc`).
+    switching_gain : float
+        ISMC eps, sigma units per s.
+    boundary_layer : float
+        ISMC "ismc-bl" phi, sigma units.
+    reaching_rate : float
+        ISMC q, 1/s (0: 1 / sigma_time_constant).
+
+    Examples
+    --------
+    The scenario's controller kind designs the loop unless the loop names its own:
+
+    >>> from dataclasses import replace
+    >>> from rpfc.quadrotor.models import translational_model
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> loop = LoopSettings.paper_translational()
+    >>> model = translational_model(QuadrotorParams(), 0.01)
+    >>> d = loop.design(model, "rpfc", "translational")
+    >>> type(d).__name__, d.Ksigma.shape, d.pfc.coincidence_points
+    ('RPFCDesign', (3, 3), (80, 90, 150))
+    >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational")).__name__
+    'PIDDesign'
+    >>> LoopSettings((80, 90, 150), -1.0).design(model, "pfc", "translational")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: controller.translational: time_constant must be a positive ...
+    >>> LoopSettings((80, 90, 150), True)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: loop.time_constant must be a number (s), got True
+    """
+
+    coincidence_points: Points = key(meaning="coincidence points of the PFC law", units="samples")
+    time_constant: Number = key(meaning="T, the reference trajectory's time constant", units="s")
+    switching_matrix: Matrix3x6 = key(
+        factory=_paper_s,
+        meaning="S, the switching matrix of the sliding surface sigma = S x (RPFC, ISMC)",
+    )
+    sigma_coincidence_points: Points = key(
+        "coincidence points of the sigma law (RPFC)", "samples", default=(100, 110, 200)
+    )
+    sigma_time_constant: Number = key(
+        "T_sigma, the time constant of sigma's reference (RPFC)", "s", default=0.5
+    )
+    sigma_reference: Annotated[str, OneOf(SIGMA_REFERENCES)] = key(
+        "reading of sigma's reference (eq. 44): decay, printed or zero (the paper preset)",
+        default="zero",
+    )
+    kind: Annotated[str, OneOf(("", *CONTROLLER_KINDS))] = key(
+        "this loop's controller; empty: the [controller] kind", default=""
+    )
+    horizon: Integer = key("MPC horizon N", "steps", default=20, ge=1)
+    input_bound: Number | None = key(
+        "MPC and PID bound |u_i| <= input_bound "
+        "(inf: none; translational loop: omitted means "
+        "input_weight_fraction M g)",
+        "N or N m",
+        default=math.inf,
+        ge=0,
+    )
+    input_weight_fraction: Number = key(
+        "the fraction of the weight M g that an omitted input_bound means",
+        "1",
+        default=WEIGHT_FRACTION,
+        gt=0,
+    )
+    input_weight: Number = key(
+        "MPC R = input_weight I (0: tuned to the PFC speed)", default=0.0, ge=0, allow_inf_nan=False
+    )
+    switching_gain: Number = key("ISMC switching gain eps", "sigma units per s", default=20.0, ge=0)
+    boundary_layer: Number = key(
+        "ISMC boundary layer phi (ismc-bl)", "sigma units", default=0.05, ge=0
+    )
+    reaching_rate: Number = key(
+        "ISMC reaching rate q (0: 1 / sigma_time_constant)", "1/s", default=0.0, ge=0
+    )
+
+    @classmethod
+    def paper_translational(cls) -> LoopSettings:
+        """Table 2 (and the baselines' settings for this loop: |f_u,i| <= 0.5 M g of the
+        scenario's vehicle, which keeps the thrust pointing up, and eps = 2 for ISMC)."""
+        return cls(
+            (80, 90, 150),
+            0.2,
+            sigma_coincidence_points=(100, 110, 200),
+            sigma_time_constant=0.5,
+            input_bound=None,
+            switching_gain=2.0,
+        )
+
+    @classmethod
+    def paper_rotational(cls) -> LoopSettings:
+        """Table 3 (and the baselines' settings for this loop: ISMC eps = 100, so that
+        eps dt exceeds the paper's matched moment disturbance |S B d| = 0.875, and a
+        boundary layer of twice eps dt)."""
+        return cls(
+            (15, 20, 100),
+            0.05,
+            sigma_coincidence_points=(15, 20, 100),
+            sigma_time_constant=0.2,
+            switching_gain=100.0,
+            boundary_layer=2.0,
+        )
+
+    def bound(self, weight: float) -> float:
+        """The input bound, N or N m: ``input_bound``, or (None) the weight fraction of
+        ``weight`` = M g, N.
+
+        Examples
+        --------
+        >>> LoopSettings.paper_translational().bound(0.5 * 9.80665) == 0.5 * 0.5 * 9.80665
+        True
+        """
+        if self.input_bound is None:
+            return self.input_weight_fraction * weight
+        return self.input_bound
+
+    def design(
+        self, model: DiscreteModel, kind: str, loop: str, weight: float = math.inf
+    ) -> LoopDesign:
+        """Design this loop's controller on ``model``; errors name the loop.
+
+        ``kind`` is the scenario's controller kind; this loop's own ``kind`` wins.
+        ``weight`` is the vehicle's M g, N (for ``input_bound = None``).
+        """
+        kind = self.kind or kind
+        try:
+            if kind == "rpfc":
+                return design_rpfc(
+                    model,
+                    self.coincidence_points,
+                    self.time_constant,
+                    np.asarray(self.switching_matrix, dtype=float),
+                    self.sigma_coincidence_points,
+                    self.sigma_time_constant,
+                    self.sigma_reference,
+                )
+            pfc = design_pfc(model, self.coincidence_points, self.time_constant)
+            if kind == "pfc":
+                return pfc
+            from rpfc import baselines
+
+            bound = self.bound(weight)
+            if kind == "mpc":
+                return baselines.design_mpc(
+                    model,
+                    self.horizon,
+                    R=self.input_weight if self.input_weight > 0 else None,
+                    u_min=-bound,
+                    u_max=bound,
+                    like=pfc,
+                )
+            if kind == "pid":
+                return baselines.design_pid(model, like=pfc, u_min=-bound, u_max=bound)
+            rate = self.reaching_rate if self.reaching_rate > 0 else 1 / self.sigma_time_constant
+            return baselines.design_ismc(
+                pfc,
+                np.asarray(self.switching_matrix, dtype=float),
+                rate,
+                self.switching_gain,
+                self.boundary_layer if kind == "ismc-bl" else None,
+            )
+        except DesignError as exc:
+            raise ScenarioError(f"controller.{loop}: {exc}") from exc
+
+
+def _onto(preset: Any) -> Any:
+    """A loop table in a file overrides the loop's preset key by key."""
+
+    def merge(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {**asdict(preset()), **value}
+        return value
+
+    return BeforeValidator(merge)
+
+
+@declared("controller", ScenarioError)
+class ControllerSpec:
+    """Controller kind and the two loops' settings.
+
+    Examples
+    --------
+    The loops default to the paper's Tables 2 and 3:
+
+    >>> c = ControllerSpec(kind="pfc")
+    >>> c.translational.coincidence_points, c.rotational.time_constant
+    ((80, 90, 150), 0.05)
+    >>> ControllerSpec(kind="lqr")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: controller.kind must be one of 'pfc', 'rpfc', ..., got 'lqr'
+    """
+
+    kind: Annotated[str, OneOf(CONTROLLER_KINDS)] = key(
+        "the controller of both loops (a loop's own kind wins)", default="rpfc"
+    )
+    translational: Annotated[LoopSettings, _onto(LoopSettings.paper_translational)] = field(
+        default_factory=LoopSettings.paper_translational
+    )
+    rotational: Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)] = field(
+        default_factory=LoopSettings.paper_rotational
+    )

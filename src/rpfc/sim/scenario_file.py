@@ -1,0 +1,89 @@
+"""Reading and writing scenario files (TOML) through the declaration in
+:mod:`rpfc.sim.specs`."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pydantic
+import tomli_w
+
+from rpfc.errors import ScenarioError
+from rpfc.io import read_toml
+from rpfc.schema.types import error_message
+from rpfc.sim.specs import Scenario
+
+__all__ = ["load_scenario", "scenario_to_toml", "validate_scenario"]
+
+_ADAPTER = pydantic.TypeAdapter(Scenario)
+
+
+def validate_scenario(data: Any) -> Scenario:
+    """Validate a parsed scenario table (a dict) into a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the dotted key at fault and, where there are some, the allowed values.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"a scenario must be a table, got {type(data).__name__}")
+    try:
+        return _ADAPTER.validate_python(data)
+    except pydantic.ValidationError as exc:
+        raise ScenarioError(error_message(exc, Scenario)) from None
+
+
+def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
+    """Load and validate a scenario from a TOML file, a dictionary or a Scenario.
+
+    Parameters
+    ----------
+    source : path, dict or Scenario
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Unknown key, wrong type or shape (naming the key), unreadable file.
+
+    Examples
+    --------
+    >>> s = load_scenario({"controller": {"kind": "pfc"}, "disturbance": {"kind": "constant",
+    ...                    "force": [0.5, -0.5, 0.5], "moment": [0.07, 0.07, -0.07]}})
+    >>> s.controller.kind, s.disturbance.force
+    ('pfc', (0.5, -0.5, 0.5))
+    >>> load_scenario({"simulation": {"step": 1}})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: unknown key simulation.step; allowed keys in [simulation]:
+    duration, dt, integrator, engine
+    """
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, dict):
+        return validate_scenario(source)
+    path = Path(source)
+    scenario = validate_scenario(read_toml(path, ScenarioError, "scenario"))
+    if scenario.name == "custom":
+        scenario = replace(scenario, name=path.stem)
+    return scenario
+
+
+def scenario_to_toml(scenario: Scenario) -> str:
+    """The scenario as TOML text (round-trips via :func:`load_scenario`).
+
+    Examples
+    --------
+    >>> import tomllib
+    >>> from rpfc.sim.presets import paper_scenario
+    >>> text = scenario_to_toml(paper_scenario("pfc", 1))
+    >>> load_scenario(tomllib.loads(text)) == paper_scenario("pfc", 1)
+    True
+    """
+    return tomli_w.dumps(scenario.to_dict())
