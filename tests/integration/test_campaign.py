@@ -71,8 +71,8 @@ def test_apply_parameters_condition_and_scale():
     ({"grid": {"vehicle.mas": [1.0]}}, "unknown key vehicle.mas"),
     ({"random": {"mismatch.mass": {"gauss": [1, 2]}}}, "random.mismatch.mass must be one of"),
     ({"seed": -1}, "seed must be a non-negative integer"),
-    ({"bogus": 1}, "unknown campaign key 'bogus'"),
-    ({"base": "paper-xyz"}, "base preset must look like"),
+    ({"bogus": 1}, r"unknown key bogus; allowed keys in \[top level\]: base"),
+    ({"base": "paper-xyz"}, "base: preset name must look like"),
 ])
 def test_campaign_errors_name_the_key(tmp_path, change, match):
     d = _campaign(tmp_path)
@@ -182,8 +182,12 @@ def test_kill_and_resume_recomputes_only_missing_chunks(tmp_path):
     assert res.rows == fresh.rows
 
 
-def test_fast_parameter_path_equals_the_toml_round_trip():
-    from rpfc.campaign.spec import _fast_apply
+def test_parameters_apply_as_a_scenario_file_would():
+    # The campaign path (each section replaced and validated by its declaration) against
+    # the file path: the same keys written into the base's TOML table and loaded.
+    import tomllib
+
+    from rpfc.sim.scenario import load_scenario, scenario_to_toml
 
     base = paper_scenario("rpfc", 2)
     rng = np.random.default_rng(5)
@@ -194,12 +198,18 @@ def test_fast_parameter_path_equals_the_toml_round_trip():
                   "vehicle.arm_length": float(rng.uniform(0.15, 0.25)),
                   "disturbance.angular_frequency": float(rng.uniform(0.1, 2.0)),
                   "controller.rotational.time_constant": float(rng.uniform(0.03, 0.08)),
-                  "actuators.omega_max": float(rng.uniform(700, 900)),
-                  "disturbance.scale": float(rng.uniform(0, 2))}
-        fast = apply_parameters(base, params)
-        assert _fast_apply(base, params) is not None
-        slow = apply_parameters(base, {**params, "condition": 2})  # forces the TOML path
-        assert fast == slow
+                  "actuators.omega_max": float(rng.uniform(700, 900))}
+        table = tomllib.loads(scenario_to_toml(base))
+        for dotted, value in params.items():
+            *parents, last = dotted.split(".")
+            node = table
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[last] = value
+        assert apply_parameters(base, params) == load_scenario(table)
+        scale = float(rng.uniform(0, 2))
+        scaled = apply_parameters(base, {**params, "disturbance.scale": scale})
+        assert scaled.disturbance.force == tuple(scale * f for f in base.disturbance.force)
 
 
 def test_campaign_with_wind_noise_and_actuator_limits(tmp_path):

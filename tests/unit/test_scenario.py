@@ -19,6 +19,7 @@ from rpfc.sim import (
     PeriodicDisturbance,
     scenario_to_toml,
 )
+from rpfc.sim.scenario import parse_preset_name
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -80,10 +81,9 @@ def test_defaults_are_tables_1_to_3():
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("paper-*.toml")),
                          ids=lambda p: p.stem)
 def test_shipped_scenario_files_equal_presets(path):
-    parts = path.stem.split("-")  # paper-<ctrl>-condition<k>[-variant]
-    ctrl, cond = parts[1], int(parts[2].removeprefix("condition"))
-    variant = "-".join(parts[3:]) or "paper"
+    ctrl, cond, variant = parse_preset_name(path.stem)  # paper-<ctrl>-condition<k>[-variant]
     assert load_scenario(path) == paper_scenario(ctrl, cond, variant)
+    assert load_scenario(path.stem) == load_scenario(path)
 
 
 def test_toml_round_trip():
@@ -103,7 +103,9 @@ def test_toml_round_trip():
         ({"disturbance": {"kind": "gust"}}, "disturbance.kind must be one of 'none'"),
         ({"disturbance": {"force": [1, 2, "x"]}}, "disturbance.force\\[2\\] must be a number"),
         ({"simulation": {"integrator": "rk45"}}, "simulation.integrator must be one of"),
-        ({"simulation": {"dt": 0.0}}, "simulation.dt must be positive"),
+        ({"simulation": {"dt": 0.0}}, r"simulation.dt must be positive \(s\), got 0.0"),
+        ({"simulation": {"dt": True}}, r"simulation.dt must be a number \(s\), got True"),
+        ({"mismatch": {"mass": "1.1"}}, "mismatch.mass must be a number, got .1.1."),
         ({"simulation": {"duration": 1.005, "dt": 0.01}}, "whole number of dt"),
         ({"controller": {"kind": "lqr"}}, "controller.kind must be one of 'pfc', 'rpfc', 'mpc'"),
         ({"controller": {"translational": {"coincidence_points": [1.5, 2]}}},

@@ -51,9 +51,10 @@ import pydantic
 
 from rpfc.errors import ScenarioError
 from rpfc.io import read_toml
-from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, CampaignFile
+from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
 from rpfc.schema.types import error_message
-from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario, parse_preset_name
+from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
+from rpfc.sim.scenario_file import is_preset_name
 
 __all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignSpec", "RunSpec", "apply_parameters",
            "load_campaign"]
@@ -264,9 +265,9 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
 
 
 def _base_scenario(value: str, folder: Path) -> Scenario:
-    if value.startswith("paper-") and not value.endswith(".toml"):
+    if is_preset_name(value):
         try:
-            return paper_scenario(*parse_preset_name(value))
+            return load_scenario(value)
         except ScenarioError as exc:
             raise ScenarioError(f"base: {exc}") from None
     path = Path(value)
@@ -297,10 +298,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         path = Path(source)
         data = read_toml(path, ScenarioError, "campaign")
         here = path.parent
-    try:
-        declared = CampaignFile.model_validate(data)
-    except pydantic.ValidationError as exc:
-        raise ScenarioError("campaign " + error_message(exc, CampaignFile)) from None
+    declared = validate_campaign(data)
     base = _base_scenario(declared.base, here)
     random = {name: dict([dist.pick()])
               for name, dist in (declared.random.__pydantic_extra__ or {}).items()}

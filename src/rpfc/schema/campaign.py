@@ -11,11 +11,14 @@ import functools
 from typing import Annotated, Any
 
 import pydantic
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, Strict
+from pydantic_core import PydanticCustomError
 
-from rpfc.schema.types import Finite, Integer, Text, key
+from rpfc.errors import ScenarioError
+from rpfc.schema.types import Finite, Integer, Text, error_message, key, length_check
 
-__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignFile", "Distribution", "parameter_keys"]
+__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignFile", "Distribution", "parameter_keys",
+           "validate_campaign"]
 
 #: Campaign-only parameters: the paper condition's disturbance, and factors on it.
 SPECIAL_KEYS = (
@@ -61,14 +64,15 @@ def _known(names: Any) -> Any:
             close = difflib.get_close_matches(name, known, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(
-                f"@: unknown parameter {name!r}{hint}; the parameters are the "
+                f"@: unknown key {name}{hint}; the parameters are the "
                 "scenario's dotted keys (docs/files.md) and "
                 f"{', '.join(SPECIAL_KEYS)}"
             )
     return names
 
 
-Pair = Annotated[tuple[Finite, Finite], Field(description="[lo, hi] or [mean, std]")]
+Pair = Annotated[tuple[Finite, Finite], BeforeValidator(length_check(2, "a list of 2 numbers")),
+                 Field(description="[lo, hi] or [mean, std]")]
 
 
 class Distribution(BaseModel):
@@ -85,13 +89,14 @@ class Distribution(BaseModel):
         "one of the listed values, equally likely", default=None
     )
 
-    @pydantic.model_validator(mode="after")
-    def _exactly_one(self) -> Any:
-        if len(self.model_fields_set) != 1:
-            raise ValueError(
-                "@ must be one of {" + ", ".join(d + " = [...]" for d in DISTRIBUTIONS) + "}"
-            )
-        return self
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _exactly_one(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or len(data) != 1 or next(iter(data)) not in DISTRIBUTIONS:
+            choices = ", ".join(d + " = [...]" for d in DISTRIBUTIONS)
+            raise PydanticCustomError("distribution", "@ must be one of {" + choices + "}, "
+                                      "got {got}", {"got": repr(data)})
+        return data
 
     def pick(self) -> tuple[str, Any]:
         """(name, parameters) of the distribution."""
@@ -134,3 +139,26 @@ class CampaignFile(BaseModel):
         dict[str, Annotated[list[Any], Field(min_length=1)]], AfterValidator(_known)
     ] = key(factory=dict, meaning="full factorial: parameter = [values]")
     random: RandomTable = key(factory=RandomTable, meaning="random draws per grid point")
+
+
+def validate_campaign(data: Any) -> CampaignFile:
+    """Validate a parsed campaign file against its declaration.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the dotted key at fault (``campaign seed must be >= 0, got -1``).
+
+    Examples
+    --------
+    >>> validate_campaign({"base": "paper-pfc-condition1", "grid": {"vehicle.mas": [1.0]}})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: campaign file: grid: unknown key vehicle.mas (did you mean ...
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"a campaign must be a table, got {type(data).__name__}")
+    try:
+        return CampaignFile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise ScenarioError("campaign file: " + error_message(exc, CampaignFile)) from None

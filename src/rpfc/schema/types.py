@@ -32,6 +32,7 @@ __all__ = [
     "declared",
     "error_message",
     "key",
+    "length_check",
 ]
 
 #: Unknown keys are refused; assignment is impossible (the dataclasses are frozen).
@@ -59,7 +60,7 @@ class OneOf:
         return core_schema.literal_schema(list(self.choices))
 
 
-def _length_check(size: int, shape: str) -> Callable[[Any], Any]:
+def length_check(size: int, shape: str) -> Callable[[Any], Any]:
     def check(value: Any) -> Any:
         if not isinstance(value, (list, tuple)):
             raise PydanticCustomError(
@@ -79,7 +80,7 @@ def _length_check(size: int, shape: str) -> Callable[[Any], Any]:
 #: Three numbers (a vector: x, y, z or NED components).
 Vec3 = Annotated[
     tuple[Finite, Finite, Finite],
-    BeforeValidator(_length_check(3, "a list of 3 numbers")),
+    BeforeValidator(length_check(3, "a list of 3 numbers")),
 ]
 #: A non-empty list of integers (coincidence points, samples).
 Points = Annotated[tuple[Integer, ...], Field(min_length=1)]
@@ -223,10 +224,11 @@ def _one(err: Any, root: Any, prefix: str, tags: frozenset[str]) -> str:
         return f"unknown key {name}; allowed keys in [{where}]: {allowed}"
     if kind in ("missing", "missing_argument", "missing_keyword_only_argument"):
         return f"[{_dotted(full[:-1]) or 'top level'}] is missing the key {full[-1]!r}"
-    units = ""
+    units, noun = "", "number"
     cls = _class_at(root, loc[:-1])
     if cls is not None and loc and isinstance(loc[-1], str):
         info = cls.__pydantic_fields__.get(loc[-1])
+        noun = "integer" if getattr(info, "annotation", None) is int else "number"
         extra = getattr(info, "json_schema_extra", None)
         if isinstance(extra, dict) and extra.get("units") not in (None, "", "1"):
             units = f" ({extra['units']})"
@@ -246,7 +248,11 @@ def _one(err: Any, root: Any, prefix: str, tags: frozenset[str]) -> str:
             if ctx.get("gt") == 0
             else f"{name} must be > {ctx.get('gt')}{units}, got {got!r}"
         ),
-        "greater_than_equal": f"{name} must be >= {ctx.get('ge')}{units}, got {got!r}",
+        "greater_than_equal": (f"{name} must be a non-negative {noun}{units}, got {got!r}"
+                               if ctx.get("ge") == 0 else
+                               f"{name} must be a positive integer, got {got!r}"
+                               if ctx.get("ge") == 1 and noun == "integer" else
+                               f"{name} must be >= {ctx.get('ge')}{units}, got {got!r}"),
         "less_than": f"{name} must be below {ctx.get('lt')}{units}, got {got!r}",
         "less_than_equal": f"{name} must be <= {ctx.get('le')}{units}, got {got!r}",
         "finite_number": f"{name} must be a finite number{units}, got {got!r}",

@@ -78,7 +78,8 @@ class LoopSettings:
     >>> d = loop.design(model, "rpfc", "translational")
     >>> type(d).__name__, d.Ksigma.shape, d.pfc.coincidence_points
     ('RPFCDesign', (3, 3), (80, 90, 150))
-    >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational")).__name__
+    >>> weight = 0.5 * 9.80665  # M g, N
+    >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational", weight)).__name__
     'PIDDesign'
     >>> LoopSettings((80, 90, 150), -1.0).design(model, "pfc", "translational")
     Traceback (most recent call last):
@@ -162,7 +163,7 @@ class LoopSettings:
             boundary_layer=2.0,
         )
 
-    def bound(self, weight: float) -> float:
+    def bound(self, weight: float | None) -> float:
         """The input bound, N or N m: ``input_bound``, or (None) the weight fraction of
         ``weight`` = M g, N.
 
@@ -172,11 +173,14 @@ class LoopSettings:
         True
         """
         if self.input_bound is None:
+            if weight is None:
+                raise ScenarioError("input_bound is omitted (a fraction of the weight M g): "
+                                    "design the loop with the vehicle's weight")
             return self.input_weight_fraction * weight
         return self.input_bound
 
     def design(
-        self, model: DiscreteModel, kind: str, loop: str, weight: float = math.inf
+        self, model: DiscreteModel, kind: str, loop: str, weight: float | None = None
     ) -> LoopDesign:
         """Design this loop's controller on ``model``; errors name the loop.
 

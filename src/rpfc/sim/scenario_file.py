@@ -13,9 +13,10 @@ import tomli_w
 from rpfc.errors import ScenarioError
 from rpfc.io import read_toml
 from rpfc.schema.types import error_message
+from rpfc.sim.presets import paper_scenario, parse_preset_name
 from rpfc.sim.specs import Scenario
 
-__all__ = ["load_scenario", "scenario_to_toml", "validate_scenario"]
+__all__ = ["is_preset_name", "load_scenario", "scenario_to_toml", "validate_scenario"]
 
 _ADAPTER = pydantic.TypeAdapter(Scenario)
 
@@ -36,12 +37,19 @@ def validate_scenario(data: Any) -> Scenario:
         raise ScenarioError(error_message(exc, Scenario)) from None
 
 
+def is_preset_name(source: str | Path) -> bool:
+    """True for a string that names a paper preset rather than a file."""
+    return isinstance(source, str) and source.startswith("paper-") and not \
+        source.endswith(".toml")
+
+
 def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
-    """Load and validate a scenario from a TOML file, a dictionary or a Scenario.
+    """Load and validate a scenario from a TOML file, a dictionary, a Scenario or a
+    preset name (``"paper-rpfc-condition2"``, see :func:`~rpfc.sim.presets.parse_preset_name`).
 
     Parameters
     ----------
-    source : path, dict or Scenario
+    source : path, dict, Scenario or preset name
 
     Returns
     -------
@@ -58,6 +66,8 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
     ...                    "force": [0.5, -0.5, 0.5], "moment": [0.07, 0.07, -0.07]}})
     >>> s.controller.kind, s.disturbance.force
     ('pfc', (0.5, -0.5, 0.5))
+    >>> load_scenario("paper-pfc-condition3-as-printed").command.kind
+    'as-printed'
     >>> load_scenario({"simulation": {"step": 1}})
     Traceback (most recent call last):
     ...
@@ -68,6 +78,8 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
         return source
     if isinstance(source, dict):
         return validate_scenario(source)
+    if is_preset_name(source):
+        return paper_scenario(*parse_preset_name(str(source)))
     path = Path(source)
     scenario = validate_scenario(read_toml(path, ScenarioError, "scenario"))
     if scenario.name == "custom":
