@@ -132,7 +132,16 @@ def markdown(schemas: dict[str, dict[str, Any]]) -> str:
            "Generated from the declarations in the package (`rpfc schema --markdown`); do "
            "not edit by hand. `rpfc schema scenario|design|campaign` prints the JSON Schema "
            "of a kind, for an editor (Even Better TOML / taplo) to validate a file as it is "
-           "typed. Units: SI; angles in the files are degrees where the key says so.", ""]
+           "typed: `rpfc schema scenario > scenario.schema.json`, then start the TOML file "
+           "with the line `#:schema ./scenario.schema.json` (or map the files to the schema "
+           "in `.taplo.toml`). Units are SI, except the angles of `[limits]` (degrees).", "",
+           "An unknown key, a wrong type (a boolean or a string where a number is meant, a "
+           "float where an integer is meant), a list of the wrong length or a value out of "
+           "range is refused with an error that names the dotted key, e.g. "
+           "`controller.translational.time_constant must be a number (s), got True`. Checks "
+           "that involve two keys (`duration` a whole number of `dt`, `omega_min` below "
+           "`omega_max`, turbulence needing `airspeed`) are made by rpfc, not by the JSON "
+           "Schema.", ""]
     for kind, schema in schemas.items():
         out.append(f"\n## {kind.capitalize()} files\n")
         out.append(INTRO.get(kind, "") + "\n")
