@@ -6,6 +6,19 @@ controller kind, condition and disturbance scale) and the vehicle Monte Carlo (c
 kind and three mismatch factors drawn per run), each repeated to 10,000 runs.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_schema.py
+
+Measured on the 2-core development machine (shared), us per run:
+
+    ========================  ==========================  =======================
+    campaign                  before (hand-written paths)  declared schema (now)
+    ========================  ==========================  =======================
+    paper-disturbance-sweep   437 - 622                    22
+    vehicle-monte-carlo       287 - 288                    10
+    ========================  ==========================  =======================
+
+"before": the dataclass ``replace`` fast path and, for ``condition``, a TOML-dict round
+trip through the scenario parser; "now": each touched section validated once by its
+pydantic declaration.
 """
 
 from __future__ import annotations

@@ -42,6 +42,7 @@ import functools
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -222,6 +223,12 @@ def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
         raise ScenarioError(error_message(exc, cls, where.rstrip("."))) from None
 
 
+@functools.lru_cache(maxsize=8)
+def _condition_disturbance(condition: int) -> dict[str, Any]:
+    """The disturbance table of the paper's condition (Table 4, fitted reading)."""
+    return dataclasses.asdict(paper_scenario("rpfc", condition).disturbance)
+
+
 def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     """The scenario ``base`` with the campaign parameters applied, each section validated
     by its declaration (the same validation as a scenario file).
@@ -245,20 +252,24 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
         cond = params["condition"]
         if isinstance(cond, bool) or not isinstance(cond, int):
             raise ScenarioError(f"condition must be 1, 2 or 3, got {cond!r}")
-        ctrl = params.get("controller.kind", base.controller.kind)
-        ref = paper_scenario(ctrl, cond)
-        changes.setdefault("disturbance", {})
-        changes["disturbance"] = {**dataclasses.asdict(ref.disturbance),
-                                  **changes["disturbance"]}
+        changes["disturbance"] = {**_condition_disturbance(cond),
+                                  **changes.get("disturbance", {})}
         changes["condition"] = cond
     scenario = _with(base, changes, "") if changes else base
     return _scale(scenario, params)
 
 
+def _factor(params: dict[str, Any], key: str) -> float:
+    value = params.get(key, 1.0)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"{key} must be a finite number (a factor), got {value!r}")
+    return float(value)
+
+
 def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
-    fs = float(params.get("disturbance.scale", 1.0))
-    f = fs * float(params.get("disturbance.force_scale", 1.0))
-    m = fs * float(params.get("disturbance.moment_scale", 1.0))
+    fs = _factor(params, "disturbance.scale")
+    f = fs * _factor(params, "disturbance.force_scale")
+    m = fs * _factor(params, "disturbance.moment_scale")
     if f != 1.0 or m != 1.0:
         scenario = scenario.replace(disturbance=scenario.disturbance.scaled(f, m))
     return scenario

@@ -20,9 +20,13 @@ Why pydantic and not msgspec (measured on the same small declaration, 2 cores sh
   refused) and stays a real dataclass (``dataclasses.replace``, ``asdict``, hashable,
   frozen); a ``msgspec.Struct`` does not validate when constructed in Python
   (``Sim(dt=True)`` is accepted), so the API would need a second, hand-written path;
-* speed: msgspec converts a small nested dict in 0.9 us, pydantic in 3.0 us; on the
-  campaign path (``benchmarks/bench_schema.py``) the pydantic version costs less than the
-  code it replaced (numbers in that script's docstring).
+* speed: msgspec converts a small nested dict 3-4 times faster (0.3-0.9 us against
+  1.2-3.0 us for pydantic, ``benchmarks/compare_schema_libraries.py``, depending on the
+  load of the machine); both are far below the cost of a flight. On the
+  campaign path (``benchmarks/bench_schema.py``, 10,000 runs) applying a run's parameters
+  costs 22 us (disturbance sweep) and 10 us (vehicle Monte Carlo) per run with the
+  pydantic declaration, against 437-622 us and 288 us for the hand-written paths it
+  replaced.
 """
 
 from __future__ import annotations
