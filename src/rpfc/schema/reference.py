@@ -14,9 +14,13 @@ INTRO = {
                 "(see docs/readings.md).",
     "design": "One linear plant and one PFC/RPFC: `rpfc design FILE`.",
     "campaign": "Many flights from one base scenario: `rpfc campaign FILE`. The keys of "
-                "`[grid]` and `[random]` are the scenario's dotted keys (below) and the "
-                "special keys `condition`, `disturbance.scale`, `disturbance.force_scale`, "
-                "`disturbance.moment_scale`.",
+                "`[grid]` and `[random]` (the parameters) are the scenario's dotted keys "
+                "(above, e.g. `\"controller.translational.time_constant\"`, quoted in TOML) "
+                "and four campaign keys: `condition` (1, 2 or 3: the paper condition's "
+                "disturbance, Table 4, set before the other keys), `disturbance.scale` (a "
+                "factor on the force and the moment, applied last), "
+                "`disturbance.force_scale` and `disturbance.moment_scale` (factors on one "
+                "of them).",
 }
 
 
@@ -50,6 +54,8 @@ def _type(node: dict[str, Any], defs: dict[str, Any]) -> str:
         if inner.startswith("list of"):
             return "matrix (list of rows)"
         count = f"{n} " if n is not None and n == m else ""
+        if inner == "any":
+            return f"list of {count}values"
         return f"list of {count}{inner}s" if inner != "table" else "list of tables"
     return {"number": "number", "integer": "integer", "string": "string",
             "boolean": "boolean", "object": "table"}.get(kind, kind)
@@ -122,6 +128,9 @@ def _tables(path: str, node: dict[str, Any], defs: dict[str, Any], out: list[str
         out.append("| key | type | default | units | allowed | meaning |")
         out.append("| --- | --- | --- | --- | --- | --- |")
         out.extend(rows)
+    extra = node.get("additionalProperties")
+    if isinstance(extra, dict) and "$ref" in extra:
+        subs.append((f'{path}."<parameter>"', extra, "", False))
     for sub_path, sub, sub_label, sub_array in subs:
         _tables(sub_path, sub, defs, out, sub_label, sub_array)
 
