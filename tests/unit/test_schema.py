@@ -14,6 +14,8 @@ from pathlib import Path
 
 import jsonschema
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from rpfc import DesignError, ScenarioError
 from rpfc.campaign import apply_parameters, load_campaign
@@ -39,10 +41,16 @@ def printed_schema(kind: str, capsys: pytest.CaptureFixture[str]) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+_VALIDATORS: dict[str, jsonschema.Draft202012Validator] = {}
+
+
 def validator(kind: str, capsys) -> jsonschema.Draft202012Validator:
-    schema = printed_schema(kind, capsys)
-    jsonschema.Draft202012Validator.check_schema(schema)
-    return jsonschema.Draft202012Validator(schema)
+    """The validator of what ``rpfc schema KIND`` prints (printed once per kind)."""
+    if kind not in _VALIDATORS:
+        schema = printed_schema(kind, capsys)
+        jsonschema.Draft202012Validator.check_schema(schema)
+        _VALIDATORS[kind] = jsonschema.Draft202012Validator(schema)
+    return _VALIDATORS[kind]
 
 
 def toml(path: Path) -> dict:
@@ -224,3 +232,33 @@ def test_campaign_varying_the_mass_scales_the_bound(tmp_path):
     s = apply_parameters(spec.base, {"vehicle.mass": 2.0,
                                      "controller.translational.input_bound": 3.0})
     assert s.flight_controller().translational.u_max.tolist() == [3.0] * 3
+
+
+# Keys whose checks involve another key (made by rpfc, not expressible in JSON Schema).
+CROSS_KEY = {"simulation.duration", "simulation.dt", "actuators.omega_min",
+             "actuators.omega_max", "wind.turbulence", "wind.airspeed", "wind.w20"}
+# Values: JSON has no inf/nan and JSON Schema's "integer" admits 2.0, so those are left out.
+HOSTILE_VALUES = [True, False, "x", "", -1.5, 0, 0.5, 3, [1.5, 2.5], [1, 2, 3],
+                  [[1.0] * 6] * 3, {}, {"a": 1}]
+
+
+def leaves(data: dict, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    out = []
+    for k, v in data.items():
+        if isinstance(v, dict) and v:
+            out += leaves(v, (*prefix, k))
+        else:
+            out.append((*prefix, k))
+    return out
+
+
+SCENARIO_LEAVES = [p for p in leaves(paper_scenario("rpfc", 2).to_dict())
+                   if ".".join(p) not in CROSS_KEY]
+
+
+@settings(max_examples=400, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(path=st.sampled_from(SCENARIO_LEAVES), value=st.sampled_from(HOSTILE_VALUES))
+def test_library_and_json_schema_agree_on_any_one_key_change(path, value, capsys):
+    data = changed(paper_scenario("rpfc", 2).to_dict(), path, value)
+    assert validator("scenario", capsys).is_valid(data) == library_accepts("scenario", data)

@@ -7,11 +7,10 @@ from dataclasses import asdict
 from typing import Any
 
 import numpy as np
-import pydantic
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
-from rpfc.schema.types import Number, Vec3, declared, key
+from rpfc.schema.types import Number, PositiveVec3, declared, key
 
 __all__ = [
     "P_CD",
@@ -62,7 +61,7 @@ class QuadrotorParams:
     arm_length: Number = key(
         "L, rotor axis to centre of mass", "m", default=0.2, gt=0, allow_inf_nan=False
     )
-    inertia: Vec3 = key(
+    inertia: PositiveVec3 = key(
         "(Jxx, Jyy, Jzz), the diagonal inertia tensor", "kg m^2", default=(0.008, 0.009, 0.015)
     )
     lift_coefficient: Number = key(
@@ -79,12 +78,6 @@ class QuadrotorParams:
         "T_Omega, the first-order rotor lag (eq. 69)", "s", default=0.02, gt=0, allow_inf_nan=False
     )
     gravity: Number = key("g", "m/s^2", default=9.80665, gt=0, allow_inf_nan=False)
-
-    @pydantic.model_validator(mode="after")
-    def _positive_inertia(self) -> Any:
-        if any(not math.isfinite(v) or v <= 0 for v in self.inertia):
-            raise ValueError(f"inertia entries must be positive, got {self.inertia!r}")
-        return self
 
     @classmethod
     def paper(cls) -> QuadrotorParams:

@@ -27,6 +27,7 @@ __all__ = [
     "Number",
     "OneOf",
     "Points",
+    "PositiveVec3",
     "Text",
     "Vec3",
     "declared",
@@ -81,6 +82,12 @@ def length_check(size: int, shape: str) -> Callable[[Any], Any]:
 Vec3 = Annotated[
     tuple[Finite, Finite, Finite],
     BeforeValidator(length_check(3, "a list of 3 numbers")),
+]
+#: Three positive numbers (the moments of inertia).
+PositiveVec3 = Annotated[
+    tuple[Annotated[Finite, Field(gt=0)], Annotated[Finite, Field(gt=0)],
+          Annotated[Finite, Field(gt=0)]],
+    BeforeValidator(length_check(3, "a list of 3 positive numbers")),
 ]
 #: A non-empty list of integers (coincidence points, samples).
 Points = Annotated[tuple[Integer, ...], Field(min_length=1)]

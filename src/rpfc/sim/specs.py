@@ -16,6 +16,7 @@ from dataclasses import asdict, field, replace
 from typing import Annotated, Any
 
 import pydantic
+from pydantic import Field
 
 from rpfc.errors import ScenarioError
 from rpfc.quadrotor.cascade import FlightControllerDesign
@@ -270,7 +271,9 @@ class Scenario:
 
     name: Text = key("the scenario's name (a file's stem when omitted)", default="custom")
     description: Text = key("one line on what the scenario flies", default="")
-    condition: Integer | None = key("the paper's condition 1, 2 or 3, if any", default=None)
+    condition: Annotated[Integer, Field(ge=1, le=3)] | None = key(
+        "the paper's condition 1, 2 or 3, if any", default=None
+    )
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)
     command: CommandSpec = field(default_factory=CommandSpec)
