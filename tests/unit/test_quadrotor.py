@@ -148,7 +148,8 @@ def test_linear_models_are_zoh_of_double_integrators():
 @pytest.mark.parametrize(
     ("field", "value", "match"),
     [("mass", -1.0, "vehicle.mass must be positive"),
-     ("inertia", (1.0, 2.0), r"vehicle.inertia must have 3 entries \(a list of 3 numbers\)"),
+     ("inertia", (1.0, 2.0),
+      r"vehicle.inertia must have 3 entries \(a list of 3 positive numbers\)"),
      ("gravity", float("nan"), "vehicle.gravity must be a finite number"),
      ("lift_coefficient", "x", "vehicle.lift_coefficient must be a number")],
 )
