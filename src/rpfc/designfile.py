@@ -31,10 +31,10 @@ from rpfc.control.hypersurface import switching_matrix_lq, switching_matrix_plac
 from rpfc.control.pfc import PFC
 from rpfc.control.rpfc import RPFC
 from rpfc.errors import DesignError
+from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.linear import DiscreteModel
 from rpfc.schema.design import DESIGN_TAGS, DesignFile, LQMethod, PlaceMethod, RPFCTable
-from rpfc.schema.types import error_message
 
 __all__ = ["controller_from_dict", "load_design_file", "validate_design"]
 

@@ -51,9 +51,9 @@ import numpy as np
 import pydantic
 
 from rpfc.errors import ScenarioError
+from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
-from rpfc.schema.types import error_message
 from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
 from rpfc.sim.scenario_file import is_preset_name
 

@@ -1,4 +1,4 @@
-"""Linearised translational and rotational models for the controllers (paper §3.2; docs/conventions.md).
+"""Linearised translational and rotational models (paper §3.2; docs/conventions.md).
 
     translational  x_t = [zeta; zeta_dot],  A = [0 I; 0 0],  B = [0; I/M],   C = [I 0],  u = f_u
     rotational     x_r = [eta; eta_dot],    A = [0 I; 0 0],  B = [0; J^-1],  C = [I 0],  u = M

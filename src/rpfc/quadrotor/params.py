@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
-from rpfc.schema.types import Number, PositiveVec3, declared, key
+from rpfc.fields import Number, PositiveVec3, declared, key
 
 __all__ = [
     "P_CD",

@@ -34,6 +34,12 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from rpfc.schema.campaign import CampaignFile
+from rpfc.schema.design import DesignFile
+from rpfc.schema.generate import schema_of
+from rpfc.schema.reference import markdown
+from rpfc.sim.specs import Scenario
+
 __all__ = ["KINDS", "json_schema", "json_schema_text", "markdown_reference"]
 
 #: The file kinds that have a schema.
@@ -42,16 +48,10 @@ KINDS: tuple[str, ...] = ("scenario", "design", "campaign")
 
 def _root(kind: str) -> Any:
     if kind == "scenario":
-        from rpfc.sim.specs import Scenario
-
         return Scenario
     if kind == "design":
-        from rpfc.schema.design import DesignFile
-
         return DesignFile
     if kind == "campaign":
-        from rpfc.schema.campaign import CampaignFile
-
         return CampaignFile
     raise ValueError(f"schema kind must be one of {', '.join(map(repr, KINDS))}, got {kind!r}")
 
@@ -65,8 +65,6 @@ def json_schema(kind: str) -> dict[str, Any]:
     >>> s["additionalProperties"], sorted(s["properties"])[:3]
     (False, ['actuators', 'command', 'condition'])
     """
-    from rpfc.schema.generate import schema_of
-
     return schema_of(_root(kind), kind)
 
 
@@ -77,6 +75,4 @@ def json_schema_text(kind: str) -> str:
 
 def markdown_reference() -> str:
     """The key reference of every file kind (``docs/files.md``) as Markdown text."""
-    from rpfc.schema.reference import markdown
-
     return markdown({kind: json_schema(kind) for kind in KINDS})

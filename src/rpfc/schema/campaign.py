@@ -15,7 +15,8 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from pydantic_core import PydanticCustomError
 
 from rpfc.errors import ScenarioError
-from rpfc.schema.types import Finite, Integer, Text, error_message, key, length_check
+from rpfc.fields import Finite, Integer, Text, error_message, key, length_check
+from rpfc.sim.specs import Scenario
 
 __all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignFile", "Distribution", "parameter_keys",
            "validate_campaign"]
@@ -41,8 +42,6 @@ def parameter_keys() -> tuple[str, ...]:
     >>> "controller.translational.time_constant" in keys, "vehicle.inertia" in keys
     (True, True)
     """
-    from rpfc.sim.specs import Scenario
-
     def walk(cls: Any, prefix: str) -> list[str]:
         out: list[str] = []
         for name, info in cls.__pydantic_fields__.items():

@@ -26,7 +26,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Discriminator, Tag
 
 from rpfc.control.rpfc import SIGMA_REFERENCES
-from rpfc.schema.types import Finite, Matrix, Number, OneOf, Points, key
+from rpfc.fields import Finite, Matrix, Number, OneOf, Points, key
 
 __all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable"]
 

@@ -16,6 +16,9 @@ from typing import Any
 import pydantic
 from pydantic.json_schema import GenerateJsonSchema
 
+from rpfc.schema.campaign import parameter_keys
+from rpfc.sim.loops import LoopSettings
+
 __all__ = ["schema_of"]
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
@@ -41,8 +44,6 @@ def _plain(v: Any) -> Any:
 
 
 def _loops(schema: dict[str, Any]) -> None:
-    from rpfc.sim.loops import LoopSettings
-
     defs = schema["$defs"]
     generic = defs.pop("LoopSettings")
     ctl = defs["ControllerSpec"]["properties"]
@@ -70,8 +71,6 @@ def _loops(schema: dict[str, Any]) -> None:
 
 
 def _campaign(schema: dict[str, Any]) -> None:
-    from rpfc.schema.campaign import parameter_keys
-
     keys = list(parameter_keys())
     schema["properties"]["grid"]["propertyNames"] = {"enum": keys}
     random = schema["$defs"]["RandomTable"]

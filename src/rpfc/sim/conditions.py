@@ -25,7 +25,7 @@ import pydantic
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
-from rpfc.schema.types import Integer, Number, declared, key
+from rpfc.fields import Integer, Number, declared, key
 
 __all__ = ["ActuatorSpec", "LimitsSpec", "SensorSpec"]
 

@@ -15,8 +15,8 @@ from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
 from rpfc.errors import DesignError, ScenarioError
+from rpfc.fields import Integer, Matrix3x6, Number, OneOf, Points, declared, key
 from rpfc.linear import DiscreteModel
-from rpfc.schema.types import Integer, Matrix3x6, Number, OneOf, Points, declared, key
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
 __all__ = ["ControllerSpec", "LoopSettings"]

@@ -11,8 +11,8 @@ import pydantic
 import tomli_w
 
 from rpfc.errors import ScenarioError
+from rpfc.fields import error_message
 from rpfc.io import read_toml
-from rpfc.schema.types import error_message
 from rpfc.sim.presets import paper_scenario, parse_preset_name
 from rpfc.sim.specs import Scenario
 

@@ -19,11 +19,11 @@ import pydantic
 from pydantic import Field
 
 from rpfc.errors import ScenarioError
+from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
 from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
-from rpfc.schema.types import Integer, Number, OneOf, Text, Vec3, declared, key
 from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
 from rpfc.sim.disturbances import (

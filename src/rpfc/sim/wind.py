@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from rpfc.errors import ScenarioError
-from rpfc.schema.types import Integer, Number, OneOf, Vec3, declared, key
+from rpfc.fields import Integer, Number, OneOf, Vec3, declared, key
 from rpfc.sim.kinds import TURBULENCE_KINDS
 
 __all__ = ["Gust", "WindSpec", "dryden_parameters", "dryden_psd", "dryden_velocity"]
