@@ -1,4 +1,4 @@
-"""Campaign throughput (issue 4): flights per second serial, process pool and Dask.
+"""Campaign throughput: flights per second serial, process pool and Dask.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_campaign.py [--flights 10000]
 """

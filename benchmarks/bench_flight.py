@@ -1,4 +1,4 @@
-"""Flight engine benchmarks (issue 4): prints medians and ratios measured in one run.
+"""Flight engine benchmarks: prints medians and ratios measured in one run.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_flight.py [--repeats N]
 """

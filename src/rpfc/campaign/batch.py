@@ -1,15 +1,15 @@
 """Batched flights: many runs in one compiled call (``prange`` over runs), metrics only.
 
-Each run's command and disturbance are generated inside the kernel from their
-parameters (the built-in components of :mod:`rpfc.sim.commands` and
-:mod:`rpfc.sim.disturbances`, sample by sample at ``t = k dt``), then the run is flown by
-the same kernel as a single compiled flight (:mod:`rpfc.sim.compiled`).
+Each run's command and disturbance are generated inside the kernel from the parameter
+vectors of the built-in components (:mod:`rpfc.sim.commands`,
+:mod:`rpfc.sim.disturbances`), sample by sample at ``t = k dt`` by the same scalar
+functions the components run, then the run is flown by the same kernel as a single
+compiled flight (:mod:`rpfc.sim.compiled`).
 """
 
 from __future__ import annotations
 
 import functools
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,26 +17,27 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.control.kernel import gain_pack
+from rpfc._jit import HAVE_NUMBA, njit
+from rpfc.control.kernel import GainPack, gain_pack
 from rpfc.control.law import LoopDesign
 from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim import compiled
-from rpfc.sim.runner import plant_options
+from rpfc.sim.commands import COMMAND_PARAMETERS, command_sample_into
+from rpfc.sim.disturbances import (
+    DISTURBANCE_INPUT_WIDTH,
+    DISTURBANCE_PARAMETERS,
+    disturbance_input_into,
+)
+from rpfc.sim.layout import LOOP_NAMES, METRIC_NAMES, METRICS_WIDTH, OPTION_NAMES, finish_metrics
+from rpfc.sim.result import FlightStatus
 from rpfc.sim.scenario import LoopSettings, Scenario
+from rpfc.sim.signals import plant_options
 
 __all__ = ["METRIC_NAMES", "BatchOutput", "fly_batch"]
 
 FloatArray = NDArray[np.float64]
-
-#: Columns of the metrics block, in the kernel's order.
-METRIC_NAMES = ("ise_x", "ise_y", "ise_z", "ise_phi", "ise_theta", "ise_psi",
-                "msv_omega1", "msv_omega2", "msv_omega3", "msv_omega4",
-                "max_tilt_deg", "max_rotor_speed")
-
-COMMAND_CODES = {"paper": 0, "as-printed": 1, "hover": 2, "step": 3}
-DISTURBANCE_CODES = {"none": 0, "constant": 1, "periodic": 2}
 
 
 @functools.lru_cache(maxsize=256)
@@ -48,48 +49,12 @@ def _loop_design(settings: LoopSettings, kind: str, loop: str, vehicle: Quadroto
 
 def _fill_signals_py(cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArray,
                      D: FloatArray) -> None:
-    """Command zeta_c(k) and disturbance inputs D(k) (body F, body M, inertial F)."""
-    K = zc.shape[0]
-    kind = int(cmd[0])
-    dkind = int(dist[0])
-    inertial = dist[8] > 0.5
-    for k in range(K):
+    """Command zeta_c(k) and disturbance inputs D(k) (body F, body M, inertial F) at
+    t = k dt, from the components' parameter vectors."""
+    for k in range(zc.shape[0]):
         t = k * dt
-        wt = cmd[4] * t
-        if kind == 0:  # paper (eq. 90, fitted)
-            zc[k, 0] = cmd[1] * math.sin(wt)
-            zc[k, 1] = cmd[2] * (1.0 - math.cos(wt))
-            zc[k, 2] = -cmd[3]
-        elif kind == 1:  # as printed
-            zc[k, 0] = cmd[1] * math.sin(wt)
-            zc[k, 1] = cmd[2] * math.cos(wt)
-            zc[k, 2] = cmd[3]
-        elif kind == 2:  # hover at the origin
-            zc[k, 0] = 0.0
-            zc[k, 1] = 0.0
-            zc[k, 2] = 0.0
-        else:  # step
-            on = 1.0 if t >= cmd[5] else 0.0
-            zc[k, 0] = on * cmd[1]
-            zc[k, 1] = on * cmd[2]
-            zc[k, 2] = on * cmd[3]
-        fs = 1.0
-        ms = 1.0
-        if dkind == 0:
-            fs = 0.0
-            ms = 0.0
-        elif dkind == 2:
-            wd = dist[7] * t
-            fs = math.cos(wd)
-            ms = math.sin(wd)
-        for i in range(9):
-            D[k, i] = 0.0
-        for i in range(3):
-            if inertial:
-                D[k, 6 + i] = fs * dist[1 + i]
-            else:
-                D[k, i] = fs * dist[1 + i]
-            D[k, 3 + i] = ms * dist[4 + i]
+        command_sample_into(cmd, t, zc[k])
+        disturbance_input_into(dist, t, D[k])
 
 
 def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
@@ -101,10 +66,10 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
     R = cmd.shape[0]
     for r in numba_prange(R):
         zc = np.empty((K[r], 3))
-        D = np.empty((K[r], 9))
+        D = np.empty((K[r], DISTURBANCE_INPUT_WIDTH))
         _fill(cmd[r], dist[r], dt[r], zc, D)
-        LT = (rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
-        LR = (rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
+        LT = GainPack(rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
+        LR = GainPack(rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
         st, sp, cl, _ = compiled._fly(
             x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, opts[r],
             np.zeros((1, STATE_SIZE)), False, False, np.empty((1, compiled.RECORD_WIDTH)),
@@ -119,16 +84,14 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
 numba_prange: type[range]
 _fill: Callable[..., None]
 _batch: Callable[..., None]
-if compiled._HAVE_NUMBA:
+if HAVE_NUMBA:
     import numba
 
     numba_prange = numba.prange
-    _fill = numba.njit(cache=True, nogil=True, error_model="numpy")(_fill_signals_py)
-    _batch = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")(_batch_py)
 else:  # pragma: no cover - without numba
     numba_prange = range
-    _fill = _fill_signals_py
-    _batch = _batch_py
+_fill = njit(_fill_signals_py)
+_batch = njit(_batch_py, parallel=True)
 
 
 @dataclass
@@ -180,9 +143,9 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
     (True, True, True)
     """
     R = len(scenarios)
-    opts = np.zeros((R, 7))
-    cmd = np.zeros((R, 6))
-    dist = np.zeros((R, 9))
+    opts = np.zeros((R, len(OPTION_NAMES)))
+    cmd = np.zeros((R, len(COMMAND_PARAMETERS)))
+    dist = np.zeros((R, len(DISTURBANCE_PARAMETERS)))
     x0 = np.zeros((R, STATE_SIZE))
     pp = np.zeros((R, 9))
     pc = np.zeros((R, 9))
@@ -199,7 +162,7 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
     messages = [""] * R
     bad = np.zeros(R, dtype=bool)
     single = np.zeros(R, dtype=bool)
-    metrics = np.zeros((R, 12))
+    metrics = np.zeros((R, METRICS_WIDTH))
     sat = np.zeros((R, 4))
     status = np.zeros(R, dtype=np.int64)
     step = np.full(R, -1, dtype=np.int64)
@@ -220,30 +183,29 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
                 bad[r], messages[r] = True, str(exc)
                 continue
             single[r] = True
-            metrics[r] = out["metrics"]
-            sat[r] = out["sat"]
-            status[r] = compiled.STATUS_CODES.index(out["status"])
-            step[r] = -1 if out["status_step"] is None else out["status_step"]
-            clipped[r] = out["clipped"]
+            metrics[r] = out.metrics
+            sat[r] = out.saturated
+            status[r] = out.status.code
+            step[r] = -1 if out.status_step is None else out.status_step
+            clipped[r] = out.clipped
             K[r] = sc.simulation.samples
             continue
         try:
             packs = []
-            for j, loop in enumerate(("translational", "rotational")):
+            for j, loop in enumerate(LOOP_NAMES):
                 settings = getattr(sc.controller, loop)
                 design = _loop_design(settings, sc.controller.kind, loop, sc.vehicle,
                                       sc.simulation.dt)
                 pk = gain_pack(design)
                 packs.append(pk)
-                rp[r, j] = pk[0]
-                Kx[r, j], Kc[r, j], S[r, j], Ks[r, j], AmI[r, j], Bm[r, j] = pk[1:]
+                rp[r, j] = pk.is_rpfc
+                Kx[r, j], Kc[r, j], S[r, j] = pk.Kx, pk.Kc, pk.S
+                Ks[r, j], AmI[r, j], Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
         except Exception as exc:  # recorded as the run's status
             bad[r], messages[r] = True, str(exc)
             continue
-        c, d = sc.command, sc.disturbance
-        cmd[r] = (COMMAND_CODES[c.kind], *c.amplitude, c.angular_frequency, c.start)
-        dist[r] = (DISTURBANCE_CODES[d.kind], *d.force, *d.moment, d.angular_frequency,
-                   1.0 if d.frame == "inertial" else 0.0)
+        cmd[r] = sc.command.build().parameters()  # type: ignore[attr-defined]
+        dist[r] = sc.disturbance.build().parameters()  # type: ignore[attr-defined]
         x0[r] = hover_state(sc.plant_vehicle)
         pp[r] = sc.plant_vehicle.as_vector()
         pc[r] = sc.vehicle.as_vector()
@@ -259,13 +221,13 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         idx = np.flatnonzero(good)
         sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm,
                                 opts)]
-        m_sub = np.zeros((idx.size, 12))
+        m_sub = np.zeros((idx.size, METRICS_WIDTH))
         s_sub = np.zeros((idx.size, 4))
         st_sub = np.zeros(idx.size, dtype=np.int64)
         sp_sub = np.full(idx.size, -1, dtype=np.int64)
         cl_sub = np.zeros(idx.size, dtype=np.int64)
         old = None
-        if threads is not None and compiled._HAVE_NUMBA:
+        if threads is not None and HAVE_NUMBA:
             import numba
 
             old = numba.get_num_threads()
@@ -282,25 +244,21 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
     elapsed = time.perf_counter() - start
     # MSV: the kernel sums O^2 over the recorded samples
     n_rec = np.where(step >= 0, step, K).astype(float)
-    metrics[:, 6:10] /= n_rec[:, None]
+    finish_metrics(metrics, n_rec)
     sat /= n_rec[:, None]
-    metrics[:, 10] = np.degrees(metrics[:, 10])
     names: list[str] = []
     steps: list[int | None] = []
-    from rpfc.sim.result import FlightStatus
-    from rpfc.sim.runner import status_message
-
     for r in range(R):
         if bad[r]:
             names.append("error")
             steps.append(None)
             metrics[r] = np.nan
             continue
-        s = compiled.STATUS_CODES[int(status[r])]
-        names.append(s)
+        s = FlightStatus.from_code(int(status[r]))
+        names.append(s.value)
         steps.append(None if step[r] < 0 else int(step[r]))
         sc = scenarios[r]
         assert not isinstance(sc, BaseException)
-        messages[r] = status_message(FlightStatus(s), sc.limits)
+        messages[r] = s.message(sc.limits)
     return BatchOutput(metrics=metrics, saturation=sat, status=names, status_step=steps,
                        clipped=clipped, messages=messages, elapsed=elapsed)

@@ -29,6 +29,8 @@ property.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -40,19 +42,44 @@ __all__ = ["GainPack", "gain_law_into", "gain_law_reset", "gain_pack"]
 
 FloatArray = NDArray[np.float64]
 
-#: (is_rpfc, Kx, Kc, S, Ksigma, S (A - I), S B) — every array C-contiguous float64.
-GainPack = tuple[bool, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+class GainPack(NamedTuple):
+    """The gain-form matrices of one loop, as the compiled kernels take them (numba
+    accepts this named tuple). Every array is C-contiguous float64; for PFC the RPFC
+    matrices are zeros of their shapes.
+
+    Attributes
+    ----------
+    is_rpfc : bool
+    Kx : ndarray (m, n)
+    Kc : ndarray (m, m)
+    S : ndarray (m, n)
+        Switching matrix (25).
+    Ksigma : ndarray (m, m)
+        (48)-(49).
+    SAmI : ndarray (m, n)
+        S (A - I).
+    SB : ndarray (m, m)
+        S B.
+    """
+
+    is_rpfc: bool
+    Kx: FloatArray
+    Kc: FloatArray
+    S: FloatArray
+    Ksigma: FloatArray
+    SAmI: FloatArray
+    SB: FloatArray
 
 
 def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
-    """The gain-form matrices of a design as a tuple the compiled kernels take.
+    """The gain-form matrices of a design as the :class:`GainPack` the compiled kernels take.
 
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
     >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
     >>> pack = gain_pack(d)
-    >>> pack[0], pack[1].shape, pack[3].shape
+    >>> pack.is_rpfc, pack.Kx.shape, pack.S.shape
     (False, (1, 1), (1, 1))
     """
 
@@ -63,11 +90,11 @@ def gain_pack(design: PFCDesign | RPFCDesign) -> GainPack:
         raise DesignError(f"the gain form exists for PFC and RPFC designs, not "
                           f"{type(design).__name__}")
     if isinstance(design, RPFCDesign):
-        return (True, c(design.Kx), c(design.Kc), c(design.switching_matrix), c(design.Ksigma),
-                c(design.SAmI), c(design.SB))
+        return GainPack(True, c(design.Kx), c(design.Kc), c(design.switching_matrix),
+                        c(design.Ksigma), c(design.SAmI), c(design.SB))
     m, n = design.Kx.shape
-    return (False, c(design.Kx), c(design.Kc), np.zeros((m, n)), np.zeros((m, m)),
-            np.zeros((m, n)), np.zeros((m, m)))
+    return GainPack(False, c(design.Kx), c(design.Kc), np.zeros((m, n)), np.zeros((m, m)),
+                    np.zeros((m, n)), np.zeros((m, m)))
 
 
 def gain_law_reset(S: FloatArray, x0: FloatArray, sigma: FloatArray, Sx_prev: FloatArray,

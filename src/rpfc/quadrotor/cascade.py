@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpfc.control.law import LoopDesign, LoopState, initial_state, law_step
 from rpfc.control.pfc import check_vector
-from rpfc.quadrotor.dynamics import STATE_SIZE, euler_rates
+from rpfc.quadrotor.dynamics import STATE_SIZE, controller_states_into
 from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M, QuadrotorParams
 
 __all__ = [
@@ -264,11 +264,11 @@ class FlightControlOutput:
 
 
 def split_state(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Controller states ``x_t = [zeta; zeta_dot]`` and ``x_r = [eta; eta_dot]``."""
-    x_t = x[0:6].copy()
+    """Controller states ``x_t = [zeta; zeta_dot]`` and ``x_r = [eta; eta_dot]``
+    (:func:`~rpfc.quadrotor.dynamics.controller_states_into`)."""
+    x_t = np.empty(6)
     x_r = np.empty(6)
-    x_r[0:3] = x[6:9]
-    x_r[3:6] = euler_rates(x[6], x[7], x[9:12])
+    controller_states_into(x, x_t, x_r)
     return x_t, x_r
 
 

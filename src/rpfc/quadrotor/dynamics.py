@@ -1,4 +1,4 @@
-"""Nonlinear 6-DOF quadrotor dynamics with first-order rotor lag (SPEC.md §5, eqs. 56-69).
+"""Nonlinear 6-DOF quadrotor dynamics with first-order rotor lag (eqs. 56-69; docs/conventions.md).
 
 Frames: the inertial frame is NED-like (z down, gravity ``+g e3``); the body frame is
 forward-right-down and thrust acts along ``-z_body``. Euler angles ``eta = (Phi, Theta, Psi)``
@@ -28,6 +28,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc._jit import jitable
 from rpfc.quadrotor.params import (
     P_CD,
     P_CL,
@@ -44,7 +45,9 @@ from rpfc.quadrotor.params import (
 __all__ = [
     "INPUT_SIZE",
     "STATE_SIZE",
+    "controller_states_into",
     "euler_rates",
+    "euler_rates_into",
     "hover_state",
     "quadrotor_derivative",
     "quadrotor_derivative_into",
@@ -82,6 +85,21 @@ def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArra
     return R
 
 
+@jitable
+def euler_rates_into(cph: float, sph: float, cth: float, tth: float, P: float, Q: float,
+                     R: float, out: FloatArray, i0: int) -> None:
+    """``eta_dot = R_r(eta) Om`` (eq. 64) into ``out[i0:i0 + 3]``, from cos/sin of Phi and
+    cos/tan of Theta; singular at ``Theta = +-90 deg``.
+
+    The one implementation of eq. 64: the dynamics, the controller states of both
+    engines and the batch kernel call it (the generated C of :mod:`rpfc.codegen` mirrors
+    it in ``flight.c``).
+    """
+    out[i0] = P + sph * tth * Q + cph * tth * R
+    out[i0 + 1] = cph * Q - sph * R
+    out[i0 + 2] = (sph * Q + cph * R) / cth
+
+
 def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
     """``eta_dot = R_r(eta) Om`` (eq. 64); singular at ``Theta = +-90 deg``.
 
@@ -90,16 +108,39 @@ def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
     >>> euler_rates(0.0, 0.0, np.array([0.1, 0.2, 0.3])).tolist()
     [0.1, 0.2, 0.3]
     """
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth, tth = math.cos(theta), math.tan(theta)
-    p, q, r = omega[0], omega[1], omega[2]
     out = np.empty(3)
-    out[0] = p + sph * tth * q + cph * tth * r
-    out[1] = cph * q - sph * r
-    out[2] = (sph * q + cph * r) / cth
+    euler_rates_into(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta),
+                     omega[0], omega[1], omega[2], out, 0)
     return out
 
 
+@jitable
+def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> float:
+    """The loops' states from the vehicle state: ``x_t = [zeta; zeta_dot]`` and
+    ``x_r = [eta; R_r(eta) Om]`` (eq. 64), written into ``xt`` and ``xr`` (6 each).
+
+    Returns cos(Phi) cos(Theta), the cosine of the tilt (for the max-tilt metric).
+
+    Examples
+    --------
+    >>> xt, xr = np.empty(6), np.empty(6)
+    >>> x = np.zeros(16); x[9:12] = (0.1, 0.2, 0.3)
+    >>> controller_states_into(x, xt, xr), xr.tolist()
+    (1.0, [0.0, 0.0, 0.0, 0.1, 0.2, 0.3])
+    """
+    for i in range(6):
+        xt[i] = x[i]
+    phi, th = x[6], x[7]
+    cph, sph = math.cos(phi), math.sin(phi)
+    cth = math.cos(th)
+    xr[0] = x[6]
+    xr[1] = x[7]
+    xr[2] = x[8]
+    euler_rates_into(cph, sph, cth, math.tan(th), x[9], x[10], x[11], xr, 3)
+    return cph * cth
+
+
+@jitable
 def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
     """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69).
 
@@ -154,10 +195,7 @@ def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: F
              + (sps * sth * cph - cps * sph) * fz + w[11]) / mass
     dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12]) / mass
     # eta_dot = R_r(eta) Om   (64)
-    tth = sth / cth
-    dx[6] = P + sph * tth * Q + cph * tth * R
-    dx[7] = cph * Q - sph * R
-    dx[8] = (sph * Q + cph * R) / cth
+    euler_rates_into(cph, sph, cth, sth / cth, P, Q, R, dx, 6)
     # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
     dx[9] = ((jyy - jzz) * Q * R + mx) / jxx
     dx[10] = ((jzz - jxx) * R * P + my) / jyy

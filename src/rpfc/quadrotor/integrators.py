@@ -1,6 +1,10 @@
 """Fixed-step integrators, separate from the dynamics (inputs held over the step).
 
-Each takes ``f(x, w, p) -> x_dot`` and returns the state one step ``dt`` later.
+The stage arithmetic is written once, in :func:`stage_into` and :func:`rk4_combine_into`.
+:func:`rk4_step_into` / :func:`euler_step_into` advance the quadrotor state in place
+with preallocated stages; both engines run them (the compiled engine under numba).
+:func:`rk4_step` / :func:`euler_step` take any ``f(x, w, p) -> x_dot`` and return the
+state one step ``dt`` later.
 """
 
 from __future__ import annotations
@@ -10,10 +14,74 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["INTEGRATORS", "euler_step", "rk4_step"]
+from rpfc._jit import jitable
+from rpfc.quadrotor.dynamics import quadrotor_derivative_into
+
+__all__ = [
+    "INTEGRATORS",
+    "INTEGRATORS_INTO",
+    "euler_step",
+    "euler_step_into",
+    "rk4_combine_into",
+    "rk4_step",
+    "rk4_step_into",
+    "stage_into",
+]
 
 FloatArray = NDArray[np.float64]
 Derivative = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+
+
+@jitable
+def stage_into(x: FloatArray, h: float, k: FloatArray, out: FloatArray) -> None:
+    """``out = x + h k`` (``out`` may be ``x``)."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h * k[i]
+
+
+@jitable
+def rk4_combine_into(x: FloatArray, dt: float, k1: FloatArray, k2: FloatArray,
+                     k3: FloatArray, k4: FloatArray) -> None:
+    """``x += dt/6 (k1 + 2 k2 + 2 k3 + k4)`` in place."""
+    for i in range(x.shape[0]):
+        x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@jitable
+def rk4_step_into(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, k1: FloatArray,
+                  k2: FloatArray, k3: FloatArray, k4: FloatArray, tmp: FloatArray) -> None:
+    """Advance the quadrotor state ``x`` in place by one RK4 step, ``w`` held.
+
+    ``k1..k4`` and ``tmp`` are work arrays of the state's size.
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.dynamics import hover_state
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> par = QuadrotorParams()
+    >>> x = hover_state(par); w = np.concatenate([x[12:], np.zeros(9)])
+    >>> work = [np.empty(16) for _ in range(5)]
+    >>> rk4_step_into(x, w, par.as_vector(), 0.01, *work)
+    >>> bool(np.allclose(x, hover_state(par), atol=1e-12))
+    True
+    """
+    quadrotor_derivative_into(x, w, p, k1)
+    stage_into(x, 0.5 * dt, k1, tmp)
+    quadrotor_derivative_into(tmp, w, p, k2)
+    stage_into(x, 0.5 * dt, k2, tmp)
+    quadrotor_derivative_into(tmp, w, p, k3)
+    stage_into(x, dt, k3, tmp)
+    quadrotor_derivative_into(tmp, w, p, k4)
+    rk4_combine_into(x, dt, k1, k2, k3, k4)
+
+
+@jitable
+def euler_step_into(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, k1: FloatArray,
+                    k2: FloatArray, k3: FloatArray, k4: FloatArray, tmp: FloatArray) -> None:
+    """Advance the quadrotor state ``x`` in place by one explicit Euler step, ``w`` held
+    (the signature of :func:`rk4_step_into`; only ``k1`` is used)."""
+    quadrotor_derivative_into(x, w, p, k1)
+    stage_into(x, dt, k1, x)
 
 
 def rk4_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: float) -> FloatArray:
@@ -25,11 +93,17 @@ def rk4_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: flo
     >>> float(rk4_step(f, np.array([1.0]), np.zeros(0), np.zeros(0), 0.1)[0])  # doctest: +NUMBER
     0.904837
     """
-    k1 = f(x, w, p)
-    k2 = f(x + 0.5 * dt * k1, w, p)
-    k3 = f(x + 0.5 * dt * k2, w, p)
-    k4 = f(x + dt * k3, w, p)
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    xv = np.array(x, dtype=np.float64)
+    tmp = np.empty_like(xv)
+    k1 = np.asarray(f(xv, w, p), dtype=np.float64)
+    stage_into(xv, 0.5 * dt, k1, tmp)
+    k2 = np.asarray(f(tmp, w, p), dtype=np.float64)
+    stage_into(xv, 0.5 * dt, k2, tmp)
+    k3 = np.asarray(f(tmp, w, p), dtype=np.float64)
+    stage_into(xv, dt, k3, tmp)
+    k4 = np.asarray(f(tmp, w, p), dtype=np.float64)
+    rk4_combine_into(xv, dt, k1, k2, k3, k4)
+    return xv
 
 
 def euler_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: float) -> FloatArray:
@@ -41,8 +115,13 @@ def euler_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: f
     >>> euler_step(f, np.array([1.0]), np.zeros(0), np.zeros(0), 0.1).tolist()
     [0.9]
     """
-    return x + dt * f(x, w, p)
+    xv = np.array(x, dtype=np.float64)
+    stage_into(xv, dt, np.asarray(f(xv, w, p), dtype=np.float64), xv)
+    return xv
 
 
 #: Integrators by scenario name.
 INTEGRATORS: dict[str, Callable[..., FloatArray]] = {"rk4": rk4_step, "euler": euler_step}
+#: In-place quadrotor integrators by scenario name (same signature).
+INTEGRATORS_INTO: dict[str, Callable[..., None]] = {"rk4": rk4_step_into,
+                                                     "euler": euler_step_into}

@@ -4,26 +4,111 @@ The contract (users may add their own): a command is any object with a method
 ``__call__(self, t: ndarray) -> ndarray`` that maps an array of times (s, shape (K,))
 to inertial NED positions (m, shape (K, 3)). It must be a pure function of time.
 The simulators evaluate it once for all samples before the flight.
+
+Each built-in component is one scalar formula, ``*_sample_into(..., t, out)``, written
+once: the component's ``__call__`` runs it over the times (compiled by numba when it is
+installed) and the batch kernel of :mod:`rpfc.campaign.batch` runs it sample by sample
+through :func:`command_sample_into`, from the component's :meth:`parameters` vector
+(layout :data:`COMMAND_PARAMETERS`; codes from :data:`rpfc.sim.kinds.COMMAND_KINDS`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc._jit import jitable, njit
+from rpfc.sim.kinds import COMMAND_KINDS
+
 __all__ = [
+    "COMMAND_PARAMETERS",
     "AsPrintedCommand",
     "Command",
     "HoverCommand",
     "PaperCommand",
     "StepCommand",
+    "command_sample_into",
 ]
 
 FloatArray = NDArray[np.float64]
+
+#: Layout of a built-in command's parameter vector (:meth:`PaperCommand.parameters`...):
+#: the kind's index in COMMAND_KINDS, (c_x, c_y, c_z) m (the position for "hover"),
+#: angular frequency rad/s, step start s.
+COMMAND_PARAMETERS = ("code", "amplitude_x", "amplitude_y", "amplitude_z",
+                      "angular_frequency", "start")
+CMD_CODE, CMD_AMPLITUDE, CMD_ANGULAR_FREQUENCY, CMD_START = 0, 1, 4, 5
+PAPER = COMMAND_KINDS.index("paper")
+AS_PRINTED = COMMAND_KINDS.index("as-printed")
+HOVER = COMMAND_KINDS.index("hover")
+STEP = COMMAND_KINDS.index("step")
+
+
+@jitable
+def paper_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
+                      out: FloatArray) -> None:
+    """zeta_c(t) = [c_x sin(w t); c_y (1 - cos(w t)); -c_z] (eq. 90, fitted), m."""
+    wt = w * t
+    out[0] = cx * math.sin(wt)
+    out[1] = cy * (1.0 - math.cos(wt))
+    out[2] = -cz
+
+
+@jitable
+def as_printed_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
+                           out: FloatArray) -> None:
+    """zeta_c(t) = [c_x sin(w t); c_y cos(w t); +c_z] (eq. 90 as printed), m."""
+    wt = w * t
+    out[0] = cx * math.sin(wt)
+    out[1] = cy * math.cos(wt)
+    out[2] = cz
+
+
+@jitable
+def step_sample_into(cx: float, cy: float, cz: float, start: float, t: float,
+                     out: FloatArray) -> None:
+    """zeta_c(t) = (c_x, c_y, c_z) for t >= start, else 0, m."""
+    on = 1.0 if t >= start else 0.0
+    out[0] = on * cx
+    out[1] = on * cy
+    out[2] = on * cz
+
+
+@jitable
+def command_sample_into(p: FloatArray, t: float, out: FloatArray) -> None:
+    """zeta_c(t) (3,) of the built-in command whose parameter vector is ``p``."""
+    code = int(p[CMD_CODE])
+    a = CMD_AMPLITUDE
+    if code == PAPER:
+        paper_sample_into(p[a], p[a + 1], p[a + 2], p[CMD_ANGULAR_FREQUENCY], t, out)
+    elif code == AS_PRINTED:
+        as_printed_sample_into(p[a], p[a + 1], p[a + 2], p[CMD_ANGULAR_FREQUENCY], t, out)
+    elif code == STEP:
+        step_sample_into(p[a], p[a + 1], p[a + 2], p[CMD_START], t, out)
+    else:  # hover: hold the position
+        out[0] = p[a]
+        out[1] = p[a + 1]
+        out[2] = p[a + 2]
+
+
+def _commands_into_py(p: FloatArray, t: FloatArray, out: FloatArray) -> None:
+    for k in range(t.shape[0]):
+        command_sample_into(p, t[k], out[k])
+
+
+_commands_into = njit(_commands_into_py)
+
+
+def _evaluate(p: FloatArray, t: FloatArray) -> FloatArray:
+    """The command of parameters ``p`` at the times ``t``, shape (K, 3)."""
+    tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
+    out = np.empty((tv.size, 3))
+    _commands_into(p, tv, out)
+    return out
 
 
 @runtime_checkable
@@ -70,12 +155,14 @@ class PaperCommand:
 
     amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
     angular_frequency: float = 2.0 * math.pi / 100.0
+    code: ClassVar[int] = PAPER
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
-        t = np.asarray(t, dtype=float)
-        cx, cy, cz = self.amplitude
-        wt = self.angular_frequency * t
-        return np.column_stack([cx * np.sin(wt), cy * (1.0 - np.cos(wt)), np.full_like(t, -cz)])
+        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
@@ -93,12 +180,14 @@ class AsPrintedCommand:
 
     amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
     angular_frequency: float = 2.0 * math.pi / 100.0
+    code: ClassVar[int] = AS_PRINTED
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
-        t = np.asarray(t, dtype=float)
-        cx, cy, cz = self.amplitude
-        wt = self.angular_frequency * t
-        return np.column_stack([cx * np.sin(wt), cy * np.cos(wt), np.full_like(t, cz)])
+        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
@@ -112,10 +201,14 @@ class HoverCommand:
     """
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    code: ClassVar[int] = HOVER
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude)."""
+        return np.array([self.code, *self.position, 0.0, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
-        t = np.asarray(t, dtype=float)
-        return np.tile(np.asarray(self.position, dtype=float), (t.size, 1))
+        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
@@ -130,8 +223,11 @@ class StepCommand:
 
     amplitude: tuple[float, float, float] = (1.0, 1.0, -1.0)
     start: float = 0.0
+    code: ClassVar[int] = STEP
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        return np.array([self.code, *self.amplitude, 0.0, self.start])
 
     def __call__(self, t: FloatArray) -> FloatArray:
-        t = np.asarray(t, dtype=float)
-        on = (t >= self.start).astype(float)[:, None]
-        return on * np.asarray(self.amplitude, dtype=float)[None, :]
+        return _evaluate(self.parameters(), t)

@@ -8,7 +8,7 @@ component has an attribute ``frame = "inertial"``. They enter the dynamics as
 ``F = F_p + F_d`` and ``M = M_p + M_d`` (eqs. 58-59) and are held over each
 integration step.
 
-The paper's conditions (Table 4, fitted signs, SPEC.md §7):
+The paper's conditions (Table 4, fitted signs, docs/readings.md):
 
 =========  ===========================  ===========================
 condition  F_d (body, N)                M_d (body, N m)
@@ -17,25 +17,112 @@ condition  F_d (body, N)                M_d (body, N m)
 2          (d_x, -d_y, d_z)             (d_P, d_Q, -d_R)
 3          (d_x, -d_y, d_z) cos(w_d t)  (d_P, d_Q, -d_R) sin(w_d t)
 =========  ===========================  ===========================
+
+Each built-in component is one scalar formula written once: the component's
+``__call__`` runs :func:`disturbance_sample_into` over the times (compiled by numba when
+it is installed) and the batch kernel of :mod:`rpfc.campaign.batch` runs
+:func:`disturbance_input_into` sample by sample, from the component's
+:meth:`parameters` vector (layout :data:`DISTURBANCE_PARAMETERS`; codes from
+:data:`rpfc.sim.kinds.DISTURBANCE_KINDS`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc._jit import jitable, njit
+from rpfc.sim.kinds import DISTURBANCE_KINDS, FRAMES
+
 __all__ = [
+    "DISTURBANCE_INPUT_WIDTH",
+    "DISTURBANCE_PARAMETERS",
     "ConstantDisturbance",
     "Disturbance",
     "NoDisturbance",
     "PeriodicDisturbance",
+    "disturbance_input_into",
+    "disturbance_sample_into",
 ]
 
 FloatArray = NDArray[np.float64]
+
+#: Layout of a built-in disturbance's parameter vector (:meth:`ConstantDisturbance.
+#: parameters`...): the kind's index in DISTURBANCE_KINDS, force (3) N, moment (3) N m,
+#: angular frequency rad/s, and the force's frame (index in FRAMES: 0 body, 1 inertial).
+DISTURBANCE_PARAMETERS = ("code", "force_x", "force_y", "force_z", "moment_x", "moment_y",
+                          "moment_z", "angular_frequency", "frame")
+DIST_CODE, DIST_FORCE, DIST_MOMENT, DIST_ANGULAR_FREQUENCY, DIST_FRAME = 0, 1, 4, 7, 8
+NONE = DISTURBANCE_KINDS.index("none")
+CONSTANT = DISTURBANCE_KINDS.index("constant")
+PERIODIC = DISTURBANCE_KINDS.index("periodic")
+INERTIAL = FRAMES.index("inertial")
+
+#: Columns of the disturbance inputs per sample (``w[4:13]`` of the dynamics' input):
+#: body force (N), body moment (N m), inertial force (N).
+DISTURBANCE_INPUT_WIDTH = 9
+IN_BODY_FORCE, IN_MOMENT, IN_INERTIAL_FORCE = 0, 3, 6
+
+
+@jitable
+def disturbance_sample_into(p: FloatArray, t: float, out: FloatArray) -> None:
+    """Force (N) and moment (N m) at ``t`` into ``out[0:3]``, ``out[3:6]``, for the
+    built-in disturbance whose parameter vector is ``p``."""
+    code = int(p[DIST_CODE])
+    fs = 1.0  # constant (Condition 2)
+    ms = 1.0
+    if code == NONE:
+        for i in range(6):
+            out[i] = 0.0
+        return
+    if code == PERIODIC:  # Condition 3: force cos(w t), moment sin(w t)
+        wt = p[DIST_ANGULAR_FREQUENCY] * t
+        fs = math.cos(wt)
+        ms = math.sin(wt)
+    for i in range(3):
+        out[i] = fs * p[DIST_FORCE + i]
+        out[3 + i] = ms * p[DIST_MOMENT + i]
+
+
+@jitable
+def disturbance_input_into(p: FloatArray, t: float, out: FloatArray) -> None:
+    """The disturbance inputs at ``t`` (layout ``IN_*``, 9 values): the force in the body or
+    the inertial columns according to the frame, the moment in the body frame."""
+    inertial = int(p[DIST_FRAME]) == INERTIAL
+    for i in range(DISTURBANCE_INPUT_WIDTH):
+        out[i] = 0.0
+    disturbance_sample_into(p, t, out)  # body force and moment
+    if inertial:
+        for i in range(3):
+            out[IN_INERTIAL_FORCE + i] = out[IN_BODY_FORCE + i]
+            out[IN_BODY_FORCE + i] = 0.0
+
+
+def _disturbances_into_py(p: FloatArray, t: FloatArray, out: FloatArray) -> None:
+    for k in range(t.shape[0]):
+        disturbance_sample_into(p, t[k], out[k])
+
+
+_disturbances_into = njit(_disturbances_into_py)
+
+
+def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Force and moment of parameters ``p`` at the times ``t``, each shape (K, 3)."""
+    tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
+    out = np.empty((tv.size, 6))
+    _disturbances_into(p, tv, out)
+    return np.ascontiguousarray(out[:, 0:3]), np.ascontiguousarray(out[:, 3:6])
+
+
+def _parameters(code: int, force: tuple[float, float, float],
+                moment: tuple[float, float, float], angular_frequency: float,
+                frame: str) -> FloatArray:
+    return np.array([code, *force, *moment, angular_frequency, FRAMES.index(frame)],
+                    dtype=np.float64)
 
 
 @runtime_checkable
@@ -80,10 +167,14 @@ class NoDisturbance:
     """
 
     frame: str = "body"
+    code: ClassVar[int] = NONE
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        return _parameters(self.code, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        k = np.asarray(t).size
-        return np.zeros((k, 3)), np.zeros((k, 3))
+        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
@@ -100,11 +191,14 @@ class ConstantDisturbance:
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frame: str = "body"
+    code: ClassVar[int] = CONSTANT
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        return _parameters(self.code, self.force, self.moment, 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        k = np.asarray(t).size
-        return (np.tile(np.asarray(self.force, float), (k, 1)),
-                np.tile(np.asarray(self.moment, float), (k, 1)))
+        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
@@ -123,8 +217,12 @@ class PeriodicDisturbance:
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_frequency: float = 2.0 * math.pi / 10.0
     frame: str = "body"
+    code: ClassVar[int] = PERIODIC
+
+    def parameters(self) -> FloatArray:
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        return _parameters(self.code, self.force, self.moment, self.angular_frequency,
+                           self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        wt = self.angular_frequency * np.asarray(t, dtype=float)
-        return (np.cos(wt)[:, None] * np.asarray(self.force, float)[None, :],
-                np.sin(wt)[:, None] * np.asarray(self.moment, float)[None, :])
+        return _evaluate(self.parameters(), t)

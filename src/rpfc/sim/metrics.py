@@ -1,4 +1,4 @@
-"""Performance metrics of the paper (SPEC.md §7).
+"""Performance metrics of the paper (docs/equations.md).
 
 ``ISE_l = sum_k e_l(k)^2`` — a plain sum over the samples (no dt), with
 ``e = [zeta_c - zeta; eta_c - eta]`` (angles in rad); ``MSV_l = mean_k O_l(k)^2`` of the

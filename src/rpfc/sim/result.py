@@ -15,10 +15,11 @@ from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
 from rpfc.io import atomic_path, atomic_write_text
+from rpfc.sim.layout import LOOP_SIGNALS
 from rpfc.sim.metrics import ise, msv
 from rpfc.sim.scenario import Scenario, load_scenario
 
-__all__ = ["FlightResult", "FlightStatus"]
+__all__ = ["LOOP_SIGNALS", "STATUS_CODES", "FlightResult", "FlightStatus", "status_message"]
 
 FloatArray = NDArray[np.float64]
 
@@ -41,6 +42,8 @@ class FlightStatus(enum.StrEnum):
     (True, True, 4)
     >>> FlightStatus.OK == "ok", FlightStatus.OK.diverged, FlightStatus.OK.exit_code
     (True, False, 0)
+    >>> FlightStatus.from_code(FlightStatus.TILT_EXCEEDED.code) is FlightStatus.TILT_EXCEEDED
+    True
     """
 
     OK = "ok"
@@ -61,9 +64,40 @@ class FlightStatus(enum.StrEnum):
         """True for every status but OK."""
         return self is not FlightStatus.OK
 
+    @property
+    def code(self) -> int:
+        """The integer the flight kernels return for this status: its index in
+        :data:`STATUS_CODES` (the order of the members above; 0 is OK)."""
+        return STATUS_CODES.index(self.value)
 
-#: Names of the per-loop RPFC signals recorded when present.
-LOOP_SIGNALS = ("u0", "u1", "sigma")
+    @classmethod
+    def from_code(cls, code: int) -> FlightStatus:
+        """The status of a kernel's integer code."""
+        return cls(STATUS_CODES[code])
+
+    def message(self, limits: Any) -> str:
+        """The one-line reason for this status (the same from both engines), with the
+        limits of a :class:`~rpfc.sim.conditions.LimitsSpec`."""
+        return {
+            "ok": "",
+            "non_finite": "the state became non-finite",
+            "attitude_singular": f"|Theta| reached {limits.attitude_singular:g} deg "
+            "(R_r is singular at 90 deg)",
+            "tilt_exceeded": f"|roll| or |pitch| exceeded {limits.tilt:g} deg for "
+            f"{limits.tilt_time:g} s",
+            "position_diverged": f"|zeta| exceeded {limits.position:g} m",
+        }[self.value]
+
+
+#: Kernel status codes -> FlightStatus values, in the order the members are declared.
+STATUS_CODES: tuple[str, ...] = tuple(s.value for s in FlightStatus)
+
+
+def status_message(status: FlightStatus, lim: Any) -> str:
+    """The one-line reason for a status (the same from both engines)."""
+    return FlightStatus(status).message(lim)
+
+
 
 
 @dataclass(eq=False)

@@ -1,4 +1,4 @@
-"""Run one flight: the readable Python engine (SPEC.md §5-7).
+"""Run one flight: the readable Python engine (docs/equations.md).
 
 Per sample k (the control period dt): the cascade computes rotor commands from the state
 x(k) and the command zeta_c(k); the metrics record sample k; the plant is integrated
@@ -7,75 +7,38 @@ from k to k+1 with the rotor commands and the disturbance held (RK4 by default).
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
 import numpy as np
 
 from rpfc.control.rpfc import RPFCState
-from rpfc.errors import ScenarioError, SimulationError
+from rpfc.errors import SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state, quadrotor_derivative
-from rpfc.quadrotor.integrators import INTEGRATORS
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state
+from rpfc.quadrotor.integrators import INTEGRATORS_INTO
+from rpfc.sim import compiled
 from rpfc.sim.conditions import LimitsSpec
-from rpfc.sim.result import LOOP_SIGNALS, FlightResult, FlightStatus
+from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
+from rpfc.sim.kinds import ENGINE_NAMES
+from rpfc.sim.layout import (
+    LOOP_NAMES,
+    RECORD_SLICES,
+    RECORD_WIDTH,
+    loop_columns,
+    record_arrays,
+)
+from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.scenario import Scenario, load_scenario
+from rpfc.sim.signals import measurement_noise, plant_options, signals_of
 
-__all__ = ["ENGINES", "FlightLimits", "signals_of", "simulate"]
+__all__ = ["ENGINES", "FlightLimits", "signals_of", "simulate", "status_message"]
 
 #: Engines: "auto" picks "compiled" wherever it supports the scenario, else "python".
-ENGINES = ("auto", "compiled", "python")
+ENGINES = ENGINE_NAMES
 
 #: Failure limits (alias kept for callers): see :class:`rpfc.sim.conditions.LimitsSpec`.
 FlightLimits = LimitsSpec
-
-
-def signals_of(scenario: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sample times, position commands and the disturbance inputs of a scenario.
-
-    Returns
-    -------
-    t : (K,)
-    zeta_c : (K, 3)
-    disturbance : (K, 9)
-        Body force, body moment and inertial force per sample (``w[4:13]`` of the
-        dynamics' input vector).
-    """
-    t = np.arange(scenario.simulation.samples, dtype=np.float64) * scenario.simulation.dt
-    zeta_c = np.asarray(scenario.command.build()(t), dtype=np.float64)
-    component = scenario.disturbance.build()
-    F, M = (np.asarray(a, dtype=float) for a in component(t))
-    for name, arr in (("command", zeta_c), ("disturbance force", F), ("disturbance moment", M)):
-        if arr.shape != (t.size, 3):
-            raise ScenarioError(f"{name} must give shape ({t.size}, 3), got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ScenarioError(f"{name} has non-finite values")
-    D = np.zeros((t.size, 9))
-    D[:, 3:6] = M
-    if getattr(component, "frame", "body") == "inertial":
-        D[:, 6:9] = F
-    else:
-        D[:, 0:3] = F
-    if scenario.wind.active:
-        D[:, 6:9] += scenario.wind.force(t, scenario.simulation.dt)
-    return t, zeta_c, D
-
-
-def plant_options(scenario: Scenario, limits: LimitsSpec) -> np.ndarray:
-    """[omega_min, omega_max, delay steps, tilt (rad), tilt steps, position (m),
-    attitude singular (rad)] — the plant-side settings both engines use."""
-    a = scenario.actuators
-    return np.concatenate([[a.omega_min, a.omega_max, a.delay_steps(scenario.simulation.dt)],
-                           limits.vector(scenario.simulation.dt)])
-
-
-def measurement_noise(scenario: Scenario) -> np.ndarray | None:
-    """(K, 16) noise on the state fed to the controllers, or None."""
-    if not scenario.sensors.active:
-        return None
-    return scenario.sensors.noise(scenario.simulation.samples)
-
 
 def simulate(
     scenario: Scenario | dict[str, Any] | str,
@@ -123,8 +86,6 @@ def simulate(
     lim = limits or scenario.limits
     notes: list[str] = []
     if engine in ("auto", "compiled") and not time_steps:
-        from rpfc.sim import compiled
-
         reason = compiled.unsupported_reason(scenario)
         if reason is None:
             return _from_compiled(scenario, compiled.fly_compiled(scenario, lim), lim)
@@ -139,7 +100,12 @@ def simulate(
 
 
 class _PythonFlight:
-    """The readable engine: the inputs of one flight, its record, and the loop."""
+    """The readable engine: the inputs of one flight, its record, and the loop.
+
+    The plant side of each sample (delay and saturation, integration, the checks) runs
+    the same functions as the compiled kernel (:mod:`rpfc.sim.harness`,
+    :func:`~rpfc.quadrotor.integrators.rk4_step_into`), as plain Python.
+    """
 
     def __init__(self, scenario: Scenario, lim: LimitsSpec, time_steps: bool) -> None:
         self.scenario, self.lim = scenario, lim
@@ -148,50 +114,38 @@ class _PythonFlight:
         self.opts = plant_options(scenario, lim)
         self.design = scenario.flight_controller()
         self.p = scenario.plant_vehicle.as_vector()
-        self.integrate = INTEGRATORS[scenario.simulation.integrator]
+        self.integrate = INTEGRATORS_INTO[scenario.simulation.integrator]
         K = self.t.size
-        self.X = np.empty((K, STATE_SIZE))
-        self.eta_c = np.empty((K, 3))
-        self.omega_c = np.empty((K, 4))
-        self.f_u = np.empty((K, 3))
-        self.M_c = np.empty((K, 3))
+        self.record = np.zeros((K, RECORD_WIDTH))  # columns: rpfc.sim.layout.RECORD_COLUMNS
         self.times = np.empty(K) if time_steps else None
         self.sat = np.zeros(4)
         self.clipped = 0
 
     def _record(self, k: int, x: np.ndarray, out: Any, state: Any,
-                loops: dict[str, dict[str, np.ndarray]]) -> None:
-        self.X[k] = x
-        self.eta_c[k] = out.attitude_command
-        self.omega_c[k] = out.rotor_command
-        self.f_u[k] = out.force
-        self.M_c[k] = out.moment
+                loops: tuple[str, ...]) -> None:
+        row, sl = self.record[k], RECORD_SLICES
+        row[sl["state"]] = x
+        row[sl["attitude_command"]] = out.attitude_command
+        row[sl["rotor_command"]] = out.rotor_command
+        row[sl["force"]] = out.force
+        row[sl["moment"]] = out.moment
         self.clipped += out.clipped
-        for name, rec in loops.items():
+        for name in loops:
             st = getattr(state, name)
-            rec["u0"][k], rec["u1"][k], rec["sigma"][k] = st.u0, st.u1, st.sigma
-
-    def _apply(self, command: np.ndarray, w: np.ndarray) -> None:
-        """The plant saturates the (delayed) rotor command into ``w[0:4]``."""
-        omin, omax = self.opts[0], self.opts[1]
-        for i in range(4):
-            a = command[i]
-            if a < omin:
-                a, self.sat[i] = omin, self.sat[i] + 1
-            elif a > omax:
-                a, self.sat[i] = omax, self.sat[i] + 1
-            w[i] = a
+            u0, u1, sigma = loop_columns(name)
+            row[sl[u0]], row[sl[u1]], row[sl[sigma]] = st.u0, st.u1, st.sigma
 
     def run(self, notes: list[str]) -> FlightResult:
         """Fly; per sample: control, record, delay and saturate, integrate, check."""
         K, noise, opts = self.t.size, self.noise, self.opts
+        dt = self.scenario.simulation.dt
         x = hover_state(self.scenario.plant_vehicle)
         state = flight_control_initial_state(self.design, x if noise is None else x + noise[0])
-        loops = {name: {s: np.empty((K, 3)) for s in LOOP_SIGNALS}
-                 for name in ("translational", "rotational")
-                 if isinstance(getattr(state, name), RPFCState)}  # RPFC and ISMC loops
-        queue = [x[12:16].copy() for _ in range(int(opts[2]))]  # commands in flight (delay)
+        loops = tuple(name for name in LOOP_NAMES  # RPFC and ISMC loops
+                      if isinstance(getattr(state, name), RPFCState))
+        queue = command_queue(opts, x)  # commands in flight (delay)
         w = np.empty(INPUT_SIZE)
+        work = [np.empty(STATE_SIZE) for _ in range(5)]  # integrator stages
         status, status_step, n, tilt_count = FlightStatus.OK, None, K, 0
         start = time.perf_counter()
         for k in range(K):
@@ -201,73 +155,48 @@ class _PythonFlight:
             if self.times is not None:
                 self.times[k] = time.perf_counter() - t0
             self._record(k, x, out, state, loops)
-            queue.append(out.rotor_command)
-            self._apply(queue.pop(0), w)
+            actuate_into(queue, k, out.rotor_command, opts, self.sat, w)
             if k == K - 1:
                 break
             w[4:13] = self.D[k]
             try:
-                x = self.integrate(quadrotor_derivative, x, w, self.p, self.scenario.simulation.dt)
+                self.integrate(x, w, self.p, dt, *work)
             except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
                 status, status_step, n = FlightStatus.NON_FINITE, k + 1, k + 1
                 break
-            tilt_count = tilt_count + 1 if max(abs(x[6]), abs(x[7])) > opts[3] else 0
-            stop = _check(x, opts, tilt_count)
-            if stop is not None:
-                status, status_step, n = stop, k + 1, k + 1
+            tilt_count = tilt_count_after(x, opts, tilt_count)
+            code = status_code(x, opts, tilt_count)
+            if code != FlightStatus.OK.code:
+                status, status_step, n = FlightStatus.from_code(code), k + 1, k + 1
                 break
         elapsed = time.perf_counter() - start
-        return FlightResult(
-            scenario=self.scenario, t=self.t[:n], state=self.X[:n],
-            position_command=self.zeta_c[:n], attitude_command=self.eta_c[:n],
-            rotor_command=self.omega_c[:n], force=self.f_u[:n], moment=self.M_c[:n],
-            loops={name: {s: a[:n] for s, a in sig.items()} for name, sig in loops.items()},
-            status=status, status_step=status_step, message=status_message(status, self.lim),
-            clipped_steps=int(self.clipped), engine="python", elapsed=elapsed, notes=notes,
-            rotor_saturation=tuple(float(v) / n for v in self.sat),  # type: ignore[arg-type]
-            step_time={} if self.times is None else {"controller": self.times[:n]},
-        )
+        blocks, signals = record_arrays(self.record[:n], loops)
+        return _result(
+            self.scenario, self.t[:n], self.zeta_c[:n], blocks, signals, status, status_step,
+            self.lim, clipped=int(self.clipped), engine="python", elapsed=elapsed, notes=notes,
+            saturated=self.sat, samples=n,
+            step_time={} if self.times is None else {"controller": self.times[:n]})
 
 
-def _from_compiled(scenario: Scenario, out: dict[str, Any], lim: LimitsSpec) -> FlightResult:
-    status = FlightStatus(out["status"])
-    is_t, is_r = out["rpfc"]
-    loops: dict[str, dict[str, np.ndarray]] = {}
-    for name, flag, rec in (("translational", is_t, out["RT"]), ("rotational", is_r, out["RR"])):
-        if flag:
-            loops[name] = {s: np.ascontiguousarray(rec[:, i, :])
-                           for i, s in enumerate(LOOP_SIGNALS)}
-    message = status_message(status, lim)
+def _result(scenario: Scenario, t: np.ndarray, zeta_c: np.ndarray,
+            blocks: dict[str, np.ndarray], loops: dict[str, dict[str, np.ndarray]],
+            status: FlightStatus, status_step: int | None, lim: LimitsSpec, *, clipped: int,
+            engine: str, elapsed: float, notes: list[str], saturated: np.ndarray,
+            samples: int, step_time: dict[str, np.ndarray]) -> FlightResult:
+    """The :class:`FlightResult` of either engine's record (named blocks)."""
     return FlightResult(
-        scenario=scenario, t=out["t"], state=out["X"], position_command=out["zeta_c"],
-        attitude_command=out["eta_c"], rotor_command=out["omega_c"], force=out["f_u"],
-        moment=out["M_c"], loops=loops, status=status, status_step=out["status_step"],
-        message=message, clipped_steps=out["clipped"], engine="compiled",
-        elapsed=out["elapsed"],
-        rotor_saturation=tuple(float(v) / max(1, out["t"].size) for v in out["sat"]),
-    )
+        scenario=scenario, t=t, position_command=zeta_c, state=blocks["state"],
+        attitude_command=blocks["attitude_command"], rotor_command=blocks["rotor_command"],
+        force=blocks["force"], moment=blocks["moment"], loops=loops, status=status,
+        status_step=status_step, message=status_message(status, lim), clipped_steps=clipped,
+        engine=engine, elapsed=elapsed, notes=notes,
+        rotor_saturation=tuple(float(v) / samples for v in saturated),  # type: ignore[arg-type]
+        step_time=step_time)
 
 
-def _check(x: np.ndarray, opts: np.ndarray, tilt_count: int) -> FlightStatus | None:
-    if not np.all(np.isfinite(x)):
-        return FlightStatus.NON_FINITE
-    if abs(x[7]) >= opts[6]:
-        return FlightStatus.ATTITUDE_SINGULAR
-    if tilt_count >= opts[4]:
-        return FlightStatus.TILT_EXCEEDED
-    if math.sqrt(x[0] ** 2 + x[1] ** 2 + x[2] ** 2) > opts[5]:
-        return FlightStatus.POSITION_DIVERGED
-    return None
-
-
-def status_message(status: FlightStatus, lim: LimitsSpec) -> str:
-    """The one-line reason for a status (the same from both engines)."""
-    return {
-        FlightStatus.OK: "",
-        FlightStatus.NON_FINITE: "the state became non-finite",
-        FlightStatus.ATTITUDE_SINGULAR: f"|Theta| reached {lim.attitude_singular:g} deg "
-        "(R_r is singular at 90 deg)",
-        FlightStatus.TILT_EXCEEDED: f"|roll| or |pitch| exceeded {lim.tilt:g} deg for "
-        f"{lim.tilt_time:g} s",
-        FlightStatus.POSITION_DIVERGED: f"|zeta| exceeded {lim.position:g} m",
-    }[status]
+def _from_compiled(scenario: Scenario, out: compiled.CompiledFlight,
+                   lim: LimitsSpec) -> FlightResult:
+    return _result(scenario, out.t, out.position_command, out.blocks, out.loops, out.status,
+                   out.status_step, lim, clipped=out.clipped, engine="compiled",
+                   elapsed=out.elapsed, notes=[], saturated=out.saturated,
+                   samples=max(1, out.t.size), step_time={})

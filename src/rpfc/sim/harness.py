@@ -1,0 +1,95 @@
+"""The plant side of a flight, per sample, written once for every engine.
+
+The Python engine (:mod:`rpfc.sim.runner`) calls these functions as plain Python; the
+compiled kernel (:mod:`rpfc.sim.compiled`, also run by the campaign batch kernel) runs
+the same code under numba, inlined. ``opts`` has the layout
+:data:`rpfc.sim.layout.OPTION_NAMES`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc._jit import jitable
+from rpfc.sim.layout import (
+    OPT_ATTITUDE_SINGULAR,
+    OPT_DELAY_STEPS,
+    OPT_OMEGA_MAX,
+    OPT_OMEGA_MIN,
+    OPT_POSITION,
+    OPT_TILT,
+    OPT_TILT_STEPS,
+)
+from rpfc.sim.result import FlightStatus
+
+__all__ = ["actuate_into", "command_queue", "status_code", "tilt_count_after"]
+
+FloatArray = NDArray[np.float64]
+
+OK = FlightStatus.OK.code
+NON_FINITE = FlightStatus.NON_FINITE.code
+ATTITUDE_SINGULAR = FlightStatus.ATTITUDE_SINGULAR.code
+POSITION_DIVERGED = FlightStatus.POSITION_DIVERGED.code
+TILT_EXCEEDED = FlightStatus.TILT_EXCEEDED.code
+
+
+@jitable
+def command_queue(opts: FloatArray, x0: FloatArray) -> FloatArray:
+    """The ring buffer of rotor commands in flight, (delay + 1, 4), filled with the
+    initial rotor speeds ``x0[12:16]``."""
+    queue = np.empty((int(opts[OPT_DELAY_STEPS]) + 1, 4))
+    for j in range(queue.shape[0]):
+        for i in range(4):
+            queue[j, i] = x0[12 + i]
+    return queue
+
+
+@jitable
+def actuate_into(queue: FloatArray, k: int, command: FloatArray, opts: FloatArray,
+                 saturated: FloatArray, w: FloatArray) -> None:
+    """The plant's rotor inputs at sample ``k``: the command of sample ``k - delay``
+    (ring buffer ``queue``, see :func:`command_queue`) saturated to
+    ``[omega_min, omega_max]`` into ``w[0:4]``; ``saturated`` counts the saturated
+    samples of each rotor."""
+    omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
+    depth = queue.shape[0]
+    slot = k % depth
+    for i in range(4):
+        queue[slot, i] = command[i]
+    old = (k + 1) % depth if depth > 1 else slot
+    for i in range(4):
+        a = queue[old, i]
+        if a < omin:
+            a = omin
+            saturated[i] += 1.0
+        elif a > omax:
+            a = omax
+            saturated[i] += 1.0
+        w[i] = a
+
+
+@jitable
+def tilt_count_after(x: FloatArray, opts: FloatArray, count: int) -> int:
+    """Consecutive samples with |roll| or |pitch| beyond the tilt limit, after ``x``."""
+    if abs(x[6]) > opts[OPT_TILT] or abs(x[7]) > opts[OPT_TILT]:
+        return count + 1
+    return 0
+
+
+@jitable
+def status_code(x: FloatArray, opts: FloatArray, tilt_count: int) -> int:
+    """The :attr:`FlightStatus.code` after a step: non-finite state, attitude singular,
+    tilt exceeded for too long, position diverged (checked in this order), else OK."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return NON_FINITE
+    if abs(x[7]) >= opts[OPT_ATTITUDE_SINGULAR]:
+        return ATTITUDE_SINGULAR
+    if tilt_count >= opts[OPT_TILT_STEPS]:
+        return TILT_EXCEEDED
+    if math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > opts[OPT_POSITION]:
+        return POSITION_DIVERGED
+    return OK

@@ -1,0 +1,140 @@
+"""Named layouts of the arrays that cross between the engines.
+
+The compiled kernel (:mod:`rpfc.sim.compiled`), the Python engine
+(:mod:`rpfc.sim.runner`) and the batch kernel (:mod:`rpfc.campaign.batch`) exchange
+plain float arrays; each one's columns are declared here once. The kernels index through
+the integer constants (numba reads module-level integers as compile-time constants), the
+Python side through the names and slices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.quadrotor.dynamics import STATE_SIZE
+from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
+
+__all__ = [
+    "LOOP_NAMES",
+    "LOOP_SIGNALS",
+    "METRIC_NAMES",
+    "OPTION_NAMES",
+    "RECORD_COLUMNS",
+    "RECORD_SLICES",
+    "RECORD_WIDTH",
+    "loop_columns",
+    "record_arrays",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: The two loops of the cascade, translational (outer) then rotational (inner).
+LOOP_NAMES = ("translational", "rotational")
+#: Names of the per-loop RPFC signals recorded when present (3 values each).
+LOOP_SIGNALS = ("u0", "u1", "sigma")
+
+
+def loop_columns(loop: str) -> tuple[str, ...]:
+    """Record column names of a loop's signals, e.g. ``"translational.u0"``."""
+    return tuple(f"{loop}.{s}" for s in LOOP_SIGNALS)
+
+
+# ---------------------------------------------------------------- one recorded sample
+#: Columns of one recorded sample: (name, width). The first five are the
+#: :class:`~rpfc.sim.result.FlightResult` attributes of the same name.
+RECORD_COLUMNS: tuple[tuple[str, int], ...] = (
+    ("state", STATE_SIZE),  # x, see rpfc.quadrotor.dynamics
+    ("attitude_command", 3),  # eta_c, rad
+    ("rotor_command", 4),  # O_c, rad/s
+    ("force", 3),  # f_u, N
+    ("moment", 3),  # M_c, N m
+    *((name, 3) for loop in LOOP_NAMES for name in loop_columns(loop)),
+)
+
+
+def _slices(columns: tuple[tuple[str, int], ...]) -> dict[str, slice]:
+    out, start = {}, 0
+    for name, width in columns:
+        out[name] = slice(start, start + width)
+        start += width
+    return out
+
+
+#: Column slice of each record name.
+RECORD_SLICES: dict[str, slice] = _slices(RECORD_COLUMNS)
+RECORD_WIDTH: int = sum(width for _, width in RECORD_COLUMNS)
+#: First column of each block (for the kernels).
+REC_STATE: int = RECORD_SLICES["state"].start
+REC_ATTITUDE_COMMAND: int = RECORD_SLICES["attitude_command"].start
+REC_ROTOR_COMMAND: int = RECORD_SLICES["rotor_command"].start
+REC_FORCE: int = RECORD_SLICES["force"].start
+REC_MOMENT: int = RECORD_SLICES["moment"].start
+REC_TRANSLATIONAL_U0: int = RECORD_SLICES["translational.u0"].start
+REC_TRANSLATIONAL_U1: int = RECORD_SLICES["translational.u1"].start
+REC_TRANSLATIONAL_SIGMA: int = RECORD_SLICES["translational.sigma"].start
+REC_ROTATIONAL_U0: int = RECORD_SLICES["rotational.u0"].start
+REC_ROTATIONAL_U1: int = RECORD_SLICES["rotational.u1"].start
+REC_ROTATIONAL_SIGMA: int = RECORD_SLICES["rotational.sigma"].start
+
+
+def record_arrays(record: FloatArray, loops: tuple[str, ...]
+                  ) -> tuple[dict[str, FloatArray], dict[str, dict[str, FloatArray]]]:
+    """Split a record (K, RECORD_WIDTH) into the named arrays (contiguous copies).
+
+    Returns the per-sample blocks by name (``state``, ``attitude_command``, ...) and, for
+    each loop in ``loops``, its signals ``{"u0", "u1", "sigma"}``.
+
+    Examples
+    --------
+    >>> rec = np.arange(2.0 * RECORD_WIDTH).reshape(2, RECORD_WIDTH)
+    >>> blocks, sig = record_arrays(rec, ("rotational",))
+    >>> blocks["rotor_command"].shape, sorted(sig["rotational"]), sig["rotational"]["u0"][0, 0]
+    ((2, 4), ['sigma', 'u0', 'u1'], 38.0)
+    """
+    blocks = {name: np.ascontiguousarray(record[:, RECORD_SLICES[name]])
+              for name, _ in RECORD_COLUMNS if "." not in name}
+    signals = {loop: {s: np.ascontiguousarray(record[:, RECORD_SLICES[f"{loop}.{s}"]])
+                      for s in LOOP_SIGNALS} for loop in loops}
+    return blocks, signals
+
+
+# ---------------------------------------------------------------- plant-side options
+#: The plant-side settings both engines use, one float each: rotor speed limits (rad/s),
+#: actuator delay (samples), tilt limit (rad) and the samples it may last, position
+#: bound (m), attitude-singularity limit (rad).
+OPTION_NAMES = ("omega_min", "omega_max", "delay_steps", "tilt", "tilt_steps", "position",
+                "attitude_singular")
+OPT_OMEGA_MIN: int = OPTION_NAMES.index("omega_min")
+OPT_OMEGA_MAX: int = OPTION_NAMES.index("omega_max")
+OPT_DELAY_STEPS: int = OPTION_NAMES.index("delay_steps")
+OPT_TILT: int = OPTION_NAMES.index("tilt")
+OPT_TILT_STEPS: int = OPTION_NAMES.index("tilt_steps")
+OPT_POSITION: int = OPTION_NAMES.index("position")
+OPT_ATTITUDE_SINGULAR: int = OPTION_NAMES.index("attitude_singular")
+#: The limit options in the order of :meth:`rpfc.sim.conditions.LimitsSpec.vector`.
+LIMIT_OPTIONS = ("tilt", "tilt_steps", "position", "attitude_singular")
+
+# ---------------------------------------------------------------- per-flight metrics
+#: Columns of the metrics row: ISE x..psi, MSV of each rotor ((rad/s)^2), the largest
+#: tilt (deg) and the largest rotor speed (rad/s). Inside the kernels the MSV columns
+#: hold the sum of O^2 and the tilt is in rad until :func:`finish_metrics`.
+METRIC_NAMES: tuple[str, ...] = (
+    *(f"ise_{k}" for k in ISE_KEYS),
+    *(f"msv_{k}" for k in MSV_KEYS),
+    "max_tilt_deg",
+    "max_rotor_speed",
+)
+METRICS_WIDTH: int = len(METRIC_NAMES)
+MET_ISE: int = METRIC_NAMES.index("ise_x")
+MET_MSV: int = METRIC_NAMES.index("msv_omega1")
+MET_MAX_TILT: int = METRIC_NAMES.index("max_tilt_deg")
+MET_MAX_ROTOR_SPEED: int = METRIC_NAMES.index("max_rotor_speed")
+
+
+def finish_metrics(metrics: FloatArray, samples: NDArray[np.float64]) -> None:
+    """Turn kernel metric rows (R, METRICS_WIDTH) into the named values in place: MSV =
+    sum of O^2 / samples, the tilt in degrees."""
+    msv = slice(MET_MSV, MET_MSV + len(MSV_KEYS))
+    metrics[:, msv] /= samples[:, None]
+    metrics[:, MET_MAX_TILT] = np.degrees(metrics[:, MET_MAX_TILT])
