@@ -1,29 +1,33 @@
 """numba, when it is installed: the one place that asks.
 
 :func:`jitable` marks a scalar helper written in plain Python (loops over small arrays,
-``math`` only) so that numba-compiled code can call it, inlined at the IR level (a call
-with many array arguments otherwise costs ~200 ns in reference counting). Called from
-Python it stays the plain function, so the readable engine and the compiled kernels run
-the same code.
+``math`` only). Called from Python it stays the plain function, so the readable engine
+and the compiled kernels run the same code. :func:`njit` compiles a kernel; every
+:func:`jitable` helper the kernel (or a helper) calls by its global name is compiled
+with it and inlined at the numba IR level (a call with many array arguments otherwise
+costs ~200 ns in reference counting, more than the arithmetic).
 """
 
 from __future__ import annotations
 
 import os
+import types
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "available", "jitable", "njit"]
+__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 try:  # numba is a core dependency, but keep the package importable without it
     import numba
-    import numba.extending
 except ImportError:  # pragma: no cover - depends on the environment
     HAVE_NUMBA = False
 else:
     HAVE_NUMBA = True
+
+_JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
+_INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
 
 
 def available() -> bool:
@@ -32,20 +36,49 @@ def available() -> bool:
 
 
 def jitable(fn: F) -> F:
-    """Make ``fn`` callable (inlined) from numba-compiled code; return it unchanged."""
-    if HAVE_NUMBA:
-        numba.extending.register_jitable(inline="always")(fn)
+    """Mark ``fn`` as a helper that compiled kernels inline; return it unchanged."""
+    _JITABLE[id(fn)] = fn
     return fn
 
 
-def njit(fn: Callable[..., Any], *, inline: bool = False, cache: bool = True,
-         parallel: bool = False) -> Any:
-    """``numba.njit`` with the package's options, or ``fn`` itself without numba.
+def _rebound(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """A copy of ``fn`` whose global names of :func:`jitable` helpers refer to their
+    compiled, inlined versions (the plain module keeps the plain functions)."""
+    code = fn.__code__  # type: ignore[attr-defined]
+    names = {n for n in code.co_names if id(fn.__globals__.get(n)) in _JITABLE}  # type: ignore[attr-defined]
+    if not names:
+        return fn
+    g = dict(fn.__globals__)  # type: ignore[attr-defined]
+    for n in names:
+        g[n] = jitted(g[n])
+    copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__,  # type: ignore[attr-defined]
+                              fn.__closure__)  # type: ignore[attr-defined]
+    copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
+    copy.__module__ = fn.__module__
+    return copy
 
-    Only module-level functions may be cached (``cache=True``): entries of functions
-    built by a factory can collide.
+
+def jitted(fn: Callable[..., Any]) -> Any:
+    """The compiled version of a helper, inlined into its callers (``fn`` without numba).
+
+    One dispatcher per function, so cache entries cannot collide.
     """
     if not HAVE_NUMBA:
         return fn
-    return numba.njit(cache=cache, nogil=True, error_model="numpy", parallel=parallel,
-                      inline="always" if inline else "never")(fn)
+    if id(fn) not in _INLINED:
+        _JITABLE.setdefault(id(fn), fn)
+        _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy",
+                                      inline="always")(_rebound(fn))
+    return _INLINED[id(fn)]
+
+
+def njit(fn: Callable[..., Any], *, inline: bool = False, parallel: bool = False) -> Any:
+    """``numba.njit`` with the package's options (cached on disk), or ``fn`` itself
+    without numba. Only module-level functions are passed here, never closures built by
+    a factory (their cache entries could collide)."""
+    if not HAVE_NUMBA:
+        return fn
+    if inline:
+        return jitted(fn)
+    return numba.njit(cache=True, nogil=True, error_model="numpy",
+                      parallel=parallel)(_rebound(fn))
