@@ -44,15 +44,15 @@ def jitable(fn: F) -> F:
 def _rebound(fn: Callable[..., Any]) -> Callable[..., Any]:
     """A copy of ``fn`` whose global names of :func:`jitable` helpers refer to their
     compiled, inlined versions (the plain module keeps the plain functions)."""
-    code = fn.__code__  # type: ignore[attr-defined]
-    names = {n for n in code.co_names if id(fn.__globals__.get(n)) in _JITABLE}  # type: ignore[attr-defined]
+    code = fn.__code__
+    names = {n for n in code.co_names if id(fn.__globals__.get(n)) in _JITABLE}
     if not names:
         return fn
-    g = dict(fn.__globals__)  # type: ignore[attr-defined]
+    g = dict(fn.__globals__)
     for n in names:
         g[n] = jitted(g[n])
-    copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__,  # type: ignore[attr-defined]
-                              fn.__closure__)  # type: ignore[attr-defined]
+    copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__,
+                              fn.__closure__)
     copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
     copy.__module__ = fn.__module__
     return copy

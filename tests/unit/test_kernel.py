@@ -51,7 +51,7 @@ def test_gain_form_equals_paper_form(case):
     x0 = rng.normal(size=n)
     pk = gain_pack(d)
     sig, sxp, q, comp = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
-    gain_law_reset(pk[3], x0, sig, sxp, q, comp)
+    gain_law_reset(pk.S, x0, sig, sxp, q, comp)
     state = initial_state(d, x0)
     u0, u1, u = np.zeros(m), np.zeros(m), np.zeros(m)
     scale = 1.0 + np.abs(d.Kx).sum() + np.abs(d.Kc).sum()
