@@ -30,7 +30,14 @@ from rpfc.sim.disturbances import (
     DISTURBANCE_PARAMETERS,
     disturbance_input_into,
 )
-from rpfc.sim.layout import LOOP_NAMES, METRIC_NAMES, METRICS_WIDTH, OPTION_NAMES, finish_metrics
+from rpfc.sim.layout import (
+    LOOP_NAMES,
+    METRIC_NAMES,
+    METRICS_WIDTH,
+    OPTION_NAMES,
+    RECORD_WIDTH,
+    finish_metrics,
+)
 from rpfc.sim.result import FlightStatus
 from rpfc.sim.scenario import LoopSettings, Scenario
 from rpfc.sim.signals import plant_options
@@ -72,7 +79,7 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         LR = GainPack(rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
         st, sp, cl, _ = compiled._fly(
             x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, opts[r],
-            np.zeros((1, STATE_SIZE)), False, False, np.empty((1, compiled.RECORD_WIDTH)),
+            np.zeros((1, STATE_SIZE)), False, False, np.empty((1, RECORD_WIDTH)),
             metrics[r], sat[r])
         status[r] = st
         step[r] = sp

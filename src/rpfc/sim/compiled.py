@@ -17,6 +17,7 @@ closure, so cache entries cannot be confused).
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -285,6 +286,23 @@ class CompiledFlight:
     elapsed: float
 
 
+_scratch = threading.local()
+
+
+def _record_buffer(rows: int) -> FloatArray:
+    """A (rows, RECORD_WIDTH) work buffer for the kernel's record, kept per thread.
+
+    The flight's arrays are copies of its columns, so the buffer is reused by the next
+    flight: a fresh 3.8 MB buffer per paper flight costs ~900 page faults (~1 ms, more
+    than 10 % of the flight) whenever the allocator has returned the last one to the OS.
+    """
+    buf = getattr(_scratch, "record", None)
+    if buf is None or buf.shape[0] < rows:
+        buf = np.empty((rows, RECORD_WIDTH))
+        _scratch.record = buf
+    return buf[:rows]
+
+
 def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFlight:
     """Run the compiled kernel for a validated scenario."""
     t, zc, D = signals_of(scenario)
@@ -297,7 +315,7 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
     opts = plant_options(scenario, limits)
     noise = measurement_noise(scenario)
     has_noise = noise is not None
-    REC = np.empty((K if record else 1, RECORD_WIDTH))
+    REC = _record_buffer(K) if record else np.empty((1, RECORD_WIDTH))
     metrics = np.zeros(METRICS_WIDTH)
     sat = np.zeros(4)
     assert D.shape[1] + 4 == INPUT_SIZE

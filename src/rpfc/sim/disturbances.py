@@ -102,9 +102,13 @@ def disturbance_input_into(p: FloatArray, t: float, out: FloatArray) -> None:
             out[IN_BODY_FORCE + i] = 0.0
 
 
-def _disturbances_into_py(p: FloatArray, t: FloatArray, out: FloatArray) -> None:
+def _disturbances_into_py(p: FloatArray, t: FloatArray, F: FloatArray, M: FloatArray) -> None:
+    row = np.empty(6)
     for k in range(t.shape[0]):
-        disturbance_sample_into(p, t[k], out[k])
+        disturbance_sample_into(p, t[k], row)
+        for i in range(3):
+            F[k, i] = row[i]
+            M[k, i] = row[3 + i]
 
 
 _disturbances_into = njit(_disturbances_into_py)
@@ -113,9 +117,10 @@ _disturbances_into = njit(_disturbances_into_py)
 def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Force and moment of parameters ``p`` at the times ``t``, each shape (K, 3)."""
     tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
-    out = np.empty((tv.size, 6))
-    _disturbances_into(p, tv, out)
-    return np.ascontiguousarray(out[:, 0:3]), np.ascontiguousarray(out[:, 3:6])
+    F = np.empty((tv.size, 3))
+    M = np.empty((tv.size, 3))
+    _disturbances_into(p, tv, F, M)
+    return F, M
 
 
 def _parameters(code: int, force: tuple[float, float, float],

@@ -89,7 +89,8 @@ def record_arrays(record: FloatArray, loops: tuple[str, ...]
     --------
     >>> rec = np.arange(2.0 * RECORD_WIDTH).reshape(2, RECORD_WIDTH)
     >>> blocks, sig = record_arrays(rec, ("rotational",))
-    >>> blocks["rotor_command"].shape, sorted(sig["rotational"]), float(sig["rotational"]["u0"][0, 0])
+    >>> u0 = sig["rotational"]["u0"]
+    >>> blocks["rotor_command"].shape, sorted(sig["rotational"]), float(u0[0, 0])
     ((2, 4), ['sigma', 'u0', 'u1'], 38.0)
     """
     blocks = {name: np.ascontiguousarray(record[:, RECORD_SLICES[name]])
