@@ -155,7 +155,7 @@ def test_actuation_delays_by_whole_samples_and_saturates(delay, values):
     sat, w = np.zeros(4), np.zeros(13)
     cmds = [np.full(4, v) + np.arange(4) for v in values]
     for k, c in enumerate(cmds):
-        harness.actuate_into(queue, k, c, opts, sat, w)
+        harness.actuate_into(queue, k, c, -5.0, 5.0, sat, w)
         sent = cmds[k - delay] if k >= delay else x0[12:16]  # a FIFO of depth `delay`
         assert w[0:4].tolist() == np.clip(sent, -5.0, 5.0).tolist()
     n_sat = sum((np.abs(cmds[k - delay] if k >= delay else x0[12:16]) > 5.0)

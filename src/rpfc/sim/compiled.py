@@ -39,6 +39,8 @@ from rpfc.sim.layout import (
     MET_MAX_TILT,
     MET_MSV,
     METRICS_WIDTH,
+    OPT_OMEGA_MAX,
+    OPT_OMEGA_MIN,
     REC_ATTITUDE_COMMAND,
     REC_FORCE,
     REC_MOMENT,
@@ -136,6 +138,7 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
     oc = np.empty(4)
     yc = np.empty(3)
     queue = command_queue(opts, x0)  # ring buffer of commands in flight
+    omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
     for i in range(metrics.shape[0]):
         metrics[i] = 0.0
     for i in range(4):
@@ -200,7 +203,7 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
                 REC[k, REC_ROTATIONAL_SIGMA + i] = sr[i]
             for i in range(4):
                 REC[k, REC_ROTOR_COMMAND + i] = oc[i]
-        actuate_into(queue, k, oc, opts, sat, w)  # actuator delay and saturation
+        actuate_into(queue, k, oc, omin, omax, sat, w)  # actuator delay and saturation
         if k == K - 1:
             break
         for i in range(D.shape[1]):

@@ -17,8 +17,6 @@ from rpfc._jit import jitable
 from rpfc.sim.layout import (
     OPT_ATTITUDE_SINGULAR,
     OPT_DELAY_STEPS,
-    OPT_OMEGA_MAX,
-    OPT_OMEGA_MIN,
     OPT_POSITION,
     OPT_TILT,
     OPT_TILT_STEPS,
@@ -48,13 +46,12 @@ def command_queue(opts: FloatArray, x0: FloatArray) -> FloatArray:
 
 
 @jitable
-def actuate_into(queue: FloatArray, k: int, command: FloatArray, opts: FloatArray,
+def actuate_into(queue: FloatArray, k: int, command: FloatArray, omin: float, omax: float,
                  saturated: FloatArray, w: FloatArray) -> None:
     """The plant's rotor inputs at sample ``k``: the command of sample ``k - delay``
     (ring buffer ``queue``, see :func:`command_queue`) saturated to
-    ``[omega_min, omega_max]`` into ``w[0:4]``; ``saturated`` counts the saturated
-    samples of each rotor."""
-    omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
+    ``[omin, omax]`` (rad/s, ``opts[OPT_OMEGA_MIN]``, ``opts[OPT_OMEGA_MAX]``) into
+    ``w[0:4]``; ``saturated`` counts the saturated samples of each rotor."""
     depth = queue.shape[0]
     slot = k % depth
     for i in range(4):

@@ -23,6 +23,8 @@ from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_coun
 from rpfc.sim.kinds import ENGINE_NAMES
 from rpfc.sim.layout import (
     LOOP_NAMES,
+    OPT_OMEGA_MAX,
+    OPT_OMEGA_MIN,
     RECORD_SLICES,
     RECORD_WIDTH,
     loop_columns,
@@ -144,6 +146,7 @@ class _PythonFlight:
         loops = tuple(name for name in LOOP_NAMES  # RPFC and ISMC loops
                       if isinstance(getattr(state, name), RPFCState))
         queue = command_queue(opts, x)  # commands in flight (delay)
+        omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
         w = np.empty(INPUT_SIZE)
         work = [np.empty(STATE_SIZE) for _ in range(5)]  # integrator stages
         status, status_step, n, tilt_count = FlightStatus.OK, None, K, 0
@@ -155,7 +158,7 @@ class _PythonFlight:
             if self.times is not None:
                 self.times[k] = time.perf_counter() - t0
             self._record(k, x, out, state, loops)
-            actuate_into(queue, k, out.rotor_command, opts, self.sat, w)
+            actuate_into(queue, k, out.rotor_command, omin, omax, self.sat, w)
             if k == K - 1:
                 break
             w[4:13] = self.D[k]
