@@ -17,10 +17,8 @@ from scipy.sparse.csgraph import connected_components
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: Import cycles still allowed on this branch, as sets of modules.
-ALLOWED_CYCLES = [
-    {"rpfc.sim.compiled", "rpfc.sim.runner"},  # removed by the kernel branch
-]
+#: Import cycles allowed, as sets of modules: none.
+ALLOWED_CYCLES: list[set[str]] = []
 
 
 def import_cycles(graph: grimp.ImportGraph) -> list[set[str]]:
