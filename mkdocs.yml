@@ -79,9 +79,10 @@ nav:
       - rpfc.linear: api/linear.md
       - rpfc.quadrotor: api/quadrotor.md
       - rpfc.sim: api/sim.md
+      - rpfc.schema: api/schema.md
       - rpfc.campaign: api/campaign.md
       - rpfc.codegen: api/codegen.md
       - rpfc.report: api/report.md
       - rpfc.baselines: api/baselines.md
-      - rpfc.errors and rpfc.io: api/errors.md
+      - rpfc.errors, io and cli: api/errors.md
   - Changelog: changelog.md

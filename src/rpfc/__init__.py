@@ -1,6 +1,6 @@
 """rpfc — Robust Predictive Functional Control (Masuda & Uchiyama, Drones 2025, 9(7), 506).
 
-The public API is re-exported here; see the README for a tour.
+The public API is re-exported here; see the docs (docs/index.md) for a tour.
 """
 
 from importlib.metadata import version as _metadata_version

@@ -1,11 +1,16 @@
 """The ``rpfc`` command line: one entry point, one subcommand per job.
 
-    rpfc design PLANT.toml [--json FILE]
-    rpfc simulate SCENARIO.toml [--json FILE] [--csv FILE] [--plot FILE]
-    rpfc reproduce [--out DIR] [--json FILE]
-    rpfc campaign CAMPAIGN.toml [--out DIR] [--workers N | --scheduler ADDR | --dask-local N]
-    rpfc export-c (DESIGN.toml | SCENARIO.toml) --out DIR [--name NAME] [--precision P]
-                  [--flight-controller | --loop translational|rotational]
+```text
+rpfc design PLANT.toml [--json FILE]
+rpfc simulate SCENARIO.toml [--json FILE] [--csv FILE] [--plot FILE]
+rpfc reproduce [--out DIR] [--json FILE]
+rpfc campaign CAMPAIGN.toml [--out DIR] [--workers N | --scheduler ADDR | --dask-local N]
+rpfc export-c (DESIGN.toml | SCENARIO.toml) --out DIR [--name NAME] [--precision P]
+              [--flight-controller | --loop translational|rotational]
+rpfc compare SCENARIO.toml --controllers pfc,rpfc,...
+rpfc schema scenario|design|campaign [--markdown]
+rpfc --version
+```
 """
 
 from __future__ import annotations
@@ -165,7 +170,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``rpfc`` command; return the exit code.
 
     Exit codes: 0 success, 2 bad input or a missing optional extra (a one-line reason
-    on stderr), 3 an unstable design or a diverged flight.
+    on stderr); ``rpfc design`` 3 for an unstable design; ``rpfc simulate`` 3-6 by the
+    flight's status; every code is listed in docs/failures.md.
     """
     parser = build_parser()
     args = parser.parse_args(argv)

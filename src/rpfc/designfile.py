@@ -1,4 +1,4 @@
-"""Plant-and-controller TOML files for ``rpfc design`` (format documented in the README).
+"""Plant-and-controller TOML files for ``rpfc design`` (keys in docs/files.md).
 
 Example (``examples/double_integrator.toml``)::
 

@@ -1,4 +1,4 @@
-"""Discrete-time linear plant models (SPEC.md §1, paper eqs. 1-2).
+"""Discrete-time linear plant models (paper eqs. 1-2).
 
 ``x(k+1) = A x(k) + B u(k)``, ``y(k) = C x(k)``, sampled every ``dt`` seconds.
 """

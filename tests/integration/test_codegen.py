@@ -1,4 +1,4 @@
-"""Generated C against the Python step (issue 5).
+"""Generated C against the Python step.
 
 Tolerances: double within 1e-12 relative, float within 1e-5 relative, measured per
 output channel against the largest magnitude of that channel over the run (u crosses

@@ -1,4 +1,4 @@
-"""The compiled engine mirrors the Python engine (issue 4): every recorded signal equal.
+"""The compiled engine mirrors the Python engine: every recorded signal equal.
 
 "Within 1e-9 relative" is measured per signal column against that column's largest
 magnitude over the flight (a signal that crosses zero has no meaningful pointwise

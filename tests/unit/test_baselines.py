@@ -1,4 +1,4 @@
-"""Baselines on cases with known answers (issue 6)."""
+"""Baselines on cases with known answers."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""beta and gamma against a direct evaluation of the prediction (SPEC.md §2-3, eqs. 13-20, 41-47).
+"""beta and gamma against a direct evaluation of the prediction (eqs. 13-20, 41-47).
 
 The reference is a plain simulation ``x(j+1) = A x(j) + B u(j)`` from ``x(0) = 0`` with the
 basis-function input ``u(j) = (j dt)^p e_q``: the output ``M x(i)`` at coincidence point i is

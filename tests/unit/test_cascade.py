@@ -1,4 +1,4 @@
-"""Flight-control cascade stages alone (SPEC.md §6)."""
+"""Flight-control cascade stages alone."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Bad input: typed errors that name the parameter (issue 2, "Bad input")."""
+"""Bad input: typed errors that name the parameter."""
 
 from __future__ import annotations
 

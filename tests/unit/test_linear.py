@@ -1,4 +1,4 @@
-"""DiscreteModel: zero-order hold, python-control import, validation (SPEC.md §1)."""
+"""DiscreteModel: zero-order hold, python-control import, validation."""
 
 from __future__ import annotations
 

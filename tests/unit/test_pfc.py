@@ -1,4 +1,4 @@
-"""PFC design and step (SPEC.md §2): closed-form gains, an independent eq. 21, N = 1 by hand."""
+"""PFC design and step: closed-form gains, an independent eq. 21, N = 1 by hand."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Quadrotor plant: dynamics, frames, integrators and the linear models (SPEC.md §5)."""
+"""Quadrotor plant: dynamics, frames, integrators and the linear models."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""RPFC (SPEC.md §3): step law vs closed form and an independent eq. 48, RPFC = PFC on the
+"""RPFC: step law vs closed form and an independent eq. 48, RPFC = PFC on the
 nominal plant, and rejection of a matched constant input disturbance."""
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def basis_by_sums(M, A, B, points, dt):
 
 
 def sigma_c(reading, points, dt, Ts):
-    """c_j of SPEC.md §3's table: gamma nu = c_j sigma(k)."""
+    """c_j (docs/readings.md): gamma nu = c_j sigma(k)."""
     lam = np.array([1.0 - np.exp(-i * dt / Ts) for i in points])
     return {"decay": -lam, "printed": -(1.0 + lam), "zero": -np.ones_like(lam)}[reading]
 

@@ -1,4 +1,4 @@
-"""Scenario files, presets, commands, disturbances (SPEC.md §7)."""
+"""Scenario files, presets, commands, disturbances."""
 
 from __future__ import annotations
 

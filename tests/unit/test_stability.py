@@ -1,4 +1,4 @@
-"""Closed-loop analysis (SPEC.md §4, eqs. 50-53)."""
+"""Closed-loop analysis (eqs. 50-53)."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def basis_by_sums(M, A, B, points, dt):
 
 
 def reference_closed_loop(model, points, T, S, spoints, Ts, reading):
-    """Ae + Be Fe built from SPEC.md eq. 50-51 as printed there (W form), from scratch."""
+    """Ae + Be Fe built from eqs. 50-51 (W form), from scratch."""
     A, B, C, dt = model.A, model.B, model.C, model.dt
     n, m = B.shape
     N, Ns = len(points), len(spoints)

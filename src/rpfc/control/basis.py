@@ -1,4 +1,4 @@
-"""Prediction with polynomial basis functions (SPEC.md §2-3, paper eqs. 13-20 and 41-47).
+"""Prediction with polynomial basis functions (paper eqs. 13-20 and 41-47).
 
 The future input over the horizon is a polynomial in time,
 ``u^(k+j|k) = sum_p mu_p(k) (j dt)^p`` for ``p = 0 .. N-1``, and the predicted output is

@@ -1,4 +1,4 @@
-"""Predictive Functional Control: offline design and the online law (SPEC.md §2, eqs. 16-22).
+"""Predictive Functional Control: offline design and the online law (eqs. 16-22).
 
 Offline, :func:`design_pfc` computes beta (eq. 20), its inverse and the stacked free
 response ``[C A^i_1; ...]``. Online, :func:`pfc_step` evaluates eqs. 17, 21 and 22:

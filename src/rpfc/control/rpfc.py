@@ -1,4 +1,4 @@
-"""Robust Predictive Functional Control (SPEC.md §3, paper eqs. 23-49).
+"""Robust Predictive Functional Control (paper eqs. 23-49).
 
 ``u = u0 + u1`` (23). ``u0`` is the PFC law of :mod:`rpfc.control.pfc`. ``u1`` drives the
 integral-sliding-mode switching function
@@ -47,7 +47,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: The three readings of the sigma target at the sigma coincidence points (SPEC.md §3):
+#: The three readings of the sigma target at the sigma coincidence points (docs/readings.md):
 #: ``decay`` sigma exp(-i dt/T_sigma) (natural reading, default for new designs);
 #: ``printed`` -lambda_sigma sigma (what eq. 51 prints); ``zero`` 0 (fitted; paper preset).
 SIGMA_REFERENCES = ("decay", "printed", "zero")
@@ -227,7 +227,7 @@ def design_rpfc(
     sigma_time_constant : float
         T_sigma in seconds (used by the "decay" and "printed" readings).
     sigma_reference : {"decay", "printed", "zero"}, optional
-        Reading of the sigma target (SPEC.md §3). "zero" is the paper preset.
+        Reading of the sigma target (docs/readings.md). "zero" is the paper preset.
     basis_functions, max_condition, warn_unstable
         As in :func:`~rpfc.control.pfc.design_pfc`.
 

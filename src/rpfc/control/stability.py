@@ -1,4 +1,4 @@
-"""Closed-loop stability of PFC and RPFC (SPEC.md §4, paper eqs. 50-53).
+"""Closed-loop stability of PFC and RPFC (paper eqs. 50-53; docs/equations.md).
 
 Both laws are linear, so the closed loop is a linear system whose eigenvalues decide:
 

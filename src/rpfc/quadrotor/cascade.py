@@ -1,4 +1,4 @@
-"""The flight-control cascade (SPEC.md §6, paper §3.3), each stage a pure function.
+"""The flight-control cascade (paper §3.3; docs/conventions.md), each stage a pure function.
 
 Within one sample, in this order:
 

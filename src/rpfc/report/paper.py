@@ -16,7 +16,7 @@ __all__ = [
     "msv_tolerance",
 ]
 
-#: Table 5, ISE: PAPER_ISE[controller][condition][output].
+#: Table 5, ISE: ``PAPER_ISE[controller][condition][output]``.
 PAPER_ISE: dict[str, dict[int, dict[str, float]]] = {
     "rpfc": {
         1: {"x": 33.080, "y": 33.276, "z": 149.206, "phi": 0.000, "theta": 0.051, "psi": 0.000},
@@ -30,7 +30,7 @@ PAPER_ISE: dict[str, dict[int, dict[str, float]]] = {
     },
 }
 
-#: Table 6, MSV in (rad/s)^2: PAPER_MSV[controller][condition][rotor].
+#: Table 6, MSV in (rad/s)^2: ``PAPER_MSV[controller][condition][rotor]``.
 PAPER_MSV: dict[str, dict[int, dict[str, float]]] = {
     "rpfc": {
         1: {"omega1": 245167, "omega2": 245167, "omega3": 245167, "omega4": 245167},
