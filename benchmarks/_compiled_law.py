@@ -29,8 +29,24 @@ def compiled_law_ns(design, reps: int = 2_000_000) -> float | None:
         acc = 0.0
         for i in range(reps):
             x[0] = i * 1e-9
-            law(pk.is_rpfc, pk.Kx, pk.Kc, pk.S, pk.Ksigma, pk.SAmI, pk.SB, s, sxp, q, c, x, y, u0,
-                u1, u)
+            law(
+                pk.is_rpfc,
+                pk.Kx,
+                pk.Kc,
+                pk.S,
+                pk.Ksigma,
+                pk.SAmI,
+                pk.SB,
+                s,
+                sxp,
+                q,
+                c,
+                x,
+                y,
+                u0,
+                u1,
+                u,
+            )
             acc += u[0]
         return acc
 

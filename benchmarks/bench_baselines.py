@@ -1,6 +1,6 @@
 """RPFC vs OSQP-MPC per-step cost: Python level and compiled, N = 20 and 150.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_baselines.py
+OPENBLAS_NUM_THREADS=1 python benchmarks/bench_baselines.py
 """
 
 from __future__ import annotations
@@ -47,8 +47,9 @@ def main() -> None:
 
     t_comp_ns = compiled_law_ns(rd)
     if t_comp_ns is not None:
-        print(f"  RPFC law in the compiled loop      {t_comp_ns / 1e3:9.3f} us  "
-              f"({t_comp_ns:.0f} ns)")
+        print(
+            f"  RPFC law in the compiled loop      {t_comp_ns / 1e3:9.3f} us  ({t_comp_ns:.0f} ns)"
+        )
     for N in (20, 150):
         d = design_mpc(model, N, like=pfc, u_min=-2.45, u_max=2.45)
         ms = {"s": d.initial_state(np.zeros(6))}
@@ -57,8 +58,10 @@ def main() -> None:
             _, ms["s"] = d.step(ms["s"], xs[k % 200], yc)
 
         t_mpc = per_step_us(mpc_step, 300 if N == 150 else 1000)
-        line = (f"  OSQP MPC N = {N:3d} (Python, warm)   {t_mpc:9.2f} us   "
-                f"{t_mpc / t_rpfc:7.1f} x RPFC in Python")
+        line = (
+            f"  OSQP MPC N = {N:3d} (Python, warm)   {t_mpc:9.2f} us   "
+            f"{t_mpc / t_rpfc:7.1f} x RPFC in Python"
+        )
         if t_comp_ns:
             line += f", {t_mpc * 1e3 / t_comp_ns:9.0f} x RPFC compiled"
         print(line)

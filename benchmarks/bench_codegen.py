@@ -1,6 +1,6 @@
 """Exported C step cost: ns per step in C beside the Python step, and code size.
 
-    python benchmarks/bench_codegen.py
+python benchmarks/bench_codegen.py
 """
 
 from __future__ import annotations
@@ -48,21 +48,31 @@ int main(void) {
 
 
 def c_step_ns(res, nx: int, ny: int, nu: int, fill: str = "", reps: int = 2_000_000) -> float:
-    src = (HARNESS.replace("NAME", res.name).replace("NX", str(nx)).replace("NY", str(ny))
-           .replace("NU", str(nu)).replace("REPS", str(reps)).replace("FILL", fill))
+    src = (
+        HARNESS.replace("NAME", res.name)
+        .replace("NX", str(nx))
+        .replace("NY", str(ny))
+        .replace("NU", str(nu))
+        .replace("REPS", str(reps))
+        .replace("FILL", fill)
+    )
     d = Path(res.out_dir)
     (d / "bench.c").write_text(src)
     exe = d / "bench"
-    subprocess.run(["cc", "-std=c99", "-O2", "-o", str(exe), "bench.c", f"{res.name}.c", "-lm"],
-                   cwd=d, check=True)
+    subprocess.run(
+        ["cc", "-std=c99", "-O2", "-o", str(exe), "bench.c", f"{res.name}.c", "-lm"],
+        cwd=d,
+        check=True,
+    )
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
     return float(out.split()[0])
 
 
 def obj_size(res) -> str:
     d = Path(res.out_dir)
-    subprocess.run(["cc", "-std=c99", "-O2", "-c", "-o", "obj.o", f"{res.name}.c"], cwd=d,
-                   check=True)
+    subprocess.run(
+        ["cc", "-std=c99", "-O2", "-c", "-o", "obj.o", f"{res.name}.c"], cwd=d, check=True
+    )
     out = subprocess.run(["size", "obj.o"], cwd=d, capture_output=True, text=True).stdout
     text, data, bss = out.splitlines()[1].split()[:3]
     return f"text {text} B, data {data} B, bss {bss} B"
@@ -81,8 +91,9 @@ def main() -> None:
     S = rpfc.paper_switching_matrix()
     ctrls = {
         "PFC (translational, n=6, m=3)": rpfc.PFC(mt, (80, 90, 150), 0.2),
-        "RPFC (translational, n=6, m=3)": rpfc.RPFC(mt, (80, 90, 150), 0.2, S, (100, 110, 200),
-                                                    0.5, "zero"),
+        "RPFC (translational, n=6, m=3)": rpfc.RPFC(
+            mt, (80, 90, 150), 0.2, S, (100, 110, 200), 0.5, "zero"
+        ),
     }
     print("per-step cost, C at -O2 (best of 5 x 2e6 steps) vs the Python class step")
     for label, ctrl in ctrls.items():
@@ -92,11 +103,14 @@ def main() -> None:
         for prec in ("double", "float"):
             res = export_c(ctrl, tempfile.mkdtemp(), name="bench_ctrl", precision=prec)
             ns = c_step_ns(res, 6, 3, 3)
-            print(f"  {label:32} {prec:6}: C {ns:6.1f} ns, Python {py:6.2f} us "
-                  f"({py * 1e3 / ns:6.0f} x); object {obj_size(res)}")
+            print(
+                f"  {label:32} {prec:6}: C {ns:6.1f} ns, Python {py:6.2f} us "
+                f"({py * 1e3 / ns:6.0f} x); object {obj_size(res)}"
+            )
     for prec in ("double", "float"):
-        res = export_flight_controller(rpfc.paper_scenario("rpfc", 2), tempfile.mkdtemp(),
-                                       name="bench_fc", precision=prec)
+        res = export_flight_controller(
+            rpfc.paper_scenario("rpfc", 2), tempfile.mkdtemp(), name="bench_fc", precision=prec
+        )
         fill = "for (j = 12; j < 16; ++j) x[j] = (bench_fc_real)495.0;"
         ns = c_step_ns(res, 16, 3, 4, fill=fill)
         fc = rpfc.quadrotor.FlightController(rpfc.paper_scenario("rpfc", 2).flight_controller())
@@ -106,8 +120,10 @@ def main() -> None:
         for _ in range(5000):
             fc.step(xs, np.zeros(3))
         py = (time.perf_counter() - t0) / 5000 * 1e6
-        print(f"  {'flight controller (RPFC both loops)':32} {prec:6}: C {ns:6.1f} ns, "
-              f"Python {py:6.2f} us ({py * 1e3 / ns:6.0f} x); object {obj_size(res)}")
+        print(
+            f"  {'flight controller (RPFC both loops)':32} {prec:6}: C {ns:6.1f} ns, "
+            f"Python {py:6.2f} us ({py * 1e3 / ns:6.0f} x); object {obj_size(res)}"
+        )
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Flight engine benchmarks: prints medians and ratios measured in one run.
 
-    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_flight.py [--repeats N]
+OPENBLAS_NUM_THREADS=1 python benchmarks/bench_flight.py [--repeats N]
 """
 
 from __future__ import annotations
@@ -42,8 +42,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args()
     scen = rpfc.paper_scenario("rpfc", 2)
-    print(f"machine: {os.cpu_count()} cores; numba {compiled.numba.__version__}; "
-          f"median of {args.repeats} repeats unless stated\n")
+    print(
+        f"machine: {os.cpu_count()} cores; numba {compiled.numba.__version__}; "
+        f"median of {args.repeats} repeats unless stated\n"
+    )
 
     # 1. Whole flights
     rpfc.simulate(scen, engine="compiled")  # warm (cache load / compile)
@@ -81,18 +83,24 @@ def main() -> None:
     print("controller step (translational loop, n = 6, m = 3):")
     print(f"  PFC.step  (checked)            {per_call(lambda: pfc.step(x, yc)):7.2f} us")
     print(f"  RPFC.step (checked)            {per_call(lambda: rp.step(x, yc)):7.2f} us")
-    print(f"  pfc_step  (check=False)        "
-          f"{per_call(lambda: rpfc.pfc_step(pd, None, x, yc, check=False)):7.2f} us")
-    print(f"  rpfc_step (check=False)        "
-          f"{per_call(lambda: rpfc.rpfc_step(rd, state, x, yc, check=False)):7.2f} us")
+    print(
+        f"  pfc_step  (check=False)        "
+        f"{per_call(lambda: rpfc.pfc_step(pd, None, x, yc, check=False)):7.2f} us"
+    )
+    print(
+        f"  rpfc_step (check=False)        "
+        f"{per_call(lambda: rpfc.rpfc_step(rd, state, x, yc, check=False)):7.2f} us"
+    )
     ns = compiled_law_ns(rd)
     if ns is not None:
         print(f"  RPFC law inside compiled code  {ns / 1e3:7.3f} us  ({ns:.0f} ns)\n")
 
     # 3. Compile time: cold (empty cache) and cached, in fresh processes
-    code = ("import time; t0 = time.perf_counter(); import rpfc; "
-            "rpfc.simulate(rpfc.paper_scenario('rpfc', 2), engine='compiled'); "
-            "print(f'{time.perf_counter() - t0:.2f}')")
+    code = (
+        "import time; t0 = time.perf_counter(); import rpfc; "
+        "rpfc.simulate(rpfc.paper_scenario('rpfc', 2), engine='compiled'); "
+        "print(f'{time.perf_counter() - t0:.2f}')"
+    )
     tmp = tempfile.mkdtemp(prefix="rpfc-numba-cache-")
     env = dict(os.environ, NUMBA_CACHE_DIR=tmp)
     cold = subprocess_seconds(code, env)
@@ -112,8 +120,10 @@ def main() -> None:
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         ts.append(time.perf_counter() - t0)
     shutil.rmtree(out, ignore_errors=True)
-    print(f"rpfc reproduce end to end (warm, figures and report included): "
-          f"median {np.median(ts):.2f} s of 3")
+    print(
+        f"rpfc reproduce end to end (warm, figures and report included): "
+        f"median {np.median(ts):.2f} s of 3"
+    )
 
 
 if __name__ == "__main__":

@@ -48,8 +48,10 @@ def per_run_us(name: str) -> float:
 
 def main() -> None:
     for name in ("paper-disturbance-sweep", "vehicle-monte-carlo"):
-        print(f"{name:26s} apply_parameters: {per_run_us(name):8.1f} us per run "
-              f"(median of 5 x {RUNS} runs)")
+        print(
+            f"{name:26s} apply_parameters: {per_run_us(name):8.1f} us per run "
+            f"(median of 5 x {RUNS} runs)"
+        )
 
 
 if __name__ == "__main__":

@@ -18,9 +18,15 @@ import msgspec
 import pydantic
 from pydantic import Field, Strict
 
-BAD = [{"sim": {"dt": True}}, {"sim": {"dt": "1"}}, {"sim": {"amp": [1, 2]}},
-       {"sim": {"integrator": "x"}}, {"sim": {"step": 1}}, {"sim": {"n": 1.0}},
-       {"sim": {"duration": -1}}]
+BAD = [
+    {"sim": {"dt": True}},
+    {"sim": {"dt": "1"}},
+    {"sim": {"amp": [1, 2]}},
+    {"sim": {"integrator": "x"}},
+    {"sim": {"step": 1}},
+    {"sim": {"n": 1.0}},
+    {"sim": {"duration": -1}},
+]
 GOOD = {"sim": {"dt": 1, "amp": [1, 2, 3]}}
 Num = Annotated[float, Strict()]
 
@@ -43,8 +49,7 @@ class MSim(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     duration: Annotated[float, msgspec.Meta(gt=0)] = 100.0
     dt: float = 0.01
     integrator: Literal["rk4", "euler"] = "rk4"
-    amp: Annotated[tuple[float, ...], msgspec.Meta(min_length=3, max_length=3)] = (1.0, 2.0,
-                                                                                   3.0)
+    amp: Annotated[tuple[float, ...], msgspec.Meta(min_length=3, max_length=3)] = (1.0, 2.0, 3.0)
     n: int = 3
 
 

@@ -20,19 +20,24 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(highlight=False, soft_wrap=True,
-                  width=max(110, shutil.get_terminal_size().columns))
+    con = Console(
+        highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns)
+    )
     scenario = load_scenario(args.scenario)
-    con.print(f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
-              f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ...")
+    con.print(
+        f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
+        f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ..."
+    )
     result = simulate(scenario, engine=args.engine)
     con.print(f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms")
     for note in result.notes:
         con.print(f"  note: {note}")
     con.print(result.summary())
     if result.clipped_steps:
-        con.print(f"  note: the mixer clipped a negative squared rotor speed on "
-                  f"{result.clipped_steps} sample(s)")
+        con.print(
+            f"  note: the mixer clipped a negative squared rotor speed on "
+            f"{result.clipped_steps} sample(s)"
+        )
     if args.json:
         write_json(args.json, {"runs": [result.to_dict()]})
         con.print(f"wrote {args.json}")
@@ -47,8 +52,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if not result.ok:
         import sys
 
-        print(f"rpfc simulate: flight {result.status.value} at step {result.status_step} "
-              f"(t = {result.status_time:.2f} s): {result.message}", file=sys.stderr)
+        print(
+            f"rpfc simulate: flight {result.status.value} at step {result.status_step} "
+            f"(t = {result.status_time:.2f} s): {result.message}",
+            file=sys.stderr,
+        )
         return result.status.exit_code
     return 0
 
@@ -58,24 +66,29 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from rpfc.report.reproduce import PAPER_RUNS, reproduce
     from rpfc.report.tables import rich_table
 
-    con = Console(highlight=False, soft_wrap=True,
-                  width=max(110, shutil.get_terminal_size().columns))
+    con = Console(
+        highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns)
+    )
     t0 = time.perf_counter()
     count = {"n": 0}
 
     def progress(ctrl: str, cond: int, r: Any) -> None:
         count["n"] += 1
-        con.print(f"  [{count['n']}/{len(PAPER_RUNS)}] {ctrl.upper():4} condition {cond}: "
-                  f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine})")
+        con.print(
+            f"  [{count['n']}/{len(PAPER_RUNS)}] {ctrl.upper():4} condition {cond}: "
+            f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine})"
+        )
 
     engine = args.engine or "auto"
     con.print(f"rpfc reproduce: six paper flights (engine {engine}) -> {args.out}/")
     rep = reproduce(args.out, engine=engine, on_flight=progress)
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
-    con.print(f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
-              f"flights took {rep.flight_seconds:.3f} s, "
-              f"everything {time.perf_counter() - t0:.2f} s")
+    con.print(
+        f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
+        f"flights took {rep.flight_seconds:.3f} s, "
+        f"everything {time.perf_counter() - t0:.2f} s"
+    )
     for name, path in rep.files.items():
         con.print(f"  wrote {path}" if name != "report" else f"  [bold]report: {path}[/]")
     if args.json:
@@ -100,12 +113,22 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     con = Console(highlight=False, soft_wrap=True)
     spec = load_campaign(args.campaign)
     out = args.out or Path("campaigns-out") / spec.name
-    con.print(f"campaign {spec.name}: {spec.size} flights, parameters "
-              f"{', '.join(spec.parameter_names) or '(none)'} -> {out}/")
+    con.print(
+        f"campaign {spec.name}: {spec.size} flights, parameters "
+        f"{', '.join(spec.parameter_names) or '(none)'} -> {out}/"
+    )
     rate_col = TextColumn("{task.fields[rate]}")
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  rate_col, TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                  console=con, transient=False) as progress:
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        rate_col,
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=con,
+        transient=False,
+    ) as progress:
         task = progress.add_task("flights", total=spec.size, rate="")
         t0 = time.perf_counter()
         flown = {"n": 0}
@@ -113,22 +136,38 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         def on_chunk(n: int, total: int) -> None:
             flown["n"] += n
             el = time.perf_counter() - t0
-            progress.update(task, advance=n, rate=f"{flown['n'] / el:,.0f} flights/s"
-                            if el > 0 else "")
+            progress.update(
+                task, advance=n, rate=f"{flown['n'] / el:,.0f} flights/s" if el > 0 else ""
+            )
 
-        res = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
-                           dask_local=args.dask_local, resume=args.resume,
-                           chunk_size=args.chunk_size, threads=args.threads,
-                           plots=not args.no_plots, on_chunk=on_chunk)
-    con.print(f"{res.mode}: computed {res.flown} flights in {res.seconds:.2f} s "
-              f"({res.flights_per_second:,.0f} flights/s); reused {res.reused_chunks} chunk(s)")
+        res = run_campaign(
+            spec,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            dask_local=args.dask_local,
+            resume=args.resume,
+            chunk_size=args.chunk_size,
+            threads=args.threads,
+            plots=not args.no_plots,
+            on_chunk=on_chunk,
+        )
+    con.print(
+        f"{res.mode}: computed {res.flown} flights in {res.seconds:.2f} s "
+        f"({res.flights_per_second:,.0f} flights/s); reused {res.reused_chunks} chunk(s)"
+    )
     for kind, e in res.summary["controllers"].items():
         m = e["metrics"]
-        pos = ", ".join(f"{k.removeprefix('ise_')} {m[k]['median']:.3g}"
-                        for k in ("ise_x", "ise_y", "ise_z") if k in m)
-        con.print(f"  {kind.upper():4} {e['runs']} runs, "
-                  f"diverged {100 * e['diverged_share']:.1f} %, "
-                  f"errors {e['errors']}; median ISE {pos}")
+        pos = ", ".join(
+            f"{k.removeprefix('ise_')} {m[k]['median']:.3g}"
+            for k in ("ise_x", "ise_y", "ise_z")
+            if k in m
+        )
+        con.print(
+            f"  {kind.upper():4} {e['runs']} runs, "
+            f"diverged {100 * e['diverged_share']:.1f} %, "
+            f"errors {e['errors']}; median ISE {pos}"
+        )
     for path in res.files.values():
         con.print(f"  wrote {path}")
     return 0
@@ -141,8 +180,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from rpfc.report.compare import compare, write_comparison
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(highlight=False, soft_wrap=True,
-                  width=max(120, shutil.get_terminal_size().columns))
+    con = Console(
+        highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns)
+    )
     scenario = load_scenario(args.scenario)
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
     con.print(f"comparing {', '.join(kinds)} on {scenario.name} (Python engine, timed) ...")
@@ -185,21 +225,32 @@ def register(sub: Any) -> None:
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
     p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
-    p.add_argument("--engine", choices=ENGINE_NAMES, default=None,
-                   help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
+    p.add_argument(
+        "--engine",
+        choices=ENGINE_NAMES,
+        default=None,
+        help="simulator (default: the scenario's, i.e. auto = compiled when possible)",
+    )
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     p.add_argument("--json", type=Path, help="also write the runs JSON here")
-    p.add_argument("--engine", choices=ENGINE_NAMES, default=None,
-                   help="simulator (default: the scenario's, i.e. auto = compiled when possible)")
+    p.add_argument(
+        "--engine",
+        choices=ENGINE_NAMES,
+        default=None,
+        help="simulator (default: the scenario's, i.e. auto = compiled when possible)",
+    )
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
     p.add_argument("scenario", type=Path, help="scenario TOML file")
-    p.add_argument("--controllers", default="pfc,rpfc,mpc,pid,ismc",
-                   help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)}")
+    p.add_argument(
+        "--controllers",
+        default="pfc,rpfc,mpc,pid,ismc",
+        help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)}",
+    )
     p.add_argument("--json", type=Path, help="write the comparison as JSON")
     p.add_argument("--out", type=Path, help="folder for compare.json, compare.md, compare.png")
     p.set_defaults(func=_cmd_compare)
@@ -210,8 +261,9 @@ def register(sub: Any) -> None:
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--workers", type=int, help="local process pool of N workers")
     mode.add_argument("--scheduler", help="address of an existing Dask scheduler")
-    mode.add_argument("--dask-local", type=int, metavar="N",
-                      help="start a Dask LocalCluster with N workers")
+    mode.add_argument(
+        "--dask-local", type=int, metavar="N", help="start a Dask LocalCluster with N workers"
+    )
     p.add_argument("--resume", action="store_true", help="finish an interrupted campaign")
     p.add_argument("--chunk-size", type=int, default=250, help="runs per chunk (default 250)")
     p.add_argument("--threads", type=int, help="numba threads in serial mode (default all)")

@@ -51,8 +51,7 @@ def _rebound(fn: Callable[..., Any]) -> Callable[..., Any]:
     g = dict(fn.__globals__)
     for n in names:
         g[n] = jitted(g[n])
-    copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__,
-                              fn.__closure__)
+    copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__, fn.__closure__)
     copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
     copy.__module__ = fn.__module__
     return copy
@@ -67,8 +66,9 @@ def jitted(fn: Callable[..., Any]) -> Any:
         return fn
     if id(fn) not in _INLINED:
         _JITABLE.setdefault(id(fn), fn)
-        _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy",
-                                      inline="always")(_rebound(fn))
+        _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
+            _rebound(fn)
+        )
     return _INLINED[id(fn)]
 
 
@@ -80,5 +80,4 @@ def njit(fn: Callable[..., Any], *, inline: bool = False, parallel: bool = False
         return fn
     if inline:
         return jitted(fn)
-    return numba.njit(cache=True, nogil=True, error_model="numpy",
-                      parallel=parallel)(_rebound(fn))
+    return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=parallel)(_rebound(fn))

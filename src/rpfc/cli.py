@@ -28,8 +28,12 @@ from rpfc.errors import RpfcError
 __all__ = ["OPTIONAL_EXTRAS", "main"]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
-OPTIONAL_EXTRAS = {"osqp": "baselines", "dask": "distributed", "distributed": "distributed",
-                   "control": "control"}
+OPTIONAL_EXTRAS = {
+    "osqp": "baselines",
+    "dask": "distributed",
+    "distributed": "distributed",
+    "control": "control",
+}
 
 
 def _console() -> Console:
@@ -86,22 +90,33 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
             raise DesignError("--flight-controller and --loop need a SCENARIO file, not a design")
         from rpfc.designfile import controller_from_dict
 
-        res = export_c(controller_from_dict(data), args.out, name=args.name or "rpfc_controller",
-                       precision=args.precision)
+        res = export_c(
+            controller_from_dict(data),
+            args.out,
+            name=args.name or "rpfc_controller",
+            precision=args.precision,
+        )
     else:
         from rpfc.sim.scenario import load_scenario
 
         scenario = load_scenario(args.file)
         if args.flight_controller:
-            res = export_flight_controller(scenario, args.out, name=args.name or "rpfc_flight",
-                                           precision=args.precision)
+            res = export_flight_controller(
+                scenario, args.out, name=args.name or "rpfc_flight", precision=args.precision
+            )
         elif args.loop:
             fc = scenario.flight_controller()
-            res = export_c(getattr(fc, args.loop), args.out,
-                           name=args.name or f"rpfc_{args.loop}", precision=args.precision)
+            res = export_c(
+                getattr(fc, args.loop),
+                args.out,
+                name=args.name or f"rpfc_{args.loop}",
+                precision=args.precision,
+            )
         else:
-            raise DesignError("a scenario file needs --flight-controller (the whole cascade) or "
-                              "--loop translational|rotational (one controller)")
+            raise DesignError(
+                "a scenario file needs --flight-controller (the whole cascade) or "
+                "--loop translational|rotational (one controller)"
+            )
     con.print(f"exported {res.name} ({res.precision}) to {res.out_dir}/:")
     for fname in sorted(res.files):
         con.print(f"  {fname}")
@@ -116,8 +131,11 @@ def _cmd_schema(args: argparse.Namespace) -> int:
         sys.stdout.write(markdown_reference())
         return 0
     if args.kind not in KINDS:
-        print(f"rpfc schema: error: the file kind must be one of {', '.join(KINDS)}, "
-              f"got {args.kind!r}", file=sys.stderr)
+        print(
+            f"rpfc schema: error: the file kind must be one of {', '.join(KINDS)}, "
+            f"got {args.kind!r}",
+            file=sys.stderr,
+        )
         return 2
     sys.stdout.write(json_schema_text(args.kind))
     return 0
@@ -142,18 +160,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--name", help="C identifier prefixing every symbol")
     p.add_argument("--precision", choices=("double", "float"), default="double")
-    p.add_argument("--flight-controller", action="store_true",
-                   help="export a scenario's whole cascade (translational, attitude command, "
-                   "rotational, mixer)")
-    p.add_argument("--loop", choices=("translational", "rotational"),
-                   help="export one loop of a scenario as a controller")
+    p.add_argument(
+        "--flight-controller",
+        action="store_true",
+        help="export a scenario's whole cascade (translational, attitude command, "
+        "rotational, mixer)",
+    )
+    p.add_argument(
+        "--loop",
+        choices=("translational", "rotational"),
+        help="export one loop of a scenario as a controller",
+    )
     p.set_defaults(func=_cmd_export_c)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of a file kind (for an editor) "
-                       "or, with --markdown, the key reference")
+    p = sub.add_parser(
+        "schema",
+        help="print the JSON Schema of a file kind (for an editor) "
+        "or, with --markdown, the key reference",
+    )
     p.add_argument("kind", nargs="?", default="", help="scenario, design or campaign")
-    p.add_argument("--markdown", action="store_true",
-                   help="print the key reference of every file kind (docs/files.md)")
+    p.add_argument(
+        "--markdown",
+        action="store_true",
+        help="print the key reference of every file kind (docs/files.md)",
+    )
     p.set_defaults(func=_cmd_schema)
 
     _cli_flight.register(sub)
@@ -184,8 +214,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         extra = _missing_extra(exc)
         if extra is None:  # not an optional dependency: a broken install, show it
             raise
-        print(f"rpfc {args.command}: error: this needs the optional module {exc.name!r}: "
-              f"pip install 'rpfc[{extra}]'", file=sys.stderr)
+        print(
+            f"rpfc {args.command}: error: this needs the optional module {exc.name!r}: "
+            f"pip install 'rpfc[{extra}]'",
+            file=sys.stderr,
+        )
         return 2
     except KeyboardInterrupt:  # pragma: no cover - interactive
         print("interrupted", file=sys.stderr)

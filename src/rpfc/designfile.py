@@ -87,8 +87,15 @@ def controller_from_dict(data: dict[str, Any]) -> PFC | RPFC:
         switching = switching_matrix_lq(model, spec.Q, spec.R)
     else:
         switching = spec
-    return RPFC(model, ctrl.coincidence_points, ctrl.time_constant, switching,
-                ctrl.sigma_coincidence_points, ctrl.sigma_time_constant, ctrl.sigma_reference)
+    return RPFC(
+        model,
+        ctrl.coincidence_points,
+        ctrl.time_constant,
+        switching,
+        ctrl.sigma_coincidence_points,
+        ctrl.sigma_time_constant,
+        ctrl.sigma_reference,
+    )
 
 
 def load_design_file(path: str | Path) -> PFC | RPFC:

@@ -85,8 +85,11 @@ Vec3 = Annotated[
 ]
 #: Three positive numbers (the moments of inertia).
 PositiveVec3 = Annotated[
-    tuple[Annotated[Finite, Field(gt=0)], Annotated[Finite, Field(gt=0)],
-          Annotated[Finite, Field(gt=0)]],
+    tuple[
+        Annotated[Finite, Field(gt=0)],
+        Annotated[Finite, Field(gt=0)],
+        Annotated[Finite, Field(gt=0)],
+    ],
     BeforeValidator(length_check(3, "a list of 3 positive numbers")),
 ]
 #: A non-empty list of integers (coincidence points, samples).
@@ -255,11 +258,13 @@ def _one(err: Any, root: Any, prefix: str, tags: frozenset[str]) -> str:
             if ctx.get("gt") == 0
             else f"{name} must be > {ctx.get('gt')}{units}, got {got!r}"
         ),
-        "greater_than_equal": (f"{name} must be a non-negative {noun}{units}, got {got!r}"
-                               if ctx.get("ge") == 0 else
-                               f"{name} must be a positive integer, got {got!r}"
-                               if ctx.get("ge") == 1 and noun == "integer" else
-                               f"{name} must be >= {ctx.get('ge')}{units}, got {got!r}"),
+        "greater_than_equal": (
+            f"{name} must be a non-negative {noun}{units}, got {got!r}"
+            if ctx.get("ge") == 0
+            else f"{name} must be a positive integer, got {got!r}"
+            if ctx.get("ge") == 1 and noun == "integer"
+            else f"{name} must be >= {ctx.get('ge')}{units}, got {got!r}"
+        ),
         "less_than": f"{name} must be below {ctx.get('lt')}{units}, got {got!r}",
         "less_than_equal": f"{name} must be <= {ctx.get('le')}{units}, got {got!r}",
         "finite_number": f"{name} must be a finite number{units}, got {got!r}",

@@ -115,13 +115,9 @@ class DiscreteModel:
         if A.shape != (n, n):
             raise DesignError(f"A must be square (n x n), got shape {A.shape}")
         if B.shape[0] != n:
-            raise DesignError(
-                f"B must have n = {n} rows to match A, got shape {B.shape}"
-            )
+            raise DesignError(f"B must have n = {n} rows to match A, got shape {B.shape}")
         if C.shape[1] != n:
-            raise DesignError(
-                f"C must have n = {n} columns to match A, got shape {C.shape}"
-            )
+            raise DesignError(f"C must have n = {n} columns to match A, got shape {C.shape}")
         if C.shape[0] != B.shape[1]:
             raise DesignError(
                 "the plant must be square (as many outputs as inputs): "
@@ -143,9 +139,7 @@ class DiscreteModel:
         return int(self.B.shape[1])
 
     @classmethod
-    def from_continuous(
-        cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, dt: float
-    ) -> DiscreteModel:
+    def from_continuous(cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, dt: float) -> DiscreteModel:
         """Discretise ``x' = A x + B u, y = C x`` by zero-order hold.
 
         Uses :func:`scipy.signal.cont2discrete` (``method="zoh"``), i.e.

@@ -29,9 +29,13 @@ def _base(tmp_path: Path, duration: float = 2.0) -> Path:
 
 
 def _campaign(tmp_path: Path, **extra) -> dict:
-    d = {"name": "t", "base": str(_base(tmp_path)), "seed": 7,
-         "grid": {"controller.kind": ["pfc", "rpfc"], "disturbance.scale": [0.0, 1.0, 4.0]},
-         "random": {"draws": 2, "mismatch.mass": {"uniform": [0.9, 1.1]}}}
+    d = {
+        "name": "t",
+        "base": str(_base(tmp_path)),
+        "seed": 7,
+        "grid": {"controller.kind": ["pfc", "rpfc"], "disturbance.scale": [0.0, 1.0, 4.0]},
+        "random": {"draws": 2, "mismatch.mass": {"uniform": [0.9, 1.1]}},
+    }
     d.update(extra)
     return d
 
@@ -58,8 +62,10 @@ def test_paired_draws_repeat_across_grid_points(tmp_path):
 
 
 def test_apply_parameters_condition_and_scale():
-    s = apply_parameters(paper_scenario("pfc", 1), {"condition": 3, "disturbance.scale": 2.0,
-                                                      "mismatch.inertia": 1.1})
+    s = apply_parameters(
+        paper_scenario("pfc", 1),
+        {"condition": 3, "disturbance.scale": 2.0, "mismatch.inertia": 1.1},
+    )
     assert s.disturbance.kind == "periodic"
     assert s.disturbance.force == (1.0, -1.0, 1.0)
     assert s.disturbance.moment == pytest.approx((0.14, 0.14, -0.14))
@@ -67,13 +73,16 @@ def test_apply_parameters_condition_and_scale():
     assert s.vehicle.inertia == (0.008, 0.009, 0.015)
 
 
-@pytest.mark.parametrize(("change", "match"), [
-    ({"grid": {"vehicle.mas": [1.0]}}, "unknown key vehicle.mas"),
-    ({"random": {"mismatch.mass": {"gauss": [1, 2]}}}, "random.mismatch.mass must be one of"),
-    ({"seed": -1}, "seed must be a non-negative integer"),
-    ({"bogus": 1}, r"unknown key bogus; allowed keys in \[top level\]: base"),
-    ({"base": "paper-xyz"}, "base: preset name must look like"),
-])
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        ({"grid": {"vehicle.mas": [1.0]}}, "unknown key vehicle.mas"),
+        ({"random": {"mismatch.mass": {"gauss": [1, 2]}}}, "random.mismatch.mass must be one of"),
+        ({"seed": -1}, "seed must be a non-negative integer"),
+        ({"bogus": 1}, r"unknown key bogus; allowed keys in \[top level\]: base"),
+        ({"base": "paper-xyz"}, "base: preset name must look like"),
+    ],
+)
 def test_campaign_errors_name_the_key(tmp_path, change, match):
     d = _campaign(tmp_path)
     d.update(change)
@@ -93,10 +102,12 @@ def test_rows_identical_serial_pool_and_dask(tmp_path):
     b = run_campaign(spec, tmp_path / "pool", workers=2, chunk_size=5, plots=False)
     distributed = pytest.importorskip("dask.distributed")
     # our own cluster on a free dashboard port (":8787" may be taken on this machine)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=":0") as cluster:
-        c = run_campaign(spec, tmp_path / "dask", scheduler=cluster.scheduler_address,
-                         chunk_size=5, plots=False)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0"
+    ) as cluster:
+        c = run_campaign(
+            spec, tmp_path / "dask", scheduler=cluster.scheduler_address, chunk_size=5, plots=False
+        )
     assert c.mode.startswith("dask")
     assert len(a.rows) == 12
     assert a.rows == b.rows == c.rows  # every field of every run, in run order
@@ -118,8 +129,14 @@ def test_campaign_rows_match_single_flights(tmp_path):
             assert row[f"ise_{k}"] == pytest.approx(v, rel=1e-9, abs=1e-12)
         for k, v in r.msv.items():
             assert row[f"msv_{k}"] == pytest.approx(v, rel=1e-9)
-    for name in ("results.csv", "results.parquet", "summary.json", "summary.md",
-                 "ise_distributions.png", "metric_vs_disturbance_scale.png"):
+    for name in (
+        "results.csv",
+        "results.parquet",
+        "summary.json",
+        "summary.md",
+        "ise_distributions.png",
+        "metric_vs_disturbance_scale.png",
+    ):
         assert (tmp_path / "out" / name).exists()
     summ = res.summary["controllers"]
     assert set(summ) == {"pfc", "rpfc"}
@@ -155,12 +172,26 @@ def test_existing_folder_needs_resume(tmp_path):
 def test_kill_and_resume_recomputes_only_missing_chunks(tmp_path):
     base = _base(tmp_path, duration=400.0)
     camp = tmp_path / "c.toml"
-    camp.write_text(f'name = "kill"\nbase = "{base}"\nseed = 3\n[grid]\n'
-                    '"disturbance.scale" = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75]\n'
-                    '"controller.kind" = ["pfc", "rpfc"]\n')
+    camp.write_text(
+        f'name = "kill"\nbase = "{base}"\nseed = 3\n[grid]\n'
+        '"disturbance.scale" = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75]\n'
+        '"controller.kind" = ["pfc", "rpfc"]\n'
+    )
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "rpfc.cli", "campaign", str(camp), "--out", str(out),
-           "--chunk-size", "1", "--threads", "1", "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "rpfc.cli",
+        "campaign",
+        str(camp),
+        "--out",
+        str(out),
+        "--chunk-size",
+        "1",
+        "--threads",
+        "1",
+        "--no-plots",
+    ]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     chunks = out / "chunks"
@@ -173,8 +204,9 @@ def test_kill_and_resume_recomputes_only_missing_chunks(tmp_path):
         time.sleep(0.005)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    done_before = {p.name: (p.stat().st_mtime_ns, p.read_bytes())
-                   for p in chunks.glob("chunk-*.parquet")}
+    done_before = {
+        p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in chunks.glob("chunk-*.parquet")
+    }
     assert 3 <= len(done_before) < 16, "the campaign was not interrupted mid-way"
     assert not (out / "results.parquet").exists()
     spec = load_campaign(camp)
@@ -199,13 +231,15 @@ def test_parameters_apply_as_a_scenario_file_would():
     base = paper_scenario("rpfc", 2)
     rng = np.random.default_rng(5)
     for _ in range(20):
-        params = {"controller.kind": ["pfc", "rpfc"][rng.integers(2)],
-                  "mismatch.mass": float(rng.uniform(0.8, 1.2)),
-                  "mismatch.rotor_time_constant": float(rng.uniform(0.8, 1.2)),
-                  "vehicle.arm_length": float(rng.uniform(0.15, 0.25)),
-                  "disturbance.angular_frequency": float(rng.uniform(0.1, 2.0)),
-                  "controller.rotational.time_constant": float(rng.uniform(0.03, 0.08)),
-                  "actuators.omega_max": float(rng.uniform(700, 900))}
+        params = {
+            "controller.kind": ["pfc", "rpfc"][rng.integers(2)],
+            "mismatch.mass": float(rng.uniform(0.8, 1.2)),
+            "mismatch.rotor_time_constant": float(rng.uniform(0.8, 1.2)),
+            "vehicle.arm_length": float(rng.uniform(0.15, 0.25)),
+            "disturbance.angular_frequency": float(rng.uniform(0.1, 2.0)),
+            "controller.rotational.time_constant": float(rng.uniform(0.03, 0.08)),
+            "actuators.omega_max": float(rng.uniform(700, 900)),
+        }
         table = tomllib.loads(scenario_to_toml(base))
         for dotted, value in params.items():
             *parents, last = dotted.split(".")
@@ -224,8 +258,11 @@ def test_campaign_with_wind_noise_and_actuator_limits(tmp_path):
 
     d = _campaign(tmp_path)
     d["grid"] = {"controller.kind": ["pfc", "rpfc"], "wind.turbulence": ["none", "light"]}
-    d["random"] = {"draws": 1, "sensors.position_noise": {"uniform": [0.0, 0.01]},
-                   "actuators.omega_max": {"uniform": [800.0, 900.0]}}
+    d["random"] = {
+        "draws": 1,
+        "sensors.position_noise": {"uniform": [0.0, 0.01]},
+        "actuators.omega_max": {"uniform": [800.0, 900.0]},
+    }
     spec = load_campaign(d)
     res = run_campaign(spec, tmp_path / "out", plots=False)
     assert len(res.rows) == 4

@@ -51,9 +51,15 @@ def _controllers():
         "pfc_t": rpfc.PFC(mt, (80, 90, 150), 0.2),
         "rpfc_t": rpfc.RPFC(mt, (80, 90, 150), 0.2, S, (100, 110, 200), 0.5, "zero"),
         "rpfc_r": rpfc.RPFC(mr, (15, 20, 100), 0.05, S, (15, 20, 100), 0.2, "decay"),
-        "rpfc_di": rpfc.RPFC(rpfc.DiscreteModel.from_continuous(
-            [[0, 1], [0, -0.5]], [[0], [2]], [[1, 0]], 0.02), (5, 12, 30), 0.1, [[1.0, 4.0]],
-            (6, 15), 0.3, "printed"),
+        "rpfc_di": rpfc.RPFC(
+            rpfc.DiscreteModel.from_continuous([[0, 1], [0, -0.5]], [[0], [2]], [[1, 0]], 0.02),
+            (5, 12, 30),
+            0.1,
+            [[1.0, 4.0]],
+            (6, 15),
+            0.3,
+            "printed",
+        ),
     }
 
 
@@ -99,13 +105,19 @@ def test_generated_files_have_no_dynamic_memory_or_division_in_the_step(tmp_path
             text = path.read_text()
             assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", text), path
         src = (tmp_path / key / f"{key}.c").read_text()
-        step = src[src.index(f"void {key}_step"):]
+        step = src[src.index(f"void {key}_step") :]
         body = step.split("#endif", 1)[-1]  # after the optional input checks
         assert "/" not in body.replace("/*", "").replace("*/", "")
         assert "#include <math.h>" not in src.split("#ifdef")[0]
         header = (tmp_path / key / f"{key}.h").read_text()
-        for sym in (f"typedef double {key}_real;", f"{key.upper()}_NX", f"{key.upper()}_NU",
-                    f"{key.upper()}_NY", f"}} {key}_state;", f"static const {key}_real {key}_Kx"):
+        for sym in (
+            f"typedef double {key}_real;",
+            f"{key.upper()}_NX",
+            f"{key.upper()}_NU",
+            f"{key.upper()}_NY",
+            f"}} {key}_state;",
+            f"static const {key}_real {key}_Kx",
+        ):
             assert sym in header, sym
 
 
@@ -136,8 +148,9 @@ def test_example_builds_with_make_and_runs(tmp_path, precision):
 def test_check_inputs_flag_rejects_non_finite(tmp_path):
     ctrl = _controllers()["rpfc_t"]
     res = export_c(ctrl, tmp_path, name="chk")
-    c = CController(build_shared(res, defines=("CHK_CHECK_INPUTS",), suffix="_chk"), "chk", 6, 3,
-                    "double")
+    c = CController(
+        build_shared(res, defines=("CHK_CHECK_INPUTS",), suffix="_chk"), "chk", 6, 3, "double"
+    )
     c.reset(np.zeros(6))
     u = c.step(np.full(6, np.nan), np.zeros(3))
     assert c.state.status == 1
@@ -148,8 +161,10 @@ def test_check_inputs_flag_rejects_non_finite(tmp_path):
     assert c2.state.status == 0
 
 
-@pytest.mark.parametrize(("ctrl", "precision"), [("rpfc", "double"), ("pfc", "double"),
-                                                 ("pfc", "float"), ("rpfc", "float")])
+@pytest.mark.parametrize(
+    ("ctrl", "precision"),
+    [("rpfc", "double"), ("pfc", "double"), ("pfc", "float"), ("rpfc", "float")],
+)
 def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ctrl, precision):
     from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
 
@@ -166,8 +181,7 @@ def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ct
     st = flight_control_initial_state(design, x)
     ours, ref = [], []
     w = np.zeros(13)
-    rnd = (lambda a: a.astype(np.float32).astype(float)) if precision == "float" else (
-        lambda a: a)
+    rnd = (lambda a: a.astype(np.float32).astype(float)) if precision == "float" else (lambda a: a)
     for k in range(t.size):  # the whole flight, closed through the Python plant with C's commands
         xin, zin = rnd(x), rnd(zc[k])  # both controllers see the same inputs
         oc = c.step(xin, zin)
@@ -198,17 +212,53 @@ def test_bad_export_arguments(tmp_path):
 def test_cli_export_c(tmp_path, capsys):
     from rpfc.cli import main
 
-    assert main(["export-c", "examples/double_integrator.toml", "--out", str(tmp_path / "a"),
-                 "--name", "di", "--precision", "float"]) == 0
+    assert (
+        main(
+            [
+                "export-c",
+                "examples/double_integrator.toml",
+                "--out",
+                str(tmp_path / "a"),
+                "--name",
+                "di",
+                "--precision",
+                "float",
+            ]
+        )
+        == 0
+    )
     header = (tmp_path / "a" / "di.h").read_text()
     assert "typedef float di_real;" in header
     assert "#define DI_NX 2" in header
-    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--flight-controller",
-                 "--out", str(tmp_path / "b")]) == 0
+    assert (
+        main(
+            [
+                "export-c",
+                "scenarios/paper-rpfc-condition2.toml",
+                "--flight-controller",
+                "--out",
+                str(tmp_path / "b"),
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "b" / "rpfc_flight.c").exists()
-    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--loop", "rotational",
-                 "--out", str(tmp_path / "c")]) == 0
+    assert (
+        main(
+            [
+                "export-c",
+                "scenarios/paper-rpfc-condition2.toml",
+                "--loop",
+                "rotational",
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 0
+    )
     assert "#define RPFC_ROTATIONAL_NX 6" in (tmp_path / "c" / "rpfc_rotational.h").read_text()
-    assert main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--out",
-                 str(tmp_path / "d")]) == 2
+    assert (
+        main(["export-c", "scenarios/paper-rpfc-condition2.toml", "--out", str(tmp_path / "d")])
+        == 2
+    )
     assert "needs --flight-controller" in capsys.readouterr().err

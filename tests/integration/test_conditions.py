@@ -25,13 +25,18 @@ def _scen(**tables):
     return load_scenario(d)
 
 
-@pytest.mark.parametrize(("tables", "status"), [
-    ({"disturbance": {"kind": "constant", "moment": [1e307, 0.0, 0.0]}}, "non_finite"),
-    ({"limits": {"tilt": 2.0, "tilt_time": 0.05}}, "tilt_exceeded"),
-    ({"limits": {"position": 1.0}}, "position_diverged"),
-    ({"limits": {"tilt": 89.0, "tilt_time": 50.0, "attitude_singular": 3.0}},
-     "attitude_singular"),
-])
+@pytest.mark.parametrize(
+    ("tables", "status"),
+    [
+        ({"disturbance": {"kind": "constant", "moment": [1e307, 0.0, 0.0]}}, "non_finite"),
+        ({"limits": {"tilt": 2.0, "tilt_time": 0.05}}, "tilt_exceeded"),
+        ({"limits": {"position": 1.0}}, "position_diverged"),
+        (
+            {"limits": {"tilt": 89.0, "tilt_time": 50.0, "attitude_singular": 3.0}},
+            "attitude_singular",
+        ),
+    ],
+)
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_each_failure_status(tables, status, engine, tmp_path, capsys):
     s = _scen(**tables)
@@ -141,13 +146,28 @@ def test_wind_pushes_pfc_off_track_more_than_rpfc():
 
 
 def test_compare_command_json_shape(tmp_path):
-    s = _scen(duration=3.0, disturbance={"kind": "constant", "force": [0.5, -0.5, 0.5],
-                                         "moment": [0.07, 0.07, -0.07]})
+    s = _scen(
+        duration=3.0,
+        disturbance={"kind": "constant", "force": [0.5, -0.5, 0.5], "moment": [0.07, 0.07, -0.07]},
+    )
     path = tmp_path / "s.toml"
     path.write_text(scenario_to_toml(s))
     js = tmp_path / "c.json"
-    assert main(["compare", str(path), "--controllers", "pfc,rpfc,mpc,pid,ismc",
-                 "--json", str(js), "--out", str(tmp_path / "out")]) == 0
+    assert (
+        main(
+            [
+                "compare",
+                str(path),
+                "--controllers",
+                "pfc,rpfc,mpc,pid,ismc",
+                "--json",
+                str(js),
+                "--out",
+                str(tmp_path / "out"),
+            ]
+        )
+        == 0
+    )
     data = json.loads(js.read_text())["controllers"]
     assert set(data) == {"pfc", "rpfc", "mpc", "pid", "ismc"}
     for entry in data.values():

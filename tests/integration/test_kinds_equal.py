@@ -56,25 +56,40 @@ def assert_rows_equal(a: np.ndarray, b: np.ndarray, rtol: float, what: str) -> N
 vec3 = st.tuples(*[st.floats(-1.0, 1.0)] * 3)
 
 
-@settings(max_examples=8, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(controller=st.sampled_from(("pfc", "rpfc")), amplitude=vec3,
-       command_frequency=st.floats(0.05, 2.0), start=st.floats(0.0, 1.5),
-       force=vec3, moment=st.tuples(*[st.floats(-0.05, 0.05)] * 3),
-       disturbance_frequency=st.floats(0.1, 5.0), duration=st.sampled_from((1.0, 2.0, 3.0)))
-def test_every_kind_equal_in_batch_and_single_flights(controller, amplitude, command_frequency,
-                                                      start, force, moment,
-                                                      disturbance_frequency, duration):
+@settings(
+    max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(
+    controller=st.sampled_from(("pfc", "rpfc")),
+    amplitude=vec3,
+    command_frequency=st.floats(0.05, 2.0),
+    start=st.floats(0.0, 1.5),
+    force=vec3,
+    moment=st.tuples(*[st.floats(-0.05, 0.05)] * 3),
+    disturbance_frequency=st.floats(0.1, 5.0),
+    duration=st.sampled_from((1.0, 2.0, 3.0)),
+)
+def test_every_kind_equal_in_batch_and_single_flights(
+    controller, amplitude, command_frequency, start, force, moment, disturbance_frequency, duration
+):
     base = paper_scenario(controller, 1)
     scenarios = [
         base.replace(
             controller=ControllerSpec(kind=controller),
-            command=CommandSpec(kind=c, amplitude=amplitude, angular_frequency=command_frequency,
-                                start=start),
-            disturbance=DisturbanceSpec(kind=d, force=force, moment=moment,
-                                        angular_frequency=disturbance_frequency, frame=frame),
-            simulation=SimulationSettings(duration=duration, integrator=integ))
-        for c, d, frame, integ in COMBOS]
+            command=CommandSpec(
+                kind=c, amplitude=amplitude, angular_frequency=command_frequency, start=start
+            ),
+            disturbance=DisturbanceSpec(
+                kind=d,
+                force=force,
+                moment=moment,
+                angular_frequency=disturbance_frequency,
+                frame=frame,
+            ),
+            simulation=SimulationSettings(duration=duration, integrator=integ),
+        )
+        for c, d, frame, integ in COMBOS
+    ]
     out = fly_batch(scenarios, threads=1)
     for j, (s, combo) in enumerate(zip(scenarios, COMBOS, strict=True)):
         comp = simulate(s, engine="compiled")

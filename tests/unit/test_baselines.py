@@ -98,8 +98,9 @@ def test_pid_anti_windup_limits_the_integral_while_saturated():
 
 def _short(kind: str, seconds: float = 20.0) -> rpfc.FlightResult:
     s = rpfc.paper_scenario("rpfc", 2)
-    s = s.replace(simulation=SimulationSettings(duration=seconds),
-                  controller=ControllerSpec(kind=kind))
+    s = s.replace(
+        simulation=SimulationSettings(duration=seconds), controller=ControllerSpec(kind=kind)
+    )
     return rpfc.simulate(s, engine="python")
 
 

@@ -100,9 +100,13 @@ def test_split_state_feeds_euler_rates_to_the_rotational_loop():
     x[9:12] = [0.1, 0.2, -0.3]
     x_t, x_r = split_state(x)
     phi, th = 0.2, -0.1
-    Rr = np.array([[1, math.sin(phi) * math.tan(th), math.cos(phi) * math.tan(th)],
-                   [0, math.cos(phi), -math.sin(phi)],
-                   [0, math.sin(phi) / math.cos(th), math.cos(phi) / math.cos(th)]])
+    Rr = np.array(
+        [
+            [1, math.sin(phi) * math.tan(th), math.cos(phi) * math.tan(th)],
+            [0, math.cos(phi), -math.sin(phi)],
+            [0, math.sin(phi) / math.cos(th), math.cos(phi) / math.cos(th)],
+        ]
+    )
     assert_allclose(x_r[3:], Rr @ x[9:12])
     assert_allclose(x_t, x[0:6])
 
@@ -112,11 +116,14 @@ def _design(kind: str) -> FlightControllerDesign:
     mt, mr = translational_model(PAR, dt), rotational_model(PAR, dt)
     S = paper_switching_matrix()
     if kind == "pfc":
-        return FlightControllerDesign(design_pfc(mt, (80, 90, 150), 0.2),
-                                      design_pfc(mr, (15, 20, 100), 0.05), PAR)
+        return FlightControllerDesign(
+            design_pfc(mt, (80, 90, 150), 0.2), design_pfc(mr, (15, 20, 100), 0.05), PAR
+        )
     return FlightControllerDesign(
         design_rpfc(mt, (80, 90, 150), 0.2, S, (100, 110, 200), 0.5, "zero"),
-        design_rpfc(mr, (15, 20, 100), 0.05, S, (15, 20, 100), 0.2, "zero"), PAR)
+        design_rpfc(mr, (15, 20, 100), 0.05, S, (15, 20, 100), 0.2, "zero"),
+        PAR,
+    )
 
 
 @pytest.mark.parametrize("kind", ["pfc", "rpfc"])

@@ -173,7 +173,8 @@ def test_switching_matrix_methods_in_toml(tmp_path, capsys):
     f.write_text(base + 'switching_matrix = {method = "magic"}\n')
     assert main(["design", str(f)]) == 2
     assert "controller.switching_matrix.method must be one of 'place', 'lq'" in (
-        capsys.readouterr().err)
+        capsys.readouterr().err
+    )
 
 
 def test_unstable_design_exits_3(tmp_path, capsys):

@@ -28,8 +28,10 @@ def test_every_subcommand_is_registered() -> None:
 
 def _short_scenario(tmp_path: Path, kind: str) -> Path:
     base = rpfc.paper_scenario("rpfc", 1)
-    s = base.replace(simulation=SimulationSettings(duration=0.05),
-                     controller=dataclasses.replace(base.controller, kind=kind))
+    s = base.replace(
+        simulation=SimulationSettings(duration=0.05),
+        controller=dataclasses.replace(base.controller, kind=kind),
+    )
     path = tmp_path / f"{kind}.toml"
     path.write_text(scenario_to_toml(s))
     return path
@@ -60,17 +62,34 @@ def test_dask_campaign_without_dask_names_the_distributed_extra(
     campaign = tmp_path / "c.toml"
     campaign.write_text('name = "c"\nbase = "pfc.toml"\n\n[grid]\n"controller.kind" = ["pfc"]\n')
     monkeypatch.setitem(sys.modules, "dask.distributed", None)
-    code = main(["campaign", str(campaign), "--out", str(tmp_path / "out"), "--dask-local", "1",
-                 "--no-plots"])
+    code = main(
+        [
+            "campaign",
+            str(campaign),
+            "--out",
+            str(tmp_path / "out"),
+            "--dask-local",
+            "1",
+            "--no-plots",
+        ]
+    )
     assert code == 2
     assert "pip install 'rpfc[distributed]'" in _one_line_error(capsys)
 
 
-@pytest.mark.parametrize(("module", "extra"), [("osqp", "baselines"), ("dask.array", "distributed"),
-                                               ("distributed", "distributed"),
-                                               ("control", "control")])
+@pytest.mark.parametrize(
+    ("module", "extra"),
+    [
+        ("osqp", "baselines"),
+        ("dask.array", "distributed"),
+        ("distributed", "distributed"),
+        ("control", "control"),
+    ],
+)
 def test_an_import_error_of_an_extra_anywhere_is_a_one_line_exit_2(
-    module: str, extra: str, monkeypatch: pytest.MonkeyPatch,
+    module: str,
+    extra: str,
+    monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     def fails(args: argparse.Namespace) -> int:
@@ -79,8 +98,10 @@ def test_an_import_error_of_an_extra_anywhere_is_a_one_line_exit_2(
     monkeypatch.setattr(_cli_flight, "_cmd_reproduce", fails)
     assert main(["reproduce"]) == 2
     err = _one_line_error(capsys)
-    assert err == (f"rpfc reproduce: error: this needs the optional module {module!r}: "
-                   f"pip install 'rpfc[{extra}]'")
+    assert err == (
+        f"rpfc reproduce: error: this needs the optional module {module!r}: "
+        f"pip install 'rpfc[{extra}]'"
+    )
 
 
 def test_an_import_error_of_a_core_module_is_not_swallowed(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -12,8 +12,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _public_modules() -> list[str]:
-    return [m.name for m in pkgutil.walk_packages(rpfc.__path__, "rpfc.")
-            if not any(part.startswith("_") for part in m.name.split("."))]
+    return [
+        m.name
+        for m in pkgutil.walk_packages(rpfc.__path__, "rpfc.")
+        if not any(part.startswith("_") for part in m.name.split("."))
+    ]
 
 
 def test_every_public_module_has_an_api_entry() -> None:

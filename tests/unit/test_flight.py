@@ -78,8 +78,17 @@ def test_csv_columns(tmp_path):
     with open(tmp_path / "f.csv") as fh:
         rows = list(csv.reader(fh))
     head = rows[0]
-    for col in ("t", "x", "phi", "x_c", "phi_c", "omega1", "omega4_c",
-                "translational_u0_1", "rotational_sigma_3"):
+    for col in (
+        "t",
+        "x",
+        "phi",
+        "x_c",
+        "phi_c",
+        "omega1",
+        "omega4_c",
+        "translational_u0_1",
+        "rotational_sigma_3",
+    ):
         assert col in head
     assert len(rows) == 1 + r.t.size
     assert float(rows[-1][head.index("t")]) == pytest.approx(0.5)

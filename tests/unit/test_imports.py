@@ -25,8 +25,9 @@ def import_cycles(graph: grimp.ImportGraph) -> list[set[str]]:
     """The sets of modules that import each other (directly or through others)."""
     modules = sorted(graph.modules)
     index = {m: i for i, m in enumerate(modules)}
-    edges = [(index[a], index[b]) for a in modules
-             for b in graph.find_modules_directly_imported_by(a)]
+    edges = [
+        (index[a], index[b]) for a in modules for b in graph.find_modules_directly_imported_by(a)
+    ]
     rows, cols = (np.array(c, dtype=int) for c in zip(*edges, strict=True))
     adjacency = coo_matrix((np.ones(len(edges)), (rows, cols)), shape=(len(modules),) * 2)
     _, labels = connected_components(adjacency, directed=True, connection="strong")
@@ -53,8 +54,7 @@ def test_the_package_has_no_import_cycle() -> None:
 def test_import_linter_contracts_hold(capsys: pytest.CaptureFixture[str]) -> None:
     from importlinter.cli import lint_imports
 
-    code = lint_imports(config_filename=str(ROOT / "pyproject.toml"), no_cache=True,
-                        no_logo=True)
+    code = lint_imports(config_filename=str(ROOT / "pyproject.toml"), no_cache=True, no_logo=True)
     out = capsys.readouterr().out
     assert "2 kept, 0 broken" in out, out
     assert code == 0, out

@@ -35,8 +35,9 @@ def designs(draw):
                 if kind == "pfc":
                     d = rpfc.design_pfc(model, pts, 0.2, max_condition=1e8)
                 else:
-                    d = rpfc.design_rpfc(model, pts, 0.2, S, (p1, p1 + 3), 0.3, kind,
-                                         max_condition=1e8)
+                    d = rpfc.design_rpfc(
+                        model, pts, 0.2, S, (p1, p1 + 3), 0.3, kind, max_condition=1e8
+                    )
     except rpfc.DesignError:
         assume(False)
     return d, seed
@@ -64,5 +65,6 @@ def test_gain_form_equals_paper_form(case):
             assert_allclose(u0, state.u0, rtol=1e-9, atol=1e-9 * scale)
             assert_allclose(sig, state.sigma, rtol=1e-9, atol=1e-9 * (1 + np.abs(state.z).max()))
             # z(k+1) = S x(k) - sigma(k) + q(k)
-            assert_allclose(sxp - sig + q, state.z, rtol=1e-9,
-                            atol=1e-9 * (1 + np.abs(state.z).max()))
+            assert_allclose(
+                sxp - sig + q, state.z, rtol=1e-9, atol=1e-9 * (1 + np.abs(state.z).max())
+            )

@@ -51,13 +51,14 @@ def test_record_arrays_reads_every_column_by_name():
 
 def test_metric_and_option_names():
     assert batch.METRIC_NAMES is layout.METRIC_NAMES
-    assert layout.METRIC_NAMES[:6] == ("ise_x", "ise_y", "ise_z", "ise_phi", "ise_theta",
-                                       "ise_psi")
+    assert layout.METRIC_NAMES[:6] == ("ise_x", "ise_y", "ise_z", "ise_phi", "ise_theta", "ise_psi")
     assert layout.METRICS_WIDTH == 12
     assert layout.MET_MAX_ROTOR_SPEED == 11
     assert len(set(layout.OPTION_NAMES)) == len(layout.OPTION_NAMES) == 7
     assert {layout.OPTION_NAMES[i] for i in (layout.OPT_TILT, layout.OPT_POSITION)} == {
-        "tilt", "position"}
+        "tilt",
+        "position",
+    }
 
 
 def test_status_codes_follow_flight_status():
@@ -82,10 +83,12 @@ def test_gain_pack_is_a_named_tuple():
 def test_commands_equal_the_closed_forms(t, a, w, start):
     cx, cy, cz = a
     expected = {
-        "paper": np.column_stack([cx * np.sin(w * t), cy * (1 - np.cos(w * t)),
-                                  np.full_like(t, -cz)]),
-        "as-printed": np.column_stack([cx * np.sin(w * t), cy * np.cos(w * t),
-                                       np.full_like(t, cz)]),
+        "paper": np.column_stack(
+            [cx * np.sin(w * t), cy * (1 - np.cos(w * t)), np.full_like(t, -cz)]
+        ),
+        "as-printed": np.column_stack(
+            [cx * np.sin(w * t), cy * np.cos(w * t), np.full_like(t, cz)]
+        ),
         "hover": np.zeros((t.size, 3)),
         "step": np.where((t >= start)[:, None], np.array(a)[None, :], 0.0),
     }
@@ -107,8 +110,13 @@ def test_hover_command_holds_its_position():
 
 
 # ------------------------------------------------------------------ disturbances
-@given(times, st.tuples(finite, finite, finite), st.tuples(finite, finite, finite),
-       st.floats(0.0, 3.0), st.sampled_from(FRAMES))
+@given(
+    times,
+    st.tuples(finite, finite, finite),
+    st.tuples(finite, finite, finite),
+    st.floats(0.0, 3.0),
+    st.sampled_from(FRAMES),
+)
 @settings(max_examples=40, deadline=None)
 def test_disturbances_equal_the_closed_forms(t, f, m, w, frame):
     F, M = np.array(f)[None, :], np.array(m)[None, :]
@@ -119,8 +127,9 @@ def test_disturbances_equal_the_closed_forms(t, f, m, w, frame):
     }
     assert set(expected) == set(DISTURBANCE_KINDS)
     for kind, (fr, mr) in expected.items():
-        comp = DisturbanceSpec(kind=kind, force=f, moment=m, angular_frequency=w,
-                               frame=frame).build()
+        comp = DisturbanceSpec(
+            kind=kind, force=f, moment=m, angular_frequency=w, frame=frame
+        ).build()
         got_f, got_m = comp(t)
         np.testing.assert_allclose(got_f, fr, rtol=1e-15, atol=1e-15, err_msg=kind)
         np.testing.assert_allclose(got_m, mr, rtol=1e-15, atol=1e-15, err_msg=kind)
@@ -135,11 +144,17 @@ def test_disturbances_equal_the_closed_forms(t, f, m, w, frame):
 
 
 # ------------------------------------------------------------------ harness
-def _opts(omin=0.0, omax=1e9, delay=0, tilt=1.0, tilt_steps=3, position=100.0,
-          singular=1.5):
+def _opts(omin=0.0, omax=1e9, delay=0, tilt=1.0, tilt_steps=3, position=100.0, singular=1.5):
     o = np.zeros(len(layout.OPTION_NAMES))
-    values = {"omega_min": omin, "omega_max": omax, "delay_steps": delay, "tilt": tilt,
-              "tilt_steps": tilt_steps, "position": position, "attitude_singular": singular}
+    values = {
+        "omega_min": omin,
+        "omega_max": omax,
+        "delay_steps": delay,
+        "tilt": tilt,
+        "tilt_steps": tilt_steps,
+        "position": position,
+        "attitude_singular": singular,
+    }
     for name, v in values.items():
         o[layout.OPTION_NAMES.index(name)] = v
     return o
@@ -158,8 +173,9 @@ def test_actuation_delays_by_whole_samples_and_saturates(delay, values):
         harness.actuate_into(queue, k, c, -5.0, 5.0, sat, w)
         sent = cmds[k - delay] if k >= delay else x0[12:16]  # a FIFO of depth `delay`
         assert w[0:4].tolist() == np.clip(sent, -5.0, 5.0).tolist()
-    n_sat = sum((np.abs(cmds[k - delay] if k >= delay else x0[12:16]) > 5.0)
-                for k in range(len(cmds)))
+    n_sat = sum(
+        (np.abs(cmds[k - delay] if k >= delay else x0[12:16]) > 5.0) for k in range(len(cmds))
+    )
     assert sat.tolist() == np.asarray(n_sat, dtype=float).tolist()
 
 

@@ -132,10 +132,21 @@ def test_mypy_sees_every_design_as_a_loop_law() -> None:
     pytest.importorskip("mypy")
     root = Path(__file__).resolve().parents[2]
     proc = subprocess.run(
-        [sys.executable, "-m", "mypy", "--follow-imports=silent",
-         "--ignore-missing-imports", "--disallow-untyped-defs", "--warn-unused-ignores",
-         str(Path(__file__).resolve())],
-        capture_output=True, text=True, cwd=root, timeout=600, check=False,
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--follow-imports=silent",
+            "--ignore-missing-imports",
+            "--disallow-untyped-defs",
+            "--warn-unused-ignores",
+            str(Path(__file__).resolve()),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=root,
+        timeout=600,
+        check=False,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 

@@ -76,9 +76,11 @@ def test_body_disturbance_force_is_rotated_to_inertial(phi, theta, psi, f):
     assert_allclose(dx[3:6], [0, 0, 9.80665] + R @ np.array(f) / PAR.mass, atol=1e-12)
 
 
-@given(st.lists(st.floats(-5, 5), min_size=3, max_size=3),
-       st.lists(st.floats(0, 800), min_size=4, max_size=4),
-       st.lists(st.floats(-0.1, 0.1), min_size=3, max_size=3))
+@given(
+    st.lists(st.floats(-5, 5), min_size=3, max_size=3),
+    st.lists(st.floats(0, 800), min_size=4, max_size=4),
+    st.lists(st.floats(-0.1, 0.1), min_size=3, max_size=3),
+)
 @settings(max_examples=40)
 def test_euler_equation_and_rotor_moments(om, rotors, md):
     x = np.zeros(16)
@@ -90,8 +92,9 @@ def test_euler_equation_and_rotor_moments(om, rotors, md):
     J = np.diag(PAR.inertia)
     o2 = np.array(rotors) ** 2
     L, CL, CD = PAR.arm_length, PAR.lift_coefficient, PAR.drag_coefficient
-    Mp = np.array([L * CL * (o2[3] - o2[1]), L * CL * (o2[0] - o2[2]),
-                   CD * (o2[0] - o2[1] + o2[2] - o2[3])])
+    Mp = np.array(
+        [L * CL * (o2[3] - o2[1]), L * CL * (o2[0] - o2[2]), CD * (o2[0] - o2[1] + o2[2] - o2[3])]
+    )
     om = np.array(om)
     expected = np.linalg.solve(J, -np.cross(om, J @ om) + Mp + np.array(md))
     assert_allclose(quadrotor_derivative(x, w, P)[9:12], expected, rtol=1e-10, atol=1e-10)
@@ -147,11 +150,16 @@ def test_linear_models_are_zoh_of_double_integrators():
 
 @pytest.mark.parametrize(
     ("field", "value", "match"),
-    [("mass", -1.0, "vehicle.mass must be positive"),
-     ("inertia", (1.0, 2.0),
-      r"vehicle.inertia must have 3 entries \(a list of 3 positive numbers\)"),
-     ("gravity", float("nan"), "vehicle.gravity must be a finite number"),
-     ("lift_coefficient", "x", "vehicle.lift_coefficient must be a number")],
+    [
+        ("mass", -1.0, "vehicle.mass must be positive"),
+        (
+            "inertia",
+            (1.0, 2.0),
+            r"vehicle.inertia must have 3 entries \(a list of 3 positive numbers\)",
+        ),
+        ("gravity", float("nan"), "vehicle.gravity must be a finite number"),
+        ("lift_coefficient", "x", "vehicle.lift_coefficient must be a number"),
+    ],
 )
 def test_params_validation(field, value, match):
     with pytest.raises(ScenarioError, match=match):

@@ -17,8 +17,9 @@ def test_readme_python_example_runs(capsys):
     exec(compile(code, "README.md", "exec"), {})
     out = capsys.readouterr().out
     # the verdict line of closed_loop (a substring test would also accept "UNSTABLE")
-    assert re.search(r"^RPFC closed loop: STABLE \(spectral radius 0\.\d+, dt = 0\.01 s\)$",
-                     out, re.M), out
+    assert re.search(
+        r"^RPFC closed loop: STABLE \(spectral radius 0\.\d+, dt = 0\.01 s\)$", out, re.M
+    ), out
     assert "'x':" in out
     assert out.rstrip().endswith(" ok"), out  # the flight's status
 

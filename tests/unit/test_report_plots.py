@@ -25,8 +25,9 @@ SHORT = SimulationSettings(duration=1.5)
 
 
 def _fly(controller, condition, variant="paper"):
-    return rpfc.simulate(rpfc.paper_scenario(controller, condition, variant)
-                         .replace(simulation=SHORT))
+    return rpfc.simulate(
+        rpfc.paper_scenario(controller, condition, variant).replace(simulation=SHORT)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -151,9 +152,12 @@ def test_figure_condition_layout_and_shared_limits(flights):
     assert len(axes) == 6
     titles = [a.get_title("left") for a in axes]
     assert titles == [
-        "(a) RPFC (trajectory)", "(b) PFC (trajectory)",
-        "(c) RPFC (position)", "(d) PFC (position)",
-        "(e) RPFC (attitude)", "(f) PFC (attitude)",
+        "(a) RPFC (trajectory)",
+        "(b) PFC (trajectory)",
+        "(c) RPFC (position)",
+        "(d) PFC (position)",
+        "(e) RPFC (attitude)",
+        "(f) PFC (attitude)",
     ]
     assert [a.name for a in axes[:2]] == ["3d", "3d"]
     assert [len(a.lines) for a in axes] == [2, 2, 6, 6, 6, 6]
@@ -209,8 +213,9 @@ def test_figure_rotors_layout_data_and_row_limits(flights):
 
 
 def test_figure_rotors_partial_and_diverged(flights, diverged):
-    fig = figure_rotors({("rpfc", 1): flights[("rpfc", 1)], ("pfc", 1): diverged,
-                         ("rpfc", 3): flights[("rpfc", 3)]})
+    fig = figure_rotors(
+        {("rpfc", 1): flights[("rpfc", 1)], ("pfc", 1): diverged, ("rpfc", 3): flights[("rpfc", 3)]}
+    )
     assert len(fig.axes) == 4
     assert [len(a.lines) for a in fig.axes] == [4, 5, 4, 0]
     assert any("no flight" in t.get_text() for t in fig.axes[3].texts)
@@ -255,20 +260,25 @@ def test_save_figure_failure_leaves_nothing(tmp_path, monkeypatch):
 @pytest.fixture(scope="module")
 def pngs(tmp_path_factory, flights):
     d = tmp_path_factory.mktemp("figs")
-    return [save_figure(plot_flight(flights[("rpfc", 1)]), d / "a.png", dpi=30),
-            save_figure(figure_rotors(flights), d / "b.png", dpi=30)]
+    return [
+        save_figure(plot_flight(flights[("rpfc", 1)]), d / "a.png", dpi=30),
+        save_figure(figure_rotors(flights), d / "b.png", dpi=30),
+    ]
 
 
 def _page(pngs, **over):
     kw = {
         "title": "Reproduction <report>",
-        "tables": [("ISE, Table 5", "<table id='t5'><tr><td>33.080</td></tr></table>"),
-                   ("MSV, Table 6", "<table id='t6'><tr><td>245,167</td></tr></table>")],
-        "figures": [("Condition <script>alert(1)</script>", pngs[0]),
-                    ("Figure 8 & co", pngs[1])],
-        "settings": {"name": "paper", "simulation": {"dt": 0.01, "duration": 100.0},
-                     "controller": {"kind": "rpfc",
-                                    "translational": {"coincidence_points": [80, 90, 150]}}},
+        "tables": [
+            ("ISE, Table 5", "<table id='t5'><tr><td>33.080</td></tr></table>"),
+            ("MSV, Table 6", "<table id='t6'><tr><td>245,167</td></tr></table>"),
+        ],
+        "figures": [("Condition <script>alert(1)</script>", pngs[0]), ("Figure 8 & co", pngs[1])],
+        "settings": {
+            "name": "paper",
+            "simulation": {"dt": 0.01, "duration": 100.0},
+            "controller": {"kind": "rpfc", "translational": {"coincidence_points": [80, 90, 150]}},
+        },
         "errata": [("eq. 46 prints C A^i2", "C A^i1"), ("w_d = 2 pi / 3", "2 pi / 10")],
         "notes": ["RPFC x/y cells <3 % off."],
     }
@@ -314,14 +324,20 @@ def test_render_report_leaves_out_empty_sections(pngs):
 
 def test_render_report_missing_figure_raises(tmp_path):
     with pytest.raises(FileNotFoundError):
-        render_report(title="t", tables=[], figures=[("x", tmp_path / "missing.png")],
-                      settings={}, errata=[])
+        render_report(
+            title="t", tables=[], figures=[("x", tmp_path / "missing.png")], settings={}, errata=[]
+        )
 
 
 def test_write_report_is_atomic_and_matches_render(tmp_path, pngs):
     target = tmp_path / "report.html"
-    kw = {"title": "R", "tables": [], "figures": [("f", pngs[0])], "settings": {"a": 1},
-          "errata": []}
+    kw = {
+        "title": "R",
+        "tables": [],
+        "figures": [("f", pngs[0])],
+        "settings": {"a": 1},
+        "errata": [],
+    }
     assert write_report(target, **kw) == target
     assert target.read_text(encoding="utf-8") == render_report(**kw)
     assert [p.name for p in tmp_path.iterdir()] == ["report.html"]

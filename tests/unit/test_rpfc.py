@@ -64,8 +64,6 @@ def sigma_c(reading, points, dt, Ts):
     return {"decay": -lam, "printed": -(1.0 + lam), "zero": -np.ones_like(lam)}[reading]
 
 
-
-
 @settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(rpfc_problems())
 def test_rpfc_step_equals_Fe_and_independent_eq48(problem):

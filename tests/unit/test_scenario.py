@@ -78,8 +78,9 @@ def test_defaults_are_tables_1_to_3():
     assert tr.sigma_reference == ro.sigma_reference == "zero"
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("paper-*.toml")),
-                         ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "scenarios").glob("paper-*.toml")), ids=lambda p: p.stem
+)
 def test_shipped_scenario_files_equal_presets(path):
     ctrl, cond, variant = parse_preset_name(path.stem)  # paper-<ctrl>-condition<k>[-variant]
     assert load_scenario(path) == paper_scenario(ctrl, cond, variant)
@@ -108,14 +109,22 @@ def test_toml_round_trip():
         ({"mismatch": {"mass": "1.1"}}, "mismatch.mass must be a number, got .1.1."),
         ({"simulation": {"duration": 1.005, "dt": 0.01}}, "whole number of dt"),
         ({"controller": {"kind": "lqr"}}, "controller.kind must be one of 'pfc', 'rpfc', 'mpc'"),
-        ({"controller": {"translational": {"coincidence_points": [1.5, 2]}}},
-         "controller.translational.coincidence_points\\[0\\] must be an integer"),
-        ({"controller": {"rotational": {"switching_matrix": [[1, 0]]}}},
-         "controller.rotational.switching_matrix must be a 3 x 6 matrix"),
-        ({"controller": {"rotational": {"sigma_reference": "half"}}},
-         "controller.rotational.sigma_reference must be one of 'decay', 'printed', 'zero'"),
-        ({"controller": {"translational": {"timeconstant": 1}}},
-         "unknown key controller.translational.timeconstant"),
+        (
+            {"controller": {"translational": {"coincidence_points": [1.5, 2]}}},
+            "controller.translational.coincidence_points\\[0\\] must be an integer",
+        ),
+        (
+            {"controller": {"rotational": {"switching_matrix": [[1, 0]]}}},
+            "controller.rotational.switching_matrix must be a 3 x 6 matrix",
+        ),
+        (
+            {"controller": {"rotational": {"sigma_reference": "half"}}},
+            "controller.rotational.sigma_reference must be one of 'decay', 'printed', 'zero'",
+        ),
+        (
+            {"controller": {"translational": {"timeconstant": 1}}},
+            "unknown key controller.translational.timeconstant",
+        ),
         ({"condition": "two"}, "condition must be an integer"),
     ],
 )
@@ -126,8 +135,11 @@ def test_scenario_errors_name_the_key(data, match):
 
 def test_design_errors_are_reported_with_the_loop():
     s = load_scenario({"controller": {"translational": {"coincidence_points": [90, 80, 150]}}})
-    with pytest.raises(ScenarioError, match=r"controller\.translational: coincidence_points "
-                       "must be strictly increasing"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"controller\.translational: coincidence_points "
+        "must be strictly increasing",
+    ):
         s.flight_controller()
 
 

@@ -59,7 +59,8 @@ def toml(path: Path) -> dict:
 
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
 SCENARIO_FILES = sorted((ROOT / "scenarios").glob("*.toml")) + [
-    p for p in EXAMPLES if "plant" not in toml(p)]
+    p for p in EXAMPLES if "plant" not in toml(p)
+]
 DESIGN_FILES = [p for p in EXAMPLES if "plant" in toml(p)]
 CAMPAIGN_FILES = sorted((ROOT / "campaigns").glob("*.toml"))
 
@@ -68,21 +69,29 @@ def test_every_shipped_file_is_valid_under_its_schema(capsys):
     assert len(SCENARIO_FILES) >= 13
     assert DESIGN_FILES
     assert len(CAMPAIGN_FILES) == 2
-    for kind, files in (("scenario", SCENARIO_FILES), ("design", DESIGN_FILES),
-                        ("campaign", CAMPAIGN_FILES)):
+    for kind, files in (
+        ("scenario", SCENARIO_FILES),
+        ("design", DESIGN_FILES),
+        ("campaign", CAMPAIGN_FILES),
+    ):
         v = validator(kind, capsys)
         for path in files:
             errors = [e.message for e in v.iter_errors(toml(path))]
             assert errors == [], (path.name, errors)
 
 
-GOOD_SCENARIO = {"simulation": {"duration": 1.0, "dt": 0.01},
-                 "vehicle": {"mass": 0.6, "inertia": [0.01, 0.01, 0.02]},
-                 "controller": {"kind": "pfc", "translational": {"time_constant": 0.3}},
-                 "wind": {"gusts": [{"start": 1.0, "length": 2.0, "amplitude": [1, 0, 0]}]}}
+GOOD_SCENARIO = {
+    "simulation": {"duration": 1.0, "dt": 0.01},
+    "vehicle": {"mass": 0.6, "inertia": [0.01, 0.01, 0.02]},
+    "controller": {"kind": "pfc", "translational": {"time_constant": 0.3}},
+    "wind": {"gusts": [{"start": 1.0, "length": 2.0, "amplitude": [1, 0, 0]}]},
+}
 GOOD_DESIGN = toml(ROOT / "examples" / "double_integrator.toml")
-GOOD_CAMPAIGN = {"base": "paper-rpfc-condition1", "grid": {"controller.kind": ["pfc"]},
-                 "random": {"draws": 2, "mismatch.mass": {"uniform": [0.9, 1.1]}}}
+GOOD_CAMPAIGN = {
+    "base": "paper-rpfc-condition1",
+    "grid": {"controller.kind": ["pfc"]},
+    "random": {"draws": 2, "mismatch.mass": {"uniform": [0.9, 1.1]}},
+}
 
 
 def changed(data: dict, dotted: str | tuple[str, ...], value) -> dict:
@@ -131,14 +140,20 @@ HOSTILE = [
     ("campaign", changed(GOOD_CAMPAIGN, ("random", "mismatch.mass"), {"gauss": [1, 2]})),
     ("campaign", changed(GOOD_CAMPAIGN, "random.draws", 0)),
 ]
-GOOD = [("scenario", GOOD_SCENARIO), ("scenario", {}), ("design", GOOD_DESIGN),
-        ("campaign", GOOD_CAMPAIGN), ("scenario", changed(GOOD_SCENARIO, "vehicle.mass", 1)),
-        ("scenario", {"actuators": {"omega_max": math.inf}})]
+GOOD = [
+    ("scenario", GOOD_SCENARIO),
+    ("scenario", {}),
+    ("design", GOOD_DESIGN),
+    ("campaign", GOOD_CAMPAIGN),
+    ("scenario", changed(GOOD_SCENARIO, "vehicle.mass", 1)),
+    ("scenario", {"actuators": {"omega_max": math.inf}}),
+]
 
 
 def library_accepts(kind: str, data: dict) -> bool:
-    check = {"scenario": load_scenario, "design": validate_design,
-             "campaign": validate_campaign}[kind]
+    check = {"scenario": load_scenario, "design": validate_design, "campaign": validate_campaign}[
+        kind
+    ]
     try:
         check(data)
     except (ScenarioError, DesignError):
@@ -169,22 +184,36 @@ def test_committed_key_reference_is_the_generated_one(capsys):
     assert text == markdown_reference()
     assert main(["schema", "--markdown"]) == 0
     assert capsys.readouterr().out == text
-    for key in ("`time_constant`", "`omega_max`", "`input_weight_fraction`", "`draws`",
-                "`sigma_reference`", "`[[wind.gusts]]`"):
+    for key in (
+        "`time_constant`",
+        "`omega_max`",
+        "`input_weight_fraction`",
+        "`draws`",
+        "`sigma_reference`",
+        "`[[wind.gusts]]`",
+    ):
         assert key in text
 
 
-@pytest.mark.parametrize(("make", "match"), [
-    (lambda: SimulationSettings(dt=True), r"simulation\.dt must be a number \(s\), got True"),
-    (lambda: SimulationSettings(integrator="rk45"), "simulation.integrator must be one of"),
-    (lambda: QuadrotorParams(mass="0.5"), r"vehicle\.mass must be a number \(kg\)"),
-    (lambda: LoopSettings((80, 90, 150), True), r"loop\.time_constant must be a number"),
-    (lambda: LoopSettings((80, 90.0, 150), 0.2), r"loop\.coincidence_points\[1\] must be an "
-                                                   "integer"),
-    (lambda: dataclasses.replace(SimulationSettings(), duration=False),
-     "simulation.duration must be a number"),
-    (lambda: paper_scenario("pfc", 1).replace(condition="1"), "condition must be an integer"),
-])
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: SimulationSettings(dt=True), r"simulation\.dt must be a number \(s\), got True"),
+        (lambda: SimulationSettings(integrator="rk45"), "simulation.integrator must be one of"),
+        (lambda: QuadrotorParams(mass="0.5"), r"vehicle\.mass must be a number \(kg\)"),
+        (lambda: LoopSettings((80, 90, 150), True), r"loop\.time_constant must be a number"),
+        (
+            lambda: LoopSettings((80, 90.0, 150), 0.2),
+            r"loop\.coincidence_points\[1\] must be an "
+            "integer",
+        ),
+        (
+            lambda: dataclasses.replace(SimulationSettings(), duration=False),
+            "simulation.duration must be a number",
+        ),
+        (lambda: paper_scenario("pfc", 1).replace(condition="1"), "condition must be an integer"),
+    ],
+)
 def test_python_construction_is_as_strict_as_the_file(make, match):
     with pytest.raises(ScenarioError, match=match):
         make()
@@ -219,8 +248,10 @@ def test_translational_bound_is_half_the_weight_of_the_vehicle():
 
 
 def test_campaign_varying_the_mass_scales_the_bound(tmp_path):
-    spec = load_campaign({"name": "m", "base": "paper-pid-condition1",
-                          "grid": {"vehicle.mass": [0.5, 1.0, 2.0]}}, tmp_path)
+    spec = load_campaign(
+        {"name": "m", "base": "paper-pid-condition1", "grid": {"vehicle.mass": [0.5, 1.0, 2.0]}},
+        tmp_path,
+    )
     bounds = []
     for run in spec.runs():
         fc = spec.scenario(run).flight_controller()
@@ -229,17 +260,38 @@ def test_campaign_varying_the_mass_scales_the_bound(tmp_path):
     g = 9.80665
     assert bounds == [[0.5 * m * g] * 3 for m in (0.5, 1.0, 2.0)]
     # an explicit bound in the scenario wins over the weight fraction
-    s = apply_parameters(spec.base, {"vehicle.mass": 2.0,
-                                     "controller.translational.input_bound": 3.0})
+    s = apply_parameters(
+        spec.base, {"vehicle.mass": 2.0, "controller.translational.input_bound": 3.0}
+    )
     assert s.flight_controller().translational.u_max.tolist() == [3.0] * 3
 
 
 # Keys whose checks involve another key (made by rpfc, not expressible in JSON Schema).
-CROSS_KEY = {"simulation.duration", "simulation.dt", "actuators.omega_min",
-             "actuators.omega_max", "wind.turbulence", "wind.airspeed", "wind.w20"}
+CROSS_KEY = {
+    "simulation.duration",
+    "simulation.dt",
+    "actuators.omega_min",
+    "actuators.omega_max",
+    "wind.turbulence",
+    "wind.airspeed",
+    "wind.w20",
+}
 # Values: JSON has no inf/nan and JSON Schema's "integer" admits 2.0, so those are left out.
-HOSTILE_VALUES = [True, False, "x", "", -1.5, 0, 0.5, 3, [1.5, 2.5], [1, 2, 3],
-                  [[1.0] * 6] * 3, {}, {"a": 1}]
+HOSTILE_VALUES = [
+    True,
+    False,
+    "x",
+    "",
+    -1.5,
+    0,
+    0.5,
+    3,
+    [1.5, 2.5],
+    [1, 2, 3],
+    [[1.0] * 6] * 3,
+    {},
+    {"a": 1},
+]
 
 
 def leaves(data: dict, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
@@ -252,12 +304,14 @@ def leaves(data: dict, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
     return out
 
 
-SCENARIO_LEAVES = [p for p in leaves(paper_scenario("rpfc", 2).to_dict())
-                   if ".".join(p) not in CROSS_KEY]
+SCENARIO_LEAVES = [
+    p for p in leaves(paper_scenario("rpfc", 2).to_dict()) if ".".join(p) not in CROSS_KEY
+]
 
 
-@settings(max_examples=400, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=400, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(path=st.sampled_from(SCENARIO_LEAVES), value=st.sampled_from(HOSTILE_VALUES))
 def test_library_and_json_schema_agree_on_any_one_key_change(path, value, capsys):
     data = changed(paper_scenario("rpfc", 2).to_dict(), path, value)

@@ -164,8 +164,10 @@ def test_closed_loop_matrix_reproduces_simulation(problem):
     # Both paths round differently, and a strongly non-normal loop (a large Ksigma) can
     # amplify the rounding with the transient growth of [x; z]; the comparison below is
     # meaningful where that growth stays moderate, so skip draws growing by > 1e3.
-    growth = max(np.abs(np.linalg.matrix_power(rep.matrix, k) @ xi0).max()
-                 for k in range(1, steps + 1)) / np.abs(xi0).max()
+    growth = (
+        max(np.abs(np.linalg.matrix_power(rep.matrix, k) @ xi0).max() for k in range(1, steps + 1))
+        / np.abs(xi0).max()
+    )
     assume(growth < 1e3)
     for k in range(1, steps + 1):
         u, state = rpfc_step(d, state, x, np.zeros(m))

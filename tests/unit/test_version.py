@@ -29,6 +29,7 @@ def test_cli_version_prints_the_metadata_version(capsys):
 
 
 def test_console_script_version_in_a_fresh_process():
-    out = subprocess.run([sys.executable, "-m", "rpfc.cli", "--version"], capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "rpfc.cli", "--version"], capture_output=True, text=True, check=True
+    ).stdout
     assert out.strip() == f"rpfc {version('rpfc')}"

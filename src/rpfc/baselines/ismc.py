@@ -95,8 +95,9 @@ class ISMCDesign:
         zero = np.zeros(self.model.m)
         return RPFCState(z=self.switching_matrix @ x, u0=zero, u1=zero, sigma=zero)
 
-    def step(self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *,
-             check: bool = True) -> tuple[FloatArray, RPFCState]:
+    def step(
+        self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, RPFCState]:
         """One ISMC step (pure: returns the new state)."""
         if check:
             x = check_vector(x, self.model.n, "x")
@@ -114,8 +115,13 @@ class ISMCDesign:
         return u0 + u1, RPFCState(z=z, u0=u0, u1=u1, sigma=sigma)
 
 
-def design_ismc(pfc: PFCDesign, switching_matrix: ArrayLike, reaching_rate: float,
-                switching_gain: float, boundary_layer: float | None = None) -> ISMCDesign:
+def design_ismc(
+    pfc: PFCDesign,
+    switching_matrix: ArrayLike,
+    reaching_rate: float,
+    switching_gain: float,
+    boundary_layer: float | None = None,
+) -> ISMCDesign:
     """Build an ISMC on the PFC nominal law and the switching matrix S.
 
     Examples
@@ -139,7 +145,13 @@ def design_ismc(pfc: PFCDesign, switching_matrix: ArrayLike, reaching_rate: floa
         raise DesignError(f"switching_gain must be >= 0, got {switching_gain!r}")
     if boundary_layer is not None and not boundary_layer > 0:
         raise DesignError(f"boundary_layer must be positive, got {boundary_layer!r}")
-    return ISMCDesign(pfc=pfc, switching_matrix=S, reaching_rate=float(reaching_rate),
-                      switching_gain=float(switching_gain), boundary_layer=boundary_layer,
-                      SB_inv=cast(FloatArray, np.linalg.inv(SB)),
-                      SAmI=S @ (model.A - np.eye(model.n)), SB=SB)
+    return ISMCDesign(
+        pfc=pfc,
+        switching_matrix=S,
+        reaching_rate=float(reaching_rate),
+        switching_gain=float(switching_gain),
+        boundary_layer=boundary_layer,
+        SB_inv=cast(FloatArray, np.linalg.inv(SB)),
+        SAmI=S @ (model.A - np.eye(model.n)),
+        SB=SB,
+    )

@@ -182,8 +182,9 @@ class MPCDesign:
         up = np.concatenate([leq, np.tile(self.u_max, N)])
         return q, lo, up
 
-    def step(self, state: MPCState, x: ArrayLike, yc: ArrayLike, *,
-             check: bool = True) -> tuple[FloatArray, MPCState]:
+    def step(
+        self, state: MPCState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, MPCState]:
         """Solve the QP for x(k), yc(k) (warm-started) and return u_0.
 
         The OSQP workspace in ``state`` is updated in place and returned.
@@ -198,19 +199,26 @@ class MPCDesign:
         state.status = str(res.info.status)
         state.iterations = int(res.info.iter)
         n, N, m = self.model.n, self.horizon, self.model.m
-        if res.x is None or not np.all(np.isfinite(res.x[: 1])):
+        if res.x is None or not np.all(np.isfinite(res.x[:1])):
             # solver failure: fall back to the LQ law, clipped to the bounds
             ts = self.target @ np.asarray(yc, dtype=float)
             u = np.clip(ts[n:] - self.K @ (xv - ts[:n]), self.u_min, self.u_max)
             return u, state
         start = n * (N + 1)
-        return np.array(res.x[start:start + m]), state
+        return np.array(res.x[start : start + m]), state
 
 
-def design_mpc(model: DiscreteModel, horizon: int = 20, Q: ArrayLike | None = None,
-               R: ArrayLike | None = None, u_min: ArrayLike | float = -math.inf,
-               u_max: ArrayLike | float = math.inf, *, like: PFCDesign | None = None,
-               eps: float = 1e-6) -> MPCDesign:
+def design_mpc(
+    model: DiscreteModel,
+    horizon: int = 20,
+    Q: ArrayLike | None = None,
+    R: ArrayLike | None = None,
+    u_min: ArrayLike | float = -math.inf,
+    u_max: ArrayLike | float = math.inf,
+    *,
+    like: PFCDesign | None = None,
+    eps: float = 1e-6,
+) -> MPCDesign:
     """Build an MPC design.
 
     Parameters
@@ -260,8 +268,25 @@ def design_mpc(model: DiscreteModel, horizon: int = 20, Q: ArrayLike | None = No
     Aeq = sp.hstack([Ax, Bu])
     Aineq = sp.hstack([sp.csc_matrix((N * m, (N + 1) * n)), sp.eye(N * m)])
     A_qp = sp.vstack([Aeq, Aineq], format="csc")
-    settings = {"verbose": False, "warm_starting": True, "eps_abs": eps, "eps_rel": eps,
-                "polishing": False, "max_iter": 4000}
-    return MPCDesign(model=model, horizon=N, Q=Qm, R=Rm, P=P, K=K, u_min=lo, u_max=hi,
-                     target=np.asarray(target), settings=settings, _P_qp=sp.triu(P_qp,
-                     format="csc"), _A_qp=A_qp)
+    settings = {
+        "verbose": False,
+        "warm_starting": True,
+        "eps_abs": eps,
+        "eps_rel": eps,
+        "polishing": False,
+        "max_iter": 4000,
+    }
+    return MPCDesign(
+        model=model,
+        horizon=N,
+        Q=Qm,
+        R=Rm,
+        P=P,
+        K=K,
+        u_min=lo,
+        u_max=hi,
+        target=np.asarray(target),
+        settings=settings,
+        _P_qp=sp.triu(P_qp, format="csc"),
+        _A_qp=A_qp,
+    )

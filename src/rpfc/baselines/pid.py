@@ -66,8 +66,10 @@ def pid_gains_like(pfc: PFCDesign) -> tuple[FloatArray, FloatArray, FloatArray, 
     model = pfc.model
     m, n = model.m, model.n
     if n != 2 * m or not np.allclose(model.C, np.hstack([np.eye(m), np.zeros((m, m))])):
-        raise DesignError("the PID tuning rule needs a loop with x = [y; y_dot] and "
-                          "C = [I 0]; give the gains explicitly")
+        raise DesignError(
+            "the PID tuning rule needs a loop with x = [y; y_dot] and "
+            "C = [I 0]; give the gains explicitly"
+        )
     rho = float(np.max(np.abs(np.linalg.eigvals(model.A + model.B @ pfc.Kx))))
     if not 0 < rho < 1:
         raise DesignError("the PFC design must be stable to tune a PID like it")
@@ -138,8 +140,9 @@ class PIDDesign:
         y = self.model.C @ x
         return PIDState(np.zeros(m), np.zeros(m), y, y.copy())
 
-    def step(self, state: PIDState, x: ArrayLike, yc: ArrayLike, *,
-             check: bool = True) -> tuple[FloatArray, PIDState]:
+    def step(
+        self, state: PIDState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
+    ) -> tuple[FloatArray, PIDState]:
         """One PID step (pure: returns the new state)."""
         if check:
             x = check_vector(x, self.model.n, "x")
@@ -156,7 +159,7 @@ class PIDDesign:
         a = self.Tf / (self.Tf + dt)
         m = self.model.m
         xv = np.asarray(x, dtype=float)
-        ydot = xv[m:2 * m] if self.rate_measured else (y - state.y_prev) / dt
+        ydot = xv[m : 2 * m] if self.rate_measured else (y - state.y_prev) / dt
         d = a * state.derivative - (1.0 - a) * self.Kd * ydot
         v = self.Kp * e + state.integral + d
         u = np.clip(v, self.u_min, self.u_max)
@@ -165,10 +168,17 @@ class PIDDesign:
         return u, PIDState(integral, d, y, r)
 
 
-def design_pid(model: DiscreteModel, Kp: ArrayLike | None = None, Ki: ArrayLike | None = None,
-               Kd: ArrayLike | None = None, Tf: ArrayLike | None = None, *,
-               like: PFCDesign | None = None, u_min: ArrayLike | float = -math.inf,
-               u_max: ArrayLike | float = math.inf) -> PIDDesign:
+def design_pid(
+    model: DiscreteModel,
+    Kp: ArrayLike | None = None,
+    Ki: ArrayLike | None = None,
+    Kd: ArrayLike | None = None,
+    Tf: ArrayLike | None = None,
+    *,
+    like: PFCDesign | None = None,
+    u_min: ArrayLike | float = -math.inf,
+    u_max: ArrayLike | float = math.inf,
+) -> PIDDesign:
     """Build a PID design: explicit gains, or the triple-pole rule matched to ``like``.
 
     Examples
@@ -195,5 +205,14 @@ def design_pid(model: DiscreteModel, Kp: ArrayLike | None = None, Ki: ArrayLike 
     lo = np.broadcast_to(np.asarray(u_min, float), (m,)).copy()
     hi = np.broadcast_to(np.asarray(u_max, float), (m,)).copy()
     rate = model.n == 2 * m and np.allclose(model.C, np.hstack([np.eye(m), np.zeros((m, m))]))
-    return PIDDesign(model, Kp=arr[0], Ki=arr[1], Kd=arr[2], Tf=arr[3], u_min=lo, u_max=hi,
-                     setpoint_time_constant=T, rate_measured=bool(rate))
+    return PIDDesign(
+        model,
+        Kp=arr[0],
+        Ki=arr[1],
+        Kd=arr[2],
+        Tf=arr[3],
+        u_min=lo,
+        u_max=hi,
+        setpoint_time_constant=T,
+        rate_measured=bool(rate),
+    )

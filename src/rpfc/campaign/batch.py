@@ -48,14 +48,16 @@ FloatArray = NDArray[np.float64]
 
 
 @functools.lru_cache(maxsize=256)
-def _loop_design(settings: LoopSettings, kind: str, loop: str, vehicle: QuadrotorParams,
-                 dt: float) -> LoopDesign:
+def _loop_design(
+    settings: LoopSettings, kind: str, loop: str, vehicle: QuadrotorParams, dt: float
+) -> LoopDesign:
     model = (translational_model if loop == "translational" else rotational_model)(vehicle, dt)
     return settings.design(model, kind, loop)
 
 
-def _fill_signals_py(cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArray,
-                     D: FloatArray) -> None:
+def _fill_signals_py(
+    cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArray, D: FloatArray
+) -> None:
     """Command zeta_c(k) and disturbance inputs D(k) (body F, body M, inertial F) at
     t = k dt, from the components' parameter vectors."""
     for k in range(zc.shape[0]):
@@ -64,12 +66,29 @@ def _fill_signals_py(cmd: FloatArray, dist: FloatArray, dt: float, zc: FloatArra
         disturbance_input_into(dist, t, D[k])
 
 
-def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
-              pc: FloatArray, dt: FloatArray, K: NDArray[np.int64], integ: NDArray[np.int64],
-              rp: NDArray[np.bool_], Kx: FloatArray, Kc: FloatArray, S: FloatArray,
-              Ks: FloatArray, AmI: FloatArray, Bm: FloatArray, opts: FloatArray,
-              metrics: FloatArray, sat: FloatArray, status: NDArray[np.int64],
-              step: NDArray[np.int64], clipped: NDArray[np.int64]) -> None:
+def _batch_py(
+    cmd: FloatArray,
+    dist: FloatArray,
+    x0: FloatArray,
+    pp: FloatArray,
+    pc: FloatArray,
+    dt: FloatArray,
+    K: NDArray[np.int64],
+    integ: NDArray[np.int64],
+    rp: NDArray[np.bool_],
+    Kx: FloatArray,
+    Kc: FloatArray,
+    S: FloatArray,
+    Ks: FloatArray,
+    AmI: FloatArray,
+    Bm: FloatArray,
+    opts: FloatArray,
+    metrics: FloatArray,
+    sat: FloatArray,
+    status: NDArray[np.int64],
+    step: NDArray[np.int64],
+    clipped: NDArray[np.int64],
+) -> None:
     R = cmd.shape[0]
     for r in numba_prange(R):
         zc = np.empty((K[r], 3))
@@ -78,9 +97,23 @@ def _batch_py(cmd: FloatArray, dist: FloatArray, x0: FloatArray, pp: FloatArray,
         LT = GainPack(rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
         LR = GainPack(rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
         st, sp, cl, _ = compiled._fly(
-            x0[r], zc, D, pp[r], pc[r], dt[r], integ[r], LT, LR, opts[r],
-            np.zeros((1, STATE_SIZE)), False, False, np.empty((1, RECORD_WIDTH)),
-            metrics[r], sat[r])
+            x0[r],
+            zc,
+            D,
+            pp[r],
+            pc[r],
+            dt[r],
+            integ[r],
+            LT,
+            LR,
+            opts[r],
+            np.zeros((1, STATE_SIZE)),
+            False,
+            False,
+            np.empty((1, RECORD_WIDTH)),
+            metrics[r],
+            sat[r],
+        )
         status[r] = st
         step[r] = sp
         clipped[r] = cl
@@ -119,8 +152,7 @@ def batchable(scenario: Scenario) -> bool:
     return not scenario.wind.active and not scenario.sensors.active
 
 
-def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = None
-              ) -> BatchOutput:
+def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = None) -> BatchOutput:
     """Fly many scenarios in one compiled call; entries that are exceptions (a run whose
     scenario could not be built) are reported with status "error".
 
@@ -201,8 +233,9 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
             packs = []
             for j, loop in enumerate(LOOP_NAMES):
                 settings = getattr(sc.controller, loop)
-                design = _loop_design(settings, sc.controller.kind, loop, sc.vehicle,
-                                      sc.simulation.dt)
+                design = _loop_design(
+                    settings, sc.controller.kind, loop, sc.vehicle, sc.simulation.dt
+                )
                 pk = gain_pack(design)
                 packs.append(pk)
                 rp[r, j] = pk.is_rpfc
@@ -226,8 +259,9 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
     good = ~bad & ~single
     if good.any():
         idx = np.flatnonzero(good)
-        sub = [a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm,
-                                opts)]
+        sub = [
+            a[idx] for a in (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm, opts)
+        ]
         m_sub = np.zeros((idx.size, METRICS_WIDTH))
         s_sub = np.zeros((idx.size, 4))
         st_sub = np.zeros(idx.size, dtype=np.int64)
@@ -267,5 +301,12 @@ def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = N
         sc = scenarios[r]
         assert not isinstance(sc, BaseException)
         messages[r] = s.message(sc.limits)
-    return BatchOutput(metrics=metrics, saturation=sat, status=names, status_step=steps,
-                       clipped=clipped, messages=messages, elapsed=elapsed)
+    return BatchOutput(
+        metrics=metrics,
+        saturation=sat,
+        status=names,
+        status_step=steps,
+        clipped=clipped,
+        messages=messages,
+        elapsed=elapsed,
+    )

@@ -34,8 +34,9 @@ def plot_ise_distributions(rows: Sequence[dict[str, Any]]) -> Figure:
     for ax, col in zip(axes, ISE_COLUMNS, strict=True):
         data = []
         for k in kinds:
-            v = np.array([r[col] for r in rows if r["controller"] == k and r["status"] == "ok"],
-                         dtype=float)
+            v = np.array(
+                [r[col] for r in rows if r["controller"] == k and r["status"] == "ok"], dtype=float
+            )
             data.append(np.maximum(v, 1e-12))
         if any(d.size for d in data):
             bp = ax.boxplot(data, tick_labels=[k.upper() for k in kinds], patch_artist=True)
@@ -45,16 +46,21 @@ def plot_ise_distributions(rows: Sequence[dict[str, Any]]) -> Figure:
             ax.set_yscale("log")
         ax.set_title(col.replace("ise_", "ISE "))
         ax.grid(True, alpha=0.3)
-    diverged = {k: sum(r["controller"] == k and r["status"] not in ("ok",) for r in rows)
-                for k in kinds}
-    fig.suptitle("ISE per run (whole flights); not ok: "
-                 + ", ".join(f"{k.upper()} {n}" for k, n in diverged.items()))
+    diverged = {
+        k: sum(r["controller"] == k and r["status"] not in ("ok",) for r in rows) for k in kinds
+    }
+    fig.suptitle(
+        "ISE per run (whole flights); not ok: "
+        + ", ".join(f"{k.upper()} {n}" for k, n in diverged.items())
+    )
     return fig
 
 
-def plot_metric_vs_parameter(rows: Sequence[dict[str, Any]], parameter: str,
-                             metrics: Sequence[str] = ("ise_x", "ise_y", "ise_z", "ise_phi",
-                                                       "ise_theta", "max_tilt_deg")) -> Figure:
+def plot_metric_vs_parameter(
+    rows: Sequence[dict[str, Any]],
+    parameter: str,
+    metrics: Sequence[str] = ("ise_x", "ise_y", "ise_z", "ise_phi", "ise_theta", "max_tilt_deg"),
+) -> Figure:
     """Median (line) and spread (points) of metrics against one varied parameter.
 
     Examples
@@ -63,8 +69,10 @@ def plot_metric_vs_parameter(rows: Sequence[dict[str, Any]], parameter: str,
     >>> len(plot_metric_vs_parameter(rows, "p", metrics=("ise_x",)).axes)
     1
     """
-    fig = Figure(figsize=(4 * min(3, len(metrics)), 3.3 * int(np.ceil(len(metrics) / 3))),
-                 layout="constrained")
+    fig = Figure(
+        figsize=(4 * min(3, len(metrics)), 3.3 * int(np.ceil(len(metrics) / 3))),
+        layout="constrained",
+    )
     axes = np.atleast_1d(fig.subplots(int(np.ceil(len(metrics) / 3)), min(3, len(metrics)))).ravel()
     for ax, col in zip(axes, metrics, strict=False):
         for k in _kinds(rows):
@@ -84,7 +92,7 @@ def plot_metric_vs_parameter(rows: Sequence[dict[str, Any]], parameter: str,
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
-    for ax in axes[len(metrics):]:
+    for ax in axes[len(metrics) :]:
         ax.set_visible(False)
     fig.suptitle(f"metrics against {parameter}")
     return fig

@@ -71,8 +71,9 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
-def compute_chunk(spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None
-                  ) -> list[dict[str, Any]]:
+def compute_chunk(
+    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None
+) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
 
     Examples
@@ -121,7 +122,7 @@ def compute_chunk(spec: CampaignSpec, runs: list[RunSpec], threads: int | None =
 
 
 def _chunks(runs: list[RunSpec], size: int) -> list[list[RunSpec]]:
-    return [runs[i:i + size] for i in range(0, len(runs), size)]
+    return [runs[i : i + size] for i in range(0, len(runs), size)]
 
 
 def _chunk_path(out: Path, i: int) -> Path:
@@ -144,8 +145,14 @@ def _read_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def _manifest(spec: CampaignSpec, chunk_size: int) -> dict[str, Any]:
-    return {"name": spec.name, "digest": spec.digest(), "size": spec.size,
-            "chunk_size": chunk_size, "seed": spec.seed, "parameters": spec.parameter_names}
+    return {
+        "name": spec.name,
+        "digest": spec.digest(),
+        "size": spec.size,
+        "chunk_size": chunk_size,
+        "seed": spec.seed,
+        "parameters": spec.parameter_names,
+    }
 
 
 def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> None:
@@ -156,12 +163,14 @@ def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> No
         if not resume:
             raise SimulationError(
                 f"{out} already holds campaign {old.get('name')!r}; pass --resume to finish it "
-                "or choose another --out folder")
+                "or choose another --out folder"
+            )
         for key in ("digest", "size", "chunk_size"):
             if old.get(key) != new[key]:
                 raise SimulationError(
                     f"cannot resume: the campaign changed since {out} was started "
-                    f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder")
+                    f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder"
+                )
     else:
         if (out / "chunks").exists() and any((out / "chunks").iterdir()):
             raise SimulationError(f"{out}/chunks has files but no manifest.json; clean it first")
@@ -176,11 +185,17 @@ def _dask_client(scheduler: str | None, dask_local: int | None) -> tuple[Any, An
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:
         raise SimulationError(
-            "Dask execution needs the optional extra: pip install 'rpfc[distributed]'") from exc
+            "Dask execution needs the optional extra: pip install 'rpfc[distributed]'"
+        ) from exc
     if scheduler:
         return Client(scheduler), None
-    cluster = LocalCluster(n_workers=dask_local, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None)
+    cluster = LocalCluster(
+        n_workers=dask_local,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+    )
     return Client(cluster), cluster
 
 
@@ -276,7 +291,8 @@ def run_campaign(
                     f.cancel()
                 raise SimulationError(
                     f"a worker failed ({type(exc).__name__}: {exc}); finished chunks are kept, "
-                    "rerun with --resume") from exc
+                    "rerun with --resume"
+                ) from exc
     elif scheduler is not None or dask_local is not None:
         client, cluster = _dask_client(scheduler, dask_local)
         mode = f"dask[{scheduler or f'local {dask_local}'}]"
@@ -284,8 +300,17 @@ def run_campaign(
             from dask.distributed import as_completed as das_completed
 
             spec_f = client.scatter(spec, broadcast=True)
-            futs = {client.submit(compute_chunk, spec_f, chunks[i], 1, pure=False,
-                                  key=f"rpfc-chunk-{spec.digest()}-{i}"): i for i in pending}
+            futs = {
+                client.submit(
+                    compute_chunk,
+                    spec_f,
+                    chunks[i],
+                    1,
+                    pure=False,
+                    key=f"rpfc-chunk-{spec.digest()}-{i}",
+                ): i
+                for i in pending
+            }
             for fut in das_completed(list(futs)):
                 done(futs[fut], fut.result())
         finally:
@@ -306,9 +331,16 @@ def run_campaign(
     seconds = time.perf_counter() - start
     rows = _assemble(out, len(chunks))
     summary = summarize(rows, spec)
-    result = CampaignResult(out_dir=out, rows=rows, summary=summary, computed_chunks=len(pending),
-                            reused_chunks=reused, flown=sum(len(chunks[i]) for i in pending),
-                            seconds=seconds, mode=mode)
+    result = CampaignResult(
+        out_dir=out,
+        rows=rows,
+        summary=summary,
+        computed_chunks=len(pending),
+        reused_chunks=reused,
+        flown=sum(len(chunks[i]) for i in pending),
+        seconds=seconds,
+        mode=mode,
+    )
     result.files.update(_write_outputs(out, rows, summary, spec, plots))
     return result
 
@@ -366,9 +398,11 @@ def summarize(rows: Iterable[dict[str, Any]], spec: CampaignSpec | None = None) 
         for name in METRICS_SUMMARIZED:
             vals = np.array([r[name] for r in ok], dtype=float)
             if vals.size:
-                entry["metrics"][name] = {"median": float(np.median(vals)),
-                                          "p95": float(np.percentile(vals, 95)),
-                                          "max": float(np.max(vals))}
+                entry["metrics"][name] = {
+                    "median": float(np.median(vals)),
+                    "p95": float(np.percentile(vals, 95)),
+                    "max": float(np.max(vals)),
+                }
         out["controllers"][kind] = entry
     return out
 
@@ -377,8 +411,10 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     """The summary as Markdown tables."""
     lines = [f"# Campaign {summary.get('campaign', '')}: {summary['runs']} runs\n"]
     for kind, e in summary["controllers"].items():
-        lines.append(f"## {kind.upper()}: {e['runs']} runs, {e['ok']} ok, "
-                     f"diverged {100 * e['diverged_share']:.1f} %, errors {e['errors']}\n")
+        lines.append(
+            f"## {kind.upper()}: {e['runs']} runs, {e['ok']} ok, "
+            f"diverged {100 * e['diverged_share']:.1f} %, errors {e['errors']}\n"
+        )
         lines.append("| metric | median | p95 | max |")
         lines.append("|---|---|---|---|")
         for name, s in e["metrics"].items():
@@ -387,8 +423,9 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any],
-                   spec: CampaignSpec, plots: bool) -> dict[str, Path]:
+def _write_outputs(
+    out: Path, rows: list[dict[str, Any]], summary: dict[str, Any], spec: CampaignSpec, plots: bool
+) -> dict[str, Path]:
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
@@ -409,13 +446,15 @@ def _write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any
         from rpfc.campaign.plots import plot_ise_distributions, plot_metric_vs_parameter
         from rpfc.report.plots import save_figure
 
-        files["ise_distributions"] = save_figure(plot_ise_distributions(rows),
-                                                 out / "ise_distributions.png")
+        files["ise_distributions"] = save_figure(
+            plot_ise_distributions(rows), out / "ise_distributions.png"
+        )
         for key in spec.parameter_names:
             vals = [r.get(key) for r in rows]
             numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
             if numeric and len(set(vals)) > 1:
                 safe = key.replace(".", "_")
-                files[f"vs_{safe}"] = save_figure(plot_metric_vs_parameter(rows, key),
-                                                  out / f"metric_vs_{safe}.png")
+                files[f"vs_{safe}"] = save_figure(
+                    plot_metric_vs_parameter(rows, key), out / f"metric_vs_{safe}.png"
+                )
     return files

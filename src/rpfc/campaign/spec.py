@@ -57,8 +57,14 @@ from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
 from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
 from rpfc.sim.scenario_file import is_preset_name
 
-__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignSpec", "RunSpec", "apply_parameters",
-           "load_campaign"]
+__all__ = [
+    "DISTRIBUTIONS",
+    "SPECIAL_KEYS",
+    "CampaignSpec",
+    "RunSpec",
+    "apply_parameters",
+    "load_campaign",
+]
 
 _SEED_MASK = (1 << 63) - 1  # fits a signed 64-bit column (Parquet, CSV readers)
 
@@ -177,7 +183,7 @@ class CampaignSpec:
 
 
 def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
-    (kind, args), = dist.items()
+    ((kind, args),) = dist.items()
     if kind == "uniform":
         return float(rng.uniform(args[0], args[1]))
     if kind == "loguniform":
@@ -252,8 +258,7 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
         cond = params["condition"]
         if isinstance(cond, bool) or not isinstance(cond, int):
             raise ScenarioError(f"condition must be 1, 2 or 3, got {cond!r}")
-        changes["disturbance"] = {**_condition_disturbance(cond),
-                                  **changes.get("disturbance", {})}
+        changes["disturbance"] = {**_condition_disturbance(cond), **changes.get("disturbance", {})}
         changes["condition"] = cond
     scenario = _with(base, changes, "") if changes else base
     return _scale(scenario, params)
@@ -311,13 +316,22 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         here = path.parent
     declared = validate_campaign(data)
     base = _base_scenario(declared.base, here)
-    random = {name: dict([dist.pick()])
-              for name, dist in (declared.random.__pydantic_extra__ or {}).items()}
+    random = {
+        name: dict([dist.pick()])
+        for name, dist in (declared.random.__pydantic_extra__ or {}).items()
+    }
     name = declared.name or ("campaign" if isinstance(source, dict) else Path(source).stem)
-    spec = CampaignSpec(name=name, description=declared.description, base=base,
-                        seed=declared.seed, grid=dict(declared.grid), random=random,
-                        draws=declared.random.draws, paired=declared.random.paired,
-                        source=data)
+    spec = CampaignSpec(
+        name=name,
+        description=declared.description,
+        base=base,
+        seed=declared.seed,
+        grid=dict(declared.grid),
+        random=random,
+        draws=declared.random.draws,
+        paired=declared.random.paired,
+        source=data,
+    )
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()

@@ -33,8 +33,9 @@ def find_compiler() -> str | None:
     return None
 
 
-def build_shared(export: ExportResult, *, defines: tuple[str, ...] = (), opt: str = "-O2",
-                 suffix: str = "") -> Path:
+def build_shared(
+    export: ExportResult, *, defines: tuple[str, ...] = (), opt: str = "-O2", suffix: str = ""
+) -> Path:
     """Compile ``NAME.c`` into a shared library with :data:`STRICT_FLAGS`.
 
     Raises
@@ -47,8 +48,18 @@ def build_shared(export: ExportResult, *, defines: tuple[str, ...] = (), opt: st
         raise DesignError("no C compiler found (cc, gcc or clang)")
     src = export.out_dir / f"{export.name}.c"
     lib = export.out_dir / f"lib{export.name}{suffix}.so"
-    cmd = [cc, *STRICT_FLAGS, opt, "-fPIC", "-shared", *(f"-D{d}" for d in defines),
-           "-o", str(lib), str(src), "-lm"]
+    cmd = [
+        cc,
+        *STRICT_FLAGS,
+        opt,
+        "-fPIC",
+        "-shared",
+        *(f"-D{d}" for d in defines),
+        "-o",
+        str(lib),
+        str(src),
+        "-lm",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 or proc.stderr.strip():
         raise DesignError(f"compilation failed or warned:\n{' '.join(cmd)}\n{proc.stderr}")
@@ -79,9 +90,15 @@ class CController:
         self._np = np.float64 if precision == "double" else np.float32
 
         class State(ctypes.Structure):
-            _fields_ = [("u0", real * nu), ("u1", real * nu), ("sigma", real * nu),
-                        ("sx_prev", real * nu), ("q", real * nu), ("comp", real * nu),
-                        ("status", ctypes.c_int)]
+            _fields_ = [
+                ("u0", real * nu),
+                ("u1", real * nu),
+                ("sigma", real * nu),
+                ("sx_prev", real * nu),
+                ("q", real * nu),
+                ("comp", real * nu),
+                ("status", ctypes.c_int),
+            ]
 
         self.nx, self.nu = nx, nu
         self.state = State()
@@ -99,8 +116,12 @@ class CController:
         """Call ``NAME_step``; return u as float64."""
         a, b = self._arr(x, self.nx), self._arr(yc, self.nu)
         u = np.zeros(self.nu, dtype=self._np)
-        self._step(ctypes.byref(self.state), a.ctypes.data_as(self._ptr),
-                   b.ctypes.data_as(self._ptr), u.ctypes.data_as(self._ptr))
+        self._step(
+            ctypes.byref(self.state),
+            a.ctypes.data_as(self._ptr),
+            b.ctypes.data_as(self._ptr),
+            u.ctypes.data_as(self._ptr),
+        )
         return u.astype(np.float64)
 
     def field(self, name: str) -> NDArray[np.float64]:
@@ -116,14 +137,26 @@ class CFlightController:
         self._np = np.float64 if precision == "double" else np.float32
 
         class Loop(ctypes.Structure):
-            _fields_ = [("u0", real * 3), ("u1", real * 3), ("sigma", real * 3),
-                        ("sx_prev", real * 3), ("q", real * 3), ("comp", real * 3)]
+            _fields_ = [
+                ("u0", real * 3),
+                ("u1", real * 3),
+                ("sigma", real * 3),
+                ("sx_prev", real * 3),
+                ("q", real * 3),
+                ("comp", real * 3),
+            ]
 
         class State(ctypes.Structure):
-            _fields_ = [("translational", Loop), ("rotational", Loop), ("force", real * 3),
-                        ("thrust", real), ("attitude_command", real * 3),
-                        ("moment", real * 3), ("clipped", ctypes.c_int),
-                        ("status", ctypes.c_int)]
+            _fields_ = [
+                ("translational", Loop),
+                ("rotational", Loop),
+                ("force", real * 3),
+                ("thrust", real),
+                ("attitude_command", real * 3),
+                ("moment", real * 3),
+                ("clipped", ctypes.c_int),
+                ("status", ctypes.c_int),
+            ]
 
         self.state = State()
         self.lib, self._reset, self._step, self._ptr = _bind(lib_path, name, State, real)
@@ -138,6 +171,10 @@ class CFlightController:
         a = np.ascontiguousarray(np.asarray(x, dtype=self._np).reshape(16))
         b = np.ascontiguousarray(np.asarray(zeta_c, dtype=self._np).reshape(3))
         out = np.zeros(4, dtype=self._np)
-        self._step(ctypes.byref(self.state), a.ctypes.data_as(self._ptr),
-                   b.ctypes.data_as(self._ptr), out.ctypes.data_as(self._ptr))
+        self._step(
+            ctypes.byref(self.state),
+            a.ctypes.data_as(self._ptr),
+            b.ctypes.data_as(self._ptr),
+            out.ctypes.data_as(self._ptr),
+        )
         return out.astype(np.float64)

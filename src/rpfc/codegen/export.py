@@ -87,8 +87,13 @@ def c_literal(value: float, precision: str) -> str:
 
 def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> dict[str, Any]:
     a = np.atleast_2d(np.asarray(arr, dtype=float))
-    return {"name": name, "doc": doc, "rows": a.shape[0], "cols": a.shape[1],
-            "entries": [[c_literal(v, precision) for v in row] for row in a]}
+    return {
+        "name": name,
+        "doc": doc,
+        "rows": a.shape[0],
+        "cols": a.shape[1],
+        "entries": [[c_literal(v, precision) for v in row] for row in a],
+    }
 
 
 def _check_name(name: str) -> str:
@@ -113,34 +118,45 @@ def _design_of(controller: Any) -> PFCDesign | RPFCDesign:
 
 def _describe(d: PFCDesign | RPFCDesign) -> str:
     base = d.pfc if isinstance(d, RPFCDesign) else d
-    text = (f"{'RPFC' if isinstance(d, RPFCDesign) else 'PFC'}, n = {base.model.n}, "
-            f"m = {base.model.m}, dt = {base.model.dt:g} s, coincidence points "
-            f"{base.coincidence_points}, T = {base.time_constant:g} s")
+    text = (
+        f"{'RPFC' if isinstance(d, RPFCDesign) else 'PFC'}, n = {base.model.n}, "
+        f"m = {base.model.m}, dt = {base.model.dt:g} s, coincidence points "
+        f"{base.coincidence_points}, T = {base.time_constant:g} s"
+    )
     if isinstance(d, RPFCDesign):
-        text += (f",\nS = {np.asarray(d.switching_matrix).tolist()},\nsigma points "
-                 f"{d.sigma_coincidence_points}, T_sigma = {d.sigma_time_constant:g} s, "
-                 f"sigma reference {d.sigma_reference!r}")
+        text += (
+            f",\nS = {np.asarray(d.switching_matrix).tolist()},\nsigma points "
+            f"{d.sigma_coincidence_points}, T_sigma = {d.sigma_time_constant:g} s, "
+            f"sigma reference {d.sigma_reference!r}"
+        )
     return text
 
 
-def _loop_matrices(d: PFCDesign | RPFCDesign, prefix: str, precision: str,
-                   full: bool) -> list[dict[str, Any]]:
+def _loop_matrices(
+    d: PFCDesign | RPFCDesign, prefix: str, precision: str, full: bool
+) -> list[dict[str, Any]]:
     rp = isinstance(d, RPFCDesign)
     m, n = d.Kx.shape
-    mats = [_matrix(f"{prefix}Kx", d.Kx, "state gain of u0", precision),
-            _matrix(f"{prefix}Kc", d.Kc, "command gain of u0", precision)]
+    mats = [
+        _matrix(f"{prefix}Kx", d.Kx, "state gain of u0", precision),
+        _matrix(f"{prefix}Kc", d.Kc, "command gain of u0", precision),
+    ]
     if rp:
         assert isinstance(d, RPFCDesign)
-        mats += [_matrix(f"{prefix}S", d.switching_matrix, "switching matrix S", precision),
-                 _matrix(f"{prefix}Ksigma", d.Ksigma, "u1 = Ksigma sigma", precision),
-                 _matrix(f"{prefix}SAmI", d.SAmI, "S (A - I), z update", precision),
-                 _matrix(f"{prefix}SB", d.SB, "S B, z update", precision)]
+        mats += [
+            _matrix(f"{prefix}S", d.switching_matrix, "switching matrix S", precision),
+            _matrix(f"{prefix}Ksigma", d.Ksigma, "u1 = Ksigma sigma", precision),
+            _matrix(f"{prefix}SAmI", d.SAmI, "S (A - I), z update", precision),
+            _matrix(f"{prefix}SB", d.SB, "S B, z update", precision),
+        ]
     elif full:  # the flight controller's generic loop function takes every matrix
         z6, z3 = np.zeros((m, n)), np.zeros((m, m))
-        mats += [_matrix(f"{prefix}S", z6, "unused (PFC)", precision),
-                 _matrix(f"{prefix}Ksigma", z3, "unused (PFC)", precision),
-                 _matrix(f"{prefix}SAmI", z6, "unused (PFC)", precision),
-                 _matrix(f"{prefix}SB", z3, "unused (PFC)", precision)]
+        mats += [
+            _matrix(f"{prefix}S", z6, "unused (PFC)", precision),
+            _matrix(f"{prefix}Ksigma", z3, "unused (PFC)", precision),
+            _matrix(f"{prefix}SAmI", z6, "unused (PFC)", precision),
+            _matrix(f"{prefix}SB", z3, "unused (PFC)", precision),
+        ]
     return mats
 
 
@@ -148,9 +164,17 @@ def _common(precision: str) -> dict[str, Any]:
     from rpfc import __version__
 
     lit = lambda v: c_literal(v, precision)  # noqa: E731
-    return {"version": __version__, "ctype": PRECISIONS[precision], "zero": lit(0.0),
-            "one": lit(1.0), "two": lit(2.0), "four": lit(4.0), "half_pi": lit(math.pi / 2),
-            "fs": "" if precision == "double" else "f", "precision": precision}
+    return {
+        "version": __version__,
+        "ctype": PRECISIONS[precision],
+        "zero": lit(0.0),
+        "one": lit(1.0),
+        "two": lit(2.0),
+        "four": lit(4.0),
+        "half_pi": lit(math.pi / 2),
+        "fs": "" if precision == "double" else "f",
+        "precision": precision,
+    }
 
 
 def _write(out: Path, files: dict[str, str]) -> dict[str, Path]:
@@ -158,9 +182,13 @@ def _write(out: Path, files: dict[str, str]) -> dict[str, Path]:
     return {fname: atomic_write_text(out / fname, text) for fname, text in files.items()}
 
 
-def export_c(controller: PFC | RPFC | PFCDesign | RPFCDesign, out_dir: str | Path,
-             name: str = "rpfc_controller", precision: str = "double",
-             example_steps: int = 200) -> ExportResult:
+def export_c(
+    controller: PFC | RPFC | PFCDesign | RPFCDesign,
+    out_dir: str | Path,
+    name: str = "rpfc_controller",
+    precision: str = "double",
+    example_steps: int = 200,
+) -> ExportResult:
     """Write ``NAME.h``, ``NAME.c``, ``example_main.c``, ``Makefile`` and ``CMakeLists.txt``.
 
     Parameters
@@ -196,14 +224,21 @@ def export_c(controller: PFC | RPFC | PFCDesign | RPFCDesign, out_dir: str | Pat
     env = _env()
     lit = lambda v: c_literal(v, precision)  # noqa: E731
     ctx = {
-        **_common(precision), "name": name, "NAME": name.upper(), "rpfc": rp,
-        "kind_title": "RPFC" if rp else "PFC", "nx": model.n, "nu": model.m,
-        "dt_literal": lit(model.dt), "design_comment": _describe(d),
+        **_common(precision),
+        "name": name,
+        "NAME": name.upper(),
+        "rpfc": rp,
+        "kind_title": "RPFC" if rp else "PFC",
+        "nx": model.n,
+        "nu": model.m,
+        "dt_literal": lit(model.dt),
+        "design_comment": _describe(d),
         "matrices": _loop_matrices(d, "", precision, full=False),
         "model_A": [[lit(v) for v in row] for row in model.A],
         "model_B": [[lit(v) for v in row] for row in model.B],
         "model_C": [[lit(v) for v in row] for row in model.C],
-        "steps": int(example_steps), "print_every": max(1, int(example_steps) // 10),
+        "steps": int(example_steps),
+        "print_every": max(1, int(example_steps) // 10),
         "ldlibs": "",
     }
     files = {
@@ -213,12 +248,14 @@ def export_c(controller: PFC | RPFC | PFCDesign | RPFCDesign, out_dir: str | Pat
         "Makefile": env.get_template("Makefile.j2").render(ctx),
         "CMakeLists.txt": env.get_template("CMakeLists.txt.j2").render(ctx),
     }
-    return ExportResult(name=name, out_dir=Path(out_dir), files=_write(Path(out_dir), files),
-                        precision=precision)
+    return ExportResult(
+        name=name, out_dir=Path(out_dir), files=_write(Path(out_dir), files), precision=precision
+    )
 
 
-def export_flight_controller(source: Any, out_dir: str | Path, name: str = "rpfc_flight",
-                             precision: str = "double") -> ExportResult:
+def export_flight_controller(
+    source: Any, out_dir: str | Path, name: str = "rpfc_flight", precision: str = "double"
+) -> ExportResult:
     """Export the whole cascade of a scenario (or a FlightControllerDesign) as C.
 
     ``NAME_step(state, x[16], zeta_c[3], omega_c[4])`` runs: translational law ->
@@ -243,14 +280,16 @@ def export_flight_controller(source: Any, out_dir: str | Path, name: str = "rpfc
     elif isinstance(source, FlightControllerDesign):
         design, scen_comment = source, "custom FlightControllerDesign"
     else:
-        raise DesignError(f"expected a Scenario or FlightControllerDesign, got "
-                          f"{type(source).__name__}")
+        raise DesignError(
+            f"expected a Scenario or FlightControllerDesign, got {type(source).__name__}"
+        )
     loops: dict[str, PFCDesign | RPFCDesign] = {}
     for loop in ("translational", "rotational"):
         d = getattr(design, loop)
         if not isinstance(d, (PFCDesign, RPFCDesign)):
-            raise DesignError(f"{loop} loop: the C export needs a PFC or RPFC design, got "
-                              f"{type(d).__name__}")
+            raise DesignError(
+                f"{loop} loop: the C export needs a PFC or RPFC design, got {type(d).__name__}"
+            )
         if d.Kx.shape != (3, 6):
             raise DesignError(f"{loop} loop must have 6 states and 3 inputs, got {d.Kx.shape}")
         loops[loop] = d
@@ -259,19 +298,27 @@ def export_flight_controller(source: Any, out_dir: str | Path, name: str = "rpfc
     lit = lambda v: c_literal(v, precision)  # noqa: E731
     env = _env()
     ctx = {
-        **_common(precision), "name": name, "NAME": name.upper(),
+        **_common(precision),
+        "name": name,
+        "NAME": name.upper(),
         "t_kind": "RPFC" if t_design.records_sliding else "PFC",
         "r_kind": "RPFC" if r_design.records_sliding else "PFC",
         "t_rpfc": int(t_design.records_sliding),
         "r_rpfc": int(r_design.records_sliding),
-        "scenario_comment": scen_comment, "t_comment": _describe(t_design),
+        "scenario_comment": scen_comment,
+        "t_comment": _describe(t_design),
         "r_comment": _describe(r_design),
         "dt_literal": lit(t_design.model.dt),
-        "mass": lit(par.mass), "gravity": lit(par.gravity), "arm": lit(par.arm_length),
-        "cl": lit(par.lift_coefficient), "cd": lit(par.drag_coefficient),
+        "mass": lit(par.mass),
+        "gravity": lit(par.gravity),
+        "arm": lit(par.arm_length),
+        "cl": lit(par.lift_coefficient),
+        "cd": lit(par.drag_coefficient),
         "hover": lit(par.hover_speed),
-        "matrices": (_loop_matrices(t_design, "T_", precision, full=True)
-                     + _loop_matrices(r_design, "R_", precision, full=True)),
+        "matrices": (
+            _loop_matrices(t_design, "T_", precision, full=True)
+            + _loop_matrices(r_design, "R_", precision, full=True)
+        ),
         "ldlibs": "-lm",
     }
     files = {
@@ -281,5 +328,6 @@ def export_flight_controller(source: Any, out_dir: str | Path, name: str = "rpfc
         "Makefile": env.get_template("Makefile.j2").render(ctx),
         "CMakeLists.txt": env.get_template("CMakeLists.txt.j2").render(ctx),
     }
-    return ExportResult(name=name, out_dir=Path(out_dir), files=_write(Path(out_dir), files),
-                        precision=precision)
+    return ExportResult(
+        name=name, out_dir=Path(out_dir), files=_write(Path(out_dir), files), precision=precision
+    )

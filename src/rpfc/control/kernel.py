@@ -43,6 +43,7 @@ __all__ = ["GainPack", "gain_law_into", "gain_law_reset", "gain_pack"]
 
 FloatArray = NDArray[np.float64]
 
+
 class GainPack(NamedTuple):
     """The gain-form matrices of one loop, as the compiled kernels take them (numba
     accepts this named tuple). Every array is C-contiguous float64; for PFC the RPFC
@@ -88,18 +89,39 @@ def gain_pack(design: LoopLaw[Any]) -> GainPack:
         return np.array(a, dtype=np.float64, order="C", copy=True)
 
     if not isinstance(design, (PFCDesign, RPFCDesign)):
-        raise DesignError(f"the gain form exists for PFC and RPFC designs, not "
-                          f"{type(design).__name__}")
+        raise DesignError(
+            f"the gain form exists for PFC and RPFC designs, not {type(design).__name__}"
+        )
     if isinstance(design, RPFCDesign):
-        return GainPack(True, c(design.Kx), c(design.Kc), c(design.switching_matrix),
-                        c(design.Ksigma), c(design.SAmI), c(design.SB))
+        return GainPack(
+            True,
+            c(design.Kx),
+            c(design.Kc),
+            c(design.switching_matrix),
+            c(design.Ksigma),
+            c(design.SAmI),
+            c(design.SB),
+        )
     m, n = design.Kx.shape
-    return GainPack(False, c(design.Kx), c(design.Kc), np.zeros((m, n)), np.zeros((m, m)),
-                    np.zeros((m, n)), np.zeros((m, m)))
+    return GainPack(
+        False,
+        c(design.Kx),
+        c(design.Kc),
+        np.zeros((m, n)),
+        np.zeros((m, m)),
+        np.zeros((m, n)),
+        np.zeros((m, m)),
+    )
 
 
-def gain_law_reset(S: FloatArray, x0: FloatArray, sigma: FloatArray, Sx_prev: FloatArray,
-                   q: FloatArray, comp: FloatArray) -> None:
+def gain_law_reset(
+    S: FloatArray,
+    x0: FloatArray,
+    sigma: FloatArray,
+    Sx_prev: FloatArray,
+    q: FloatArray,
+    comp: FloatArray,
+) -> None:
     """Reset the carried state at x0: sigma = 0 (z = S x0), S x(-1) = S x0, q(-1) = 0.
 
     Every output array is written in place (the Kahan compensation ``comp`` too).

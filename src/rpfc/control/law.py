@@ -136,8 +136,9 @@ def initial_state(design: LoopLaw[StateT], x0: ArrayLike) -> StateT:
     PFCState()
     """
     if not isinstance(design, LoopLaw):
-        raise DesignError(f"expected a loop design (PFC, RPFC or a baseline), got "
-                          f"{type(design).__name__}")
+        raise DesignError(
+            f"expected a loop design (PFC, RPFC or a baseline), got {type(design).__name__}"
+        )
     return design.initial_state(x0)
 
 

@@ -136,8 +136,7 @@ def rpfc_augmented(design: RPFCDesign) -> tuple[FloatArray, FloatArray, FloatArr
     [(3, 3), (3, 2), (2, 3)]
     """
     model = design.model
-    return augmented_matrices(model.A, model.B, design.switching_matrix, design.Kx,
-                              design.Ksigma)
+    return augmented_matrices(model.A, model.B, design.switching_matrix, design.Kx, design.Ksigma)
 
 
 def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopReport:

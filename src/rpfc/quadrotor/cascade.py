@@ -312,7 +312,11 @@ def flight_control_step(
     M_c, st_r = law_step(design.rotational, state.rotational, x_r, eta_c, check=False)
     omega_c, clipped = mixer(Fz, M_c, p)
     out = FlightControlOutput(
-        rotor_command=omega_c, force=f_u, thrust=Fz, attitude_command=eta_c, moment=M_c,
+        rotor_command=omega_c,
+        force=f_u,
+        thrust=Fz,
+        attitude_command=eta_c,
+        moment=M_c,
         clipped=clipped,
     )
     return out, FlightControllerState(translational=st_t, rotational=st_r)
@@ -360,5 +364,3 @@ class FlightController:
         zc = check_vector(zeta_c, 3, "zeta_c")
         out, self._state = flight_control_step(self.design, self.state, xv, zc)
         return out
-
-

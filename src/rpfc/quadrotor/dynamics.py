@@ -86,8 +86,17 @@ def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArra
 
 
 @jitable
-def euler_rates_into(cph: float, sph: float, cth: float, tth: float, P: float, Q: float,
-                     R: float, out: FloatArray, i0: int) -> None:
+def euler_rates_into(
+    cph: float,
+    sph: float,
+    cth: float,
+    tth: float,
+    P: float,
+    Q: float,
+    R: float,
+    out: FloatArray,
+    i0: int,
+) -> None:
     """``eta_dot = R_r(eta) Om`` (eq. 64) into ``out[i0:i0 + 3]``, from cos/sin of Phi and
     cos/tan of Theta; singular at ``Theta = +-90 deg``.
 
@@ -109,8 +118,17 @@ def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
     [0.1, 0.2, 0.3]
     """
     out = np.empty(3)
-    euler_rates_into(math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta),
-                     omega[0], omega[1], omega[2], out, 0)
+    euler_rates_into(
+        math.cos(phi),
+        math.sin(phi),
+        math.cos(theta),
+        math.tan(theta),
+        omega[0],
+        omega[1],
+        omega[2],
+        out,
+        0,
+    )
     return out
 
 
@@ -189,10 +207,18 @@ def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: F
     dx[1] = x[4]
     dx[2] = x[5]
     # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
-    dx[3] = (cps * cth * fx + (cps * sth * sph - sps * cph) * fy
-             + (cps * sth * cph + sps * sph) * fz + w[10]) / mass
-    dx[4] = (sps * cth * fx + (sps * sth * sph + cps * cph) * fy
-             + (sps * sth * cph - cps * sph) * fz + w[11]) / mass
+    dx[3] = (
+        cps * cth * fx
+        + (cps * sth * sph - sps * cph) * fy
+        + (cps * sth * cph + sps * sph) * fz
+        + w[10]
+    ) / mass
+    dx[4] = (
+        sps * cth * fx
+        + (sps * sth * sph + cps * cph) * fy
+        + (sps * sth * cph - cps * sph) * fz
+        + w[11]
+    ) / mass
     dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12]) / mass
     # eta_dot = R_r(eta) Om   (64)
     euler_rates_into(cph, sph, cth, sth / cth, P, Q, R, dx, 6)

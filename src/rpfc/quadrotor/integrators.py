@@ -40,16 +40,26 @@ def stage_into(x: FloatArray, h: float, k: FloatArray, out: FloatArray) -> None:
 
 
 @jitable
-def rk4_combine_into(x: FloatArray, dt: float, k1: FloatArray, k2: FloatArray,
-                     k3: FloatArray, k4: FloatArray) -> None:
+def rk4_combine_into(
+    x: FloatArray, dt: float, k1: FloatArray, k2: FloatArray, k3: FloatArray, k4: FloatArray
+) -> None:
     """``x += dt/6 (k1 + 2 k2 + 2 k3 + k4)`` in place."""
     for i in range(x.shape[0]):
         x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @jitable
-def rk4_step_into(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, k1: FloatArray,
-                  k2: FloatArray, k3: FloatArray, k4: FloatArray, tmp: FloatArray) -> None:
+def rk4_step_into(
+    x: FloatArray,
+    w: FloatArray,
+    p: FloatArray,
+    dt: float,
+    k1: FloatArray,
+    k2: FloatArray,
+    k3: FloatArray,
+    k4: FloatArray,
+    tmp: FloatArray,
+) -> None:
     """Advance the quadrotor state ``x`` in place by one RK4 step, ``w`` held.
 
     ``k1..k4`` and ``tmp`` are work arrays of the state's size.
@@ -76,8 +86,17 @@ def rk4_step_into(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, k1: Fl
 
 
 @jitable
-def euler_step_into(x: FloatArray, w: FloatArray, p: FloatArray, dt: float, k1: FloatArray,
-                    k2: FloatArray, k3: FloatArray, k4: FloatArray, tmp: FloatArray) -> None:
+def euler_step_into(
+    x: FloatArray,
+    w: FloatArray,
+    p: FloatArray,
+    dt: float,
+    k1: FloatArray,
+    k2: FloatArray,
+    k3: FloatArray,
+    k4: FloatArray,
+    tmp: FloatArray,
+) -> None:
     """Advance the quadrotor state ``x`` in place by one explicit Euler step, ``w`` held
     (the signature of :func:`rk4_step_into`; only ``k1`` is used)."""
     quadrotor_derivative_into(x, w, p, k1)
@@ -123,5 +142,4 @@ def euler_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: f
 #: Integrators by scenario name.
 INTEGRATORS: dict[str, Callable[..., FloatArray]] = {"rk4": rk4_step, "euler": euler_step}
 #: In-place quadrotor integrators by scenario name (same signature).
-INTEGRATORS_INTO: dict[str, Callable[..., None]] = {"rk4": rk4_step_into,
-                                                     "euler": euler_step_into}
+INTEGRATORS_INTO: dict[str, Callable[..., None]] = {"rk4": rk4_step_into, "euler": euler_step_into}

@@ -41,8 +41,11 @@ def chattering(result: FlightResult) -> dict[str, float]:
     def tv(a: np.ndarray) -> float:
         return float(np.abs(np.diff(a, axis=0)).sum(axis=0).mean() / span) if len(a) > 1 else 0.0
 
-    return {"rotor": tv(result.rotor_command), "force": tv(result.force),
-            "moment": tv(result.moment)}
+    return {
+        "rotor": tv(result.rotor_command),
+        "force": tv(result.force),
+        "moment": tv(result.moment),
+    }
 
 
 @dataclass
@@ -104,27 +107,31 @@ def compare(scenario: Scenario, controllers: list[str]) -> Comparison:
     """
     bad = [c for c in controllers if c not in CONTROLLER_KINDS]
     if bad:
-        raise ScenarioError(f"unknown controller(s) {', '.join(bad)}; choose from "
-                            f"{', '.join(CONTROLLER_KINDS)}")
+        raise ScenarioError(
+            f"unknown controller(s) {', '.join(bad)}; choose from {', '.join(CONTROLLER_KINDS)}"
+        )
     if not controllers:
         raise ScenarioError("give at least one controller")
     results: dict[str, FlightResult] = {}
     base = scenario.controller
     for kind in controllers:
-        ctl = ControllerSpec(kind=kind,
-                             translational=_loop(base.translational),
-                             rotational=_loop(base.rotational))
-        results[kind] = simulate(scenario.replace(controller=ctl), engine="python",
-                                 time_steps=True)
+        ctl = ControllerSpec(
+            kind=kind, translational=_loop(base.translational), rotational=_loop(base.rotational)
+        )
+        results[kind] = simulate(scenario.replace(controller=ctl), engine="python", time_steps=True)
     cmp = Comparison(scenario=scenario, results=results)
     for kind, r in results.items():
         st = r.step_time["controller"] * 1e6
         cmp.metrics[kind] = {
-            "status": r.status.value, "status_time": r.status_time, "message": r.message,
-            "ise": r.ise, "msv": r.msv, "chattering": chattering(r),
-            "step_time_us": {"median": float(np.median(st)),
-                             "p99": float(np.percentile(st, 99))},
-            "rotor_saturated": r.rotor_saturated, "clipped_steps": r.clipped_steps,
+            "status": r.status.value,
+            "status_time": r.status_time,
+            "message": r.message,
+            "ise": r.ise,
+            "msv": r.msv,
+            "chattering": chattering(r),
+            "step_time_us": {"median": float(np.median(st)), "p99": float(np.percentile(st, 99))},
+            "rotor_saturated": r.rotor_saturated,
+            "clipped_steps": r.clipped_steps,
         }
     ref = cmp.metrics.get("rpfc")
     for m in cmp.metrics.values():
@@ -134,10 +141,8 @@ def compare(scenario: Scenario, controllers: list[str]) -> Comparison:
         m["ratio_to_rpfc"] = {
             "ise": {k: _ratio(v, ref["ise"][k]) for k, v in m["ise"].items()},
             "msv": {k: _ratio(v, ref["msv"][k]) for k, v in m["msv"].items()},
-            "chattering": {k: _ratio(v, ref["chattering"][k])
-                           for k, v in m["chattering"].items()},
-            "step_time_median": _ratio(m["step_time_us"]["median"],
-                                       ref["step_time_us"]["median"]),
+            "chattering": {k: _ratio(v, ref["chattering"][k]) for k, v in m["chattering"].items()},
+            "step_time_median": _ratio(m["step_time_us"]["median"], ref["step_time_us"]["median"]),
         }
     return cmp
 
@@ -148,8 +153,14 @@ def _loop(settings: Any) -> Any:
     return replace(settings, kind="")
 
 
-COLORS = {"pfc": "tab:blue", "rpfc": "tab:red", "mpc": "tab:green", "pid": "tab:orange",
-          "ismc": "tab:purple", "ismc-bl": "tab:brown"}
+COLORS = {
+    "pfc": "tab:blue",
+    "rpfc": "tab:red",
+    "mpc": "tab:green",
+    "pid": "tab:orange",
+    "ismc": "tab:purple",
+    "ismc-bl": "tab:brown",
+}
 
 
 def plot_comparison(cmp: Comparison) -> Figure:
@@ -166,9 +177,14 @@ def plot_comparison(cmp: Comparison) -> Figure:
     """
     fig = Figure(figsize=(13, 8), layout="constrained")
     axes = fig.subplots(2, 4).T.ravel()  # columns: x/phi, y/theta, z/psi, rotor/tv
-    labels = [("x, m", 0, "position"), ("phi, deg", 0, "attitude"),
-              ("y, m", 1, "position"), ("theta, deg", 1, "attitude"),
-              ("z (NED), m", 2, "position"), ("psi, deg", 2, "attitude")]
+    labels = [
+        ("x, m", 0, "position"),
+        ("phi, deg", 0, "attitude"),
+        ("y, m", 1, "position"),
+        ("theta, deg", 1, "attitude"),
+        ("z (NED), m", 2, "position"),
+        ("psi, deg", 2, "attitude"),
+    ]
     first = next(iter(cmp.results.values()))
     for ax, (label, i, what) in zip(axes[:6], labels, strict=True):
         for kind, r in cmp.results.items():
@@ -179,8 +195,9 @@ def plot_comparison(cmp: Comparison) -> Figure:
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     for kind, r in cmp.results.items():
-        axes[6].plot(r.t, r.rotor_speed[:, 0], color=COLORS.get(kind, "k"), lw=0.8,
-                     label=kind.upper())
+        axes[6].plot(
+            r.t, r.rotor_speed[:, 0], color=COLORS.get(kind, "k"), lw=0.8, label=kind.upper()
+        )
     axes[6].set_ylabel("omega1, rad/s")
     axes[6].grid(True, alpha=0.3)
     kinds = list(cmp.metrics)
@@ -208,8 +225,12 @@ def comparison_markdown(cmp: Comparison) -> str:
     for key in ("omega1", "omega2", "omega3", "omega4"):
         rows.append([f"MSV {key}", *[f"{m[k]['msv'][key]:,.0f}" for k in kinds]])
     for key, unit in (("rotor", "rad/s^2"), ("force", "N/s"), ("moment", "N m/s")):
-        rows.append([f"TV {key}, {unit}", *[_cell(m[k]["chattering"][key], m[k], "chattering",
-                                                   key) for k in kinds]])
+        rows.append(
+            [
+                f"TV {key}, {unit}",
+                *[_cell(m[k]["chattering"][key], m[k], "chattering", key) for k in kinds],
+            ]
+        )
     rows.append(["step median, us", *[f"{m[k]['step_time_us']['median']:.1f}" for k in kinds]])
     rows.append(["step p99, us", *[f"{m[k]['step_time_us']['p99']:.1f}" for k in kinds]])
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -229,6 +250,8 @@ def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     from rpfc.report.plots import save_figure
 
     out = Path(out_dir)
-    return {"json": write_json(out / "compare.json", cmp.to_json()),
-            "markdown": atomic_write_text(out / "compare.md", comparison_markdown(cmp)),
-            "figure": save_figure(plot_comparison(cmp), out / "compare.png")}
+    return {
+        "json": write_json(out / "compare.json", cmp.to_json()),
+        "markdown": atomic_write_text(out / "compare.md", comparison_markdown(cmp)),
+        "figure": save_figure(plot_comparison(cmp), out / "compare.png"),
+    }

@@ -76,8 +76,7 @@ def _settings_rows(settings: Mapping[str, Any], prefix: str = "") -> Iterable[st
     scalars = [(k, v) for k, v in settings.items() if not isinstance(v, Mapping)]
     groups = [(k, v) for k, v in settings.items() if isinstance(v, Mapping)]
     for key, value in scalars:
-        yield (f"<tr><td>{_e(prefix + str(key))}</td>"
-               f"<td>{_e(_format_value(value))}</td></tr>")
+        yield (f"<tr><td>{_e(prefix + str(key))}</td><td>{_e(_format_value(value))}</td></tr>")
     for key, value in groups:
         name = prefix + str(key)
         yield f'<tr><th class="group" colspan="2">{_e(name)}</th></tr>'
@@ -93,10 +92,15 @@ def _data_uri(path: str | os.PathLike[str]) -> str:
     return f"data:{mime};base64,{data}"
 
 
-def render_report(*, title: str, tables: Sequence[tuple[str, str]],
-                  figures: Sequence[tuple[str, str | os.PathLike[str]]],
-                  settings: Mapping[str, Any], errata: Sequence[tuple[str, str]],
-                  notes: Sequence[str] = ()) -> str:
+def render_report(
+    *,
+    title: str,
+    tables: Sequence[tuple[str, str]],
+    figures: Sequence[tuple[str, str | os.PathLike[str]]],
+    settings: Mapping[str, Any],
+    errata: Sequence[tuple[str, str]],
+    notes: Sequence[str] = (),
+) -> str:
     """Render the report as one self-contained HTML page.
 
     Sections, in order (an empty one is left out): notes, tables, figures, errata,
@@ -158,34 +162,44 @@ def render_report(*, title: str, tables: Sequence[tuple[str, str]],
         nav.append(("tables", "Tables"))
         body.append('<section id="tables"><h2>Tables</h2>')
         for i, (caption, table) in enumerate(tables, start=1):
-            body.append(f'<figure class="table" id="table-{i}">'
-                        f"<figcaption>Table {i}. {_e(caption)}</figcaption>"
-                        f'<div class="scroll">{table}</div></figure>')
+            body.append(
+                f'<figure class="table" id="table-{i}">'
+                f"<figcaption>Table {i}. {_e(caption)}</figcaption>"
+                f'<div class="scroll">{table}</div></figure>'
+            )
         body.append("</section>")
 
     if figures:
         nav.append(("figures", "Figures"))
         body.append('<section id="figures"><h2>Figures</h2>')
         for i, (caption, path) in enumerate(figures, start=1):
-            body.append(f'<figure id="figure-{i}"><img src="{_data_uri(path)}" '
-                        f'alt="{_e(caption)}"><figcaption>Figure {i}. {_e(caption)}'
-                        "</figcaption></figure>")
+            body.append(
+                f'<figure id="figure-{i}"><img src="{_data_uri(path)}" '
+                f'alt="{_e(caption)}"><figcaption>Figure {i}. {_e(caption)}'
+                "</figcaption></figure>"
+            )
         body.append("</section>")
 
     if errata:
         nav.append(("errata", "Errata"))
-        body.append('<section id="errata"><h2>Errata and readings chosen</h2>'
-                    '<div class="scroll"><table class="errata"><thead><tr><th>#</th>'
-                    "<th>Erratum</th><th>Reading chosen</th></tr></thead><tbody>")
-        body.extend(f"<tr><td>{i}</td><td>{_e(err)}</td><td>{_e(reading)}</td></tr>"
-                    for i, (err, reading) in enumerate(errata, start=1))
+        body.append(
+            '<section id="errata"><h2>Errata and readings chosen</h2>'
+            '<div class="scroll"><table class="errata"><thead><tr><th>#</th>'
+            "<th>Erratum</th><th>Reading chosen</th></tr></thead><tbody>"
+        )
+        body.extend(
+            f"<tr><td>{i}</td><td>{_e(err)}</td><td>{_e(reading)}</td></tr>"
+            for i, (err, reading) in enumerate(errata, start=1)
+        )
         body.append("</tbody></table></div></section>")
 
     nav.append(("settings", "Settings"))
     body.append('<section id="settings"><h2>Settings used</h2>')
     if settings:
-        body.append('<div class="scroll"><table class="settings"><thead><tr><th>Setting</th>'
-                    "<th>Value</th></tr></thead><tbody>")
+        body.append(
+            '<div class="scroll"><table class="settings"><thead><tr><th>Setting</th>'
+            "<th>Value</th></tr></thead><tbody>"
+        )
         body.extend(_settings_rows(settings))
         body.append("</tbody></table></div>")
     else:
@@ -193,33 +207,40 @@ def render_report(*, title: str, tables: Sequence[tuple[str, str]],
     body.append("</section>")
 
     links = "".join(f'<a href="#{anchor}">{_e(label)}</a>' for anchor, label in nav)
-    return "\n".join([
-        "<!DOCTYPE html>",
-        '<html lang="en">',
-        "<head>",
-        '<meta charset="utf-8">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{_e(title)}</title>",
-        f"<style>\n{STYLESHEET}\n</style>",
-        "</head>",
-        "<body>",
-        "<main>",
-        f"<h1>{_e(title)}</h1>",
-        f"<nav>{links}</nav>",
-        *body,
-        f"<footer>Generated by rpfc {_e(__version__)}.</footer>",
-        "</main>",
-        "</body>",
-        "</html>",
-        "",
-    ])
+    return "\n".join(
+        [
+            "<!DOCTYPE html>",
+            '<html lang="en">',
+            "<head>",
+            '<meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">',
+            f"<title>{_e(title)}</title>",
+            f"<style>\n{STYLESHEET}\n</style>",
+            "</head>",
+            "<body>",
+            "<main>",
+            f"<h1>{_e(title)}</h1>",
+            f"<nav>{links}</nav>",
+            *body,
+            f"<footer>Generated by rpfc {_e(__version__)}.</footer>",
+            "</main>",
+            "</body>",
+            "</html>",
+            "",
+        ]
+    )
 
 
-def write_report(path: str | os.PathLike[str], *, title: str,
-                 tables: Sequence[tuple[str, str]],
-                 figures: Sequence[tuple[str, str | os.PathLike[str]]],
-                 settings: Mapping[str, Any], errata: Sequence[tuple[str, str]],
-                 notes: Sequence[str] = ()) -> Path:
+def write_report(
+    path: str | os.PathLike[str],
+    *,
+    title: str,
+    tables: Sequence[tuple[str, str]],
+    figures: Sequence[tuple[str, str | os.PathLike[str]]],
+    settings: Mapping[str, Any],
+    errata: Sequence[tuple[str, str]],
+    notes: Sequence[str] = (),
+) -> Path:
     """Render the report (same keywords as :func:`render_report`) and write it atomically.
 
     Parameters
@@ -246,6 +267,7 @@ def write_report(path: str | os.PathLike[str], *, title: str,
     >>> "data:image/png;base64," in p.read_text(encoding="utf-8")
     True
     """
-    page = render_report(title=title, tables=tables, figures=figures, settings=settings,
-                         errata=errata, notes=notes)
+    page = render_report(
+        title=title, tables=tables, figures=figures, settings=settings, errata=errata, notes=notes
+    )
     return atomic_write_text(path, page)

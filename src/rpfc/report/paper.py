@@ -124,27 +124,43 @@ def msv_tolerance() -> Tolerance:
 #: The paper's errata and the reading rpfc implements (docs/readings.md; fitted = reproduces
 #: Tables 5-6).
 ERRATA: list[tuple[str, str]] = [
-    ("Eqs. 12, 39, 40: the power of A is printed j-1",
-     "A^(i-j) (i.e. sum_j C A^(i-1-j) B (j dt)^p), as in eq. 11"),
+    (
+        "Eqs. 12, 39, 40: the power of A is printed j-1",
+        "A^(i-j) (i.e. sum_j C A^(i-1-j) B (j dt)^p), as in eq. 11",
+    ),
     ("Eq. 46, first row: C A^i2", "C A^i1, as in eqs. 48 and 51"),
-    ("Eq. 37 lost its brackets",
-     "z(k+1) = z(k) + S[(A - I) x(k) + B u0(k)], with u0 only (consistent with eqs. 26, 50)"),
-    ("Eq. 44/51: the sigma reference is garbled",
-     "three readings offered (decay, printed, zero); 'zero' (sigma target 0 at the points) "
-     "is the paper preset (fitted), 'decay' the default for new designs"),
-    ("Eq. 83 attributed to R_r",
-     "it comes from the third column of R_t with Psi = 0: Phi_c = asin(f_y/F_z), "
-     "Theta_c = atan(f_x/f_z)"),
-    ("Eq. 90 prints c_y cos(w_c t) and +c_z",
-     "y_c = c_y (1 - cos(w_c t)) (no 2.5 m step at t = 0) and z_c = -c_z (NED, z down); "
-     "as printed, both controllers diverge (scenario 'as-printed-command')"),
-    ("Table 1 prints w_d = 2 pi / 3",
-     "w_d = 2 pi / 10 (fitted: 2 pi / 3 leaves a mean moment over 100 s that Table 6 "
-     "does not show)"),
-    ("Table 4 prints every disturbance component positive",
-     "F_d = (d_x, -d_y, d_z), M_d = (d_P, d_Q, -d_R) in the body frame (fitted to Table 6's "
-     "rotor pattern and Condition 2 PFC y ISE; as printed gives about 212 instead of 61.8)"),
-    ("Frames and g are not stated",
-     "NED inertial frame (z down), body forward-right-down, thrust along -z_body, "
-     "g = 9.80665 m/s^2 (hover MSV 245,167)"),
+    (
+        "Eq. 37 lost its brackets",
+        "z(k+1) = z(k) + S[(A - I) x(k) + B u0(k)], with u0 only (consistent with eqs. 26, 50)",
+    ),
+    (
+        "Eq. 44/51: the sigma reference is garbled",
+        "three readings offered (decay, printed, zero); 'zero' (sigma target 0 at the points) "
+        "is the paper preset (fitted), 'decay' the default for new designs",
+    ),
+    (
+        "Eq. 83 attributed to R_r",
+        "it comes from the third column of R_t with Psi = 0: Phi_c = asin(f_y/F_z), "
+        "Theta_c = atan(f_x/f_z)",
+    ),
+    (
+        "Eq. 90 prints c_y cos(w_c t) and +c_z",
+        "y_c = c_y (1 - cos(w_c t)) (no 2.5 m step at t = 0) and z_c = -c_z (NED, z down); "
+        "as printed, both controllers diverge (scenario 'as-printed-command')",
+    ),
+    (
+        "Table 1 prints w_d = 2 pi / 3",
+        "w_d = 2 pi / 10 (fitted: 2 pi / 3 leaves a mean moment over 100 s that Table 6 "
+        "does not show)",
+    ),
+    (
+        "Table 4 prints every disturbance component positive",
+        "F_d = (d_x, -d_y, d_z), M_d = (d_P, d_Q, -d_R) in the body frame (fitted to Table 6's "
+        "rotor pattern and Condition 2 PFC y ISE; as printed gives about 212 instead of 61.8)",
+    ),
+    (
+        "Frames and g are not stated",
+        "NED inertial frame (z down), body forward-right-down, thrust along -z_body, "
+        "g = 9.80665 m/s^2 (hover MSV 245,167)",
+    ),
 ]

@@ -51,11 +51,9 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 #: Command lines: black dashed (the paper's Figures 5-7).
-COMMAND_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.0,
-                                    "zorder": 3}
+COMMAND_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.0, "zorder": 3}
 #: Output (response) lines: red solid.
-OUTPUT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "-", "linewidth": 1.4,
-                                   "zorder": 2}
+OUTPUT_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "-", "linewidth": 1.4, "zorder": 2}
 #: One colour per rotor, Omega_1..Omega_4.
 ROTOR_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple")
 #: One dash pattern per rotor, so rotors flying at the same speed stay visible.
@@ -92,8 +90,10 @@ def _status_suffix(result: FlightResult) -> str:
     """Empty for a whole flight, else " — <status> at t = <stop> of <duration> s"."""
     if result.ok:
         return ""
-    return (f" — {result.status.value} at t = {result.t[-1]:.2f} "
-            f"of {result.scenario.simulation.duration:g} s")
+    return (
+        f" — {result.status.value} at t = {result.t[-1]:.2f} "
+        f"of {result.scenario.simulation.duration:g} s"
+    )
 
 
 def _mark_stop(ax: Axes, result: FlightResult) -> Line2D | None:
@@ -128,21 +128,37 @@ def _label_curves(ax: Axes, t: FloatArray, Y: FloatArray, names: Sequence[str]) 
         else:
             k, above = n // 2, True
         y = float(Y[k, j]) + (offset if above else -offset)
-        ax.annotate(name, (float(t[k]), y), ha="center", va="bottom" if above else "top",
-                    fontsize=11, color="darkred",
-                    bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none",
-                          "alpha": 0.7})
+        ax.annotate(
+            name,
+            (float(t[k]), y),
+            ha="center",
+            va="bottom" if above else "top",
+            fontsize=11,
+            color="darkred",
+            bbox={"boxstyle": "round,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.7},
+        )
 
 
-def _draw_tracking(ax: Axes, result: FlightResult, command: FloatArray, output: FloatArray,
-                   names: Sequence[str], ylabel: str, *, legend: bool = True) -> None:
+def _draw_tracking(
+    ax: Axes,
+    result: FlightResult,
+    command: FloatArray,
+    output: FloatArray,
+    names: Sequence[str],
+    ylabel: str,
+    *,
+    legend: bool = True,
+) -> None:
     """Three commands (dashed black), three outputs (solid red), the stop line, labels."""
     t = result.t
     n = _samples(result)
-    cmd_lines = [ax.plot(t, command[:n, i], label=f"{name} command", **COMMAND_STYLE)[0]
-                 for i, name in enumerate(names)]
-    out_lines = [ax.plot(t, output[:n, i], label=name, **OUTPUT_STYLE)[0]
-                 for i, name in enumerate(names)]
+    cmd_lines = [
+        ax.plot(t, command[:n, i], label=f"{name} command", **COMMAND_STYLE)[0]
+        for i, name in enumerate(names)
+    ]
+    out_lines = [
+        ax.plot(t, output[:n, i], label=name, **OUTPUT_STYLE)[0] for i, name in enumerate(names)
+    ]
     stop = _mark_stop(ax, result)
     _label_curves(ax, t, np.asarray(output[:n], dtype=float), names)
     _time_span(ax, result)
@@ -157,27 +173,52 @@ def _draw_tracking(ax: Axes, result: FlightResult, command: FloatArray, output: 
 
 
 def _draw_position(ax: Axes, result: FlightResult, *, legend: bool = True) -> None:
-    _draw_tracking(ax, result, result.position_command, result.position, _POSITION_NAMES,
-                   "position (NED, z down), m", legend=legend)
+    _draw_tracking(
+        ax,
+        result,
+        result.position_command,
+        result.position,
+        _POSITION_NAMES,
+        "position (NED, z down), m",
+        legend=legend,
+    )
 
 
 def _draw_attitude(ax: Axes, result: FlightResult, *, legend: bool = True) -> None:
-    _draw_tracking(ax, result, np.degrees(result.attitude_command), np.degrees(result.attitude),
-                   _ATTITUDE_NAMES, "attitude, deg", legend=legend)
+    _draw_tracking(
+        ax,
+        result,
+        np.degrees(result.attitude_command),
+        np.degrees(result.attitude),
+        _ATTITUDE_NAMES,
+        "attitude, deg",
+        legend=legend,
+    )
 
 
 def _draw_rotors(ax: Axes, result: FlightResult, *, legend: bool = True) -> None:
     styles = zip(_ROTOR_NAMES, ROTOR_COLORS, ROTOR_LINESTYLES, strict=True)
     for i, (name, color, dash) in enumerate(styles):
-        ax.plot(result.t, result.rotor_speed[:, i], color=color, linestyle=dash,
-                linewidth=1.3, label=name)
+        ax.plot(
+            result.t,
+            result.rotor_speed[:, i],
+            color=color,
+            linestyle=dash,
+            linewidth=1.3,
+            label=name,
+        )
     stop = _mark_stop(ax, result)
     _time_span(ax, result)
     ax.set_ylabel("rotor speed, rad/s")
     if legend or stop is not None:
         handles = list(ax.lines) if legend else ([stop] if stop is not None else [])
-        ax.legend(handles, [str(h.get_label()) for h in handles], loc="best", fontsize=8,
-                  ncols=2 if legend else 1)
+        ax.legend(
+            handles,
+            [str(h.get_label()) for h in handles],
+            loc="best",
+            fontsize=8,
+            ncols=2 if legend else 1,
+        )
 
 
 def _share_ylim(axes: Sequence[Axes]) -> None:
@@ -188,8 +229,7 @@ def _share_ylim(axes: Sequence[Axes]) -> None:
 
 
 def _share_3d_limits(axes: Sequence[Axes3D]) -> None:
-    for get, set_ in (("get_xlim", "set_xlim"), ("get_ylim", "set_ylim"),
-                      ("get_zlim", "set_zlim")):
+    for get, set_ in (("get_xlim", "set_xlim"), ("get_ylim", "set_ylim"), ("get_zlim", "set_zlim")):
         lims = np.array([getattr(a, get)() for a in axes])
         for a in axes:
             getattr(a, set_)(float(lims[:, 0].min()), float(lims[:, 1].max()))
@@ -198,11 +238,15 @@ def _share_3d_limits(axes: Sequence[Axes3D]) -> None:
 def _check_pair(result: FlightResult, kind: str, condition: int, argument: str) -> None:
     actual = result.scenario.controller.kind
     if actual != kind:
-        raise ValueError(f"{argument} must be a {kind.upper()} flight, got a {actual.upper()} "
-                         f"flight ({result.scenario.name!r})")
+        raise ValueError(
+            f"{argument} must be a {kind.upper()} flight, got a {actual.upper()} "
+            f"flight ({result.scenario.name!r})"
+        )
     if result.scenario.condition is not None and result.scenario.condition != condition:
-        raise ValueError(f"{argument} is a Condition {result.scenario.condition} flight "
-                         f"({result.scenario.name!r}), not Condition {condition}")
+        raise ValueError(
+            f"{argument} is a Condition {result.scenario.condition} flight "
+            f"({result.scenario.name!r}), not Condition {condition}"
+        )
 
 
 # ----------------------------------------------------------------------------- public
@@ -289,8 +333,15 @@ def plot_trajectory(result: FlightResult, ax: Axes3D | None = None) -> Figure:
     ax.plot(c[:, 0], c[:, 1], -c[:, 2], label="command", **COMMAND_STYLE)
     ax.plot(p[:, 0], p[:, 1], -p[:, 2], label="output", **OUTPUT_STYLE)
     if not result.ok:
-        ax.scatter([p[-1, 0]], [p[-1, 1]], [-p[-1, 2]], marker="x", s=40,
-                   color=str(_STOP_STYLE["color"]), label=_stop_label(result))
+        ax.scatter(
+            [p[-1, 0]],
+            [p[-1, 1]],
+            [-p[-1, 2]],
+            marker="x",
+            s=40,
+            color=str(_STOP_STYLE["color"]),
+            label=_stop_label(result),
+        )
     ax.set_xlabel("x, m")
     ax.set_ylabel("y, m")
     ax.set_zlabel("-z (up), m")
@@ -298,8 +349,7 @@ def plot_trajectory(result: FlightResult, ax: Axes3D | None = None) -> Figure:
     return _root_figure(ax)
 
 
-def figure_condition(rpfc_result: FlightResult, pfc_result: FlightResult,
-                     condition: int) -> Figure:
+def figure_condition(rpfc_result: FlightResult, pfc_result: FlightResult, condition: int) -> Figure:
     """The paper's Figures 5-7: RPFC and PFC side by side for one condition.
 
     Panels (rows x columns = 3 x 2): (a) RPFC trajectory, (b) PFC trajectory (3-D),
@@ -349,19 +399,25 @@ def figure_condition(rpfc_result: FlightResult, pfc_result: FlightResult,
         _draw_position(pos[j], result, legend=False)
         _draw_attitude(att[j], result, legend=False)
         att[j].set_xlabel("time, s")
-        for row, (ax, what) in enumerate(((traj[j], "trajectory"), (pos[j], "position"),
-                                           (att[j], "attitude"))):
-            ax.set_title(f"({_LETTERS[2 * row + j]}) {name} ({what})"
-                         + ("" if row or result.ok else f" — {result.status.value}"),
-                         loc="left")
+        for row, (ax, what) in enumerate(
+            ((traj[j], "trajectory"), (pos[j], "position"), (att[j], "attitude"))
+        ):
+            ax.set_title(
+                f"({_LETTERS[2 * row + j]}) {name} ({what})"
+                + ("" if row or result.ok else f" — {result.status.value}"),
+                loc="left",
+            )
     _share_3d_limits(traj)
     _share_ylim(pos)
     _share_ylim(att)
     handles = [Line2D([], [], **COMMAND_STYLE), Line2D([], [], **OUTPUT_STYLE)]
     fig.legend(handles, ["command", "output"], loc="outside lower center", ncols=2)
-    fig.suptitle(f"Condition {condition}: position and attitude"
-                 + "".join(f"; {r.scenario.controller.kind.upper()}{_status_suffix(r)}"
-                           for r in pair if not r.ok))
+    fig.suptitle(
+        f"Condition {condition}: position and attitude"
+        + "".join(
+            f"; {r.scenario.controller.kind.upper()}{_status_suffix(r)}" for r in pair if not r.ok
+        )
+    )
     return fig
 
 
@@ -412,8 +468,15 @@ def figure_rotors(results: Mapping[tuple[str, int], FlightResult]) -> Figure:
             result = results.get((kind, cond))
             title = f"({_LETTERS[2 * row + j]}) {kind.upper()} (Condition {cond})"
             if result is None:
-                ax.text(0.5, 0.5, "no flight", transform=ax.transAxes, ha="center",
-                        va="center", color="0.5")
+                ax.text(
+                    0.5,
+                    0.5,
+                    "no flight",
+                    transform=ax.transAxes,
+                    ha="center",
+                    va="center",
+                    color="0.5",
+                )
             else:
                 _draw_rotors(ax, result, legend=False)
                 title += _status_suffix(result)
@@ -422,8 +485,10 @@ def figure_rotors(results: Mapping[tuple[str, int], FlightResult]) -> Figure:
         _share_ylim(drawn)
     for ax in axes[-1]:
         ax.set_xlabel("time, s")
-    handles = [Line2D([], [], color=c, linestyle=d, linewidth=1.3)
-               for c, d in zip(ROTOR_COLORS, ROTOR_LINESTYLES, strict=True)]
+    handles = [
+        Line2D([], [], color=c, linestyle=d, linewidth=1.3)
+        for c, d in zip(ROTOR_COLORS, ROTOR_LINESTYLES, strict=True)
+    ]
     fig.legend(handles, list(_ROTOR_NAMES), loc="outside lower center", ncols=4)
     fig.suptitle("Rotor speeds")
     return fig

@@ -18,9 +18,7 @@ from rpfc.sim.scenario import paper_scenario
 __all__ = ["PAPER_RUNS", "Reproduction", "reproduce"]
 
 #: The six flights, in the order of Tables 5-6.
-PAPER_RUNS: tuple[tuple[str, int], ...] = tuple(
-    (c, k) for k in (1, 2, 3) for c in ("rpfc", "pfc")
-)
+PAPER_RUNS: tuple[tuple[str, int], ...] = tuple((c, k) for k in (1, 2, 3) for c in ("rpfc", "pfc"))
 
 
 @dataclass
@@ -40,8 +38,7 @@ class Reproduction:
 
     def runs_json(self) -> dict[str, Any]:
         """``{"runs": [...]}`` in the documented shape."""
-        return {"runs": [self.results[key].to_dict() for key in PAPER_RUNS
-                         if key in self.results]}
+        return {"runs": [self.results[key].to_dict() for key in PAPER_RUNS if key in self.results]}
 
 
 def run_paper_flights(
@@ -93,12 +90,17 @@ def reproduce(
             name = f"fig{4 + cond}_condition{cond}"
             files[name] = save_figure(fig, out / f"{name}.png")
             figure_files.append(
-                (f"Figure {4 + cond}: Condition {cond} ({titles[cond]}) - RPFC (left) "
-                 "beside PFC (right); command dashed", files[name]))
+                (
+                    f"Figure {4 + cond}: Condition {cond} ({titles[cond]}) - RPFC (left) "
+                    "beside PFC (right); command dashed",
+                    files[name],
+                )
+            )
         fig = figure_rotors(results)
         files["fig8_rotors"] = save_figure(fig, out / "fig8_rotors.png")
-        figure_files.append(("Figure 8: rotor speeds, RPFC (left) and PFC (right)",
-                             files["fig8_rotors"]))
+        figure_files.append(
+            ("Figure 8: rotor speeds, RPFC (left) and PFC (right)", files["fig8_rotors"])
+        )
     from rpfc.report.html import write_report
 
     scen = paper_scenario("rpfc", 2).to_dict()
@@ -119,9 +121,10 @@ def reproduce(
     files["report"] = write_report(
         out / "report.html",
         title="rpfc — reproduction of Masuda & Uchiyama (2025), Tables 5-6 and Figures 5-8",
-        tables=[("Table 5: ISE, paper vs rpfc", table_html(cells, 5)),
-                ("Table 6: MSV of the rotor speeds, (rad/s)^2, paper vs rpfc",
-                 table_html(cells, 6))],
+        tables=[
+            ("Table 5: ISE, paper vs rpfc", table_html(cells, 5)),
+            ("Table 6: MSV of the rotor speeds, (rad/s)^2, paper vs rpfc", table_html(cells, 6)),
+        ],
         figures=figure_files,
         settings=settings,
         errata=ERRATA,
@@ -132,10 +135,19 @@ def reproduce(
 
 
 def _md_doc(cells: list[Cell], table: int) -> str:
-    title = ("Table 5: ISE of position and Euler angles" if table == 5
-             else "Table 6: mean squared rotor speed, (rad/s)^2")
+    title = (
+        "Table 5: ISE of position and Euler angles"
+        if table == 5
+        else "Table 6: mean squared rotor speed, (rad/s)^2"
+    )
     missed = [c for c in cells if c.table == table and not c.passed]
-    foot = ("All cells meet their fidelity target." if not missed else
-            f"{len(missed)} cell(s) marked ✗ miss their fidelity target.")
-    return f"# {title}\n\nPaper vs rpfc; diff = (rpfc - paper) / paper.\n\n" + table_markdown(
-        cells, table) + f"\n{foot}\n"
+    foot = (
+        "All cells meet their fidelity target."
+        if not missed
+        else f"{len(missed)} cell(s) marked ✗ miss their fidelity target."
+    )
+    return (
+        f"# {title}\n\nPaper vs rpfc; diff = (rpfc - paper) / paper.\n\n"
+        + table_markdown(cells, table)
+        + f"\n{foot}\n"
+    )

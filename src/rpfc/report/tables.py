@@ -18,8 +18,18 @@ if TYPE_CHECKING:
 __all__ = ["Cell", "comparison_cells", "table_csv", "table_html", "table_markdown"]
 
 #: Output labels as the paper prints them.
-LABELS = {"x": "x", "y": "y", "z": "z", "phi": "Φ", "theta": "Θ", "psi": "Ψ",
-          "omega1": "Ω1", "omega2": "Ω2", "omega3": "Ω3", "omega4": "Ω4"}
+LABELS = {
+    "x": "x",
+    "y": "y",
+    "z": "z",
+    "phi": "Φ",
+    "theta": "Θ",
+    "psi": "Ψ",
+    "omega1": "Ω1",
+    "omega2": "Ω2",
+    "omega3": "Ω3",
+    "omega4": "Ω4",
+}
 
 
 @dataclass(frozen=True)
@@ -82,8 +92,9 @@ def comparison_cells(metrics: Metrics) -> list[Cell]:
     for (ctrl, cond), m in metrics.items():
         for key in ISE_KEYS:
             p = PAPER_ISE[ctrl][cond][key]
-            cells.append(Cell(5, ctrl, cond, key, p, float(m["ise"][key]),
-                              ise_tolerance(ctrl, key, p)))
+            cells.append(
+                Cell(5, ctrl, cond, key, p, float(m["ise"][key]), ise_tolerance(ctrl, key, p))
+            )
         for key in MSV_KEYS:
             p = PAPER_MSV[ctrl][cond][key]
             cells.append(Cell(6, ctrl, cond, key, p, float(m["msv"][key]), msv_tolerance()))
@@ -101,8 +112,16 @@ def _rel(c: Cell) -> str:
     return f"{100 * c.relative:+.{digits}f} %"
 
 
-HEADER = ("Condition", "Output", "RPFC paper", "RPFC rpfc", "RPFC diff", "PFC paper",
-          "PFC rpfc", "PFC diff")
+HEADER = (
+    "Condition",
+    "Output",
+    "RPFC paper",
+    "RPFC rpfc",
+    "RPFC diff",
+    "PFC paper",
+    "PFC rpfc",
+    "PFC diff",
+)
 
 
 def _rows(cells: Sequence[Cell], table: int) -> list[list[str]]:
@@ -150,12 +169,35 @@ def table_csv(cells: Sequence[Cell]) -> str:
     """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["table", "controller", "condition", "output", "paper", "rpfc", "difference",
-                "relative", "tolerance", "passed"])
+    w.writerow(
+        [
+            "table",
+            "controller",
+            "condition",
+            "output",
+            "paper",
+            "rpfc",
+            "difference",
+            "relative",
+            "tolerance",
+            "passed",
+        ]
+    )
     for c in cells:
-        w.writerow([c.table, c.controller, c.condition, c.key, repr(c.paper), repr(c.ours),
-                    repr(c.difference), "" if c.relative is None else repr(c.relative),
-                    str(c.tolerance), c.passed])
+        w.writerow(
+            [
+                c.table,
+                c.controller,
+                c.condition,
+                c.key,
+                repr(c.paper),
+                repr(c.ours),
+                repr(c.difference),
+                "" if c.relative is None else repr(c.relative),
+                str(c.tolerance),
+                c.passed,
+            ]
+        )
     return buf.getvalue()
 
 
@@ -177,8 +219,11 @@ def table_html(cells: Sequence[Cell], table: int) -> str:
             align = "" if i < 2 else ' style="text-align:right"'
             tds.append(f"<td{cls}{align}>{html.escape(v)}</td>")
         body.append("<tr>" + "".join(tds) + "</tr>")
-    return f'<table class="paper-table"><thead><tr>{head}</tr></thead><tbody>' + "".join(
-        body) + "</tbody></table>"
+    return (
+        f'<table class="paper-table"><thead><tr>{head}</tr></thead><tbody>'
+        + "".join(body)
+        + "</tbody></table>"
+    )
 
 
 def rich_table(cells: Sequence[Cell], table: int, title: str) -> Table:

@@ -18,8 +18,14 @@ from rpfc.errors import ScenarioError
 from rpfc.fields import Finite, Integer, Text, error_message, key, length_check
 from rpfc.sim.specs import Scenario
 
-__all__ = ["DISTRIBUTIONS", "SPECIAL_KEYS", "CampaignFile", "Distribution", "parameter_keys",
-           "validate_campaign"]
+__all__ = [
+    "DISTRIBUTIONS",
+    "SPECIAL_KEYS",
+    "CampaignFile",
+    "Distribution",
+    "parameter_keys",
+    "validate_campaign",
+]
 
 #: Campaign-only parameters: the paper condition's disturbance, and factors on it.
 SPECIAL_KEYS = (
@@ -42,6 +48,7 @@ def parameter_keys() -> tuple[str, ...]:
     >>> "controller.translational.time_constant" in keys, "vehicle.inertia" in keys
     (True, True)
     """
+
     def walk(cls: Any, prefix: str) -> list[str]:
         out: list[str] = []
         for name, info in cls.__pydantic_fields__.items():
@@ -70,8 +77,11 @@ def _known(names: Any) -> Any:
     return names
 
 
-Pair = Annotated[tuple[Finite, Finite], BeforeValidator(length_check(2, "a list of 2 numbers")),
-                 Field(description="[lo, hi] or [mean, std]")]
+Pair = Annotated[
+    tuple[Finite, Finite],
+    BeforeValidator(length_check(2, "a list of 2 numbers")),
+    Field(description="[lo, hi] or [mean, std]"),
+]
 
 
 class Distribution(BaseModel):
@@ -93,8 +103,9 @@ class Distribution(BaseModel):
     def _exactly_one(cls, data: Any) -> Any:
         if not isinstance(data, dict) or len(data) != 1 or next(iter(data)) not in DISTRIBUTIONS:
             choices = ", ".join(d + " = [...]" for d in DISTRIBUTIONS)
-            raise PydanticCustomError("distribution", "@ must be one of {" + choices + "}, "
-                                      "got {got}", {"got": repr(data)})
+            raise PydanticCustomError(
+                "distribution", "@ must be one of {" + choices + "}, got {got}", {"got": repr(data)}
+            )
         return data
 
     def pick(self) -> tuple[str, Any]:

@@ -47,15 +47,17 @@ def _loops(schema: dict[str, Any]) -> None:
     defs = schema["$defs"]
     generic = defs.pop("LoopSettings")
     ctl = defs["ControllerSpec"]["properties"]
-    for loop, preset, title in (("translational", LoopSettings.paper_translational(),
-                                 "TranslationalLoop"),
-                                ("rotational", LoopSettings.paper_rotational(),
-                                 "RotationalLoop")):
+    for loop, preset, title in (
+        ("translational", LoopSettings.paper_translational(), "TranslationalLoop"),
+        ("rotational", LoopSettings.paper_rotational(), "RotationalLoop"),
+    ):
         d = copy.deepcopy(generic)
         d.pop("required", None)
         d["title"] = title
-        d["description"] = (f"[controller.{loop}]: the {loop} loop; keys omitted keep the "
-                            f"preset ({'Table 2' if loop == 'translational' else 'Table 3'})")
+        d["description"] = (
+            f"[controller.{loop}]: the {loop} loop; keys omitted keep the "
+            f"preset ({'Table 2' if loop == 'translational' else 'Table 3'})"
+        )
         for name, value in asdict(preset).items():
             prop = d["properties"][name]
             prop.pop("default", None)
@@ -84,14 +86,19 @@ def schema_of(root: Any, kind: str) -> dict[str, Any]:
     schema = _finite_defaults(generated)
     for definition in schema.get("$defs", {}).values():
         if "description" in definition:  # a class docstring: its first paragraph
-            definition["description"] = " ".join(
-                definition["description"].split("\n\n")[0].split())
+            definition["description"] = " ".join(definition["description"].split("\n\n")[0].split())
     if kind == "scenario":
         _loops(schema)
     elif kind == "campaign":
         _campaign(schema)
-    title = {"scenario": "rpfc scenario file", "design": "rpfc design file",
-             "campaign": "rpfc campaign file"}[kind]
-    return {"$schema": DIALECT, "title": title,
-            "description": f"{title} (TOML); every key is described in docs/files.md",
-            **{k: v for k, v in schema.items() if k not in ("title", "description")}}
+    title = {
+        "scenario": "rpfc scenario file",
+        "design": "rpfc design file",
+        "campaign": "rpfc campaign file",
+    }[kind]
+    return {
+        "$schema": DIALECT,
+        "title": title,
+        "description": f"{title} (TOML); every key is described in docs/files.md",
+        **{k: v for k, v in schema.items() if k not in ("title", "description")},
+    }

@@ -10,17 +10,17 @@ __all__ = ["markdown"]
 
 INTRO = {
     "scenario": "One flight: `rpfc simulate FILE`, `rpfc compare FILE`, `rpfc export-c FILE`. "
-                "Every key is optional; the defaults are the paper's Tables 1-4 "
-                "(see docs/readings.md).",
+    "Every key is optional; the defaults are the paper's Tables 1-4 "
+    "(see docs/readings.md).",
     "design": "One linear plant and one PFC/RPFC: `rpfc design FILE`.",
     "campaign": "Many flights from one base scenario: `rpfc campaign FILE`. The keys of "
-                "`[grid]` and `[random]` (the parameters) are the scenario's dotted keys "
-                "(above, e.g. `\"controller.translational.time_constant\"`, quoted in TOML) "
-                "and four campaign keys: `condition` (1, 2 or 3: the paper condition's "
-                "disturbance, Table 4, set before the other keys), `disturbance.scale` (a "
-                "factor on the force and the moment, applied last), "
-                "`disturbance.force_scale` and `disturbance.moment_scale` (factors on one "
-                "of them).",
+    "`[grid]` and `[random]` (the parameters) are the scenario's dotted keys "
+    '(above, e.g. `"controller.translational.time_constant"`, quoted in TOML) '
+    "and four campaign keys: `condition` (1, 2 or 3: the paper condition's "
+    "disturbance, Table 4, set before the other keys), `disturbance.scale` (a "
+    "factor on the force and the moment, applied last), "
+    "`disturbance.force_scale` and `disturbance.moment_scale` (factors on one "
+    "of them).",
 }
 
 
@@ -49,16 +49,24 @@ def _type(node: dict[str, Any], defs: dict[str, Any]) -> str:
         inner = _type(items, defs)
         n, m = node.get("minItems"), node.get("maxItems")
         if inner.startswith("list of") and n == m and n is not None:
-            return f"{n} x {items.get('minItems', '?')} matrix" if items.get(
-                "minItems") == items.get("maxItems") else f"list of {n} lists"
+            return (
+                f"{n} x {items.get('minItems', '?')} matrix"
+                if items.get("minItems") == items.get("maxItems")
+                else f"list of {n} lists"
+            )
         if inner.startswith("list of"):
             return "matrix (list of rows)"
         count = f"{n} " if n is not None and n == m else ""
         if inner == "any":
             return f"list of {count}values"
         return f"list of {count}{inner}s" if inner != "table" else "list of tables"
-    return {"number": "number", "integer": "integer", "string": "string",
-            "boolean": "boolean", "object": "table"}.get(kind, kind)
+    return {
+        "number": "number",
+        "integer": "integer",
+        "string": "string",
+        "boolean": "boolean",
+        "object": "table",
+    }.get(kind, kind)
 
 
 def _default(node: dict[str, Any]) -> str:
@@ -76,8 +84,12 @@ def _allowed(node: dict[str, Any]) -> str:
         parts.append(", ".join(f"`{json.dumps(v)}`" for v in node["enum"]))
     if "const" in node:
         parts.append(f"`{json.dumps(node['const'])}`")
-    for word, sym in (("exclusiveMinimum", ">"), ("minimum", ">="), ("exclusiveMaximum", "<"),
-                      ("maximum", "<=")):
+    for word, sym in (
+        ("exclusiveMinimum", ">"),
+        ("minimum", ">="),
+        ("exclusiveMaximum", "<"),
+        ("maximum", "<="),
+    ):
         if word in node:
             parts.append(f"{sym} {node[word]}")
     return "; ".join(parts)
@@ -98,8 +110,14 @@ def _label(variant: dict[str, Any]) -> str:
     return str(variant.get("title", ""))
 
 
-def _tables(path: str, node: dict[str, Any], defs: dict[str, Any], out: list[str],
-            label: str = "", array: bool = False) -> None:
+def _tables(
+    path: str,
+    node: dict[str, Any],
+    defs: dict[str, Any],
+    out: list[str],
+    label: str = "",
+    array: bool = False,
+) -> None:
     node = _resolve(node, defs)
     required = set(node.get("required", []))
     rows: list[str] = []
@@ -118,8 +136,10 @@ def _tables(path: str, node: dict[str, Any], defs: dict[str, Any], out: list[str
                 variant = _resolve(option, defs)
                 subs.append((child, variant, _label(variant), False))
         cell = {**prop, "_required": key in required}
-        rows.append(f"| `{key}` | {_type(prop, defs)} | {_default(cell)} | "
-                    f"{prop.get('units', '')} | {_allowed(prop)} | {_meaning(prop)} |")
+        rows.append(
+            f"| `{key}` | {_type(prop, defs)} | {_default(cell)} | "
+            f"{prop.get('units', '')} | {_allowed(prop)} | {_meaning(prop)} |"
+        )
     if rows:
         heading = (f"`[[{path}]]`" if array else f"`[{path}]`") if path else "top level"
         out.append(f"\n### {heading}{f' ({label})' if label else ''}\n")
@@ -137,20 +157,25 @@ def _tables(path: str, node: dict[str, Any], defs: dict[str, Any], out: list[str
 
 def markdown(schemas: dict[str, dict[str, Any]]) -> str:
     """The Markdown reference of the file kinds from their JSON Schemas."""
-    out = ["# File keys: scenario, design and campaign files", "",
-           "Generated from the declarations in the package (`rpfc schema --markdown`); do "
-           "not edit by hand. `rpfc schema scenario|design|campaign` prints the JSON Schema "
-           "of a kind, for an editor (Even Better TOML / taplo) to validate a file as it is "
-           "typed: `rpfc schema scenario > scenario.schema.json`, then start the TOML file "
-           "with the line `#:schema ./scenario.schema.json` (or map the files to the schema "
-           "in `.taplo.toml`). Units are SI, except the angles of `[limits]` (degrees).", "",
-           "An unknown key, a wrong type (a boolean or a string where a number is meant, a "
-           "float where an integer is meant), a list of the wrong length or a value out of "
-           "range is refused with an error that names the dotted key, e.g. "
-           "`controller.translational.time_constant must be a number (s), got True`. Checks "
-           "that involve two keys (`duration` a whole number of `dt`, `omega_min` below "
-           "`omega_max`, turbulence needing `airspeed`) are made by rpfc, not by the JSON "
-           "Schema.", ""]
+    out = [
+        "# File keys: scenario, design and campaign files",
+        "",
+        "Generated from the declarations in the package (`rpfc schema --markdown`); do "
+        "not edit by hand. `rpfc schema scenario|design|campaign` prints the JSON Schema "
+        "of a kind, for an editor (Even Better TOML / taplo) to validate a file as it is "
+        "typed: `rpfc schema scenario > scenario.schema.json`, then start the TOML file "
+        "with the line `#:schema ./scenario.schema.json` (or map the files to the schema "
+        "in `.taplo.toml`). Units are SI, except the angles of `[limits]` (degrees).",
+        "",
+        "An unknown key, a wrong type (a boolean or a string where a number is meant, a "
+        "float where an integer is meant), a list of the wrong length or a value out of "
+        "range is refused with an error that names the dotted key, e.g. "
+        "`controller.translational.time_constant must be a number (s), got True`. Checks "
+        "that involve two keys (`duration` a whole number of `dt`, `omega_min` below "
+        "`omega_max`, turbulence needing `airspeed`) are made by rpfc, not by the JSON "
+        "Schema.",
+        "",
+    ]
     for kind, schema in schemas.items():
         out.append(f"\n## {kind.capitalize()} files\n")
         out.append(INTRO.get(kind, "") + "\n")

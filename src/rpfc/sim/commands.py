@@ -39,8 +39,14 @@ FloatArray = NDArray[np.float64]
 #: Layout of a built-in command's parameter vector (:meth:`PaperCommand.parameters`...):
 #: the kind's index in COMMAND_KINDS, (c_x, c_y, c_z) m (the position for "hover"),
 #: angular frequency rad/s, step start s.
-COMMAND_PARAMETERS = ("code", "amplitude_x", "amplitude_y", "amplitude_z",
-                      "angular_frequency", "start")
+COMMAND_PARAMETERS = (
+    "code",
+    "amplitude_x",
+    "amplitude_y",
+    "amplitude_z",
+    "angular_frequency",
+    "start",
+)
 CMD_CODE, CMD_AMPLITUDE, CMD_ANGULAR_FREQUENCY, CMD_START = 0, 1, 4, 5
 PAPER = COMMAND_KINDS.index("paper")
 AS_PRINTED = COMMAND_KINDS.index("as-printed")
@@ -49,8 +55,7 @@ STEP = COMMAND_KINDS.index("step")
 
 
 @jitable
-def paper_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
-                      out: FloatArray) -> None:
+def paper_sample_into(cx: float, cy: float, cz: float, w: float, t: float, out: FloatArray) -> None:
     """zeta_c(t) = [c_x sin(w t); c_y (1 - cos(w t)); -c_z] (eq. 90, fitted), m."""
     wt = w * t
     out[0] = cx * math.sin(wt)
@@ -59,8 +64,9 @@ def paper_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
 
 
 @jitable
-def as_printed_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
-                           out: FloatArray) -> None:
+def as_printed_sample_into(
+    cx: float, cy: float, cz: float, w: float, t: float, out: FloatArray
+) -> None:
     """zeta_c(t) = [c_x sin(w t); c_y cos(w t); +c_z] (eq. 90 as printed), m."""
     wt = w * t
     out[0] = cx * math.sin(wt)
@@ -69,8 +75,9 @@ def as_printed_sample_into(cx: float, cy: float, cz: float, w: float, t: float,
 
 
 @jitable
-def step_sample_into(cx: float, cy: float, cz: float, start: float, t: float,
-                     out: FloatArray) -> None:
+def step_sample_into(
+    cx: float, cy: float, cz: float, start: float, t: float, out: FloatArray
+) -> None:
     """zeta_c(t) = (c_x, c_y, c_z) for t >= start, else 0, m."""
     on = 1.0 if t >= start else 0.0
     out[0] = on * cx

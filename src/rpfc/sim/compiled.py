@@ -94,11 +94,24 @@ _law = njit(gain_law_into, inline=True)
 _law_reset = njit(gain_law_reset, inline=True)
 
 
-def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
-            p_ctrl: FloatArray, dt: float, integrator: int, LT: GainPack, LR: GainPack,
-            opts: FloatArray, noise: FloatArray, has_noise: bool, record: bool,
-            REC: FloatArray, metrics: FloatArray, sat: FloatArray
-            ) -> tuple[int, int, int, int]:
+def _fly_py(
+    x0: FloatArray,
+    zc: FloatArray,
+    D: FloatArray,
+    p_plant: FloatArray,
+    p_ctrl: FloatArray,
+    dt: float,
+    integrator: int,
+    LT: GainPack,
+    LR: GainPack,
+    opts: FloatArray,
+    noise: FloatArray,
+    has_noise: bool,
+    record: bool,
+    REC: FloatArray,
+    metrics: FloatArray,
+    sat: FloatArray,
+) -> tuple[int, int, int, int]:
     """One flight. Returns (status code, status step, clipped samples, samples recorded).
 
     ``opts`` has the layout :data:`~rpfc.sim.layout.OPTION_NAMES`; ``noise`` (K, 16) is
@@ -168,11 +181,43 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
             ctilt = math.cos(x[6]) * math.cos(x[7])  # the metric uses the true state
         for i in range(3):
             yc[i] = zc[k, i]
-        _law(LT.is_rpfc, LT.Kx, LT.Kc, LT.S, LT.Ksigma, LT.SAmI, LT.SB, st, xpt, rt, ct, xt,
-             yc, u0t, u1t, ut)
+        _law(
+            LT.is_rpfc,
+            LT.Kx,
+            LT.Kc,
+            LT.S,
+            LT.Ksigma,
+            LT.SAmI,
+            LT.SB,
+            st,
+            xpt,
+            rt,
+            ct,
+            xt,
+            yc,
+            u0t,
+            u1t,
+            ut,
+        )
         Fz = _attitude(ut, p_ctrl, eta_c)
-        _law(LR.is_rpfc, LR.Kx, LR.Kc, LR.S, LR.Ksigma, LR.SAmI, LR.SB, sr, xpr, rr, cr, xr,
-             eta_c, u0r, u1r, ur)
+        _law(
+            LR.is_rpfc,
+            LR.Kx,
+            LR.Kc,
+            LR.S,
+            LR.Ksigma,
+            LR.SAmI,
+            LR.SB,
+            sr,
+            xpr,
+            rr,
+            cr,
+            xr,
+            eta_c,
+            u0r,
+            u1r,
+            ur,
+        )
         if _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k
@@ -226,23 +271,81 @@ def _fly_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
 _fly = njit(_fly_py)
 
 
-def _fly_rk4_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
-                p_ctrl: FloatArray, dt: float, LT: GainPack, LR: GainPack, opts: FloatArray,
-                noise: FloatArray, has_noise: bool, record: bool, REC: FloatArray,
-                metrics: FloatArray, sat: FloatArray) -> tuple[int, int, int, int]:
+def _fly_rk4_py(
+    x0: FloatArray,
+    zc: FloatArray,
+    D: FloatArray,
+    p_plant: FloatArray,
+    p_ctrl: FloatArray,
+    dt: float,
+    LT: GainPack,
+    LR: GainPack,
+    opts: FloatArray,
+    noise: FloatArray,
+    has_noise: bool,
+    record: bool,
+    REC: FloatArray,
+    metrics: FloatArray,
+    sat: FloatArray,
+) -> tuple[int, int, int, int]:
     """:func:`_fly_py` with the integrator fixed to RK4: a constant integrator lets LLVM
     specialise the inner step (measured about 15 % faster than a runtime choice)."""
-    return _fly(x0, zc, D, p_plant, p_ctrl, dt, RK4, LT, LR, opts, noise, has_noise, record,
-                REC, metrics, sat)
+    return _fly(
+        x0,
+        zc,
+        D,
+        p_plant,
+        p_ctrl,
+        dt,
+        RK4,
+        LT,
+        LR,
+        opts,
+        noise,
+        has_noise,
+        record,
+        REC,
+        metrics,
+        sat,
+    )
 
 
-def _fly_euler_py(x0: FloatArray, zc: FloatArray, D: FloatArray, p_plant: FloatArray,
-                  p_ctrl: FloatArray, dt: float, LT: GainPack, LR: GainPack, opts: FloatArray,
-                  noise: FloatArray, has_noise: bool, record: bool, REC: FloatArray,
-                  metrics: FloatArray, sat: FloatArray) -> tuple[int, int, int, int]:
+def _fly_euler_py(
+    x0: FloatArray,
+    zc: FloatArray,
+    D: FloatArray,
+    p_plant: FloatArray,
+    p_ctrl: FloatArray,
+    dt: float,
+    LT: GainPack,
+    LR: GainPack,
+    opts: FloatArray,
+    noise: FloatArray,
+    has_noise: bool,
+    record: bool,
+    REC: FloatArray,
+    metrics: FloatArray,
+    sat: FloatArray,
+) -> tuple[int, int, int, int]:
     """:func:`_fly_py` with the integrator fixed to explicit Euler."""
-    return _fly(x0, zc, D, p_plant, p_ctrl, dt, EULER, LT, LR, opts, noise, has_noise, record,
-                REC, metrics, sat)
+    return _fly(
+        x0,
+        zc,
+        D,
+        p_plant,
+        p_ctrl,
+        dt,
+        EULER,
+        LT,
+        LR,
+        opts,
+        noise,
+        has_noise,
+        record,
+        REC,
+        metrics,
+        sat,
+    )
 
 
 _fly_by_integrator = {RK4: njit(_fly_rk4_py), EULER: njit(_fly_euler_py)}
@@ -325,14 +428,34 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
     kernel = _fly_by_integrator[INTEGRATOR_CODES[scenario.simulation.integrator]]
     start = time.perf_counter()
     status, step, clipped, n = kernel(
-        x0, np.ascontiguousarray(zc), np.ascontiguousarray(D), p_plant, p_ctrl,
-        scenario.simulation.dt, LT, LR, opts,
-        noise if has_noise else np.zeros((1, STATE_SIZE)), has_noise, record, REC, metrics, sat)
+        x0,
+        np.ascontiguousarray(zc),
+        np.ascontiguousarray(D),
+        p_plant,
+        p_ctrl,
+        scenario.simulation.dt,
+        LT,
+        LR,
+        opts,
+        noise if has_noise else np.zeros((1, STATE_SIZE)),
+        has_noise,
+        record,
+        REC,
+        metrics,
+        sat,
+    )
     elapsed = time.perf_counter() - start
-    rpfc_loops = tuple(name for name, pk in zip(LOOP_NAMES, (LT, LR), strict=True)
-                       if pk.is_rpfc)
+    rpfc_loops = tuple(name for name, pk in zip(LOOP_NAMES, (LT, LR), strict=True) if pk.is_rpfc)
     blocks, loops = record_arrays(REC[:n], rpfc_loops) if record else ({}, {})
     return CompiledFlight(
-        t=t[:n], position_command=zc[:n], blocks=blocks, loops=loops, metrics=metrics,
-        status=FlightStatus.from_code(status), status_step=None if step < 0 else int(step),
-        clipped=int(clipped), saturated=sat, elapsed=elapsed)
+        t=t[:n],
+        position_command=zc[:n],
+        blocks=blocks,
+        loops=loops,
+        metrics=metrics,
+        status=FlightStatus.from_code(status),
+        status_step=None if step < 0 else int(step),
+        clipped=int(clipped),
+        saturated=sat,
+        elapsed=elapsed,
+    )

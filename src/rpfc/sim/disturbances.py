@@ -54,8 +54,17 @@ FloatArray = NDArray[np.float64]
 #: Layout of a built-in disturbance's parameter vector (:meth:`ConstantDisturbance.
 #: parameters`...): the kind's index in DISTURBANCE_KINDS, force (3) N, moment (3) N m,
 #: angular frequency rad/s, and the force's frame (index in FRAMES: 0 body, 1 inertial).
-DISTURBANCE_PARAMETERS = ("code", "force_x", "force_y", "force_z", "moment_x", "moment_y",
-                          "moment_z", "angular_frequency", "frame")
+DISTURBANCE_PARAMETERS = (
+    "code",
+    "force_x",
+    "force_y",
+    "force_z",
+    "moment_x",
+    "moment_y",
+    "moment_z",
+    "angular_frequency",
+    "frame",
+)
 DIST_CODE, DIST_FORCE, DIST_MOMENT, DIST_ANGULAR_FREQUENCY, DIST_FRAME = 0, 1, 4, 7, 8
 NONE = DISTURBANCE_KINDS.index("none")
 CONSTANT = DISTURBANCE_KINDS.index("constant")
@@ -123,11 +132,16 @@ def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
     return F, M
 
 
-def _parameters(code: int, force: tuple[float, float, float],
-                moment: tuple[float, float, float], angular_frequency: float,
-                frame: str) -> FloatArray:
-    return np.array([code, *force, *moment, angular_frequency, FRAMES.index(frame)],
-                    dtype=np.float64)
+def _parameters(
+    code: int,
+    force: tuple[float, float, float],
+    moment: tuple[float, float, float],
+    angular_frequency: float,
+    frame: str,
+) -> FloatArray:
+    return np.array(
+        [code, *force, *moment, angular_frequency, FRAMES.index(frame)], dtype=np.float64
+    )
 
 
 @runtime_checkable
@@ -226,8 +240,7 @@ class PeriodicDisturbance:
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
-        return _parameters(self.code, self.force, self.moment, self.angular_frequency,
-                           self.frame)
+        return _parameters(self.code, self.force, self.moment, self.angular_frequency, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         return _evaluate(self.parameters(), t)

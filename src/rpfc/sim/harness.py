@@ -46,8 +46,15 @@ def command_queue(opts: FloatArray, x0: FloatArray) -> FloatArray:
 
 
 @jitable
-def actuate_into(queue: FloatArray, k: int, command: FloatArray, omin: float, omax: float,
-                 saturated: FloatArray, w: FloatArray) -> None:
+def actuate_into(
+    queue: FloatArray,
+    k: int,
+    command: FloatArray,
+    omin: float,
+    omax: float,
+    saturated: FloatArray,
+    w: FloatArray,
+) -> None:
     """The plant's rotor inputs at sample ``k``: the command of sample ``k - delay``
     (ring buffer ``queue``, see :func:`command_queue`) saturated to
     ``[omin, omax]`` (rad/s, ``opts[OPT_OMEGA_MIN]``, ``opts[OPT_OMEGA_MAX]``) into

@@ -78,8 +78,9 @@ REC_ROTATIONAL_U1: int = RECORD_SLICES["rotational.u1"].start
 REC_ROTATIONAL_SIGMA: int = RECORD_SLICES["rotational.sigma"].start
 
 
-def record_arrays(record: FloatArray, loops: tuple[str, ...]
-                  ) -> tuple[dict[str, FloatArray], dict[str, dict[str, FloatArray]]]:
+def record_arrays(
+    record: FloatArray, loops: tuple[str, ...]
+) -> tuple[dict[str, FloatArray], dict[str, dict[str, FloatArray]]]:
     """Split a record (K, RECORD_WIDTH) into the named arrays (contiguous copies).
 
     Returns the per-sample blocks by name (``state``, ``attitude_command``, ...) and, for
@@ -93,10 +94,17 @@ def record_arrays(record: FloatArray, loops: tuple[str, ...]
     >>> blocks["rotor_command"].shape, sorted(sig["rotational"]), float(u0[0, 0])
     ((2, 4), ['sigma', 'u0', 'u1'], 38.0)
     """
-    blocks = {name: np.ascontiguousarray(record[:, RECORD_SLICES[name]])
-              for name, _ in RECORD_COLUMNS if "." not in name}
-    signals = {loop: {s: np.ascontiguousarray(record[:, RECORD_SLICES[f"{loop}.{s}"]])
-                      for s in LOOP_SIGNALS} for loop in loops}
+    blocks = {
+        name: np.ascontiguousarray(record[:, RECORD_SLICES[name]])
+        for name, _ in RECORD_COLUMNS
+        if "." not in name
+    }
+    signals = {
+        loop: {
+            s: np.ascontiguousarray(record[:, RECORD_SLICES[f"{loop}.{s}"]]) for s in LOOP_SIGNALS
+        }
+        for loop in loops
+    }
     return blocks, signals
 
 
@@ -104,8 +112,15 @@ def record_arrays(record: FloatArray, loops: tuple[str, ...]
 #: The plant-side settings both engines use, one float each: rotor speed limits (rad/s),
 #: actuator delay (samples), tilt limit (rad) and the samples it may last, position
 #: bound (m), attitude-singularity limit (rad).
-OPTION_NAMES = ("omega_min", "omega_max", "delay_steps", "tilt", "tilt_steps", "position",
-                "attitude_singular")
+OPTION_NAMES = (
+    "omega_min",
+    "omega_max",
+    "delay_steps",
+    "tilt",
+    "tilt_steps",
+    "position",
+    "attitude_singular",
+)
 OPT_OMEGA_MIN: int = OPTION_NAMES.index("omega_min")
 OPT_OMEGA_MAX: int = OPTION_NAMES.index("omega_max")
 OPT_DELAY_STEPS: int = OPTION_NAMES.index("delay_steps")

@@ -174,8 +174,10 @@ class LoopSettings:
         """
         if self.input_bound is None:
             if weight is None:
-                raise ScenarioError("input_bound is omitted (a fraction of the weight M g): "
-                                    "design the loop with the vehicle's weight")
+                raise ScenarioError(
+                    "input_bound is omitted (a fraction of the weight M g): "
+                    "design the loop with the vehicle's weight"
+                )
             return self.input_weight_fraction * weight
         return self.input_bound
 

@@ -54,14 +54,20 @@ def parse_preset_name(name: str) -> tuple[str, int, str]:
     """
     parts = name.split("-") if isinstance(name, str) else []
     cond = parts[2].removeprefix("condition") if len(parts) > 2 else ""
-    if len(parts) < 3 or parts[0] != "paper" or not parts[2].startswith("condition") or \
-            not cond.isdigit():
-        raise ScenarioError("preset name must look like 'paper-rpfc-condition2[-variant]', "
-                            f"got {name!r}")
+    if (
+        len(parts) < 3
+        or parts[0] != "paper"
+        or not parts[2].startswith("condition")
+        or not cond.isdigit()
+    ):
+        raise ScenarioError(
+            f"preset name must look like 'paper-rpfc-condition2[-variant]', got {name!r}"
+        )
     variant = "-".join(parts[3:]) or "paper"
     if variant not in PAPER_VARIANTS:
-        raise ScenarioError(f"preset variant must be one of "
-                            f"{', '.join(map(repr, PAPER_VARIANTS))}, got {variant!r}")
+        raise ScenarioError(
+            f"preset variant must be one of {', '.join(map(repr, PAPER_VARIANTS))}, got {variant!r}"
+        )
     return parts[1], int(cond), variant
 
 
@@ -105,8 +111,7 @@ def paper_scenario(controller: str, condition: int, variant: str = "paper") -> S
     else:
         force, moment, wd = (f, -f, f), (mo, mo, -mo), PAPER_DISTURBANCE_FREQUENCY
     kind = {1: "none", 2: "constant", 3: "periodic"}[condition]
-    disturbance = (DisturbanceSpec() if condition == 1
-                   else DisturbanceSpec(kind, force, moment, wd))
+    disturbance = DisturbanceSpec() if condition == 1 else DisturbanceSpec(kind, force, moment, wd)
     titles = {1: "nominal", 2: "constant disturbance", 3: "periodic disturbance"}
     suffix = "" if variant == "paper" else f"-{variant}"
     return Scenario(

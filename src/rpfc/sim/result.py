@@ -56,8 +56,13 @@ class FlightStatus(enum.StrEnum):
     def exit_code(self) -> int:
         """CLI exit code: 0 ok, 3 non_finite, 4 tilt_exceeded, 5 position_diverged,
         6 attitude_singular."""
-        return {"ok": 0, "non_finite": 3, "tilt_exceeded": 4, "position_diverged": 5,
-                "attitude_singular": 6}[self.value]
+        return {
+            "ok": 0,
+            "non_finite": 3,
+            "tilt_exceeded": 4,
+            "position_diverged": 5,
+            "attitude_singular": 6,
+        }[self.value]
 
     @property
     def diverged(self) -> bool:
@@ -96,8 +101,6 @@ STATUS_CODES: tuple[str, ...] = tuple(s.value for s in FlightStatus)
 def status_message(status: FlightStatus, lim: Any) -> str:
     """The one-line reason for a status (the same from both engines)."""
     return FlightStatus(status).message(lim)
-
-
 
 
 @dataclass(eq=False)
@@ -213,8 +216,10 @@ class FlightResult:
     @property
     def ise(self) -> dict[str, float]:
         """ISE per output (x, y, z, phi, theta, psi) over the recorded samples."""
-        return ise(np.hstack([self.position_command, self.attitude_command]),
-                   np.hstack([self.position, self.attitude]))
+        return ise(
+            np.hstack([self.position_command, self.attitude_command]),
+            np.hstack([self.position, self.attitude]),
+        )
 
     @property
     def msv(self) -> dict[str, float]:
@@ -290,18 +295,27 @@ class FlightResult:
     def save(self, path: str | Path) -> Path:
         """Save to a NumPy ``.npz`` archive with the scenario and metadata as JSON."""
         arrays = {
-            "t": self.t, "state": self.state, "position_command": self.position_command,
-            "attitude_command": self.attitude_command, "rotor_command": self.rotor_command,
-            "force": self.force, "moment": self.moment,
+            "t": self.t,
+            "state": self.state,
+            "position_command": self.position_command,
+            "attitude_command": self.attitude_command,
+            "rotor_command": self.rotor_command,
+            "force": self.force,
+            "moment": self.moment,
         }
         for loop, sig in self.loops.items():
             for name, arr in sig.items():
                 arrays[f"loop__{loop}__{name}"] = arr
         meta = {
-            "scenario": self.scenario.to_dict(), "status": self.status.value,
-            "status_step": self.status_step, "message": self.message,
-            "clipped_steps": self.clipped_steps, "engine": self.engine, "elapsed": self.elapsed,
-            "rotor_saturation": list(self.rotor_saturation), "notes": self.notes,
+            "scenario": self.scenario.to_dict(),
+            "status": self.status.value,
+            "status_step": self.status_step,
+            "message": self.message,
+            "clipped_steps": self.clipped_steps,
+            "engine": self.engine,
+            "elapsed": self.elapsed,
+            "rotor_saturation": list(self.rotor_saturation),
+            "notes": self.notes,
         }
         arrays["meta"] = np.array(json.dumps(meta))
         target = Path(path)
@@ -325,12 +339,17 @@ class FlightResult:
             _, loop, name = key.split("__")
             loops.setdefault(loop, {})[name] = data.pop(key)
         return cls(
-            scenario=load_scenario(meta["scenario"]), loops=loops,
-            status=FlightStatus(meta["status"]), status_step=meta["status_step"],
-            message=meta["message"], clipped_steps=meta["clipped_steps"],
-            engine=meta["engine"], elapsed=meta["elapsed"],
+            scenario=load_scenario(meta["scenario"]),
+            loops=loops,
+            status=FlightStatus(meta["status"]),
+            status_step=meta["status_step"],
+            message=meta["message"],
+            clipped_steps=meta["clipped_steps"],
+            engine=meta["engine"],
+            elapsed=meta["elapsed"],
             rotor_saturation=tuple(meta.get("rotor_saturation", (0.0,) * 4)),
-            notes=meta.get("notes", []), **data,
+            notes=meta.get("notes", []),
+            **data,
         )
 
     def summary(self) -> str:

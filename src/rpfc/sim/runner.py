@@ -41,6 +41,7 @@ ENGINES = ENGINE_NAMES
 #: Failure limits (alias kept for callers): see :class:`rpfc.sim.conditions.LimitsSpec`.
 FlightLimits = LimitsSpec
 
+
 def simulate(
     scenario: Scenario | dict[str, Any] | str,
     engine: str | None = None,
@@ -122,8 +123,7 @@ class _PythonFlight:
         self.sat = np.zeros(4)
         self.clipped = 0
 
-    def _record(self, k: int, x: np.ndarray, out: Any, state: Any,
-                loops: tuple[str, ...]) -> None:
+    def _record(self, k: int, x: np.ndarray, out: Any, state: Any, loops: tuple[str, ...]) -> None:
         row, sl = self.record[k], RECORD_SLICES
         row[sl["state"]] = x
         row[sl["attitude_command"]] = out.attitude_command
@@ -142,8 +142,11 @@ class _PythonFlight:
         dt = self.scenario.simulation.dt
         x = hover_state(self.scenario.plant_vehicle)
         state = flight_control_initial_state(self.design, x if noise is None else x + noise[0])
-        loops = tuple(name for name in LOOP_NAMES  # RPFC and ISMC loops
-                      if getattr(self.design, name).records_sliding)
+        loops = tuple(
+            name
+            for name in LOOP_NAMES  # RPFC and ISMC loops
+            if getattr(self.design, name).records_sliding
+        )
         queue = command_queue(opts, x)  # commands in flight (delay)
         omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
         w = np.empty(INPUT_SIZE)
@@ -174,31 +177,82 @@ class _PythonFlight:
         elapsed = time.perf_counter() - start
         blocks, signals = record_arrays(self.record[:n], loops)
         return _result(
-            self.scenario, self.t[:n], self.zeta_c[:n], blocks, signals, status, status_step,
-            self.lim, clipped=int(self.clipped), engine="python", elapsed=elapsed, notes=notes,
-            saturated=self.sat, samples=n,
-            step_time={} if self.times is None else {"controller": self.times[:n]})
+            self.scenario,
+            self.t[:n],
+            self.zeta_c[:n],
+            blocks,
+            signals,
+            status,
+            status_step,
+            self.lim,
+            clipped=int(self.clipped),
+            engine="python",
+            elapsed=elapsed,
+            notes=notes,
+            saturated=self.sat,
+            samples=n,
+            step_time={} if self.times is None else {"controller": self.times[:n]},
+        )
 
 
-def _result(scenario: Scenario, t: np.ndarray, zeta_c: np.ndarray,
-            blocks: dict[str, np.ndarray], loops: dict[str, dict[str, np.ndarray]],
-            status: FlightStatus, status_step: int | None, lim: LimitsSpec, *, clipped: int,
-            engine: str, elapsed: float, notes: list[str], saturated: np.ndarray,
-            samples: int, step_time: dict[str, np.ndarray]) -> FlightResult:
+def _result(
+    scenario: Scenario,
+    t: np.ndarray,
+    zeta_c: np.ndarray,
+    blocks: dict[str, np.ndarray],
+    loops: dict[str, dict[str, np.ndarray]],
+    status: FlightStatus,
+    status_step: int | None,
+    lim: LimitsSpec,
+    *,
+    clipped: int,
+    engine: str,
+    elapsed: float,
+    notes: list[str],
+    saturated: np.ndarray,
+    samples: int,
+    step_time: dict[str, np.ndarray],
+) -> FlightResult:
     """The :class:`FlightResult` of either engine's record (named blocks)."""
     return FlightResult(
-        scenario=scenario, t=t, position_command=zeta_c, state=blocks["state"],
-        attitude_command=blocks["attitude_command"], rotor_command=blocks["rotor_command"],
-        force=blocks["force"], moment=blocks["moment"], loops=loops, status=status,
-        status_step=status_step, message=status_message(status, lim), clipped_steps=clipped,
-        engine=engine, elapsed=elapsed, notes=notes,
+        scenario=scenario,
+        t=t,
+        position_command=zeta_c,
+        state=blocks["state"],
+        attitude_command=blocks["attitude_command"],
+        rotor_command=blocks["rotor_command"],
+        force=blocks["force"],
+        moment=blocks["moment"],
+        loops=loops,
+        status=status,
+        status_step=status_step,
+        message=status_message(status, lim),
+        clipped_steps=clipped,
+        engine=engine,
+        elapsed=elapsed,
+        notes=notes,
         rotor_saturation=tuple(float(v) / samples for v in saturated),  # type: ignore[arg-type]
-        step_time=step_time)
+        step_time=step_time,
+    )
 
 
-def _from_compiled(scenario: Scenario, out: compiled.CompiledFlight,
-                   lim: LimitsSpec) -> FlightResult:
-    return _result(scenario, out.t, out.position_command, out.blocks, out.loops, out.status,
-                   out.status_step, lim, clipped=out.clipped, engine="compiled",
-                   elapsed=out.elapsed, notes=[], saturated=out.saturated,
-                   samples=max(1, out.t.size), step_time={})
+def _from_compiled(
+    scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec
+) -> FlightResult:
+    return _result(
+        scenario,
+        out.t,
+        out.position_command,
+        out.blocks,
+        out.loops,
+        out.status,
+        out.status_step,
+        lim,
+        clipped=out.clipped,
+        engine="compiled",
+        elapsed=out.elapsed,
+        notes=[],
+        saturated=out.saturated,
+        samples=max(1, out.t.size),
+        step_time={},
+    )

@@ -39,8 +39,7 @@ def validate_scenario(data: Any) -> Scenario:
 
 def is_preset_name(source: str | Path) -> bool:
     """True for a string that names a paper preset rather than a file."""
-    return isinstance(source, str) and source.startswith("paper-") and not \
-        source.endswith(".toml")
+    return isinstance(source, str) and source.startswith("paper-") and not source.endswith(".toml")
 
 
 def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:

@@ -50,14 +50,15 @@ def signals_of(scenario: Scenario) -> tuple[FloatArray, FloatArray, FloatArray]:
         if not np.all(np.isfinite(arr)):
             raise ScenarioError(f"{name} has non-finite values")
     D = np.zeros((t.size, DISTURBANCE_INPUT_WIDTH))
-    D[:, IN_MOMENT:IN_MOMENT + 3] = M
+    D[:, IN_MOMENT : IN_MOMENT + 3] = M
     if getattr(component, "frame", "body") == "inertial":
-        D[:, IN_INERTIAL_FORCE:IN_INERTIAL_FORCE + 3] = F
+        D[:, IN_INERTIAL_FORCE : IN_INERTIAL_FORCE + 3] = F
     else:
-        D[:, IN_BODY_FORCE:IN_BODY_FORCE + 3] = F
+        D[:, IN_BODY_FORCE : IN_BODY_FORCE + 3] = F
     if scenario.wind.active:
-        D[:, IN_INERTIAL_FORCE:IN_INERTIAL_FORCE + 3] += scenario.wind.force(
-            t, scenario.simulation.dt)
+        D[:, IN_INERTIAL_FORCE : IN_INERTIAL_FORCE + 3] += scenario.wind.force(
+            t, scenario.simulation.dt
+        )
     return t, zeta_c, D
 
 

@@ -84,18 +84,22 @@ def _filter_ss(L: float, sigma: float, V: float, axis: str) -> tuple[FloatArray,
     tau = L / V
     if axis == "u":
         k = sigma * math.sqrt(2 * L / (math.pi * V))
-        return (np.array([[-1 / tau]]), np.array([[1.0]]), np.array([[k / tau]]),
-                np.array([[0.0]]))
+        return (np.array([[-1 / tau]]), np.array([[1.0]]), np.array([[k / tau]]), np.array([[0.0]]))
     k = sigma * math.sqrt(L / (math.pi * V))
     # k (1 + sqrt3 tau s) / (1 + tau s)^2 in controllable canonical form
     a1, a0 = 2 / tau, 1 / tau**2
     b1, b0 = k * math.sqrt(3) / tau, k / tau**2
-    return (np.array([[0.0, 1.0], [-a0, -a1]]), np.array([[0.0], [1.0]]),
-            np.array([[b0, b1]]), np.array([[0.0]]))
+    return (
+        np.array([[0.0, 1.0], [-a0, -a1]]),
+        np.array([[0.0], [1.0]]),
+        np.array([[b0, b1]]),
+        np.array([[0.0]]),
+    )
 
 
-def dryden_velocity(t_count: int, dt: float, altitude: float, w20: float, airspeed: float,
-                    rng: np.random.Generator) -> FloatArray:
+def dryden_velocity(
+    t_count: int, dt: float, altitude: float, w20: float, airspeed: float, rng: np.random.Generator
+) -> FloatArray:
     """Turbulence velocities (m/s) along (u, v, w) at ``t_count`` samples.
 
     Unit white noise (one-sided PSD 1 in omega, i.e. variance ``pi / dt`` per sample,
@@ -194,18 +198,26 @@ class WindSpec:
 
     steady: Vec3 = key("mean wind, inertial NED", "m/s", default=(0.0, 0.0, 0.0))
     turbulence: Annotated[str, OneOf(TURBULENCE_KINDS)] = key(
-        "Dryden turbulence: light, moderate, severe (W20 = 15, 30, 45 kt) or custom",
-        default="none")
-    w20: Number = key("wind speed at 20 ft for turbulence = custom", "m/s", default=0.0,
-                      allow_inf_nan=False)
-    altitude: Number = key("altitude of the Dryden scale lengths", "m", default=10.0,
-                           allow_inf_nan=False)
-    airspeed: Number = key("V of the Dryden filters (speed relative to the air)", "m/s",
-                           default=5.0, allow_inf_nan=False)
-    gusts: tuple[Gust, ...] = key("1 - cosine discrete gusts: [{start, length, amplitude}, "
-                                  "...]", factory=tuple)
-    drag: Number = key("k_w: wind force = k_w v_wind, inertial frame", "N s/m", default=0.1,
-                       allow_inf_nan=False)
+        "Dryden turbulence: light, moderate, severe (W20 = 15, 30, 45 kt) or custom", default="none"
+    )
+    w20: Number = key(
+        "wind speed at 20 ft for turbulence = custom", "m/s", default=0.0, allow_inf_nan=False
+    )
+    altitude: Number = key(
+        "altitude of the Dryden scale lengths", "m", default=10.0, allow_inf_nan=False
+    )
+    airspeed: Number = key(
+        "V of the Dryden filters (speed relative to the air)",
+        "m/s",
+        default=5.0,
+        allow_inf_nan=False,
+    )
+    gusts: tuple[Gust, ...] = key(
+        "1 - cosine discrete gusts: [{start, length, amplitude}, ...]", factory=tuple
+    )
+    drag: Number = key(
+        "k_w: wind force = k_w v_wind, inertial frame", "N s/m", default=0.1, allow_inf_nan=False
+    )
     seed: Integer = key("seed of the turbulence generator", default=0)
 
     @pydantic.model_validator(mode="after")
@@ -219,7 +231,7 @@ class WindSpec:
     @property
     def active(self) -> bool:
         """True if there is any wind."""
-        return (any(self.steady) or self.turbulence != "none" or bool(self.gusts))
+        return any(self.steady) or self.turbulence != "none" or bool(self.gusts)
 
     def velocity(self, t: FloatArray, dt: float) -> FloatArray:
         """Wind velocity (K, 3), m/s, NED, at the sample times ``t``."""
@@ -227,8 +239,9 @@ class WindSpec:
         v = np.tile(np.asarray(self.steady, dtype=float), (t.size, 1))
         if self.turbulence != "none":
             w20 = self.w20 if self.turbulence == "custom" else INTENSITY_W20[self.turbulence]
-            uvw = dryden_velocity(t.size, dt, self.altitude, w20, self.airspeed,
-                                  np.random.default_rng(self.seed))
+            uvw = dryden_velocity(
+                t.size, dt, self.altitude, w20, self.airspeed, np.random.default_rng(self.seed)
+            )
             heading = math.atan2(self.steady[1], self.steady[0]) if any(self.steady[:2]) else 0.0
             c, s = math.cos(heading), math.sin(heading)
             v[:, 0] += c * uvw[:, 0] - s * uvw[:, 1]
