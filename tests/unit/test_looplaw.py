@@ -129,7 +129,6 @@ def typed_laws() -> list[LoopLaw[Any]]:
 
 
 def test_mypy_sees_every_design_as_a_loop_law() -> None:
-    pytest.importorskip("mypy")
     root = Path(__file__).resolve().parents[2]
     proc = subprocess.run(
         [
