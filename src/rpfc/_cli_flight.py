@@ -9,7 +9,9 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 
+from rpfc._cli_boundary import input_file, output_file, output_folder, positive_int
 from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
 
 __all__ = ["register"]
@@ -25,14 +27,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     scenario = load_scenario(args.scenario)
     con.print(
-        f"flying {scenario.name} ({scenario.controller.kind.upper()}, "
+        f"flying {escape(scenario.name)} ({scenario.controller.kind.upper()}, "
         f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ..."
     )
     result = simulate(scenario, engine=args.engine)
     con.print(f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms")
     for note in result.notes:
-        con.print(f"  note: {note}")
-    con.print(result.summary())
+        con.print(f"  note: {escape(note)}")
+    con.print(escape(result.summary()))
     if result.clipped_steps:
         con.print(
             f"  note: the mixer clipped a negative squared rotor speed on "
@@ -40,15 +42,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         )
     if args.json:
         write_json(args.json, {"runs": [result.to_dict()]})
-        con.print(f"wrote {args.json}")
+        con.print(f"wrote {escape(str(args.json))}")
     if args.csv:
         result.to_csv(args.csv)
-        con.print(f"wrote {args.csv}")
+        con.print(f"wrote {escape(str(args.csv))}")
     if args.plot:
         from rpfc.report.plots import plot_flight, save_figure
 
         save_figure(plot_flight(result), args.plot)
-        con.print(f"wrote {args.plot}")
+        con.print(f"wrote {escape(str(args.plot))}")
     if not result.ok:
         import sys
 
@@ -80,7 +82,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
 
     engine = args.engine or "auto"
-    con.print(f"rpfc reproduce: six paper flights (engine {engine}) -> {args.out}/")
+    con.print(f"rpfc reproduce: six paper flights (engine {engine}) -> {escape(str(args.out))}/")
     rep = reproduce(args.out, engine=engine, on_flight=progress)
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
@@ -90,10 +92,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         f"everything {time.perf_counter() - t0:.2f} s"
     )
     for name, path in rep.files.items():
-        con.print(f"  wrote {path}" if name != "report" else f"  [bold]report: {path}[/]")
+        shown = escape(str(path))
+        con.print(f"  wrote {shown}" if name != "report" else f"  [bold]report: {shown}[/]")
     if args.json:
         write_json(args.json, rep.runs_json())
-        con.print(f"  wrote {args.json}")
+        con.print(f"  wrote {escape(str(args.json))}")
     bad = [r for r in rep.results.values() if not r.ok]
     return 3 if bad else 0
 
@@ -114,8 +117,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     spec = load_campaign(args.campaign)
     out = args.out or Path("campaigns-out") / spec.name
     con.print(
-        f"campaign {spec.name}: {spec.size} flights, parameters "
-        f"{', '.join(spec.parameter_names) or '(none)'} -> {out}/"
+        f"campaign {escape(spec.name)}: {spec.size} flights, parameters "
+        f"{escape(', '.join(spec.parameter_names)) or '(none)'} -> {escape(str(out))}/"
     )
     rate_col = TextColumn("{task.fields[rate]}")
     with Progress(
@@ -169,7 +172,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
             f"errors {e['errors']}; median ISE {pos}"
         )
     for path in res.files.values():
-        con.print(f"  wrote {path}")
+        con.print(f"  wrote {escape(str(path))}")
     return 0
 
 
@@ -185,9 +188,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     scenario = load_scenario(args.scenario)
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
-    con.print(f"comparing {', '.join(kinds)} on {scenario.name} (Python engine, timed) ...")
+    con.print(
+        f"comparing {escape(', '.join(kinds))} on {escape(scenario.name)} (Python engine, timed) ..."
+    )
     cmp = compare(scenario, kinds)
-    tab = Table(title=f"{scenario.name}: value (ratio to RPFC)", title_justify="left")
+    tab = Table(title=f"{escape(scenario.name)}: value (ratio to RPFC)", title_justify="left")
     tab.add_column("metric")
     for k in kinds:
         tab.add_column(k.upper(), justify="right")
@@ -211,20 +216,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     con.print(tab)
     if args.out:
         for path in write_comparison(cmp, args.out).values():
-            con.print(f"  wrote {path}")
+            con.print(f"  wrote {escape(str(path))}")
     if args.json:
         write_json(args.json, cmp.to_json())
-        con.print(f"  wrote {args.json}")
+        con.print(f"  wrote {escape(str(args.json))}")
     return 0
 
 
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     p = sub.add_parser("simulate", help="fly one scenario file and report ISE and MSV")
-    p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/)")
-    p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
-    p.add_argument("--csv", type=Path, help="write the time series as CSV")
-    p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
+    p.add_argument("scenario", type=input_file, help="scenario TOML file (see scenarios/)")
+    p.add_argument("--json", type=output_file, help="write {'runs': [...]} as JSON")
+    p.add_argument("--csv", type=output_file, help="write the time series as CSV")
+    p.add_argument("--plot", type=output_file, help="write a PNG figure of the flight")
     p.add_argument(
         "--engine",
         choices=ENGINE_NAMES,
@@ -234,8 +239,8 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
-    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    p.add_argument("--json", type=Path, help="also write the runs JSON here")
+    p.add_argument("--out", type=output_folder, default=Path("results"), help="output folder")
+    p.add_argument("--json", type=output_file, help="also write the runs JSON here")
     p.add_argument(
         "--engine",
         choices=ENGINE_NAMES,
@@ -245,27 +250,27 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("scenario", type=input_file, help="scenario TOML file")
     p.add_argument(
         "--controllers",
         default="pfc,rpfc,mpc,pid,ismc",
         help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)}",
     )
-    p.add_argument("--json", type=Path, help="write the comparison as JSON")
-    p.add_argument("--out", type=Path, help="folder for compare.json, compare.md, compare.png")
+    p.add_argument("--json", type=output_file, help="write the comparison as JSON")
+    p.add_argument("--out", type=output_folder, help="folder for compare.json, compare.md, compare.png")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("campaign", help="run a robustness campaign (many flights, summarized)")
-    p.add_argument("campaign", type=Path, help="campaign TOML file (see campaigns/)")
-    p.add_argument("--out", type=Path, help="output folder (default campaigns-out/NAME)")
+    p.add_argument("campaign", type=input_file, help="campaign TOML file (see campaigns/)")
+    p.add_argument("--out", type=output_folder, help="output folder (default campaigns-out/NAME)")
     mode = p.add_mutually_exclusive_group()
-    mode.add_argument("--workers", type=int, help="local process pool of N workers")
+    mode.add_argument("--workers", type=positive_int, help="local process pool of N workers")
     mode.add_argument("--scheduler", help="address of an existing Dask scheduler")
     mode.add_argument(
-        "--dask-local", type=int, metavar="N", help="start a Dask LocalCluster with N workers"
+        "--dask-local", type=positive_int, metavar="N", help="start a Dask LocalCluster with N workers"
     )
     p.add_argument("--resume", action="store_true", help="finish an interrupted campaign")
-    p.add_argument("--chunk-size", type=int, default=250, help="runs per chunk (default 250)")
-    p.add_argument("--threads", type=int, help="numba threads in serial mode (default all)")
+    p.add_argument("--chunk-size", type=positive_int, default=250, help="runs per chunk (default 250)")
+    p.add_argument("--threads", type=positive_int, help="numba threads in serial mode (default all)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_cmd_campaign)

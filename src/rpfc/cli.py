@@ -11,6 +11,9 @@ rpfc compare SCENARIO.toml --controllers pfc,rpfc,...
 rpfc schema scenario|design|campaign [--markdown]
 rpfc --version
 ```
+
+Global options (before the subcommand): ``--debug`` (show the traceback of a failure),
+``--memory-budget SIZE`` (the resource budget, docs/failures.md).
 """
 
 from __future__ import annotations
@@ -21,19 +24,21 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 
 from rpfc import __version__, _cli_flight
-from rpfc.errors import RpfcError
+from rpfc._cli_boundary import (
+    OPTIONAL_EXTRAS,
+    OneLineParser,
+    failure,
+    input_file,
+    memory_size,
+    one_line_warnings,
+    output_file,
+    output_folder,
+)
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
-
-#: Optional dependencies (top-level module name) -> the extra that installs them.
-OPTIONAL_EXTRAS = {
-    "osqp": "baselines",
-    "dask": "distributed",
-    "distributed": "distributed",
-    "control": "control",
-}
 
 
 def _console() -> Console:
@@ -48,7 +53,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     controller = load_design_file(args.file)
     summary = design_summary(controller)
     info = summary["controller"]
-    con.print(f"[bold]{info['kind'].upper()}[/] design from {args.file}")
+    con.print(f"[bold]{info['kind'].upper()}[/] design from {escape(str(args.file))}")
     con.print(
         f"  plant n = {summary['plant']['n']}, m = {summary['plant']['m']}, "
         f"dt = {summary['plant']['dt']} s\n"
@@ -70,10 +75,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
             con.print("    [" + "  ".join(f"{v: .6g}" for v in row) + "]", soft_wrap=True)
     from rpfc.control.stability import closed_loop
 
-    con.print(str(closed_loop(controller)))
+    con.print(escape(str(closed_loop(controller))))
     if args.json:
         write_json(args.json, summary)
-        con.print(f"wrote {args.json}")
+        con.print(f"wrote {escape(str(args.json))}")
     return 0 if summary["stable"] else 3
 
 
@@ -117,10 +122,11 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
                 "a scenario file needs --flight-controller (the whole cascade) or "
                 "--loop translational|rotational (one controller)"
             )
-    con.print(f"exported {res.name} ({res.precision}) to {res.out_dir}/:")
+    out_dir = escape(str(res.out_dir))
+    con.print(f"exported {escape(res.name)} ({res.precision}) to {out_dir}/:")
     for fname in sorted(res.files):
-        con.print(f"  {fname}")
-    con.print(f"build: make -C {res.out_dir} && {res.out_dir}/example")
+        con.print(f"  {escape(str(fname))}")
+    con.print(f"build: make -C {out_dir} && {out_dir}/example")
     return 0
 
 
@@ -143,21 +149,31 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rpfc`` command."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="rpfc",
         description="Robust Predictive Functional Control: design, simulate, reproduce the paper.",
     )
     parser.add_argument("--version", action="version", version=f"rpfc {__version__}")
+    parser.add_argument(
+        "--debug", action="store_true", help="show the Python traceback of a failure"
+    )
+    parser.add_argument(
+        "--memory-budget",
+        type=memory_size,
+        metavar="SIZE",
+        help="memory budget of one command, bytes or 512M, 4G (default RPFC_MEMORY_BUDGET "
+        "or 2G; docs/failures.md)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("design", help="design a PFC/RPFC controller from a TOML file")
-    p.add_argument("file", type=Path, help="plant and controller TOML file")
-    p.add_argument("--json", type=Path, help="also write the report as JSON")
+    p.add_argument("file", type=input_file, help="plant and controller TOML file")
+    p.add_argument("--json", type=output_file, help="also write the report as JSON")
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("export-c", help="export a controller (or the flight controller) as C99")
-    p.add_argument("file", type=Path, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("file", type=input_file, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
+    p.add_argument("--out", type=output_folder, required=True, help="output folder")
     p.add_argument("--name", help="C identifier prefixing every symbol")
     p.add_argument("--precision", choices=("double", "float"), default="double")
     p.add_argument(
@@ -190,39 +206,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _missing_extra(exc: ImportError) -> str | None:
-    """The extra that installs the module whose import failed, if it is optional."""
-    top = (exc.name or "").partition(".")[0]
-    return OPTIONAL_EXTRAS.get(top)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``rpfc`` command; return the exit code.
 
-    Exit codes: 0 success, 2 bad input or a missing optional extra (a one-line reason
-    on stderr); ``rpfc design`` 3 for an unstable design; ``rpfc simulate`` 3-6 by the
-    flight's status; every code is listed in docs/failures.md.
+    Every failure is one line on stderr, ``rpfc COMMAND: error: MESSAGE``, and a
+    documented exit code: 2 bad input (naming the key or the path), 3-6 a flight's
+    status (``rpfc simulate``), 3 an unstable design, 7 over the memory budget, 8 an
+    environment failure (disk, permission, scheduler), 1 an internal error, 130
+    interrupted; ``--debug`` shows the traceback instead. Python warnings are one line
+    each. Every code is listed in docs/failures.md.
     """
+    from rpfc import budget
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    budget.set_memory_budget(args.memory_budget)
     try:
-        return int(args.func(args))
-    except RpfcError as exc:
-        print(f"rpfc {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except ImportError as exc:
-        extra = _missing_extra(exc)
-        if extra is None:  # not an optional dependency: a broken install, show it
-            raise
-        print(
-            f"rpfc {args.command}: error: this needs the optional module {exc.name!r}: "
-            f"pip install 'rpfc[{extra}]'",
-            file=sys.stderr,
-        )
-        return 2
-    except KeyboardInterrupt:  # pragma: no cover - interactive
-        print("interrupted", file=sys.stderr)
-        return 130
+        with one_line_warnings(args.command):
+            try:
+                return int(args.func(args))
+            except BaseException as exc:
+                if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):
+                    raise
+                code, message = failure(exc)
+                print(f"rpfc {args.command}: error: {message}", file=sys.stderr)
+                return code
+    finally:
+        budget.set_memory_budget(None)
 
 
 if __name__ == "__main__":  # pragma: no cover

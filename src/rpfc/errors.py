@@ -11,9 +11,30 @@ True
 
 from __future__ import annotations
 
+from typing import ClassVar
+
+#: Exit code of the ``rpfc`` command for invalid input (a key, a value, a path, a usage error).
+EXIT_BAD_INPUT = 2
+#: Exit code when the input asks for more memory than the budget (docs/failures.md).
+EXIT_RESOURCE_BUDGET = 7
+#: Exit code for a failure of the environment: disk full, permission denied, an
+#: unreachable scheduler, a file system error.
+EXIT_ENVIRONMENT = 8
+#: Exit code for an unexpected error (a bug): one line, the traceback with ``--debug``.
+EXIT_INTERNAL = 1
+#: Exit code after Ctrl-C (128 + SIGINT).
+EXIT_INTERRUPTED = 130
+
 __all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_ENVIRONMENT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_RESOURCE_BUDGET",
     "ControllerStateError",
     "DesignError",
+    "EnvironmentFailure",
+    "ResourceBudgetError",
     "RpfcError",
     "ScenarioError",
     "SimulationError",
@@ -37,7 +58,12 @@ class RpfcError(Exception):
     >>> all(issubclass(e, RpfcError) for e in (DesignError, ScenarioError,
     ...                                        ControllerStateError, SimulationError))
     True
+    >>> RpfcError.exit_code, ResourceBudgetError.exit_code, EnvironmentFailure.exit_code
+    (2, 7, 8)
     """
+
+    #: The exit code of the ``rpfc`` command when this error ends it (docs/failures.md).
+    exit_code: ClassVar[int] = EXIT_BAD_INPUT
 
 
 class DesignError(RpfcError, ValueError):
@@ -115,3 +141,35 @@ class UnstableDesignWarning(UserWarning):
     >>> closed_loop(d).stable
     False
     """
+
+
+class ResourceBudgetError(RpfcError):
+    """The input asks for more memory than the budget (:mod:`rpfc.budget`); the message
+    names the key, the requested size and the limit. Checked before any work.
+
+    Not a ``ValueError``: raised inside a declaration's validator it is not re-read as a
+    type error, so it keeps its own exit code.
+
+    Examples
+    --------
+    >>> from rpfc.budget import require
+    >>> require("simulation.duration", 10**12, 8, "samples", budget=2**30)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ResourceBudgetError: simulation.duration asks for 1e+12 samples (7.28 TiB), ...
+    """
+
+    exit_code: ClassVar[int] = EXIT_RESOURCE_BUDGET
+
+
+class EnvironmentFailure(RpfcError, OSError):
+    """The environment failed: disk full, permission denied, a file system error, an
+    unreachable scheduler. Not the input's fault; the message names the path or address.
+
+    Examples
+    --------
+    >>> EnvironmentFailure("cannot write out.json: No space left on device").exit_code
+    8
+    """
+
+    exit_code: ClassVar[int] = EXIT_ENVIRONMENT

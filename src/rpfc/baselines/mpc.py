@@ -29,6 +29,7 @@ import scipy.linalg
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc.budget import check_mpc
 from rpfc.control.pfc import PFCDesign, check_vector
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
@@ -244,6 +245,7 @@ def design_mpc(
     if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
         raise DesignError(f"horizon must be a positive integer, got {horizon!r}")
     n, m = model.n, model.m
+    check_mpc(horizon, n, m)
     Qm = (model.C.T @ model.C + 1e-9 * np.eye(n)) if Q is None else np.asarray(Q, float)
     if R is None:
         Rm = (lq_weight_like(like) if like is not None else 1.0) * np.eye(m)

@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 import pydantic
 
+from rpfc.budget import check_campaign
 from rpfc.errors import ScenarioError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
@@ -332,6 +333,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         paired=declared.random.paired,
         source=data,
     )
+    check_campaign(spec.size)
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()

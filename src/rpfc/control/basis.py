@@ -19,6 +19,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc.budget import check_points
 from rpfc.errors import DesignError
 
 __all__ = [
@@ -157,7 +158,12 @@ def power_stack(M: FloatArray, A: FloatArray, points: Sequence[int]) -> FloatArr
 
 
 def basis_matrix(
-    M: FloatArray, A: FloatArray, B: FloatArray, points: Sequence[int], dt: float
+    M: FloatArray,
+    A: FloatArray,
+    B: FloatArray,
+    points: Sequence[int],
+    dt: float,
+    name: str = "coincidence_points",
 ) -> FloatArray:
     """The square basis matrix beta (eq. 20) or gamma (eq. 47).
 
@@ -174,10 +180,17 @@ def basis_matrix(
         The N coincidence points.
     dt : float
         Sampling time.
+    name : str, optional
+        The points' parameter name, for a refusal over the memory budget.
 
     Returns
     -------
     ndarray, shape (N r, N m)
+
+    Raises
+    ------
+    ResourceBudgetError
+        If the last point needs more memory than the budget (:mod:`rpfc.budget`).
 
     Examples
     --------
@@ -188,6 +201,7 @@ def basis_matrix(
     """
     N = len(points)
     r, m = M.shape[0], B.shape[1]
+    check_points(max(points), r, m, N, name)
     H = markov_parameters(M, A, B, max(points))
     beta = np.empty((N * r, N * m))
     orders = np.arange(N)

@@ -276,7 +276,7 @@ def design_rpfc(
         )
     spoints = check_coincidence_points(sigma_coincidence_points, "sigma_coincidence_points")
     Ts = check_time_constant(sigma_time_constant, "sigma_time_constant")
-    gamma = basis_matrix(S, A, B, spoints, dt)
+    gamma = basis_matrix(S, A, B, spoints, dt, "sigma_coincidence_points")
     gamma_inv, gcond = invert_checked(
         gamma, "gamma", "sigma_coincidence_points", spoints, max_condition
     )

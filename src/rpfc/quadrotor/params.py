@@ -7,6 +7,7 @@ from dataclasses import asdict
 from typing import Any
 
 import numpy as np
+import pydantic
 from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
@@ -78,6 +79,19 @@ class QuadrotorParams:
         "T_Omega, the first-order rotor lag (eq. 69)", "s", default=0.02, gt=0, allow_inf_nan=False
     )
     gravity: Number = key("g", "m/s^2", default=9.80665, gt=0, allow_inf_nan=False)
+
+    @pydantic.model_validator(mode="after")
+    def _finite_hover(self) -> Any:
+        """The hover rotor speed squared, M g / (4 C_L), must be a finite number: else
+        the first sample is already non-finite (on both engines alike)."""
+        squared = self.mass * self.gravity / (4.0 * self.lift_coefficient)
+        if not math.isfinite(squared):
+            raise ValueError(
+                "gravity: the hover rotor speed squared mass * gravity / (4 lift_coefficient) "
+                f"= {squared} is not a finite number; mass ({self.mass}) or gravity "
+                f"({self.gravity}) is too large"
+            )
+        return self
 
     @classmethod
     def paper(cls) -> QuadrotorParams:

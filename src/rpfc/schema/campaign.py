@@ -7,6 +7,7 @@ keys, taken from its declaration, plus the special keys of :data:`SPECIAL_KEYS`.
 from __future__ import annotations
 
 import difflib
+import math
 import functools
 from typing import Annotated, Any
 
@@ -107,6 +108,28 @@ class Distribution(BaseModel):
                 "distribution", "@ must be one of {" + choices + "}, got {got}", {"got": repr(data)}
             )
         return data
+
+    @pydantic.model_validator(mode="after")
+    def _parameters(self) -> Any:
+        name, args = self.pick()
+        if name == "choice":
+            return self
+        lo, hi = args
+        if name == "normal":
+            problem = "" if hi >= 0 else f"the standard deviation must be >= 0, got {hi!r}"
+        elif name == "loguniform" and not 0 < lo:
+            problem = f"the low bound must be positive (a logarithm), got {lo!r}"
+        elif lo > hi:
+            problem = f"needs lo <= hi, got [{lo!r}, {hi!r}]"
+        elif not math.isfinite(hi - lo):
+            problem = f"the range [{lo!r}, {hi!r}] is too wide (hi - lo overflows)"
+        else:
+            problem = ""
+        if problem:
+            raise PydanticCustomError(
+                "distribution_parameters", "@.{name}: {problem}", {"name": name, "problem": problem}
+            )
+        return self
 
     def pick(self) -> tuple[str, Any]:
         """(name, parameters) of the distribution."""

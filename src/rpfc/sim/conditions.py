@@ -24,6 +24,7 @@ import numpy as np
 import pydantic
 from numpy.typing import NDArray
 
+from rpfc.budget import check_delay
 from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, declared, key
 
@@ -78,6 +79,7 @@ class ActuatorSpec:
     def delay_steps(self, dt: float) -> int:
         """The delay in samples (raises if it is not a whole number of dt)."""
         steps = self.delay / dt
+        check_delay(steps)
         if abs(steps - round(steps)) > 1e-6:
             raise ScenarioError(
                 f"actuators.delay ({self.delay} s) must be a multiple of dt ({dt} s)"
@@ -118,7 +120,7 @@ class SensorSpec:
     rate_noise: Number = key(
         "standard deviation of the body-rate noise", "rad/s", default=0.0, ge=0, allow_inf_nan=False
     )
-    seed: Integer = key("seed of the noise generator", default=0)
+    seed: Integer = key("seed of the noise generator", default=0, ge=0)
 
     @property
     def active(self) -> bool:
@@ -174,7 +176,9 @@ class LimitsSpec:
         default=60.0,
         gt=0,
     )
-    tilt_time: Number = key("how long the tilt may exceed the limit", "s", default=0.3, gt=0)
+    tilt_time: Number = key(
+        "how long the tilt may exceed the limit", "s", default=0.3, gt=0, allow_inf_nan=False
+    )
     position: Number = key(
         "|zeta| beyond this stops the flight (position_diverged)", "m", default=1000.0, gt=0
     )

@@ -14,7 +14,7 @@ from rpfc.control.hypersurface import paper_switching_matrix
 from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
-from rpfc.errors import DesignError, ScenarioError
+from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
 from rpfc.fields import Integer, Matrix3x6, Number, OneOf, Points, declared, key
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
@@ -228,6 +228,8 @@ class LoopSettings:
             )
         except DesignError as exc:
             raise ScenarioError(f"controller.{loop}: {exc}") from exc
+        except ResourceBudgetError as exc:
+            raise ResourceBudgetError(f"controller.{loop}.{exc}") from exc
 
 
 def _onto(preset: Any) -> Any:

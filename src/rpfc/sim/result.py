@@ -6,6 +6,7 @@ import csv
 import enum
 import io
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -228,8 +229,9 @@ class FlightResult:
 
     # ------------------------------------------------------------------ exports
     def to_dict(self) -> dict[str, Any]:
-        """The JSON run record: controller, condition, status, ise, msv (+ details)."""
-        return {
+        """The JSON run record: controller, condition, status, ise, msv (+ details);
+        a non-finite metric (a diverged flight) is ``None`` (JSON ``null``, never NaN)."""
+        return _json_safe({
             "name": self.scenario.name,
             "controller": self.scenario.controller.kind,
             "condition": self.scenario.condition,
@@ -244,7 +246,7 @@ class FlightResult:
             "rotor_saturation": list(self.rotor_saturation),
             "engine": self.engine,
             "samples": int(self.t.size),
-        }
+        })
 
     def columns(self) -> dict[str, FloatArray]:
         """All time series as named columns (the CSV layout)."""
@@ -363,3 +365,20 @@ class FlightResult:
             share = ", ".join(f"{100 * v:.1f} %" for v in self.rotor_saturation)
             head += f"\n  rotor_saturated: share of time per rotor {share}"
         return f"{head}\n  ISE {ise}\n  MSV {msv}"
+
+
+def _json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by ``None`` (strict JSON has no NaN).
+
+    Examples
+    --------
+    >>> _json_safe({"msv": {"omega1": float("inf"), "omega2": 1.5}, "n": [float("nan")]})
+    {'msv': {'omega1': None, 'omega2': 1.5}, 'n': [None]}
+    """
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -18,6 +18,7 @@ from typing import Annotated, Any
 import pydantic
 from pydantic import Field
 
+from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
 from rpfc.quadrotor.cascade import FlightControllerDesign
@@ -96,6 +97,7 @@ class SimulationSettings:
     @pydantic.model_validator(mode="after")
     def _whole_samples(self) -> Any:
         steps = self.duration / self.dt
+        check_flight(steps + 1)
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise ValueError(f"duration ({self.duration}) must be a whole number of dt ({self.dt})")
         return self
@@ -284,6 +286,14 @@ class Scenario:
     sensors: SensorSpec = field(default_factory=SensorSpec)
     limits: LimitsSpec = field(default_factory=LimitsSpec)
     wind: WindSpec = field(default_factory=WindSpec)
+
+    @pydantic.model_validator(mode="after")
+    def _budgets(self) -> Any:
+        """Refuse, before any work, a delay line or turbulence over the memory budget."""
+        dt = self.simulation.dt
+        self.actuators.delay_steps(dt)
+        self.wind.check_budget(self.simulation.samples, dt)
+        return self
 
     @property
     def plant_vehicle(self) -> QuadrotorParams:

@@ -37,6 +37,7 @@ import pydantic
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from rpfc.budget import check_turbulence
 from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, OneOf, Vec3, declared, key
 from rpfc.sim.kinds import TURBULENCE_KINDS
@@ -118,7 +119,9 @@ def dryden_velocity(
     if airspeed <= 0:
         raise ValueError("airspeed must be positive")
     L, s = dryden_parameters(altitude, w20)
-    warm = math.ceil(10 * float(L.max()) / airspeed / dt)
+    warm_up = 10 * float(L.max()) / airspeed / dt  # ten filter time constants, samples
+    check_turbulence(warm_up + t_count)
+    warm = math.ceil(warm_up)
     noise = rng.standard_normal((warm + t_count, 3)) * math.sqrt(math.pi / dt)
     out = np.zeros((t_count, 3))
     for i, axis in enumerate(("u", "v", "w")):
@@ -218,7 +221,7 @@ class WindSpec:
     drag: Number = key(
         "k_w: wind force = k_w v_wind, inertial frame", "N s/m", default=0.1, allow_inf_nan=False
     )
-    seed: Integer = key("seed of the turbulence generator", default=0)
+    seed: Integer = key("seed of the turbulence generator", default=0, ge=0)
 
     @pydantic.model_validator(mode="after")
     def _turbulence_needs(self) -> Any:
@@ -232,6 +235,13 @@ class WindSpec:
     def active(self) -> bool:
         """True if there is any wind."""
         return any(self.steady) or self.turbulence != "none" or bool(self.gusts)
+
+    def check_budget(self, samples: int, dt: float) -> None:
+        """Refuse turbulence whose warm-up and flight samples exceed the memory budget."""
+        if self.turbulence != "none":
+            w20 = self.w20 if self.turbulence == "custom" else INTENSITY_W20[self.turbulence]
+            L, _ = dryden_parameters(self.altitude, w20)
+            check_turbulence(10 * float(L.max()) / self.airspeed / dt + samples)
 
     def velocity(self, t: FloatArray, dt: float) -> FloatArray:
         """Wind velocity (K, 3), m/s, NED, at the sample times ``t``."""
