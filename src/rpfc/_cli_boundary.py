@@ -25,7 +25,7 @@ from rpfc.errors import (
     RpfcError,
 )
 
-__all__ = ["OneLineParser", "failure", "input_file", "one_line_warnings", "output_file"]
+__all__ = ["OneLineParser", "check_paths", "failure", "memory_size", "one_line_warnings"]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
 OPTIONAL_EXTRAS = {
@@ -55,6 +55,10 @@ def failure(exc: BaseException) -> tuple[int, str]:
             return EXIT_BAD_INPUT, (
                 f"this needs the optional module {exc.name!r}: pip install 'rpfc[{extra}]'"
             )
+        return EXIT_INTERNAL, (
+            f"broken installation: {_line(exc)} (reinstall rpfc; rerun with --debug for "
+            "the traceback)"
+        )
     if isinstance(exc, MemoryError):
         return EXIT_RESOURCE_BUDGET, (
             f"out of memory ({_line(exc) if str(exc) else 'MemoryError'}); ask for less "
@@ -83,14 +87,19 @@ def failure(exc: BaseException) -> tuple[int, str]:
 
 @contextlib.contextmanager
 def one_line_warnings(command: str) -> Iterator[None]:
-    """Show each Python warning as ``rpfc COMMAND: warning: CATEGORY: message``."""
+    """Format each Python warning shown as ``rpfc COMMAND: warning: CATEGORY: message``
+    (one line, no source line). Replaces ``warnings.formatwarning`` only, so a caller
+    that records warnings (``catch_warnings(record=True)``) still gets them."""
 
-    def show(message: Any, category: type[Warning], *_: Any, **__: Any) -> None:
-        print(f"rpfc {command}: warning: {category.__name__}: {_line(message)}", file=sys.stderr)
+    def one_line(message: Any, category: type[Warning], *_: Any, **__: Any) -> str:
+        return f"rpfc {command}: warning: {category.__name__}: {_line(message)}\n"
 
-    with warnings.catch_warnings():
-        warnings.showwarning = show
+    saved = warnings.formatwarning
+    warnings.formatwarning = one_line
+    try:
         yield
+    finally:
+        warnings.formatwarning = saved
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -100,37 +109,50 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {_line(message)} (see {self.prog} -h)\n")
 
 
-def input_file(text: str) -> Path:
-    """An input path: an existing, readable regular file (not a folder, not a device)."""
-    path = Path(text)
+def _input_file(path: Path) -> None:
+    """An input path that exists must be a readable regular file (not a folder, a device
+    or a FIFO); a missing one is reported by its loader."""
     if not path.exists():
-        raise argparse.ArgumentTypeError(f"no such file: {text}")
+        return
     if not path.is_file():
-        raise argparse.ArgumentTypeError(f"not a regular file: {text}")
+        raise RpfcError(f"{path} is not a regular file")
     try:
         with path.open("rb") as fh:
             fh.read(1)
     except OSError as exc:
-        raise argparse.ArgumentTypeError(
-            f"cannot read {text}: {exc.strerror or errno.errorcode.get(exc.errno or 0, exc)}"
-        ) from None
-    return path
+        reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
+        raise RpfcError(f"cannot read {path}: {reason}") from None
 
 
-def output_file(text: str) -> Path:
-    """An output file path: not an existing folder."""
-    path = Path(text)
+def _output_file(path: Path) -> None:
     if path.is_dir():
-        raise argparse.ArgumentTypeError(f"is a folder, not a file: {text}")
-    return path
+        raise RpfcError(f"{path} is a folder, not a file")
 
 
-def output_folder(text: str) -> Path:
-    """An output folder path: not an existing file."""
-    path = Path(text)
+def _output_folder(path: Path) -> None:
     if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"exists and is not a folder: {text}")
-    return path
+        raise RpfcError(f"{path} exists and is not a folder")
+
+
+#: The path arguments of the subcommands and their check (before any work).
+_PATH_CHECKS = {
+    "file": _input_file,
+    "scenario": _input_file,
+    "campaign": _input_file,
+    "json": _output_file,
+    "csv": _output_file,
+    "plot": _output_file,
+    "out": _output_folder,
+}
+
+
+def check_paths(args: argparse.Namespace) -> None:
+    """Refuse, naming the path, an input that is not a readable file or an output that
+    is of the wrong kind (a folder as ``--json``, a file as ``--out``)."""
+    for name, check in _PATH_CHECKS.items():
+        value = getattr(args, name, None)
+        if isinstance(value, Path):
+            check(value)
 
 
 def positive_int(text: str) -> int:

@@ -11,7 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
-from rpfc._cli_boundary import input_file, output_file, output_folder, positive_int
+from rpfc._cli_boundary import positive_int
 from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
 
 __all__ = ["register"]
@@ -189,7 +189,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
     con.print(
-        f"comparing {escape(', '.join(kinds))} on {escape(scenario.name)} (Python engine, timed) ..."
+        f"comparing {escape(', '.join(kinds))} on {escape(scenario.name)} "
+        "(Python engine, timed) ..."
     )
     cmp = compare(scenario, kinds)
     tab = Table(title=f"{escape(scenario.name)}: value (ratio to RPFC)", title_justify="left")
@@ -226,10 +227,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     p = sub.add_parser("simulate", help="fly one scenario file and report ISE and MSV")
-    p.add_argument("scenario", type=input_file, help="scenario TOML file (see scenarios/)")
-    p.add_argument("--json", type=output_file, help="write {'runs': [...]} as JSON")
-    p.add_argument("--csv", type=output_file, help="write the time series as CSV")
-    p.add_argument("--plot", type=output_file, help="write a PNG figure of the flight")
+    p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/)")
+    p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
+    p.add_argument("--csv", type=Path, help="write the time series as CSV")
+    p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
     p.add_argument(
         "--engine",
         choices=ENGINE_NAMES,
@@ -239,8 +240,8 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's six flights, tables and figures")
-    p.add_argument("--out", type=output_folder, default=Path("results"), help="output folder")
-    p.add_argument("--json", type=output_file, help="also write the runs JSON here")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    p.add_argument("--json", type=Path, help="also write the runs JSON here")
     p.add_argument(
         "--engine",
         choices=ENGINE_NAMES,
@@ -250,27 +251,34 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
-    p.add_argument("scenario", type=input_file, help="scenario TOML file")
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
     p.add_argument(
         "--controllers",
         default="pfc,rpfc,mpc,pid,ismc",
         help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)}",
     )
-    p.add_argument("--json", type=output_file, help="write the comparison as JSON")
-    p.add_argument("--out", type=output_folder, help="folder for compare.json, compare.md, compare.png")
+    p.add_argument("--json", type=Path, help="write the comparison as JSON")
+    p.add_argument("--out", type=Path, help="folder for compare.json, compare.md, compare.png")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("campaign", help="run a robustness campaign (many flights, summarized)")
-    p.add_argument("campaign", type=input_file, help="campaign TOML file (see campaigns/)")
-    p.add_argument("--out", type=output_folder, help="output folder (default campaigns-out/NAME)")
+    p.add_argument("campaign", type=Path, help="campaign TOML file (see campaigns/)")
+    p.add_argument("--out", type=Path, help="output folder (default campaigns-out/NAME)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--workers", type=positive_int, help="local process pool of N workers")
     mode.add_argument("--scheduler", help="address of an existing Dask scheduler")
     mode.add_argument(
-        "--dask-local", type=positive_int, metavar="N", help="start a Dask LocalCluster with N workers"
+        "--dask-local",
+        type=positive_int,
+        metavar="N",
+        help="start a Dask LocalCluster with N workers",
     )
     p.add_argument("--resume", action="store_true", help="finish an interrupted campaign")
-    p.add_argument("--chunk-size", type=positive_int, default=250, help="runs per chunk (default 250)")
-    p.add_argument("--threads", type=positive_int, help="numba threads in serial mode (default all)")
+    p.add_argument(
+        "--chunk-size", type=positive_int, default=250, help="runs per chunk (default 250)"
+    )
+    p.add_argument(
+        "--threads", type=positive_int, help="numba threads in serial mode (default all)"
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_cmd_campaign)

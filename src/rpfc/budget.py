@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import os
 
-from rpfc.errors import ResourceBudgetError
+from rpfc.errors import ResourceBudgetError, RpfcError
 
 __all__ = [
     "BUDGET_ENV",
@@ -47,8 +47,8 @@ def parse_size(text: str, where: str = BUDGET_ENV) -> int:
 
     Raises
     ------
-    ResourceBudgetError
-        Naming ``where`` if the text is not a positive size.
+    RpfcError
+        Naming ``where`` if the text is not a positive size (bad input, exit 2).
 
     Examples
     --------
@@ -57,7 +57,7 @@ def parse_size(text: str, where: str = BUDGET_ENV) -> int:
     >>> parse_size("lots")
     Traceback (most recent call last):
     ...
-    rpfc.errors.ResourceBudgetError: RPFC_MEMORY_BUDGET must be a positive size in bytes ...
+    rpfc.errors.RpfcError: RPFC_MEMORY_BUDGET must be a positive size in bytes ...
     """
     s = text.strip().upper().removesuffix("B").removesuffix("I")
     unit = s[-1:] if s[-1:] in _UNITS and s[-1:] else ""
@@ -67,7 +67,7 @@ def parse_size(text: str, where: str = BUDGET_ENV) -> int:
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value >= 1):
-        raise ResourceBudgetError(
+        raise RpfcError(
             f"{where} must be a positive size in bytes (e.g. 2147483648, 512M, 4G), got {text!r}"
         )
     return int(value)

@@ -30,12 +30,10 @@ from rpfc import __version__, _cli_flight
 from rpfc._cli_boundary import (
     OPTIONAL_EXTRAS,
     OneLineParser,
+    check_paths,
     failure,
-    input_file,
     memory_size,
     one_line_warnings,
-    output_file,
-    output_folder,
 )
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
@@ -167,13 +165,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("design", help="design a PFC/RPFC controller from a TOML file")
-    p.add_argument("file", type=input_file, help="plant and controller TOML file")
-    p.add_argument("--json", type=output_file, help="also write the report as JSON")
+    p.add_argument("file", type=Path, help="plant and controller TOML file")
+    p.add_argument("--json", type=Path, help="also write the report as JSON")
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("export-c", help="export a controller (or the flight controller) as C99")
-    p.add_argument("file", type=input_file, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
-    p.add_argument("--out", type=output_folder, required=True, help="output folder")
+    p.add_argument("file", type=Path, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--name", help="C identifier prefixing every symbol")
     p.add_argument("--precision", choices=("double", "float"), default="double")
     p.add_argument(
@@ -224,6 +222,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with one_line_warnings(args.command):
             try:
+                check_paths(args)
                 return int(args.func(args))
             except BaseException as exc:
                 if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):

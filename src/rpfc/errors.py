@@ -33,7 +33,7 @@ __all__ = [
     "EXIT_RESOURCE_BUDGET",
     "ControllerStateError",
     "DesignError",
-    "EnvironmentFailure",
+    "EnvironmentFailureError",
     "ResourceBudgetError",
     "RpfcError",
     "ScenarioError",
@@ -58,7 +58,7 @@ class RpfcError(Exception):
     >>> all(issubclass(e, RpfcError) for e in (DesignError, ScenarioError,
     ...                                        ControllerStateError, SimulationError))
     True
-    >>> RpfcError.exit_code, ResourceBudgetError.exit_code, EnvironmentFailure.exit_code
+    >>> RpfcError.exit_code, ResourceBudgetError.exit_code, EnvironmentFailureError.exit_code
     (2, 7, 8)
     """
 
@@ -162,13 +162,13 @@ class ResourceBudgetError(RpfcError):
     exit_code: ClassVar[int] = EXIT_RESOURCE_BUDGET
 
 
-class EnvironmentFailure(RpfcError, OSError):
+class EnvironmentFailureError(RpfcError, OSError):
     """The environment failed: disk full, permission denied, a file system error, an
     unreachable scheduler. Not the input's fault; the message names the path or address.
 
     Examples
     --------
-    >>> EnvironmentFailure("cannot write out.json: No space left on device").exit_code
+    >>> EnvironmentFailureError("cannot write out.json: No space left on device").exit_code
     8
     """
 

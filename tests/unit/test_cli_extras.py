@@ -110,4 +110,4 @@ def test_an_import_error_of_a_core_module_is_not_swallowed(monkeypatch: pytest.M
 
     monkeypatch.setattr(_cli_flight, "_cmd_reproduce", fails)
     with pytest.raises(ModuleNotFoundError, match="numba"):
-        main(["reproduce"])
+        main(["--debug", "reproduce"])

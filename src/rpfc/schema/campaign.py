@@ -7,8 +7,8 @@ keys, taken from its declaration, plus the special keys of :data:`SPECIAL_KEYS`.
 from __future__ import annotations
 
 import difflib
-import math
 import functools
+import math
 from typing import Annotated, Any
 
 import pydantic
@@ -117,7 +117,7 @@ class Distribution(BaseModel):
         lo, hi = args
         if name == "normal":
             problem = "" if hi >= 0 else f"the standard deviation must be >= 0, got {hi!r}"
-        elif name == "loguniform" and not 0 < lo:
+        elif name == "loguniform" and not lo > 0:
             problem = f"the low bound must be positive (a logarithm), got {lo!r}"
         elif lo > hi:
             problem = f"needs lo <= hi, got [{lo!r}, {hi!r}]"
