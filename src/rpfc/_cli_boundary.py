@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
-import sys
 import warnings
 from collections.abc import Iterator
 from pathlib import Path

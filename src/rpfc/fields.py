@@ -14,7 +14,15 @@ from collections.abc import Callable
 from typing import Annotated, Any, TypeVar
 
 import pydantic
-from pydantic import AllowInfNan, BeforeValidator, ConfigDict, Field, Strict, ValidationError
+from pydantic import (
+    AfterValidator,
+    AllowInfNan,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    Strict,
+    ValidationError,
+)
 from pydantic.json_schema import JsonDict
 from pydantic_core import PydanticCustomError, core_schema
 
@@ -34,6 +42,7 @@ __all__ = [
     "error_message",
     "key",
     "length_check",
+    "plain_number",
 ]
 
 #: Unknown keys are refused; assignment is impossible (the dataclasses are frozen).
@@ -49,6 +58,25 @@ Integer = Annotated[int, Strict()]
 Text = Annotated[str, Strict()]
 
 T = TypeVar("T")
+
+
+def plain_number(value: Any) -> float | None:
+    """``value`` as a float if it is a real number (int, float or a numpy number), else
+    None: a bool, a string or anything else is not a number (the API's rule, the same as
+    :data:`Number` in the files).
+
+    Examples
+    --------
+    >>> plain_number(2), plain_number(True), plain_number("0.2"), plain_number(0.5)
+    (2.0, None, None, 0.5)
+    """
+    import numpy as np
+
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        return None
+    return float(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,8 +147,21 @@ Matrix3x6 = Annotated[
     Field(min_length=3, max_length=3),
     BeforeValidator(_matrix_check(3, 6)),
 ]
-#: A matrix of any shape, as a list of rows of numbers.
-Matrix = Annotated[list[list[Finite]], Field(min_length=1)]
+def _rectangular(value: Any) -> Any:
+    if isinstance(value, list) and value and all(isinstance(r, list) for r in value):
+        widths = {len(r) for r in value}
+        if len(widths) > 1 or 0 in widths:
+            raise PydanticCustomError(
+                "matrix_rows",
+                "@ must be a matrix: a list of rows of equal, non-zero length, got rows of "
+                "{widths} entries",
+                {"widths": ", ".join(str(len(r)) for r in value)},
+            )
+    return value
+
+
+#: A matrix of any shape, as a list of rows of numbers (all rows of one length).
+Matrix = Annotated[list[list[Finite]], Field(min_length=1), AfterValidator(_rectangular)]
 
 
 def key(

@@ -13,6 +13,7 @@ import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.errors import DesignError
+from rpfc.fields import plain_number
 
 __all__ = ["DiscreteModel", "as_matrix"]
 
@@ -105,11 +106,8 @@ class DiscreteModel:
         A = as_matrix(self.A, "A")
         B = as_matrix(self.B, "B")
         C = as_matrix(self.C, "C")
-        try:
-            dt = float(self.dt)
-        except (TypeError, ValueError) as exc:
-            raise DesignError(f"dt must be a positive number of seconds, got {self.dt!r}") from exc
-        if not np.isfinite(dt) or dt <= 0.0:
+        dt = plain_number(self.dt)
+        if dt is None or not np.isfinite(dt) or dt <= 0.0:
             raise DesignError(f"dt must be a positive number of seconds, got {self.dt!r}")
         n = A.shape[0]
         if A.shape != (n, n):
@@ -262,8 +260,5 @@ class DiscreteModel:
 
 
 def _positive(dt: object) -> bool:
-    try:
-        v = float(dt)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return False
-    return bool(np.isfinite(v) and v > 0.0)
+    v = plain_number(dt)
+    return v is not None and bool(np.isfinite(v) and v > 0.0)

@@ -10,7 +10,6 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -25,7 +24,18 @@ FILES = {
 }
 DOCUMENTED = {0, 1, 2, 3, 4, 5, 6, 7, 8}
 ODD = [
-    math.nan, math.inf, -math.inf, True, "0.01", 10**12, -1, 1e308, 0, [], {}, [1.0] * 7,
+    math.nan,
+    math.inf,
+    -math.inf,
+    True,
+    "0.01",
+    10**12,
+    -1,
+    1e308,
+    0,
+    [],
+    {},
+    [1.0] * 7,
 ]
 
 
@@ -40,6 +50,18 @@ def _paths(d: Any, prefix: tuple = ()) -> list[tuple]:
             out.append((*prefix, i))
             out += _paths(v, (*prefix, i))
     return out
+
+
+def shipped(command: str) -> dict:
+    """The shipped file of ``command``, shortened to flights of a second or two."""
+    data = tomllib.loads(FILES[command].read_text())
+    if command == "simulate":
+        data.setdefault("simulation", {})["duration"] = 2.0
+        data["wind"]["gusts"][0]["start"] = 1.0
+    if command == "campaign":
+        data["grid"]["disturbance.scale"] = [0.0, 1.0]
+        data["grid"]["simulation.duration"] = [1.0]
+    return data
 
 
 def _mutate(data: dict, path: tuple, how: str, value: Any) -> dict:
@@ -66,10 +88,7 @@ def _mutate(data: dict, path: tuple, how: str, value: Any) -> dict:
     value=st.sampled_from(ODD),
 )
 def test_mutated_shipped_file_keeps_the_contract(tmp_path_factory, command, pick, how, value):
-    data = tomllib.loads(FILES[command].read_text())
-    if command == "simulate":
-        data.setdefault("simulation", {})["duration"] = 2.0
-        data["wind"]["gusts"][0]["start"] = 1.0
+    data = shipped(command)
     paths = _paths(data)
     path = paths[pick % len(paths)]
     data = _mutate(data, path, how, value)

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from rpfc.budget import check_points
 from rpfc.errors import DesignError
+from rpfc.fields import plain_number
 
 __all__ = [
     "DEFAULT_MAX_CONDITION",
@@ -107,11 +108,8 @@ def check_time_constant(value: float, name: str) -> float:
     >>> check_time_constant(0.2, "time_constant")
     0.2
     """
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise DesignError(f"{name} must be a positive number of seconds, got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0.0:
+    v = plain_number(value)
+    if v is None or not np.isfinite(v) or v <= 0.0:
         raise DesignError(f"{name} must be a positive number of seconds, got {value!r}")
     return v
 
@@ -214,6 +212,27 @@ def basis_matrix(
     return beta
 
 
+def singular_values(matrix: FloatArray, name: str) -> FloatArray:
+    """The singular values of ``matrix``, refusing one with a NaN or an infinity (the
+    model's numbers overflowed) before LAPACK sees it.
+
+    Examples
+    --------
+    >>> singular_values(np.diag([3.0, 4.0]), "beta").tolist()
+    [4.0, 3.0]
+    >>> singular_values(np.array([[np.inf]]), "beta")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: beta has non-finite entries: the plant's numbers overflow ...
+    """
+    if not np.all(np.isfinite(matrix)):
+        raise DesignError(
+            f"{name} has non-finite entries: the plant's numbers overflow in double "
+            "precision (scale A, B, C or S to moderate magnitudes)"
+        )
+    return np.asarray(np.linalg.svd(matrix, compute_uv=False), dtype=np.float64)
+
+
 def invert_checked(
     matrix: FloatArray,
     name: str,
@@ -240,7 +259,7 @@ def invert_checked(
     >>> cond
     2.0
     """
-    s = np.linalg.svd(matrix, compute_uv=False)
+    s = singular_values(matrix, name)
     cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
     if not np.isfinite(cond) or cond > max_condition:
         raise DesignError(

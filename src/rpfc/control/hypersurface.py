@@ -26,6 +26,7 @@ import scipy.linalg
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc.control.basis import singular_values
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel, as_matrix
 
@@ -67,6 +68,7 @@ def regular_form(model: DiscreteModel) -> tuple[FloatArray, FloatArray]:
     True
     """
     m = model.m
+    singular_values(model.B, "B")
     if np.linalg.matrix_rank(model.B) < m:
         raise DesignError("B must have full column rank to design a switching surface")
     Q, _ = np.linalg.qr(model.B, mode="complete")
@@ -188,6 +190,7 @@ def sliding_dynamics(model: DiscreteModel, switching_matrix: ArrayLike) -> Float
     if S.shape != (m, n):
         raise DesignError(f"switching_matrix must have shape ({m}, {n}), got {S.shape}")
     SB = S @ model.B
+    singular_values(SB, "S B")
     if np.linalg.matrix_rank(SB) < m:
         raise DesignError("S B is singular: S must act on the states the input drives")
     Aeq = model.A - model.B @ np.linalg.solve(SB, S @ model.A)

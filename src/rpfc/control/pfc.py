@@ -226,8 +226,6 @@ def check_vector(value: ArrayLike, size: int, name: str) -> FloatArray:
         v = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise DesignError(f"{name} must be a numeric vector of length {size}") from exc
-    if v.ndim > 1 and v.size == size:
-        v = v.reshape(-1)
     if v.shape != (size,):
         raise DesignError(f"{name} must have shape ({size},), got {v.shape}")
     if not np.all(np.isfinite(v)):

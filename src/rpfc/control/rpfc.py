@@ -29,6 +29,7 @@ from rpfc.control.basis import (
     check_time_constant,
     invert_checked,
     response_lambda,
+    singular_values,
 )
 from rpfc.control.pfc import PFCDesign, _frozen, check_vector, design_pfc, pfc_step
 from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning
@@ -267,7 +268,7 @@ def design_rpfc(
     if S.shape != (m, n):
         raise DesignError(f"switching_matrix must have shape (m, n) = ({m}, {n}), got {S.shape}")
     SB = S @ B
-    sb_s = np.linalg.svd(SB, compute_uv=False)
+    sb_s = singular_values(SB, "S B")
     sb_cond = float(sb_s[0] / sb_s[-1]) if sb_s[-1] > 0 else float("inf")
     if not np.isfinite(sb_cond) or sb_cond > max_condition:
         raise DesignError(

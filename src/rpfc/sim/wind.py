@@ -130,7 +130,12 @@ def dryden_velocity(
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A * dt
         M[:n, n:] = B * dt
-        E = expm(M)
+        E = expm(M) if np.all(np.isfinite(M)) else M
+        if not np.all(np.isfinite(E)):
+            raise ScenarioError(
+                f"wind.airspeed ({airspeed} m/s) gives a Dryden filter that overflows at "
+                f"dt = {dt} s (scale length {float(L[i]):.3g} m); use a moderate airspeed"
+            )
         Ad, Bd = E[:n, :n], E[:n, n:]
         num, den = scipy.signal.ss2tf(Ad, Bd, C, np.zeros((1, 1)))
         y = scipy.signal.lfilter(num[0], den, noise[:, i])
