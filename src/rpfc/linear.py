@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -165,7 +166,16 @@ class DiscreteModel:
         Ac, Bc, Cc = as_matrix(A, "A"), as_matrix(B, "B"), as_matrix(C, "C")
         cls(Ac, Bc, Cc, float(dt))  # validates the dimensions before scipy sees them
         D = np.zeros((Cc.shape[0], Bc.shape[1]))
-        Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete((Ac, Bc, Cc, D), float(dt), method="zoh")
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow: refused below
+            Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete(
+                (Ac, Bc, Cc, D), float(dt), method="zoh"
+            )
+        if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
+            raise DesignError(
+                f"the zero-order hold of A, B at dt = {dt} s overflows (exp(A dt) is not "
+                "finite in double precision); scale A, B or shorten dt"
+            )
         return cls(Ad, Bd, Cd, float(dt))
 
     @classmethod

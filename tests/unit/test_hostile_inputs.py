@@ -196,6 +196,46 @@ CASES = [
         2,
         "seed",
     ),
+    (
+        "ragged-matrix",
+        "design",
+        DESIGN.replace("A = [[0.0, 1.0], [0.0, 0.0]]", "A = [[0.0, 1.0], [0.0]]"),
+        [],
+        2,
+        "plant.A",
+    ),
+    (
+        "overflowing-plant",
+        "design",
+        DESIGN.replace("B = [[0.0], [1.0]]", "B = [[0.0], [1e308]]"),
+        [],
+        2,
+        "non-finite",
+    ),
+    (
+        "overflowing-hold",
+        "design",
+        DESIGN.replace("A = [[0.0, 1.0], [0.0, 0.0]]", "A = [[1e12, 1.0], [0.0, 0.0]]"),
+        [],
+        2,
+        "zero-order hold",
+    ),
+    (
+        "dryden-airspeed-overflow",
+        "simulate",
+        SHORT + '[wind]\nturbulence = "moderate"\nairspeed = 1e308\n',
+        [],
+        2,
+        "wind.airspeed",
+    ),
+    (
+        "name-is-markup-flight-fails",
+        "simulate",
+        'name = "[/]"\n' + SHORT + '[command]\nkind = "step"\n[limits]\nposition = 1e-9\n',
+        ["--json", "{out}/../r.json"],
+        5,
+        "position_diverged",
+    ),
     ("workers-0", "campaign", CAMPAIGN, ["--out", "{out}/c", "--workers", "0"], 2, "--workers"),
     ("json-is-a-folder", "simulate", SHORT, ["--json", "{out}"], 2, "is a folder"),
     ("out-is-a-file", "campaign", CAMPAIGN, ["--out", "{out}/existing.txt"], 2, "is not a folder"),
@@ -344,3 +384,61 @@ def test_a_broken_core_import_is_exit_1_in_one_line(monkeypatch, capsys):
     got, err = _run(["reproduce"], capsys)
     assert got == 1
     _assert_one_line(err, "broken installation: No module named 'numba'")
+
+
+def _model():
+    from rpfc import DiscreteModel
+
+    return DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+
+
+def _pfc(*args, **kwargs):
+    from rpfc import PFC
+
+    return PFC(_model(), *args, **kwargs)
+
+
+def _discrete(dt):
+    from rpfc import DiscreteModel
+
+    return DiscreteModel([[1.0]], [[1.0]], [[1.0]], dt)
+
+
+@pytest.mark.parametrize(
+    ("build", "key"),
+    [
+        (lambda: _pfc((80, 90, 150), time_constant=True), "time_constant"),
+        (lambda: _pfc((80, 90, 150), "0.2"), "time_constant"),
+        (lambda: _pfc((80, 90, 10**12), 0.2), "coincidence_points"),
+        (lambda: _discrete("0.01"), "dt"),
+        (lambda: _discrete(True), "dt"),
+    ],
+    ids=["pfc-T-true", "pfc-T-string", "pfc-points-10**12", "model-dt-string", "model-dt-true"],
+)
+def test_api_refuses_like_the_files(build, key):
+    from rpfc.errors import RpfcError
+
+    with pytest.raises(RpfcError, match=key):
+        build()
+
+
+def test_step_refuses_a_column_state():
+    import numpy as np
+
+    from rpfc.errors import DesignError
+
+    c = _pfc((80, 90, 150), 0.2)
+    c.reset([0.0, 0.0])
+    with pytest.raises(DesignError, match=r"x must have shape \(2,\), got \(2, 1\)"):
+        c.step(np.zeros((2, 1)), [1.0])
+
+
+def test_json_record_replaces_non_finite_by_null():
+    """Strict JSON has no NaN: a non-finite metric of a run record becomes null."""
+    import json
+
+    from rpfc.sim.result import _json_safe
+
+    assert json.dumps(_json_safe({"a": [float("nan"), 1.0]}), allow_nan=False) == (
+        '{"a": [null, 1.0]}'
+    )
