@@ -147,6 +147,8 @@ Matrix3x6 = Annotated[
     Field(min_length=3, max_length=3),
     BeforeValidator(_matrix_check(3, 6)),
 ]
+
+
 def _rectangular(value: Any) -> Any:
     if isinstance(value, list) and value and all(isinstance(r, list) for r in value):
         widths = {len(r) for r in value}

@@ -168,9 +168,7 @@ class DiscreteModel:
         D = np.zeros((Cc.shape[0], Bc.shape[1]))
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow: refused below
-            Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete(
-                (Ac, Bc, Cc, D), float(dt), method="zoh"
-            )
+            Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete((Ac, Bc, Cc, D), float(dt), method="zoh")
         if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
             raise DesignError(
                 f"the zero-order hold of A, B at dt = {dt} s overflows (exp(A dt) is not "

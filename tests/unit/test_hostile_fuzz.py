@@ -10,6 +10,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import pytest
 import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -80,6 +81,7 @@ def _mutate(data: dict, path: tuple, how: str, value: Any) -> dict:
     return data
 
 
+@pytest.mark.filterwarnings("ignore::rpfc.errors.UnstableDesignWarning")  # documented
 @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
 @given(
     command=st.sampled_from(sorted(FILES)),

@@ -231,22 +231,24 @@ class FlightResult:
     def to_dict(self) -> dict[str, Any]:
         """The JSON run record: controller, condition, status, ise, msv (+ details);
         a non-finite metric (a diverged flight) is ``None`` (JSON ``null``, never NaN)."""
-        return _json_safe({
-            "name": self.scenario.name,
-            "controller": self.scenario.controller.kind,
-            "condition": self.scenario.condition,
-            "status": self.status.value,
-            "status_step": self.status_step,
-            "status_time": self.status_time,
-            "message": self.message,
-            "ise": self.ise,
-            "msv": self.msv,
-            "clipped_steps": self.clipped_steps,
-            "rotor_saturated": self.rotor_saturated,
-            "rotor_saturation": list(self.rotor_saturation),
-            "engine": self.engine,
-            "samples": int(self.t.size),
-        })
+        return _json_safe(
+            {
+                "name": self.scenario.name,
+                "controller": self.scenario.controller.kind,
+                "condition": self.scenario.condition,
+                "status": self.status.value,
+                "status_step": self.status_step,
+                "status_time": self.status_time,
+                "message": self.message,
+                "ise": self.ise,
+                "msv": self.msv,
+                "clipped_steps": self.clipped_steps,
+                "rotor_saturated": self.rotor_saturated,
+                "rotor_saturation": list(self.rotor_saturation),
+                "engine": self.engine,
+                "samples": int(self.t.size),
+            }
+        )
 
     def columns(self) -> dict[str, FloatArray]:
         """All time series as named columns (the CSV layout)."""

@@ -268,4 +268,6 @@ class WindSpec:
 
     def force(self, t: FloatArray, dt: float) -> FloatArray:
         """Aerodynamic force (K, 3), N, inertial frame."""
-        return self.drag * self.velocity(t, dt)
+        v = self.velocity(t, dt)
+        with np.errstate(over="ignore"):  # an overflow makes the flight non_finite
+            return self.drag * v
