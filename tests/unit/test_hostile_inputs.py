@@ -236,6 +236,14 @@ CASES = [
         5,
         "position_diverged",
     ),
+    (
+        "choice-wrong-type",
+        "campaign",
+        CAMPAIGN + '[random]\n"mismatch.mass" = {choice = [1.0, "heavy"]}\n',
+        ["--out", "{out}/c"],
+        2,
+        "random.mismatch.mass.choice[1]",
+    ),
     ("workers-0", "campaign", CAMPAIGN, ["--out", "{out}/c", "--workers", "0"], 2, "--workers"),
     ("json-is-a-folder", "simulate", SHORT, ["--json", "{out}"], 2, "is a folder"),
     ("out-is-a-file", "campaign", CAMPAIGN, ["--out", "{out}/existing.txt"], 2, "is not a folder"),
@@ -442,3 +450,25 @@ def test_json_record_replaces_non_finite_by_null():
     assert json.dumps(_json_safe({"a": [float("nan"), 1.0]}), allow_nan=False) == (
         '{"a": [null, 1.0]}'
     )
+
+
+@pytest.mark.parametrize(
+    ("text", "code"),
+    [
+        ('[command]\nkind = "step"\n[limits]\nposition = 1e-9\n', 5),
+        ('[command]\nkind = "step"\namplitude = [50.0, 0.0, 0.0]\n[limits]\ntilt = 1e-6\n', 4),
+        ("[vehicle]\ngravity = 1e150\n", 5),
+    ],
+    ids=["position", "tilt", "gravity-1e150"],
+)
+def test_engines_fail_alike(tmp_path, capsys, text, code):
+    """The same failing flight: the same exit code and the same one-line message."""
+    src = tmp_path / "s.toml"
+    src.write_text(SHORT + text)
+    lines = {}
+    for engine in ("compiled", "python"):
+        got, err = _run(["simulate", str(src), "--engine", engine], capsys)
+        assert got == code, err
+        lines[engine] = err.strip()
+    assert lines["compiled"] == lines["python"]
+    assert len(lines["python"].splitlines()) == 1

@@ -334,6 +334,12 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         source=data,
     )
     check_campaign(spec.size)
+    for name, dist in random.items():  # every listed choice, not only the first draw's
+        for i, value in enumerate(dist.get("choice", ())):
+            try:
+                apply_parameters(base, {name: value})
+            except ScenarioError as exc:
+                raise ScenarioError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()
