@@ -8,6 +8,8 @@ are not rpfc's own (``OSError``, ``MemoryError``, ...) are translated here, once
 from __future__ import annotations
 
 import argparse
+import asyncio
+import concurrent.futures
 import contextlib
 import errno
 import warnings
@@ -72,6 +74,15 @@ def failure(exc: BaseException) -> tuple[int, str]:
         return EXIT_BAD_INPUT, "the input is nested too deeply"
     if isinstance(exc, ValueError) and "integer string conversion" in str(exc):
         return EXIT_BAD_INPUT, f"an integer in the input has too many digits ({_line(exc)})"
+    if isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError)):
+        return EXIT_ENVIRONMENT, (
+            f"the computation was cancelled ({type(exc).__name__}: {_line(exc)}): the "
+            "scheduler or its workers were lost; finished chunks are kept, rerun with --resume"
+        )
+    if isinstance(exc, concurrent.futures.BrokenExecutor):
+        return EXIT_ENVIRONMENT, (
+            f"a worker process died ({_line(exc)}); finished chunks are kept, rerun with --resume"
+        )
     if isinstance(exc, OSError):
         where = f": {exc.filename}" if exc.filename else ""
         reason = exc.strerror or _line(exc) or type(exc).__name__

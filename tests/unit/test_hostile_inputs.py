@@ -4,6 +4,8 @@ the output folder (docs/failures.md)."""
 
 from __future__ import annotations
 
+import asyncio
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
@@ -472,3 +474,25 @@ def test_engines_fail_alike(tmp_path, capsys, text, code):
         lines[engine] = err.strip()
     assert lines["compiled"] == lines["python"]
     assert len(lines["python"].splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("exc", "key"),
+    [
+        (TimeoutError("no scheduler at tcp://10.255.255.1:8786"), "timed out"),
+        (asyncio.CancelledError("lost workers"), "--resume"),
+        (BrokenProcessPool("dead"), "--resume"),
+        (PermissionError(13, "Permission denied", "/ro/out"), "Permission denied: /ro/out"),
+    ],
+    ids=["scheduler-timeout", "cancelled", "broken-pool", "read-only"],
+)
+def test_environment_failures_are_exit_8(tmp_path, capsys, monkeypatch, exc, key):
+    from rpfc import _cli_flight
+
+    def fails(args):
+        raise exc
+
+    monkeypatch.setattr(_cli_flight, "_cmd_reproduce", fails)
+    got, err = _run(["reproduce", "--out", str(tmp_path / "r")], capsys)
+    assert got == 8
+    _assert_one_line(err, key)
