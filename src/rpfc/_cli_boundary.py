@@ -12,6 +12,7 @@ import asyncio
 import concurrent.futures
 import contextlib
 import errno
+import sys
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,7 +27,14 @@ from rpfc.errors import (
     RpfcError,
 )
 
-__all__ = ["OneLineParser", "check_paths", "failure", "memory_size", "one_line_warnings"]
+__all__ = [
+    "OneLineParser",
+    "check_paths",
+    "failure",
+    "input_path",
+    "memory_size",
+    "one_line_warnings",
+]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
 OPTIONAL_EXTRAS = {
@@ -43,8 +51,10 @@ def _line(text: object) -> str:
     return s or "(no message)"
 
 
-def failure(exc: BaseException) -> tuple[int, str]:
-    """The exit code and the one-line message of an exception that ended a command."""
+def failure(exc: BaseException, source: Path | None = None) -> tuple[int, str]:
+    """The exit code and the one-line message of an exception that ended a command;
+    ``source`` is the command's input file, named by the messages about its text."""
+    text = str(source) if source is not None else "the input"
     if isinstance(exc, RpfcError):
         return exc.exit_code, _line(exc)
     if isinstance(exc, KeyboardInterrupt):
@@ -67,13 +77,15 @@ def failure(exc: BaseException) -> tuple[int, str]:
         )
     if isinstance(exc, UnicodeDecodeError):
         return EXIT_BAD_INPUT, (
-            f"the input is not UTF-8 text: byte {exc.object[exc.start : exc.start + 1]!r} "
+            f"{text} is not UTF-8 text: byte {exc.object[exc.start : exc.start + 1]!r} "
             f"at position {exc.start}"
         )
     if isinstance(exc, RecursionError):
-        return EXIT_BAD_INPUT, "the input is nested too deeply"
+        return EXIT_BAD_INPUT, f"{text} is nested too deeply"
     if isinstance(exc, ValueError) and "integer string conversion" in str(exc):
-        return EXIT_BAD_INPUT, f"an integer in the input has too many digits ({_line(exc)})"
+        return EXIT_BAD_INPUT, (
+            f"an integer in {text} has more than {sys.get_int_max_str_digits()} digits"
+        )
     if isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError)):
         return EXIT_ENVIRONMENT, (
             f"the computation was cancelled ({type(exc).__name__}: {_line(exc)}): the "
@@ -154,6 +166,15 @@ _PATH_CHECKS = {
     "plot": _output_file,
     "out": _output_folder,
 }
+
+
+def input_path(args: argparse.Namespace) -> Path | None:
+    """The input file of a command, if it has one."""
+    for name in ("file", "scenario", "campaign"):
+        value = getattr(args, name, None)
+        if isinstance(value, Path):
+            return value
+    return None
 
 
 def check_paths(args: argparse.Namespace) -> None:

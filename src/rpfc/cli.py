@@ -32,6 +32,7 @@ from rpfc._cli_boundary import (
     OneLineParser,
     check_paths,
     failure,
+    input_path,
     memory_size,
     one_line_warnings,
 )
@@ -227,7 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             except BaseException as exc:
                 if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):
                     raise
-                code, message = failure(exc)
+                code, message = failure(exc, input_path(args))
                 print(f"rpfc {args.command}: error: {message}", file=sys.stderr)
                 return code
     finally:

@@ -25,8 +25,23 @@ def _nines(n: int) -> str:
 
 # (case id, command, file text (str/bytes) or None, extra argv, exit code, key in message)
 CASES = [
-    ("huge-int", "simulate", SHORT + f"[vehicle]\nmass = {_nines(5000)}\n", [], 2, "digits"),
-    ("non-utf8", "simulate", b'name = "\xff"\n', [], 2, "UTF-8"),
+    (
+        "huge-int",
+        "simulate",
+        SHORT + f"[vehicle]\nmass = {_nines(5000)}\n",
+        [],
+        2,
+        "input.toml has more than 4300 digits",
+    ),
+    ("non-utf8", "simulate", b'name = "\xff"\n', [], 2, "input.toml is not UTF-8 text"),
+    (
+        "nested-too-deeply",
+        "simulate",
+        "a = " + "[" * 100_000 + "]" * 100_000 + "\n",
+        [],
+        2,
+        "input.toml is nested too deeply",
+    ),
     (
         "cp-1e12-float",
         "design",
