@@ -19,6 +19,7 @@ Global options (before the subcommand): ``--debug`` (show the traceback of a fai
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -220,6 +221,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     budget.set_memory_budget(args.memory_budget)
+    saved_env = os.environ.get(budget.BUDGET_ENV)
+    if args.memory_budget is not None:  # pool workers inherit the budget
+        os.environ[budget.BUDGET_ENV] = str(args.memory_budget)
     try:
         with one_line_warnings(args.command):
             try:
@@ -233,6 +237,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return code
     finally:
         budget.set_memory_budget(None)
+        if saved_env is None:
+            os.environ.pop(budget.BUDGET_ENV, None)
+        else:
+            os.environ[budget.BUDGET_ENV] = saved_env
 
 
 if __name__ == "__main__":  # pragma: no cover

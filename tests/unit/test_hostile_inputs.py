@@ -321,12 +321,16 @@ def test_input_that_is_not_a_regular_readable_file(tmp_path, capsys, special):
 
 def test_budget_is_configurable(tmp_path, capsys, monkeypatch):
     """1 s at dt = 0.01 is 101 samples: refused under a 1 KiB budget, by flag and by env."""
+    monkeypatch.delenv("RPFC_MEMORY_BUDGET", raising=False)
     src = tmp_path / "s.toml"
     src.write_text(SHORT)
     got, err = _run(["--memory-budget", "1K", "simulate", str(src)], capsys)
     assert got == EXIT_RESOURCE_BUDGET
     _assert_one_line(err, "101 samples")
     assert "1 KiB" in err
+    import os
+
+    assert "RPFC_MEMORY_BUDGET" not in os.environ  # the flag's value is not left behind
     monkeypatch.setenv("RPFC_MEMORY_BUDGET", "1024")
     got, err = _run(["simulate", str(src)], capsys)
     assert got == EXIT_RESOURCE_BUDGET
