@@ -145,10 +145,14 @@ def check_flight(samples: float, key: str = "simulation.duration") -> None:
     require(key, samples, SAMPLE_BYTES, "samples")
 
 
-def check_points(last_point: float, rows: int, cols: int, count: int, key: str) -> None:
-    """Refuse coincidence points whose Markov parameters (eq. 20, one ``rows x cols``
-    block per sample up to the last point) exceed the budget."""
-    require(key, last_point, 8 * (rows * cols * (count + 1) + count + 1), "samples of horizon")
+def check_points(
+    last_point: float, rows: int, cols: int, count: int, key: str, states: int = 0
+) -> None:
+    """Refuse coincidence points whose Markov parameters (eq. 20: ``A^q B``, ``states x
+    cols``, twice while doubling, and one ``rows x cols`` block per sample up to the last
+    point, with the basis weights) exceed the budget."""
+    per_sample = 2 * states * cols + rows * cols * (count + 1) + count + 1
+    require(key, last_point, 8 * per_sample, "samples of horizon")
 
 
 def check_delay(steps: float, key: str = "actuators.delay") -> None:

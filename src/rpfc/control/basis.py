@@ -135,12 +135,14 @@ def markov_parameters(M: FloatArray, A: FloatArray, B: FloatArray, count: int) -
     >>> H.ravel().tolist()
     [1.0, 2.0, 4.0]
     """
-    H = np.empty((count, M.shape[0], B.shape[1]))
-    AqB = np.array(B, dtype=float)
-    for q in range(count):
-        H[q] = M @ AqB
-        AqB = A @ AqB
-    return H
+    # A^q B for q < count by doubling: [G; A^k G] with k = len(G), vectorised (a Python
+    # loop over a long horizon took minutes).
+    G = np.array(B, dtype=float)[None]
+    Ak = np.array(A, dtype=float)
+    while G.shape[0] < count:
+        G = np.concatenate([G, np.einsum("ij,qjm->qim", Ak, G[: count - G.shape[0]])])
+        Ak = Ak @ Ak
+    return np.asarray(np.einsum("ri,qim->qrm", M, G[:count]), dtype=np.float64)
 
 
 def power_stack(M: FloatArray, A: FloatArray, points: Sequence[int]) -> FloatArray:
@@ -199,7 +201,7 @@ def basis_matrix(
     """
     N = len(points)
     r, m = M.shape[0], B.shape[1]
-    check_points(max(points), r, m, N, name)
+    check_points(max(points), r, m, N, name, states=A.shape[0])
     H = markov_parameters(M, A, B, max(points))
     beta = np.empty((N * r, N * m))
     orders = np.arange(N)
