@@ -13,7 +13,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rpfc import DesignError, DiscreteModel, design_pfc, design_rpfc
-from rpfc.control.basis import basis_matrix, response_lambda
+from rpfc.control.basis import basis_matrix, markov_parameters, response_lambda
 
 
 def predicted_by_simulation(M, A, B, points, dt):
@@ -138,3 +138,20 @@ def test_response_lambda_closed_form():
 def test_equal_points_rejected_not_silently_singular():
     with pytest.raises(DesignError, match="strictly increasing"):
         design_pfc(_double_integrator(), (80, 80, 150), 0.2)
+
+
+@pytest.mark.parametrize("count", [1, 2, 3, 7, 8, 37])
+@pytest.mark.parametrize("sequential", [100_000, 0], ids=["step-by-step", "doubling"])
+def test_markov_parameters_match_matrix_powers(count, sequential, monkeypatch):
+    """H[q] = M A^q B against numpy's matrix_power, for counts around powers of two, by
+    both ways of computing them."""
+    import rpfc.control.basis
+
+    monkeypatch.setattr(rpfc.control.basis, "SEQUENTIAL_MARKOV", sequential)
+    A = np.array([[0.9, 0.1, 0.0], [0.0, 0.8, 0.2], [0.1, 0.0, 0.7]])
+    B = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    M = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, 0.0]])
+    H = markov_parameters(M, A, B, count)
+    assert H.shape == (count, 2, 2)
+    for q in range(count):
+        np.testing.assert_allclose(H[q], M @ np.linalg.matrix_power(A, q) @ B, atol=1e-14)

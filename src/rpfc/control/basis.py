@@ -126,6 +126,11 @@ def response_lambda(points: Sequence[int], dt: float, time_constant: float) -> F
     return np.asarray(1.0 - np.exp(-i * dt / time_constant), dtype=np.float64)
 
 
+#: Up to this many samples the Markov parameters are computed step by step; beyond, by
+#: vectorised doubling (equal to round-off, much faster).
+SEQUENTIAL_MARKOV = 100_000
+
+
 def markov_parameters(M: FloatArray, A: FloatArray, B: FloatArray, count: int) -> FloatArray:
     """``H[q] = M A^q B`` for ``q = 0 .. count-1`` as an array of shape (count, r, m).
 
@@ -135,8 +140,15 @@ def markov_parameters(M: FloatArray, A: FloatArray, B: FloatArray, count: int) -
     >>> H.ravel().tolist()
     [1.0, 2.0, 4.0]
     """
-    # A^q B for q < count by doubling: [G; A^k G] with k = len(G), vectorised (a Python
-    # loop over a long horizon took minutes).
+    if count <= SEQUENTIAL_MARKOV:  # one product per step (the designs' exact numerics)
+        H = np.empty((count, M.shape[0], B.shape[1]))
+        AqB = np.array(B, dtype=float)
+        for q in range(count):
+            H[q] = M @ AqB
+            AqB = A @ AqB
+        return H
+    # A^q B for q < count by doubling: [G; A^k G] with k = len(G), vectorised (the loop
+    # above over a horizon of millions of samples took minutes).
     G = np.array(B, dtype=float)[None]
     Ak = np.array(A, dtype=float)
     while G.shape[0] < count:
