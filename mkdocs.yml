@@ -77,6 +77,7 @@ nav:
       - Overview: api/index.md
       - rpfc.control: api/control.md
       - rpfc.linear: api/linear.md
+      - rpfc.analysis: api/analysis.md
       - rpfc.quadrotor: api/quadrotor.md
       - rpfc.sim: api/sim.md
       - rpfc.schema: api/schema.md

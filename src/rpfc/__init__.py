@@ -5,6 +5,7 @@ The public API is re-exported here; see the docs (docs/index.md) for a tour.
 
 from importlib.metadata import version as _metadata_version
 
+from rpfc.analysis import LinearResult, simulate_linear
 from rpfc.control import (
     PFC,
     RPFC,
@@ -57,6 +58,7 @@ __all__ = [
     "DiscreteModel",
     "FlightResult",
     "FlightStatus",
+    "LinearResult",
     "LoopLaw",
     "PFCDesign",
     "PFCState",
@@ -79,6 +81,7 @@ __all__ = [
     "rpfc_initial_state",
     "rpfc_step",
     "simulate",
+    "simulate_linear",
     "sliding_dynamics",
     "switching_matrix_lq",
     "switching_matrix_place",

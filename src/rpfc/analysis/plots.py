@@ -1,0 +1,73 @@
+"""Figures of a linear simulation (matplotlib, headless-safe: the Agg canvas)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from rpfc.io import atomic_path
+
+__all__ = ["plot_result", "save_figure"]
+
+#: Distinct colours per channel (Okabe-Ito, readable for colour-blind readers).
+CHANNEL_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9")
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Save ``fig`` atomically; the format follows the suffix (default PNG)."""
+    p = Path(path)
+    FigureCanvasAgg(fig)
+    fmt = p.suffix.lstrip(".").lower() or "png"
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=120, bbox_inches="tight")
+    return p
+
+
+def plot_result(result: Any, path: str | Path | None = None, *, title: str | None = None) -> Any:
+    """Outputs with commands, inputs (u0/u1 for RPFC) and sigma, against time in s.
+
+    ``result`` is a :class:`~rpfc.analysis.result.LinearResult`.
+    """
+    sliding = result.kind == "rpfc"
+    rows = 3 if sliding else 2
+    fig = Figure(figsize=(8.0, 2.6 * rows), layout="constrained")
+    axes = fig.subplots(rows, 1, sharex=True)
+    t = result.t
+    ax = axes[0]
+    for i in range(result.m):
+        c = CHANNEL_COLOURS[i % len(CHANNEL_COLOURS)]
+        ax.plot(t, result.column(f"y[{i}]"), color=c, label=f"y[{i}]")
+        ax.plot(t, result.column(f"yc[{i}]"), color=c, ls="--", lw=1.0, label=f"yc[{i}]")
+    ax.set_ylabel("output (plant units)")
+    ax.legend(loc="best", fontsize="small", ncols=2)
+    ax = axes[1]
+    for i in range(result.m):
+        c = CHANNEL_COLOURS[i % len(CHANNEL_COLOURS)]
+        ax.plot(
+            t,
+            result.column(f"u[{i}]"),
+            color=c,
+            label=f"u[{i}] = u0 + u1" if sliding else f"u[{i}]",
+        )
+        if sliding:
+            ax.plot(t, result.column(f"u0[{i}]"), color=c, ls="--", lw=1.0, label=f"u0[{i}]")
+            ax.plot(t, result.column(f"u1[{i}]"), color=c, ls=":", lw=1.2, label=f"u1[{i}]")
+    ax.set_ylabel("input (plant units)")
+    ax.legend(loc="best", fontsize="small", ncols=3 if sliding else 2)
+    if sliding:
+        ax = axes[2]
+        for i in range(result.m):
+            c = CHANNEL_COLOURS[i % len(CHANNEL_COLOURS)]
+            ax.plot(t, result.column(f"sigma[{i}]"), color=c, label=f"sigma[{i}]")
+        ax.set_ylabel("sigma = S x - z")
+        ax.legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time t [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(title or f"{result.kind.upper()} linear closed loop ({result.status})")
+    if path is not None:
+        save_figure(fig, path)
+    return fig

@@ -1,0 +1,149 @@
+"""The record of a linear simulation: named columns, step metrics, exports and a figure."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.analysis.metrics import StepMetrics, step_metrics
+from rpfc.errors import DesignError
+from rpfc.io import atomic_write_text
+
+__all__ = ["LinearResult"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class LinearResult:
+    """Result of :func:`~rpfc.analysis.simulate_linear`.
+
+    Attributes
+    ----------
+    kind : str
+        "pfc" or "rpfc".
+    dt : float
+        Sampling time, s.
+    m : int
+        Number of inputs (= outputs).
+    columns : dict of str to ndarray
+        One entry per sample: ``t`` (s), ``yc[i]``, ``y[i]`` (output units), ``u[i]``
+        (the input the controller applied, after ``input_bounds``), ``u_law[i]`` (the
+        law's value before the bounds), ``disturbance[i]`` (input units), ``x[j]``;
+        for RPFC also ``u0[i]``, ``u1[i]`` and ``sigma[i]`` (eqs. 23, 25).
+    status : str
+        "ok", or "non_finite" when the state overflowed (the record stops before).
+    metrics : tuple of StepMetrics
+        Per channel (output i with input i); see :mod:`rpfc.analysis.metrics`.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, PFC
+    >>> from rpfc.analysis import simulate_linear
+    >>> res = simulate_linear(PFC(DiscreteModel([[0.5]], [[1.0]], [[1.0]], 0.1), [1], 0.1), 1.0)
+    >>> res.names[:4], res.metrics[0].overshoot
+    (['t', 'yc[0]', 'y[0]', 'u[0]'], 0.0)
+    """
+
+    kind: str
+    dt: float
+    m: int
+    columns: dict[str, FloatArray]
+    status: str = "ok"
+    metrics: tuple[StepMetrics, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        c = self.columns
+        per = tuple(
+            step_metrics(c["t"], c[f"y[{i}]"], c[f"yc[{i}]"], c[f"u[{i}]"]) for i in range(self.m)
+        )
+        object.__setattr__(self, "metrics", per)
+
+    @property
+    def names(self) -> list[str]:
+        """Column names, in order."""
+        return list(self.columns)
+
+    @property
+    def t(self) -> FloatArray:
+        """Sample times, s."""
+        return self.columns["t"]
+
+    def column(self, name: str) -> FloatArray:
+        """One column by name (``"y[0]"``, ...); DesignError naming the known ones."""
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise DesignError(
+                f"no column {name!r}; the columns are {', '.join(self.columns)}"
+            ) from None
+
+    def group(self, name: str) -> FloatArray:
+        """All channels of a signal (``"y"``, ``"u"``, ...), shape (samples, channels)."""
+        keys = [k for k in self.columns if k.startswith(f"{name}[")]
+        if not keys:
+            raise DesignError(f"no signal {name!r}; the columns are {', '.join(self.columns)}")
+        return np.column_stack([self.columns[k] for k in keys])
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary: kind, dt, status, metrics per channel and the columns."""
+        return {
+            "kind": self.kind,
+            "dt": self.dt,
+            "status": self.status,
+            "metrics": [s.to_dict() for s in self.metrics],
+            "columns": {k: v.tolist() for k, v in self.columns.items()},
+        }
+
+    def to_arrow(self) -> Any:
+        """The columns as a :class:`pyarrow.Table`."""
+        import pyarrow as pa
+
+        return pa.table(self.columns)
+
+    def to_pandas(self) -> Any:
+        """The columns as a :class:`pandas.DataFrame` (needs pandas installed)."""
+        return self.to_arrow().to_pandas()
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the columns as CSV (header row, one row per sample), atomically."""
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(self.names)
+        w.writerows(np.column_stack(list(self.columns.values())).tolist())
+        return atomic_write_text(path, buf.getvalue())
+
+    def metrics_table(self) -> str:
+        """The step metrics as aligned text, one column per channel."""
+        rows = [
+            ("rise time 10-90 %", "rise_time", "s"),
+            ("settling time 2 %", "settling_time", "s"),
+            ("overshoot", "overshoot", "%"),
+            ("steady-state error", "steady_state_error", ""),
+            ("ISE", "ise", ""),
+            ("IAE", "iae", ""),
+            ("control effort sum u^2 dt", "control_effort", ""),
+            ("total variation of u", "total_variation", ""),
+        ]
+        head = f"  {'metric':<28}" + "".join(f"{f'channel {i}':>14}" for i in range(self.m))
+        lines = [head]
+        for label, attr, unit in rows:
+            vals = [getattr(s, attr) for s in self.metrics]
+            cells = "".join(f"{'-' if v is None else f'{v:.4g}':>14}" for v in vals)
+            lines.append(f"  {label + (f' [{unit}]' if unit else ''):<28}{cells}")
+        return "\n".join(lines)
+
+    def plot(self, path: str | Path | None = None, *, title: str | None = None) -> Any:
+        """Outputs and commands, inputs (u0 and u1 for RPFC) and sigma over time.
+
+        Returns the matplotlib Figure; with ``path`` it is also saved (PNG, SVG, PDF).
+        """
+        from rpfc.analysis.plots import plot_result
+
+        return plot_result(self, path, title=title)
