@@ -36,6 +36,10 @@ OPTIONAL_EXTRAS = {
 }
 
 
+#: Exit code of ``rpfc design`` per stability verdict (docs/failures.md).
+DESIGN_EXIT_CODES = {"STABLE": 0, "UNSTABLE": 3, "MARGINAL": 4}
+
+
 def _console() -> Console:
     return Console(highlight=False, soft_wrap=True)
 
@@ -74,7 +78,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.json:
         write_json(args.json, summary)
         con.print(f"wrote {args.json}")
-    return 0 if summary["stable"] else 3
+    return DESIGN_EXIT_CODES[summary["verdict"]]
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
@@ -200,8 +204,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``rpfc`` command; return the exit code.
 
     Exit codes: 0 success, 2 bad input or a missing optional extra (a one-line reason
-    on stderr); ``rpfc design`` 3 for an unstable design; ``rpfc simulate`` 3-6 by the
-    flight's status; every code is listed in docs/failures.md.
+    on stderr); ``rpfc design`` 3 for an unstable design, 4 for a marginal one;
+    ``rpfc simulate`` 3-6 by the flight's status; every code is listed in docs/failures.md.
     """
     parser = build_parser()
     args = parser.parse_args(argv)

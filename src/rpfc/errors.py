@@ -115,3 +115,21 @@ class UnstableDesignWarning(UserWarning):
     >>> closed_loop(d).stable
     False
     """
+
+
+def caller_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning point at the first frame outside rpfc.
+
+    :func:`warnings.warn` called with it from inside the package names the user's line,
+    however deep the call chain (``PFC(...)`` -> ``design_pfc`` -> ``warnings.warn``).
+    """
+    import os
+    import sys
+
+    package_dir = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    frame = sys._getframe(1)  # the caller of this function (it will call warnings.warn)
+    level = 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package_dir):
+        frame = frame.f_back  # type: ignore[assignment]
+        level += 1
+    return level

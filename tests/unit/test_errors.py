@@ -271,6 +271,7 @@ BAD_YC = [
 @pytest.mark.parametrize(("x", "match"), BAD_X)
 def test_step_bad_state(x, match):
     p = PFC(di(), (80, 90, 150), 0.2)
+    p.reset()
     with pytest.raises(DesignError, match=match):
         p.step(x, [1.0])
     with pytest.raises(DesignError, match=match):
@@ -286,6 +287,7 @@ def test_step_bad_state(x, match):
 @pytest.mark.parametrize(("yc", "match"), BAD_YC)
 def test_step_bad_command(yc, match):
     p = PFC(di(), (80, 90, 150), 0.2)
+    p.reset()
     with pytest.raises(DesignError, match=match):
         p.step([0.0, 0.0], yc)
     r = RPFC(**rpfc_args())

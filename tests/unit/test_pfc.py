@@ -159,6 +159,7 @@ def test_one_point_pfc_mimo_by_hand():
     lam = 1.0 - np.exp(-h * dt / T)
     Ah = np.linalg.matrix_power(A, h)
     c = PFC(model, [h], T, warn_unstable=False)
+    c.reset()
     for _ in range(5):
         x, yc = rng.normal(size=4), rng.normal(size=2)
         u_ref = np.linalg.solve(beta0, (yc - C @ x) * lam + C @ x - C @ Ah @ x)
@@ -171,6 +172,7 @@ def test_one_point_on_first_order_plant_is_exact_tracking_of_the_reference():
     a, b, dt, T = 0.8, 0.4, 0.1, 0.5
     model = DiscreteModel([[a]], [[b]], [[1.0]], dt)
     c = PFC(model, (1,), T)
+    c.reset()
     x, yc = np.array([0.0]), np.array([1.0])
     for k in range(1, 30):
         x = model.A @ x + model.B @ c.step(x, yc)
@@ -181,6 +183,7 @@ def test_pfc_step_tracks_a_constant_command_without_offset():
     # Double integrator, paper parameters: the loop has a type-1 structure, so y -> yc.
     model = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
     c = PFC(model, (80, 90, 150), 0.2)
+    c.reset()
     # Static gain from yc to y: (C (I - A - B Kx)^-1 B Kc) = 1 computed independently.
     G = model.C @ np.linalg.solve(np.eye(2) - model.A - model.B @ c.Kx, model.B @ c.Kc)
     assert G[0, 0] == pytest.approx(1.0, rel=1e-9)
@@ -193,12 +196,14 @@ def test_pfc_step_tracks_a_constant_command_without_offset():
 def test_pfc_wrapper_attributes_and_from_design():
     model = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
     c = PFC(model, (80, 90, 150), 0.2)
+    c.reset()
     assert c.model is model
     assert c.Kx is c.design.Kx
     assert c.Kc is c.design.Kc
     assert c.Kx.shape == (1, 2)
     assert c.Kc.shape == (1, 1)
     c2 = PFC.from_design(c.design)
+    c2.reset()
     x, yc = np.array([0.3, -0.1]), np.array([1.0])
     np.testing.assert_array_equal(c2.step(x, yc), c.step(x, yc))
     assert "coincidence_points=(80, 90, 150)" in repr(c)

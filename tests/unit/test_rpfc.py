@@ -114,6 +114,7 @@ def test_rpfc_u0_is_exactly_the_pfc_law(problem):
     try:
         r = RPFC(model, points, T, S, spoints, Ts, reading, warn_unstable=False)
         p = PFC(model, points, T, warn_unstable=False)
+        p.reset()
     except DesignError:
         assume(False)
     x, yc = rng.normal(size=n), rng.normal(size=m)
@@ -136,6 +137,7 @@ def test_rpfc_equals_pfc_on_the_nominal_plant(reading):
     model = paper_translational()
     r = RPFC(model, **TABLE2, sigma_reference=reading)
     p = PFC(model, TABLE2["coincidence_points"], TABLE2["time_constant"])
+    p.reset()
     x0 = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.1])
     xr, xp = x0.copy(), x0.copy()
     r.reset(x0)
@@ -162,6 +164,7 @@ def test_rpfc_rejects_a_matched_constant_disturbance(reading):
     d = np.array([0.5, -0.3, 0.2])  # N, matched (enters with u)
     r = RPFC(model, **TABLE2, sigma_reference=reading)
     p = PFC(model, TABLE2["coincidence_points"], TABLE2["time_constant"])
+    p.reset()
     x = np.zeros(6)  # disturbed RPFC loop
     x_nom = np.zeros(6)  # undisturbed PFC loop (the nominal response)
     x_pfc = np.zeros(6)  # disturbed PFC loop, to show the disturbance does matter

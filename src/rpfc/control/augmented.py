@@ -13,7 +13,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["augmented_matrices", "spectral_radius"]
+from rpfc.errors import DesignError
+
+__all__ = [
+    "MARGINAL_TOLERANCE",
+    "VERDICTS",
+    "augmented_matrices",
+    "spectral_radius",
+    "stability_verdict",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -65,3 +73,36 @@ def spectral_radius(matrix: FloatArray) -> float:
     0.8
     """
     return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+
+
+#: Default tolerance of the stability verdict: a spectral radius within this distance of
+#: 1 is MARGINAL (a pole at ``|z| = 1 - 1e-6`` decays with a time constant of 1e6 samples).
+MARGINAL_TOLERANCE = 1e-6
+
+#: The verdicts of :func:`stability_verdict`, in order of severity.
+VERDICTS = ("STABLE", "MARGINAL", "UNSTABLE")
+
+
+def stability_verdict(rho: float, tolerance: float = MARGINAL_TOLERANCE) -> str:
+    """STABLE (``rho < 1 - tol``), MARGINAL (``|rho - 1| <= tol``) or UNSTABLE (``rho > 1 + tol``).
+
+    Parameters
+    ----------
+    rho : float
+        Spectral radius of the closed-loop matrix.
+    tolerance : float, optional
+        Half-width of the MARGINAL band around 1 (dimensionless, >= 0).
+
+    Examples
+    --------
+    >>> stability_verdict(0.99), stability_verdict(1.0 + 1e-12), stability_verdict(1.01)
+    ('STABLE', 'MARGINAL', 'UNSTABLE')
+    """
+    tol = float(tolerance)
+    if not np.isfinite(tol) or tol < 0.0:
+        raise DesignError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
+    if not np.isfinite(rho) or rho > 1.0 + tol:
+        return "UNSTABLE"
+    if rho >= 1.0 - tol:
+        return "MARGINAL"
+    return "STABLE"

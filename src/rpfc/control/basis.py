@@ -28,6 +28,7 @@ __all__ = [
     "check_time_constant",
     "invert_checked",
     "markov_parameters",
+    "points_from_times",
     "power_stack",
     "response_lambda",
 ]
@@ -98,7 +99,7 @@ def check_coincidence_points(
     return tuple(values)
 
 
-def check_time_constant(value: float, name: str) -> float:
+def check_time_constant(value: float | None, name: str) -> float:
     """Validate a time constant in seconds (finite, > 0).
 
     Examples
@@ -107,7 +108,7 @@ def check_time_constant(value: float, name: str) -> float:
     0.2
     """
     try:
-        v = float(value)
+        v = float(value)  # type: ignore[arg-type]  # None raises TypeError, reported
     except (TypeError, ValueError) as exc:
         raise DesignError(f"{name} must be a positive number of seconds, got {value!r}") from exc
     if not np.isfinite(v) or v <= 0.0:
@@ -235,3 +236,66 @@ def invert_checked(
             "further apart or change their number"
         )
     return cast(FloatArray, np.linalg.inv(matrix)), cond
+
+
+def points_from_times(
+    points: Sequence[int] | NDArray[np.integer] | None,
+    times: Sequence[float] | None,
+    dt: float,
+    name: str,
+) -> Sequence[int] | NDArray[np.integer]:
+    """Coincidence points in samples from ``points`` or from ``times`` (s), exactly one given.
+
+    A time must fall on a sample: ``t / dt`` within 1e-9 of an integer.
+
+    Parameters
+    ----------
+    points : sequence of int or None
+        Points in samples.
+    times : sequence of float or None
+        The same points in seconds.
+    dt : float
+        Sampling time, s.
+    name : str
+        Parameter name of the points (``coincidence_points``); the times are named
+        ``coincidence_times`` (``points`` replaced by ``times``).
+
+    Raises
+    ------
+    DesignError
+        Both or neither given, or a time off the sample grid.
+
+    Examples
+    --------
+    >>> points_from_times(None, [0.8, 0.9, 1.5], 0.01, "coincidence_points")
+    (80, 90, 150)
+    >>> points_from_times(None, [0.015], 0.01, "coincidence_points")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: coincidence_times[0] = 0.015 s is not on a sample (dt = 0.01 s)
+    """
+    tname = name.replace("points", "times")
+    if times is None:
+        if points is None:
+            raise DesignError(
+                f"{name} must be a sequence of positive integers (samples), "
+                f"or give {tname} (s); got None"
+            )
+        return points
+    if points is not None:
+        raise DesignError(f"give {name} (samples) or {tname} (s), not both")
+    if isinstance(times, (str, bytes)) or not hasattr(times, "__len__"):
+        raise DesignError(f"{tname} must be a sequence of times in s, got {times!r}")
+    out: list[int] = []
+    for i, t in enumerate(times):
+        if isinstance(t, bool):
+            raise DesignError(f"{tname}[{i}] must be a number of seconds, got {t!r}")
+        try:
+            ratio = float(t) / dt
+        except (TypeError, ValueError) as exc:
+            raise DesignError(f"{tname}[{i}] must be a number of seconds, got {t!r}") from exc
+        k = round(ratio) if np.isfinite(ratio) else 0
+        if not np.isfinite(ratio) or abs(ratio - k) > 1e-9 * max(1.0, abs(ratio)):
+            raise DesignError(f"{tname}[{i}] = {t} s is not on a sample (dt = {dt} s)")
+        out.append(int(k))
+    return tuple(out)

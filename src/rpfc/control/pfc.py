@@ -21,17 +21,18 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.control.augmented import spectral_radius
+from rpfc.control.augmented import MARGINAL_TOLERANCE, spectral_radius, stability_verdict
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
     check_coincidence_points,
     check_time_constant,
     invert_checked,
+    points_from_times,
     power_stack,
     response_lambda,
 )
-from rpfc.errors import DesignError, UnstableDesignWarning
+from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning, caller_stacklevel
 from rpfc.linear import DiscreteModel
 
 __all__ = ["PFC", "PFCDesign", "PFCState", "check_vector", "design_pfc", "pfc_step"]
@@ -132,9 +133,10 @@ class PFCState:
 
 def design_pfc(
     model: DiscreteModel,
-    coincidence_points: Sequence[int],
-    time_constant: float,
+    coincidence_points: Sequence[int] | None = None,
+    time_constant: float | None = None,
     *,
+    coincidence_times: Sequence[float] | None = None,
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
@@ -146,16 +148,21 @@ def design_pfc(
     model : DiscreteModel
         Square discrete plant.
     coincidence_points : sequence of int
-        Strictly increasing sample offsets; their number N is the number of
+        Strictly increasing sample offsets (samples); their number N is the number of
         polynomial basis functions (orders 0 .. N-1). The paper uses 3.
     time_constant : float
         Reference-trajectory time constant T in seconds (> 0).
+    coincidence_times : sequence of float, optional
+        The coincidence points in seconds instead (each a multiple of ``model.dt``);
+        give either these or ``coincidence_points``.
     basis_functions : int, optional
         If given, the required number of points (a consistency check).
     max_condition : float, optional
-        Largest accepted condition number of beta.
+        Largest accepted condition number of beta (dimensionless).
     warn_unstable : bool, optional
-        Emit :class:`~rpfc.UnstableDesignWarning` if ``A + B Kx`` is not Schur stable.
+        Emit :class:`~rpfc.UnstableDesignWarning` if ``A + B Kx`` is not STABLE
+        (spectral radius not below ``1 - MARGINAL_TOLERANCE``); the warning points at
+        the caller's line.
 
     Returns
     -------
@@ -176,7 +183,11 @@ def design_pfc(
     """
     if not isinstance(model, DiscreteModel):
         raise DesignError(f"model must be a DiscreteModel, got {type(model).__name__}")
-    points = check_coincidence_points(coincidence_points, "coincidence_points", basis_functions)
+    points = check_coincidence_points(
+        points_from_times(coincidence_points, coincidence_times, model.dt, "coincidence_points"),
+        "coincidence_points",
+        basis_functions,
+    )
     T = check_time_constant(time_constant, "time_constant")
     A, B, C, dt, m = model.A, model.B, model.C, model.dt, model.m
     beta = basis_matrix(C, A, B, points, dt)
@@ -204,12 +215,18 @@ def design_pfc(
     )
     if warn_unstable:
         rho = spectral_radius(A + B @ Kx)
-        if rho >= 1.0:
+        verdict = stability_verdict(rho)
+        if verdict != "STABLE":
+            what = (
+                f"unstable (spectral radius {rho:.6g} >= 1)"
+                if verdict == "UNSTABLE"
+                else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
+            )
             warnings.warn(
-                f"PFC closed loop A + B Kx is unstable (spectral radius {rho:.6g} >= 1) for "
+                f"PFC closed loop A + B Kx is {what} for "
                 f"coincidence_points={points}, time_constant={T}",
                 UnstableDesignWarning,
-                stacklevel=2,
+                stacklevel=caller_stacklevel(),
             )
     return design
 
@@ -290,17 +307,22 @@ def pfc_step(
 class PFC:
     """Predictive Functional Control (thin stateful wrapper around :func:`pfc_step`).
 
+    Call :meth:`reset` before the first :meth:`step` (like :class:`~rpfc.RPFC`).
+
     Parameters
     ----------
     model : DiscreteModel
-        Square discrete plant.
+        Square discrete plant: ``x(k+1) = A x + B u``, ``y = C x``, sampled every
+        ``model.dt`` seconds; x, u and y in the plant's own units.
     coincidence_points : sequence of int
-        N strictly increasing sample offsets (N basis functions); default usage 3.
+        N strictly increasing offsets, in samples (N basis functions); the paper uses 3.
     time_constant : float
-        Reference-trajectory time constant T, s.
+        Reference-trajectory time constant T, s (eq. 18).
+    coincidence_times : sequence of float, optional
+        The coincidence points in seconds instead (keyword; multiples of ``model.dt``).
     **options
-        Passed to :func:`design_pfc` (``basis_functions``, ``max_condition``,
-        ``warn_unstable``).
+        Passed to :func:`design_pfc`: ``basis_functions`` (count check),
+        ``max_condition`` (largest cond(beta), dimensionless), ``warn_unstable`` (bool).
 
     Attributes
     ----------
@@ -322,19 +344,27 @@ class PFC:
     def __init__(
         self,
         model: DiscreteModel,
-        coincidence_points: Sequence[int],
-        time_constant: float,
+        coincidence_points: Sequence[int] | None = None,
+        time_constant: float | None = None,
+        *,
+        coincidence_times: Sequence[float] | None = None,
         **options: object,
     ) -> None:
-        self.design = design_pfc(model, coincidence_points, time_constant, **options)  # type: ignore[arg-type]
-        self._state = PFCState()
+        self.design = design_pfc(
+            model,
+            coincidence_points,
+            time_constant,
+            coincidence_times=coincidence_times,
+            **options,  # type: ignore[arg-type]
+        )
+        self._state: PFCState | None = None
 
     @classmethod
     def from_design(cls, design: PFCDesign) -> PFC:
         """Wrap an existing :class:`PFCDesign` without redesigning."""
         obj = cls.__new__(cls)
         obj.design = design
-        obj._state = PFCState()
+        obj._state = None
         return obj
 
     @property
@@ -359,7 +389,15 @@ class PFC:
         self._state = PFCState()
 
     def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
-        """Compute u(k) from the measured state x(k) and the command yc(k)."""
+        """Compute u(k) (input units) from the measured state x(k) and the command yc(k).
+
+        Raises
+        ------
+        ControllerStateError
+            Before :meth:`reset`.
+        """
+        if self._state is None:
+            raise ControllerStateError("PFC.step called before reset(x0); call reset(x0) first")
         u, self._state = pfc_step(self.design, self._state, x, yc)
         return u
 

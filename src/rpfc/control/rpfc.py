@@ -21,17 +21,23 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.control.augmented import augmented_matrices, spectral_radius
+from rpfc.control.augmented import (
+    MARGINAL_TOLERANCE,
+    augmented_matrices,
+    spectral_radius,
+    stability_verdict,
+)
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
     check_coincidence_points,
     check_time_constant,
     invert_checked,
+    points_from_times,
     response_lambda,
 )
 from rpfc.control.pfc import PFCDesign, _frozen, check_vector, design_pfc, pfc_step
-from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning
+from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning, caller_stacklevel
 from rpfc.linear import DiscreteModel, as_matrix
 
 __all__ = [
@@ -201,13 +207,15 @@ class RPFCState:
 
 def design_rpfc(
     model: DiscreteModel,
-    coincidence_points: Sequence[int],
-    time_constant: float,
-    switching_matrix: ArrayLike,
-    sigma_coincidence_points: Sequence[int],
-    sigma_time_constant: float,
+    coincidence_points: Sequence[int] | None = None,
+    time_constant: float | None = None,
+    switching_matrix: ArrayLike | None = None,
+    sigma_coincidence_points: Sequence[int] | None = None,
+    sigma_time_constant: float | None = None,
     sigma_reference: str = "decay",
     *,
+    coincidence_times: Sequence[float] | None = None,
+    sigma_coincidence_times: Sequence[float] | None = None,
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
@@ -228,8 +236,11 @@ def design_rpfc(
         T_sigma in seconds (used by the "decay" and "printed" readings).
     sigma_reference : {"decay", "printed", "zero"}, optional
         Reading of the sigma target (docs/readings.md). "zero" is the paper preset.
+    coincidence_times, sigma_coincidence_times : sequence of float, optional
+        The two sets of points in seconds instead of samples (multiples of ``model.dt``).
     basis_functions, max_condition, warn_unstable
-        As in :func:`~rpfc.control.pfc.design_pfc`.
+        As in :func:`~rpfc.control.pfc.design_pfc`; the warning is about the
+        augmented loop ``Ae + Be Fe`` (eqs. 50-53).
 
     Returns
     -------
@@ -258,11 +269,14 @@ def design_rpfc(
         model,
         coincidence_points,
         time_constant,
+        coincidence_times=coincidence_times,
         basis_functions=basis_functions,
         max_condition=max_condition,
         warn_unstable=False,
     )
     A, B, dt, n, m = model.A, model.B, model.dt, model.n, model.m
+    if switching_matrix is None:
+        raise DesignError("switching_matrix (S, m x n) is required")
     S = as_matrix(switching_matrix, "switching_matrix")
     if S.shape != (m, n):
         raise DesignError(f"switching_matrix must have shape (m, n) = ({m}, {n}), got {S.shape}")
@@ -274,7 +288,12 @@ def design_rpfc(
             f"switching_matrix S gives a singular S B (condition number {sb_cond:.3g}); "
             "S must act on the states the input drives (S B invertible)"
         )
-    spoints = check_coincidence_points(sigma_coincidence_points, "sigma_coincidence_points")
+    spoints = check_coincidence_points(
+        points_from_times(
+            sigma_coincidence_points, sigma_coincidence_times, dt, "sigma_coincidence_points"
+        ),
+        "sigma_coincidence_points",
+    )
     Ts = check_time_constant(sigma_time_constant, "sigma_time_constant")
     gamma = basis_matrix(S, A, B, spoints, dt)
     gamma_inv, gcond = invert_checked(
@@ -303,11 +322,17 @@ def design_rpfc(
     if warn_unstable:
         Ae, Be, Fe = augmented_matrices(A, B, S, pfc.Kx, Ksigma)  # (50)-(51)
         rho = spectral_radius(Ae + Be @ Fe)
-        if not rho < 1.0:  # (53)
+        verdict = stability_verdict(rho)  # (53), with the MARGINAL band
+        if verdict != "STABLE":
+            what = (
+                f"unstable (spectral radius {rho:.6g} >= 1)"
+                if verdict == "UNSTABLE"
+                else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
+            )
             warnings.warn(
-                f"RPFC closed loop Ae + Be Fe is unstable (spectral radius {rho:.6g} >= 1)",
+                f"RPFC closed loop Ae + Be Fe is {what}",
                 UnstableDesignWarning,
-                stacklevel=2,
+                stacklevel=caller_stacklevel(),
             )
     return design
 
@@ -389,17 +414,32 @@ def rpfc_step(
 class RPFC:
     """Robust PFC (thin stateful wrapper around :func:`rpfc_step`).
 
+    Call :meth:`reset` before the first :meth:`step` (like :class:`~rpfc.PFC`).
+
     Parameters
     ----------
     model : DiscreteModel
+        Square discrete plant: ``x(k+1) = A x + B u``, ``y = C x``, sampled every
+        ``model.dt`` seconds; x, u and y in the plant's own units.
     coincidence_points : sequence of int
+        Coincidence points of the nominal law u0, in samples (their number = the
+        number of basis functions; the paper uses 3).
     time_constant : float
+        T of u0's reference trajectory, s (eq. 18).
     switching_matrix : array_like, shape (m, n)
+        S of ``sigma = S x - z`` (eq. 25), in input-per-state units chosen so that
+        ``S B`` is invertible; see :mod:`rpfc.control.hypersurface`.
     sigma_coincidence_points : sequence of int
+        Coincidence points of the sigma law u1, in samples.
     sigma_time_constant : float
+        T_sigma of sigma's reference, s (eq. 45).
     sigma_reference : {"decay", "printed", "zero"}, optional
+        Reading of sigma's target (docs/readings.md).
+    coincidence_times, sigma_coincidence_times : sequence of float, optional
+        The points in seconds instead (keywords; multiples of ``model.dt``).
     **options
-        Passed to :func:`design_rpfc`.
+        Passed to :func:`design_rpfc`: ``basis_functions``, ``max_condition``
+        (dimensionless), ``warn_unstable``.
 
     Attributes
     ----------
@@ -423,12 +463,15 @@ class RPFC:
     def __init__(
         self,
         model: DiscreteModel,
-        coincidence_points: Sequence[int],
-        time_constant: float,
-        switching_matrix: ArrayLike,
-        sigma_coincidence_points: Sequence[int],
-        sigma_time_constant: float,
+        coincidence_points: Sequence[int] | None = None,
+        time_constant: float | None = None,
+        switching_matrix: ArrayLike | None = None,
+        sigma_coincidence_points: Sequence[int] | None = None,
+        sigma_time_constant: float | None = None,
         sigma_reference: str = "decay",
+        *,
+        coincidence_times: Sequence[float] | None = None,
+        sigma_coincidence_times: Sequence[float] | None = None,
         **options: object,
     ) -> None:
         self.design = design_rpfc(
@@ -439,6 +482,8 @@ class RPFC:
             sigma_coincidence_points,
             sigma_time_constant,
             sigma_reference,
+            coincidence_times=coincidence_times,
+            sigma_coincidence_times=sigma_coincidence_times,
             **options,  # type: ignore[arg-type]
         )
         self._state: RPFCState | None = None

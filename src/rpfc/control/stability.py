@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.control.augmented import augmented_matrices
+from rpfc.control.augmented import MARGINAL_TOLERANCE, augmented_matrices, stability_verdict
 from rpfc.control.pfc import PFC, PFCDesign
 from rpfc.control.rpfc import RPFC, RPFCDesign
 from rpfc.errors import DesignError
@@ -40,7 +40,8 @@ class ClosedLoopReport:
         Sorted by decreasing magnitude.
     spectral_radius : float
     stable : bool
-        True iff every eigenvalue has magnitude < 1 (eq. 53).
+        True iff the verdict is STABLE: every eigenvalue has magnitude below
+        ``1 - tolerance`` (eq. 53 with a margin for rounding).
     continuous_poles : ndarray (complex)
         ``log(eig) / dt`` (``-inf`` for an eigenvalue at 0).
     dt : float
@@ -50,6 +51,11 @@ class ClosedLoopReport:
         RPFC feedback on ``[x; z]`` (eq. 52); None for PFC.
     Ae, Be : ndarray or None
         RPFC augmented matrices (eq. 50); None for PFC.
+    verdict : str
+        "STABLE", "MARGINAL" (spectral radius within ``tolerance`` of 1) or "UNSTABLE"
+        (:func:`~rpfc.control.augmented.stability_verdict`).
+    tolerance : float
+        Half-width of the MARGINAL band (dimensionless).
 
     Examples
     --------
@@ -76,6 +82,8 @@ class ClosedLoopReport:
     Fe: FloatArray | None = None
     Ae: FloatArray | None = None
     Be: FloatArray | None = None
+    verdict: str = "STABLE"
+    tolerance: float = MARGINAL_TOLERANCE
 
     def gain_norms(self) -> dict[str, float]:
         """Spectral norms of the gains (a size indicator for actuator demands)."""
@@ -94,6 +102,8 @@ class ClosedLoopReport:
             "kind": self.kind,
             "dt": self.dt,
             "stable": self.stable,
+            "verdict": self.verdict,
+            "tolerance": self.tolerance,
             "spectral_radius": self.spectral_radius,
             "eigenvalues": cplx(self.eigenvalues),
             "continuous_poles": [
@@ -109,10 +119,10 @@ class ClosedLoopReport:
         return out
 
     def __str__(self) -> str:
-        verdict = "STABLE" if self.stable else "UNSTABLE"
+        band = "" if self.verdict == "STABLE" else f", |rho - 1| <= {self.tolerance:g} is MARGINAL"
         lines = [
-            f"{self.kind.upper()} closed loop: {verdict} "
-            f"(spectral radius {self.spectral_radius:.6f}, dt = {self.dt:g} s)",
+            f"{self.kind.upper()} closed loop: {self.verdict} "
+            f"(spectral radius {self.spectral_radius:.6f}, dt = {self.dt:g} s{band})",
             f"  {'|z|':>10} {'eigenvalue':>28} {'s = log(z)/dt [1/s]':>30}",
         ]
         for z, s in zip(self.eigenvalues, self.continuous_poles, strict=True):
@@ -139,12 +149,16 @@ def rpfc_augmented(design: RPFCDesign) -> tuple[FloatArray, FloatArray, FloatArr
     return augmented_matrices(model.A, model.B, design.switching_matrix, design.Kx, design.Ksigma)
 
 
-def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopReport:
-    """Closed-loop matrix, eigenvalues and stability of a PFC or RPFC design.
+def closed_loop(
+    controller: PFC | RPFC | PFCDesign | RPFCDesign, *, tolerance: float = MARGINAL_TOLERANCE
+) -> ClosedLoopReport:
+    """Closed-loop matrix, eigenvalues and stability verdict of a PFC or RPFC design.
 
     Parameters
     ----------
     controller : PFC, RPFC, PFCDesign or RPFCDesign
+    tolerance : float, optional
+        A spectral radius within ``tolerance`` of 1 is MARGINAL (dimensionless, >= 0).
 
     Returns
     -------
@@ -177,6 +191,7 @@ def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopRe
     eig = np.linalg.eigvals(matrix).astype(np.complex128)
     eig = eig[np.argsort(-np.abs(eig), kind="stable")]
     rho = float(np.max(np.abs(eig)))
+    verdict = stability_verdict(rho, tolerance)
     dt = design.model.dt
     with np.errstate(divide="ignore"):
         logs = np.log(eig)  # log(0) = -inf + 0j
@@ -187,7 +202,7 @@ def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopRe
         matrix=matrix,
         eigenvalues=eig,
         spectral_radius=rho,
-        stable=bool(rho < 1.0),
+        stable=verdict == "STABLE",
         continuous_poles=poles,
         dt=dt,
         Kx=np.asarray(design.Kx),
@@ -195,4 +210,6 @@ def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopRe
         Fe=Fe,
         Ae=Ae,
         Be=Be,
+        verdict=verdict,
+        tolerance=float(tolerance),
     )
