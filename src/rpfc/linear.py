@@ -172,19 +172,21 @@ class DiscreteModel:
 
     @classmethod
     def from_statespace(cls, sys: Any, dt: float | None = None) -> DiscreteModel:
-        """Build a model from a python-control ``StateSpace``.
+        """Build a model from a python-control ``StateSpace`` or ``TransferFunction``.
 
-        A continuous system (``sys.dt == 0``) is discretised by zero-order hold at
-        ``dt``; a discrete one uses its own sampling time (``dt`` must then be
+        A transfer function is first converted to a state-space realisation by
+        ``control.ss`` (its states are then those of that realisation, not physical
+        ones). A continuous system (``sys.dt == 0``) is discretised by zero-order hold
+        at ``dt``; a discrete one uses its own sampling time (``dt`` must then be
         omitted or equal). The feed-through ``D`` must be zero (PFC assumes
-        ``y = C x``).
+        ``y = C x``: a strictly proper transfer function).
 
         Parameters
         ----------
-        sys : control.StateSpace
+        sys : control.StateSpace or control.TransferFunction
             The system. python-control is imported only here (optional extra).
         dt : float, optional
-            Sampling time for a continuous system.
+            Sampling time for a continuous system, s.
 
         Returns
         -------
@@ -196,16 +198,28 @@ class DiscreteModel:
         >>> sys = control.ss([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0)
         >>> DiscreteModel.from_statespace(sys, dt=0.1).dt
         0.1
+        >>> DiscreteModel.from_statespace(control.tf([1.0], [1.0, 2.0, 1.0]), dt=0.1).n
+        2
         """
         try:
-            import control  # noqa: F401  (optional dependency)
+            import control
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise DesignError(
                 "from_statespace needs python-control: pip install 'rpfc[control]'"
             ) from exc
+        if isinstance(sys, control.TransferFunction):
+            try:
+                sys = control.ss(sys)
+            except (ValueError, TypeError, ImportError, control.ControlMIMONotImplemented) as exc:
+                raise DesignError(
+                    f"the transfer function could not be converted to a state space: {exc}"
+                ) from exc
         for attr in ("A", "B", "C", "D"):
             if not hasattr(sys, attr):
-                raise DesignError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+                raise DesignError(
+                    "sys must be a control.StateSpace or TransferFunction, "
+                    f"got {type(sys).__name__}"
+                )
         D = np.asarray(sys.D, dtype=float)
         if D.size and np.any(D != 0.0):
             raise DesignError("sys.D must be zero: PFC assumes y = C x (no feed-through)")
