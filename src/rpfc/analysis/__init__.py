@@ -5,17 +5,29 @@ metrics, robustness margins and the python-control round trip (docs/guide/own-pl
 from rpfc.analysis.loop import ClosedLoopMatrices, closed_loop_matrices, to_statespace
 from rpfc.analysis.metrics import StepMetrics, step_metrics
 from rpfc.analysis.result import LinearResult
+from rpfc.analysis.robustness import (
+    ChannelMargins,
+    LoopTransfer,
+    RobustnessReport,
+    loop_transfer,
+    robustness,
+)
 from rpfc.analysis.signals import Ramp, Sine, Step
 from rpfc.analysis.simulation import simulate_linear
 
 __all__ = [
+    "ChannelMargins",
     "ClosedLoopMatrices",
     "LinearResult",
+    "LoopTransfer",
     "Ramp",
+    "RobustnessReport",
     "Sine",
     "Step",
     "StepMetrics",
     "closed_loop_matrices",
+    "loop_transfer",
+    "robustness",
     "simulate_linear",
     "step_metrics",
     "to_statespace",
