@@ -16,6 +16,10 @@ __all__ = ["register"]
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from rpfc._cli_linear import is_design_file, simulate_design
+
+    if is_design_file(args.scenario):  # a [plant]: the linear loop of a design file
+        return simulate_design(args)
     from rpfc.io import write_json
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
@@ -220,8 +224,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
-    p = sub.add_parser("simulate", help="fly one scenario file and report ISE and MSV")
-    p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/)")
+    p = sub.add_parser(
+        "simulate",
+        help="fly one scenario file (quadrotor) and report ISE and MSV, or the linear "
+        "loop of a design file (a [plant] and [simulation])",
+    )
+    p.add_argument(
+        "scenario", type=Path, help="scenario TOML file (see scenarios/) or DESIGN.toml"
+    )
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
     p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")

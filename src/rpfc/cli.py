@@ -75,6 +75,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from rpfc.control.stability import closed_loop
 
     con.print(str(closed_loop(controller)))
+    from rpfc._cli_linear import design_simulation
+
+    simulation = design_simulation(con, args.file, controller)
+    if simulation is not None:
+        summary["simulation"] = simulation
     if args.json:
         write_json(args.json, summary)
         con.print(f"wrote {args.json}")

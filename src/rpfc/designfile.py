@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import pydantic
 
+from rpfc.analysis import LinearResult, Step, simulate_linear
 from rpfc.control.hypersurface import switching_matrix_lq, switching_matrix_place
 from rpfc.control.pfc import PFC
 from rpfc.control.rpfc import RPFC
@@ -36,7 +37,12 @@ from rpfc.io import read_toml
 from rpfc.linear import DiscreteModel
 from rpfc.schema.design import DESIGN_TAGS, DesignFile, LQMethod, PlaceMethod, RPFCTable
 
-__all__ = ["controller_from_dict", "load_design_file", "validate_design"]
+__all__ = [
+    "controller_from_dict",
+    "load_design_file",
+    "simulation_of",
+    "validate_design",
+]
 
 
 def validate_design(data: Any) -> DesignFile:
@@ -171,3 +177,34 @@ def design_summary(controller: PFC | RPFC) -> dict[str, Any]:
             "beta_condition": pd.beta_condition,
         }
     return out
+
+
+def simulation_of(data: dict[str, Any], controller: PFC | RPFC) -> LinearResult | None:
+    """Fly the ``[simulation]`` table of a design dictionary; None if there is none.
+
+    The command and the disturbance are steps (:class:`rpfc.analysis.Step`) on the
+    design model; a single value applies to every channel.
+
+    Raises
+    ------
+    DesignError
+        Naming ``simulation.<key>`` for a wrong number of values.
+    """
+    table = validate_design(data).simulation
+    if table is None:
+        return None
+    m = controller.model.m
+    steps = {}
+    for name, values, at in (
+        ("command", table.command, table.command_at),
+        ("disturbance", table.disturbance, table.disturbance_at),
+    ):
+        if len(values) not in (1, m):
+            raise DesignError(
+                f"simulation.{name} must hold 1 or m = {m} values (one per channel), "
+                f"got {len(values)}"
+            )
+        steps[name] = Step(tuple(values), at=at)
+    return simulate_linear(
+        controller, table.duration, command=steps["command"], disturbance=steps["disturbance"]
+    )

@@ -170,7 +170,8 @@ def simulate_linear(
                 U0[k], U1[k], SIG[k] = state.u0, state.u1, state.sigma
             x = Ap @ x + Bp @ (ua + d[k])
     cols: dict[str, FloatArray] = {"t": t}
-    Y = X @ p.C.T + dy
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging loop
+        Y = X @ p.C.T + dy
     groups = [("yc", yc), ("y", Y), ("u", U), ("u_law", U_law), ("disturbance", d)]
     if sliding:
         groups += [("u0", U0), ("u1", U1), ("sigma", SIG)]

@@ -23,12 +23,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
 
 from rpfc.control.rpfc import SIGMA_REFERENCES
 from rpfc.fields import Finite, Matrix, Number, OneOf, Points, key
 
-__all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable"]
+__all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable", "SimulationTable"]
 
 _CONFIG = ConfigDict(extra="forbid", frozen=True)
 
@@ -127,8 +127,32 @@ def _kind_tag(value: Any) -> str:
 DESIGN_TAGS = frozenset({"pfc", "rpfc", "matrix", "place", "lq"})
 
 
+class SimulationTable(BaseModel):
+    """``[simulation]``: the linear closed loop ``rpfc design`` and ``rpfc simulate`` fly.
+
+    A step command and an optional input-matched step disturbance on the design model
+    (:func:`rpfc.analysis.simulate_linear`).
+    """
+
+    model_config = _CONFIG
+    duration: Number = key(meaning="simulated time", units="s", gt=0, allow_inf_nan=False)
+    command: Annotated[list[Finite], Field(min_length=1)] = key(
+        "step command, one value per output (one value: every output)",
+        units="output units",
+        factory=lambda: [1.0],
+    )
+    command_at: Finite = key("time of the command step", units="s", default=0.0, ge=0)
+    disturbance: Annotated[list[Finite], Field(min_length=1)] = key(
+        "input-matched step disturbance added to the plant input, one value per input "
+        "(one value: every input)",
+        units="input units",
+        factory=lambda: [0.0],
+    )
+    disturbance_at: Finite = key("time of the disturbance step", units="s", default=0.0, ge=0)
+
+
 class DesignFile(BaseModel):
-    """A design file: ``[plant]`` and ``[controller]``."""
+    """A design file: ``[plant]``, ``[controller]`` and optionally ``[simulation]``."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, title="Design")
 
@@ -141,3 +165,7 @@ class DesignFile(BaseModel):
             custom_error_message="@.kind must be one of 'pfc', 'rpfc'",
         ),
     ] = key(meaning="the controller and its parameters")
+    simulation: SimulationTable | None = key(
+        "a linear closed-loop simulation (step metrics in rpfc design, rpfc simulate)",
+        default=None,
+    )

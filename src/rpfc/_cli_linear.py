@@ -1,0 +1,94 @@
+"""The linear closed loop in the ``rpfc`` command: a design file's ``[simulation]``.
+
+``rpfc design`` prints the step metrics of the table; ``rpfc simulate DESIGN.toml`` (a
+file with ``[plant]``) flies it, prints the metrics and the robustness margins and writes
+``--json``, ``--csv`` and ``--plot`` (docs/guide/own-plant.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+
+from rpfc.errors import DesignError, RpfcError
+
+__all__ = ["LINEAR_EXIT_CODES", "design_simulation", "is_design_file", "simulate_design"]
+
+#: Exit code of ``rpfc simulate DESIGN.toml`` per simulation status (docs/failures.md).
+LINEAR_EXIT_CODES = {"ok": 0, "non_finite": 3}
+
+
+def is_design_file(path: str | Path) -> bool:
+    """True if ``path`` is a readable TOML file with a ``[plant]`` table (a design file)."""
+    from rpfc.io import read_toml
+
+    try:
+        data = read_toml(path, DesignError, "design")
+    except RpfcError:
+        return False  # the scenario loader reports the problem
+    return "plant" in data
+
+
+def design_simulation(con: Console, path: str | Path, controller: Any) -> dict[str, Any] | None:
+    """Fly the ``[simulation]`` of a design file and print its step metrics.
+
+    Returns the metrics per channel (JSON-ready), or None without ``[simulation]``.
+    """
+    from rpfc.designfile import simulation_of
+    from rpfc.io import read_toml
+
+    result = simulation_of(read_toml(path, DesignError, "design"), controller)
+    if result is None:
+        return None
+    con.print(
+        f"Step response ([simulation], {result.t[-1]:g} s, status {result.status}):\n"
+        + result.metrics_table(),
+        markup=False,
+    )
+    return {"status": result.status, "metrics": [s.to_dict() for s in result.metrics]}
+
+
+def simulate_design(args: argparse.Namespace) -> int:
+    """``rpfc simulate DESIGN.toml``: the linear loop of a design file's ``[simulation]``."""
+    import sys
+
+    from rpfc.analysis import robustness
+    from rpfc.designfile import controller_from_dict, simulation_of
+    from rpfc.io import read_toml, write_json
+
+    con = Console(highlight=False, soft_wrap=True, markup=False)
+    data = read_toml(args.scenario, DesignError, "design")
+    controller = controller_from_dict(data)
+    result = simulation_of(data, controller)
+    if result is None:
+        raise DesignError(
+            f"{args.scenario} has no [simulation] table; add one, e.g. "
+            "[simulation] duration = 5.0 (keys in docs/files.md)"
+        )
+    kind = result.kind.upper()
+    con.print(
+        f"flying {args.scenario} ({kind}, linear loop, {result.t[-1]:g} s at dt = "
+        f"{result.dt:g} s): status {result.status}"
+    )
+    con.print(result.metrics_table())
+    margins = robustness(controller)
+    con.print(str(margins))
+    if args.json:
+        write_json(args.json, {"linear": result.to_dict(), "robustness": margins.to_dict()})
+        con.print(f"wrote {args.json}")
+    if args.csv:
+        result.to_csv(args.csv)
+        con.print(f"wrote {args.csv}")
+    if args.plot:
+        result.plot(args.plot, title=f"{kind} on {Path(args.scenario).name}")
+        con.print(f"wrote {args.plot}")
+    if result.status != "ok":
+        print(
+            f"rpfc simulate: the linear loop diverged at t = {result.t[-1] + result.dt:g} s "
+            "(non-finite state)",
+            file=sys.stderr,
+        )
+    return LINEAR_EXIT_CODES[result.status]
