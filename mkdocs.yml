@@ -61,6 +61,7 @@ nav:
   - User guide:
       - Designing a controller: guide/design.md
       - Flying the quadrotor: guide/simulate.md
+      - Your own plant: guide/own-plant.md
       - Reproducing the paper: guide/reproduce.md
       - Campaigns: guide/campaigns.md
       - C export: guide/export-c.md
