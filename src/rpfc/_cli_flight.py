@@ -229,9 +229,7 @@ def register(sub: Any) -> None:
         help="fly one scenario file (quadrotor) and report ISE and MSV, or the linear "
         "loop of a design file (a [plant] and [simulation])",
     )
-    p.add_argument(
-        "scenario", type=Path, help="scenario TOML file (see scenarios/) or DESIGN.toml"
-    )
+    p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/) or DESIGN.toml")
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
     p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
