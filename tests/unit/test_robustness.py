@@ -155,3 +155,22 @@ def test_bad_omega():
         robustness(CASES["di-pfc"](), omega=[1.0])
     with pytest.raises(DesignError, match="Nyquist"):
         robustness(CASES["di-pfc"](), omega=[1.0, 1e4])
+
+
+def test_three_channel_disk_margin_equals_control_disk_margins():
+    pytest.importorskip("slycot")
+    # three unit masses in a chain (springs 2 N/m, dampers 0.3 N s/m), a force on each
+    k, c = 2.0, 0.3
+    K = np.array([[2 * k, -k, 0], [-k, 2 * k, -k], [0, -k, k]])
+    Cd = K * (c / k)
+    A = np.block([[np.zeros((3, 3)), np.eye(3)], [-K, -Cd]])
+    B = np.vstack([np.zeros((3, 3)), np.eye(3)])
+    C = np.hstack([np.eye(3), np.zeros((3, 3))])
+    m = DiscreteModel.from_continuous(A, B, C, 0.01)
+    S = np.hstack([np.eye(3), 0.5 * np.eye(3)])
+    ctrl = RPFC(m, (40, 60, 100), 0.2, S, (40, 60, 100), 0.3)
+    rep = robustness(ctrl, omega=np.geomspace(1e-3, np.pi / 0.01, 600))
+    dm, dgm, dpm = control.disk_margins(rep.loop.to_statespace(), rep.omega)
+    assert rep.disk_margin == pytest.approx(dm, abs=TOL)
+    assert rep.disk_gain_margin == pytest.approx(dgm, abs=TOL)
+    assert rep.disk_phase_margin == pytest.approx(dpm, abs=TOL)

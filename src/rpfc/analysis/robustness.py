@@ -167,6 +167,19 @@ def _mu_upper(M: ComplexArray) -> float:
     return float(min(best.fun, f(x0)))
 
 
+def _peak_mu(M: ComplexArray) -> float:
+    """``max_k mu(M[k])`` over the grid; the D-scaled bound at each frequency is at most
+    ``sigma_max(M[k])``, so frequencies are visited by decreasing sigma_max and the search
+    stops when that bound falls below the best value found (the same maximum, sooner)."""
+    upper = np.linalg.norm(M, 2, axis=(1, 2))
+    best = 0.0
+    for k in np.argsort(-upper, kind="stable"):
+        if upper[k] <= best:
+            break
+        best = max(best, _mu_upper(M[k]))
+    return best
+
+
 @dataclass(frozen=True)
 class ChannelMargins:
     """Loop-at-a-time margins of one plant-input channel (the other channels closed).
@@ -428,7 +441,7 @@ def robustness(
     sv_T = np.linalg.norm(np.eye(L.m)[None] - S, 2, axis=(1, 2))
     Ms = -_refined_min(lambda v: -_sigma_max(L, v, "S"), w, -sv_S)
     Mt = -_refined_min(lambda v: -_sigma_max(L, v, "T"), w, -sv_T)
-    alpha = 1.0 / max(_mu_upper(Sk - 0.5 * np.eye(L.m)) for Sk in S)
+    alpha = 1.0 / _peak_mu(S - 0.5 * np.eye(L.m)[None])
     dgm, dpm = disk_margin_from_alpha(alpha)
     return RobustnessReport(
         loop=L,
