@@ -239,7 +239,10 @@ class DiscreteModel:
         return cls(sys.A, sys.B, sys.C, float(sys_dt))
 
     def simulate(self, u: ArrayLike, x0: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """Simulate the free model over an input sequence.
+        """Simulate the model in open loop over an input sequence (no controller).
+
+        For the closed loop with a PFC/RPFC controller use
+        :func:`rpfc.analysis.simulate_linear` (docs/guide/own-plant.md).
 
         Parameters
         ----------
