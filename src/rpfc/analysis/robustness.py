@@ -145,7 +145,7 @@ def disk_margin_from_alpha(alpha: float, skew: float = 0.0) -> tuple[float, floa
     return dgm, float("inf") if abs(c) >= 1.0 else float(np.degrees(np.arccos(c)))
 
 
-def _mu_upper(M: ComplexArray) -> float:
+def _mu_upper(M: NDArray[np.complexfloating[Any, Any]]) -> float:
     """``min_D sigma_max(D M D^-1)`` over positive diagonal D (one complex scalar per channel)."""
     m = M.shape[0]
     if m == 1:
@@ -167,7 +167,7 @@ def _mu_upper(M: ComplexArray) -> float:
     return float(min(best.fun, f(x0)))
 
 
-def _peak_mu(M: ComplexArray) -> float:
+def _peak_mu(M: NDArray[np.complexfloating[Any, Any]]) -> float:
     """``max_k mu(M[k])`` over the grid; the D-scaled bound at each frequency is at most
     ``sigma_max(M[k])``, so frequencies are visited by decreasing sigma_max and the search
     stops when that bound falls below the best value found (the same maximum, sooner)."""

@@ -10,10 +10,12 @@ to warn about an unstable design, :func:`~rpfc.control.stability.closed_loop` to
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.errors import DesignError
+from rpfc.errors import DesignError, UnstableDesignWarning, caller_stacklevel
 
 __all__ = [
     "MARGINAL_TOLERANCE",
@@ -21,6 +23,7 @@ __all__ = [
     "augmented_matrices",
     "spectral_radius",
     "stability_verdict",
+    "warn_unless_stable",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -106,3 +109,21 @@ def stability_verdict(rho: float, tolerance: float = MARGINAL_TOLERANCE) -> str:
     if rho >= 1.0 - tol:
         return "MARGINAL"
     return "STABLE"
+
+
+def warn_unless_stable(matrix: FloatArray, what: str, detail: str = "") -> None:
+    """Emit :class:`~rpfc.errors.UnstableDesignWarning` unless ``matrix`` is STABLE.
+
+    ``what`` opens the message (``"PFC closed loop A + B Kx"``), ``detail`` ends it; the
+    warning points at the first caller outside rpfc (:func:`~rpfc.errors.caller_stacklevel`).
+    """
+    rho = spectral_radius(matrix)
+    verdict = stability_verdict(rho)
+    if verdict == "STABLE":
+        return
+    how = (
+        f"unstable (spectral radius {rho:.6g} >= 1)"
+        if verdict == "UNSTABLE"
+        else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
+    )
+    warnings.warn(f"{what} is {how}{detail}", UnstableDesignWarning, stacklevel=caller_stacklevel())

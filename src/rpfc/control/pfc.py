@@ -13,7 +13,6 @@ Because the law is linear it equals ``u = Kx x + Kc yc`` with the closed-form ga
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
@@ -21,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.control.augmented import MARGINAL_TOLERANCE, spectral_radius, stability_verdict
+from rpfc.control.augmented import warn_unless_stable
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
@@ -32,7 +31,7 @@ from rpfc.control.basis import (
     power_stack,
     response_lambda,
 )
-from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning, caller_stacklevel
+from rpfc.errors import ControllerStateError, DesignError
 from rpfc.linear import DiscreteModel
 
 __all__ = ["PFC", "PFCDesign", "PFCState", "check_vector", "design_pfc", "pfc_step"]
@@ -214,20 +213,11 @@ def design_pfc(
         Kc=_frozen(Kc),
     )
     if warn_unstable:
-        rho = spectral_radius(A + B @ Kx)
-        verdict = stability_verdict(rho)
-        if verdict != "STABLE":
-            what = (
-                f"unstable (spectral radius {rho:.6g} >= 1)"
-                if verdict == "UNSTABLE"
-                else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
-            )
-            warnings.warn(
-                f"PFC closed loop A + B Kx is {what} for "
-                f"coincidence_points={points}, time_constant={T}",
-                UnstableDesignWarning,
-                stacklevel=caller_stacklevel(),
-            )
+        warn_unless_stable(
+            A + B @ Kx,
+            "PFC closed loop A + B Kx",
+            f" for coincidence_points={points}, time_constant={T}",
+        )
     return design
 
 

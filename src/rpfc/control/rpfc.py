@@ -13,7 +13,6 @@ reading of the garbled sigma target (eq. 44), see :data:`SIGMA_REFERENCES`.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
@@ -21,12 +20,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.control.augmented import (
-    MARGINAL_TOLERANCE,
-    augmented_matrices,
-    spectral_radius,
-    stability_verdict,
-)
+from rpfc.control.augmented import augmented_matrices, warn_unless_stable
 from rpfc.control.basis import (
     DEFAULT_MAX_CONDITION,
     basis_matrix,
@@ -37,7 +31,7 @@ from rpfc.control.basis import (
     response_lambda,
 )
 from rpfc.control.pfc import PFCDesign, _frozen, check_vector, design_pfc, pfc_step
-from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning, caller_stacklevel
+from rpfc.errors import ControllerStateError, DesignError
 from rpfc.linear import DiscreteModel, as_matrix
 
 __all__ = [
@@ -321,19 +315,7 @@ def design_rpfc(
     )
     if warn_unstable:
         Ae, Be, Fe = augmented_matrices(A, B, S, pfc.Kx, Ksigma)  # (50)-(51)
-        rho = spectral_radius(Ae + Be @ Fe)
-        verdict = stability_verdict(rho)  # (53), with the MARGINAL band
-        if verdict != "STABLE":
-            what = (
-                f"unstable (spectral radius {rho:.6g} >= 1)"
-                if verdict == "UNSTABLE"
-                else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
-            )
-            warnings.warn(
-                f"RPFC closed loop Ae + Be Fe is {what}",
-                UnstableDesignWarning,
-                stacklevel=caller_stacklevel(),
-            )
+        warn_unless_stable(Ae + Be @ Fe, "RPFC closed loop Ae + Be Fe")  # (53)
     return design
 
 
