@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from rpfc import PFC, RPFC, DesignError, DiscreteModel
 from rpfc.analysis import Ramp, Sine, Step, simulate_linear, to_statespace
@@ -176,3 +178,28 @@ def test_exports(tmp_path):
     fig = res.plot(tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 10_000
     assert [a.get_ylabel() for a in fig.axes][2].startswith("sigma")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    a=st.floats(-0.9, 0.98),
+    b=st.floats(0.1, 5.0),
+    point=st.integers(1, 4),
+    T=st.floats(0.02, 0.5),
+    r=st.floats(0.2, 5.0),
+)
+def test_metrics_equal_control_step_info_on_random_first_order_loops(a, b, point, T, r):
+    # Random first-order plants and one coincidence point: python-control's response
+    # of the closed-loop StateSpace and its step_info are the oracles of the simulated
+    # output and of the sample-based rise time, settling time and overshoot.
+    c = PFC(DiscreteModel([[a]], [[b]], [[1.0]], 0.05), [point], T)
+    res = simulate_linear(c, 5.0, command=r)
+    sys = to_statespace(c)[0, 0] * r
+    y = control.forced_response(sys, T=res.t, U=np.ones_like(res.t)).outputs
+    np.testing.assert_allclose(res.column("y[0]"), y, atol=1e-9 * r)
+    info = control.step_info(y, T=res.t, yfinal=r, SettlingTimeThreshold=0.02)
+    s = res.metrics[0]
+    assume(abs(y[-1] - r) < 1e-3 * r)  # settled within the run (step_info's yfinal = r)
+    assert s.rise_time == pytest.approx(info["RiseTime"], abs=1e-9)
+    assert s.settling_time == pytest.approx(info["SettlingTime"], abs=1e-9)
+    assert s.overshoot == pytest.approx(info["Overshoot"], abs=1e-6)
