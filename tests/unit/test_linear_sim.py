@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rpfc import PFC, RPFC, DesignError, DiscreteModel
+from rpfc import PFC, RPFC, DesignError, DiscreteModel, closed_loop
 from rpfc.analysis import Ramp, Sine, Step, simulate_linear, to_statespace
 
 control = pytest.importorskip("control")
@@ -192,7 +192,8 @@ def test_metrics_equal_control_step_info_on_random_first_order_loops(a, b, point
     # Random first-order plants and one coincidence point: python-control's response
     # of the closed-loop StateSpace and its step_info are the oracles of the simulated
     # output and of the sample-based rise time, settling time and overshoot.
-    c = PFC(DiscreteModel([[a]], [[b]], [[1.0]], 0.05), [point], T)
+    c = PFC(DiscreteModel([[a]], [[b]], [[1.0]], 0.05), [point], T, warn_unstable=False)
+    assume(closed_loop(c).spectral_radius < 0.999)  # a point beyond 1 may not stabilise
     res = simulate_linear(c, 5.0, command=r)
     sys = to_statespace(c)[0, 0] * r
     y = control.forced_response(sys, T=res.t, U=np.ones_like(res.t)).outputs
