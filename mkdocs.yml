@@ -61,6 +61,7 @@ nav:
   - User guide:
       - Designing a controller: guide/design.md
       - Flying the quadrotor: guide/simulate.md
+      - Your own plant: guide/own-plant.md
       - Reproducing the paper: guide/reproduce.md
       - Campaigns: guide/campaigns.md
       - C export: guide/export-c.md
@@ -77,6 +78,7 @@ nav:
       - Overview: api/index.md
       - rpfc.control: api/control.md
       - rpfc.linear: api/linear.md
+      - rpfc.analysis: api/analysis.md
       - rpfc.quadrotor: api/quadrotor.md
       - rpfc.sim: api/sim.md
       - rpfc.schema: api/schema.md

@@ -41,6 +41,10 @@ from rpfc._cli_boundary import (
 __all__ = ["OPTIONAL_EXTRAS", "main"]
 
 
+#: Exit code of ``rpfc design`` per stability verdict (docs/failures.md).
+DESIGN_EXIT_CODES = {"STABLE": 0, "UNSTABLE": 3, "MARGINAL": 4}
+
+
 def _console() -> Console:
     return Console(highlight=False, soft_wrap=True)
 
@@ -76,10 +80,15 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from rpfc.control.stability import closed_loop
 
     con.print(escape(str(closed_loop(controller))))
+    from rpfc._cli_linear import design_simulation
+
+    simulation = design_simulation(con, args.file, controller)
+    if simulation is not None:
+        summary["simulation"] = simulation
     if args.json:
         write_json(args.json, summary)
         con.print(f"wrote {escape(str(args.json))}")
-    return 0 if summary["stable"] else 3
+    return DESIGN_EXIT_CODES[summary["verdict"]]
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
@@ -211,10 +220,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Every failure is one line on stderr, ``rpfc COMMAND: error: MESSAGE``, and a
     documented exit code: 2 bad input (naming the key or the path), 3-6 a flight's
-    status (``rpfc simulate``), 3 an unstable design, 7 over the memory budget, 8 an
-    environment failure (disk, permission, scheduler), 1 an internal error, 130
-    interrupted; ``--debug`` shows the traceback instead. Python warnings are one line
-    each. Every code is listed in docs/failures.md.
+    status (``rpfc simulate``), 3 an unstable and 4 a marginal design (``rpfc design``),
+    7 over the memory budget, 8 an environment failure (disk, permission, scheduler),
+    1 an internal error, 130 interrupted; ``--debug`` shows the traceback instead.
+    Python warnings are one line each. Every code is listed in docs/failures.md.
     """
     from rpfc import budget
 

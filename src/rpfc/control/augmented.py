@@ -10,10 +10,21 @@ to warn about an unstable design, :func:`~rpfc.control.stability.closed_loop` to
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["augmented_matrices", "spectral_radius"]
+from rpfc.errors import DesignError, UnstableDesignWarning, caller_stacklevel
+
+__all__ = [
+    "MARGINAL_TOLERANCE",
+    "VERDICTS",
+    "augmented_matrices",
+    "spectral_radius",
+    "stability_verdict",
+    "warn_unless_stable",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -65,3 +76,54 @@ def spectral_radius(matrix: FloatArray) -> float:
     0.8
     """
     return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+
+
+#: Default tolerance of the stability verdict: a spectral radius within this distance of
+#: 1 is MARGINAL (a pole at ``|z| = 1 - 1e-6`` decays with a time constant of 1e6 samples).
+MARGINAL_TOLERANCE = 1e-6
+
+#: The verdicts of :func:`stability_verdict`, in order of severity.
+VERDICTS = ("STABLE", "MARGINAL", "UNSTABLE")
+
+
+def stability_verdict(rho: float, tolerance: float = MARGINAL_TOLERANCE) -> str:
+    """STABLE (``rho < 1 - tol``), MARGINAL (``|rho - 1| <= tol``) or UNSTABLE (``rho > 1 + tol``).
+
+    Parameters
+    ----------
+    rho : float
+        Spectral radius of the closed-loop matrix.
+    tolerance : float, optional
+        Half-width of the MARGINAL band around 1 (dimensionless, >= 0).
+
+    Examples
+    --------
+    >>> stability_verdict(0.99), stability_verdict(1.0 + 1e-12), stability_verdict(1.01)
+    ('STABLE', 'MARGINAL', 'UNSTABLE')
+    """
+    tol = float(tolerance)
+    if not np.isfinite(tol) or tol < 0.0:
+        raise DesignError(f"tolerance must be a finite number >= 0, got {tolerance!r}")
+    if not np.isfinite(rho) or rho > 1.0 + tol:
+        return "UNSTABLE"
+    if rho >= 1.0 - tol:
+        return "MARGINAL"
+    return "STABLE"
+
+
+def warn_unless_stable(matrix: FloatArray, what: str, detail: str = "") -> None:
+    """Emit :class:`~rpfc.errors.UnstableDesignWarning` unless ``matrix`` is STABLE.
+
+    ``what`` opens the message (``"PFC closed loop A + B Kx"``), ``detail`` ends it; the
+    warning points at the first caller outside rpfc (:func:`~rpfc.errors.caller_stacklevel`).
+    """
+    rho = spectral_radius(matrix)
+    verdict = stability_verdict(rho)
+    if verdict == "STABLE":
+        return
+    how = (
+        f"unstable (spectral radius {rho:.6g} >= 1)"
+        if verdict == "UNSTABLE"
+        else f"marginal (spectral radius {rho:.6g} within {MARGINAL_TOLERANCE:g} of 1)"
+    )
+    warnings.warn(f"{what} is {how}{detail}", UnstableDesignWarning, stacklevel=caller_stacklevel())
