@@ -1,5 +1,6 @@
 """PFC and RPFC: offline design, online step, stability and switching-surface design."""
 
+from rpfc.control.constraints import ANTI_WINDUP_MODES, InputLimits
 from rpfc.control.hypersurface import (
     paper_switching_matrix,
     sliding_dynamics,
@@ -20,10 +21,12 @@ from rpfc.control.rpfc import (
 from rpfc.control.stability import ClosedLoopReport, closed_loop
 
 __all__ = [
+    "ANTI_WINDUP_MODES",
     "PFC",
     "RPFC",
     "SIGMA_REFERENCES",
     "ClosedLoopReport",
+    "InputLimits",
     "LoopLaw",
     "PFCDesign",
     "PFCState",

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,7 @@ from rpfc.control.basis import (
     power_stack,
     response_lambda,
 )
+from rpfc.control.constraints import InputLimits, check_input_limits, constrain
 from rpfc.errors import DesignError, UnstableDesignWarning
 from rpfc.linear import DiscreteModel
 
@@ -71,6 +72,8 @@ class PFCDesign:
         State gain of the equivalent linear law.
     Kc : ndarray, shape (m, m)
         Command gain of the equivalent linear law.
+    input_limits : InputLimits or None
+        Box and rate bounds of u (:mod:`rpfc.control.constraints`); None: unbounded.
 
     Examples
     --------
@@ -98,6 +101,7 @@ class PFCDesign:
     input_rows: FloatArray
     Kx: FloatArray
     Kc: FloatArray
+    input_limits: InputLimits | None = None
 
     #: PFC has no sliding part (see :class:`~rpfc.control.law.LoopLaw`).
     records_sliding: ClassVar[bool] = False
@@ -116,7 +120,18 @@ class PFCDesign:
 
 @dataclass(frozen=True)
 class PFCState:
-    """PFC has no internal state; this empty record keeps the step signature uniform.
+    """PFC has no internal state; this record keeps the step signature uniform.
+
+    With input limits it carries the constrained input of the last step (for the rate
+    bound) and its active channels; without them both are None. They take no part in
+    equality.
+
+    Attributes
+    ----------
+    u : ndarray, shape (m,) or None
+        Constrained input of the last step.
+    active : ndarray of bool, shape (m,) or None
+        Channels where the bounds changed the input.
 
     Examples
     --------
@@ -129,6 +144,9 @@ class PFCState:
     (True, [0.6321])
     """
 
+    u: FloatArray | None = field(default=None, compare=False, repr=False)
+    active: NDArray[np.bool_] | None = field(default=None, compare=False, repr=False)
+
 
 def design_pfc(
     model: DiscreteModel,
@@ -138,6 +156,7 @@ def design_pfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
+    input_limits: Any = None,
 ) -> PFCDesign:
     """Design a PFC controller offline (eqs. 13-22).
 
@@ -156,6 +175,9 @@ def design_pfc(
         Largest accepted condition number of beta.
     warn_unstable : bool, optional
         Emit :class:`~rpfc.UnstableDesignWarning` if ``A + B Kx`` is not Schur stable.
+    input_limits : InputLimits, (lower, upper) or mapping, optional
+        Bounds of u (:func:`~rpfc.control.constraints.check_input_limits`); the step
+        then returns the constrained input. Default None: unbounded (the paper).
 
     Returns
     -------
@@ -179,6 +201,7 @@ def design_pfc(
     points = check_coincidence_points(coincidence_points, "coincidence_points", basis_functions)
     T = check_time_constant(time_constant, "time_constant")
     A, B, C, dt, m = model.A, model.B, model.C, model.dt, model.m
+    limits = check_input_limits(input_limits, m)
     beta = basis_matrix(C, A, B, points, dt)
     beta_inv, cond = invert_checked(beta, "beta", "coincidence_points", points, max_condition)
     lam = response_lambda(points, dt, T)
@@ -201,6 +224,7 @@ def design_pfc(
         input_rows=_frozen(rows),
         Kx=_frozen(Kx),
         Kc=_frozen(Kc),
+        input_limits=limits,
     )
     if warn_unstable:
         rho = spectral_radius(A + B @ Kx)
@@ -261,7 +285,10 @@ def pfc_step(
     Returns
     -------
     u : ndarray, shape (m,)
+        The input; with ``design.input_limits`` the constrained input.
     state : PFCState
+        Unchanged without input limits; else the constrained input and the active
+        channels of this step.
 
     Examples
     --------
@@ -284,6 +311,10 @@ def pfc_step(
     r = np.outer(design.lam, yc - y).ravel()  # (17) stacked over the points
     rhs = r - design.free_response @ x + np.tile(y, N)  # (21)
     u = design.input_rows @ rhs  # (22) u = I_u mu
+    if design.input_limits is not None:
+        prev = state.u if state is not None else None
+        uc, active = constrain(design.input_limits, u, prev, model.dt)
+        return uc, PFCState(u=uc, active=active)
     return u, state if state is not None else PFCState()
 
 
@@ -300,7 +331,7 @@ class PFC:
         Reference-trajectory time constant T, s.
     **options
         Passed to :func:`design_pfc` (``basis_functions``, ``max_condition``,
-        ``warn_unstable``).
+        ``warn_unstable``, ``input_limits``).
 
     Attributes
     ----------
@@ -362,6 +393,11 @@ class PFC:
         """Compute u(k) from the measured state x(k) and the command yc(k)."""
         u, self._state = pfc_step(self.design, self._state, x, yc)
         return u
+
+    @property
+    def active(self) -> NDArray[np.bool_] | None:
+        """Channels the input limits clipped at the last step (None without limits)."""
+        return self._state.active
 
     def __repr__(self) -> str:
         d = self.design

@@ -16,7 +16,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,12 @@ from rpfc.control.basis import (
     check_time_constant,
     invert_checked,
     response_lambda,
+)
+from rpfc.control.constraints import (
+    InputLimits,
+    check_anti_windup,
+    check_input_limits,
+    constrain,
 )
 from rpfc.control.pfc import PFCDesign, _frozen, check_vector, design_pfc, pfc_step
 from rpfc.errors import ControllerStateError, DesignError, UnstableDesignWarning
@@ -111,6 +117,10 @@ class RPFCDesign:
         ``S (A - I)`` for the z update (37).
     SB : ndarray, shape (m, m)
         ``S B``.
+    input_limits : InputLimits or None
+        Bounds of u = u0 + u1 (:mod:`rpfc.control.constraints`); None: unbounded.
+    anti_windup : str
+        One of :data:`~rpfc.control.constraints.ANTI_WINDUP_MODES` ("none": the paper).
 
     Examples
     --------
@@ -139,6 +149,8 @@ class RPFCDesign:
     Ksigma: FloatArray
     SAmI: FloatArray
     SB: FloatArray
+    input_limits: InputLimits | None = None
+    anti_windup: str = "none"
 
     @property
     def model(self) -> DiscreteModel:
@@ -179,6 +191,10 @@ class RPFCState:
         Auxiliary variable for the next step (z(k+1) after step k; z(0) = S x(0)).
     u0, u1, sigma : ndarray, shape (m,)
         Values computed at the last step (zeros after a reset).
+    u : ndarray, shape (m,) or None
+        Constrained input of the last step (None without input limits or after a reset).
+    active : ndarray of bool, shape (m,) or None
+        Channels the bounds changed at the last step ("conditional" holds their sigma).
 
     Examples
     --------
@@ -197,6 +213,8 @@ class RPFCState:
     u0: FloatArray
     u1: FloatArray
     sigma: FloatArray
+    u: FloatArray | None = None
+    active: NDArray[np.bool_] | None = None
 
 
 def design_rpfc(
@@ -211,6 +229,8 @@ def design_rpfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
+    input_limits: Any = None,
+    anti_windup: str = "none",
 ) -> RPFCDesign:
     """Design an RPFC controller offline (eqs. 23-51).
 
@@ -228,8 +248,11 @@ def design_rpfc(
         T_sigma in seconds (used by the "decay" and "printed" readings).
     sigma_reference : {"decay", "printed", "zero"}, optional
         Reading of the sigma target (docs/readings.md). "zero" is the paper preset.
-    basis_functions, max_condition, warn_unstable
-        As in :func:`~rpfc.control.pfc.design_pfc`.
+    basis_functions, max_condition, warn_unstable, input_limits
+        As in :func:`~rpfc.control.pfc.design_pfc` (the bounds act on u = u0 + u1).
+    anti_windup : {"none", "applied", "conditional"}, optional
+        How z is updated under saturation (:mod:`rpfc.control.constraints`); "none" is
+        the paper.
 
     Returns
     -------
@@ -254,6 +277,8 @@ def design_rpfc(
             "sigma_reference must be one of "
             f"{', '.join(map(repr, SIGMA_REFERENCES))}, got {sigma_reference!r}"
         )
+    aw = check_anti_windup(anti_windup)
+    limits = check_input_limits(input_limits, model.m)
     pfc = design_pfc(
         model,
         coincidence_points,
@@ -299,6 +324,8 @@ def design_rpfc(
         Ksigma=_frozen(Ksigma),
         SAmI=_frozen(S @ (A - np.eye(n))),
         SB=_frozen(SB),
+        input_limits=limits,
+        anti_windup=aw,
     )
     if warn_unstable:
         Ae, Be, Fe = augmented_matrices(A, B, S, pfc.Kx, Ksigma)  # (50)-(51)
@@ -353,9 +380,10 @@ def rpfc_step(
     Returns
     -------
     u : ndarray, shape (m,)
-        ``u0 + u1``.
+        ``u0 + u1``; with ``design.input_limits`` constrained to them.
     state : RPFCState
-        ``z(k+1)`` and this step's ``u0``, ``u1``, ``sigma``.
+        ``z(k+1)`` and this step's ``u0``, ``u1``, ``sigma`` (and, with input limits,
+        the constrained ``u`` and the ``active`` channels).
 
     Examples
     --------
@@ -379,11 +407,22 @@ def rpfc_step(
     else:
         x = np.asarray(x, dtype=np.float64)
     u0, _ = pfc_step(design.pfc, None, x, yc, check=False)  # (48) first block = PFC
-    sigma = design.switching_matrix @ x - state.z  # (25)
+    Sx = design.switching_matrix @ x
+    z = state.z
+    if design.anti_windup == "conditional" and state.active is not None:
+        z = np.where(state.active, Sx - state.sigma, z)  # sigma held on active channels
+    sigma = Sx - z  # (25)
     # (48)-(49): gamma nu = [r_sigma_j - sigma]_j = [c_j sigma]_j
     u1 = design.sigma_input_rows @ np.outer(design.sigma_coefficients, sigma).ravel()
-    z_next = state.z + design.SAmI @ x + design.SB @ u0  # (37): u0 only
-    return u0 + u1, RPFCState(z=z_next, u0=u0, u1=u1, sigma=sigma)
+    if design.input_limits is None:
+        z_next = z + design.SAmI @ x + design.SB @ u0  # (37): u0 only
+        return u0 + u1, RPFCState(z=z_next, u0=u0, u1=u1, sigma=sigma)
+    u = u0 + u1
+    uc, active = constrain(design.input_limits, u, state.u, design.model.dt)
+    # "applied": u0 + (u_c - u) = u_c - u1, exactly u0 where no bound acts
+    nominal = u0 + (uc - u) if design.anti_windup == "applied" else u0
+    z_next = z + design.SAmI @ x + design.SB @ nominal  # (37), anti-windup
+    return uc, RPFCState(z=z_next, u0=u0, u1=u1, sigma=sigma, u=uc, active=active)
 
 
 class RPFC:
@@ -495,6 +534,11 @@ class RPFC:
     def sigma(self) -> FloatArray:
         """Switching function at the last step."""
         return self._need_state().sigma
+
+    @property
+    def active(self) -> NDArray[np.bool_] | None:
+        """Channels the input limits clipped at the last step (None without limits)."""
+        return self._need_state().active
 
     def reset(self, x0: ArrayLike) -> None:
         """Start at state x0: ``z = S x0``."""

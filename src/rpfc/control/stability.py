@@ -142,6 +142,9 @@ def rpfc_augmented(design: RPFCDesign) -> tuple[FloatArray, FloatArray, FloatArr
 def closed_loop(controller: PFC | RPFC | PFCDesign | RPFCDesign) -> ClosedLoopReport:
     """Closed-loop matrix, eigenvalues and stability of a PFC or RPFC design.
 
+    The verdict is linear: it holds in the unconstrained region only, i.e. while no input
+    limit of the design (:mod:`rpfc.control.constraints`) is active.
+
     Parameters
     ----------
     controller : PFC, RPFC, PFCDesign or RPFCDesign
