@@ -173,3 +173,42 @@ def test_bad_limits_and_modes_are_design_errors():
         design_pfc(SCALAR, [1], 1.0, input_limits={"rate": -1.0})
     with pytest.raises(DesignError, match="unknown keys"):
         design_pfc(SCALAR, [1], 1.0, input_limits={"max": 1.0})
+
+
+@settings(max_examples=30, deadline=None)
+@given(problem=rpfc_problems(), mode=st.sampled_from(ANTI_WINDUP_MODES), rated=st.booleans())
+def test_gain_form_with_limits_equals_the_step(problem, mode, rated):
+    from rpfc.control.kernel import (
+        gain_applied_into,
+        gain_law_into,
+        gain_law_reset,
+        gain_limit_into,
+        gain_pack,
+        limit_pack,
+    )
+
+    rng = problem[-1]
+    m, n = problem[1].shape[1], problem[0].shape[0]
+    lim = InputLimits.of(
+        m, -rng.uniform(0.1, 1, m), rng.uniform(0.1, 1, m), 20.0 if rated else None
+    )
+    try:
+        d = _design(problem, mode, lim)
+    except DesignError:
+        return
+    pk, lp = gain_pack(d), limit_pack(d)
+    x0 = rng.normal(size=n)
+    sig, sxp, q, comp, hold, uprev = (np.zeros(m) for _ in range(6))
+    gain_law_reset(pk.S, x0, sig, sxp, q, comp)
+    state = d.initial_state(x0)
+    u0, u1, u = np.zeros(m), np.zeros(m), np.zeros(m)
+    for k in range(25):
+        x, yc = rng.normal(size=n), rng.normal(size=m)
+        gain_law_into(*pk, sig, sxp, q, comp, hold, x, yc, u0, u1, u)
+        gain_limit_into(lp.mode, lp.lower, lp.upper, lp.rate_dt, k > 0, uprev, pk.SB, u, q, hold)
+        ref, state = d.step(state, x, yc)
+        np.testing.assert_allclose(u, ref, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(sig, state.sigma, rtol=1e-9, atol=1e-9)
+        applied = np.clip(ref * rng.uniform(0.5, 1.0, m), lim.lower, lim.upper)
+        gain_applied_into(lp.mode, pk.SB, u, applied, uprev, q, hold)
+        state = law_applied(d, state, applied)

@@ -58,7 +58,7 @@ def test_gain_form_equals_paper_form(case):
     scale = 1.0 + np.abs(d.Kx).sum() + np.abs(d.Kc).sum()
     for _ in range(25):
         x, yc = rng.normal(size=n), rng.normal(size=m)
-        gain_law_into(*pk, sig, sxp, q, comp, x, yc, u0, u1, u)
+        gain_law_into(*pk, sig, sxp, q, comp, np.zeros(m), x, yc, u0, u1, u)
         ref, state = law_step(d, state, x, yc)
         assert_allclose(u, ref, rtol=1e-9, atol=1e-9 * scale)
         if isinstance(d, rpfc.RPFCDesign):

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit
-from rpfc.control.kernel import GainPack, gain_pack
+from rpfc.control.kernel import GainPack, LimitPack, gain_pack
 from rpfc.control.law import LoopDesign
 from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
 from rpfc.quadrotor.models import rotational_model, translational_model
@@ -96,6 +96,8 @@ def _batch_py(
         _fill(cmd[r], dist[r], dt[r], zc, D)
         LT = GainPack(rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
         LR = GainPack(rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
+        inf = np.full(3, np.inf)
+        free = LimitPack(False, 0, -inf, inf, inf)  # limited runs are not batched
         st, sp, cl, _ = compiled._fly(
             x0[r],
             zc,
@@ -106,6 +108,8 @@ def _batch_py(
             integ[r],
             LT,
             LR,
+            free,
+            free,
             opts[r],
             np.zeros((1, STATE_SIZE)),
             False,
@@ -148,8 +152,13 @@ class BatchOutput:
 
 
 def batchable(scenario: Scenario) -> bool:
-    """True if the in-kernel signal generation covers the scenario (no wind, no noise)."""
-    return not scenario.wind.active and not scenario.sensors.active
+    """True if the in-kernel signal generation covers the scenario (no wind, no noise)
+    and it has no input limits (those fly one by one through the same kernel)."""
+    return (
+        not scenario.wind.active
+        and not scenario.sensors.active
+        and not scenario.limited
+    )
 
 
 def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = None) -> BatchOutput:

@@ -210,20 +210,12 @@ def law_applied(design: Any, state: Any, u_applied: ArrayLike) -> Any:
 
     For laws without input limits, or other laws, ``state`` is returned unchanged.
     """
-    from rpfc.control.pfc import PFCDesign, PFCState
-    from rpfc.control.rpfc import RPFCDesign, RPFCState
-
-    if getattr(design, "input_limits", None) is None:
+    if getattr(design, "input_limits", None) is None or getattr(state, "u", None) is None:
         return state
     ua = np.asarray(u_applied, dtype=np.float64)
-    if isinstance(design, PFCDesign) and isinstance(state, PFCState) and state.u is not None:
-        active = state.active | (ua != state.u)
-        return PFCState(u=ua.copy(), active=active)
-    if isinstance(design, RPFCDesign) and isinstance(state, RPFCState) and state.u is not None:
-        extra = ua != state.u
-        z = state.z
-        if design.anti_windup == "applied":
-            z = z + design.SB @ (ua - state.u)
-        active = state.active | extra if state.active is not None else extra
-        return dataclasses.replace(state, z=z, u=ua.copy(), active=active)
-    return state
+    extra = ua != state.u
+    active = extra if state.active is None else state.active | extra
+    changes: dict[str, Any] = {"u": ua.copy(), "active": active}
+    if getattr(design, "anti_windup", "none") == "applied":  # an RPFC state: correct z
+        changes["z"] = state.z + design.SB @ (ua - state.u)
+    return dataclasses.replace(state, **changes)

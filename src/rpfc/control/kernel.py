@@ -34,12 +34,28 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc.control.constraints import ANTI_WINDUP_MODES
 from rpfc.control.law import LoopLaw
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 
-__all__ = ["GainPack", "gain_law_into", "gain_law_reset", "gain_pack"]
+__all__ = [
+    "ANTI_WINDUP_CODES",
+    "GainPack",
+    "LimitPack",
+    "gain_applied_into",
+    "gain_law_into",
+    "gain_law_reset",
+    "gain_limit_into",
+    "gain_pack",
+    "limit_pack",
+]
+
+#: Integer code of each anti-windup mode in the kernels (rpfc.control.constraints).
+ANTI_WINDUP_CODES = {name: i for i, name in enumerate(ANTI_WINDUP_MODES)}
+AW_APPLIED = ANTI_WINDUP_CODES["applied"]
+AW_CONDITIONAL = ANTI_WINDUP_CODES["conditional"]
 
 FloatArray = NDArray[np.float64]
 
@@ -157,6 +173,7 @@ def gain_law_into(
     Sx_prev: FloatArray,
     q: FloatArray,
     comp: FloatArray,
+    hold: FloatArray,
     x: FloatArray,
     yc: FloatArray,
     u0: FloatArray,
@@ -166,15 +183,17 @@ def gain_law_into(
     """One step of the law in gain form; writes u0, u1, u and updates sigma, Sx_prev, q
     and the Kahan compensation ``comp``.
 
-    For PFC (``is_rpfc`` False) u1 and sigma are zero.
+    For PFC (``is_rpfc`` False) u1 and sigma are zero. On channels with ``hold[i]``
+    nonzero (the "conditional" anti-windup, :func:`gain_limit_into`) sigma keeps its
+    value.
 
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
     >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
     >>> pk = gain_pack(d)
-    >>> s, sxp, q, c, u0, u1, u = (np.zeros(1) for _ in range(7))
-    >>> gain_law_into(*pk, s, sxp, q, c, np.zeros(1), np.ones(1), u0, u1, u)
+    >>> s, sxp, q, c, h, u0, u1, u = (np.zeros(1) for _ in range(8))
+    >>> gain_law_into(*pk, s, sxp, q, c, h, np.zeros(1), np.ones(1), u0, u1, u)
     >>> u.round(4).tolist()
     [0.6321]
     """
@@ -191,11 +210,12 @@ def gain_law_into(
             sx = 0.0
             for j in range(n):
                 sx += S[i, j] * x[j]
-            # sigma += (S x(k) - S x(k-1)) - q(k-1), compensated   (25) with (37)
-            y = ((sx - Sx_prev[i]) - q[i]) - comp[i]
-            t = sigma[i] + y
-            comp[i] = (t - sigma[i]) - y
-            sigma[i] = t
+            if hold[i] == 0.0:
+                # sigma += (S x(k) - S x(k-1)) - q(k-1), compensated   (25) with (37)
+                y = ((sx - Sx_prev[i]) - q[i]) - comp[i]
+                t = sigma[i] + y
+                comp[i] = (t - sigma[i]) - y
+                sigma[i] = t
             Sx_prev[i] = sx
         for i in range(m):
             a = 0.0
@@ -215,3 +235,116 @@ def gain_law_into(
             sigma[i] = 0.0
     for i in range(m):
         u[i] = u0[i] + u1[i]
+
+
+class LimitPack(NamedTuple):
+    """The input limits of one loop as the compiled kernels take them.
+
+    Attributes
+    ----------
+    limited : bool
+        False: no limits (the law as published).
+    mode : int
+        :data:`ANTI_WINDUP_CODES` of the anti-windup mode.
+    lower, upper : ndarray (m,)
+        Box bounds (+-inf: none).
+    rate_dt : ndarray (m,)
+        Rate bound times dt, per step (inf: none).
+    """
+
+    limited: bool
+    mode: int
+    lower: FloatArray
+    upper: FloatArray
+    rate_dt: FloatArray
+
+
+def limit_pack(design: LoopLaw[Any]) -> LimitPack:
+    """The :class:`LimitPack` of a PFC or RPFC design.
+
+    Examples
+    --------
+    >>> from rpfc import DiscreteModel, design_pfc
+    >>> d = design_pfc(DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0), [1], 1.0,
+    ...                input_limits=([-1.0], [1.0]))
+    >>> lp = limit_pack(d)
+    >>> lp.limited, lp.upper.tolist(), lp.rate_dt.tolist()
+    (True, [1.0], [inf])
+    """
+    lim = getattr(design, "input_limits", None)
+    m = design.Kx.shape[0]
+    mode = ANTI_WINDUP_CODES[getattr(design, "anti_windup", "none")]
+    if lim is None:
+        inf = np.full(m, np.inf)
+        return LimitPack(False, mode, -inf, inf.copy(), inf.copy())
+    rate = np.full(m, np.inf) if lim.rate is None else lim.rate * design.model.dt
+    return LimitPack(
+        True,
+        mode,
+        np.array(lim.lower, dtype=np.float64),
+        np.array(lim.upper, dtype=np.float64),
+        np.array(rate, dtype=np.float64),
+    )
+
+
+def gain_limit_into(
+    mode: int,
+    lower: FloatArray,
+    upper: FloatArray,
+    rate_dt: FloatArray,
+    have_prev: bool,
+    u_prev: FloatArray,
+    SB: FloatArray,
+    u: FloatArray,
+    q: FloatArray,
+    hold: FloatArray,
+) -> None:
+    """Constrain ``u`` in place (box, and the rate window around ``u_prev`` when
+    ``have_prev``; :func:`~rpfc.control.constraints.constrain`), store it in ``u_prev``
+    and apply the anti-windup: "applied" adds ``S B (u_c - u)`` to q (the z increment),
+    "conditional" sets ``hold`` on the active channels (sigma held at the next step).
+    """
+    m = u.shape[0]
+    d = np.empty(m)
+    for i in range(m):
+        lo = lower[i]
+        hi = upper[i]
+        if have_prev:
+            lo = min(max(lo, u_prev[i] - rate_dt[i]), hi)
+            hi = max(min(hi, u_prev[i] + rate_dt[i]), lo)
+        uc = min(max(u[i], lo), hi)
+        d[i] = uc - u[i]
+        if mode == AW_CONDITIONAL:
+            hold[i] = 1.0 if uc != u[i] else 0.0
+        u[i] = uc
+        u_prev[i] = uc
+    if mode == AW_APPLIED:
+        for i in range(m):
+            a = 0.0
+            for j in range(m):
+                a += SB[i, j] * d[j]
+            q[i] += a
+
+
+def gain_applied_into(
+    mode: int,
+    SB: FloatArray,
+    u: FloatArray,
+    applied: FloatArray,
+    u_prev: FloatArray,
+    q: FloatArray,
+    hold: FloatArray,
+) -> None:
+    """Tell a limited loop the input really applied downstream
+    (:func:`~rpfc.control.constraints.law_applied` in gain form)."""
+    m = u.shape[0]
+    for i in range(m):
+        if mode == AW_CONDITIONAL and applied[i] != u[i]:
+            hold[i] = 1.0
+        u_prev[i] = applied[i]
+    if mode == AW_APPLIED:
+        for i in range(m):
+            a = 0.0
+            for j in range(m):
+                a += SB[i, j] * (applied[j] - u[j])
+            q[i] += a

@@ -21,9 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc.control.constraints import law_applied
 from rpfc.control.law import LoopDesign, LoopState, initial_state, law_step
 from rpfc.control.pfc import check_vector
 from rpfc.quadrotor.dynamics import STATE_SIZE, controller_states_into
+from rpfc.quadrotor.limits import CascadeLimits, limit_force_into, priority_mixer_into
 from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M, QuadrotorParams
 
 __all__ = [
@@ -194,11 +196,15 @@ class FlightControllerDesign:
         Attitude loop on ``x_r = [eta; eta_dot]``, output the body moment (N m).
     params : QuadrotorParams
         Vehicle used by the attitude-command generator and the mixer.
+    limits : CascadeLimits or None
+        Tilt limit, thrust cap and mixer priority (:mod:`rpfc.quadrotor.limits`);
+        None: the paper's cascade.
     """
 
     translational: LoopDesign
     rotational: LoopDesign
     params: QuadrotorParams
+    limits: CascadeLimits | None = None
 
     @property
     def param_vector(self) -> FloatArray:
@@ -231,7 +237,10 @@ class FlightControlOutput:
     moment : ndarray, shape (3,)
         M_c from the rotational loop, N m (body).
     clipped : bool
-        True when the mixer clipped a negative squared speed.
+        True when the mixer clipped a negative squared speed (with cascade limits: when
+        it gave up yaw or collective thrust).
+    thrust_given_up : float
+        Collective thrust the priority mixer gave up, N (0 without cascade limits).
 
     Examples
     --------
@@ -261,6 +270,7 @@ class FlightControlOutput:
     attitude_command: FloatArray
     moment: FloatArray
     clipped: bool
+    thrust_given_up: float = 0.0
 
 
 def split_state(x: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -308,16 +318,31 @@ def flight_control_step(
     p = design.param_vector
     x_t, x_r = split_state(x)
     f_u, st_t = law_step(design.translational, state.translational, x_t, zeta_c, check=False)
-    eta_c, Fz = attitude_command(f_u, p)
+    lim = design.limits
+    if lim is None:
+        eta_c, Fz = attitude_command(f_u, p)
+    else:  # tilt limit and thrust cap; the loop sees the force applied
+        f_a = np.empty(3)
+        limit_force_into(f_u, p, lim.max_tilt, lim.max_thrust, f_a)
+        st_t = law_applied(design.translational, st_t, f_a)
+        eta_c, Fz = attitude_command(f_a, p)
     M_c, st_r = law_step(design.rotational, state.rotational, x_r, eta_c, check=False)
-    omega_c, clipped = mixer(Fz, M_c, p)
+    given_up = 0.0
+    if lim is None:
+        omega_c, clipped = mixer(Fz, M_c, p)
+    else:  # thrust and roll/pitch before yaw; the loop sees the moment applied
+        omega_c, m_a = np.empty(4), np.empty(3)
+        given_up = priority_mixer_into(Fz, M_c, p, lim.omega_min, lim.omega_max, omega_c, m_a)
+        clipped = given_up != 0.0 or m_a[2] != M_c[2]
+        st_r = law_applied(design.rotational, st_r, m_a)
     out = FlightControlOutput(
         rotor_command=omega_c,
         force=f_u,
         thrust=Fz,
         attitude_command=eta_c,
         moment=M_c,
-        clipped=clipped,
+        clipped=bool(clipped),
+        thrust_given_up=given_up,
     )
     return out, FlightControllerState(translational=st_t, rotational=st_r)
 

@@ -26,10 +26,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, available, njit
-from rpfc.control.kernel import GainPack, gain_law_into, gain_law_reset, gain_pack
+from rpfc.control.kernel import (
+    GainPack,
+    LimitPack,
+    gain_applied_into,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_pack,
+    limit_pack,
+)
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into, hover_state
 from rpfc.quadrotor.integrators import euler_step_into, rk4_step_into
+from rpfc.quadrotor.limits import limit_force_into, priority_mixer_into
 from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.layout import (
@@ -39,6 +49,8 @@ from rpfc.sim.layout import (
     MET_MAX_TILT,
     MET_MSV,
     METRICS_WIDTH,
+    OPT_MAX_THRUST,
+    OPT_MAX_TILT,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     REC_ATTITUDE_COMMAND,
@@ -92,6 +104,10 @@ _attitude = njit(attitude_command_into, inline=True)
 _mixer = njit(mixer_into, inline=True)
 _law = njit(gain_law_into, inline=True)
 _law_reset = njit(gain_law_reset, inline=True)
+_limit = njit(gain_limit_into, inline=True)
+_applied = njit(gain_applied_into, inline=True)
+_limit_force = njit(limit_force_into, inline=True)
+_priority_mixer = njit(priority_mixer_into, inline=True)
 
 
 def _fly_py(
@@ -104,6 +120,8 @@ def _fly_py(
     integrator: int,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -141,6 +159,14 @@ def _fly_py(
     rr = np.empty(3)
     ct = np.empty(3)  # Kahan compensation of each loop's sigma sum
     cr = np.empty(3)
+    ht = np.zeros(3)  # sigma held on a channel ("conditional" anti-windup)
+    hr = np.zeros(3)
+    pt = np.zeros(3)  # the input applied at the last step (rate bounds)
+    pr = np.zeros(3)
+    fa = np.empty(3)  # force and moment the cascade really applies
+    ma = np.empty(3)
+    cascade = math.isfinite(opts[OPT_MAX_TILT])
+    max_tilt, max_thrust = opts[OPT_MAX_TILT], opts[OPT_MAX_THRUST]
     ut = np.empty(3)
     u0t = np.empty(3)
     u1t = np.empty(3)
@@ -193,13 +219,22 @@ def _fly_py(
             xpt,
             rt,
             ct,
+            ht,
             xt,
             yc,
             u0t,
             u1t,
             ut,
         )
-        Fz = _attitude(ut, p_ctrl, eta_c)
+        if MT.limited:
+            _limit(MT.mode, MT.lower, MT.upper, MT.rate_dt, k > 0, pt, LT.SB, ut, rt, ht)
+        if cascade:  # tilt limit and thrust cap (rpfc.quadrotor.limits)
+            _limit_force(ut, p_ctrl, max_tilt, max_thrust, fa)
+            if MT.limited:
+                _applied(MT.mode, LT.SB, ut, fa, pt, rt, ht)
+            Fz = _attitude(fa, p_ctrl, eta_c)
+        else:
+            Fz = _attitude(ut, p_ctrl, eta_c)
         _law(
             LR.is_rpfc,
             LR.Kx,
@@ -212,13 +247,22 @@ def _fly_py(
             xpr,
             rr,
             cr,
+            hr,
             xr,
             eta_c,
             u0r,
             u1r,
             ur,
         )
-        if _mixer(Fz, ur, p_ctrl, oc):
+        if MR.limited:
+            _limit(MR.mode, MR.lower, MR.upper, MR.rate_dt, k > 0, pr, LR.SB, ur, rr, hr)
+        if cascade:  # mixer priority: thrust and roll/pitch before yaw
+            given_up = _priority_mixer(Fz, ur, p_ctrl, omin, omax, oc, ma)
+            if given_up != 0.0 or ma[2] != ur[2]:
+                clipped += 1
+            if MR.limited:
+                _applied(MR.mode, LR.SB, ur, ma, pr, rr, hr)
+        elif _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k
         for i in range(3):
@@ -280,6 +324,8 @@ def _fly_rk4_py(
     dt: float,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -300,6 +346,8 @@ def _fly_rk4_py(
         RK4,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise,
         has_noise,
@@ -319,6 +367,8 @@ def _fly_euler_py(
     dt: float,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -338,6 +388,8 @@ def _fly_euler_py(
         EULER,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise,
         has_noise,
@@ -415,6 +467,7 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
     K = t.size
     design = scenario.flight_controller()
     LT, LR = gain_pack(design.translational), gain_pack(design.rotational)
+    MT, MR = limit_pack(design.translational), limit_pack(design.rotational)
     p_plant = scenario.plant_vehicle.as_vector()
     p_ctrl = scenario.vehicle.as_vector()
     x0 = hover_state(scenario.plant_vehicle)
@@ -436,6 +489,8 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
         scenario.simulation.dt,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise if has_noise else np.zeros((1, STATE_SIZE)),
         has_noise,

@@ -157,6 +157,12 @@ class LimitsSpec:
         |zeta| beyond this (m) stops the flight: "position_diverged".
     attitude_singular : float
         |Theta| at which R_r is about to be singular (deg): "attitude_singular".
+    max_tilt : float or None
+        The cascade's tilt limit (deg; PX4's MPC_TILTMAX_AIR is 45). Set, it also caps
+        the thrust and makes the mixer keep thrust and roll/pitch before yaw
+        (:mod:`rpfc.quadrotor.limits`); None: off (the paper).
+    thrust_margin : float
+        Share of the rotors' largest thrust kept for attitude when the thrust is capped.
 
     Examples
     --------
@@ -184,6 +190,21 @@ class LimitsSpec:
         default=85.0,
         gt=0,
         lt=90,
+    )
+    max_tilt: Number | None = key(
+        "the cascade's tilt limit; also caps the thrust and prioritises the mixer "
+        "(omitted: off, the paper)",
+        "deg",
+        default=None,
+        gt=0,
+        lt=90,
+    )
+    thrust_margin: Number = key(
+        "share of the rotors' largest thrust kept for attitude (with max_tilt)",
+        "1",
+        default=0.1,
+        ge=0,
+        lt=1,
     )
 
     def vector(self, dt: float) -> NDArray[np.float64]:

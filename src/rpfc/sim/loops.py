@@ -10,12 +10,22 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BeforeValidator
 
+from rpfc.control.constraints import ANTI_WINDUP_MODES
 from rpfc.control.hypersurface import paper_switching_matrix
 from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
 from rpfc.errors import DesignError, ScenarioError
-from rpfc.fields import Integer, Matrix3x6, Number, OneOf, Points, declared, key
+from rpfc.fields import (
+    Integer,
+    Matrix3x6,
+    Number,
+    OneOf,
+    Points,
+    declared,
+    key,
+    length_check,
+)
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
@@ -23,6 +33,13 @@ __all__ = ["ControllerSpec", "LoopSettings"]
 
 #: The paper's baselines bound each translational input to this fraction of the weight.
 WEIGHT_FRACTION = 0.5
+
+
+#: Three numbers, +-inf allowed (one bound per input channel).
+Bounds3 = Annotated[
+    tuple[Number, Number, Number],
+    BeforeValidator(length_check(3, "a list of 3 numbers")),
+]
 
 
 def _paper_s() -> tuple[tuple[float, ...], ...]:
@@ -65,6 +82,11 @@ class LoopSettings:
         ISMC "ismc-bl" phi, sigma units.
     reaching_rate : float
         ISMC q, 1/s (0: 1 / sigma_time_constant).
+    input_limits : tuple or None
+        PFC/RPFC ``[lower, upper]`` bounds of the loop's input per channel (N or N m;
+        docs/guide/saturation.md); None: unbounded (the paper).
+    anti_windup : str
+        RPFC anti-windup mode, one of ``ANTI_WINDUP_MODES`` ("none": the paper).
 
     Examples
     --------
@@ -136,6 +158,16 @@ class LoopSettings:
         "ISMC reaching rate q (0: 1 / sigma_time_constant)", "1/s", default=0.0, ge=0
     )
 
+    input_limits: tuple[Bounds3, Bounds3] | None = key(
+        "[lower, upper] bounds of the PFC/RPFC input per channel (omitted: none)",
+        "N or N m",
+        default=None,
+    )
+    anti_windup: Annotated[str, OneOf(ANTI_WINDUP_MODES)] = key(
+        "RPFC anti-windup under saturation: none (the paper), applied or conditional",
+        default="none",
+    )
+
     @classmethod
     def paper_translational(cls) -> LoopSettings:
         """Table 2 (and the baselines' settings for this loop: |f_u,i| <= 0.5 M g of the
@@ -182,14 +214,25 @@ class LoopSettings:
         return self.input_bound
 
     def design(
-        self, model: DiscreteModel, kind: str, loop: str, weight: float | None = None
+        self,
+        model: DiscreteModel,
+        kind: str,
+        loop: str,
+        weight: float | None = None,
+        limited: bool = False,
     ) -> LoopDesign:
         """Design this loop's controller on ``model``; errors name the loop.
 
         ``kind`` is the scenario's controller kind; this loop's own ``kind`` wins.
-        ``weight`` is the vehicle's M g, N (for ``input_bound = None``).
+        ``weight`` is the vehicle's M g, N (for ``input_bound = None``). ``limited``:
+        the cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
+        limits (unbounded ones if none are set) through which it sees the input the
+        cascade really applied.
         """
         kind = self.kind or kind
+        bounds: Any = self.input_limits
+        if bounds is None and limited:
+            bounds = ((-math.inf,) * 3, (math.inf,) * 3)
         try:
             if kind == "rpfc":
                 return design_rpfc(
@@ -200,10 +243,14 @@ class LoopSettings:
                     self.sigma_coincidence_points,
                     self.sigma_time_constant,
                     self.sigma_reference,
+                    input_limits=bounds,
+                    anti_windup=self.anti_windup,
+                )
+            if kind == "pfc":
+                return design_pfc(
+                    model, self.coincidence_points, self.time_constant, input_limits=bounds
                 )
             pfc = design_pfc(model, self.coincidence_points, self.time_constant)
-            if kind == "pfc":
-                return pfc
             from rpfc import baselines
 
             bound = self.bound(weight)

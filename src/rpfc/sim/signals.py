@@ -4,6 +4,8 @@ inputs, measurement noise and the plant-side options. Both engines use them.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -18,6 +20,8 @@ from rpfc.sim.disturbances import (
 from rpfc.sim.layout import (
     LIMIT_OPTIONS,
     OPT_DELAY_STEPS,
+    OPT_MAX_THRUST,
+    OPT_MAX_TILT,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     OPTION_NAMES,
@@ -72,6 +76,9 @@ def plant_options(scenario: Scenario, limits: LimitsSpec) -> FloatArray:
     opts[OPT_DELAY_STEPS] = a.delay_steps(scenario.simulation.dt)
     for name, value in zip(LIMIT_OPTIONS, limits.vector(scenario.simulation.dt), strict=True):
         opts[OPTION_NAMES.index(name)] = value
+    cascade = scenario.cascade_limits()
+    opts[OPT_MAX_TILT] = math.inf if cascade is None else cascade.max_tilt
+    opts[OPT_MAX_THRUST] = math.inf if cascade is None else cascade.max_thrust
     return opts
 
 

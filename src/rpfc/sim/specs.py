@@ -22,6 +22,7 @@ from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
 from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
+from rpfc.quadrotor.limits import CascadeLimits
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
@@ -292,19 +293,45 @@ class Scenario:
             return self.vehicle
         return self.vehicle.scaled(**asdict(self.mismatch))
 
+    @property
+    def limited(self) -> bool:
+        """True if a loop has input limits or the cascade limits act (``max_tilt``)."""
+        c = self.controller
+        return self.limits.max_tilt is not None or any(
+            getattr(c, loop).input_limits is not None for loop in ("translational", "rotational")
+        )
+
+    def cascade_limits(self) -> CascadeLimits | None:
+        """The cascade's limits (:mod:`rpfc.quadrotor.limits`), None without ``max_tilt``:
+        the thrust cap is ``4 C_L omega_max^2 (1 - thrust_margin)`` of the controller's
+        vehicle."""
+        lim, act = self.limits, self.actuators
+        if lim.max_tilt is None:
+            return None
+        full = 4.0 * self.vehicle.lift_coefficient * act.omega_max**2
+        return CascadeLimits(
+            max_tilt=math.radians(lim.max_tilt),
+            max_thrust=full * (1.0 - lim.thrust_margin),
+            omega_min=act.omega_min,
+            omega_max=act.omega_max,
+        )
+
     def flight_controller(self) -> FlightControllerDesign:
         """Design both loops on the linear models of this scenario's vehicle."""
         dt = self.simulation.dt
         kind = self.controller.kind
         weight = self.vehicle.mass * self.vehicle.gravity
+        cascade = self.cascade_limits()
+        on = cascade is not None
         return FlightControllerDesign(
             translational=self.controller.translational.design(
-                translational_model(self.vehicle, dt), kind, "translational", weight
+                translational_model(self.vehicle, dt), kind, "translational", weight, on
             ),
             rotational=self.controller.rotational.design(
-                rotational_model(self.vehicle, dt), kind, "rotational"
+                rotational_model(self.vehicle, dt), kind, "rotational", limited=on
             ),
             params=self.vehicle,
+            limits=cascade,
         )
 
     def to_dict(self) -> dict[str, Any]:

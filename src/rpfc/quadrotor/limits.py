@@ -1,0 +1,162 @@
+"""Limits of the cascade (docs/guide/saturation.md): tilt limit and thrust cap on the
+desired force, and a mixer that keeps thrust and roll/pitch before yaw.
+
+Both functions are the one implementation the Python and compiled engines run. They act
+only when a scenario sets ``[limits] max_tilt`` (off in the paper presets):
+
+* :func:`limit_force_into` keeps the vertical component of ``f = f_u - M g e3`` (76)
+  within the thrust cap, then scales the horizontal part so that the thrust is tilted at
+  most ``max_tilt`` from the vertical and its magnitude stays within the cap. With
+  ``Psi = 0`` this bounds both |Phi_c| and |Theta_c| (83)-(84) by ``max_tilt``.
+* :func:`priority_mixer_into` solves eqs. 86-89 within the rotor limits
+  ``[omega_min, omega_max]``: the roll/pitch part is kept (scaled only if its spread
+  alone exceeds the range), the yaw moment is given up first, then the collective
+  thrust is moved into range. It returns what it gave up and writes the moment the
+  rotors really produce, which the rotational loop's anti-windup then sees
+  (:func:`~rpfc.control.constraints.law_applied`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M
+
+__all__ = ["CascadeLimits", "limit_force_into", "priority_mixer_into"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class CascadeLimits:
+    """What the cascade knows of the vehicle's limits.
+
+    Attributes
+    ----------
+    max_tilt : float
+        Largest thrust tilt from the vertical, rad (0 < max_tilt < pi/2).
+    max_thrust : float
+        Thrust cap, N (inf: none): ``4 C_L omega_max^2 (1 - thrust_margin)``.
+    omega_min, omega_max : float
+        Rotor speed limits the mixer respects, rad/s.
+    """
+
+    max_tilt: float
+    max_thrust: float
+    omega_min: float
+    omega_max: float
+
+
+def limit_force_into(
+    f_u: FloatArray, p: FloatArray, max_tilt: float, max_thrust: float, f_out: FloatArray
+) -> None:
+    """Write the force the cascade can apply (tilt limit, thrust cap) into ``f_out`` (N).
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> p = QuadrotorParams().as_vector()  # M g = 4.903 N
+    >>> out = np.empty(3)
+    >>> limit_force_into(np.array([10.0, 0.0, 0.0]), p, math.radians(45), 1e9, out)
+    >>> bool(np.isclose(out[0], 0.5 * 9.80665))  # |f_x| <= |f_z| tan 45 deg
+    True
+    """
+    mg = p[P_M] * p[P_G]
+    fx = f_u[0]
+    fy = f_u[1]
+    fz = f_u[2] - mg  # (76): negative is upward thrust (NED)
+    if fz < -max_thrust:
+        fz = -max_thrust  # the vertical part first
+    h = math.sqrt(fx * fx + fy * fy)
+    hmax = -fz * math.tan(max_tilt) if fz < 0.0 else 0.0
+    rest = max_thrust * max_thrust - fz * fz
+    if rest < hmax * hmax:
+        hmax = math.sqrt(rest) if rest > 0.0 else 0.0
+    if h > hmax:
+        scale = hmax / h
+        fx *= scale
+        fy *= scale
+    f_out[0] = fx
+    f_out[1] = fy
+    f_out[2] = fz + mg
+
+
+def priority_mixer_into(
+    Fz: float,
+    moment: FloatArray,
+    p: FloatArray,
+    omega_min: float,
+    omega_max: float,
+    omega_c: FloatArray,
+    applied: FloatArray,
+) -> float:
+    """Rotor speed commands within ``[omega_min, omega_max]`` (eqs. 86-89 with priority)
+    into ``omega_c``; the moment they produce into ``applied`` (N m). Returns the
+    collective thrust given up, N (negative: added).
+
+    Examples
+    --------
+    A yaw moment beyond the rotors' reach is given up, the roll moment is kept:
+
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> par = QuadrotorParams()
+    >>> w, m = np.empty(4), np.empty(3)
+    >>> up = priority_mixer_into(par.mass * par.gravity, np.array([0.01, 0.0, 5.0]),
+    ...                          par.as_vector(), 0.0, 700.0, w, m)
+    >>> bool(np.all(w <= 700.0)), round(float(m[0]), 12), bool(0.0 < m[2] < 5.0), float(up)
+    (True, 0.01, True, 0.0)
+    """
+    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
+    lo = omega_min * omega_min
+    hi = omega_max * omega_max
+    t0 = Fz / (4.0 * cl)
+    mx = moment[0] / (2.0 * arm * cl)
+    my = moment[1] / (2.0 * arm * cl)
+    mz = moment[2] / (4.0 * cd)
+    r = np.empty(4)
+    r[0], r[1], r[2], r[3] = my, -mx, -my, mx  # roll/pitch parts (86)-(89)
+    rmax = max(r[0], r[1], r[2], r[3])
+    rmin = min(r[0], r[1], r[2], r[3])
+    if rmax - rmin > hi - lo:  # the spread alone does not fit: scale roll/pitch
+        k = (hi - lo) / (rmax - rmin)
+        for i in range(4):
+            r[i] *= k
+        rmax *= k
+        rmin *= k
+    # yaw first: the largest share a in [0, 1] of mz that fits at the commanded thrust
+    a = 1.0
+    for i in range(4):
+        v = mz if i % 2 == 0 else -mz
+        base = t0 + r[i]
+        if v > 0.0 and base + v > hi:
+            a = min(a, (hi - base) / v)
+        elif v < 0.0 and base + v < lo:
+            a = min(a, (lo - base) / v)
+    if a < 0.0:
+        a = 0.0
+    # then the collective: move t into range
+    t = t0
+    smax = -math.inf
+    smin = math.inf
+    for i in range(4):
+        s = r[i] + (a * mz if i % 2 == 0 else -a * mz)
+        smax = max(smax, s)
+        smin = min(smin, s)
+    if t + smax > hi:
+        t = hi - smax
+    if t + smin < lo:
+        t = lo - smin
+    sq = np.empty(4)
+    for i in range(4):
+        s = t + r[i] + (a * mz if i % 2 == 0 else -a * mz)
+        s = min(max(s, lo), hi)
+        sq[i] = s
+        omega_c[i] = math.sqrt(s)
+    applied[0] = arm * cl * (sq[3] - sq[1])  # (62)
+    applied[1] = arm * cl * (sq[0] - sq[2])
+    applied[2] = cd * (sq[0] - sq[1] + sq[2] - sq[3])
+    return float(4.0 * cl * (t0 - t))
