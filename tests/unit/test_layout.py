@@ -54,7 +54,7 @@ def test_metric_and_option_names():
     assert layout.METRIC_NAMES[:6] == ("ise_x", "ise_y", "ise_z", "ise_phi", "ise_theta", "ise_psi")
     assert layout.METRICS_WIDTH == 12
     assert layout.MET_MAX_ROTOR_SPEED == 11
-    assert len(set(layout.OPTION_NAMES)) == len(layout.OPTION_NAMES) == 9
+    assert len(set(layout.OPTION_NAMES)) == len(layout.OPTION_NAMES) == 10
     assert {layout.OPTION_NAMES[i] for i in (layout.OPT_TILT, layout.OPT_POSITION)} == {
         "tilt",
         "position",

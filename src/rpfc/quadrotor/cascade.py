@@ -323,7 +323,7 @@ def flight_control_step(
         eta_c, Fz = attitude_command(f_u, p)
     else:  # tilt limit and thrust cap; the loop sees the force applied
         f_a = np.empty(3)
-        limit_force_into(f_u, p, lim.max_tilt, lim.max_thrust, f_a)
+        limit_force_into(f_u, p, lim.max_tilt, lim.min_thrust, lim.max_thrust, f_a)
         st_t = law_applied(design.translational, st_t, f_a)
         eta_c, Fz = attitude_command(f_a, p)
     M_c, st_r = law_step(design.rotational, state.rotational, x_r, eta_c, check=False)

@@ -5,13 +5,16 @@ Both functions are the one implementation the Python and compiled engines run. T
 only when a scenario sets ``[limits] max_tilt`` (off in the paper presets):
 
 * :func:`limit_force_into` keeps the vertical component of ``f = f_u - M g e3`` (76)
-  within the thrust cap, then scales the horizontal part so that the thrust is tilted at
+  between the rotors' least thrust (they only push up: a downward demand would
+  otherwise turn into an upward thrust of the same size in eqs. 82-84) and the thrust
+  cap, then scales the horizontal part so that the thrust is tilted at
   most ``max_tilt`` from the vertical and its magnitude stays within the cap. With
   ``Psi = 0`` this bounds both |Phi_c| and |Theta_c| (83)-(84) by ``max_tilt``.
 * :func:`priority_mixer_into` solves eqs. 86-89 within the rotor limits
   ``[omega_min, omega_max]``: the roll/pitch part is kept (scaled only if its spread
-  alone exceeds the range), the yaw moment is given up first, then the collective
-  thrust is moved into range. It returns what it gave up and writes the moment the
+  alone exceeds the range); for yaw the collective may move by up to
+  :data:`YAW_THRUST_SHARE` of it, beyond that the yaw moment is given up; then the
+  collective thrust is moved into range. It returns what it gave up and writes the moment the
   rotors really produce, which the rotational loop's anti-windup then sees
   (:func:`~rpfc.control.constraints.law_applied`).
 """
@@ -26,7 +29,11 @@ from numpy.typing import NDArray
 
 from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M
 
-__all__ = ["CascadeLimits", "limit_force_into", "priority_mixer_into"]
+__all__ = ["YAW_THRUST_SHARE", "CascadeLimits", "limit_force_into", "priority_mixer_into"]
+
+#: Share of the collective thrust the mixer may move to make room for yaw before it gives
+#: yaw up (PX4's multirotor mixer reduces the thrust by up to 15 % for yaw).
+YAW_THRUST_SHARE = 0.15
 
 FloatArray = NDArray[np.float64]
 
@@ -39,20 +46,27 @@ class CascadeLimits:
     ----------
     max_tilt : float
         Largest thrust tilt from the vertical, rad (0 < max_tilt < pi/2).
-    max_thrust : float
-        Thrust cap, N (inf: none): ``4 C_L omega_max^2 (1 - thrust_margin)``.
+    min_thrust, max_thrust : float
+        Least thrust and thrust cap, N (``[limits] thrust_min`` and ``thrust_max`` times
+        the rotors' full thrust ``4 C_L omega_max^2``).
     omega_min, omega_max : float
         Rotor speed limits the mixer respects, rad/s.
     """
 
     max_tilt: float
+    min_thrust: float
     max_thrust: float
     omega_min: float
     omega_max: float
 
 
 def limit_force_into(
-    f_u: FloatArray, p: FloatArray, max_tilt: float, max_thrust: float, f_out: FloatArray
+    f_u: FloatArray,
+    p: FloatArray,
+    max_tilt: float,
+    min_thrust: float,
+    max_thrust: float,
+    f_out: FloatArray,
 ) -> None:
     """Write the force the cascade can apply (tilt limit, thrust cap) into ``f_out`` (N).
 
@@ -61,7 +75,7 @@ def limit_force_into(
     >>> from rpfc.quadrotor.params import QuadrotorParams
     >>> p = QuadrotorParams().as_vector()  # M g = 4.903 N
     >>> out = np.empty(3)
-    >>> limit_force_into(np.array([10.0, 0.0, 0.0]), p, math.radians(45), 1e9, out)
+    >>> limit_force_into(np.array([10.0, 0.0, 0.0]), p, math.radians(45), 0.0, 1e9, out)
     >>> bool(np.isclose(out[0], 0.5 * 9.80665))  # |f_x| <= |f_z| tan 45 deg
     True
     """
@@ -71,6 +85,8 @@ def limit_force_into(
     fz = f_u[2] - mg  # (76): negative is upward thrust (NED)
     if fz < -max_thrust:
         fz = -max_thrust  # the vertical part first
+    elif fz > -min_thrust:
+        fz = -min_thrust
     h = math.sqrt(fx * fx + fy * fy)
     hmax = -fz * math.tan(max_tilt) if fz < 0.0 else 0.0
     rest = max_thrust * max_thrust - fz * fz
@@ -127,11 +143,23 @@ def priority_mixer_into(
             r[i] *= k
         rmax *= k
         rmin *= k
-    # yaw first: the largest share a in [0, 1] of mz that fits at the commanded thrust
+    # yaw: room is first made by moving the collective by up to YAW_THRUST_SHARE of it
+    # (as PX4's multirotor mixer), then the share a in [0, 1] of mz that fits is kept
+    top = -math.inf
+    bottom = math.inf
+    for i in range(4):
+        s = t0 + r[i] + (mz if i % 2 == 0 else -mz)
+        top = max(top, s)
+        bottom = min(bottom, s)
+    t = t0
+    if top > hi:
+        t = max(t0 - (top - hi), (1.0 - YAW_THRUST_SHARE) * t0)
+    elif bottom < lo:
+        t = min(t0 + (lo - bottom), (1.0 + YAW_THRUST_SHARE) * t0)
     a = 1.0
     for i in range(4):
         v = mz if i % 2 == 0 else -mz
-        base = t0 + r[i]
+        base = t + r[i]
         if v > 0.0 and base + v > hi:
             a = min(a, (hi - base) / v)
         elif v < 0.0 and base + v < lo:
@@ -139,7 +167,6 @@ def priority_mixer_into(
     if a < 0.0:
         a = 0.0
     # then the collective: move t into range
-    t = t0
     smax = -math.inf
     smin = math.inf
     for i in range(4):

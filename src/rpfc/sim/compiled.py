@@ -51,6 +51,7 @@ from rpfc.sim.layout import (
     METRICS_WIDTH,
     OPT_MAX_THRUST,
     OPT_MAX_TILT,
+    OPT_MIN_THRUST,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     REC_ATTITUDE_COMMAND,
@@ -167,6 +168,7 @@ def _fly_py(
     ma = np.empty(3)
     cascade = math.isfinite(opts[OPT_MAX_TILT])
     max_tilt, max_thrust = opts[OPT_MAX_TILT], opts[OPT_MAX_THRUST]
+    min_thrust = opts[OPT_MIN_THRUST]
     ut = np.empty(3)
     u0t = np.empty(3)
     u1t = np.empty(3)
@@ -229,7 +231,7 @@ def _fly_py(
         if MT.limited:
             _limit(MT.mode, MT.lower, MT.upper, MT.rate_dt, k > 0, pt, LT.SB, ut, rt, ht)
         if cascade:  # tilt limit and thrust cap (rpfc.quadrotor.limits)
-            _limit_force(ut, p_ctrl, max_tilt, max_thrust, fa)
+            _limit_force(ut, p_ctrl, max_tilt, min_thrust, max_thrust, fa)
             if MT.limited:
                 _applied(MT.mode, LT.SB, ut, fa, pt, rt, ht)
             Fz = _attitude(fa, p_ctrl, eta_c)

@@ -161,8 +161,10 @@ class LimitsSpec:
         The cascade's tilt limit (deg; PX4's MPC_TILTMAX_AIR is 45). Set, it also caps
         the thrust and makes the mixer keep thrust and roll/pitch before yaw
         (:mod:`rpfc.quadrotor.limits`); None: off (the paper).
-    thrust_margin : float
-        Share of the rotors' largest thrust kept for attitude when the thrust is capped.
+    thrust_min, thrust_max : float
+        With ``max_tilt``, the thrust the cascade commands stays within these shares of
+        the rotors' full thrust (PX4's MPC_THR_MIN = 0.12 and MPC_THR_MAX); below 1 the
+        rest is kept for attitude.
 
     Examples
     --------
@@ -199,12 +201,19 @@ class LimitsSpec:
         gt=0,
         lt=90,
     )
-    thrust_margin: Number = key(
-        "share of the rotors' largest thrust kept for attitude (with max_tilt)",
+    thrust_min: Number = key(
+        "least thrust the cascade commands, share of the rotors' full thrust (with max_tilt)",
         "1",
-        default=0.1,
+        default=0.12,
         ge=0,
         lt=1,
+    )
+    thrust_max: Number = key(
+        "thrust cap of the cascade, share of the rotors' full thrust (with max_tilt)",
+        "1",
+        default=0.75,
+        gt=0,
+        le=1,
     )
 
     def vector(self, dt: float) -> NDArray[np.float64]:

@@ -112,7 +112,7 @@ def record_arrays(
 #: The plant-side settings both engines use, one float each: rotor speed limits (rad/s),
 #: actuator delay (samples), tilt limit (rad) and the samples it may last, position
 #: bound (m), attitude-singularity limit (rad); the cascade's tilt limit (rad, inf: off)
-#: and thrust cap (N, inf: none), see :mod:`rpfc.quadrotor.limits`.
+#: least thrust and thrust cap (N; inf: none), see :mod:`rpfc.quadrotor.limits`.
 OPTION_NAMES = (
     "omega_min",
     "omega_max",
@@ -122,6 +122,7 @@ OPTION_NAMES = (
     "position",
     "attitude_singular",
     "max_tilt",
+    "min_thrust",
     "max_thrust",
 )
 OPT_OMEGA_MIN: int = OPTION_NAMES.index("omega_min")
@@ -132,6 +133,7 @@ OPT_TILT_STEPS: int = OPTION_NAMES.index("tilt_steps")
 OPT_POSITION: int = OPTION_NAMES.index("position")
 OPT_ATTITUDE_SINGULAR: int = OPTION_NAMES.index("attitude_singular")
 OPT_MAX_TILT: int = OPTION_NAMES.index("max_tilt")
+OPT_MIN_THRUST: int = OPTION_NAMES.index("min_thrust")
 OPT_MAX_THRUST: int = OPTION_NAMES.index("max_thrust")
 #: The limit options in the order of :meth:`rpfc.sim.conditions.LimitsSpec.vector`.
 LIMIT_OPTIONS = ("tilt", "tilt_steps", "position", "attitude_singular")

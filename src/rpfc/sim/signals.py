@@ -22,6 +22,7 @@ from rpfc.sim.layout import (
     OPT_DELAY_STEPS,
     OPT_MAX_THRUST,
     OPT_MAX_TILT,
+    OPT_MIN_THRUST,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     OPTION_NAMES,
@@ -78,6 +79,7 @@ def plant_options(scenario: Scenario, limits: LimitsSpec) -> FloatArray:
         opts[OPTION_NAMES.index(name)] = value
     cascade = scenario.cascade_limits()
     opts[OPT_MAX_TILT] = math.inf if cascade is None else cascade.max_tilt
+    opts[OPT_MIN_THRUST] = 0.0 if cascade is None else cascade.min_thrust
     opts[OPT_MAX_THRUST] = math.inf if cascade is None else cascade.max_thrust
     return opts
 

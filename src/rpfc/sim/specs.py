@@ -303,15 +303,18 @@ class Scenario:
 
     def cascade_limits(self) -> CascadeLimits | None:
         """The cascade's limits (:mod:`rpfc.quadrotor.limits`), None without ``max_tilt``:
-        the thrust cap is ``4 C_L omega_max^2 (1 - thrust_margin)`` of the controller's
-        vehicle."""
+        the thrust stays within ``[thrust_min, thrust_max]`` of the rotors' full thrust
+        ``4 C_L omega_max^2`` (and above their least ``4 C_L omega_min^2``), for the
+        controller's vehicle."""
         lim, act = self.limits, self.actuators
         if lim.max_tilt is None:
             return None
+        least = 4.0 * self.vehicle.lift_coefficient * act.omega_min**2
         full = 4.0 * self.vehicle.lift_coefficient * act.omega_max**2
         return CascadeLimits(
             max_tilt=math.radians(lim.max_tilt),
-            max_thrust=full * (1.0 - lim.thrust_margin),
+            min_thrust=max(least, lim.thrust_min * full),
+            max_thrust=lim.thrust_max * full,
             omega_min=act.omega_min,
             omega_max=act.omega_max,
         )
