@@ -60,9 +60,13 @@ def test_paper_flights_equal(ctrl, cond):
 
 
 def _random_scenario(seed: int):
+    return load_scenario(_random_table(seed))
+
+
+def _random_table(seed: int):
     rng = np.random.default_rng(seed)
     kind = ["none", "constant", "periodic"][rng.integers(3)]
-    return load_scenario(
+    return (
         {
             "name": f"random-{seed}",
             "simulation": {"duration": 5.0, "integrator": ["rk4", "euler"][rng.integers(2)]},
@@ -123,6 +127,42 @@ def _random_scenario(seed: int):
 def test_random_scenarios_equal(seed):
     s = _random_scenario(seed)
     assert_same_record(simulate(s, engine="compiled"), simulate(s, engine="python"))
+
+
+def _random_limited_scenario(seed: int):
+    """A random scenario with every limit on: the cascade's tilt limit, thrust range and
+    priority mixer, a box on the translational input and a random anti-windup mode.
+
+    3 s flights: with yaw given up by the mixer some flights are chaotic, and the
+    rounding difference of the engines grows from 1e-15 to 2e-9 (relative) in 5 s."""
+    rng = np.random.default_rng(1000 + seed)
+    table = _random_table(seed)
+    table["simulation"]["duration"] = 3.0
+    modes = ["none", "applied", "conditional"]
+    bound = rng.uniform(0.3, 1.5, 3)
+    table["limits"].update(
+        max_tilt=float(rng.uniform(20, 50)),
+        thrust_min=float(rng.uniform(0.0, 0.2)),
+        thrust_max=float(rng.uniform(0.6, 1.0)),
+    )
+    table["actuators"]["omega_max"] = float(rng.uniform(650, 800))
+    table["controller"]["translational"].update(
+        input_limits=[(-bound).tolist(), bound.tolist()],
+        anti_windup=modes[rng.integers(3)],
+    )
+    table["controller"]["rotational"]["anti_windup"] = modes[rng.integers(3)]
+    table["disturbance"]["force"] = rng.uniform(-2, 2, 3).tolist()
+    return load_scenario(table), bound
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_scenarios_with_limits_equal(seed):
+    s, bound = _random_limited_scenario(seed)
+    a, b = simulate(s, engine="compiled"), simulate(s, engine="python")
+    assert_same_record(a, b)
+    # the limits act: the translational input sits on its bound at some sample
+    assert np.any(np.isclose(np.abs(b.force), bound[None, :], rtol=0, atol=1e-12))
+    assert np.all(np.abs(b.force) <= bound[None, :] * (1 + 1e-15))
 
 
 def test_diverging_flight_equal():

@@ -25,7 +25,12 @@ from rpfc.control.constraints import law_applied
 from rpfc.control.law import LoopDesign, LoopState, initial_state, law_step
 from rpfc.control.pfc import check_vector
 from rpfc.quadrotor.dynamics import STATE_SIZE, controller_states_into
-from rpfc.quadrotor.limits import CascadeLimits, limit_force_into, priority_mixer_into
+from rpfc.quadrotor.limits import (
+    CascadeLimits,
+    gave_up,
+    limit_force_into,
+    priority_mixer_into,
+)
 from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M, QuadrotorParams
 
 __all__ = [
@@ -238,7 +243,8 @@ class FlightControlOutput:
         M_c from the rotational loop, N m (body).
     clipped : bool
         True when the mixer clipped a negative squared speed (with cascade limits: when
-        it gave up yaw or collective thrust).
+        the rotors give a moment other than the command, see
+        :func:`~rpfc.quadrotor.limits.gave_up`).
     thrust_given_up : float
         Collective thrust the priority mixer gave up, N (0 without cascade limits).
 
@@ -333,7 +339,7 @@ def flight_control_step(
     else:  # thrust and roll/pitch before yaw; the loop sees the moment applied
         omega_c, m_a = np.empty(4), np.empty(3)
         given_up = priority_mixer_into(Fz, M_c, p, lim.omega_min, lim.omega_max, omega_c, m_a)
-        clipped = given_up != 0.0 or m_a[2] != M_c[2]
+        clipped = gave_up(M_c, m_a)
         st_r = law_applied(design.rotational, st_r, m_a)
     out = FlightControlOutput(
         rotor_command=omega_c,

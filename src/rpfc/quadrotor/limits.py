@@ -29,7 +29,13 @@ from numpy.typing import NDArray
 
 from rpfc.quadrotor.params import P_CD, P_CL, P_G, P_L, P_M
 
-__all__ = ["YAW_THRUST_SHARE", "CascadeLimits", "limit_force_into", "priority_mixer_into"]
+__all__ = [
+    "YAW_THRUST_SHARE",
+    "CascadeLimits",
+    "gave_up",
+    "limit_force_into",
+    "priority_mixer_into",
+]
 
 #: Share of the collective thrust the mixer may move to make room for yaw before it gives
 #: yaw up (PX4's multirotor mixer reduces the thrust by up to 15 % for yaw).
@@ -83,10 +89,13 @@ def limit_force_into(
     fx = f_u[0]
     fy = f_u[1]
     fz = f_u[2] - mg  # (76): negative is upward thrust (NED)
+    vertical = f_u[2]  # exactly f_u where no limit acts
     if fz < -max_thrust:
         fz = -max_thrust  # the vertical part first
+        vertical = fz + mg
     elif fz > -min_thrust:
         fz = -min_thrust
+        vertical = fz + mg
     h = math.sqrt(fx * fx + fy * fy)
     hmax = -fz * math.tan(max_tilt) if fz < 0.0 else 0.0
     rest = max_thrust * max_thrust - fz * fz
@@ -98,7 +107,7 @@ def limit_force_into(
         fy *= scale
     f_out[0] = fx
     f_out[1] = fy
-    f_out[2] = fz + mg
+    f_out[2] = vertical
 
 
 def priority_mixer_into(
@@ -137,7 +146,8 @@ def priority_mixer_into(
     r[0], r[1], r[2], r[3] = my, -mx, -my, mx  # roll/pitch parts (86)-(89)
     rmax = max(r[0], r[1], r[2], r[3])
     rmin = min(r[0], r[1], r[2], r[3])
-    if rmax - rmin > hi - lo:  # the spread alone does not fit: scale roll/pitch
+    k = 1.0
+    if rmax - rmin > (hi - lo) * (1.0 + 1e-9):  # the spread alone does not fit: scale
         k = (hi - lo) / (rmax - rmin)
         for i in range(4):
             r[i] *= k
@@ -152,17 +162,19 @@ def priority_mixer_into(
         top = max(top, s)
         bottom = min(bottom, s)
     t = t0
-    if top > hi:
+    if top > hi * (1.0 + 1e-9):
         t = max(t0 - (top - hi), (1.0 - YAW_THRUST_SHARE) * t0)
-    elif bottom < lo:
+    elif bottom < lo - 1e-9 * hi:
         t = min(t0 + (lo - bottom), (1.0 + YAW_THRUST_SHARE) * t0)
+    # decisions at the bounds ignore rounding (tol), so both engines take the same ones
+    tol = 1e-9 * hi if math.isfinite(hi) else 0.0
     a = 1.0
     for i in range(4):
         v = mz if i % 2 == 0 else -mz
         base = t + r[i]
-        if v > 0.0 and base + v > hi:
+        if v > 0.0 and base + v > hi + tol:
             a = min(a, (hi - base) / v)
-        elif v < 0.0 and base + v < lo:
+        elif v < 0.0 and base + v < lo - tol:
             a = min(a, (lo - base) / v)
     if a < 0.0:
         a = 0.0
@@ -173,17 +185,40 @@ def priority_mixer_into(
         s = r[i] + (a * mz if i % 2 == 0 else -a * mz)
         smax = max(smax, s)
         smin = min(smin, s)
-    if t + smax > hi:
+    if t + smax > hi + tol:
         t = hi - smax
-    if t + smin < lo:
+    if t + smin < lo - tol:
         t = lo - smin
     sq = np.empty(4)
+    clipped = False
     for i in range(4):
         s = t + r[i] + (a * mz if i % 2 == 0 else -a * mz)
+        if s < lo - tol or s > hi + tol:
+            clipped = True
         s = min(max(s, lo), hi)
         sq[i] = s
         omega_c[i] = math.sqrt(s)
-    applied[0] = arm * cl * (sq[3] - sq[1])  # (62)
-    applied[1] = arm * cl * (sq[0] - sq[2])
-    applied[2] = cd * (sq[0] - sq[1] + sq[2] - sq[3])
+    if clipped:  # no collective fits: the moment the rotors produce (62)
+        applied[0] = arm * cl * (sq[3] - sq[1])
+        applied[1] = arm * cl * (sq[0] - sq[2])
+        applied[2] = cd * (sq[0] - sq[1] + sq[2] - sq[3])
+    else:  # the command, scaled on the channels given up (exact elsewhere)
+        applied[0] = moment[0] * k if k < 1.0 else moment[0]
+        applied[1] = moment[1] * k if k < 1.0 else moment[1]
+        applied[2] = moment[2] * a if a < 1.0 else moment[2]
     return float(4.0 * cl * (t0 - t))
+
+
+def gave_up(moment: FloatArray, applied: FloatArray) -> bool:
+    """True if the applied moment differs from the command by more than rounding (a
+    relative 1e-9, with a floor of 1e-15 N m): the sample counts as clipped.
+
+    Examples
+    --------
+    >>> gave_up(np.array([1.0, 0.0, 0.5]), np.array([1.0, 0.0, 0.4]))
+    True
+    """
+    for i in range(moment.shape[0]):
+        if abs(applied[i] - moment[i]) > 1e-9 * (abs(moment[i]) + 1e-6):
+            return True
+    return False

@@ -39,7 +39,7 @@ from rpfc.control.kernel import (
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into, hover_state
 from rpfc.quadrotor.integrators import euler_step_into, rk4_step_into
-from rpfc.quadrotor.limits import limit_force_into, priority_mixer_into
+from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.layout import (
@@ -109,6 +109,7 @@ _limit = njit(gain_limit_into, inline=True)
 _applied = njit(gain_applied_into, inline=True)
 _limit_force = njit(limit_force_into, inline=True)
 _priority_mixer = njit(priority_mixer_into, inline=True)
+_gave_up = njit(gave_up, inline=True)
 
 
 def _fly_py(
@@ -259,8 +260,8 @@ def _fly_py(
         if MR.limited:
             _limit(MR.mode, MR.lower, MR.upper, MR.rate_dt, k > 0, pr, LR.SB, ur, rr, hr)
         if cascade:  # mixer priority: thrust and roll/pitch before yaw
-            given_up = _priority_mixer(Fz, ur, p_ctrl, omin, omax, oc, ma)
-            if given_up != 0.0 or ma[2] != ur[2]:
+            _priority_mixer(Fz, ur, p_ctrl, omin, omax, oc, ma)
+            if _gave_up(ur, ma):
                 clipped += 1
             if MR.limited:
                 _applied(MR.mode, LR.SB, ur, ma, pr, rr, hr)
