@@ -6,10 +6,12 @@ The public API is re-exported here; see the docs (docs/index.md) for a tour.
 from importlib.metadata import version as _metadata_version
 
 from rpfc.control import (
+    ANTI_WINDUP_MODES,
     PFC,
     RPFC,
     SIGMA_REFERENCES,
     ClosedLoopReport,
+    InputLimits,
     LoopLaw,
     PFCDesign,
     PFCState,
@@ -48,6 +50,7 @@ from rpfc.sim import (
 __version__ = _metadata_version("rpfc")  # pyproject.toml is the one place that says it
 
 __all__ = [
+    "ANTI_WINDUP_MODES",
     "PFC",
     "RPFC",
     "SIGMA_REFERENCES",
@@ -57,6 +60,7 @@ __all__ = [
     "DiscreteModel",
     "FlightResult",
     "FlightStatus",
+    "InputLimits",
     "LoopLaw",
     "PFCDesign",
     "PFCState",

@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 import subprocess
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -262,3 +263,48 @@ def test_cli_export_c(tmp_path, capsys):
         == 2
     )
     assert "needs --flight-controller" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+@pytest.mark.parametrize("mode", ["none", "applied", "conditional"])
+@pytest.mark.parametrize("rated", [False, True])
+def test_exported_step_with_input_limits_equals_python_step(tmp_path, mode, rated, precision):
+    """Bounds (one channel unbounded below), optional rate bounds and each anti-windup
+    mode: the C step equals the Python step, and the bounds act on most steps."""
+    dt = 0.01
+    I3, Z3 = np.eye(3), np.zeros((3, 3))
+    model = rpfc.DiscreteModel.from_continuous(
+        np.block([[Z3, I3], [Z3, Z3]]), np.vstack([Z3, I3 / 0.5]), np.hstack([I3, Z3]), dt
+    )
+    lim = rpfc.InputLimits.of(3, [-2.0, -np.inf, -1.0], [2.0, 1.5, 1.0], 40.0 if rated else None)
+    d = rpfc.design_rpfc(
+        model, (80, 90, 150), 0.2, np.hstack([I3, 10 * I3]), (100, 110, 200), 0.5, "zero",
+        input_limits=lim, anti_windup=mode,
+    )  # fmt: skip
+    res = export_c(d, tmp_path, name="lim", precision=precision)
+    c = CController(build_shared(res), "lim", 6, 3, precision, limited=True)
+    rng = np.random.default_rng(zlib.crc32(f"{mode}/{rated}/{precision}".encode()))
+    x0 = rng.normal(size=6)
+    c.reset(x0)
+    state = initial_state(d, x0)
+    U_c, U_p, S_c, S_p, active = [], [], [], [], []
+    for _ in range(400):
+        x, yc = rng.normal(scale=3.0, size=6), rng.normal(scale=3.0, size=3)
+        if precision == "float":
+            x, yc = x.astype(np.float32).astype(float), yc.astype(np.float32).astype(float)
+        U_c.append(c.step(x, yc))
+        u, state = law_step(d, state, x, yc)
+        U_p.append(u)
+        S_c.append(c.field("sigma"))
+        S_p.append(state.sigma)
+        active.append(state.active.any())
+    assert _close(U_c, U_p, TOL[precision])
+    assert _close(S_c, S_p, TOL[precision])
+    assert np.mean(active) > 0.3  # the limits act on most steps
+
+
+def test_flight_export_refuses_limits_it_cannot_generate(tmp_path):
+    root = Path(__file__).resolve().parents[2]
+    s = rpfc.load_scenario(root / "scenarios" / "realistic-limits.toml")
+    with pytest.raises(rpfc.DesignError, match="no input or cascade limits"):
+        export_flight_controller(s, tmp_path)

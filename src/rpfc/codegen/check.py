@@ -85,9 +85,17 @@ def _real(precision: str) -> Any:
 class CController:
     """ctypes view of an exported PFC/RPFC controller (``NAME_reset`` / ``NAME_step``)."""
 
-    def __init__(self, lib_path: Path, name: str, nx: int, nu: int, precision: str) -> None:
+    def __init__(
+        self, lib_path: Path, name: str, nx: int, nu: int, precision: str, limited: bool = False
+    ) -> None:
         real = _real(precision)
         self._np = np.float64 if precision == "double" else np.float32
+        # a design with input limits has three more members (controller.h.j2)
+        extra = (
+            [("u_prev", real * nu), ("hold", ctypes.c_int * nu), ("have_prev", ctypes.c_int)]
+            if limited
+            else []
+        )
 
         class State(ctypes.Structure):
             _fields_ = [
@@ -98,6 +106,7 @@ class CController:
                 ("q", real * nu),
                 ("comp", real * nu),
                 ("status", ctypes.c_int),
+                *extra,
             ]
 
         self.nx, self.nu = nx, nu

@@ -160,6 +160,28 @@ def _loop_matrices(
     return mats
 
 
+def _limit_flags(d: PFCDesign | RPFCDesign) -> dict[str, Any]:
+    """Template flags of a design's input limits (docs/guide/saturation.md)."""
+    lim = d.input_limits
+    aw = d.anti_windup if isinstance(d, RPFCDesign) else "none"
+    return {"limited": lim is not None, "rated": lim is not None and lim.rate is not None, "aw": aw}
+
+
+def _limit_matrices(d: PFCDesign | RPFCDesign, precision: str) -> list[dict[str, Any]]:
+    """The bounds as 1 x m tables (+-inf as the largest finite value of the precision)."""
+    lim = d.input_limits
+    if lim is None:
+        return []
+    big = float(np.finfo(np.float64 if precision == "double" else np.float32).max)
+    rows = [
+        ("lower", lim.lower, "lower bounds of u"),
+        ("upper", lim.upper, "upper bounds of u"),
+    ]
+    if lim.rate is not None:
+        rows.append(("rate_dt", lim.rate * d.model.dt, "rate bounds times dt, per step"))
+    return [_matrix(n, np.clip(v, -big, big).reshape(1, -1), doc, precision) for n, v, doc in rows]
+
+
 def _common(precision: str) -> dict[str, Any]:
     from rpfc import __version__
 
@@ -233,7 +255,8 @@ def export_c(
         "nu": model.m,
         "dt_literal": lit(model.dt),
         "design_comment": _describe(d),
-        "matrices": _loop_matrices(d, "", precision, full=False),
+        "matrices": _loop_matrices(d, "", precision, full=False) + _limit_matrices(d, precision),
+        **_limit_flags(d),
         "model_A": [[lit(v) for v in row] for row in model.A],
         "model_B": [[lit(v) for v in row] for row in model.B],
         "model_C": [[lit(v) for v in row] for row in model.C],
@@ -292,6 +315,11 @@ def export_flight_controller(
             )
         if d.Kx.shape != (3, 6):
             raise DesignError(f"{loop} loop must have 6 states and 3 inputs, got {d.Kx.shape}")
+        if d.input_limits is not None or design.limits is not None:
+            raise DesignError(
+                "the flight-controller export has no input or cascade limits "
+                "(docs/guide/saturation.md); export each loop with export_c instead"
+            )
         loops[loop] = d
     t_design, r_design = loops["translational"], loops["rotational"]
     par = design.params
