@@ -63,6 +63,7 @@ nav:
       - Flying the quadrotor: guide/simulate.md
       - Reproducing the paper: guide/reproduce.md
       - Campaigns: guide/campaigns.md
+      - Saturation and anti-windup: guide/saturation.md
       - C export: guide/export-c.md
       - How does RPFC compare?: guide/compare.md
       - Performance: guide/performance.md

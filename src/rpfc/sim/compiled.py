@@ -17,9 +17,7 @@ closure, so cache entries cannot be confused).
 from __future__ import annotations
 
 import math
-import threading
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -40,6 +38,7 @@ from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into, hover_state
 from rpfc.quadrotor.integrators import euler_step_into, rk4_step_into
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
+from rpfc.sim.compiled_flight import CompiledFlight, record_buffer
 from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.layout import (
@@ -406,64 +405,6 @@ def _fly_euler_py(
 _fly_by_integrator = {RK4: njit(_fly_rk4_py), EULER: njit(_fly_euler_py)}
 
 
-@dataclass(frozen=True, eq=False)
-class CompiledFlight:
-    """What :func:`fly_compiled` returns: the record trimmed to the samples flown.
-
-    Attributes
-    ----------
-    t : ndarray (K,)
-        Sample times, s.
-    position_command : ndarray (K, 3)
-        zeta_c, m.
-    blocks : dict
-        The record's per-sample blocks by name (``state``, ``attitude_command``,
-        ``rotor_command``, ``force``, ``moment``; see :data:`~rpfc.sim.layout.RECORD_COLUMNS`),
-        empty without a record.
-    loops : dict
-        ``{loop: {"u0", "u1", "sigma"}}`` for the RPFC loops (with a record).
-    metrics : ndarray (12,)
-        The kernel's metric row (layout :data:`~rpfc.sim.layout.METRIC_NAMES`; sums of
-        O^2 and the tilt in rad).
-    status : FlightStatus
-    status_step : int or None
-    clipped : int
-        Samples where the mixer clipped.
-    saturated : ndarray (4,)
-        Saturated samples per rotor.
-    elapsed : float
-        Wall time of the kernel, s.
-    """
-
-    t: FloatArray
-    position_command: FloatArray
-    blocks: dict[str, FloatArray]
-    loops: dict[str, dict[str, FloatArray]]
-    metrics: FloatArray
-    status: FlightStatus
-    status_step: int | None
-    clipped: int
-    saturated: FloatArray
-    elapsed: float
-
-
-_scratch = threading.local()
-
-
-def _record_buffer(rows: int) -> FloatArray:
-    """A (rows, RECORD_WIDTH) work buffer for the kernel's record, kept per thread.
-
-    The flight's arrays are copies of its columns, so the buffer is reused by the next
-    flight: a fresh 3.8 MB buffer per paper flight costs ~900 page faults (~1 ms, more
-    than 10 % of the flight) whenever the allocator has returned the last one to the OS.
-    """
-    buf = getattr(_scratch, "record", None)
-    if buf is None or buf.shape[0] < rows:
-        buf = np.empty((rows, RECORD_WIDTH))
-        _scratch.record = buf
-    return buf[:rows]
-
-
 def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFlight:
     """Run the compiled kernel for a validated scenario."""
     t, zc, D = signals_of(scenario)
@@ -477,7 +418,7 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
     opts = plant_options(scenario, limits)
     noise = measurement_noise(scenario)
     has_noise = noise is not None
-    REC = _record_buffer(K) if record else np.empty((1, RECORD_WIDTH))
+    REC = record_buffer(K) if record else np.empty((1, RECORD_WIDTH))
     metrics = np.zeros(METRICS_WIDTH)
     sat = np.zeros(4)
     assert D.shape[1] + 4 == INPUT_SIZE

@@ -1,0 +1,75 @@
+"""What the compiled flight engine returns, and its per-thread record buffer
+(:mod:`rpfc.sim.compiled`)."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc.sim.layout import RECORD_WIDTH
+from rpfc.sim.result import FlightStatus
+
+__all__ = ["CompiledFlight", "record_buffer"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledFlight:
+    """What :func:`fly_compiled` returns: the record trimmed to the samples flown.
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Sample times, s.
+    position_command : ndarray (K, 3)
+        zeta_c, m.
+    blocks : dict
+        The record's per-sample blocks by name (``state``, ``attitude_command``,
+        ``rotor_command``, ``force``, ``moment``; see :data:`~rpfc.sim.layout.RECORD_COLUMNS`),
+        empty without a record.
+    loops : dict
+        ``{loop: {"u0", "u1", "sigma"}}`` for the RPFC loops (with a record).
+    metrics : ndarray (12,)
+        The kernel's metric row (layout :data:`~rpfc.sim.layout.METRIC_NAMES`; sums of
+        O^2 and the tilt in rad).
+    status : FlightStatus
+    status_step : int or None
+    clipped : int
+        Samples where the mixer clipped.
+    saturated : ndarray (4,)
+        Saturated samples per rotor.
+    elapsed : float
+        Wall time of the kernel, s.
+    """
+
+    t: FloatArray
+    position_command: FloatArray
+    blocks: dict[str, FloatArray]
+    loops: dict[str, dict[str, FloatArray]]
+    metrics: FloatArray
+    status: FlightStatus
+    status_step: int | None
+    clipped: int
+    saturated: FloatArray
+    elapsed: float
+
+
+_scratch = threading.local()
+
+
+def record_buffer(rows: int) -> FloatArray:
+    """A (rows, RECORD_WIDTH) work buffer for the kernel's record, kept per thread.
+
+    The flight's arrays are copies of its columns, so the buffer is reused by the next
+    flight: a fresh 3.8 MB buffer per paper flight costs ~900 page faults (~1 ms, more
+    than 10 % of the flight) whenever the allocator has returned the last one to the OS.
+    """
+    buf = getattr(_scratch, "record", None)
+    if buf is None or buf.shape[0] < rows:
+        buf = np.empty((rows, RECORD_WIDTH))
+        _scratch.record = buf
+    return buf[:rows]
