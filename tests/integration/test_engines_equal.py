@@ -66,61 +66,59 @@ def _random_scenario(seed: int):
 def _random_table(seed: int):
     rng = np.random.default_rng(seed)
     kind = ["none", "constant", "periodic"][rng.integers(3)]
-    return (
-        {
-            "name": f"random-{seed}",
-            "simulation": {"duration": 5.0, "integrator": ["rk4", "euler"][rng.integers(2)]},
-            "vehicle": {"mass": float(rng.uniform(0.4, 0.7))},
-            "mismatch": {
-                "mass": float(rng.uniform(0.8, 1.2)),
-                "inertia": float(rng.uniform(0.8, 1.2)),
-                "rotor_time_constant": float(rng.uniform(0.5, 2.0)),
-            },
-            "command": {
-                "kind": ["paper", "step", "hover"][rng.integers(3)],
-                "amplitude": rng.uniform(-2, 2, 3).tolist(),
-            },
-            "disturbance": {
-                "kind": kind,
-                "force": rng.uniform(-1, 1, 3).tolist(),
-                "moment": rng.uniform(-0.1, 0.1, 3).tolist(),
-                "angular_frequency": float(rng.uniform(0.2, 3.0)),
-                "frame": ["body", "inertial"][rng.integers(2)],
-            },
-            "actuators": {
-                "omega_min": float(rng.uniform(0, 300)),
-                "omega_max": float(rng.uniform(560, 900)),
-                "delay": 0.01 * int(rng.integers(0, 4)),
-            },
-            "sensors": (
-                {
-                    "position_noise": 0.005,
-                    "velocity_noise": 0.01,
-                    "attitude_noise": 0.002,
-                    "rate_noise": 0.01,
-                    "seed": seed,
-                }
-                if rng.integers(2)
-                else {}
-            ),
-            "wind": (
-                {
-                    "steady": rng.uniform(-3, 3, 3).tolist(),
-                    "turbulence": "light",
-                    "gusts": [{"start": 1.0, "length": 1.5, "amplitude": [0.0, 4.0, 0.0]}],
-                    "seed": seed,
-                }
-                if rng.integers(2)
-                else {}
-            ),
-            "limits": {"tilt": float(rng.uniform(20, 60))},
-            "controller": {
-                "kind": ["pfc", "rpfc"][rng.integers(2)],
-                "translational": {"sigma_reference": ["decay", "printed", "zero"][rng.integers(3)]},
-                "rotational": {"time_constant": float(rng.uniform(0.03, 0.1))},
-            },
-        }
-    )
+    return {
+        "name": f"random-{seed}",
+        "simulation": {"duration": 5.0, "integrator": ["rk4", "euler"][rng.integers(2)]},
+        "vehicle": {"mass": float(rng.uniform(0.4, 0.7))},
+        "mismatch": {
+            "mass": float(rng.uniform(0.8, 1.2)),
+            "inertia": float(rng.uniform(0.8, 1.2)),
+            "rotor_time_constant": float(rng.uniform(0.5, 2.0)),
+        },
+        "command": {
+            "kind": ["paper", "step", "hover"][rng.integers(3)],
+            "amplitude": rng.uniform(-2, 2, 3).tolist(),
+        },
+        "disturbance": {
+            "kind": kind,
+            "force": rng.uniform(-1, 1, 3).tolist(),
+            "moment": rng.uniform(-0.1, 0.1, 3).tolist(),
+            "angular_frequency": float(rng.uniform(0.2, 3.0)),
+            "frame": ["body", "inertial"][rng.integers(2)],
+        },
+        "actuators": {
+            "omega_min": float(rng.uniform(0, 300)),
+            "omega_max": float(rng.uniform(560, 900)),
+            "delay": 0.01 * int(rng.integers(0, 4)),
+        },
+        "sensors": (
+            {
+                "position_noise": 0.005,
+                "velocity_noise": 0.01,
+                "attitude_noise": 0.002,
+                "rate_noise": 0.01,
+                "seed": seed,
+            }
+            if rng.integers(2)
+            else {}
+        ),
+        "wind": (
+            {
+                "steady": rng.uniform(-3, 3, 3).tolist(),
+                "turbulence": "light",
+                "gusts": [{"start": 1.0, "length": 1.5, "amplitude": [0.0, 4.0, 0.0]}],
+                "seed": seed,
+            }
+            if rng.integers(2)
+            else {}
+        ),
+        "limits": {"tilt": float(rng.uniform(20, 60))},
+        "controller": {
+            "kind": ["pfc", "rpfc"][rng.integers(2)],
+            "translational": {"sigma_reference": ["decay", "printed", "zero"][rng.integers(3)]},
+            "rotational": {"time_constant": float(rng.uniform(0.03, 0.1))},
+        },
+    }
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -154,11 +154,7 @@ class BatchOutput:
 def batchable(scenario: Scenario) -> bool:
     """True if the in-kernel signal generation covers the scenario (no wind, no noise)
     and it has no input limits (those fly one by one through the same kernel)."""
-    return (
-        not scenario.wind.active
-        and not scenario.sensors.active
-        and not scenario.limited
-    )
+    return not scenario.wind.active and not scenario.sensors.active and not scenario.limited
 
 
 def fly_batch(scenarios: list[Scenario | BaseException], threads: int | None = None) -> BatchOutput:
