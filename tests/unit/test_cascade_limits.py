@@ -84,3 +84,45 @@ def test_priority_mixer_gives_up_yaw_before_roll():
     assert applied.tolist() == moment.tolist()
     assert up == 0.0
     assert not gave_up(moment, applied)
+
+
+def _table(**controller):
+    import rpfc
+
+    d = rpfc.paper_scenario("rpfc", 2).to_dict()
+    d["controller"].update(controller)
+    return d
+
+
+def test_scenario_keys_are_validated_and_named():
+    import rpfc
+    from rpfc.errors import ScenarioError
+
+    d = _table(translational={"anti_windup": "clamp"})
+    with pytest.raises(ScenarioError, match="anti_windup"):
+        rpfc.load_scenario(d)
+    d = _table(translational={"input_limits": [[-1.0, -1.0], [1.0, 1.0, 1.0]]})
+    with pytest.raises(ScenarioError, match="input_limits"):
+        rpfc.load_scenario(d)
+    d = _table(kind="pid", translational={"input_limits": [[-1.0] * 3, [1.0] * 3]})
+    with pytest.raises(ScenarioError, match=r"controller\.translational: input_limits"):
+        rpfc.load_scenario(d).flight_controller()
+
+
+def test_limits_are_off_in_the_paper_presets_and_on_in_the_realistic_one():
+    from pathlib import Path
+
+    import rpfc
+
+    paper = rpfc.paper_scenario("rpfc", 2)
+    assert not paper.limited
+    assert paper.cascade_limits() is None
+    assert paper.flight_controller().translational.input_limits is None
+    root = Path(__file__).resolve().parents[2]
+    s = rpfc.load_scenario(root / "scenarios" / "realistic-limits.toml")
+    lim = s.cascade_limits()
+    assert s.limited
+    assert lim.max_tilt == pytest.approx(math.radians(45.0))
+    assert lim.max_thrust == pytest.approx(0.75 * FULL)  # 4 C_L 700^2 = 9.8 N
+    assert lim.min_thrust == pytest.approx(0.12 * FULL)
+    assert s.flight_controller().rotational.anti_windup == "applied"

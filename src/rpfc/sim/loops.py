@@ -250,6 +250,11 @@ class LoopSettings:
                 return design_pfc(
                     model, self.coincidence_points, self.time_constant, input_limits=bounds
                 )
+            if self.input_limits is not None:
+                raise DesignError(
+                    f"input_limits is for PFC and RPFC loops; the {kind} baseline "
+                    "has its own input_bound"
+                )
             pfc = design_pfc(model, self.coincidence_points, self.time_constant)
             from rpfc import baselines
 
