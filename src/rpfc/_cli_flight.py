@@ -34,10 +34,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         con.print(f"  note: {note}")
     con.print(result.summary())
     if result.clipped_steps:
-        con.print(
-            f"  note: the mixer clipped a negative squared rotor speed on "
-            f"{result.clipped_steps} sample(s)"
+        what = (
+            "gave up part of the moment (priority mixer)"
+            if scenario.limited
+            else "clipped a negative squared rotor speed"
         )
+        con.print(f"  note: the mixer {what} on {result.clipped_steps} sample(s)")
     if args.json:
         write_json(args.json, {"runs": [result.to_dict()]})
         con.print(f"wrote {args.json}")

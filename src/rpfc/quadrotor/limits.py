@@ -125,15 +125,16 @@ def priority_mixer_into(
 
     Examples
     --------
-    A yaw moment beyond the rotors' reach is given up, the roll moment is kept:
+    A yaw moment beyond the rotors' reach: the collective gives 15 % of the hover thrust
+    (0.7355 N) to make room, the rest of the yaw is given up, the roll moment is kept:
 
     >>> from rpfc.quadrotor.params import QuadrotorParams
     >>> par = QuadrotorParams()
     >>> w, m = np.empty(4), np.empty(3)
     >>> up = priority_mixer_into(par.mass * par.gravity, np.array([0.01, 0.0, 5.0]),
     ...                          par.as_vector(), 0.0, 700.0, w, m)
-    >>> bool(np.all(w <= 700.0)), round(float(m[0]), 12), bool(0.0 < m[2] < 5.0), float(up)
-    (True, 0.01, True, 0.0)
+    >>> bool(np.all(w <= 700.0)), round(float(m[0]), 12), bool(0.0 < m[2] < 5.0), round(up, 4)
+    (True, 0.01, True, 0.7355)
     """
     cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
     lo = omega_min * omega_min
@@ -173,11 +174,9 @@ def priority_mixer_into(
         v = mz if i % 2 == 0 else -mz
         base = t + r[i]
         if v > 0.0 and base + v > hi + tol:
-            a = min(a, (hi - base) / v)
+            a = min(a, (hi - base) / v) if hi > base else 0.0  # no room: no yaw
         elif v < 0.0 and base + v < lo - tol:
-            a = min(a, (lo - base) / v)
-    if a < 0.0:
-        a = 0.0
+            a = min(a, (lo - base) / v) if base > lo else 0.0
     # then the collective: move t into range
     smax = -math.inf
     smin = math.inf

@@ -132,7 +132,8 @@ class FlightResult:
     message : str
         One-line reason.
     clipped_steps : int
-        Samples where the mixer clipped a negative squared rotor speed.
+        Samples where the mixer clipped a negative squared rotor speed (with the
+        cascade limits of docs/guide/saturation.md: where it gave up part of the moment).
     engine : str
         Which simulator produced it.
     elapsed : float
