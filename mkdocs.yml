@@ -64,6 +64,7 @@ nav:
       - Your own plant: guide/own-plant.md
       - Reproducing the paper: guide/reproduce.md
       - Campaigns: guide/campaigns.md
+      - Saturation and anti-windup: guide/saturation.md
       - C export: guide/export-c.md
       - How does RPFC compare?: guide/compare.md
       - Performance: guide/performance.md

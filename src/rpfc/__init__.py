@@ -7,10 +7,12 @@ from importlib.metadata import version as _metadata_version
 
 from rpfc.analysis import LinearResult, simulate_linear
 from rpfc.control import (
+    ANTI_WINDUP_MODES,
     PFC,
     RPFC,
     SIGMA_REFERENCES,
     ClosedLoopReport,
+    InputLimits,
     LoopLaw,
     PFCDesign,
     PFCState,
@@ -49,6 +51,7 @@ from rpfc.sim import (
 __version__ = _metadata_version("rpfc")  # pyproject.toml is the one place that says it
 
 __all__ = [
+    "ANTI_WINDUP_MODES",
     "PFC",
     "RPFC",
     "SIGMA_REFERENCES",
@@ -58,6 +61,7 @@ __all__ = [
     "DiscreteModel",
     "FlightResult",
     "FlightStatus",
+    "InputLimits",
     "LinearResult",
     "LoopLaw",
     "PFCDesign",

@@ -14,8 +14,8 @@ Because the law is linear it equals ``u = Kx x + Kc yc`` with the closed-form ga
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import ClassVar
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,7 @@ from rpfc.control.basis import (
     power_stack,
     response_lambda,
 )
+from rpfc.control.constraints import InputLimits, check_input_limits, constrain
 from rpfc.errors import ControllerStateError, DesignError
 from rpfc.linear import DiscreteModel
 
@@ -71,6 +72,8 @@ class PFCDesign:
         State gain of the equivalent linear law.
     Kc : ndarray, shape (m, m)
         Command gain of the equivalent linear law.
+    input_limits : InputLimits or None
+        Box and rate bounds of u (:mod:`rpfc.control.constraints`); None: unbounded.
 
     Examples
     --------
@@ -98,6 +101,7 @@ class PFCDesign:
     input_rows: FloatArray
     Kx: FloatArray
     Kc: FloatArray
+    input_limits: InputLimits | None = None
 
     #: PFC has no sliding part (see :class:`~rpfc.control.law.LoopLaw`).
     records_sliding: ClassVar[bool] = False
@@ -116,7 +120,18 @@ class PFCDesign:
 
 @dataclass(frozen=True)
 class PFCState:
-    """PFC has no internal state; this empty record keeps the step signature uniform.
+    """PFC has no internal state; this record keeps the step signature uniform.
+
+    With input limits it carries the constrained input of the last step (for the rate
+    bound) and its active channels; without them both are None. They take no part in
+    equality.
+
+    Attributes
+    ----------
+    u : ndarray, shape (m,) or None
+        Constrained input of the last step.
+    active : ndarray of bool, shape (m,) or None
+        Channels where the bounds changed the input.
 
     Examples
     --------
@@ -129,6 +144,9 @@ class PFCState:
     (True, [0.6321])
     """
 
+    u: FloatArray | None = field(default=None, compare=False, repr=False)
+    active: NDArray[np.bool_] | None = field(default=None, compare=False, repr=False)
+
 
 def design_pfc(
     model: DiscreteModel,
@@ -139,6 +157,7 @@ def design_pfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
+    input_limits: Any = None,
 ) -> PFCDesign:
     """Design a PFC controller offline (eqs. 13-22).
 
@@ -162,6 +181,9 @@ def design_pfc(
         Emit :class:`~rpfc.UnstableDesignWarning` if ``A + B Kx`` is not STABLE
         (spectral radius not below ``1 - MARGINAL_TOLERANCE``); the warning points at
         the caller's line.
+    input_limits : InputLimits, (lower, upper) or mapping, optional
+        Bounds of u (:func:`~rpfc.control.constraints.check_input_limits`); the step
+        then returns the constrained input. Default None: unbounded (the paper).
 
     Returns
     -------
@@ -189,6 +211,7 @@ def design_pfc(
     )
     T = check_time_constant(time_constant, "time_constant")
     A, B, C, dt, m = model.A, model.B, model.C, model.dt, model.m
+    limits = check_input_limits(input_limits, m)
     beta = basis_matrix(C, A, B, points, dt)
     beta_inv, cond = invert_checked(beta, "beta", "coincidence_points", points, max_condition)
     lam = response_lambda(points, dt, T)
@@ -211,6 +234,7 @@ def design_pfc(
         input_rows=_frozen(rows),
         Kx=_frozen(Kx),
         Kc=_frozen(Kc),
+        input_limits=limits,
     )
     if warn_unstable:
         warn_unless_stable(
@@ -266,7 +290,10 @@ def pfc_step(
     Returns
     -------
     u : ndarray, shape (m,)
+        The input; with ``design.input_limits`` the constrained input.
     state : PFCState
+        Unchanged without input limits; else the constrained input and the active
+        channels of this step.
 
     Examples
     --------
@@ -289,6 +316,10 @@ def pfc_step(
     r = np.outer(design.lam, yc - y).ravel()  # (17) stacked over the points
     rhs = r - design.free_response @ x + np.tile(y, N)  # (21)
     u = design.input_rows @ rhs  # (22) u = I_u mu
+    if design.input_limits is not None:
+        prev = state.u if state is not None else None
+        uc, active = constrain(design.input_limits, u, prev, model.dt)
+        return uc, PFCState(u=uc, active=active)
     return u, state if state is not None else PFCState()
 
 
@@ -310,7 +341,8 @@ class PFC:
         The coincidence points in seconds instead (keyword; multiples of ``model.dt``).
     **options
         Passed to :func:`design_pfc`: ``basis_functions`` (count check),
-        ``max_condition`` (largest cond(beta), dimensionless), ``warn_unstable`` (bool).
+        ``max_condition`` (largest cond(beta), dimensionless), ``warn_unstable`` (bool),
+        ``input_limits`` (bounds of u).
 
     Attributes
     ----------
@@ -388,6 +420,12 @@ class PFC:
             raise ControllerStateError("PFC.step called before reset(x0); call reset(x0) first")
         u, self._state = pfc_step(self.design, self._state, x, yc)
         return u
+
+    @property
+    def active(self) -> NDArray[np.bool_] | None:
+        """Channels the input limits clipped at the last step (None without limits or
+        before the first step)."""
+        return None if self._state is None else self._state.active
 
     def __repr__(self) -> str:
         d = self.design

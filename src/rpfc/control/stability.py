@@ -154,6 +154,9 @@ def closed_loop(
 ) -> ClosedLoopReport:
     """Closed-loop matrix, eigenvalues and stability verdict of a PFC or RPFC design.
 
+    The verdict is linear: it holds in the unconstrained region only, i.e. while no input
+    limit of the design (:mod:`rpfc.control.constraints`) is active.
+
     Parameters
     ----------
     controller : PFC, RPFC, PFCDesign or RPFCDesign

@@ -17,19 +17,28 @@ closure, so cache entries cannot be confused).
 from __future__ import annotations
 
 import math
-import threading
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, available, njit
-from rpfc.control.kernel import GainPack, gain_law_into, gain_law_reset, gain_pack
+from rpfc.control.kernel import (
+    GainPack,
+    LimitPack,
+    gain_applied_into,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_pack,
+    limit_pack,
+)
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into, hover_state
 from rpfc.quadrotor.integrators import euler_step_into, rk4_step_into
+from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
+from rpfc.sim.compiled_flight import CompiledFlight, record_buffer
 from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.layout import (
@@ -39,6 +48,9 @@ from rpfc.sim.layout import (
     MET_MAX_TILT,
     MET_MSV,
     METRICS_WIDTH,
+    OPT_MAX_THRUST,
+    OPT_MAX_TILT,
+    OPT_MIN_THRUST,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     REC_ATTITUDE_COMMAND,
@@ -92,6 +104,11 @@ _attitude = njit(attitude_command_into, inline=True)
 _mixer = njit(mixer_into, inline=True)
 _law = njit(gain_law_into, inline=True)
 _law_reset = njit(gain_law_reset, inline=True)
+_limit = njit(gain_limit_into, inline=True)
+_applied = njit(gain_applied_into, inline=True)
+_limit_force = njit(limit_force_into, inline=True)
+_priority_mixer = njit(priority_mixer_into, inline=True)
+_gave_up = njit(gave_up, inline=True)
 
 
 def _fly_py(
@@ -104,6 +121,8 @@ def _fly_py(
     integrator: int,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -141,6 +160,15 @@ def _fly_py(
     rr = np.empty(3)
     ct = np.empty(3)  # Kahan compensation of each loop's sigma sum
     cr = np.empty(3)
+    ht = np.zeros(3)  # sigma held on a channel ("conditional" anti-windup)
+    hr = np.zeros(3)
+    pt = np.zeros(3)  # the input applied at the last step (rate bounds)
+    pr = np.zeros(3)
+    fa = np.empty(3)  # force and moment the cascade really applies
+    ma = np.empty(3)
+    cascade = math.isfinite(opts[OPT_MAX_TILT])
+    max_tilt, max_thrust = opts[OPT_MAX_TILT], opts[OPT_MAX_THRUST]
+    min_thrust = opts[OPT_MIN_THRUST]
     ut = np.empty(3)
     u0t = np.empty(3)
     u1t = np.empty(3)
@@ -193,13 +221,22 @@ def _fly_py(
             xpt,
             rt,
             ct,
+            ht,
             xt,
             yc,
             u0t,
             u1t,
             ut,
         )
-        Fz = _attitude(ut, p_ctrl, eta_c)
+        if MT.limited:
+            _limit(MT.mode, MT.lower, MT.upper, MT.rate_dt, k > 0, pt, LT.SB, ut, rt, ht)
+        if cascade:  # tilt limit and thrust cap (rpfc.quadrotor.limits)
+            _limit_force(ut, p_ctrl, max_tilt, min_thrust, max_thrust, fa)
+            if MT.limited:
+                _applied(MT.mode, LT.SB, ut, fa, pt, rt, ht)
+            Fz = _attitude(fa, p_ctrl, eta_c)
+        else:
+            Fz = _attitude(ut, p_ctrl, eta_c)
         _law(
             LR.is_rpfc,
             LR.Kx,
@@ -212,13 +249,22 @@ def _fly_py(
             xpr,
             rr,
             cr,
+            hr,
             xr,
             eta_c,
             u0r,
             u1r,
             ur,
         )
-        if _mixer(Fz, ur, p_ctrl, oc):
+        if MR.limited:
+            _limit(MR.mode, MR.lower, MR.upper, MR.rate_dt, k > 0, pr, LR.SB, ur, rr, hr)
+        if cascade:  # mixer priority: thrust and roll/pitch before yaw
+            _priority_mixer(Fz, ur, p_ctrl, omin, omax, oc, ma)
+            if _gave_up(ur, ma):
+                clipped += 1
+            if MR.limited:
+                _applied(MR.mode, LR.SB, ur, ma, pr, rr, hr)
+        elif _mixer(Fz, ur, p_ctrl, oc):
             clipped += 1
         # metrics of sample k
         for i in range(3):
@@ -280,6 +326,8 @@ def _fly_rk4_py(
     dt: float,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -300,6 +348,8 @@ def _fly_rk4_py(
         RK4,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise,
         has_noise,
@@ -319,6 +369,8 @@ def _fly_euler_py(
     dt: float,
     LT: GainPack,
     LR: GainPack,
+    MT: LimitPack,
+    MR: LimitPack,
     opts: FloatArray,
     noise: FloatArray,
     has_noise: bool,
@@ -338,6 +390,8 @@ def _fly_euler_py(
         EULER,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise,
         has_noise,
@@ -351,77 +405,20 @@ def _fly_euler_py(
 _fly_by_integrator = {RK4: njit(_fly_rk4_py), EULER: njit(_fly_euler_py)}
 
 
-@dataclass(frozen=True, eq=False)
-class CompiledFlight:
-    """What :func:`fly_compiled` returns: the record trimmed to the samples flown.
-
-    Attributes
-    ----------
-    t : ndarray (K,)
-        Sample times, s.
-    position_command : ndarray (K, 3)
-        zeta_c, m.
-    blocks : dict
-        The record's per-sample blocks by name (``state``, ``attitude_command``,
-        ``rotor_command``, ``force``, ``moment``; see :data:`~rpfc.sim.layout.RECORD_COLUMNS`),
-        empty without a record.
-    loops : dict
-        ``{loop: {"u0", "u1", "sigma"}}`` for the RPFC loops (with a record).
-    metrics : ndarray (12,)
-        The kernel's metric row (layout :data:`~rpfc.sim.layout.METRIC_NAMES`; sums of
-        O^2 and the tilt in rad).
-    status : FlightStatus
-    status_step : int or None
-    clipped : int
-        Samples where the mixer clipped.
-    saturated : ndarray (4,)
-        Saturated samples per rotor.
-    elapsed : float
-        Wall time of the kernel, s.
-    """
-
-    t: FloatArray
-    position_command: FloatArray
-    blocks: dict[str, FloatArray]
-    loops: dict[str, dict[str, FloatArray]]
-    metrics: FloatArray
-    status: FlightStatus
-    status_step: int | None
-    clipped: int
-    saturated: FloatArray
-    elapsed: float
-
-
-_scratch = threading.local()
-
-
-def _record_buffer(rows: int) -> FloatArray:
-    """A (rows, RECORD_WIDTH) work buffer for the kernel's record, kept per thread.
-
-    The flight's arrays are copies of its columns, so the buffer is reused by the next
-    flight: a fresh 3.8 MB buffer per paper flight costs ~900 page faults (~1 ms, more
-    than 10 % of the flight) whenever the allocator has returned the last one to the OS.
-    """
-    buf = getattr(_scratch, "record", None)
-    if buf is None or buf.shape[0] < rows:
-        buf = np.empty((rows, RECORD_WIDTH))
-        _scratch.record = buf
-    return buf[:rows]
-
-
 def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFlight:
     """Run the compiled kernel for a validated scenario."""
     t, zc, D = signals_of(scenario)
     K = t.size
     design = scenario.flight_controller()
     LT, LR = gain_pack(design.translational), gain_pack(design.rotational)
+    MT, MR = limit_pack(design.translational), limit_pack(design.rotational)
     p_plant = scenario.plant_vehicle.as_vector()
     p_ctrl = scenario.vehicle.as_vector()
     x0 = hover_state(scenario.plant_vehicle)
     opts = plant_options(scenario, limits)
     noise = measurement_noise(scenario)
     has_noise = noise is not None
-    REC = _record_buffer(K) if record else np.empty((1, RECORD_WIDTH))
+    REC = record_buffer(K) if record else np.empty((1, RECORD_WIDTH))
     metrics = np.zeros(METRICS_WIDTH)
     sat = np.zeros(4)
     assert D.shape[1] + 4 == INPUT_SIZE
@@ -436,6 +433,8 @@ def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFli
         scenario.simulation.dt,
         LT,
         LR,
+        MT,
+        MR,
         opts,
         noise if has_noise else np.zeros((1, STATE_SIZE)),
         has_noise,

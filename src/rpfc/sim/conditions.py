@@ -159,6 +159,14 @@ class LimitsSpec:
         |zeta| beyond this (m) stops the flight: "position_diverged".
     attitude_singular : float
         |Theta| at which R_r is about to be singular (deg): "attitude_singular".
+    max_tilt : float or None
+        The cascade's tilt limit (deg; PX4's MPC_TILTMAX_AIR is 45). Set, it also caps
+        the thrust and makes the mixer keep thrust and roll/pitch before yaw
+        (:mod:`rpfc.quadrotor.limits`); None: off (the paper).
+    thrust_min, thrust_max : float
+        With ``max_tilt``, the thrust the cascade commands stays within these shares of
+        the rotors' full thrust (PX4's MPC_THR_MIN = 0.12 and MPC_THR_MAX); below 1 the
+        rest is kept for attitude.
 
     Examples
     --------
@@ -188,6 +196,28 @@ class LimitsSpec:
         default=85.0,
         gt=0,
         lt=90,
+    )
+    max_tilt: Number | None = key(
+        "the cascade's tilt limit; also caps the thrust and prioritises the mixer "
+        "(omitted: off, the paper)",
+        "deg",
+        default=None,
+        gt=0,
+        lt=90,
+    )
+    thrust_min: Number = key(
+        "least thrust the cascade commands, share of the rotors' full thrust (with max_tilt)",
+        "1",
+        default=0.12,
+        ge=0,
+        lt=1,
+    )
+    thrust_max: Number = key(
+        "thrust cap of the cascade, share of the rotors' full thrust (with max_tilt)",
+        "1",
+        default=0.75,
+        gt=0,
+        le=1,
     )
 
     def vector(self, dt: float) -> NDArray[np.float64]:
