@@ -28,9 +28,8 @@ import numpy as np
 import pydantic
 
 from rpfc.analysis import LinearResult, Step, simulate_linear
+from rpfc.control.controllers import PFC, RPFC
 from rpfc.control.hypersurface import switching_matrix_lq, switching_matrix_place
-from rpfc.control.pfc import PFC
-from rpfc.control.rpfc import RPFC
 from rpfc.errors import DesignError
 from rpfc.fields import error_message
 from rpfc.io import read_toml

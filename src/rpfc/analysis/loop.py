@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.control.pfc import PFC, PFCDesign
-from rpfc.control.rpfc import RPFC, RPFCDesign
+from rpfc.control.controllers import PFC, RPFC
+from rpfc.control.pfc import PFCDesign
+from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 

@@ -1,6 +1,7 @@
 """PFC and RPFC: offline design, online step, stability and switching-surface design."""
 
 from rpfc.control.constraints import ANTI_WINDUP_MODES, InputLimits
+from rpfc.control.controllers import PFC, RPFC
 from rpfc.control.hypersurface import (
     paper_switching_matrix,
     sliding_dynamics,
@@ -8,9 +9,8 @@ from rpfc.control.hypersurface import (
     switching_matrix_place,
 )
 from rpfc.control.law import LoopLaw, SlidingState
-from rpfc.control.pfc import PFC, PFCDesign, PFCState, design_pfc, pfc_step
+from rpfc.control.pfc import PFCDesign, PFCState, design_pfc, pfc_step
 from rpfc.control.rpfc import (
-    RPFC,
     SIGMA_REFERENCES,
     RPFCDesign,
     RPFCState,

@@ -32,10 +32,10 @@ from rpfc.control.basis import (
     response_lambda,
 )
 from rpfc.control.constraints import InputLimits, check_input_limits, constrain
-from rpfc.errors import ControllerStateError, DesignError
+from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
-__all__ = ["PFC", "PFCDesign", "PFCState", "check_vector", "design_pfc", "pfc_step"]
+__all__ = ["PFCDesign", "PFCState", "check_vector", "design_pfc", "pfc_step"]
 
 FloatArray = NDArray[np.float64]
 
@@ -321,115 +321,3 @@ def pfc_step(
         uc, active = constrain(design.input_limits, u, prev, model.dt)
         return uc, PFCState(u=uc, active=active)
     return u, state if state is not None else PFCState()
-
-
-class PFC:
-    """Predictive Functional Control (thin stateful wrapper around :func:`pfc_step`).
-
-    Call :meth:`reset` before the first :meth:`step` (like :class:`~rpfc.RPFC`).
-
-    Parameters
-    ----------
-    model : DiscreteModel
-        Square discrete plant: ``x(k+1) = A x + B u``, ``y = C x``, sampled every
-        ``model.dt`` seconds; x, u and y in the plant's own units.
-    coincidence_points : sequence of int
-        N strictly increasing offsets, in samples (N basis functions); the paper uses 3.
-    time_constant : float
-        Reference-trajectory time constant T, s (eq. 18).
-    coincidence_times : sequence of float, optional
-        The coincidence points in seconds instead (keyword; multiples of ``model.dt``).
-    **options
-        Passed to :func:`design_pfc`: ``basis_functions`` (count check),
-        ``max_condition`` (largest cond(beta), dimensionless), ``warn_unstable`` (bool),
-        ``input_limits`` (bounds of u).
-
-    Attributes
-    ----------
-    design : PFCDesign
-    Kx, Kc : ndarray
-        Gains of the equivalent law ``u = Kx x + Kc yc``.
-
-    Examples
-    --------
-    >>> from rpfc import DiscreteModel, PFC
-    >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
-    >>> c = PFC(m, (80, 90, 150), 0.2)
-    >>> c.reset([0.0, 0.0])
-    >>> u = c.step([0.0, 0.0], [1.0])
-    >>> u.shape
-    (1,)
-    """
-
-    def __init__(
-        self,
-        model: DiscreteModel,
-        coincidence_points: Sequence[int] | None = None,
-        time_constant: float | None = None,
-        *,
-        coincidence_times: Sequence[float] | None = None,
-        **options: object,
-    ) -> None:
-        self.design = design_pfc(
-            model,
-            coincidence_points,
-            time_constant,
-            coincidence_times=coincidence_times,
-            **options,  # type: ignore[arg-type]
-        )
-        self._state: PFCState | None = None
-
-    @classmethod
-    def from_design(cls, design: PFCDesign) -> PFC:
-        """Wrap an existing :class:`PFCDesign` without redesigning."""
-        obj = cls.__new__(cls)
-        obj.design = design
-        obj._state = None
-        return obj
-
-    @property
-    def model(self) -> DiscreteModel:
-        """The prediction model."""
-        return self.design.model
-
-    @property
-    def Kx(self) -> FloatArray:
-        """State gain of ``u = Kx x + Kc yc``."""
-        return self.design.Kx
-
-    @property
-    def Kc(self) -> FloatArray:
-        """Command gain of ``u = Kx x + Kc yc``."""
-        return self.design.Kc
-
-    def reset(self, x0: ArrayLike | None = None) -> None:
-        """Reset the controller (PFC is memoryless; ``x0`` is only validated)."""
-        if x0 is not None:
-            check_vector(x0, self.design.model.n, "x0")
-        self._state = PFCState()
-
-    def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
-        """Compute u(k) (input units) from the measured state x(k) and the command yc(k).
-
-        Raises
-        ------
-        ControllerStateError
-            Before :meth:`reset`.
-        """
-        if self._state is None:
-            raise ControllerStateError("PFC.step called before reset(x0); call reset(x0) first")
-        u, self._state = pfc_step(self.design, self._state, x, yc)
-        return u
-
-    @property
-    def active(self) -> NDArray[np.bool_] | None:
-        """Channels the input limits clipped at the last step (None without limits or
-        before the first step)."""
-        return None if self._state is None else self._state.active
-
-    def __repr__(self) -> str:
-        d = self.design
-        return (
-            f"PFC(n={d.model.n}, m={d.model.m}, coincidence_points={d.coincidence_points}, "
-            f"time_constant={d.time_constant})"
-        )

@@ -17,8 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.control.augmented import MARGINAL_TOLERANCE, augmented_matrices, stability_verdict
-from rpfc.control.pfc import PFC, PFCDesign
-from rpfc.control.rpfc import RPFC, RPFCDesign
+from rpfc.control.controllers import PFC, RPFC
+from rpfc.control.pfc import PFCDesign
+from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 
 __all__ = ["ClosedLoopReport", "closed_loop", "rpfc_augmented"]
