@@ -16,6 +16,7 @@ SCRIPTS = {
 }
 
 
+@pytest.mark.integration  # each script flies PFC and RPFC and writes figures
 @pytest.mark.parametrize("name", list(SCRIPTS))
 def test_gallery_script(name, tmp_path, capsys):
     module = runpy.run_path(str(GALLERY / f"{name}.py"), run_name="gallery")

@@ -120,6 +120,7 @@ def test_multiloop_disk_margin_equals_control_disk_margins():
     assert rep.disk_margin <= min(ch.disk_margin for ch in rep.channels) + 1e-12
 
 
+@pytest.mark.integration  # a 100,000-point frequency sweep per case (~2 s each)
 def test_sensitivity_peaks_and_stability_margin_equal_a_dense_control_sweep(case):
     _, _, rep = case
     L = rep.loop.to_statespace()
