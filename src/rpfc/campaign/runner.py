@@ -2,32 +2,43 @@
 
 Output folder::
 
-    manifest.json          campaign name, digest, size, chunk size (guards --resume)
+    manifest.json          campaign name, digest, size, chunk size (guards --resume),
+                           and per finished chunk its row count and sha256
     chunks/chunk-NNNNNN.parquet   one file per finished chunk, each written atomically
+    .rpfc-campaign.lock    held by the running campaign: a second writer is refused
     results.parquet, results.csv  one row per run, sorted by run
     summary.json, summary.md      per controller: median / p95 / max, share diverged
     ise_distributions.png, metric_vs_<parameter>.png
 
 An interrupted campaign (Ctrl-C, a killed worker, a crash) keeps its finished chunks;
-``resume=True`` recomputes only the missing ones. Rows are identical whichever way the
-campaign runs: each run is an independent deterministic flight.
+``resume=True`` verifies the finished ones and recomputes the missing or damaged ones.
+Rows are identical whichever way the campaign runs: each run is an independent deterministic flight.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
+from rpfc.campaign.executors import (
+    DASK_CONNECT_TIMEOUT,
+    DASK_WORKER_WAIT,
+    dask_client,
+    die_with_parent,
+    run_on_dask,
+    spawn_context,
+)
+from rpfc.campaign.integrity import chunk_ok, file_sha256, lock_output, read_manifest
 from rpfc.campaign.spec import CampaignSpec, RunSpec
+from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
 from rpfc.io import atomic_path, write_json
 
@@ -55,6 +66,7 @@ class CampaignResult:
     files: dict[str, Path] = field(default_factory=dict)
     computed_chunks: int = 0
     reused_chunks: int = 0
+    repaired_chunks: int = 0
     flown: int = 0
     seconds: float = 0.0
     mode: str = "serial"
@@ -155,11 +167,12 @@ def _manifest(spec: CampaignSpec, chunk_size: int) -> dict[str, Any]:
     }
 
 
-def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> None:
+def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> dict[str, Any]:
+    """Check or start the manifest (the lock is held); return it."""
     man_path = out / "manifest.json"
     new = _manifest(spec, chunk_size)
-    if man_path.exists():
-        old = json.loads(man_path.read_text())
+    old = read_manifest(man_path)
+    if old is not None:
         if not resume:
             raise SimulationError(
                 f"{out} already holds campaign {old.get('name')!r}; pass --resume to finish it "
@@ -171,32 +184,29 @@ def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> No
                     f"cannot resume: the campaign changed since {out} was started "
                     f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder"
                 )
+        new["chunks"] = dict(old.get("chunks", {}))
     else:
         if (out / "chunks").exists() and any((out / "chunks").iterdir()):
             raise SimulationError(f"{out}/chunks has files but no manifest.json; clean it first")
+        new["chunks"] = {}
         write_json(man_path, new)
     (out / "chunks").mkdir(parents=True, exist_ok=True)
     for stale in (out / "chunks").glob(".chunk-*.tmp"):  # left by a killed writer
         stale.unlink(missing_ok=True)
+    return new
 
 
-def _dask_client(scheduler: str | None, dask_local: int | None) -> tuple[Any, Any]:
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError as exc:
-        raise SimulationError(
-            "Dask execution needs the optional extra: pip install 'rpfc[distributed]'"
-        ) from exc
-    if scheduler:
-        return Client(scheduler), None
-    cluster = LocalCluster(
-        n_workers=dask_local,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-    )
-    return Client(cluster), cluster
+def _trusted_chunks(out: Path, manifest: dict[str, Any], chunks: list[list[RunSpec]]) -> set[int]:
+    """The chunks whose file matches its manifest record; the others are removed."""
+    good = set()
+    for i, runs in enumerate(chunks):
+        path = _chunk_path(out, i)
+        if chunk_ok(path, manifest["chunks"].get(str(i)), len(runs)):
+            good.add(i)
+        else:
+            manifest["chunks"].pop(str(i), None)
+            path.unlink(missing_ok=True)
+    return good
 
 
 def run_campaign(
@@ -211,6 +221,8 @@ def run_campaign(
     threads: int | None = None,
     plots: bool = True,
     on_chunk: Callable[[int, int], None] | None = None,
+    connect_timeout: float = DASK_CONNECT_TIMEOUT,
+    worker_wait: float = DASK_WORKER_WAIT,
 ) -> CampaignResult:
     """Run (or resume) a campaign into ``out_dir``.
 
@@ -234,6 +246,16 @@ def run_campaign(
         Write the summary figures.
     on_chunk : callable, optional
         Called with (flights done in this chunk, total flights) after each chunk.
+    connect_timeout : float
+        Seconds to wait for ``scheduler`` to answer (s).
+    worker_wait : float
+        Seconds a Dask cluster may have no worker before the campaign stops (s).
+
+    Raises
+    ------
+    CampaignEnvironmentError
+        ``out_dir`` is in use by another campaign, the scheduler does not answer, or the
+        cluster has no worker (finished chunks are kept; rerun with ``resume=True``).
 
     Examples
     --------
@@ -263,25 +285,72 @@ def run_campaign(
     if sum(x is not None for x in (workers, scheduler, dask_local)) > 1:
         raise ScenarioError("choose one of workers, scheduler, dask_local")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    _prepare(out, spec, chunk_size, resume)
+    client = cluster = None
+    if scheduler is not None or dask_local is not None:  # before any file: fail fast
+        client, cluster = dask_client(scheduler, dask_local, connect_timeout)
+    try:
+        if out.exists() and not out.is_dir():
+            raise ScenarioError(f"--out {out} exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        with lock_output(out):
+            return _run_locked(
+                spec,
+                out,
+                resume,
+                chunk_size,
+                threads,
+                plots,
+                on_chunk,
+                workers,
+                client,
+                f"dask[{scheduler or f'local {dask_local}'}]",
+                worker_wait,
+            )
+    finally:
+        if client is not None:
+            _close_dask(client, cluster)
+
+
+def _run_locked(
+    spec: CampaignSpec,
+    out: Path,
+    resume: bool,
+    chunk_size: int,
+    threads: int | None,
+    plots: bool,
+    on_chunk: Callable[[int, int], None] | None,
+    workers: int | None,
+    client: Any,
+    dask_mode: str,
+    worker_wait: float,
+) -> CampaignResult:
+    manifest = _prepare(out, spec, chunk_size, resume)
     runs = spec.runs()
     chunks = _chunks(runs, chunk_size)
-    pending = [i for i in range(len(chunks)) if not _chunk_path(out, i).exists()]
-    reused = len(chunks) - len(pending)
-    if on_chunk is not None and reused:
-        on_chunk(sum(len(chunks[i]) for i in range(len(chunks)) if i not in pending), len(runs))
+    recorded = len(manifest["chunks"])
+    trusted = _trusted_chunks(out, manifest, chunks)
+    pending = [i for i in range(len(chunks)) if i not in trusted]
+    if on_chunk is not None and trusted:
+        on_chunk(sum(len(chunks[i]) for i in trusted), len(runs))
     start = time.perf_counter()
     mode = "serial"
 
     def done(i: int, rows: list[dict[str, Any]]) -> None:
-        _write_rows(_chunk_path(out, i), rows)
+        path = _chunk_path(out, i)
+        _write_rows(path, rows)  # the file first: a chunk without a record is recomputed
+        manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(path)}
+        write_json(out / "manifest.json", manifest)
         if on_chunk is not None:
             on_chunk(len(rows), len(runs))
 
     if workers is not None:
         mode = f"pool[{workers}]"
-        with ProcessPoolExecutor(max_workers=workers, mp_context=_spawn()) as pool:
+        with ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=spawn_context(),
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
             futs = {pool.submit(compute_chunk, spec, chunks[i], 1): i for i in pending}
             try:
                 for fut in as_completed(futs):
@@ -293,38 +362,23 @@ def run_campaign(
                     f"a worker failed ({type(exc).__name__}: {exc}); finished chunks are kept, "
                     "rerun with --resume"
                 ) from exc
-    elif scheduler is not None or dask_local is not None:
-        client, cluster = _dask_client(scheduler, dask_local)
-        mode = f"dask[{scheduler or f'local {dask_local}'}]"
-        try:
-            from dask.distributed import as_completed as das_completed
+    elif client is not None:
+        mode = dask_mode
+        scattered: list[Any] = []
 
-            spec_f = client.scatter(spec, broadcast=True)
-            futs = {
-                client.submit(
-                    compute_chunk,
-                    spec_f,
-                    chunks[i],
-                    1,
-                    pure=False,
-                    key=f"rpfc-chunk-{spec.digest()}-{i}",
-                ): i
-                for i in pending
-            }
-            for fut in das_completed(list(futs)):
-                done(futs[fut], fut.result())
-        finally:
-            import logging
+        def submit(i: int) -> Any:
+            if not scattered:  # once, after a worker is there to receive it
+                scattered.append(client.scatter(spec, broadcast=True))
+            return client.submit(
+                compute_chunk,
+                scattered[0],
+                chunks[i],
+                1,
+                pure=False,
+                key=f"rpfc-chunk-{spec.digest()}-{i}",
+            )
 
-            quiet = logging.getLogger("distributed")
-            level = quiet.level
-            quiet.setLevel(logging.CRITICAL)  # workers may log a heartbeat error on shutdown
-            try:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
-            finally:
-                quiet.setLevel(level)
+        run_on_dask(client, submit, pending, done, worker_wait)
     else:
         for i in pending:
             done(i, compute_chunk(spec, chunks[i], threads))
@@ -336,19 +390,28 @@ def run_campaign(
         rows=rows,
         summary=summary,
         computed_chunks=len(pending),
-        reused_chunks=reused,
+        reused_chunks=len(trusted),
+        repaired_chunks=max(0, recorded - len(trusted)),
         flown=sum(len(chunks[i]) for i in pending),
         seconds=seconds,
         mode=mode,
     )
-    result.files.update(_write_outputs(out, rows, summary, spec, plots))
+    result.files.update(write_outputs(out, rows, summary, spec, plots))
     return result
 
 
-def _spawn() -> Any:
-    import multiprocessing
+def _close_dask(client: Any, cluster: Any) -> None:
+    import logging
 
-    return multiprocessing.get_context("spawn")
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)  # workers may log a heartbeat error on shutdown
+    try:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    finally:
+        quiet.setLevel(level)
 
 
 def _assemble(out: Path, n_chunks: int) -> list[dict[str, Any]]:
@@ -357,104 +420,3 @@ def _assemble(out: Path, n_chunks: int) -> list[dict[str, Any]]:
         rows.extend(_read_rows(_chunk_path(out, i)))
     rows.sort(key=lambda r: r["run"])
     return rows
-
-
-METRICS_SUMMARIZED = (*METRIC_NAMES, "clipped_steps")
-
-
-def summarize(rows: Iterable[dict[str, Any]], spec: CampaignSpec | None = None) -> dict[str, Any]:
-    """Per controller kind: runs, share diverged, errors, and median/p95/max of each metric
-    over the runs that flew the whole duration.
-
-    Examples
-    --------
-    A diverged run counts in ``diverged_share`` but not in the metrics:
-
-    >>> def row(status, value):
-    ...     return {"controller": "pfc", "status": status,
-    ...             **dict.fromkeys(METRICS_SUMMARIZED, value)}
-    >>> s = summarize([row("ok", 1.0), row("ok", 3.0), row("tilt_exceeded", 99.0)])
-    >>> e = s["controllers"]["pfc"]
-    >>> e["runs"], e["ok"], round(e["diverged_share"], 4), e["errors"]
-    (3, 2, 0.3333, 0)
-    >>> e["metrics"]["ise_x"]
-    {'median': 2.0, 'p95': 2.9, 'max': 3.0}
-    """
-    rows = list(rows)
-    out: dict[str, Any] = {"runs": len(rows), "controllers": {}}
-    if spec is not None:
-        out["campaign"] = spec.name
-    kinds = sorted({str(r["controller"]) for r in rows})
-    for kind in kinds:
-        sub = [r for r in rows if str(r["controller"]) == kind]
-        ok = [r for r in sub if r["status"] == "ok"]
-        entry: dict[str, Any] = {
-            "runs": len(sub),
-            "ok": len(ok),
-            "diverged_share": sum(r["status"] not in ("ok", "error") for r in sub) / len(sub),
-            "errors": sum(r["status"] == "error" for r in sub),
-            "metrics": {},
-        }
-        for name in METRICS_SUMMARIZED:
-            vals = np.array([r[name] for r in ok], dtype=float)
-            if vals.size:
-                entry["metrics"][name] = {
-                    "median": float(np.median(vals)),
-                    "p95": float(np.percentile(vals, 95)),
-                    "max": float(np.max(vals)),
-                }
-        out["controllers"][kind] = entry
-    return out
-
-
-def summary_markdown(summary: dict[str, Any]) -> str:
-    """The summary as Markdown tables."""
-    lines = [f"# Campaign {summary.get('campaign', '')}: {summary['runs']} runs\n"]
-    for kind, e in summary["controllers"].items():
-        lines.append(
-            f"## {kind.upper()}: {e['runs']} runs, {e['ok']} ok, "
-            f"diverged {100 * e['diverged_share']:.1f} %, errors {e['errors']}\n"
-        )
-        lines.append("| metric | median | p95 | max |")
-        lines.append("|---|---|---|---|")
-        for name, s in e["metrics"].items():
-            lines.append(f"| {name} | {s['median']:.6g} | {s['p95']:.6g} | {s['max']:.6g} |")
-        lines.append("")
-    return "\n".join(lines) + "\n"
-
-
-def _write_outputs(
-    out: Path, rows: list[dict[str, Any]], summary: dict[str, Any], spec: CampaignSpec, plots: bool
-) -> dict[str, Path]:
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
-    import pyarrow.parquet as pq
-
-    from rpfc.io import atomic_write_text
-
-    files: dict[str, Path] = {}
-    table = pa.Table.from_pylist(rows)
-    with atomic_path(out / "results.parquet") as tmp:
-        pq.write_table(table, tmp)
-    files["parquet"] = out / "results.parquet"
-    with atomic_path(out / "results.csv") as tmp:
-        pacsv.write_csv(table, tmp)
-    files["csv"] = out / "results.csv"
-    files["summary_json"] = write_json(out / "summary.json", summary)
-    files["summary_md"] = atomic_write_text(out / "summary.md", summary_markdown(summary))
-    if plots:
-        from rpfc.campaign.plots import plot_ise_distributions, plot_metric_vs_parameter
-        from rpfc.report.plots import save_figure
-
-        files["ise_distributions"] = save_figure(
-            plot_ise_distributions(rows), out / "ise_distributions.png"
-        )
-        for key in spec.parameter_names:
-            vals = [r.get(key) for r in rows]
-            numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)
-            if numeric and len(set(vals)) > 1:
-                safe = key.replace(".", "_")
-                files[f"vs_{safe}"] = save_figure(
-                    plot_metric_vs_parameter(rows, key), out / f"metric_vs_{safe}.png"
-                )
-    return files

@@ -8,7 +8,6 @@ Files are rendered from Jinja2 templates shipped in ``rpfc/codegen/templates``.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc.codegen.escape import check_c_name, environment
 from rpfc.control.pfc import PFC, PFCDesign
 from rpfc.control.rpfc import RPFC, RPFCDesign
 from rpfc.errors import DesignError
@@ -24,7 +24,6 @@ from rpfc.io import atomic_write_text
 __all__ = ["ExportResult", "export_c", "export_flight_controller"]
 
 PRECISIONS = {"double": "double", "float": "float"}
-_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 @dataclass
@@ -51,16 +50,7 @@ class ExportResult:
 
 
 def _env() -> Any:
-    try:
-        import jinja2
-    except ImportError as exc:  # pragma: no cover - jinja2 is a dependency
-        raise DesignError("C export needs Jinja2: pip install jinja2") from exc
-    return jinja2.Environment(
-        loader=jinja2.PackageLoader("rpfc.codegen", "templates"),
-        keep_trailing_newline=True,
-        undefined=jinja2.StrictUndefined,
-        autoescape=False,
-    )
+    return environment()
 
 
 def c_literal(value: float, precision: str) -> str:
@@ -97,9 +87,7 @@ def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> di
 
 
 def _check_name(name: str) -> str:
-    if not isinstance(name, str) or not _IDENT.match(name):
-        raise DesignError(f"name must be a C identifier (letters, digits, _), got {name!r}")
-    return name
+    return check_c_name(name)
 
 
 def _check_precision(precision: str) -> str:
@@ -277,8 +265,10 @@ def export_flight_controller(
     if isinstance(source, Scenario):
         design = source.flight_controller()
         scen_comment = f"{source.name} ({source.description or 'custom'})"
+        scen_name, scen_description = source.name, source.description
     elif isinstance(source, FlightControllerDesign):
         design, scen_comment = source, "custom FlightControllerDesign"
+        scen_name, scen_description = "", ""
     else:
         raise DesignError(
             f"expected a Scenario or FlightControllerDesign, got {type(source).__name__}"
@@ -306,6 +296,8 @@ def export_flight_controller(
         "t_rpfc": int(t_design.records_sliding),
         "r_rpfc": int(r_design.records_sliding),
         "scenario_comment": scen_comment,
+        "scenario_name": scen_name,
+        "scenario_description": scen_description,
         "t_comment": _describe(t_design),
         "r_comment": _describe(r_design),
         "dt_literal": lit(t_design.model.dt),
