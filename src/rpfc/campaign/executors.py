@@ -127,7 +127,10 @@ def run_on_dask(
     empty_since: float | None = None
     try:
         while left:
-            finished, _ = wait(list(left), timeout=poll, return_when="FIRST_COMPLETED")
+            try:
+                finished, _ = wait(list(left), timeout=poll, return_when="FIRST_COMPLETED")
+            except TimeoutError:  # nothing finished within poll seconds
+                finished = set()
             for fut in finished:
                 left.discard(fut)
                 if fut.status != "finished":

@@ -145,9 +145,7 @@ def _write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pylist(rows)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
+    pq.write_table(pa.Table.from_pylist(rows), path)
 
 
 def _read_rows(path: Path) -> list[dict[str, Any]]:
@@ -336,10 +334,12 @@ def _run_locked(
     mode = "serial"
 
     def done(i: int, rows: list[dict[str, Any]]) -> None:
-        path = _chunk_path(out, i)
-        _write_rows(path, rows)  # the file first: a chunk without a record is recomputed
-        manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(path)}
-        write_json(out / "manifest.json", manifest)
+        # the record first, then the file's rename: a kill in between leaves a record
+        # without a file (recomputed), never a file without a record
+        with atomic_path(_chunk_path(out, i)) as tmp:
+            _write_rows(tmp, rows)
+            manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(tmp)}
+            write_json(out / "manifest.json", manifest)
         if on_chunk is not None:
             on_chunk(len(rows), len(runs))
 

@@ -113,7 +113,7 @@ def c_string(text: Any) -> CSafe:
     return CSafe("".join(out))
 
 
-def check_c_name(name: Any, option: str = "name (--name)") -> str:
+def check_c_name(name: Any, option: str = "name") -> str:
     """Return ``name`` if it is a usable export name, else raise naming ``option``.
 
     A name must be a whole C identifier (no trailing newline), at most 31 characters,
@@ -128,37 +128,37 @@ def check_c_name(name: Any, option: str = "name (--name)") -> str:
     >>> check_c_name("foo\\n")
     Traceback (most recent call last):
     ...
-    rpfc.errors.DesignError: name (--name) must be a C identifier (letters, digits, _; ...
+    rpfc.errors.DesignError: name must be a C identifier (letters, digits, _; ...
     >>> check_c_name("example_main")
     Traceback (most recent call last):
     ...
-    rpfc.errors.DesignError: name (--name) 'example_main' is the name of another generated ...
+    rpfc.errors.DesignError: name 'example_main' is the name of another generated ...
     """
     if not isinstance(name, str) or not _IDENT.fullmatch(name):
         raise DesignError(
             f"{option} must be a C identifier (letters, digits, _; not starting with a "
-            f"digit), got {name!r}"
+            f"digit; --name), got {name!r}"
         )
     if len(name) > 31:
-        raise DesignError(f"{option} must be at most 31 characters, got {len(name)}")
+        raise DesignError(f"{option} must be at most 31 characters (--name), got {len(name)}")
     if name in C_RESERVED or name.lower() in {"c", "h"}:
-        raise DesignError(f"{option} {name!r} is a C keyword or C library name; choose another")
+        raise DesignError(
+            f"{option} {name!r} is a C keyword or C library name; choose another --name"
+        )
     if name.startswith("__") or re.match(r"_[A-Z]", name):
-        raise DesignError(f"{option} {name!r} is reserved to the C implementation")
+        raise DesignError(
+            f"{option} {name!r} is reserved to the C implementation; choose another --name"
+        )
     if name in GENERATED_FILE_STEMS or name.lower() in {s.lower() for s in GENERATED_FILE_STEMS}:
         raise DesignError(
-            f"{option} {name!r} is the name of another generated file; choose another"
+            f"{option} {name!r} is the name of another generated file; choose another --name"
         )
     return name
 
 
 def _finalize(value: Any) -> Any:
-    """Every ``{{ }}`` value: numbers and escaped text pass, a plain string must be a token."""
-    if isinstance(value, CSafe) or not isinstance(value, str):
-        if isinstance(value, (str, int, float)):
-            return value
-        raise DesignError(f"template value of type {type(value).__name__} is not C text")
-    if not _TOKEN.fullmatch(value):
+    """Every ``{{ }}`` value: escaped text and non-strings pass; a plain string must be tokens."""
+    if isinstance(value, str) and not isinstance(value, CSafe) and not _TOKEN.fullmatch(value):
         raise DesignError(
             f"unescaped text {value[:60]!r} reached a C template; pass it through "
             "c_comment or c_string"
