@@ -43,6 +43,7 @@ import hashlib
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -95,6 +96,39 @@ class RunSpec:
     seed: int
 
 
+_FOLDER_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def safe_folder_name(name: Any) -> str:
+    """Return ``name`` if it can be the campaign's folder (``campaigns-out/NAME``), else raise.
+
+    A name is refused rather than rewritten: two names sanitized to one folder would mix
+    their results, and results written under another name are not found where expected.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key ``name``: only letters, digits, ``.``, ``_`` and ``-``, starting with
+        a letter or digit, at most 100 characters (so never a path, ``..`` or hidden).
+
+    Examples
+    --------
+    >>> safe_folder_name("sweep-1.b")
+    'sweep-1.b'
+    >>> safe_folder_name("../../x")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: campaign name must be a folder name (letters, digits, ...
+    """
+    if not isinstance(name, str) or not _FOLDER_NAME.fullmatch(name):
+        raise ScenarioError(
+            "campaign name must be a folder name (letters, digits, '.', '_', '-', starting "
+            f"with a letter or digit, at most 100 characters), got {name!r}; set name = "
+            "\"...\" in the campaign file"
+        )
+    return name
+
+
 @dataclass(frozen=True)
 class CampaignSpec:
     """A validated campaign.
@@ -138,6 +172,9 @@ class CampaignSpec:
     draws: int = 1
     paired: bool = False
     source: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        safe_folder_name(self.name)
 
     @property
     def parameter_names(self) -> list[str]:

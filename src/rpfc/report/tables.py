@@ -227,12 +227,20 @@ def table_html(cells: Sequence[Cell], table: int) -> str:
 
 
 def rich_table(cells: Sequence[Cell], table: int, title: str) -> Table:
-    """A :class:`rich.table.Table` for the terminal."""
-    from rich.table import Table
+    """A :class:`rich.table.Table` for the terminal (every text is plain: never markup).
 
-    t = Table(title=title, title_justify="left")
+    Examples
+    --------
+    >>> t = rich_table([], 5, "[/] not markup")
+    >>> str(t.title)
+    '[/] not markup'
+    """
+    from rich.table import Table
+    from rich.text import Text
+
+    t = Table(title=Text(title), title_justify="left")
     for i, h in enumerate(HEADER):
-        t.add_column(h, justify="left" if i < 2 else "right")
+        t.add_column(Text(h), justify="left" if i < 2 else "right")
     for r in _rows(cells, table):
-        t.add_row(*[f"[red]{v}[/]" if v.endswith("✗") else v for v in r])
+        t.add_row(*[Text(v, style="red" if v.endswith("✗") else "") for v in r])
     return t
