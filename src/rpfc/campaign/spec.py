@@ -357,7 +357,9 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         name: dict([dist.pick()])
         for name, dist in (declared.random.__pydantic_extra__ or {}).items()
     }
-    name = declared.name or ("campaign" if isinstance(source, dict) else Path(source).stem)
+    name = declared.name
+    if name is None:
+        name = "campaign" if isinstance(source, dict) else Path(source).stem
     spec = CampaignSpec(
         name=name,
         description=declared.description,
