@@ -177,6 +177,13 @@ def test_comment_text_cannot_leave_or_extend_the_comment(text):
     assert all(c.isprintable() for line in lines for c in line)
 
 
+def test_string_literal_is_cut_at_a_character_boundary():
+    # "é" is 2 bytes: 2047 of them are 4094 bytes, the 2048th would cross the 4095 limit
+    assert _decode_c_literal(c_string("é" * 3000)) == ("é" * 2047).encode()
+    assert _decode_c_literal(c_string("a" * 5000)) == b"a" * 4095
+    assert _decode_c_literal(c_string("a" * 10, limit=4)) == b"aaaa"
+
+
 def test_comment_keeps_plain_text_and_cuts_very_long_text():
     assert c_comment("PFC, n = 6, dt = 0.01 s (a, b) [1, 2]") == (
         "PFC, n = 6, dt = 0.01 s (a, b) [1, 2]"

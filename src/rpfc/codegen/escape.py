@@ -25,6 +25,8 @@ __all__ = [
 
 #: Longest comment text kept (characters); the rest is cut and marked with "...".
 COMMENT_LIMIT = 2000
+#: Longest string literal kept (bytes): the longest a C99 compiler must accept.
+LITERAL_LIMIT = 4095
 
 # Characters kept in a comment: letters, digits, space and punctuation that cannot open
 # or close a comment (/ *), start a trigraph (?), continue a line (\) or leave the line.
@@ -86,8 +88,11 @@ def c_comment(text: Any, indent: str = " * ") -> CSafe:
     return CSafe(("\n" + indent).join(clean))
 
 
-def c_string(text: Any) -> CSafe:
+def c_string(text: Any, limit: int = LITERAL_LIMIT) -> CSafe:
     """``text`` as a C string literal (with the quotes) holding its UTF-8 bytes exactly.
+
+    At most ``limit`` bytes are kept (cut at a character boundary): a strict C99
+    compiler warns about longer literals (C99 5.2.4.1: 4095 characters).
 
     Printable ASCII stays readable; ``"``, ``\\`` and ``?`` (trigraphs) are escaped; every
     other byte becomes a three-digit octal escape (never ``\\x``, which would swallow a
@@ -100,8 +105,14 @@ def c_string(text: Any) -> CSafe:
     >>> print(c_string("é"))
     "\\303\\251"
     """
+    raw = str(text).encode("utf-8", "surrogatepass")
+    if len(raw) > limit:
+        cut = limit
+        while cut > 0 and raw[cut] & 0xC0 == 0x80:  # not inside a multi-byte character
+            cut -= 1
+        raw = raw[:cut]
     out = ['"']
-    for b in str(text).encode("utf-8", "surrogatepass"):
+    for b in raw:
         ch = chr(b)
         if ch in '"\\?':
             out.append("\\" + ch)

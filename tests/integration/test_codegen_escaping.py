@@ -1,0 +1,93 @@
+"""Hostile scenario names and descriptions reach the generated C only as sanitized comments
+or escaped string literals: the preprocessed output holds no injected token, the code
+compiles with the strict flags, and the literals hold the user's exact bytes."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+import rpfc
+from rpfc.codegen import export_flight_controller
+from rpfc.codegen.check import STRICT_FLAGS, build_shared, find_compiler
+
+pytestmark = [
+    pytest.mark.integration,
+    pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc/gcc/clang) found"),
+]
+
+HOSTILE = {
+    "comment_close": "x */ int injected_by_description = 42; /* y",
+    "directive": "*/\n#error injected_boom\n/*",
+    "continuation": "end \\\nint injected_continuation = 1;",
+    "trigraph": "??/\nint injected_trigraph = 2;",
+    "nul_and_controls": "a\x00b\x07\x1b[31m\r\nint injected_cr = 3;",
+    "unicode_lines": "x\u2028int injected_ls = 4;\u0085é",
+    "very_long": "*/ int injected_long = 5; /* " * 2000,
+}
+
+
+def _export(tmp_path, key: str):
+    text = HOSTILE[key]
+    sc = rpfc.paper_scenario("rpfc", 2).replace(name=text[:200], description=text)
+    return export_flight_controller(sc, tmp_path / key), sc
+
+
+def _preprocess(res, source: str) -> str:
+    cc = find_compiler()
+    assert cc is not None
+    proc = subprocess.run(
+        [cc, "-E", "-P", *STRICT_FLAGS, "-I", str(res.out_dir), str(res.out_dir / source)],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+@pytest.mark.parametrize("key", sorted(HOSTILE))
+def test_hostile_text_leaves_no_token_after_preprocessing(tmp_path, key):
+    res, _ = _export(tmp_path, key)
+    for source in ("rpfc_flight.c", "example_main.c"):
+        pre = _preprocess(res, source)
+        assert "injected" not in pre  # the text only lived in comments (removed by -E)
+        assert "#error" not in pre
+    build_shared(res)  # compiles and links with -Werror -pedantic: no warning either
+
+
+@pytest.mark.parametrize("key", sorted(HOSTILE))
+def test_scenario_literals_hold_the_exact_bytes(tmp_path, key):
+    res, sc = _export(tmp_path, key)
+    prog = res.out_dir / "show.c"
+    prog.write_text(
+        '#include <stdio.h>\n#include "rpfc_flight.h"\n'
+        "int main(void) {\n"
+        "    fwrite(RPFC_FLIGHT_SCENARIO, 1, sizeof(RPFC_FLIGHT_SCENARIO) - 1, stdout);\n"
+        "    fputc(0xff, stdout);\n"
+        "    fwrite(RPFC_FLIGHT_DESCRIPTION, 1, sizeof(RPFC_FLIGHT_DESCRIPTION) - 1, stdout);\n"
+        "    return 0;\n}\n"
+    )
+    cc = find_compiler()
+    assert cc is not None
+    exe = res.out_dir / "show"
+    build = subprocess.run(
+        [cc, *STRICT_FLAGS, "-o", str(exe), str(prog)], capture_output=True, text=True
+    )
+    assert build.returncode == 0, build.stderr
+    assert build.stderr == ""
+    out = subprocess.run([str(exe)], capture_output=True, check=True).stdout
+    name, description = out.split(b"\xff")  # 0xff never occurs in UTF-8
+    assert name == sc.name.encode("utf-8")
+    full = sc.description.encode("utf-8")
+    if len(full) <= 4095:
+        assert description == full
+    else:  # cut to the longest literal C99 requires (the text is ASCII: no partial char)
+        assert description == full[:4095]
+
+
+def test_header_comment_keeps_readable_text(tmp_path):
+    res, _ = _export(tmp_path, "comment_close")
+    header = (res.out_dir / "rpfc_flight.h").read_text()
+    assert " * Scenario: x __ int injected_by_description = 42; __ y (x __ int" in header
+    assert header.count("*/") == header.count("/*")  # every comment closed by its own */
