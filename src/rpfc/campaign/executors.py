@@ -131,6 +131,12 @@ def run_on_dask(
                 finished, _ = wait(list(left), timeout=poll, return_when="FIRST_COMPLETED")
             except TimeoutError:  # nothing finished within poll seconds
                 finished = set()
+            except Exception as exc:  # the scheduler forgot them (their data was lost)
+                if not _lost_worker(exc):
+                    raise
+                raise CampaignEnvironmentError(
+                    f"the Dask cluster lost the chunks in flight ({type(exc).__name__}); " + _RESUME
+                ) from None
             for fut in finished:
                 left.discard(fut)
                 if fut.status != "finished":
@@ -159,4 +165,10 @@ def run_on_dask(
 
 def _lost_worker(exc: Any) -> bool:
     name = type(exc).__name__
-    return name in ("KilledWorker", "FutureCancelledError", "CancelledError", "CommClosedError")
+    return name in (
+        "KilledWorker",
+        "FutureCancelledError",
+        "FuturesCancelledError",
+        "CancelledError",
+        "CommClosedError",
+    )

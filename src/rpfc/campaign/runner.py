@@ -364,14 +364,13 @@ def _run_locked(
                 ) from exc
     elif client is not None:
         mode = dask_mode
-        scattered: list[Any] = []
 
         def submit(i: int) -> Any:
-            if not scattered:  # once, after a worker is there to receive it
-                scattered.append(client.scatter(spec, broadcast=True))
+            # the spec travels with each task (not scattered): a task whose workers all
+            # left still runs when a worker comes back
             return client.submit(
                 compute_chunk,
-                scattered[0],
+                spec,
                 chunks[i],
                 1,
                 pure=False,
