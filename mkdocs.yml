@@ -72,6 +72,7 @@ nav:
       - Readings and errata: readings.md
       - Fidelity (Tables 5-6): fidelity.md
       - Statuses and exit codes: failures.md
+      - What stays on disk: disk.md
       - File reference: files.md
   - API:
       - Overview: api/index.md

@@ -137,8 +137,12 @@ def run_on_dask(
                 raise CampaignEnvironmentError(
                     f"the Dask cluster lost the chunks in flight ({type(exc).__name__}); " + _RESUME
                 ) from None
+            progress = False
             for fut in finished:
+                if fut.status in ("lost", "pending"):  # its result left with a worker:
+                    continue  # the scheduler computes it again when a worker is there
                 left.discard(fut)
+                progress = True
                 if fut.status != "finished":
                     exc = fut.exception() if fut.status == "error" else None
                     if fut.status == "error" and not _lost_worker(exc):
@@ -149,9 +153,12 @@ def run_on_dask(
                         f"the Dask cluster lost the workers of a chunk ({fut.status}); {_RESUME}"
                     )
                 done(futs[fut], fut.result())
-            if finished:
+            if progress:
                 empty_since = None
-            elif _n_workers(client) == 0:
+                continue
+            if finished:  # only lost results: do not spin
+                time.sleep(poll)
+            if _n_workers(client) == 0:
                 empty_since = empty_since or time.monotonic()
                 if time.monotonic() - empty_since > worker_wait:
                     raise no_workers()
