@@ -131,11 +131,12 @@ def run_on_dask(
                 finished, _ = wait(list(left), timeout=poll, return_when="FIRST_COMPLETED")
             except TimeoutError:  # nothing finished within poll seconds
                 finished = set()
-            except Exception as exc:  # the scheduler forgot them (their data was lost)
-                if not _lost_worker(exc):
+            except Exception as gone:  # the scheduler forgot them (their data was lost)
+                if not _lost_worker(gone):
                     raise
                 raise CampaignEnvironmentError(
-                    f"the Dask cluster lost the chunks in flight ({type(exc).__name__}); " + _RESUME
+                    f"the Dask cluster lost the chunks in flight ({type(gone).__name__}); "
+                    + _RESUME
                 ) from None
             progress = False
             for fut in finished:
@@ -144,11 +145,11 @@ def run_on_dask(
                 left.discard(fut)
                 progress = True
                 if fut.status != "finished":
-                    exc = fut.exception() if fut.status == "error" else None
-                    if fut.status == "error" and not _lost_worker(exc):
+                    failure = fut.exception() if fut.status == "error" else None
+                    if fut.status == "error" and not _lost_worker(failure):
                         raise SimulationError(
-                            f"a chunk failed ({type(exc).__name__}: {exc}); {_RESUME}"
-                        ) from exc
+                            f"a chunk failed ({type(failure).__name__}: {failure}); {_RESUME}"
+                        ) from failure
                     raise CampaignEnvironmentError(
                         f"the Dask cluster lost the workers of a chunk ({fut.status}); {_RESUME}"
                     )
