@@ -142,18 +142,24 @@ def run_on_dask(
             for fut in finished:
                 if fut.status in ("lost", "pending"):  # its result left with a worker:
                     continue  # the scheduler computes it again when a worker is there
-                left.discard(fut)
-                progress = True
-                if fut.status != "finished":
-                    failure = fut.exception() if fut.status == "error" else None
-                    if fut.status == "error" and not _lost_worker(failure):
-                        raise SimulationError(
-                            f"a chunk failed ({type(failure).__name__}: {failure}); {_RESUME}"
-                        ) from failure
-                    raise CampaignEnvironmentError(
-                        f"the Dask cluster lost the workers of a chunk ({fut.status}); {_RESUME}"
-                    )
-                done(futs[fut], fut.result())
+                if fut.status == "finished":
+                    try:  # the result may leave with its worker while we fetch it
+                        rows = fut.result(timeout=max(poll, 1.0))
+                    except TimeoutError:
+                        continue  # lost meanwhile: computed again when a worker is there
+                    left.discard(fut)
+                    progress = True
+                    done(futs[fut], rows)
+                    continue
+                left.discard(fut)  # an error or cancelled chunk: stop
+                failure = fut.exception() if fut.status == "error" else None
+                if fut.status == "error" and not _lost_worker(failure):
+                    raise SimulationError(
+                        f"a chunk failed ({type(failure).__name__}: {failure}); {_RESUME}"
+                    ) from failure
+                raise CampaignEnvironmentError(
+                    f"the Dask cluster lost the workers of a chunk ({fut.status}); {_RESUME}"
+                )
             if progress:
                 empty_since = None
                 continue
