@@ -200,7 +200,8 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_pool_workers_die_when_the_parent_is_killed(tmp_path):
-    camp = _campaign_file(tmp_path, "p", [0.0, 0.5, 1.0, 1.5], duration=400.0)
+    # 600 flights of 400 s, about a minute on two workers: far longer than the test
+    camp = _campaign_file(tmp_path, "p", [0.01 * k for k in range(300)], duration=400.0)
     parent = subprocess.Popen(
         [sys.executable, "-c", _POOL, str(camp), str(tmp_path / "out")], env=ENV
     )
@@ -211,7 +212,7 @@ def test_pool_workers_die_when_the_parent_is_killed(tmp_path):
             workers = _children(parent.pid)
             time.sleep(0.1)
         assert len(workers) == 2, "the pool did not start"
-        time.sleep(3.0)  # past the initializer, flying
+        time.sleep(2.0)  # past the initializer, flying
         assert all(_alive(w) for w in workers)
         os.kill(parent.pid, signal.SIGKILL)
         parent.wait()
@@ -222,6 +223,8 @@ def test_pool_workers_die_when_the_parent_is_killed(tmp_path):
     finally:
         for w in _children(parent.pid):
             os.kill(w, signal.SIGKILL)
+        parent.kill()
+        parent.wait()
 
 
 # --- Dask ---------------------------------------------------------------------------------
