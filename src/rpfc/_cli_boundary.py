@@ -26,6 +26,7 @@ from rpfc.errors import (
     EXIT_RESOURCE_BUDGET,
     RpfcError,
 )
+from rpfc.io import check_replaceable
 
 __all__ = [
     "OneLineParser",
@@ -147,8 +148,9 @@ def _input_file(path: Path) -> None:
 
 
 def _output_file(path: Path) -> None:
-    if path.is_dir():
-        raise RpfcError(f"{path} is a folder, not a file")
+    """An output file may be new or a regular file: never a folder, a symlink, a FIFO or
+    a device (refused before the work, by the same rule the atomic writer applies)."""
+    check_replaceable(path)
 
 
 def _output_folder(path: Path) -> None:

@@ -100,9 +100,14 @@ def test_two_campaigns_started_together_one_wins_with_its_own_rows(tmp_path):
     assert len(winners) == 1, results
     (loser,) = set(results) - set(winners)
     rc, _, err = results[loser]
-    assert rc == 2
     assert "Traceback" not in err
-    assert "in use by another running campaign" in err or "already holds campaign" in err
+    # refused by the lock while the other runs (environment, 8), or by the other's manifest
+    # once it has finished (bad input, 2)
+    if "in use by another running campaign" in err:
+        assert rc == 8
+    else:
+        assert "already holds campaign" in err
+        assert rc == 2
     manifest = json.loads((out / "manifest.json").read_text())
     winner_spec = load_campaign(files[winners[0]])
     assert manifest["name"] == winners[0]

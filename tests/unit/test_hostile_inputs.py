@@ -255,7 +255,7 @@ CASES = [
         "random.mismatch.mass.choice[1]",
     ),
     ("workers-0", "campaign", CAMPAIGN, ["--out", "{out}/c", "--workers", "0"], 2, "--workers"),
-    ("json-is-a-folder", "simulate", SHORT, ["--json", "{out}"], 2, "is a folder"),
+    ("json-is-a-folder", "simulate", SHORT, ["--json", "{out}"], 2, "it is a directory"),
     ("out-is-a-file", "campaign", CAMPAIGN, ["--out", "{out}/existing.txt"], 2, "is not a folder"),
     (
         "export-out-is-a-file",

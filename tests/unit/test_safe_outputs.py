@@ -255,3 +255,22 @@ def test_rich_table_prints_brackets_as_text():
     con = Console(record=True, width=200, color_system=None)
     con.print(rich_table([], 5, "[/] [bold]x[/bold] [red"))
     assert "[/] [bold]x[/bold] [red" in con.export_text()
+
+
+def test_cli_refuses_a_fifo_as_json_before_flying(tmp_path, capsys):
+    """The CLI checks an output target before any work, with the atomic writer's rule."""
+    import os
+
+    from rpfc.cli import main
+
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text("[simulation]\nduration = 0.05\n")
+    code = main(["simulate", str(scenario), "--json", str(fifo)])
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert err.count("\n") == 1
+    assert "it is a FIFO, not a regular file" in err
+    assert "flying" not in out  # refused before the flight (a flight prints "flying ...")
+    assert fifo.exists() and not fifo.is_file()
