@@ -273,4 +273,5 @@ def test_cli_refuses_a_fifo_as_json_before_flying(tmp_path, capsys):
     assert err.count("\n") == 1
     assert "it is a FIFO, not a regular file" in err
     assert "flying" not in out  # refused before the flight (a flight prints "flying ...")
-    assert fifo.exists() and not fifo.is_file()
+    assert fifo.exists()
+    assert not fifo.is_file()  # still the FIFO, not replaced
