@@ -31,3 +31,9 @@ def test_every_page_is_in_the_nav() -> None:
     pages = [p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md")]
     assert pages, "no docs pages found"
     assert [p for p in pages if f": {p}" not in nav] == []
+
+
+def test_every_top_level_name_is_in_the_api_overview() -> None:
+    text = (ROOT / "docs" / "api" / "index.md").read_text()
+    missing = [n for n in rpfc.__all__ if n != "__version__" and f"`{n}`" not in text]
+    assert missing == [], f"add {missing} to docs/api/index.md"
