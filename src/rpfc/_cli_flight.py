@@ -11,7 +11,8 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
-from rpfc._cli_boundary import positive_int
+from rpfc._cli_boundary import positive_int, positive_seconds
+from rpfc.campaign.executors import DASK_CONNECT_TIMEOUT, DASK_WORKER_WAIT
 from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
 
 __all__ = ["register"]
@@ -160,6 +161,8 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
             threads=args.threads,
             plots=not args.no_plots,
             on_chunk=on_chunk,
+            connect_timeout=args.connect_timeout,
+            worker_wait=args.worker_wait,
         )
     con.print(
         f"{res.mode}: computed {res.flown} flights in {res.seconds:.2f} s "
@@ -291,4 +294,19 @@ def register(sub: Any) -> None:
         "--threads", type=positive_int, help="numba threads in serial mode (default all)"
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--connect-timeout",
+        type=positive_seconds,
+        default=DASK_CONNECT_TIMEOUT,
+        metavar="S",
+        help=f"Dask: how long to wait for the scheduler, s (default {DASK_CONNECT_TIMEOUT:g})",
+    )
+    p.add_argument(
+        "--worker-wait",
+        type=positive_seconds,
+        default=DASK_WORKER_WAIT,
+        metavar="S",
+        help="Dask: how long to wait for a worker when the cluster has none, s, before "
+        f"stopping with finished chunks kept (default {DASK_WORKER_WAIT:g})",
+    )
     p.set_defaults(func=_cmd_campaign)

@@ -111,3 +111,47 @@ def test_an_import_error_of_a_core_module_is_not_swallowed(monkeypatch: pytest.M
     monkeypatch.setattr(_cli_flight, "_cmd_reproduce", fails)
     with pytest.raises(ModuleNotFoundError, match="numba"):
         main(["--debug", "reproduce"])
+
+
+SWEEP = Path(__file__).resolve().parents[2] / "campaigns" / "paper-disturbance-sweep.toml"
+
+
+@pytest.mark.parametrize("option", ["--connect-timeout", "--worker-wait"])
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "soon"])
+def test_campaign_dask_waits_must_be_positive_seconds(option, value, capsys):
+    from rpfc.cli import main
+
+    with pytest.raises(SystemExit) as exc:  # a usage error: argparse exits
+        main(["campaign", str(SWEEP), option, value])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert option in err
+    assert err.count("\n") == 1
+
+
+def test_campaign_dask_waits_reach_run_campaign(monkeypatch, tmp_path):
+    import rpfc.campaign
+
+    seen = {}
+
+    def fake_run_campaign(spec, out, **kw):
+        seen.update(kw)
+        raise KeyboardInterrupt  # stop before any work
+
+    monkeypatch.setattr(rpfc.campaign, "run_campaign", fake_run_campaign)
+    from rpfc.cli import main
+
+    main(
+        [
+            "campaign",
+            str(SWEEP),
+            "--out",
+            str(tmp_path / "o"),
+            "--connect-timeout",
+            "2.5",
+            "--worker-wait",
+            "7",
+        ]
+    )
+    assert seen["connect_timeout"] == 2.5
+    assert seen["worker_wait"] == 7.0
