@@ -1,22 +1,8 @@
-"""Plant-and-controller TOML files for ``rpfc design`` (keys in docs/files.md).
+"""Plant-and-controller TOML files for ``rpfc design`` and ``rpfc simulate DESIGN.toml``.
 
-Example (``examples/double_integrator.toml``)::
-
-    [plant]
-    form = "continuous"        # "continuous" (ZOH at dt) or "discrete"
-    A = [[0.0, 1.0], [0.0, 0.0]]
-    B = [[0.0], [1.0]]
-    C = [[1.0, 0.0]]
-    dt = 0.01                  # s
-
-    [controller]
-    kind = "rpfc"              # "pfc" or "rpfc"
-    coincidence_points = [80, 90, 150]
-    time_constant = 0.2        # s
-    switching_matrix = [[1.0, 10.0]]   # or {method = "place", poles = [...]} / {method = "lq"}
-    sigma_coincidence_points = [100, 110, 200]
-    sigma_time_constant = 0.5  # s
-    sigma_reference = "decay"  # "decay" | "printed" | "zero"
+The keys are declared once in :mod:`rpfc.schema.design` (listed in docs/files.md); a
+complete example is ``examples/double_integrator.toml``. This module reads a file through
+that declaration and builds the controller it describes.
 """
 
 from __future__ import annotations
