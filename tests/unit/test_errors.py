@@ -321,7 +321,7 @@ def test_rpfc_step_before_reset():
     r = RPFC(**rpfc_args())
     with pytest.raises(ControllerStateError, match="before reset"):
         r.step([0.0, 0.0], [1.0])
-    for attr in ("z", "u0", "u1", "sigma", "state"):
+    for attr in ("z", "u0", "u1", "sigma", "state", "active"):
         with pytest.raises(ControllerStateError, match="before reset"):
             getattr(r, attr)
     r2 = RPFC.from_design(r.design)
@@ -329,3 +329,17 @@ def test_rpfc_step_before_reset():
         r2.step([0.0, 0.0], [1.0])
     with pytest.raises(ControllerStateError, match="rpfc_initial_state"):
         rpfc_step(r.design, None, [0.0, 0.0], [1.0])  # type: ignore[arg-type]
+
+
+def test_pfc_before_reset_behaves_like_rpfc():
+    r = RPFC(**rpfc_args())
+    p = PFC(r.design.model, r.design.pfc.coincidence_points, r.design.pfc.time_constant)
+    for c in (p, PFC.from_design(p.design)):
+        with pytest.raises(ControllerStateError, match=r"PFC\.step called before reset"):
+            c.step([0.0, 0.0], [1.0])
+        with pytest.raises(ControllerStateError, match="before reset"):
+            _ = c.active
+    p.reset([0.0, 0.0])
+    assert p.active is None  # no input limits
+    assert type(PFC.from_design(p.design)) is PFC
+    assert type(RPFC.from_design(r.design)) is RPFC

@@ -9,6 +9,7 @@ Call ``reset(x0)`` before the first ``step``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Generic, Self, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,7 +24,53 @@ __all__ = ["PFC", "RPFC"]
 FloatArray = NDArray[np.float64]
 
 
-class PFC:
+DesignT = TypeVar("DesignT", PFCDesign, RPFCDesign)
+StateT = TypeVar("StateT", PFCState, RPFCState)
+
+
+class _Controller(Generic[DesignT, StateT]):
+    """What PFC and RPFC share: the frozen design, its gains, and the state kept between
+    samples, which exists only after ``reset`` (both raise before it, alike)."""
+
+    design: DesignT
+    _state: StateT | None
+
+    @classmethod
+    def from_design(cls, design: DesignT) -> Self:
+        """Wrap an existing design without redesigning."""
+        obj = cls.__new__(cls)
+        obj.design = design
+        obj._state = None
+        return obj
+
+    @property
+    def model(self) -> DiscreteModel:
+        """The prediction model."""
+        return self.design.model
+
+    @property
+    def Kx(self) -> FloatArray:
+        """State gain of ``u0 = Kx x + Kc yc`` (all of u for PFC)."""
+        return self.design.Kx
+
+    @property
+    def Kc(self) -> FloatArray:
+        """Command gain of ``u0 = Kx x + Kc yc`` (all of u for PFC)."""
+        return self.design.Kc
+
+    def _need_state(self) -> StateT:
+        if self._state is None:
+            name = type(self).__name__
+            raise ControllerStateError(f"{name}.step called before reset(x0); call reset(x0) first")
+        return self._state
+
+    @property
+    def active(self) -> NDArray[np.bool_] | None:
+        """Channels the input limits clipped at the last step (None without limits)."""
+        return self._need_state().active
+
+
+class PFC(_Controller[PFCDesign, PFCState]):
     """Predictive Functional Control (thin stateful wrapper around :func:`pfc_step`).
 
     Call :meth:`reset` before the first :meth:`step` (like :class:`~rpfc.RPFC`).
@@ -79,29 +126,6 @@ class PFC:
         )
         self._state: PFCState | None = None
 
-    @classmethod
-    def from_design(cls, design: PFCDesign) -> PFC:
-        """Wrap an existing :class:`PFCDesign` without redesigning."""
-        obj = cls.__new__(cls)
-        obj.design = design
-        obj._state = None
-        return obj
-
-    @property
-    def model(self) -> DiscreteModel:
-        """The prediction model."""
-        return self.design.model
-
-    @property
-    def Kx(self) -> FloatArray:
-        """State gain of ``u = Kx x + Kc yc``."""
-        return self.design.Kx
-
-    @property
-    def Kc(self) -> FloatArray:
-        """Command gain of ``u = Kx x + Kc yc``."""
-        return self.design.Kc
-
     def reset(self, x0: ArrayLike | None = None) -> None:
         """Reset the controller (PFC is memoryless; ``x0`` is only validated)."""
         if x0 is not None:
@@ -116,16 +140,8 @@ class PFC:
         ControllerStateError
             Before :meth:`reset`.
         """
-        if self._state is None:
-            raise ControllerStateError("PFC.step called before reset(x0); call reset(x0) first")
-        u, self._state = pfc_step(self.design, self._state, x, yc)
+        u, self._state = pfc_step(self.design, self._need_state(), x, yc)
         return u
-
-    @property
-    def active(self) -> NDArray[np.bool_] | None:
-        """Channels the input limits clipped at the last step (None without limits or
-        before the first step)."""
-        return None if self._state is None else self._state.active
 
     def __repr__(self) -> str:
         d = self.design
@@ -135,7 +151,7 @@ class PFC:
         )
 
 
-class RPFC:
+class RPFC(_Controller[RPFCDesign, RPFCState]):
     """Robust PFC (thin stateful wrapper around :func:`rpfc_step`).
 
     Call :meth:`reset` before the first :meth:`step` (like :class:`~rpfc.PFC`).
@@ -212,34 +228,6 @@ class RPFC:
         )
         self._state: RPFCState | None = None
 
-    @classmethod
-    def from_design(cls, design: RPFCDesign) -> RPFC:
-        """Wrap an existing :class:`RPFCDesign` without redesigning."""
-        obj = cls.__new__(cls)
-        obj.design = design
-        obj._state = None
-        return obj
-
-    @property
-    def model(self) -> DiscreteModel:
-        """The prediction model."""
-        return self.design.model
-
-    @property
-    def Kx(self) -> FloatArray:
-        """State gain of u0."""
-        return self.design.Kx
-
-    @property
-    def Kc(self) -> FloatArray:
-        """Command gain of u0."""
-        return self.design.Kc
-
-    def _need_state(self) -> RPFCState:
-        if self._state is None:
-            raise ControllerStateError("RPFC.step called before reset(x0); call reset(x0) first")
-        return self._state
-
     @property
     def state(self) -> RPFCState:
         """The current :class:`RPFCState` (raises before ``reset``)."""
@@ -264,11 +252,6 @@ class RPFC:
     def sigma(self) -> FloatArray:
         """Switching function at the last step."""
         return self._need_state().sigma
-
-    @property
-    def active(self) -> NDArray[np.bool_] | None:
-        """Channels the input limits clipped at the last step (None without limits)."""
-        return self._need_state().active
 
     def reset(self, x0: ArrayLike) -> None:
         """Start at state x0: ``z = S x0``."""
