@@ -23,6 +23,7 @@ def compiled_law_ns(design, reps: int = 2_000_000) -> float | None:
     @numba.njit
     def loop(pk, reps):
         s, sxp, q, c = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+        hold = np.zeros(m)  # no channel held (no input limits)
         x = np.full(n, 0.1)
         y = np.ones(m)
         u0, u1, u = np.empty(m), np.empty(m), np.empty(m)
@@ -41,6 +42,7 @@ def compiled_law_ns(design, reps: int = 2_000_000) -> float | None:
                 sxp,
                 q,
                 c,
+                hold,
                 x,
                 y,
                 u0,

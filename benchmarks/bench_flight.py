@@ -69,6 +69,7 @@ def main() -> None:
     pfc = rpfc.PFC(mt, (80, 90, 150), 0.2)
     rp = rpfc.RPFC(mt, (80, 90, 150), 0.2, S, (100, 110, 200), 0.5, "zero")
     x, yc = np.full(6, 0.1), np.ones(3)
+    pfc.reset(np.zeros(6))
     rp.reset(np.zeros(6))
     n = 20000
 
