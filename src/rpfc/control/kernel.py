@@ -307,7 +307,8 @@ def gain_limit_into(
     "conditional" sets ``hold`` on the active channels (sigma held at the next step).
     """
     m = u.shape[0]
-    d = np.empty(m)
+    # the constrained input goes to u_prev first (each channel's rate window reads its
+    # own u_prev before), so u keeps the demand until u_c - u is used: no work array
     for i in range(m):
         lo = lower[i]
         hi = upper[i]
@@ -315,23 +316,23 @@ def gain_limit_into(
             lo = min(max(lo, u_prev[i] - rate_dt[i]), hi)
             hi = max(min(hi, u_prev[i] + rate_dt[i]), lo)
         uc = min(max(u[i], lo), hi)
-        d[i] = uc - u[i]
         if mode == AW_CONDITIONAL:
             hold[i] = 1.0 if uc != u[i] else 0.0
-        u[i] = uc
         u_prev[i] = uc
     if mode == AW_APPLIED:
         for i in range(m):
             a = 0.0
             for j in range(m):
-                a += SB[i, j] * d[j]
+                a += SB[i, j] * (u_prev[j] - u[j])
             q[i] += a
     elif mode == AW_BACKCALC:
         for i in range(m):
             a = 0.0
             for j in range(m):
-                a += SB[i, j] * d[j]
+                a += SB[i, j] * (u_prev[j] - u[j])
             q[i] += BACKCALC_GAIN * a
+    for i in range(m):
+        u[i] = u_prev[i]
 
 
 def gain_applied_into(

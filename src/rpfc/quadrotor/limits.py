@@ -143,8 +143,10 @@ def priority_mixer_into(
     mx = moment[0] / (2.0 * arm * cl)
     my = moment[1] / (2.0 * arm * cl)
     mz = moment[2] / (4.0 * cd)
-    r = np.empty(4)
-    r[0], r[1], r[2], r[3] = my, -mx, -my, mx  # roll/pitch parts (86)-(89)
+    # omega_c holds the roll/pitch parts (86)-(89) first, then the squared speeds, then
+    # the speeds (no work array: the compiled kernels allocate nothing per sample)
+    r = omega_c
+    r[0], r[1], r[2], r[3] = my, -mx, -my, mx
     rmax = max(r[0], r[1], r[2], r[3])
     rmin = min(r[0], r[1], r[2], r[3])
     k = 1.0
@@ -188,15 +190,13 @@ def priority_mixer_into(
         t = hi - smax
     if t + smin < lo - tol:
         t = lo - smin
-    sq = np.empty(4)
+    sq = omega_c
     clipped = False
     for i in range(4):
         s = t + r[i] + (a * mz if i % 2 == 0 else -a * mz)
         if s < lo - tol or s > hi + tol:
             clipped = True
-        s = min(max(s, lo), hi)
-        sq[i] = s
-        omega_c[i] = math.sqrt(s)
+        sq[i] = min(max(s, lo), hi)
     if clipped:  # no collective fits: the moment the rotors produce (62)
         applied[0] = arm * cl * (sq[3] - sq[1])
         applied[1] = arm * cl * (sq[0] - sq[2])
@@ -205,6 +205,8 @@ def priority_mixer_into(
         applied[0] = moment[0] * k if k < 1.0 else moment[0]
         applied[1] = moment[1] * k if k < 1.0 else moment[1]
         applied[2] = moment[2] * a if a < 1.0 else moment[2]
+    for i in range(4):
+        omega_c[i] = math.sqrt(sq[i])
     return float(4.0 * cl * (t0 - t))
 
 

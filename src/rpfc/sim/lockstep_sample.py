@@ -403,9 +403,9 @@ def _plant_py(
 _LIMITS = True
 _check_shapes = njit(_check_shapes_py, inline=True)
 # Compiled without reference counting (numba counts the references to every array view
-# it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing,
-# except the limits (work arrays of the limit and the priority-mixer functions): the
-# controls with limits count references, their variant without limits does not.
+# it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing
+# (the limit and priority-mixer functions work in their output arrays), so no part
+# needs the counting.
 plant = njit(_plant_py, refcounts=False)
-controls = njit(_controls_py, refcounts=True)  # called from the block, which counts none
+controls = njit(_controls_py, refcounts=False)
 controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
