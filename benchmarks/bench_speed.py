@@ -10,7 +10,9 @@ sides alike; CPU times per core where a single thread works):
    of the same flight (ms), and their ratio (target <= 1.15);
 2. flights/s per core of the per-flight campaign kernel ("per-flight", the reference)
    and of the lockstep kernel at N = 1, 8, 64, 256 paper-length flights (target at
-   N = 256: >= 2.5x);
+   N = 256: >= 2.5x), and the ceiling set by the IEEE library functions: the special-
+   function calls of a sample alone (:mod:`_special_functions`), as flights/s per core
+   and as a ratio to the per-flight kernel;
 3. the 10,000-flight paper-length campaign wall time with 1 and 2 worker processes
    (target on 2 cores: <= 12 s), and its CPU time (what it takes on idle cores);
 4. the compile time from an empty numba cache (fresh process, CPU seconds) of
@@ -35,6 +37,7 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
+from _special_functions import special_functions_ns
 
 import rpfc
 from rpfc.campaign import load_campaign, run_campaign
@@ -209,6 +212,25 @@ def main() -> None:
     line = f"lockstep / per-flight at N = 256 = {last:.2f}x (target >= {TARGET_LOCKSTEP})"
     print(f"   {line}  {verdict(last >= TARGET_LOCKSTEP)}")
     results.append(f"{line}  {verdict(last >= TARGET_LOCKSTEP)}")
+    # the ceiling of any kernel that keeps the IEEE library functions
+    floor_ns = special_functions_ns()
+    ceiling = 1e9 / (floor_ns * 10_001)  # paper-length flights per CPU s
+    print(
+        f"   the special-function calls of a sample alone (_special_functions.py): "
+        f"{floor_ns:.0f} ns per flight-step,\n"
+        f"   i.e. at most {ceiling:.0f} flights/s per core with all other work free: "
+        f"{ceiling / rate['per-flight']:.2f}x the per-flight kernel"
+    )
+    step_ns = {k: 1e9 / (v * 10_001) for k, v in rate.items()}  # per flight-step
+    budget = step_ns["per-flight"] / TARGET_LOCKSTEP - floor_ns
+    print(
+        f"   {TARGET_LOCKSTEP}x leaves {budget:.0f} ns per flight-step for all the rest "
+        f"(the lockstep kernel spends {step_ns['lockstep'] - floor_ns:.0f} ns on it now)"
+    )
+    results.append(
+        f"ceiling with IEEE library functions: {ceiling / rate['per-flight']:.2f}x per core, "
+        f"{10_000 / (2 * ceiling):.1f} s for 10,000 flights on 2 cores"
+    )
 
     # 3. the 10,000-flight campaign
     if not args.skip_campaign:
