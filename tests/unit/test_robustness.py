@@ -58,7 +58,9 @@ def case(request):
 def _genuine(sys, w, kind):
     """python-control's crossings (poly method) that its own evaluation confirms."""
     z = np.exp(1j * np.asarray(w) * sys.dt)
-    v = np.array([complex(sys(zz)) for zz in z])
+    # at a pole (z = 1 for a loop with an integrator) python-control returns inf and,
+    # unless told not to, warns (here slycot's tb05ad refuses the point, and it falls back)
+    v = np.array([complex(sys(zz, warn_infinite=False)) for zz in z])
     if kind == "phase":
         return np.abs(v.imag) <= 1e-6 * np.abs(v)
     return np.abs(np.abs(v) - 1.0) <= 1e-6
