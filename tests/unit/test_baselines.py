@@ -104,6 +104,7 @@ def _short(kind: str, seconds: float = 20.0) -> rpfc.FlightResult:
     return rpfc.simulate(s, engine="python")
 
 
+@pytest.mark.integration  # three whole flights on the Python engine
 def test_sign_ismc_chatters_and_the_boundary_layer_and_rpfc_do_not():
     rp, sign, bl = _short("rpfc"), _short("ismc"), _short("ismc-bl")
     for r in (rp, sign, bl):

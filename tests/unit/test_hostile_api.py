@@ -73,6 +73,7 @@ def test_environment_failure_is_exit_8(tmp_path, capsys, monkeypatch):
     assert_one_line(err, "No space left on device")
 
 
+@pytest.mark.integration  # a fresh Python process
 def test_warning_is_one_line(tmp_path):
     """A warning raised during a command reaches stderr as one line (a fresh process:
     pytest records warnings in-process)."""

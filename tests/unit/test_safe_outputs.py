@@ -78,6 +78,7 @@ with atomic_path(sys.argv[1]) as tmp:
 """
 
 
+@pytest.mark.integration  # a fresh Python process
 def test_temporary_of_a_killed_writer_is_removed_by_the_next_write(tmp_path):
     target = tmp_path / "r.csv"
     proc = subprocess.Popen(

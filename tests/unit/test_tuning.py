@@ -76,6 +76,7 @@ def test_evenly_spread_points_are_increasing_and_end_at_the_spread():
                     assert pts[-1] == max(round(first * spread), first + count - 1)
 
 
+@pytest.mark.integration  # runs a tuning study
 def test_same_seed_same_trials_serial(tmp_path):
     data = small_tune(tmp_path, trials=4)
     a = tune(data, tmp_path / "a", folder=tmp_path)
@@ -136,6 +137,7 @@ def test_tuned_pfc_meets_the_spec_by_python_control(tmp_path):
     assert len(table) == 3 + len(res.pareto)
 
 
+@pytest.mark.integration  # runs a tuning study
 def test_cli_tune_and_its_errors(tmp_path, capsys):
     data = small_tune(tmp_path, trials=4)
     import tomli_w

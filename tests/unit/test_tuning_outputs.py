@@ -71,6 +71,7 @@ def test_compact_toml_reads_back_equal(rows, cols, data):
     assert text.startswith("# header line\n# second\n")
 
 
+@pytest.mark.integration  # runs a tuning study
 def test_tuned_file_is_compact_with_a_header(tmp_path, capsys, monkeypatch):
     from matplotlib.figure import Figure
 
