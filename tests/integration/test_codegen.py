@@ -162,11 +162,58 @@ def test_example_builds_with_make_and_runs(tmp_path, precision):
     assert (res.out_dir / "CMakeLists.txt").exists()
 
 
+class GainFormFlight:
+    """The flight controller's step as the compiled engine computes it: both loops in the
+    gain form (:func:`~rpfc.control.kernel.gain_law_into`, sigma summed with Kahan
+    compensation), the attitude command and the mixer, run as plain Python. The
+    generated C mirrors these functions line by line."""
+
+    def __init__(self, scen, x0):
+        from rpfc.control.kernel import gain_law_reset
+        from rpfc.quadrotor.dynamics import controller_states_into
+        from rpfc.sim.designs import flight_packs
+
+        self.packs = flight_packs(scen)[:2]
+        self.p = scen.vehicle.as_vector()
+        self.xs = (np.empty(6), np.empty(6))
+        controller_states_into(np.asarray(x0, dtype=float), *self.xs)
+        # per loop: sigma, S x(k-1), q(k-1), compensation, hold
+        self.carried = [tuple(np.zeros(3) for _ in range(5)) for _ in range(2)]
+        for L, xs, c in zip(self.packs, self.xs, self.carried, strict=True):
+            gain_law_reset(L.S, xs, *c[:4])
+
+    def step(self, x, yc):
+        from rpfc.control.kernel import gain_law_into
+        from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+        from rpfc.quadrotor.dynamics import controller_states_into
+
+        controller_states_into(x, *self.xs)
+        (LT, LR), (xt, xr), (ct, cr) = self.packs, self.xs, self.carried
+        ut, ur, eta_c, oc = np.empty(3), np.empty(3), np.empty(3), np.empty(4)
+        gain_law_into(*LT, *ct, xt, yc, np.empty(3), np.empty(3), ut)
+        Fz = attitude_command_into(ut, self.p, eta_c)
+        gain_law_into(*LR, *cr, xr, eta_c, np.empty(3), np.empty(3), ur)
+        mixer_into(Fz, ur, self.p, oc)
+        return oc
+
+
 @pytest.mark.parametrize(
     ("ctrl", "precision"),
     [("rpfc", "double"), ("pfc", "double"), ("pfc", "float"), ("rpfc", "float")],
 )
 def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ctrl, precision):
+    """The whole paper flight, closed through the Python plant with C's commands; both
+    references see the same inputs.
+
+    In double the C is held to the gain form it mirrors (:class:`GainFormFlight`). The
+    library's cascade (:func:`flight_control_step`, the paper form: z summed as in eq.
+    37, uncompensated) is the reference where no sum runs for 10,000 steps, the PFC
+    flight controller; for RPFC its z sum drifts from the compensated sigma of the gain
+    form by rounding, measured 1.0e-11 relative in the rotor commands at t = 100 s (1.4e-13
+    at 10 s) with this suite's numpy/OpenBLAS on an AMD EPYC, under 1e-12 on another host
+    (the gain form against the paper form: tests/unit/test_kernel.py and the engine
+    equality tests). In float the library's cascade is the reference.
+    """
     from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
 
     scen = rpfc.paper_scenario(ctrl, 2)
@@ -180,7 +227,8 @@ def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ct
     x = hover_state(PAR)
     c.reset(x)
     st = flight_control_initial_state(design, x)
-    ours, ref = [], []
+    gain = GainFormFlight(scen, x) if precision == "double" else None
+    ours, ref, gain_ref = [], [], []
     w = np.zeros(13)
     rnd = (lambda a: a.astype(np.float32).astype(float)) if precision == "float" else (lambda a: a)
     for k in range(t.size):  # the whole flight, closed through the Python plant with C's commands
@@ -190,10 +238,15 @@ def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ct
         out, st = flight_control_step(design, st, xin, zin)
         ours.append(oc)
         ref.append(out.rotor_command)
+        if gain is not None:
+            gain_ref.append(gain.step(xin, zin))
         w[0:4], w[4:7], w[7:10] = oc, F[k], M[k]
         x = rk4_step(quadrotor_derivative, x, w, p, 0.01)
-    tol = FLOAT_RPFC_FLIGHT_TOL if (precision, ctrl) == ("float", "rpfc") else TOL[precision]
-    assert _close(ours, ref, tol)
+    if precision == "double":
+        assert _close(ours, gain_ref, TOL["double"])
+    if (precision, ctrl) != ("double", "rpfc"):
+        tol = FLOAT_RPFC_FLIGHT_TOL if (precision, ctrl) == ("float", "rpfc") else TOL[precision]
+        assert _close(ours, ref, tol)
     assert np.all(np.isfinite(x))
 
 
