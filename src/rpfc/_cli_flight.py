@@ -76,8 +76,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         save_figure(plot_flight(result), args.plot)
         con.print(f"wrote {escape(str(args.plot))}")
     if args.html:
-        from rpfc._cli_view import save_flight_files
-        from rpfc.report.pages import write_flight_page
+        from rpfc.report.pages import save_flight_files, write_flight_page
 
         page: Path = args.html
         links = save_flight_files(result, page.parent, page.stem)
@@ -293,8 +292,7 @@ def _note_compiling(con: Console, module: str, label: str = "flight kernels") ->
 
 def _reproduction_page(rep: Any, out: Path) -> Path:
     """Save the six flights under ``out/flights/`` and write ``out/interactive.html``."""
-    from rpfc._cli_view import FLIGHTS_DIR, save_flight_files
-    from rpfc.report.pages import write_flights_page
+    from rpfc.report.pages import FLIGHTS_DIR, save_flight_files, write_flights_page
     from rpfc.report.paper import ERRATA
     from rpfc.report.settings import paper_settings
     from rpfc.report.tables import table_html

@@ -1,5 +1,5 @@
 """``rpfc view RESULT``: the interactive page of a saved flight, comparison or campaign;
-and the helpers the flight subcommands share to write those pages and their data files.
+and the helpers the flight subcommands share (the first-compile note, the animation).
 
 ```text
 rpfc view FLIGHT.npz | COMPARE_DIR | CAMPAIGN_DIR | REPRODUCE_DIR [--out PAGE.html] [--open]
@@ -22,13 +22,8 @@ __all__ = [
     "check_animation_target",
     "compile_note",
     "register",
-    "save_flight_files",
     "write_animation_cli",
 ]
-
-#: Where a folder's flights are saved (``NAME.npz``, ``NAME.csv`` or ``NAME.csv.gz``,
-#: ``NAME.units.json``).
-FLIGHTS_DIR = "flights"
 
 
 def compile_note(module_file: str, label: str = "flight kernels") -> str | None:
@@ -55,23 +50,6 @@ def compile_note(module_file: str, label: str = "flight kernels") -> str | None:
         f"compiling the {label} with numba (first run only, 15-30 s; the cache "
         f"lives in {base}, NUMBA_CACHE_DIR moves it) ..."
     )
-
-
-def save_flight_files(
-    result: Any, out_dir: Path, name: str, csv_suffix: str = ".csv"
-) -> list[tuple[str, Path]]:
-    """Save one flight as ``name.npz`` (reopened by ``rpfc view``), ``name.csv`` (with
-    ``csv_suffix=".csv.gz"`` gzip-compressed) and its units sidecar ``name.units.json``
-    in ``out_dir``; return the (label, file) links."""
-    npz = result.save(out_dir / f"{name}.npz")
-    csv = result.to_csv(out_dir / f"{name}{csv_suffix}")
-    units = out_dir / f"{name}.units.json"
-    kind = "CSV, gzip" if csv_suffix.endswith(".gz") else "CSV"
-    return [
-        (f"{name}: time series ({kind})", csv),
-        (f"{name}: column units and meanings (JSON)", units),
-        (f"{name}: flight archive (NumPy .npz, FlightResult.load)", npz),
-    ]
 
 
 def check_animation_target(target: Path | None) -> None:
@@ -101,6 +79,7 @@ def write_animation_cli(con: Console, result: Any, target: Path) -> None:
 
 
 def _load_folder_flights(folder: Path) -> dict[str, Any]:
+    from rpfc.report.pages import FLIGHTS_DIR
     from rpfc.sim.result import FlightResult
 
     flights_dir = folder / FLIGHTS_DIR
@@ -119,6 +98,7 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
     """Write the page of ``args.result``; return it and the flight to animate (or None)."""
     from rpfc.errors import ScenarioError
     from rpfc.report import pages
+    from rpfc.report.pages import FLIGHTS_DIR
 
     src: Path = args.result
     if src.is_file():
@@ -132,7 +112,9 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
 
         result = FlightResult.load(src)
         page = args.out or src.with_suffix(".html")
-        links = _data_links(src.parent, (f"{src.stem}.csv", f"{src.stem}.units.json"))
+        links = _data_links(
+            src.parent, (f"{src.stem}.csv", f"{src.stem}.csv.gz", f"{src.stem}.units.json")
+        )
         pages.write_flight_page(result, page, data_files=[*links, (src.name, src)])
         return page, result
     if not src.is_dir():
@@ -146,7 +128,7 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         cmp = comparison_from_flights(flights)
         page = args.out or src / "compare.html"
         links = _data_links(src, ("compare.json", "compare.md", "compare.png"))
-        links += _data_links(src / FLIGHTS_DIR, ("*.npz", "*.csv"))
+        links += _data_links(src / FLIGHTS_DIR, ("*.npz", "*.csv", "*.csv.gz", "*.units.json"))
         pages.write_comparison_page(
             cmp, page, table_html=comparison_markdown_html(cmp), data_files=links
         )

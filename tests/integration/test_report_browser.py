@@ -79,12 +79,11 @@ def out_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def pages(out_dir):
     """A flight page, a failed flight's page, a comparison and a campaign page."""
-    from rpfc._cli_view import save_flight_files
     from rpfc.campaign import load_campaign
     from rpfc.campaign.summary import METRICS_SUMMARIZED, summarize
     from rpfc.report.campaign_page import write_campaign_page
     from rpfc.report.compare import compare, write_comparison
-    from rpfc.report.pages import write_flight_page
+    from rpfc.report.pages import save_flight_files, write_flight_page
 
     short = SimulationSettings(duration=6.0)
     flight = rpfc.simulate(rpfc.paper_scenario("rpfc", 3).replace(simulation=short))

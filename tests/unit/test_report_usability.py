@@ -161,3 +161,24 @@ def test_csv_gz_holds_the_same_text_and_the_sidecar_rule(flight, tmp_path):
         sidecar = json.loads((tmp_path / f"{name}.units.json").read_text(encoding="utf-8"))
         assert sidecar["fields"][0]["name"] == "t"
     assert packed.stat().st_size < plain.stat().st_size / 2
+
+
+def test_compare_out_saves_each_flight_compressed_and_view_links_them(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    scen = _short_scenario(tmp_path)
+    assert main(["compare", str(scen), "--controllers", "pfc,rpfc", "--out", str(out)]) == 0
+    for kind in ("pfc", "rpfc"):
+        packed = out / "flights" / f"{kind}.csv.gz"
+        header = gzip.decompress(packed.read_bytes()).decode().splitlines()[0]
+        assert header.split(",")[0] == "t"
+        units = json.loads((out / "flights" / f"{kind}.units.json").read_text(encoding="utf-8"))
+        assert units["fields"][0]["name"] == "t"
+        assert (out / "flights" / f"{kind}.npz").is_file()
+        assert not (out / "flights" / f"{kind}.csv").exists()
+    page = (out / "compare.html").read_text(encoding="utf-8")
+    assert 'href="flights/rpfc.csv.gz"' in page
+    (out / "compare.html").unlink()
+    assert main(["view", str(out)]) == 0  # rewritten from the saved flights
+    page = (out / "compare.html").read_text(encoding="utf-8")
+    for name in ("rpfc.csv.gz", "rpfc.units.json", "rpfc.npz"):
+        assert f'href="flights/{name}"' in page

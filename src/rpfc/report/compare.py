@@ -345,10 +345,10 @@ def _cell(v: float, entry: dict[str, Any], group: str, key: str) -> str:
 
 def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     """Write compare.json, compare.md, compare.png, each flight (``flights/KIND.npz``,
-    ``.csv`` and its units) and the interactive ``compare.html`` into ``out_dir``
+    ``.csv.gz`` and its units) and the interactive ``compare.html`` into ``out_dir``
     (``rpfc view out_dir`` rewrites the page from the saved flights)."""
     from rpfc.io import atomic_write_text, write_json
-    from rpfc.report.pages import write_comparison_page
+    from rpfc.report.pages import FLIGHTS_DIR, save_flight_files, write_comparison_page
     from rpfc.report.plots import save_figure
 
     out = Path(out_dir)
@@ -359,13 +359,9 @@ def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     }
     links: list[tuple[str, Path]] = [(f"{k}: {p.name}", p) for k, p in files.items()]
     for kind, r in cmp.results.items():
-        files[f"flight_{kind}"] = r.save(out / "flights" / f"{kind}.npz")
-        csv = r.to_csv(out / "flights" / f"{kind}.csv")
-        links += [
-            (f"{kind.upper()} time series (CSV)", csv),
-            (f"{kind.upper()} column units (JSON)", csv.with_name(f"{kind}.units.json")),
-            (f"{kind.upper()} flight archive (.npz)", files[f"flight_{kind}"]),
-        ]
+        saved = save_flight_files(r, out / FLIGHTS_DIR, kind, ".csv.gz")
+        files[f"flight_{kind}"] = saved[-1][1]
+        links += saved
     files["page"] = write_comparison_page(
         cmp, out / "compare.html", table_html=comparison_markdown_html(cmp), data_files=links
     )

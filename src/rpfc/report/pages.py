@@ -27,13 +27,37 @@ from rpfc.sim.activity import activity_lines
 from rpfc.sim.result import FlightResult
 
 __all__ = [
+    "FLIGHTS_DIR",
     "design_html",
     "flight_summary_html",
     "interactive_sections",
+    "save_flight_files",
     "write_comparison_page",
     "write_flight_page",
     "write_flights_page",
 ]
+
+
+#: Where a folder's flights are saved (``NAME.npz``, ``NAME.csv`` or ``NAME.csv.gz``,
+#: ``NAME.units.json``): ``rpfc compare --out``, ``rpfc reproduce``; ``rpfc view`` reads it.
+FLIGHTS_DIR = "flights"
+
+
+def save_flight_files(
+    result: FlightResult, out_dir: Path, name: str, csv_suffix: str = ".csv"
+) -> list[tuple[str, Path]]:
+    """Save one flight as ``name.npz`` (reopened by ``rpfc view``), ``name.csv`` (with
+    ``csv_suffix=".csv.gz"`` gzip-compressed) and its units sidecar ``name.units.json``
+    in ``out_dir``; return the (label, file) links of a page."""
+    npz = result.save(out_dir / f"{name}.npz")
+    csv = result.to_csv(out_dir / f"{name}{csv_suffix}")
+    units = out_dir / f"{name}.units.json"
+    kind = "CSV, gzip" if csv_suffix.endswith(".gz") else "CSV"
+    return [
+        (f"{name}: time series ({kind})", csv),
+        (f"{name}: column units and meanings (JSON)", units),
+        (f"{name}: flight archive (NumPy .npz, FlightResult.load)", npz),
+    ]
 
 
 def _e(text: object) -> str:
