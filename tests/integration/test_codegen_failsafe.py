@@ -21,7 +21,13 @@ from rpfc.codegen.check import (
     build_shared,
     find_compiler,
 )
-from rpfc.codegen.reference import flight_step_status, hover_command, loop_step_status
+from rpfc.codegen.reference import (
+    flight_reset_status,
+    flight_step_status,
+    hover_command,
+    loop_reset_status,
+    loop_step_status,
+)
 from rpfc.control.law import initial_state
 from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
 from rpfc.quadrotor.cascade import flight_control_initial_state
@@ -250,3 +256,54 @@ def test_fast_math_is_refused_unless_opted_in(tmp_path):
         [*base, "-ffast-math", "-DFM_ALLOW_FAST_MATH"], capture_output=True, text=True
     )
     assert allowed.returncode == 0, allowed.stderr
+
+
+def test_flight_reset_refuses_a_bad_initial_state_and_changes_nothing(paper_fc):
+    _design, lib = paper_fc
+    c = CFlightController(lib, "pfc_fc", "double")
+    x = hover_state(PAR)
+    x[0] = 0.3
+    assert c.reset(x) == STATUS["ok"] == c.status
+    sx_prev = c.state.translational.sx_prev[:]
+    assert sx_prev[0] != 0.0  # S x0 of the translational loop reads x0[0]
+    bad = {
+        "input_rejected": np.where(np.arange(16) == 4, np.nan, x),
+        "input_rejected ": np.where(np.arange(16) == 11, np.inf, x),
+        "pitch_rejected": np.where(np.arange(16) == 7, np.radians(89.0), x),
+    }
+    for status, xb in bad.items():
+        assert c.reset(xb) == STATUS[status.strip()], status
+        assert flight_reset_status(xb) == status.strip()
+        assert c.state.translational.sx_prev[:] == sx_prev  # the refused reset changed nothing
+    xr = hover_state(PAR)  # the rotor speeds x0[12..15] are not read
+    xr[12:16] = np.nan
+    assert c.reset(xr) == STATUS["ok"] == STATUS[flight_reset_status(xr)]
+    assert c.state.translational.sx_prev[:] == [0.0, 0.0, 0.0]
+
+
+def test_controller_reset_checks_only_the_states_s_reads(tmp_path):
+    """An RPFC whose switching matrix reads states 0 and 1 of three: a NaN in x0[2] is
+    accepted, one in x0[0] or x0[1] refused (the state unchanged), as the reference
+    says; a PFC reset reads no state."""
+    m = rpfc.DiscreteModel.from_continuous(
+        [[0, 1, 0], [0, 0, 0], [0, 0, -1]], [[0], [1], [0]], [[1, 0, 0]], 0.01
+    )
+    d = rpfc.RPFC(m, (80, 90, 150), 0.2, [[1.0, 10.0, 0.0]], (100, 110, 200), 0.5).design
+    res = export_c(d, tmp_path, name="rz", eliminate_zeros=True)
+    c = CController(build_shared(res), "rz", 3, 1, "double")
+    assert c.reset([0.2, 0.1, 0.0]) == STATUS["ok"]
+    sx_prev = c.field("sx_prev")
+    np.testing.assert_allclose(sx_prev, [0.2 + 10.0 * 0.1], rtol=1e-15)
+    for j in range(3):
+        x0 = np.array([0.2, 0.1, 0.0])
+        x0[j] = np.nan
+        status = loop_reset_status(d, x0, s_used=[0, 1])
+        assert c.reset(x0) == STATUS[status]
+        if j < 2:
+            assert status == "input_rejected"
+            np.testing.assert_array_equal(c.field("sx_prev"), sx_prev)
+        else:
+            assert status == "ok"
+    pfc = rpfc.PFC(m, (80, 90, 150), 0.2).design
+    cp = CController(build_shared(export_c(pfc, tmp_path / "p", name="pz")), "pz", 3, 1, "double")
+    assert cp.reset([np.nan] * 3) == STATUS["ok"] == STATUS[loop_reset_status(pfc, [np.nan] * 3)]

@@ -39,7 +39,7 @@ def test_zero_elimination_multiplies_only_the_non_zero_gains(tmp_path):
 
     def step(r):
         text = (r.out_dir / "t.c").read_text()
-        return text.split("static int law", 1)[1].split("void t_reset", 1)[0]
+        return text.split("static int law", 1)[1].split("int t_reset", 1)[0]
 
     assert _products(step(dense)) == 81
     assert _products(step(sparse)) == 24

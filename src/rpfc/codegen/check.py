@@ -78,7 +78,7 @@ def build_shared(
 def _bind(
     lib_path: Path, name: str, state_type: Any, real: Any, runtime_gains: bool
 ) -> tuple[Any, Any, Any, Any, tuple[Any, ...]]:
-    """Load the library and type ``NAME_reset`` and ``NAME_step`` (which returns the
+    """Load the library and type ``NAME_reset`` and ``NAME_step`` (both return a
     status); return (lib, reset, step, real pointer, leading arguments: the
     ``NAME_default_params`` pointer with runtime gains, else none)."""
     lib = ctypes.CDLL(str(lib_path))
@@ -92,7 +92,7 @@ def _bind(
         lead = (ctypes.c_void_p(ctypes.addressof(params)),)
         head = [ctypes.c_void_p]
     reset.argtypes = [*head, ctypes.POINTER(state_type), ptr]
-    reset.restype = None
+    reset.restype = ctypes.c_int
     step.argtypes = [*head, ctypes.POINTER(state_type), ptr, ptr, ptr]
     step.restype = ctypes.c_int
     return lib, reset, step, ptr, lead
@@ -158,10 +158,10 @@ class CController:
     def _arr(self, v: ArrayLike, n: int) -> NDArray[Any]:
         return np.ascontiguousarray(np.asarray(v, dtype=self._np).reshape(n))
 
-    def reset(self, x0: ArrayLike) -> None:
-        """Call ``NAME_reset``."""
+    def reset(self, x0: ArrayLike) -> int:
+        """Call ``NAME_reset``; return its ``NAME_STATUS_*`` code."""
         a = self._arr(x0, self.nx)
-        self._reset(*self._lead, ctypes.byref(self.state), a.ctypes.data_as(self._ptr))
+        return int(self._reset(*self._lead, ctypes.byref(self.state), a.ctypes.data_as(self._ptr)))
 
     def step(self, x: ArrayLike, yc: ArrayLike) -> NDArray[np.float64]:
         """Call ``NAME_step``; return u as float64 (the status in :attr:`status`)."""
@@ -227,10 +227,10 @@ class CFlightController:
             lib_path, name, State, real, runtime_gains
         )
 
-    def reset(self, x0: ArrayLike) -> None:
-        """Call ``NAME_reset``."""
+    def reset(self, x0: ArrayLike) -> int:
+        """Call ``NAME_reset``; return its ``NAME_STATUS_*`` code."""
         a = np.ascontiguousarray(np.asarray(x0, dtype=self._np).reshape(16))
-        self._reset(*self._lead, ctypes.byref(self.state), a.ctypes.data_as(self._ptr))
+        return int(self._reset(*self._lead, ctypes.byref(self.state), a.ctypes.data_as(self._ptr)))
 
     def step(self, x: ArrayLike, zeta_c: ArrayLike) -> NDArray[np.float64]:
         """Call ``NAME_step``; return the rotor commands as float64."""

@@ -6,6 +6,8 @@ not finite, when the pitch is within :data:`~rpfc.codegen.flight.PITCH_MARGIN_DE
 90 deg (flight controller), or when the command or the carried state would not be
 finite; the outputs are then the last valid command (a controller) or the hover
 command (the flight controller). An accepted step is ``saturated`` when a bound acted.
+A reset is refused (the state unchanged) when an entry of x0 it reads is not finite,
+and for the flight controller also at a pitch a step refuses.
 """
 
 from __future__ import annotations
@@ -21,7 +23,13 @@ from rpfc.control.law import law_step
 from rpfc.quadrotor.cascade import FlightControllerDesign, flight_control_step
 from rpfc.quadrotor.limits import limit_force_into, priority_mixer_into
 
-__all__ = ["flight_step_status", "hover_command", "loop_step_status"]
+__all__ = [
+    "flight_reset_status",
+    "flight_step_status",
+    "hover_command",
+    "loop_reset_status",
+    "loop_step_status",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -32,6 +40,17 @@ def _finite_state(state: Any) -> bool:
         if v is not None and not np.all(np.isfinite(v)):
             return False
     return True
+
+
+def loop_reset_status(design: Any, x0: ArrayLike, *, s_used: list[int] | None = None) -> str:
+    """The status of the exported controller's reset: ``"ok"``, or ``"input_rejected"``
+    when an entry of ``x0`` that ``S x0`` reads (``s_used``; all by default) is not
+    finite. A PFC reset reads no state."""
+    if getattr(design, "switching_matrix", None) is None:
+        return "ok"
+    xv = np.asarray(x0, dtype=float)
+    used = xv if s_used is None else xv[s_used]
+    return "ok" if bool(np.all(np.isfinite(used))) else "input_rejected"
 
 
 def loop_step_status(
@@ -74,6 +93,17 @@ def hover_command(design: FlightControllerDesign) -> FloatArray:
     if design.limits is not None:
         w = min(max(w, design.limits.omega_min), design.limits.omega_max)
     return np.full(4, w)
+
+
+def flight_reset_status(x0: ArrayLike) -> str:
+    """The status of the exported flight controller's reset: the input and pitch checks
+    of its step (:func:`flight_step_status`) on ``x0``."""
+    xv = np.asarray(x0, dtype=float)
+    if not np.all(np.isfinite(xv[:12])):
+        return "input_rejected"
+    if math.cos(xv[7]) < math.cos(math.radians(90.0 - PITCH_MARGIN_DEG)):
+        return "pitch_rejected"
+    return "ok"
 
 
 def flight_step_status(
