@@ -307,3 +307,28 @@ def test_controller_reset_checks_only_the_states_s_reads(tmp_path):
     pfc = rpfc.PFC(m, (80, 90, 150), 0.2).design
     cp = CController(build_shared(export_c(pfc, tmp_path / "p", name="pz")), "pz", 3, 1, "double")
     assert cp.reset([np.nan] * 3) == STATUS["ok"] == STATUS[loop_reset_status(pfc, [np.nan] * 3)]
+
+
+def test_state_nonfinite_alone_refuses_the_step_with_a_finite_clipped_command(tmp_path):
+    """An RPFC with input limits at x = 1e308: u0 = Kx x overflows to -inf while S x and
+    u1 stay finite, so the clipped command is finite (-1) but the carried u0 is not: the
+    step is refused as state non-finite, the output stays at the last valid command and
+    the state is unchanged."""
+    m = rpfc.DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    d = rpfc.design_rpfc(
+        m, (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5, "zero",
+        input_limits=(-1.0, 1.0), anti_windup="applied",
+    )  # fmt: skip
+    big = np.finfo(float).max
+    assert abs(d.pfc.Kx[0, 0]) > big / 1e308  # u0 = Kx x overflows
+    assert abs(d.switching_matrix[0, 0]) < big / 1e308  # S x does not
+    c = CController(build_shared(export_c(d, tmp_path, name="sn")), "sn", 2, 1, "double")
+    assert c.reset([0.0, 0.0]) == STATUS["ok"]
+    good = c.step([0.1, 0.0], [1.0])
+    sigma = c.field("sigma")
+    out = c.step([1e308, 0.0], [1.0])
+    assert c.status == STATUS["state_nonfinite"]
+    np.testing.assert_array_equal(out, good)
+    np.testing.assert_array_equal(c.field("sigma"), sigma)
+    c.step([0.1, 0.0], [1.0])  # and the next good sample is a normal step
+    assert c.status in (STATUS["ok"], STATUS["saturated"])
