@@ -292,20 +292,27 @@ def _note_compiling(con: Console, module: str, label: str = "flight kernels") ->
 
 def _reproduction_page(rep: Any, out: Path) -> Path:
     """Save the six flights under ``out/flights/`` and write ``out/interactive.html``."""
+    from concurrent.futures import ThreadPoolExecutor
+
     from rpfc.report.pages import FLIGHTS_DIR, save_flight_files, write_flights_page
     from rpfc.report.paper import ERRATA
+    from rpfc.report.reproduce import PAPER_RUNS
     from rpfc.report.settings import paper_settings
     from rpfc.report.tables import table_html
 
     links: list[tuple[str, Any]] = [(f"{k}: {p.name}", p) for k, p in rep.files.items()]
-    flights = {}
-    from rpfc.report.reproduce import PAPER_RUNS
-
-    for ctrl, cond in [key for key in PAPER_RUNS if key in rep.results]:
-        r = rep.results[(ctrl, cond)]
-        name = f"{ctrl}-condition{cond}"
-        links += save_flight_files(r, out / FLIGHTS_DIR, name, ".csv.gz")  # 47 -> 19 MB
-        flights[f"{ctrl.upper()}, Condition {cond}"] = r
+    runs = [key for key in PAPER_RUNS if key in rep.results]
+    flights = {f"{c.upper()}, Condition {n}": rep.results[(c, n)] for c, n in runs}
+    # two threads: one compresses (zlib lets go of the GIL) while the other formats text
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        saved = pool.map(
+            lambda run: save_flight_files(
+                rep.results[run], out / FLIGHTS_DIR, f"{run[0]}-condition{run[1]}", ".csv.gz"
+            ),
+            runs,
+        )
+        for files in saved:  # in the runs' order
+            links += files
     return write_flights_page(
         flights,
         out / "interactive.html",

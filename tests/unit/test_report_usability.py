@@ -161,6 +161,11 @@ def test_csv_gz_holds_the_same_text_and_the_sidecar_rule(flight, tmp_path):
         sidecar = json.loads((tmp_path / f"{name}.units.json").read_text(encoding="utf-8"))
         assert sidecar["fields"][0]["name"] == "t"
     assert packed.stat().st_size < plain.stat().st_size / 2
+    # the same flight, the same bytes; the gzip header names the CSV, not a temporary file
+    (tmp_path / "sub").mkdir()
+    again = flight.to_csv(tmp_path / "sub" / "g.csv.gz")
+    assert again.read_bytes() == packed.read_bytes()
+    assert packed.read_bytes()[10:16] == b"g.csv\x00"
 
 
 def test_compare_out_saves_each_flight_compressed_and_view_links_them(tmp_path, capsys):

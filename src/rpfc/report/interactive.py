@@ -73,17 +73,32 @@ def thin(n: int) -> NDArray[np.int64]:
     return idx
 
 
-def plotly_div(fig: Any, div_id: str, height: int, top: int = 50) -> str:
+def plotly_div(
+    fig: Any,
+    div_id: str,
+    height: int,
+    top: int = 50,
+    frames: list[dict[str, Any]] | None = None,
+) -> str:
     """A Plotly figure as an HTML fragment (no library: :func:`plotly_head` has it);
-    ``top`` is the top margin, px (room for the title)."""
+    ``top`` is the top margin, px (room for the title). ``frames``: animation frames as
+    plain dicts, serialised as given (not validated; the figure itself is)."""
+    import plotly.io as pio
+
     fig.update_layout(height=height, margin={"l": 60, "r": 20, "t": top, "b": 40})
+    spec: Any = fig
+    if frames is not None:
+        spec = fig.to_dict()
+        spec["frames"] = frames
     return str(
-        fig.to_html(
+        pio.to_html(
+            spec,
             full_html=False,
             include_plotlyjs=False,
             div_id=div_id,
             config={"responsive": True, "displaylogo": False},
             auto_play=False,
+            validate=frames is None,
         )
     )
 

@@ -157,7 +157,7 @@ def replay_html(
             )
         )
         moving += [starts[-1], starts[-1] + 1, starts[-1] + 2]
-    frames = []
+    frames: list[dict[str, Any]] = []
     steps: list[dict[str, Any]] = []
     spacing = float(frames_at[1] - frames_at[0]) if frames_at.size > 1 else 1.0
     digits = _decimals(spacing)  # the round step's labels: 0.0, 0.5, 1.0, ...
@@ -180,7 +180,7 @@ def replay_html(
         rows = ["; ".join(parts[i : i + per_line]) for i in range(0, len(parts), per_line)]
         title = "<br>".join([f"t = {name} s", *rows])
         frames.append(
-            go.Frame(name=name, data=data, traces=moving, layout={"title": {"text": title}})
+            {"name": name, "data": data, "traces": moving, "layout": {"title": {"text": title}}}
         )
         label = f"{t:.{digits}f}"
         if steps and label == steps[-1]["label"]:  # the end, just after a round time
@@ -199,11 +199,10 @@ def replay_html(
                 ],
             }
         )
-    fig.frames = frames
     ranges = _scene_ranges(items, scale)
     fig.update_layout(
         title={
-            "text": frames[0].layout.title.text if frames else "",
+            "text": frames[0]["layout"]["title"]["text"] if frames else "",
             "x": 0.0,
             "xref": "paper",
             "xanchor": "left",
@@ -285,7 +284,9 @@ def replay_html(
         ],
     )
     lines = 1 + -(-len(items) // per_line)
-    return plotly_div(fig, div_id, 700 + 18 * (lines - 2), top=18 * lines + 30)
+    # the frames are plain dicts of the shapes above, attached unvalidated: plotly's
+    # validation of ~200 frames (and its copy of them) took most of a page's time
+    return plotly_div(fig, div_id, 700 + 18 * (lines - 2), top=18 * lines + 30, frames=frames)
 
 
 def _decimals(step: float) -> int:
