@@ -168,6 +168,7 @@ def test_csv_gz_holds_the_same_text_and_the_sidecar_rule(flight, tmp_path):
     assert packed.read_bytes()[10:16] == b"g.csv\x00"
 
 
+@pytest.mark.integration  # two end-to-end commands: compare --out, then view
 def test_compare_out_saves_each_flight_compressed_and_view_links_them(tmp_path, capsys):
     out = tmp_path / "cmp"
     scen = _short_scenario(tmp_path)
