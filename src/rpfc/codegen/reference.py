@@ -96,8 +96,10 @@ def hover_command(design: FlightControllerDesign) -> FloatArray:
 
 
 def flight_reset_status(x0: ArrayLike) -> str:
-    """The status of the exported flight controller's reset: the input and pitch checks
-    of its step (:func:`flight_step_status`) on ``x0``."""
+    """The status of the exported flight controller's reset, the checks of the vehicle
+    state its step makes too (:func:`flight_step_status`): ``"input_rejected"`` when
+    ``x0[0..11]`` is not finite, ``"pitch_rejected"`` within the pitch margin of 90 deg,
+    else ``"ok"``."""
     xv = np.asarray(x0, dtype=float)
     if not np.all(np.isfinite(xv[:12])):
         return "input_rejected"
@@ -118,10 +120,11 @@ def flight_step_status(
     xv, zc = np.asarray(x, dtype=float), np.asarray(zeta_c, dtype=float)
     last = np.asarray(omega_last, dtype=float)
     hover = hover_command(design)
-    if not (np.all(np.isfinite(xv[:12])) and np.all(np.isfinite(zc))):
-        return hover, "input_rejected", state, last
-    if math.cos(xv[7]) < math.cos(math.radians(90.0 - PITCH_MARGIN_DEG)):
-        return hover, "pitch_rejected", state, last
+    checked = "ok" if np.all(np.isfinite(zc)) else "input_rejected"
+    if checked == "ok":
+        checked = flight_reset_status(xv)  # the state's checks, as a reset's
+    if checked != "ok":
+        return hover, checked, state, last
     with np.errstate(all="ignore"):
         out, new = flight_control_step(design, state, xv, zc)
     sat = bool(out.clipped) or out.thrust_given_up != 0.0

@@ -360,7 +360,7 @@ def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
     links: list[tuple[str, Path]] = [(f"{k}: {p.name}", p) for k, p in files.items()]
     for kind, r in cmp.results.items():
         saved = save_flight_files(r, out / FLIGHTS_DIR, kind, ".csv.gz")
-        files[f"flight_{kind}"] = saved[-1][1]
+        files[f"flight_{kind}"] = next(path for _, path in saved if path.suffix == ".npz")
         links += saved
     files["page"] = write_comparison_page(
         cmp, out / "compare.html", table_html=comparison_markdown_html(cmp), data_files=links
