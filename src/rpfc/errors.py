@@ -31,6 +31,7 @@ __all__ = [
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
     "EXIT_RESOURCE_BUDGET",
+    "CampaignError",
     "ControllerStateError",
     "DesignError",
     "EnvironmentFailureError",
@@ -38,6 +39,7 @@ __all__ = [
     "RpfcError",
     "ScenarioError",
     "SimulationError",
+    "TuneError",
     "UnstableDesignWarning",
 ]
 
@@ -91,6 +93,33 @@ class ScenarioError(RpfcError, ValueError):
     Traceback (most recent call last):
     ...
     rpfc.errors.ScenarioError: simulation.duration must be positive (s), got -1.0
+    """
+
+
+class CampaignError(ScenarioError):
+    """A campaign file or dictionary is invalid (its keys, its grid or random parameters,
+    a run's scenario, a controller it cannot fly); the message names the key.
+
+    A :class:`ScenarioError`, so that one clause catches a bad scenario and a bad
+    campaign alike.
+
+    Examples
+    --------
+    >>> from rpfc.campaign import load_campaign
+    >>> load_campaign({"base": "paper-pfc-condition1", "seed": -1})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.CampaignError: campaign file: seed must be a non-negative integer, got -1
+    """
+
+
+class TuneError(ScenarioError):
+    """A tune file or dictionary is invalid; the message names the key.
+
+    Examples
+    --------
+    >>> issubclass(TuneError, ScenarioError), TuneError.exit_code
+    (True, 2)
     """
 
 

@@ -52,7 +52,7 @@ import numpy as np
 import pydantic
 
 from rpfc.budget import check_campaign
-from rpfc.errors import ScenarioError
+from rpfc.errors import CampaignError, ScenarioError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
@@ -108,7 +108,7 @@ def safe_folder_name(name: Any) -> str:
 
     Raises
     ------
-    ScenarioError
+    CampaignError
         Naming the key ``name``: only letters, digits, ``.``, ``_`` and ``-``, starting with
         a letter or digit, at most 100 characters (so never a path, ``..`` or hidden).
 
@@ -119,10 +119,10 @@ def safe_folder_name(name: Any) -> str:
     >>> safe_folder_name("../../x")
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: campaign name must be a folder name (letters, digits, ...
+    rpfc.errors.CampaignError: campaign name must be a folder name (letters, digits, ...
     """
     if not isinstance(name, str) or not _FOLDER_NAME.fullmatch(name):
-        raise ScenarioError(
+        raise CampaignError(
             "campaign name must be a folder name (letters, digits, '.', '_', '-', starting "
             f"with a letter or digit, at most 100 characters), got {name!r}; set name = "
             '"..." in the campaign file'
@@ -247,7 +247,7 @@ def _nest(params: dict[str, Any]) -> dict[str, Any]:
         for part in parents:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise ScenarioError(f"campaign parameter {dotted!r}: {part} is not a table")
+                raise CampaignError(f"campaign parameter {dotted!r}: {part} is not a table")
         node[last] = value
     return tree
 
@@ -264,7 +264,7 @@ def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
     try:
         return cls.__pydantic_validator__.validate_python(values)
     except pydantic.ValidationError as exc:
-        raise ScenarioError(error_message(exc, cls, where.rstrip("."))) from None
+        raise CampaignError(error_message(exc, cls, where.rstrip("."))) from None
 
 
 @functools.lru_cache(maxsize=8)
@@ -289,13 +289,13 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     >>> apply_parameters(s, {"mismatch.mass": True})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: mismatch.mass must be a number, got True
+    rpfc.errors.CampaignError: mismatch.mass must be a number, got True
     """
     changes = _nest(params)
     if "condition" in params:
         cond = params["condition"]
         if isinstance(cond, bool) or not isinstance(cond, int):
-            raise ScenarioError(f"condition must be 1, 2 or 3, got {cond!r}")
+            raise CampaignError(f"condition must be 1, 2 or 3, got {cond!r}")
         changes["disturbance"] = {**_condition_disturbance(cond), **changes.get("disturbance", {})}
         changes["condition"] = cond
     scenario = _with(base, changes, "") if changes else base
@@ -305,7 +305,7 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
 def _factor(params: dict[str, Any], key: str) -> float:
     value = params.get(key, 1.0)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"{key} must be a finite number (a factor), got {value!r}")
+        raise CampaignError(f"{key} must be a finite number (a factor), got {value!r}")
     return float(value)
 
 
@@ -323,7 +323,7 @@ def _base_scenario(value: str, folder: Path) -> Scenario:
         try:
             return load_scenario(value)
         except ScenarioError as exc:
-            raise ScenarioError(f"base: {exc}") from None
+            raise CampaignError(f"base: {exc}") from None
     path = Path(value)
     if not path.is_absolute():
         path = folder / path
@@ -335,7 +335,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
 
     Raises
     ------
-    ScenarioError
+    CampaignError
         Naming the key at fault; every run's scenario is also validated.
 
     Examples
@@ -350,7 +350,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         data, here = source, folder or Path.cwd()
     else:
         path = Path(source)
-        data = read_toml(path, ScenarioError, "campaign")
+        data = read_toml(path, CampaignError, "campaign")
         here = path.parent
     declared = validate_campaign(data)
     base = _base_scenario(declared.base, here)
@@ -378,7 +378,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
             try:
                 apply_parameters(base, {name: value})
             except ScenarioError as exc:
-                raise ScenarioError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
+                raise CampaignError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()
@@ -391,5 +391,5 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         try:
             spec.scenario(run)
         except ScenarioError as exc:
-            raise ScenarioError(f"campaign run {run.index} ({run.parameters}): {exc}") from exc
+            raise CampaignError(f"campaign run {run.index} ({run.parameters}): {exc}") from exc
     return spec

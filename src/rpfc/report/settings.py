@@ -3,10 +3,12 @@
 A scenario holds every key of every controller kind (an RPFC scenario still carries the
 MPC horizon and the ISMC switching gain) and every optional section (wind, sensors,
 limits). The report lists what was *used*: per loop, the keys its controller kind reads
-(:data:`LOOP_KEYS_BY_KIND`, the keys :meth:`rpfc.sim.loops.LoopSettings.design` passes on),
-the loop's kind resolved (never blank), the disturbance keys of its kind, and the optional
-sections only where they differ from their defaults. Units come from the scenario's JSON
-Schema (the declarations), never from a second table.
+(:data:`rpfc.sim.loops.LOOP_KEYS_BY_KIND`, the keys :meth:`rpfc.sim.loops.LoopSettings.design`
+passes on), the loop's kind resolved (never blank), the command and disturbance keys of
+their kinds (the components' ``keys``, :mod:`rpfc.sim.commands`,
+:mod:`rpfc.sim.disturbances`), and the optional sections only where they differ from their
+defaults. Which keys belong to which kind is declared there, once. Units come from the
+scenario's JSON Schema (the declarations), never from a second table.
 """
 
 from __future__ import annotations
@@ -15,6 +17,10 @@ import json
 from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
+
+from rpfc.sim.commands import COMMAND_KEYS as _COMMAND_KEYS
+from rpfc.sim.disturbances import DISTURBANCE_KEYS as _DISTURBANCE_KEYS
+from rpfc.sim.loops import LOOP_KEYS_BY_KIND
 
 __all__ = [
     "LOOP_KEYS_BY_KIND",
@@ -29,58 +35,6 @@ __all__ = [
 #: (group title, [(dotted key, value text, unit)]).
 SettingsGroups = list[tuple[str, list[tuple[str, str, str]]]]
 
-_PFC_KEYS = ("coincidence_points", "time_constant", "input_limits")
-#: The loop keys each controller kind reads (besides ``kind``).
-LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {
-    "pfc": _PFC_KEYS,
-    "rpfc": (
-        *_PFC_KEYS,
-        "switching_matrix",
-        "sigma_coincidence_points",
-        "sigma_time_constant",
-        "sigma_reference",
-        "anti_windup",
-    ),
-    "mpc": (
-        "coincidence_points",
-        "time_constant",
-        "horizon",
-        "input_weight",
-        "input_bound",
-        "input_weight_fraction",
-    ),
-    "pid": ("coincidence_points", "time_constant", "input_bound", "input_weight_fraction"),
-    "ismc": (
-        "coincidence_points",
-        "time_constant",
-        "switching_matrix",
-        "sigma_time_constant",
-        "reaching_rate",
-        "switching_gain",
-    ),
-    "ismc-bl": (
-        "coincidence_points",
-        "time_constant",
-        "switching_matrix",
-        "sigma_time_constant",
-        "reaching_rate",
-        "switching_gain",
-        "boundary_layer",
-    ),
-}
-#: The disturbance keys each disturbance kind reads.
-_DISTURBANCE_KEYS = {
-    "none": (),
-    "constant": ("force", "moment", "frame"),
-    "periodic": ("force", "moment", "angular_frequency", "frame"),
-}
-#: The command keys each command kind reads.
-_COMMAND_KEYS = {
-    "paper": ("amplitude", "angular_frequency"),
-    "as-printed": ("amplitude", "angular_frequency"),
-    "hover": (),
-    "step": ("amplitude", "start"),
-}
 #: Always shown (the flight cannot be read without them).
 _CORE = ("simulation", "vehicle", "command", "disturbance", "controller")
 

@@ -15,7 +15,7 @@ import pydantic
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, Strict
 from pydantic_core import PydanticCustomError
 
-from rpfc.errors import ScenarioError
+from rpfc.errors import CampaignError, ScenarioError
 from rpfc.fields import Finite, Integer, Text, error_message, key, length_check
 from rpfc.sim.specs import Scenario
 
@@ -179,7 +179,7 @@ def validate_campaign(data: Any) -> CampaignFile:
 
     Raises
     ------
-    ScenarioError
+    CampaignError
         Naming the dotted key at fault (``campaign seed must be >= 0, got -1``).
 
     Examples
@@ -187,11 +187,11 @@ def validate_campaign(data: Any) -> CampaignFile:
     >>> validate_campaign({"base": "paper-pfc-condition1", "grid": {"vehicle.mas": [1.0]}})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: campaign file: grid: unknown key vehicle.mas (did you mean ...
+    rpfc.errors.CampaignError: campaign file: grid: unknown key vehicle.mas (did you mean ...
     """
     if not isinstance(data, dict):
-        raise ScenarioError(f"a campaign must be a table, got {type(data).__name__}")
+        raise CampaignError(f"a campaign must be a table, got {type(data).__name__}")
     try:
         return CampaignFile.model_validate(data)
     except pydantic.ValidationError as exc:
-        raise ScenarioError("campaign file: " + error_message(exc, CampaignFile)) from None
+        raise CampaignError("campaign file: " + error_message(exc, CampaignFile)) from None

@@ -25,7 +25,11 @@ from rpfc._jit import jitable, njit
 from rpfc.sim.kinds import COMMAND_KINDS
 
 __all__ = [
+    "COMMAND_COMPONENTS",
+    "COMMAND_KEYS",
     "COMMAND_PARAMETERS",
+    "PAPER_AMPLITUDE",
+    "PAPER_COMMAND_FREQUENCY",
     "AsPrintedCommand",
     "Command",
     "HoverCommand",
@@ -52,6 +56,12 @@ PAPER = COMMAND_KINDS.index("paper")
 AS_PRINTED = COMMAND_KINDS.index("as-printed")
 HOVER = COMMAND_KINDS.index("hover")
 STEP = COMMAND_KINDS.index("step")
+
+
+#: The paper's command amplitude (c_x, c_y, c_z), m (Table 1), and w_c, rad/s: the one set
+#: of defaults of the components and of the ``[command]`` keys.
+PAPER_AMPLITUDE: tuple[float, float, float] = (2.5, 2.5, 2.0)
+PAPER_COMMAND_FREQUENCY = 2.0 * math.pi / 100.0
 
 
 @jitable
@@ -160,9 +170,11 @@ class PaperCommand:
     [[0.0, 0.0, -2.0]]
     """
 
-    amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
-    angular_frequency: float = 2.0 * math.pi / 100.0
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
+    angular_frequency: float = PAPER_COMMAND_FREQUENCY
     code: ClassVar[int] = PAPER
+    kind: ClassVar[str] = "paper"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
@@ -185,9 +197,11 @@ class AsPrintedCommand:
     [[0.0, 2.5, 2.0]]
     """
 
-    amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
-    angular_frequency: float = 2.0 * math.pi / 100.0
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
+    angular_frequency: float = PAPER_COMMAND_FREQUENCY
     code: ClassVar[int] = AS_PRINTED
+    kind: ClassVar[str] = "as-printed"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
@@ -209,6 +223,8 @@ class HoverCommand:
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     code: ClassVar[int] = HOVER
+    kind: ClassVar[str] = "hover"
+    keys: ClassVar[tuple[str, ...]] = ()  # the file's hover holds the start (origin)
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude)."""
@@ -222,15 +238,20 @@ class HoverCommand:
 class StepCommand:
     """A step to ``amplitude`` (m, NED) at ``t >= start`` (s) from the origin.
 
+    The defaults are those of ``[command]`` (:data:`PAPER_AMPLITUDE`, ``start = 0``), so
+    that ``StepCommand()`` flies what ``kind = "step"`` alone flies.
+
     Examples
     --------
     >>> StepCommand((1.0, 0.0, -1.0), start=0.5)(np.array([0.0, 1.0])).tolist()
     [[0.0, 0.0, 0.0], [1.0, 0.0, -1.0]]
     """
 
-    amplitude: tuple[float, float, float] = (1.0, 1.0, -1.0)
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
     start: float = 0.0
     code: ClassVar[int] = STEP
+    kind: ClassVar[str] = "step"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "start")
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
@@ -238,3 +259,14 @@ class StepCommand:
 
     def __call__(self, t: FloatArray) -> FloatArray:
         return _evaluate(self.parameters(), t)
+
+
+#: The component of each ``[command] kind`` (one class per kind, in COMMAND_KINDS order):
+#: a component's ``keys`` are the ``[command]`` keys it is built from (and reads).
+COMMAND_COMPONENTS: dict[str, type[PaperCommand | AsPrintedCommand | HoverCommand | StepCommand]] = {
+    c.kind: c for c in (PaperCommand, AsPrintedCommand, HoverCommand, StepCommand)
+}
+#: The ``[command]`` keys each kind reads (besides ``kind``).
+COMMAND_KEYS: dict[str, tuple[str, ...]] = {k: c.keys for k, c in COMMAND_COMPONENTS.items()}
+if tuple(COMMAND_COMPONENTS) != COMMAND_KINDS:  # pragma: no cover - a declaration error
+    raise ImportError("COMMAND_COMPONENTS must list every command kind, in COMMAND_KINDS order")

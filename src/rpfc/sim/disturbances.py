@@ -39,11 +39,14 @@ from rpfc._jit import jitable, njit
 from rpfc.sim.kinds import DISTURBANCE_KINDS, FRAMES
 
 __all__ = [
+    "DISTURBANCE_COMPONENTS",
     "DISTURBANCE_INPUT_WIDTH",
+    "DISTURBANCE_KEYS",
     "DISTURBANCE_PARAMETERS",
     "ConstantDisturbance",
     "Disturbance",
     "NoDisturbance",
+    "PAPER_DISTURBANCE_FREQUENCY",
     "PeriodicDisturbance",
     "disturbance_input_into",
     "disturbance_sample_into",
@@ -70,6 +73,10 @@ NONE = DISTURBANCE_KINDS.index("none")
 CONSTANT = DISTURBANCE_KINDS.index("constant")
 PERIODIC = DISTURBANCE_KINDS.index("periodic")
 INERTIAL = FRAMES.index("inertial")
+
+#: The fitted w_d of the paper's periodic disturbance, rad/s (Table 1 prints 2 pi / 3;
+#: see docs/readings.md): the default of the component and of ``[disturbance]``.
+PAPER_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 10.0
 
 #: Columns of the disturbance inputs per sample (``w[4:13]`` of the dynamics' input):
 #: body force (N), body moment (N m), inertial force (N).
@@ -187,6 +194,8 @@ class NoDisturbance:
 
     frame: str = "body"
     code: ClassVar[int] = NONE
+    kind: ClassVar[str] = "none"
+    keys: ClassVar[tuple[str, ...]] = ()
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
@@ -211,6 +220,8 @@ class ConstantDisturbance:
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frame: str = "body"
     code: ClassVar[int] = CONSTANT
+    kind: ClassVar[str] = "constant"
+    keys: ClassVar[tuple[str, ...]] = ("force", "moment", "frame")
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
@@ -234,9 +245,11 @@ class PeriodicDisturbance:
 
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    angular_frequency: float = 2.0 * math.pi / 10.0
+    angular_frequency: float = PAPER_DISTURBANCE_FREQUENCY
     frame: str = "body"
     code: ClassVar[int] = PERIODIC
+    kind: ClassVar[str] = "periodic"
+    keys: ClassVar[tuple[str, ...]] = ("force", "moment", "angular_frequency", "frame")
 
     def parameters(self) -> FloatArray:
         """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
@@ -244,3 +257,16 @@ class PeriodicDisturbance:
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         return _evaluate(self.parameters(), t)
+
+
+#: The component of each ``[disturbance] kind`` (one class per kind, in DISTURBANCE_KINDS
+#: order): a component's ``keys`` are the ``[disturbance]`` keys it is built from.
+DISTURBANCE_COMPONENTS: dict[
+    str, type[NoDisturbance | ConstantDisturbance | PeriodicDisturbance]
+] = {c.kind: c for c in (NoDisturbance, ConstantDisturbance, PeriodicDisturbance)}
+#: The ``[disturbance]`` keys each kind reads (besides ``kind``).
+DISTURBANCE_KEYS: dict[str, tuple[str, ...]] = {
+    k: c.keys for k, c in DISTURBANCE_COMPONENTS.items()
+}
+if tuple(DISTURBANCE_COMPONENTS) != DISTURBANCE_KINDS:  # pragma: no cover
+    raise ImportError("DISTURBANCE_COMPONENTS must list every kind, in DISTURBANCE_KINDS order")

@@ -29,10 +29,47 @@ from rpfc.fields import (
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
-__all__ = ["ControllerSpec", "LoopSettings"]
+__all__ = ["LOOP_KEYS_BY_KIND", "ControllerSpec", "LoopSettings"]
 
 #: The paper's baselines bound each translational input to this fraction of the weight.
 WEIGHT_FRACTION = 0.5
+
+_PFC_KEYS = ("coincidence_points", "time_constant", "input_limits")
+_ISMC_KEYS = (
+    "coincidence_points",
+    "time_constant",
+    "switching_matrix",
+    "sigma_time_constant",
+    "reaching_rate",
+    "switching_gain",
+)
+#: The ``[controller.<loop>]`` keys each controller kind reads (besides ``kind``): the
+#: keys :meth:`LoopSettings.design` passes on for that kind (the one home of this list;
+#: reports show these keys only).
+LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {
+    "pfc": _PFC_KEYS,
+    "rpfc": (
+        *_PFC_KEYS,
+        "switching_matrix",
+        "sigma_coincidence_points",
+        "sigma_time_constant",
+        "sigma_reference",
+        "anti_windup",
+    ),
+    "mpc": (
+        "coincidence_points",
+        "time_constant",
+        "horizon",
+        "input_weight",
+        "input_bound",
+        "input_weight_fraction",
+    ),
+    "pid": ("coincidence_points", "time_constant", "input_bound", "input_weight_fraction"),
+    "ismc": _ISMC_KEYS,
+    "ismc-bl": (*_ISMC_KEYS, "boundary_layer"),
+}
+if set(LOOP_KEYS_BY_KIND) != set(CONTROLLER_KINDS):  # pragma: no cover - a declaration error
+    raise ImportError("LOOP_KEYS_BY_KIND must list every controller kind")
 
 
 #: Three numbers, +-inf allowed (one bound per input channel).

@@ -26,19 +26,27 @@ from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.limits import CascadeLimits
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
-from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
+from rpfc.sim.commands import (
+    COMMAND_COMPONENTS,
+    COMMAND_KEYS,
+    PAPER_AMPLITUDE,
+    PAPER_COMMAND_FREQUENCY,
+    Command,
+)
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
 from rpfc.sim.disturbances import (
-    ConstantDisturbance,
+    DISTURBANCE_COMPONENTS,
+    DISTURBANCE_KEYS,
+    PAPER_DISTURBANCE_FREQUENCY,
     Disturbance,
-    NoDisturbance,
-    PeriodicDisturbance,
 )
 from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, ENGINE_NAMES, FRAMES
 from rpfc.sim.loops import ControllerSpec
 from rpfc.sim.wind import WindSpec
 
 __all__ = [
+    "NOT_FLOWN",
+    "PAPER_DISTURBANCE_FREQUENCY",
     "CommandSpec",
     "DisturbanceSpec",
     "MismatchSpec",
@@ -46,9 +54,19 @@ __all__ = [
     "SimulationSettings",
 ]
 
-#: The fitted w_d of the paper's periodic disturbance, rad/s (Table 1 prints 2 pi / 3;
-#: see docs/readings.md).
-PAPER_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 10.0
+#: The declared keys that do not change a flight's record, and why (every other key
+#: does, for the kinds that read it: :data:`~rpfc.sim.commands.COMMAND_KEYS`,
+#: :data:`~rpfc.sim.disturbances.DISTURBANCE_KEYS`,
+#: :data:`~rpfc.sim.loops.LOOP_KEYS_BY_KIND`; tests/unit/test_keys_reach_engine.py
+#: perturbs each key in turn and checks it).
+NOT_FLOWN: dict[str, str] = {
+    "name": "a label",
+    "description": "a label",
+    "condition": "a label; the disturbance itself is declared in [disturbance]",
+    "simulation.engine": "chooses the engine; every engine flies the same record",
+    "controller.rotational.input_weight_fraction": "the rotational loop's input_bound is a "
+    "moment (N m), never a fraction of the weight",
+}
 
 
 @declared("simulation", ScenarioError)
@@ -142,22 +160,23 @@ class CommandSpec:
         default="paper",
     )
     amplitude: Vec3 = key(
-        "(c_x, c_y, c_z); for step the target position (NED)", "m", default=(2.5, 2.5, 2.0)
+        "(c_x, c_y, c_z); for step the target position (NED)", "m", default=PAPER_AMPLITUDE
     )
     angular_frequency: Number = key(
-        "w_c", "rad/s", default=2.0 * math.pi / 100.0, allow_inf_nan=False
+        "w_c", "rad/s", default=PAPER_COMMAND_FREQUENCY, allow_inf_nan=False
     )
     start: Number = key("step time (step only)", "s", default=0.0, allow_inf_nan=False)
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys this kind reads (besides ``kind``; :data:`~rpfc.sim.commands.COMMAND_KEYS`)."""
+        return COMMAND_KEYS[self.kind]
+
     def build(self) -> Command:
-        """The command component."""
-        if self.kind == "paper":
-            return PaperCommand(self.amplitude, self.angular_frequency)
-        if self.kind == "as-printed":
-            return AsPrintedCommand(self.amplitude, self.angular_frequency)
-        if self.kind == "hover":
-            return HoverCommand()
-        return StepCommand(self.amplitude, self.start)
+        """The command component of this kind (:data:`~rpfc.sim.commands.COMMAND_COMPONENTS`),
+        built from the keys it reads."""
+        component = COMMAND_COMPONENTS[self.kind]
+        return component(**{k: getattr(self, k) for k in component.keys})
 
 
 @declared("disturbance", ScenarioError)
@@ -206,13 +225,18 @@ class DisturbanceSpec:
         "frame of the force: body (the paper) or inertial (e.g. a wind force)", default="body"
     )
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys this kind reads (besides ``kind``;
+        :data:`~rpfc.sim.disturbances.DISTURBANCE_KEYS`)."""
+        return DISTURBANCE_KEYS[self.kind]
+
     def build(self) -> Disturbance:
-        """The disturbance component."""
-        if self.kind == "none":
-            return NoDisturbance()
-        if self.kind == "constant":
-            return ConstantDisturbance(self.force, self.moment, self.frame)
-        return PeriodicDisturbance(self.force, self.moment, self.angular_frequency, self.frame)
+        """The disturbance component of this kind
+        (:data:`~rpfc.sim.disturbances.DISTURBANCE_COMPONENTS`), built from the keys it
+        reads."""
+        component = DISTURBANCE_COMPONENTS[self.kind]
+        return component(**{k: getattr(self, k) for k in component.keys})
 
     def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
         """A copy with the force and moment amplitudes multiplied by factors."""
