@@ -274,22 +274,17 @@ def test_translational_bound_is_half_the_weight_of_the_vehicle():
         dataclasses.replace(loop, kind="pid").design(model, "pid", "translational")
 
 
-def test_campaign_varying_the_mass_scales_the_bound(tmp_path):
-    spec = load_campaign(
-        {"name": "m", "base": "paper-pid-condition1", "grid": {"vehicle.mass": [0.5, 1.0, 2.0]}},
-        tmp_path,
-    )
+def test_varying_the_mass_scales_the_bound():
+    base = paper_scenario("pid", 1)
     bounds = []
-    for run in spec.runs():
-        fc = spec.scenario(run).flight_controller()
+    for m in (0.5, 1.0, 2.0):
+        fc = apply_parameters(base, {"vehicle.mass": m}).flight_controller()
         bounds.append(fc.translational.u_max.tolist())
         assert fc.translational.u_min.tolist() == [-b for b in bounds[-1]]
     g = 9.80665
     assert bounds == [[0.5 * m * g] * 3 for m in (0.5, 1.0, 2.0)]
     # an explicit bound in the scenario wins over the weight fraction
-    s = apply_parameters(
-        spec.base, {"vehicle.mass": 2.0, "controller.translational.input_bound": 3.0}
-    )
+    s = apply_parameters(base, {"vehicle.mass": 2.0, "controller.translational.input_bound": 3.0})
     assert s.flight_controller().translational.u_max.tolist() == [3.0] * 3
 
 

@@ -56,6 +56,7 @@ from rpfc.errors import CampaignError, ScenarioError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
+from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
 from rpfc.sim.scenario_file import is_preset_name
 
@@ -65,6 +66,7 @@ __all__ = [
     "CampaignSpec",
     "RunSpec",
     "apply_parameters",
+    "check_flyable",
     "load_campaign",
 ]
 
@@ -318,6 +320,41 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     return scenario
 
 
+def check_flyable(scenario: Scenario, where: str) -> None:
+    """Refuse a run the campaign kernels cannot fly, naming the controller or the part.
+
+    The campaign kernels fly PFC and RPFC loops and the built-in command and disturbance
+    kinds; the baselines (``mpc``, ``pid``, ``ismc``, ``ismc-bl``) and user objects fly
+    one flight at a time on the Python engine (``rpfc compare``, :func:`rpfc.simulate`).
+
+    Raises
+    ------
+    CampaignError
+        Naming ``where``, the loop and the controller kind.
+
+    Examples
+    --------
+    >>> check_flyable(paper_scenario("mpc", 1), "base")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.CampaignError: base: controller kind 'mpc' (translational loop): campaigns ...
+    """
+    c = scenario.controller
+    for loop in ("translational", "rotational"):
+        kind = getattr(c, loop).kind or c.kind
+        if kind not in COMPILED_CONTROLLER_KINDS:
+            raise CampaignError(
+                f"{where}: controller kind {kind!r} ({loop} loop): campaigns fly "
+                f"{' and '.join(COMPILED_CONTROLLER_KINDS)} loops; fly {kind!r} with "
+                "`rpfc compare` or rpfc.simulate (the Python engine)"
+            )
+    for part in ("command", "disturbance"):
+        if getattr(scenario, part).kind == "custom":
+            raise CampaignError(
+                f"{where}: a user's {part} object: campaigns fly the built-in {part} kinds"
+            )
+
+
 def _base_scenario(value: str, folder: Path) -> Scenario:
     if is_preset_name(value):
         try:
@@ -336,7 +373,8 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
     Raises
     ------
     CampaignError
-        Naming the key at fault; every run's scenario is also validated.
+        Naming the key at fault; every run's scenario is also validated, and a
+        controller the campaign kernels do not fly is refused (:func:`check_flyable`).
 
     Examples
     --------
@@ -376,7 +414,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
     for name, dist in random.items():  # every listed choice, not only the first draw's
         for i, value in enumerate(dist.get("choice", ())):
             try:
-                apply_parameters(base, {name: value})
+                check_flyable(apply_parameters(base, {name: value}), "run")
             except ScenarioError as exc:
                 raise CampaignError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
     grid = spec.grid
@@ -389,7 +427,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
             continue
         seen.add(sig)
         try:
-            spec.scenario(run)
+            check_flyable(spec.scenario(run), "run")
         except ScenarioError as exc:
             raise CampaignError(f"campaign run {run.index} ({run.parameters}): {exc}") from exc
     return spec

@@ -4,17 +4,17 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, field
-from typing import Annotated, Any
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
-from pydantic import BeforeValidator
+from pydantic import BeforeValidator, ValidatorFunctionWrapHandler, WrapValidator
 
 from rpfc.control.constraints import ANTI_WINDUP_MODES
 from rpfc.control.hypersurface import paper_switching_matrix
-from rpfc.control.law import LoopDesign
-from rpfc.control.pfc import design_pfc
-from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
+from rpfc.control.law import LoopDesign, LoopLaw
+from rpfc.control.pfc import PFCDesign, design_pfc
+from rpfc.control.rpfc import SIGMA_REFERENCES, RPFCDesign, design_rpfc
 from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
 from rpfc.fields import (
     Integer,
@@ -29,7 +29,7 @@ from rpfc.fields import (
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
-__all__ = ["LOOP_KEYS_BY_KIND", "ControllerSpec", "LoopSettings"]
+__all__ = ["LOOP_KEYS_BY_KIND", "ControllerSpec", "LoopSettings", "UserLoop"]
 
 #: The paper's baselines bound each translational input to this fraction of the weight.
 WEIGHT_FRACTION = 0.5
@@ -321,15 +321,84 @@ class LoopSettings:
             raise ResourceBudgetError(f"controller.{loop}.{exc}") from exc
 
 
+@dataclass(frozen=True, eq=False)
+class UserLoop:
+    """A user's loop law in a scenario (the Python API): any :class:`~rpfc.LoopLaw`
+    object given as ``ControllerSpec(translational=law)`` flies that loop as it is.
+
+    The Python engine flies any law; the compiled engines fly a
+    :class:`~rpfc.PFCDesign` or :class:`~rpfc.RPFCDesign` (their gain form) and refuse
+    the others, naming the loop (``engine="auto"`` then falls back to Python).
+
+    Attributes
+    ----------
+    law : LoopLaw
+        The designed law; its model must have the loop's sizes (6 states, 3 inputs).
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.models import translational_model
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> from rpfc import design_pfc
+    >>> model = translational_model(QuadrotorParams(), 0.01)
+    >>> loop = UserLoop(design_pfc(model, (80, 90, 150), 0.3))
+    >>> loop.kind, loop.design(model, "rpfc", "translational") is loop.law
+    ('pfc', True)
+    """
+
+    law: LoopDesign
+    input_limits: None = None  # the law's own limits act; none are added
+
+    def __repr__(self) -> str:
+        return f"UserLoop(law={type(self.law).__name__})"
+
+    @property
+    def kind(self) -> str:
+        """"pfc" or "rpfc" for the gain-form designs (compiled engines), else "custom"."""
+        if isinstance(self.law, RPFCDesign):
+            return "rpfc"
+        return "pfc" if isinstance(self.law, PFCDesign) else "custom"
+
+    def design(
+        self,
+        model: DiscreteModel,
+        kind: str,
+        loop: str,
+        weight: float | None = None,
+        limited: bool = False,
+    ) -> LoopDesign:
+        """The user's law, once its model's sizes are checked against ``model``."""
+        own = self.law.model
+        if (own.n, own.m) != (model.n, model.m):
+            raise ScenarioError(
+                f"controller.{loop}: the law's model has {own.n} states and {own.m} inputs, "
+                f"the {loop} loop {model.n} and {model.m}"
+            )
+        return self.law
+
+
 def _onto(preset: Any) -> Any:
-    """A loop table in a file overrides the loop's preset key by key."""
+    """A loop table in a file overrides the loop's preset key by key; a user's
+    :class:`~rpfc.LoopLaw` object is held as a :class:`UserLoop`."""
 
-    def merge(value: Any) -> Any:
+    def merge(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        if isinstance(value, UserLoop):
+            return value
         if isinstance(value, dict):
-            return {**asdict(preset()), **value}
-        return value
+            return handler({**asdict(preset()), **value})
+        if not isinstance(value, LoopSettings) and isinstance(value, LoopLaw):
+            return UserLoop(value)
+        return handler(value)
 
-    return BeforeValidator(merge)
+    return WrapValidator(merge)
+
+
+if TYPE_CHECKING:
+    TranslationalField = LoopSettings | UserLoop
+    RotationalField = LoopSettings | UserLoop
+else:
+    TranslationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_translational)]
+    RotationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)]
 
 
 @declared("controller", ScenarioError)
@@ -352,9 +421,5 @@ class ControllerSpec:
     kind: Annotated[str, OneOf(CONTROLLER_KINDS)] = key(
         "the controller of both loops (a loop's own kind wins)", default="rpfc"
     )
-    translational: Annotated[LoopSettings, _onto(LoopSettings.paper_translational)] = field(
-        default_factory=LoopSettings.paper_translational
-    )
-    rotational: Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)] = field(
-        default_factory=LoopSettings.paper_rotational
-    )
+    translational: TranslationalField = field(default_factory=LoopSettings.paper_translational)
+    rotational: RotationalField = field(default_factory=LoopSettings.paper_rotational)

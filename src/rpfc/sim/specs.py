@@ -12,11 +12,12 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, field, replace
-from typing import Annotated, Any
+from dataclasses import asdict, dataclass, field, replace
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar
 
 import pydantic
-from pydantic import Field
+from pydantic import Field, ValidatorFunctionWrapHandler, WrapValidator
+from pydantic_core import PydanticCustomError
 
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
@@ -41,7 +42,7 @@ from rpfc.sim.disturbances import (
     Disturbance,
 )
 from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, ENGINE_NAMES, FRAMES
-from rpfc.sim.loops import ControllerSpec
+from rpfc.sim.loops import ControllerSpec, UserLoop
 from rpfc.sim.wind import WindSpec
 
 __all__ = [
@@ -52,6 +53,8 @@ __all__ = [
     "MismatchSpec",
     "Scenario",
     "SimulationSettings",
+    "UserCommand",
+    "UserDisturbance",
 ]
 
 #: The declared keys that do not change a flight's record, and why (every other key
@@ -248,6 +251,93 @@ class DisturbanceSpec:
         )
 
 
+@dataclass(frozen=True)
+class UserCommand:
+    """A user's command object in a scenario (the Python API; files name a ``kind``).
+
+    Any object with the :class:`~rpfc.sim.commands.Command` interface given as
+    ``Scenario(command=...)`` is held here. Every engine evaluates it once for all
+    samples before the flight; a campaign refuses it (its kernels generate the built-in
+    kinds from their keys).
+
+    Attributes
+    ----------
+    component : Command
+        The object: times (s, shape (K,)) -> positions (m, NED, shape (K, 3)).
+    """
+
+    component: Command
+    kind: ClassVar[str] = "custom"
+    keys: ClassVar[tuple[str, ...]] = ()
+
+    def build(self) -> Command:
+        """The user's object."""
+        return self.component
+
+
+@dataclass(frozen=True)
+class UserDisturbance:
+    """A user's disturbance object in a scenario (the Python API; files name a ``kind``).
+
+    Attributes
+    ----------
+    component : Disturbance
+        The object: times (s) -> (force N, moment N m), each (K, 3); the force in the
+        body frame unless the object has ``frame = "inertial"``.
+    """
+
+    component: Disturbance
+    kind: ClassVar[str] = "custom"
+    keys: ClassVar[tuple[str, ...]] = ()
+
+    def build(self) -> Disturbance:
+        """The user's object."""
+        return self.component
+
+    def scaled(self, force: float = 1.0, moment: float = 1.0) -> UserDisturbance:
+        """Refused: a user's object has no amplitudes to scale."""
+        raise ScenarioError("disturbance: a user's disturbance object has no amplitude to scale")
+
+
+def _or_object(
+    spec: type[Any], holder: type[Any], components: dict[str, Any], where: str
+) -> WrapValidator:
+    """Accept, besides the section's table, a user's object with the component interface
+    (held in ``holder``); a built-in component becomes its table when it round-trips."""
+
+    def validate(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        if isinstance(value, (spec, holder)):
+            return value
+        if type(value) in components.values():
+            table = spec(kind=value.kind, **{k: getattr(value, k) for k in value.keys})
+            return table if table.build() == value else holder(value)
+        if callable(value) and not isinstance(value, type):
+            return holder(value)
+        if not isinstance(value, dict):
+            raise PydanticCustomError(
+                "not_a_table",
+                "[@] must be a table or an object with the {where} interface "
+                "(a method __call__(t)), got {got}",
+                {"where": where, "got": type(value).__name__},
+            )
+        return handler(value)
+
+    return WrapValidator(validate)
+
+
+if TYPE_CHECKING:
+    CommandField = CommandSpec | UserCommand
+    DisturbanceField = DisturbanceSpec | UserDisturbance
+else:
+    CommandField = Annotated[
+        CommandSpec, _or_object(CommandSpec, UserCommand, COMMAND_COMPONENTS, "command")
+    ]
+    DisturbanceField = Annotated[
+        DisturbanceSpec,
+        _or_object(DisturbanceSpec, UserDisturbance, DISTURBANCE_COMPONENTS, "disturbance"),
+    ]
+
+
 @declared("mismatch", ScenarioError)
 class MismatchSpec:
     """Plant-vs-model mismatch: the simulated vehicle is ``vehicle`` with these scale
@@ -303,8 +393,8 @@ class Scenario:
     )
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)
-    command: CommandSpec = field(default_factory=CommandSpec)
-    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    command: CommandField = field(default_factory=CommandSpec)
+    disturbance: DisturbanceField = field(default_factory=DisturbanceSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     mismatch: MismatchSpec = field(default_factory=MismatchSpec)
     actuators: ActuatorSpec = field(default_factory=ActuatorSpec)
@@ -381,7 +471,7 @@ class Scenario:
         if self.condition is not None:
             d["condition"] = self.condition
         for section in ("simulation", "vehicle", "command", "disturbance", "controller"):
-            d[section] = _plain(asdict(getattr(self, section)))
+            d[section] = _plain(_table(getattr(self, section)))
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
         for section in ("actuators", "sensors", "limits"):
@@ -395,6 +485,24 @@ class Scenario:
     def replace(self, **changes: Any) -> Scenario:
         """A copy with top-level fields replaced (``dataclasses.replace``)."""
         return replace(self, **changes)
+
+
+def _table(section: Any) -> dict[str, Any]:
+    """A section as a table; a user's object as ``{kind, object}`` (its repr: such a
+    scenario is described, not written back to a file)."""
+    if isinstance(section, (UserCommand, UserDisturbance)):
+        return {"kind": section.kind, "object": repr(section.component)}
+    if isinstance(section, ControllerSpec):
+        return {
+            name: _table(value) if name != "kind" else value
+            for name, value in ((f, getattr(section, f)) for f in ("kind", *LOOPS))
+        }
+    if isinstance(section, UserLoop):
+        return {"kind": section.kind, "object": repr(section.law)}
+    return asdict(section)
+
+
+LOOPS = ("translational", "rotational")
 
 
 def _plain(v: Any) -> Any:
