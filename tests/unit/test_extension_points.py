@@ -144,3 +144,16 @@ def test_campaign_refuses_a_baseline_at_load_naming_it(kind):
                 "random": {"controller.rotational.kind": {"choice": ["pfc", kind]}},
             }
         )
+
+
+def test_the_guide_example_flies():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "guide" / "simulate.md").read_text()
+    code = text.split("## Your own command")[1].split("```python")[1].split("```")[0]
+    scope: dict = {}
+    exec(compile(code, "simulate.md", "exec"), scope)  # noqa: S102 - the docs' own example
+    r = scope["r"]
+    assert r.engine == "compiled" and r.status.value == "ok"
+    assert r.state[-1, 2] < -3.0  # climbed (NED: up is negative) toward -5 m at 10 s
+    assert r.state[-1, 0] > 0.0  # pushed north
