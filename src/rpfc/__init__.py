@@ -1,60 +1,111 @@
 """rpfc — Robust Predictive Functional Control (Masuda & Uchiyama, Drones 2025, 9(7), 506).
 
-The public API is re-exported here; see the docs (docs/index.md) for a tour.
+The public API is re-exported here; see the docs (docs/index.md) for a tour. The names are
+imported on first use (PEP 562), so that ``import rpfc`` and ``rpfc --version`` load
+neither numba, scipy nor pydantic; ``from rpfc import simulate`` loads what it needs.
 """
 
-from importlib.metadata import version as _metadata_version
+from __future__ import annotations
 
-from rpfc.analysis import LinearResult, simulate_linear
-from rpfc.control import (
-    ANTI_WINDUP_MODES,
-    PFC,
-    RPFC,
-    SIGMA_REFERENCES,
-    ClosedLoopReport,
-    InputLimits,
-    LoopLaw,
-    PFCDesign,
-    PFCState,
-    RPFCDesign,
-    RPFCState,
-    closed_loop,
-    design_pfc,
-    design_rpfc,
-    paper_switching_matrix,
-    pfc_step,
-    rpfc_initial_state,
-    rpfc_step,
-    sliding_dynamics,
-    switching_matrix_lq,
-    switching_matrix_place,
-)
+import importlib
+from importlib.metadata import version as _metadata_version
+from typing import TYPE_CHECKING
+
 from rpfc.errors import (
+    CampaignError,
     ControllerStateError,
     DesignError,
     RpfcError,
     ScenarioError,
     SimulationError,
+    TuneError,
     UnstableDesignWarning,
 )
-from rpfc.linear import DiscreteModel
-from rpfc.quadrotor import QuadrotorParams
-from rpfc.sim import (
-    FlightResult,
-    FlightStatus,
-    Scenario,
-    load_scenario,
-    paper_scenario,
-    simulate,
-)
+
+if TYPE_CHECKING:
+    from rpfc.analysis import LinearResult, simulate_linear
+    from rpfc.control import (
+        ANTI_WINDUP_MODES,
+        PFC,
+        RPFC,
+        SIGMA_REFERENCES,
+        ClosedLoopReport,
+        InputLimits,
+        LoopLaw,
+        PFCDesign,
+        PFCState,
+        RPFCDesign,
+        RPFCState,
+        closed_loop,
+        design_pfc,
+        design_rpfc,
+        paper_switching_matrix,
+        pfc_step,
+        rpfc_initial_state,
+        rpfc_step,
+        sliding_dynamics,
+        switching_matrix_lq,
+        switching_matrix_place,
+    )
+    from rpfc.linear import DiscreteModel
+    from rpfc.quadrotor import QuadrotorParams
+    from rpfc.sim import (
+        FlightResult,
+        FlightStatus,
+        Scenario,
+        load_scenario,
+        paper_scenario,
+        simulate,
+    )
+    from rpfc.tuning import tune
 
 __version__ = _metadata_version("rpfc")  # pyproject.toml is the one place that says it
+
+#: Where each lazily imported name lives (the ``if TYPE_CHECKING`` block above says the
+#: same for the type checkers; tests/unit/test_imports.py checks that they agree).
+_LAZY: dict[str, str] = {
+    **dict.fromkeys(("LinearResult", "simulate_linear"), "rpfc.analysis"),
+    **dict.fromkeys(
+        (
+            "ANTI_WINDUP_MODES",
+            "PFC",
+            "RPFC",
+            "SIGMA_REFERENCES",
+            "ClosedLoopReport",
+            "InputLimits",
+            "LoopLaw",
+            "PFCDesign",
+            "PFCState",
+            "RPFCDesign",
+            "RPFCState",
+            "closed_loop",
+            "design_pfc",
+            "design_rpfc",
+            "paper_switching_matrix",
+            "pfc_step",
+            "rpfc_initial_state",
+            "rpfc_step",
+            "sliding_dynamics",
+            "switching_matrix_lq",
+            "switching_matrix_place",
+        ),
+        "rpfc.control",
+    ),
+    "DiscreteModel": "rpfc.linear",
+    "QuadrotorParams": "rpfc.quadrotor",
+    **dict.fromkeys(
+        ("FlightResult", "FlightStatus", "Scenario", "load_scenario", "paper_scenario", "simulate"),
+        "rpfc.sim",
+    ),
+    "tune": "rpfc.tuning",  # the tuner sits above the campaign layer
+}
 
 __all__ = [
     "ANTI_WINDUP_MODES",
     "PFC",
     "RPFC",
     "SIGMA_REFERENCES",
+    "CampaignError",
     "ClosedLoopReport",
     "ControllerStateError",
     "DesignError",
@@ -73,6 +124,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SimulationError",
+    "TuneError",
     "UnstableDesignWarning",
     "__version__",
     "closed_loop",
@@ -94,10 +146,14 @@ __all__ = [
 
 
 def __getattr__(name: str) -> object:
-    """``rpfc.tune`` (:func:`rpfc.tuning.tune`), imported on first use: the tuner sits above
-    the campaign layer, which itself imports this package."""
-    if name == "tune":
-        import importlib
+    """A public name, imported from its module on first use (then cached here)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rpfc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
-        return importlib.import_module("rpfc.tuning").tune
-    raise AttributeError(f"module 'rpfc' has no attribute {name!r}")
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

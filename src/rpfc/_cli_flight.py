@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import shutil
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -46,14 +47,23 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         f"flying {escape(scenario.name)} ({scenario.controller.kind.upper()}, "
         f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ..."
     )
-    compiling = (args.engine or scenario.simulation.engine) != "python" and _note_compiling(
-        con, "rpfc.sim.compiled"
-    )
-    result = simulate(scenario, engine=args.engine)
-    con.print(
-        f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms"
-        + (" (most of it compiling)" if compiling and result.engine == "compiled" else "")
-    )
+    if (args.engine or scenario.simulation.engine) != "python":
+        _note_compiling(con, "rpfc.sim.compiled")
+    from rpfc._jit import compile_timer
+
+    with compile_timer() as compiled:
+        result = simulate(scenario, engine=args.engine)
+    first = result.elapsed
+    if result.engine == "compiled":  # the first call also compiles or loads the kernel
+        result = simulate(scenario, engine=args.engine)  # warm: the flight alone
+    setup = max(0.0, first - result.elapsed)
+    if compiled.seconds >= 0.05:
+        extra = f" (the first call also compiled the kernels: {setup:.1f} s, first run only)"
+    elif setup >= 0.01:
+        extra = f" (the first call also loaded the compiled kernels: {1e3 * setup:.0f} ms)"
+    else:
+        extra = ""
+    con.print(f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms{extra}")
     for note in result.notes:
         con.print(f"  note: {escape(note)}")
     con.print(escape(result.summary()))
@@ -334,6 +344,22 @@ def _reproduction_page(rep: Any, out: Path) -> Path:
     )
 
 
+class _RunVariantNames:
+    """The names of :data:`rpfc.report.explain.RUN_VARIANTS`, read when argparse checks or
+    prints them (not when it builds the parser: ``rpfc --help`` loads no engine)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from rpfc.report.explain import RUN_VARIANTS
+
+        return tuple(RUN_VARIANTS)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     p = sub.add_parser(
@@ -375,14 +401,14 @@ def register(sub: Any) -> None:
         default=None,
         help="simulator (default: the scenario's, i.e. auto = compiled when possible)",
     )
-    from rpfc.report.explain import RUN_VARIANTS
-
     p.add_argument(
         "--variant",
-        choices=tuple(RUN_VARIANTS),
+        choices=_RunVariantNames(),
+        metavar="VARIANT",
         default="paper",
         help="run variant of the tables: paper (the text's reading, default) or a "
-        "diagnostic of the paper's RPFC runs (rpfc-as-run and its two pieces; docs/fidelity.md)",
+        "diagnostic of the paper's RPFC runs (rpfc-as-run and its two pieces; "
+        "docs/fidelity.md): %(choices)s",
     )
     p.add_argument(
         "--explain",

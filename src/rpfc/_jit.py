@@ -14,11 +14,11 @@ import contextlib
 import hashlib
 import os
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit"]
+__all__ = ["HAVE_NUMBA", "CompileTime", "available", "compile_timer", "jitable", "jitted", "njit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -31,6 +31,62 @@ else:
 
 _JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
 _INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
+
+
+class CompileTime:
+    """Seconds numba spent compiling inside a :func:`compile_timer` block (outermost
+    compilations only, so a kernel and the helpers compiled within it count once; a
+    kernel loaded from numba's on-disk cache does not compile).
+
+    Examples
+    --------
+    >>> with compile_timer() as compiling:
+    ...     pass
+    >>> compiling.seconds
+    0.0
+    """
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._depth = 0
+        self._since = 0.0
+
+    def start(self) -> None:
+        """A compilation starts (numba's ``numba:compile`` event)."""
+        import time
+
+        if self._depth == 0:
+            self._since = time.perf_counter()
+        self._depth += 1
+
+    def end(self) -> None:
+        """A compilation ends."""
+        import time
+
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._since
+
+
+@contextlib.contextmanager
+def compile_timer() -> Iterator[CompileTime]:
+    """Time numba's compilations inside the block (:class:`CompileTime`; 0 without
+    numba), e.g. to report a first flight's compilation apart from the flight."""
+    timer = CompileTime()
+    if not HAVE_NUMBA:  # pragma: no cover - without numba
+        yield timer
+        return
+    from numba.core import event
+
+    class _Listener(event.Listener):  # type: ignore[misc]
+        def on_start(self, ev: Any) -> None:
+            timer.start()
+
+        def on_end(self, ev: Any) -> None:
+            timer.end()
+
+    with event.install_listener("numba:compile", _Listener()):
+        yield timer
 
 
 def available() -> bool:

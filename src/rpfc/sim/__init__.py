@@ -1,26 +1,72 @@
-"""Flight simulation: commands, disturbances, scenarios, the runner, results and metrics."""
+"""Flight simulation: commands, disturbances, scenarios, the runner, results and metrics.
 
-from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
-from rpfc.sim.disturbances import (
-    ConstantDisturbance,
-    Disturbance,
-    NoDisturbance,
-    PeriodicDisturbance,
-)
-from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, ise, msv
-from rpfc.sim.result import FlightResult, FlightStatus
-from rpfc.sim.runner import simulate
-from rpfc.sim.scenario import (
-    CommandSpec,
-    ControllerSpec,
-    DisturbanceSpec,
-    LoopSettings,
-    Scenario,
-    SimulationSettings,
-    load_scenario,
-    paper_scenario,
-    scenario_to_toml,
-)
+The names are imported on first use (PEP 562): the declarations
+(:mod:`rpfc.sim.specs`, :mod:`rpfc.sim.kinds`, ...) import without the engines.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rpfc.sim.commands import (
+        AsPrintedCommand,
+        Command,
+        HoverCommand,
+        PaperCommand,
+        StepCommand,
+    )
+    from rpfc.sim.disturbances import (
+        ConstantDisturbance,
+        Disturbance,
+        NoDisturbance,
+        PeriodicDisturbance,
+    )
+    from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, ise, msv
+    from rpfc.sim.result import FlightResult, FlightStatus
+    from rpfc.sim.runner import simulate
+    from rpfc.sim.scenario import (
+        CommandSpec,
+        ControllerSpec,
+        DisturbanceSpec,
+        LoopSettings,
+        Scenario,
+        SimulationSettings,
+        load_scenario,
+        paper_scenario,
+        scenario_to_toml,
+    )
+
+#: Where each name lives (the ``if TYPE_CHECKING`` block says the same for the type
+#: checkers; tests/unit/test_imports.py checks that they agree).
+_LAZY: dict[str, str] = {
+    **dict.fromkeys(
+        ("AsPrintedCommand", "Command", "HoverCommand", "PaperCommand", "StepCommand"),
+        "rpfc.sim.commands",
+    ),
+    **dict.fromkeys(
+        ("ConstantDisturbance", "Disturbance", "NoDisturbance", "PeriodicDisturbance"),
+        "rpfc.sim.disturbances",
+    ),
+    **dict.fromkeys(("ISE_KEYS", "MSV_KEYS", "ise", "msv"), "rpfc.sim.metrics"),
+    **dict.fromkeys(("FlightResult", "FlightStatus"), "rpfc.sim.result"),
+    "simulate": "rpfc.sim.runner",
+    **dict.fromkeys(
+        (
+            "CommandSpec",
+            "ControllerSpec",
+            "DisturbanceSpec",
+            "LoopSettings",
+            "Scenario",
+            "SimulationSettings",
+            "load_scenario",
+            "paper_scenario",
+            "scenario_to_toml",
+        ),
+        "rpfc.sim.scenario",
+    ),
+}
 
 __all__ = [
     "ISE_KEYS",
@@ -49,3 +95,17 @@ __all__ = [
     "scenario_to_toml",
     "simulate",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use (then cached here)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rpfc.sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
