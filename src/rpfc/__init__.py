@@ -57,12 +57,14 @@ if TYPE_CHECKING:
         paper_scenario,
         simulate,
     )
-    from rpfc.tuning import tune
+    # not rpfc.tuning: the tuner sits above the layers that import this package, so even
+    # a type-only import of it would be a cycle (rpfc.tune is typed ``object``)
 
 __version__ = _metadata_version("rpfc")  # pyproject.toml is the one place that says it
 
 #: Where each lazily imported name lives (the ``if TYPE_CHECKING`` block above says the
-#: same for the type checkers; tests/unit/test_imports.py checks that they agree).
+#: same for the type checkers, ``tune`` aside; tests/unit/test_imports.py checks that they
+#: agree).
 _LAZY: dict[str, str] = {
     **dict.fromkeys(("LinearResult", "simulate_linear"), "rpfc.analysis"),
     **dict.fromkeys(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.util
 import os
 import types
 from collections.abc import Callable, Iterator
@@ -22,12 +23,10 @@ __all__ = ["HAVE_NUMBA", "CompileTime", "available", "compile_timer", "jitable",
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-try:  # numba is a core dependency, but keep the package importable without it
-    import numba
-except ImportError:  # pragma: no cover - depends on the environment
-    HAVE_NUMBA = False
-else:
-    HAVE_NUMBA = True
+#: numba is a core dependency, but the package stays importable without it. It is imported
+#: when the first kernel is compiled (:func:`njit`, :func:`jitted`), not with this module:
+#: the declarations and the command line's help load no numba.
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 _JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
 _INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
@@ -78,7 +77,7 @@ def compile_timer() -> Iterator[CompileTime]:
         return
     from numba.core import event
 
-    class _Listener(event.Listener):  # type: ignore[misc]
+    class _Listener(event.Listener):
         def on_start(self, ev: Any) -> None:
             timer.start()
 
@@ -125,6 +124,8 @@ def jitted(fn: Callable[..., Any]) -> Any:
         return fn
     if id(fn) not in _INLINED:
         _JITABLE.setdefault(id(fn), fn)
+        import numba
+
         _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
             _rebound(fn)
         )
@@ -169,6 +170,8 @@ def njit(
         options["parallel"] = True
     if refcounts is not None:
         options["_nrt"] = refcounts
+    import numba
+
     return _stamp_helpers(numba.njit(**options)(target), fn)
 
 

@@ -13,8 +13,8 @@ import pytest
 
 import rpfc
 from rpfc.baselines import design_pid
-from rpfc.errors import CampaignError, ScenarioError, SimulationError
 from rpfc.campaign import load_campaign
+from rpfc.errors import CampaignError, ScenarioError, SimulationError
 from rpfc.quadrotor.models import translational_model
 from rpfc.sim.loops import ControllerSpec, UserLoop
 from rpfc.sim.specs import (
@@ -123,7 +123,7 @@ def test_a_law_of_the_wrong_size_names_the_loop():
     base = rpfc.paper_scenario("pfc", 1)
     one = rpfc.design_pfc(rpfc.DiscreteModel([[1.0]], [[1.0]], [[1.0]], 0.01), [5], 0.1)
     s = base.replace(controller=ControllerSpec(kind="pfc", rotational=one))
-    with pytest.raises(ScenarioError, match="controller.rotational: the law's model has 1"):
+    with pytest.raises(ScenarioError, match=r"controller\.rotational: the law's model has 1"):
         s.flight_controller()
 
 
@@ -152,8 +152,9 @@ def test_the_guide_example_flies():
     text = (Path(__file__).parents[2] / "docs" / "guide" / "simulate.md").read_text()
     code = text.split("## Your own command")[1].split("```python")[1].split("```")[0]
     scope: dict = {}
-    exec(compile(code, "simulate.md", "exec"), scope)  # noqa: S102 - the docs' own example
+    exec(compile(code, "simulate.md", "exec"), scope)
     r = scope["r"]
-    assert r.engine == "compiled" and r.status.value == "ok"
+    assert r.engine == "compiled"
+    assert r.status.value == "ok"
     assert r.state[-1, 2] < -3.0  # climbed (NED: up is negative) toward -5 m at 10 s
     assert r.state[-1, 0] > 0.0  # pushed north

@@ -58,3 +58,76 @@ def test_import_linter_contracts_hold(capsys: pytest.CaptureFixture[str]) -> Non
     out = capsys.readouterr().out
     assert "2 kept, 0 broken" in out, out
     assert code == 0, out
+
+
+# ------------------------------------------------------------------ start-up and lazy names
+
+#: Packages whose public names are imported on first use (PEP 562).
+LAZY_PACKAGES = ("rpfc", "rpfc.sim", "rpfc.campaign", "rpfc.quadrotor")
+HEAVY = ("numba", "scipy", "pydantic")
+
+
+def _loaded_after(code: str) -> set[str]:
+    """The modules loaded by a fresh interpreter that runs ``code``."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    probe = f"{code}\nimport json, sys\nprint(json.dumps(sorted(sys.modules)))"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, env=env, check=True
+    )
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"]])
+def test_version_and_help_load_no_engine_nor_validator(argv: list[str]) -> None:
+    code = (
+        "import contextlib, io\nfrom rpfc.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    try:\n        main({argv!r})\n    except SystemExit:\n        pass"
+    )
+    loaded = _loaded_after(code)
+    assert "rpfc.cli" in loaded  # the probe ran the command line
+    assert not {m.split(".")[0] for m in loaded} & set(HEAVY)
+
+
+def test_the_declarations_import_without_the_engines() -> None:
+    loaded = _loaded_after("import rpfc.sim.specs, rpfc.sim.scenario")
+    assert "rpfc.sim.specs" in loaded
+    assert "numba" not in loaded
+    engines = {m for m in loaded if m.startswith(("rpfc.sim.compiled", "rpfc.sim.lockstep"))}
+    assert engines | {m for m in loaded if m in ("rpfc.sim.runner", "rpfc.sim.harness")} == set()
+
+
+def _type_checking_names(module: str) -> dict[str, str]:
+    """name -> module of the ``if TYPE_CHECKING:`` imports of a package's __init__."""
+    import ast
+    import importlib
+
+    tree = ast.parse(Path(importlib.import_module(module).__file__).read_text())
+    out: dict[str, str] = {}
+    for node in tree.body:
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            for imp in node.body:
+                assert isinstance(imp, ast.ImportFrom)
+                out.update({a.name: str(imp.module) for a in imp.names})
+    return out
+
+
+@pytest.mark.parametrize("package", LAZY_PACKAGES)
+def test_lazy_names_agree_with_the_type_checking_imports(package: str) -> None:
+    import importlib
+
+    mod = importlib.import_module(package)
+    untyped = {"tune"} if package == "rpfc" else set()  # above the layers importing rpfc
+    assert _type_checking_names(package) == {k: v for k, v in mod._LAZY.items() if k not in untyped}
+    eager = {n for n in mod.__all__ if n not in mod._LAZY}
+    assert all(n in vars(mod) for n in eager)  # imported at once (e.g. the errors)
+    for name in mod.__all__:
+        assert getattr(mod, name) is not None
+        assert name in dir(mod)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        mod.nothing

@@ -202,8 +202,9 @@ def _differs(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
     return not all(np.array_equal(x, y) for x, y in zip(a[1:], b[1:], strict=True))
 
 
-@pytest.mark.parametrize(("dotted", "context", "value"), [c[1:] for c in CASE_LIST],
-                         ids=[c[0] for c in CASE_LIST])
+@pytest.mark.parametrize(
+    ("dotted", "context", "value"), [c[1:] for c in CASE_LIST], ids=[c[0] for c in CASE_LIST]
+)
 def test_key_changes_the_flight(dotted: str, context: dict[str, Any], value: Any) -> None:
     before = _base()
     for k, v in context.items():

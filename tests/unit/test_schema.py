@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rpfc import DesignError, ScenarioError
-from rpfc.campaign import apply_parameters, load_campaign
+from rpfc.campaign import apply_parameters
 from rpfc.cli import main
 from rpfc.designfile import validate_design
 from rpfc.quadrotor.models import translational_model

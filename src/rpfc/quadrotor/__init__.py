@@ -1,25 +1,55 @@
 """The paper's quadrotor (paper §3; conventions in docs/conventions.md).
 
-Parameters, dynamics, integrators, linear models and the control cascade.
+Parameters, dynamics, integrators, linear models and the control cascade. The names are
+imported on first use (PEP 562), so that the declarations (``QuadrotorParams``) import
+without the cascade and its controllers.
 """
 
-from rpfc.quadrotor.cascade import (
-    FlightController,
-    FlightControlOutput,
-    attitude_command,
-    mixer,
-    rotor_forces,
-)
-from rpfc.quadrotor.dynamics import (
-    STATE_SIZE,
-    euler_rates,
-    hover_state,
-    quadrotor_derivative,
-    rotation_body_to_inertial,
-)
-from rpfc.quadrotor.integrators import INTEGRATORS, euler_step, rk4_step
-from rpfc.quadrotor.models import rotational_model, translational_model
-from rpfc.quadrotor.params import QuadrotorParams
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import (
+        FlightController,
+        FlightControlOutput,
+        attitude_command,
+        mixer,
+        rotor_forces,
+    )
+    from rpfc.quadrotor.dynamics import (
+        STATE_SIZE,
+        euler_rates,
+        hover_state,
+        quadrotor_derivative,
+        rotation_body_to_inertial,
+    )
+    from rpfc.quadrotor.integrators import INTEGRATORS, euler_step, rk4_step
+    from rpfc.quadrotor.models import rotational_model, translational_model
+    from rpfc.quadrotor.params import QuadrotorParams
+
+#: Where each name lives (the ``if TYPE_CHECKING`` block says the same for the type
+#: checkers; tests/unit/test_imports.py checks that they agree).
+_LAZY: dict[str, str] = {
+    **dict.fromkeys(
+        ("FlightController", "FlightControlOutput", "attitude_command", "mixer", "rotor_forces"),
+        "rpfc.quadrotor.cascade",
+    ),
+    **dict.fromkeys(
+        (
+            "STATE_SIZE",
+            "euler_rates",
+            "hover_state",
+            "quadrotor_derivative",
+            "rotation_body_to_inertial",
+        ),
+        "rpfc.quadrotor.dynamics",
+    ),
+    **dict.fromkeys(("INTEGRATORS", "euler_step", "rk4_step"), "rpfc.quadrotor.integrators"),
+    **dict.fromkeys(("rotational_model", "translational_model"), "rpfc.quadrotor.models"),
+    "QuadrotorParams": "rpfc.quadrotor.params",
+}
 
 __all__ = [
     "INTEGRATORS",
@@ -39,3 +69,17 @@ __all__ = [
     "rotor_forces",
     "translational_model",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use (then cached here)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rpfc.quadrotor' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

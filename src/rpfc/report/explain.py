@@ -33,6 +33,7 @@ import numpy as np
 
 from rpfc.errors import ScenarioError
 from rpfc.report.paper import PAPER_ISE, SMALL_CELL
+from rpfc.sim.loops import LoopSettings
 from rpfc.sim.metrics import ISE_KEYS
 from rpfc.sim.result import FlightResult
 from rpfc.sim.runner import simulate
@@ -123,6 +124,7 @@ class RunVariant:
         if controller != "rpfc" or T is None:
             return s
         c = s.controller
+        assert isinstance(c.translational, LoopSettings)  # a preset: a declared loop
         loop = replace(c.translational, time_constant=T)
         return s.replace(
             name=f"{s.name}-{self.name}",

@@ -233,9 +233,9 @@ def run_label(controller: str, condition: int, result: FlightResult) -> str:
     'RPFC condition 1 (translational T = 0.2142 s)'
     """
     label = f"{controller.upper()} condition {condition}"
-    paper = paper_scenario(controller, condition).controller.translational.time_constant
-    flown = result.scenario.controller.translational.time_constant
-    if flown != paper:
+    paper = paper_scenario(controller, condition).controller.translational
+    flown = getattr(result.scenario.controller.translational, "time_constant", None)
+    if flown is not None and flown != getattr(paper, "time_constant", None):
         label += f" (translational T = {flown:g} s)"
     return label
 

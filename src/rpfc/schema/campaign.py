@@ -15,7 +15,7 @@ import pydantic
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, Strict
 from pydantic_core import PydanticCustomError
 
-from rpfc.errors import CampaignError, ScenarioError
+from rpfc.errors import CampaignError
 from rpfc.fields import Finite, Integer, Text, error_message, key, length_check
 from rpfc.sim.specs import Scenario
 

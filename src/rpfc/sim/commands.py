@@ -14,7 +14,9 @@ through :func:`command_sample_into`, from the component's :meth:`parameters` vec
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Protocol, runtime_checkable
 
@@ -117,14 +119,18 @@ def _commands_into_py(p: FloatArray, t: FloatArray, out: FloatArray) -> None:
         command_sample_into(p, t[k], out[k])
 
 
-_commands_into = njit(_commands_into_py)
+@functools.cache
+def _commands_into() -> Callable[..., None]:
+    """The compiled loop over the times, made on first use (importing this module
+    compiles nothing and loads no numba)."""
+    return njit(_commands_into_py)
 
 
 def _evaluate(p: FloatArray, t: FloatArray) -> FloatArray:
     """The command of parameters ``p`` at the times ``t``, shape (K, 3)."""
     tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
     out = np.empty((tv.size, 3))
-    _commands_into(p, tv, out)
+    _commands_into()(p, tv, out)
     return out
 
 
@@ -263,9 +269,9 @@ class StepCommand:
 
 #: The component of each ``[command] kind`` (one class per kind, in COMMAND_KINDS order):
 #: a component's ``keys`` are the ``[command]`` keys it is built from (and reads).
-COMMAND_COMPONENTS: dict[str, type[PaperCommand | AsPrintedCommand | HoverCommand | StepCommand]] = {
-    c.kind: c for c in (PaperCommand, AsPrintedCommand, HoverCommand, StepCommand)
-}
+COMMAND_COMPONENTS: dict[
+    str, type[PaperCommand | AsPrintedCommand | HoverCommand | StepCommand]
+] = {c.kind: c for c in (PaperCommand, AsPrintedCommand, HoverCommand, StepCommand)}
 #: The ``[command]`` keys each kind reads (besides ``kind``).
 COMMAND_KEYS: dict[str, tuple[str, ...]] = {k: c.keys for k, c in COMMAND_COMPONENTS.items()}
 if tuple(COMMAND_COMPONENTS) != COMMAND_KINDS:  # pragma: no cover - a declaration error

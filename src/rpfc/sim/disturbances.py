@@ -28,7 +28,9 @@ it is installed) and the batch kernel of :mod:`rpfc.campaign.batch` runs
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Protocol, runtime_checkable
 
@@ -43,10 +45,10 @@ __all__ = [
     "DISTURBANCE_INPUT_WIDTH",
     "DISTURBANCE_KEYS",
     "DISTURBANCE_PARAMETERS",
+    "PAPER_DISTURBANCE_FREQUENCY",
     "ConstantDisturbance",
     "Disturbance",
     "NoDisturbance",
-    "PAPER_DISTURBANCE_FREQUENCY",
     "PeriodicDisturbance",
     "disturbance_input_into",
     "disturbance_sample_into",
@@ -127,7 +129,11 @@ def _disturbances_into_py(p: FloatArray, t: FloatArray, F: FloatArray, M: FloatA
             M[k, i] = row[3 + i]
 
 
-_disturbances_into = njit(_disturbances_into_py)
+@functools.cache
+def _disturbances_into() -> Callable[..., None]:
+    """The compiled loop over the times, made on first use (importing this module
+    compiles nothing and loads no numba)."""
+    return njit(_disturbances_into_py)
 
 
 def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -135,7 +141,7 @@ def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
     tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
     F = np.empty((tv.size, 3))
     M = np.empty((tv.size, 3))
-    _disturbances_into(p, tv, F, M)
+    _disturbances_into()(p, tv, F, M)
     return F, M
 
 

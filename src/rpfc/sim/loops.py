@@ -354,7 +354,7 @@ class UserLoop:
 
     @property
     def kind(self) -> str:
-        """"pfc" or "rpfc" for the gain-form designs (compiled engines), else "custom"."""
+        """ "pfc" or "rpfc" for the gain-form designs (compiled engines), else "custom"."""
         if isinstance(self.law, RPFCDesign):
             return "rpfc"
         return "pfc" if isinstance(self.law, PFCDesign) else "custom"

@@ -15,6 +15,9 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar
 
+if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import FlightControllerDesign
+
 import pydantic
 from pydantic import Field, ValidatorFunctionWrapHandler, WrapValidator
 from pydantic_core import PydanticCustomError
@@ -22,10 +25,8 @@ from pydantic_core import PydanticCustomError
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
-from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.limits import CascadeLimits
-from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim.commands import (
     COMMAND_COMPONENTS,
@@ -445,6 +446,9 @@ class Scenario:
 
     def flight_controller(self) -> FlightControllerDesign:
         """Design both loops on the linear models of this scenario's vehicle."""
+        from rpfc.quadrotor.cascade import FlightControllerDesign
+        from rpfc.quadrotor.models import rotational_model, translational_model
+
         dt = self.simulation.dt
         kind = self.controller.kind
         weight = self.vehicle.mass * self.vehicle.gravity

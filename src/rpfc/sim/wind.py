@@ -35,7 +35,6 @@ from typing import Annotated, Any
 import numpy as np
 import pydantic
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 from rpfc.budget import check_turbulence
 from rpfc.errors import ScenarioError
@@ -114,6 +113,7 @@ def dryden_velocity(
     >>> v.shape
     (1000, 3)
     """
+    import scipy.linalg
     import scipy.signal
 
     if airspeed <= 0:
@@ -130,7 +130,7 @@ def dryden_velocity(
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A * dt
         M[:n, n:] = B * dt
-        E = expm(M) if np.all(np.isfinite(M)) else M
+        E = scipy.linalg.expm(M) if np.all(np.isfinite(M)) else M
         if not np.all(np.isfinite(E)):
             raise ScenarioError(
                 f"wind.airspeed ({airspeed} m/s) gives a Dryden filter that overflows at "

@@ -1,0 +1,72 @@
+"""Start-up of the ``rpfc`` command: ``rpfc --version`` and ``rpfc --help`` against
+``python -c "import numpy"``, in the same run.
+
+Each command runs ``REPEATS`` times in a fresh interpreter (the console script of this
+environment, with this checkout first on ``PYTHONPATH``); the median wall time of each is
+printed, and the ratios to ``import numpy``. The goal: ``rpfc --version`` within 2x of
+``import numpy`` (neither loads numba, scipy or pydantic: tests/unit/test_imports.py).
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_startup.py
+
+Measured on the 2-core development machine (shared by several jobs, so the ratios are the
+numbers to read):
+
+    ====================  ===========  ================
+    command               median, ms   / import numpy
+    ====================  ===========  ================
+    python -c pass        8            0.13
+    import numpy          63           1
+    rpfc --version        102          1.63
+    rpfc --help           182          2.90
+    ====================  ===========  ================
+
+Before the names were imported on first use, ``rpfc --version`` took 1443 ms (24.6x) and
+``rpfc --help`` 993 ms (17x) in the same conditions: both loaded numba, scipy and pydantic.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+REPEATS = 9
+
+
+def median_seconds(cmd: list[str], repeats: int = REPEATS) -> float:
+    """The median wall time of ``cmd`` over ``repeats`` runs, s."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run(cmd, capture_output=True, check=True, env=env)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    rpfc = shutil.which("rpfc") or str(Path(sys.executable).with_name("rpfc"))
+    rows = [
+        ("python -c pass", [sys.executable, "-c", "pass"]),
+        ("import numpy", [sys.executable, "-c", "import numpy"]),
+        ("rpfc --version", [rpfc, "--version"]),
+        ("rpfc --help", [rpfc, "--help"]),
+    ]
+    times = {name: median_seconds(cmd) for name, cmd in rows}
+    numpy = times["import numpy"]
+    print(f"machine: {os.cpu_count()} cores; {REPEATS} runs each, median")
+    print(f"{'command':<18} {'ms':>8} {'/ import numpy':>16}")
+    for name, seconds in times.items():
+        print(f"{name:<18} {1e3 * seconds:>8.0f} {seconds / numpy:>16.2f}")
+    ratio = times["rpfc --version"] / numpy
+    verdict = "met" if ratio <= 2 else "NOT met"
+    print(f"rpfc --version / import numpy = {ratio:.2f} (goal <= 2): {verdict}")
+
+
+if __name__ == "__main__":
+    main()
