@@ -57,12 +57,15 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.errors import DesignError
+
+if TYPE_CHECKING:
+    from rpfc.control.law import LoopLaw
 
 __all__ = [
     "ANTI_WINDUP_MODES",
@@ -264,21 +267,50 @@ def constrain(
     return uc, uc != u
 
 
-def law_applied(design: Any, state: Any, u_applied: ArrayLike) -> Any:
+class _LimitedState(Protocol):
+    """The fields of a state under input limits (a :class:`~rpfc.PFCState` or
+    :class:`~rpfc.RPFCState`) that :func:`law_applied` reads."""
+
+    u: FloatArray | None
+    active: BoolArray | None
+
+
+StateT = TypeVar("StateT")
+
+
+def law_applied(design: LoopLaw[StateT], state: StateT, u_applied: ArrayLike) -> StateT:
     """The state after the step, told the input really applied downstream (a cascade's
     tilt limit or mixer): what the anti-windup and the rate bound then act on.
 
     For laws without input limits, or other laws, ``state`` is returned unchanged.
+
+    Parameters
+    ----------
+    design : LoopLaw
+        The loop's law; a PFC or RPFC design with ``input_limits`` acts on the state.
+    state : state of ``design``
+        The state its last step returned.
+    u_applied : array_like, shape (m,)
+        The input the plant really received, in the loop's input units.
+
+    Returns
+    -------
+    state of ``design``
+        The same type as ``state``.
     """
+    limited = cast("_LimitedState", state)
     if getattr(design, "input_limits", None) is None or getattr(state, "u", None) is None:
         return state
+    assert limited.u is not None
     ua = np.asarray(u_applied, dtype=np.float64)
-    extra = ua != state.u
-    active = extra if state.active is None else state.active | extra
+    extra = ua != limited.u
+    active = extra if limited.active is None else limited.active | extra
     changes: dict[str, Any] = {"u": ua.copy(), "active": active}
     mode = getattr(design, "anti_windup", "none")
+    st: Any = state  # an RPFC state and design below (z and S B)
+    rpfc: Any = design
     if mode == "applied":  # an RPFC state: correct z
-        changes["z"] = state.z + design.SB @ (ua - state.u)
+        changes["z"] = st.z + rpfc.SB @ (ua - limited.u)
     elif mode == "backcalc":
-        changes["z"] = state.z + BACKCALC_GAIN * (design.SB @ (ua - state.u))
-    return dataclasses.replace(state, **changes)
+        changes["z"] = st.z + BACKCALC_GAIN * (rpfc.SB @ (ua - limited.u))
+    return cast("StateT", dataclasses.replace(st, **changes))

@@ -114,10 +114,27 @@ class SlidingState(Protocol):
     def sigma(self) -> FloatArray: ...
 
 
-#: Any loop law (the name other modules use for a loop's design).
+@runtime_checkable
+class LoopState(Protocol):
+    """The state a loop law carries from one sample to the next: what its
+    ``initial_state`` returns and its ``step`` takes back. Opaque to the cascade, which
+    only hands it back to the law (and records ``u0``, ``u1``, ``sigma`` of a
+    :class:`SlidingState`): :class:`~rpfc.PFCState`, :class:`~rpfc.RPFCState`, the
+    baselines' states, or a user law's own.
+
+    Examples
+    --------
+    >>> from rpfc import PFCState
+    >>> isinstance(PFCState(), LoopState)
+    True
+    """
+
+
+#: A loop law of any state type (the name other modules use for a loop's design). Its
+#: state type is the law's own, so the parameter is ``Any`` here: a law taking a
+#: ``PFCState`` is not a law taking every :class:`LoopState` (its ``step`` is invariant
+#: in the state), and :func:`initial_state` / :func:`law_step` keep the law's own type.
 LoopDesign = LoopLaw[Any]
-#: The state of a loop law (its type depends on the law).
-LoopState = Any
 
 
 def initial_state(design: LoopLaw[StateT], x0: ArrayLike) -> StateT:
