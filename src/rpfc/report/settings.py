@@ -16,11 +16,14 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc.sim.commands import COMMAND_KEYS as _COMMAND_KEYS
 from rpfc.sim.disturbances import DISTURBANCE_KEYS as _DISTURBANCE_KEYS
 from rpfc.sim.loops import LOOP_KEYS_BY_KIND
+
+if TYPE_CHECKING:
+    from rpfc.sim.specs import Scenario
 
 __all__ = [
     "LOOP_KEYS_BY_KIND",
@@ -176,7 +179,7 @@ def settings_groups(settings: Mapping[str, Any]) -> SettingsGroups:
     return groups
 
 
-def scenario_settings(scenario: Any) -> dict[str, Any]:
+def scenario_settings(scenario: Scenario) -> dict[str, Any]:
     """The settings of one flight to show: the applicable keys of the core sections, and
     each optional section (wind, sensors, limits, ...) only where it is not the default.
 

@@ -18,7 +18,7 @@ construction; see ``docs/files.md`` for every key.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Self
 
 import numpy as np
 import pydantic
@@ -69,7 +69,7 @@ class ActuatorSpec:
     )
 
     @pydantic.model_validator(mode="after")
-    def _ordered(self) -> Any:
+    def _ordered(self) -> Self:
         if not self.omega_min < self.omega_max:
             raise ValueError(
                 f"omega_min ({self.omega_min}) must be below omega_max ({self.omega_max})"

@@ -12,14 +12,17 @@ pole placement and the LMI-free RPFC algebra (about 2.5 ms per flight) each time
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import TYPE_CHECKING
 
 from rpfc.control.kernel import GainPack, LimitPack, gain_pack, limit_pack
 from rpfc.control.law import LoopDesign
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim.layout import LOOP_NAMES
-from rpfc.sim.loops import LoopSettings
+from rpfc.sim.loops import LoopSettings, UserLoop
+
+if TYPE_CHECKING:
+    from rpfc.sim.specs import Scenario
 
 __all__ = ["clear_design_cache", "flight_packs", "loop_design", "loop_packs"]
 
@@ -29,7 +32,7 @@ CACHE_SIZE = 256
 
 @functools.lru_cache(maxsize=CACHE_SIZE)
 def loop_design(
-    settings: LoopSettings,
+    settings: LoopSettings | UserLoop,
     kind: str,
     loop: str,
     vehicle: QuadrotorParams,
@@ -58,7 +61,7 @@ def loop_design(
 
 @functools.lru_cache(maxsize=CACHE_SIZE)
 def loop_packs(
-    settings: LoopSettings,
+    settings: LoopSettings | UserLoop,
     kind: str,
     loop: str,
     vehicle: QuadrotorParams,
@@ -72,7 +75,7 @@ def loop_packs(
     return gain_pack(design), limit_pack(design)
 
 
-def flight_packs(scenario: Any) -> tuple[GainPack, GainPack, LimitPack, LimitPack]:
+def flight_packs(scenario: Scenario) -> tuple[GainPack, GainPack, LimitPack, LimitPack]:
     """The packs of both loops of a validated scenario: translational and rotational
     gains, then their limits. The designs are those of
     :meth:`~rpfc.sim.specs.Scenario.flight_controller` (the same calls, cached)."""

@@ -267,7 +267,8 @@ class LoopSettings:
         cascade really applied.
         """
         kind = self.kind or kind
-        bounds: Any = self.input_limits
+        bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
+        bounds = self.input_limits
         if bounds is None and limited:
             bounds = ((-math.inf,) * 3, (math.inf,) * 3)
         try:

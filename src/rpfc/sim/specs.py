@@ -12,15 +12,14 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, replace
-from typing import TYPE_CHECKING, Annotated, Any, ClassVar
+from dataclasses import asdict, field, replace
+from typing import TYPE_CHECKING, Annotated, Any, Self
 
 if TYPE_CHECKING:
     from rpfc.quadrotor.cascade import FlightControllerDesign
 
 import pydantic
-from pydantic import Field, ValidatorFunctionWrapHandler, WrapValidator
-from pydantic_core import PydanticCustomError
+from pydantic import Field
 
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
@@ -43,7 +42,8 @@ from rpfc.sim.disturbances import (
     Disturbance,
 )
 from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, ENGINE_NAMES, FRAMES
-from rpfc.sim.loops import ControllerSpec, UserLoop
+from rpfc.sim.loops import ControllerSpec, LoopSettings, UserLoop
+from rpfc.sim.user import UserCommand, UserDisturbance, table_or_object
 from rpfc.sim.wind import WindSpec
 
 __all__ = [
@@ -118,7 +118,7 @@ class SimulationSettings:
     )
 
     @pydantic.model_validator(mode="after")
-    def _whole_samples(self) -> Any:
+    def _whole_samples(self) -> Self:
         steps = self.duration / self.dt
         check_flight(steps + 1)
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
@@ -252,90 +252,16 @@ class DisturbanceSpec:
         )
 
 
-@dataclass(frozen=True)
-class UserCommand:
-    """A user's command object in a scenario (the Python API; files name a ``kind``).
-
-    Any object with the :class:`~rpfc.sim.commands.Command` interface given as
-    ``Scenario(command=...)`` is held here. Every engine evaluates it once for all
-    samples before the flight; a campaign refuses it (its kernels generate the built-in
-    kinds from their keys).
-
-    Attributes
-    ----------
-    component : Command
-        The object: times (s, shape (K,)) -> positions (m, NED, shape (K, 3)).
-    """
-
-    component: Command
-    kind: ClassVar[str] = "custom"
-    keys: ClassVar[tuple[str, ...]] = ()
-
-    def build(self) -> Command:
-        """The user's object."""
-        return self.component
-
-
-@dataclass(frozen=True)
-class UserDisturbance:
-    """A user's disturbance object in a scenario (the Python API; files name a ``kind``).
-
-    Attributes
-    ----------
-    component : Disturbance
-        The object: times (s) -> (force N, moment N m), each (K, 3); the force in the
-        body frame unless the object has ``frame = "inertial"``.
-    """
-
-    component: Disturbance
-    kind: ClassVar[str] = "custom"
-    keys: ClassVar[tuple[str, ...]] = ()
-
-    def build(self) -> Disturbance:
-        """The user's object."""
-        return self.component
-
-    def scaled(self, force: float = 1.0, moment: float = 1.0) -> UserDisturbance:
-        """Refused: a user's object has no amplitudes to scale."""
-        raise ScenarioError("disturbance: a user's disturbance object has no amplitude to scale")
-
-
-def _or_object(
-    spec: type[Any], holder: type[Any], components: dict[str, Any], where: str
-) -> WrapValidator:
-    """Accept, besides the section's table, a user's object with the component interface
-    (held in ``holder``); a built-in component becomes its table when it round-trips."""
-
-    def validate(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
-        if isinstance(value, (spec, holder)):
-            return value
-        if type(value) in components.values():
-            table = spec(kind=value.kind, **{k: getattr(value, k) for k in value.keys})
-            return table if table.build() == value else holder(value)
-        if callable(value) and not isinstance(value, type):
-            return holder(value)
-        if not isinstance(value, dict):
-            raise PydanticCustomError(
-                "not_a_table",
-                "[@] must be a table or an object with the {where} interface "
-                "(a method __call__(t)), got {got}",
-                {"where": where, "got": type(value).__name__},
-            )
-        return handler(value)
-
-    return WrapValidator(validate)
-
-
 if TYPE_CHECKING:
     CommandField = CommandSpec | UserCommand
     DisturbanceField = DisturbanceSpec | UserDisturbance
 else:
     CommandField = Annotated[
-        CommandSpec, _or_object(CommandSpec, UserCommand, COMMAND_COMPONENTS, "command")
+        CommandSpec, table_or_object(CommandSpec, UserCommand, COMMAND_COMPONENTS, "command")
     ]
     DisturbanceField = Annotated[
         DisturbanceSpec,
-        _or_object(DisturbanceSpec, UserDisturbance, DISTURBANCE_COMPONENTS, "disturbance"),
+        table_or_object(DisturbanceSpec, UserDisturbance, DISTURBANCE_COMPONENTS, "disturbance"),
     ]
 
 
@@ -404,7 +330,7 @@ class Scenario:
     wind: WindSpec = field(default_factory=WindSpec)
 
     @pydantic.model_validator(mode="after")
-    def _budgets(self) -> Any:
+    def _budgets(self) -> Self:
         """Refuse, before any work, a delay line or turbulence over the memory budget."""
         dt = self.simulation.dt
         self.actuators.delay_steps(dt)
@@ -491,7 +417,17 @@ class Scenario:
         return replace(self, **changes)
 
 
-def _table(section: Any) -> dict[str, Any]:
+def _table(
+    section: SimulationSettings
+    | QuadrotorParams
+    | CommandSpec
+    | UserCommand
+    | DisturbanceSpec
+    | UserDisturbance
+    | ControllerSpec
+    | LoopSettings
+    | UserLoop,
+) -> dict[str, Any]:
     """A section as a table; a user's object as ``{kind, object}`` (its repr: such a
     scenario is described, not written back to a file)."""
     if isinstance(section, (UserCommand, UserDisturbance)):

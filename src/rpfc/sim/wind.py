@@ -30,7 +30,7 @@ the vehicle's own velocity is not modelled), with ``k_w`` = ``drag`` in N s/m.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Self
 
 import numpy as np
 import pydantic
@@ -229,7 +229,7 @@ class WindSpec:
     seed: Integer = key("seed of the turbulence generator", default=0, ge=0)
 
     @pydantic.model_validator(mode="after")
-    def _turbulence_needs(self) -> Any:
+    def _turbulence_needs(self) -> Self:
         if self.turbulence != "none" and self.airspeed <= 0:
             raise ValueError("airspeed must be positive for turbulence")
         if self.turbulence == "custom" and self.w20 <= 0:
