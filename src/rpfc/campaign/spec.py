@@ -77,6 +77,15 @@ _SEED_MASK = (1 << 63) - 1  # fits a signed 64-bit column (Parquet, CSV readers)
 class RunSpec:
     """One run: its index, the parameter values and its seed.
 
+    Attributes
+    ----------
+    index : int
+        The run's number, from 0 (grid order, then draws).
+    parameters : dict
+        Dotted key -> the value of this run.
+    seed : int
+        The low 63 bits of the first word of the run's SeedSequence child.
+
     Examples
     --------
     Each run draws its random parameters from its own child of the campaign's
@@ -193,12 +202,24 @@ class CampaignSpec:
         return n * self.draws
 
     def digest(self) -> str:
-        """A hash of the campaign definition (guards ``--resume`` against edits)."""
+        """A hash of the campaign definition (guards ``--resume`` against edits).
+
+        Returns
+        -------
+        str
+            16 hexadecimal digits of the sha256 of the parsed file.
+        """
         blob = json.dumps(self.source, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def runs(self) -> list[RunSpec]:
-        """Expand into runs (grid order, then draws), each with its own seed."""
+        """Expand into runs (grid order, then draws), each with its own seed.
+
+        Returns
+        -------
+        list of RunSpec
+            :attr:`size` runs.
+        """
         root = np.random.SeedSequence(self.seed)
         children = root.spawn(self.draws if self.paired else self.size)
         keys = list(self.grid)
@@ -218,7 +239,18 @@ class CampaignSpec:
         return out
 
     def scenario(self, run: RunSpec) -> Scenario:
-        """The validated scenario of one run."""
+        """The validated scenario of one run.
+
+        Parameters
+        ----------
+        run : RunSpec
+            One of :meth:`runs`.
+
+        Returns
+        -------
+        Scenario
+            :attr:`base` with the run's parameters applied (:func:`apply_parameters`).
+        """
         return apply_parameters(self.base, run.parameters)
 
 
@@ -282,6 +314,23 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     ``condition`` sets the paper condition's disturbance (for the run's controller kind)
     before the other keys apply; ``disturbance.scale`` (and ``force_scale``,
     ``moment_scale``) multiply the disturbance afterwards.
+
+    Parameters
+    ----------
+    base : Scenario
+        The scenario every run starts from.
+    params : dict
+        Dotted scenario key (or a campaign key of :data:`SPECIAL_KEYS`) -> value.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario of the run.
+
+    Raises
+    ------
+    CampaignError
+        Naming the key at fault.
 
     Examples
     --------
@@ -369,6 +418,19 @@ def _base_scenario(value: str, folder: Path) -> Scenario:
 
 def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = None) -> CampaignSpec:
     """Read and validate a campaign file (or dict).
+
+    Parameters
+    ----------
+    source : path or dict
+        A campaign TOML file, or its parsed table.
+    folder : Path, optional
+        Where a dict's relative ``base`` file is found (default the working folder; a
+        file's own folder for a path).
+
+    Returns
+    -------
+    CampaignSpec
+        The validated campaign.
 
     Raises
     ------

@@ -127,13 +127,31 @@ class PFC(_Controller[PFCDesign, PFCState]):
         self._state: PFCState | None = None
 
     def reset(self, x0: ArrayLike | None = None) -> None:
-        """Reset the controller (PFC is memoryless; ``x0`` is only validated)."""
+        """Reset the controller (PFC is memoryless; ``x0`` is only validated).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,), optional
+            The measured state at the reset, in the plant's units.
+        """
         if x0 is not None:
             check_vector(x0, self.design.model.n, "x0")
         self._state = PFCState()
 
     def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
         """Compute u(k) (input units) from the measured state x(k) and the command yc(k).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            The measured state x(k), in the plant's units.
+        yc : array_like, shape (m,)
+            The command yc(k), in the output's units.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            The input u(k), in the plant's input units.
 
         Raises
         ------
@@ -256,11 +274,35 @@ class RPFC(_Controller[RPFCDesign, RPFCState]):
         return self._need_state().sigma
 
     def reset(self, x0: ArrayLike) -> None:
-        """Start at state x0: ``z = S x0``."""
+        """Start at state x0: ``z = S x0``.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the plant's units.
+        """
         self._state = rpfc_initial_state(self.design, x0)
 
     def step(self, x: ArrayLike, yc: ArrayLike) -> FloatArray:
-        """Compute u(k) = u0 + u1 from x(k) and yc(k); updates z."""
+        """Compute u(k) = u0 + u1 from x(k) and yc(k); updates z.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            The measured state x(k), in the plant's units.
+        yc : array_like, shape (m,)
+            The command yc(k), in the output's units.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            The input u(k), in the plant's input units.
+
+        Raises
+        ------
+        ControllerStateError
+            Before :meth:`reset`.
+        """
         u, self._state = rpfc_step(self.design, self._need_state(), x, yc)
         return u
 

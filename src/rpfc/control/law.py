@@ -76,7 +76,18 @@ class LoopLaw(Protocol[StateT]):
         ...
 
     def initial_state(self, x0: ArrayLike) -> StateT:
-        """The state after a reset at the measured state ``x0``, shape (n,)."""
+        """The state after a reset at the measured state ``x0``.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state, in the model's units.
+
+        Returns
+        -------
+        state
+            The law's own state type.
+        """
         ...
 
     def step(
@@ -84,8 +95,24 @@ class LoopLaw(Protocol[StateT]):
     ) -> tuple[FloatArray, StateT]:
         """One step: the input u(k), shape (m,), and the new state (pure).
 
-        ``check=False`` skips validating the shapes and finiteness of ``x`` and ``yc``
-        (hot loops that already validated them).
+        Parameters
+        ----------
+        state : state
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc`` (hot
+            loops that already validated them).
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k).
+        state : state
+            The new state.
         """
         ...
 

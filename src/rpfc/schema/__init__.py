@@ -65,6 +65,16 @@ def _root(kind: str) -> Any:
 def json_schema(kind: str) -> dict[str, Any]:
     """The JSON Schema (draft 2020-12) of one file kind, generated from its declaration.
 
+    Parameters
+    ----------
+    kind : {"scenario", "design", "campaign", "tune"}
+        The file kind (:data:`KINDS`).
+
+    Returns
+    -------
+    dict
+        The schema, JSON-ready (non-finite defaults as ``x-default`` strings).
+
     Examples
     --------
     >>> s = json_schema("scenario")
@@ -77,13 +87,34 @@ def json_schema(kind: str) -> dict[str, Any]:
 
 
 def json_schema_text(kind: str) -> str:
-    """:func:`json_schema` as indented JSON text (what ``rpfc schema KIND`` prints)."""
+    """:func:`json_schema` as indented JSON text (what ``rpfc schema KIND`` prints).
+
+    Parameters
+    ----------
+    kind : {"scenario", "design", "campaign", "tune"}
+        The file kind (:data:`KINDS`).
+
+    Returns
+    -------
+    str
+        Indented JSON, ending with a newline.
+    """
     return json.dumps(json_schema(kind), indent=2, allow_nan=False) + "\n"
 
 
 def markdown_reference(kind: str | None = None) -> str:
     """The key reference of every file kind (``docs/files.md``) as Markdown text, or with
     ``kind`` of that kind only (``rpfc schema KIND --markdown``).
+
+    Parameters
+    ----------
+    kind : str or None, optional
+        One file kind of :data:`KINDS`; None: every kind.
+
+    Returns
+    -------
+    str
+        The Markdown text.
 
     Examples
     --------

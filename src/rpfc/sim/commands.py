@@ -183,7 +183,14 @@ class PaperCommand:
     keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -196,6 +203,13 @@ class AsPrintedCommand:
 
     From y(0) = 0 the ``c_y cos`` term is a 2.5 m step, and ``+c_z`` in NED asks for a
     downward acceleration; both controllers diverge with it.
+
+    Attributes
+    ----------
+    amplitude : tuple of 3 float
+        (c_x, c_y, c_z), m.
+    angular_frequency : float
+        w_c, rad/s.
 
     Examples
     --------
@@ -210,7 +224,14 @@ class AsPrintedCommand:
     keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -220,6 +241,11 @@ class AsPrintedCommand:
 @dataclass(frozen=True)
 class HoverCommand:
     """Hold a fixed position (default the origin).
+
+    Attributes
+    ----------
+    position : tuple of 3 float
+        The position held, m (NED).
 
     Examples
     --------
@@ -233,7 +259,14 @@ class HoverCommand:
     keys: ClassVar[tuple[str, ...]] = ()  # the file's hover holds the start (origin)
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.position, 0.0, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -246,6 +279,13 @@ class StepCommand:
 
     The defaults are those of ``[command]`` (:data:`PAPER_AMPLITUDE`, ``start = 0``), so
     that ``StepCommand()`` flies what ``kind = "step"`` alone flies.
+
+    Attributes
+    ----------
+    amplitude : tuple of 3 float
+        The target position, m (NED).
+    start : float
+        Step time, s.
 
     Examples
     --------
@@ -260,7 +300,14 @@ class StepCommand:
     keys: ClassVar[tuple[str, ...]] = ("amplitude", "start")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, 0.0, self.start])
 
     def __call__(self, t: FloatArray) -> FloatArray:

@@ -204,7 +204,14 @@ class NoDisturbance:
     keys: ClassVar[tuple[str, ...]] = ()
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -214,6 +221,15 @@ class NoDisturbance:
 @dataclass(frozen=True)
 class ConstantDisturbance:
     """Constant body force and moment (Condition 2).
+
+    Attributes
+    ----------
+    force : tuple of 3 float
+        F_d, N, in ``frame``.
+    moment : tuple of 3 float
+        M_d, N m, body frame.
+    frame : str
+        Frame of the force: "body" or "inertial".
 
     Examples
     --------
@@ -230,7 +246,14 @@ class ConstantDisturbance:
     keys: ClassVar[tuple[str, ...]] = ("force", "moment", "frame")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, self.force, self.moment, 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -240,6 +263,17 @@ class ConstantDisturbance:
 @dataclass(frozen=True)
 class PeriodicDisturbance:
     """Force ``F cos(w t)`` and moment ``M sin(w t)`` in the body frame (Condition 3).
+
+    Attributes
+    ----------
+    force : tuple of 3 float
+        F amplitude, N, in ``frame``.
+    moment : tuple of 3 float
+        M amplitude, N m, body frame.
+    angular_frequency : float
+        w_d, rad/s.
+    frame : str
+        Frame of the force: "body" or "inertial".
 
     Examples
     --------
@@ -258,7 +292,14 @@ class PeriodicDisturbance:
     keys: ClassVar[tuple[str, ...]] = ("force", "moment", "angular_frequency", "frame")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, self.force, self.moment, self.angular_frequency, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -233,8 +233,17 @@ class LoopSettings:
         )
 
     def bound(self, weight: float | None) -> float:
-        """The input bound, N or N m: ``input_bound``, or (None) the weight fraction of
-        ``weight`` = M g, N.
+        """The input bound of the MPC and PID baselines.
+
+        Parameters
+        ----------
+        weight : float or None
+            The vehicle's weight M g, N (for ``input_bound = None``).
+
+        Returns
+        -------
+        float
+            ``input_bound``, or (None) ``input_weight_fraction * weight``; N or N m.
 
         Examples
         --------
@@ -260,11 +269,30 @@ class LoopSettings:
     ) -> LoopDesign:
         """Design this loop's controller on ``model``; errors name the loop.
 
-        ``kind`` is the scenario's controller kind; this loop's own ``kind`` wins.
-        ``weight`` is the vehicle's M g, N (for ``input_bound = None``). ``limited``:
-        the cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
-        limits (unbounded ones if none are set) through which it sees the input the
-        cascade really applied.
+        Parameters
+        ----------
+        model : DiscreteModel
+            The loop's linear model (6 states, 3 inputs, the control period).
+        kind : str
+            The scenario's controller kind; this loop's own ``kind`` wins.
+        loop : str
+            "translational" or "rotational" (for the messages).
+        weight : float or None, optional
+            The vehicle's M g, N (for ``input_bound = None``).
+        limited : bool, optional
+            The cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
+            limits (unbounded ones if none are set) through which it sees the input the
+            cascade really applied.
+
+        Returns
+        -------
+        LoopDesign
+            A PFC, RPFC or baseline design.
+
+        Raises
+        ------
+        ScenarioError
+            The design fails, naming ``controller.<loop>``.
         """
         kind = self.kind or kind
         bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
@@ -368,7 +396,26 @@ class UserLoop:
         weight: float | None = None,
         limited: bool = False,
     ) -> LoopDesign:
-        """The user's law, once its model's sizes are checked against ``model``."""
+        """The user's law, once its model's sizes are checked against ``model``.
+
+        Parameters
+        ----------
+        model : DiscreteModel
+            The loop's linear model.
+        kind : str
+            Unused (the law is already designed).
+        loop : str
+            "translational" or "rotational" (for the message).
+        weight : float or None, optional
+            Unused.
+        limited : bool, optional
+            Unused (the law's own limits act).
+
+        Returns
+        -------
+        LoopDesign
+            :attr:`law`.
+        """
         own = self.law.model
         if (own.n, own.m) != (model.n, model.m):
             raise ScenarioError(
@@ -405,6 +452,13 @@ else:
 @declared("controller", ScenarioError)
 class ControllerSpec:
     """Controller kind and the two loops' settings.
+
+    Attributes
+    ----------
+    kind : str
+        The controller of both loops (a loop's own ``kind`` wins).
+    translational, rotational : LoopSettings or UserLoop
+        Each loop's settings (default the paper's Tables 2 and 3), or a user's law.
 
     Examples
     --------

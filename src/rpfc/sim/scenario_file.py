@@ -89,6 +89,16 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
 def scenario_to_toml(scenario: Scenario) -> str:
     """The scenario as TOML text (round-trips via :func:`load_scenario`).
 
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario of declared sections (a user's object is described, not written).
+
+    Returns
+    -------
+    str
+        The TOML text of :meth:`Scenario.to_dict`.
+
     Examples
     --------
     >>> import tomllib

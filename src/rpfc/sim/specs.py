@@ -177,8 +177,14 @@ class CommandSpec:
         return COMMAND_KEYS[self.kind]
 
     def build(self) -> Command:
-        """The command component of this kind (:data:`~rpfc.sim.commands.COMMAND_COMPONENTS`),
-        built from the keys it reads."""
+        """The command component of this kind, built from the keys it reads.
+
+        Returns
+        -------
+        Command
+            An instance of the kind's class in
+            :data:`~rpfc.sim.commands.COMMAND_COMPONENTS`.
+        """
         component = COMMAND_COMPONENTS[self.kind]
         return component(**{k: getattr(self, k) for k in component.keys})
 
@@ -236,14 +242,30 @@ class DisturbanceSpec:
         return DISTURBANCE_KEYS[self.kind]
 
     def build(self) -> Disturbance:
-        """The disturbance component of this kind
-        (:data:`~rpfc.sim.disturbances.DISTURBANCE_COMPONENTS`), built from the keys it
-        reads."""
+        """The disturbance component of this kind, built from the keys it reads.
+
+        Returns
+        -------
+        Disturbance
+            An instance of the kind's class in
+            :data:`~rpfc.sim.disturbances.DISTURBANCE_COMPONENTS`.
+        """
         component = DISTURBANCE_COMPONENTS[self.kind]
         return component(**{k: getattr(self, k) for k in component.keys})
 
     def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
-        """A copy with the force and moment amplitudes multiplied by factors."""
+        """A copy with the force and moment amplitudes multiplied by factors.
+
+        Parameters
+        ----------
+        force, moment : float, optional
+            Dimensionless factors on the force and on the moment (default 1).
+
+        Returns
+        -------
+        DisturbanceSpec
+            The same kind, frame and frequency, the amplitudes scaled.
+        """
         (fx, fy, fz), (mx, my, mz) = self.force, self.moment
         return replace(
             self,
@@ -305,6 +327,28 @@ class MismatchSpec:
 class Scenario:
     """A complete flight: settings, vehicle, command, disturbance, controller.
 
+    Attributes
+    ----------
+    name, description : str
+        The scenario's name (a file's stem when omitted) and one line on it.
+    condition : int or None
+        The paper's condition 1, 2 or 3, if any (a label).
+    simulation : SimulationSettings
+        Time grid, integrator and engine.
+    vehicle : QuadrotorParams
+        The vehicle the controllers are designed for (and, without ``mismatch``, flown).
+    command : CommandSpec or UserCommand
+        The position command: a declared kind, or a user's object
+        (:class:`~rpfc.sim.user.UserCommand`).
+    disturbance : DisturbanceSpec or UserDisturbance
+        The disturbance: a declared kind, or a user's object.
+    controller : ControllerSpec
+        The controller kind and its two loops (declared, or a user's law each).
+    mismatch : MismatchSpec
+        Factors on the simulated plant that the controllers do not know.
+    actuators, sensors, limits, wind : ActuatorSpec, SensorSpec, LimitsSpec, WindSpec
+        Conditions beyond the paper (:mod:`rpfc.sim.conditions`, :mod:`rpfc.sim.wind`).
+
     Examples
     --------
     >>> from rpfc.sim.presets import paper_scenario
@@ -356,7 +400,13 @@ class Scenario:
         """The cascade's limits (:mod:`rpfc.quadrotor.limits`), None without ``max_tilt``:
         the thrust stays within ``[thrust_min, thrust_max]`` of the rotors' full thrust
         ``4 C_L omega_max^2`` (and above their least ``4 C_L omega_min^2``), for the
-        controller's vehicle."""
+        controller's vehicle.
+
+        Returns
+        -------
+        CascadeLimits or None
+            Tilt limit (rad), thrust bounds (N) and rotor speed bounds (rad/s).
+        """
         lim, act = self.limits, self.actuators
         if lim.max_tilt is None:
             return None
@@ -371,7 +421,18 @@ class Scenario:
         )
 
     def flight_controller(self) -> FlightControllerDesign:
-        """Design both loops on the linear models of this scenario's vehicle."""
+        """Design both loops on the linear models of this scenario's vehicle.
+
+        Returns
+        -------
+        FlightControllerDesign
+            Both loops' designs, the vehicle and the cascade limits.
+
+        Raises
+        ------
+        ScenarioError
+            A loop's settings do not give a design (naming the loop).
+        """
         from rpfc.quadrotor.cascade import FlightControllerDesign
         from rpfc.quadrotor.models import rotational_model, translational_model
 
@@ -394,7 +455,13 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dictionary in the file schema (round-trips via
         :func:`~rpfc.load_scenario`): lists for vectors, no None values, the optional
-        sections only where they differ from their defaults."""
+        sections only where they differ from their defaults.
+
+        Returns
+        -------
+        dict
+            Section name -> table (a user's object as ``{kind = "custom", object}``).
+        """
         d: dict[str, Any] = {"name": self.name}
         if self.description:
             d["description"] = self.description
@@ -413,7 +480,18 @@ class Scenario:
         return d
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with top-level fields replaced (``dataclasses.replace``)."""
+        """A copy with top-level fields replaced (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            Section or key name -> new value (validated as in the constructor).
+
+        Returns
+        -------
+        Scenario
+            The validated copy.
+        """
         return replace(self, **changes)
 
 

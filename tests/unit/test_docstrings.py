@@ -1,0 +1,191 @@
+"""numpydoc sections on every public function of the public API, checked by numpydoc.
+
+The public API is ``rpfc.__all__`` and the ``__all__`` of its subpackages: each function,
+class and public method there is validated by :func:`numpydoc.validate.validate` for the
+checks in :data:`CHECKS` (a docstring, a summary, every parameter documented and no
+unknown one, a Returns section for what returns a value). A class may document its
+constructor's parameters as Attributes (the declarations' dataclasses do). Objects that
+still miss a section are listed in :data:`NOT_YET` with the codes they miss; the list may
+only shrink: a new public function without its sections fails, and so does an entry that
+has been fixed (remove it).
+"""
+
+from __future__ import annotations
+
+import enum
+import importlib
+import inspect
+from typing import Any
+
+import pytest
+from numpydoc import docscrape
+from numpydoc import validate as numpydoc_validate
+
+#: The subpackages whose ``__all__`` is public (with ``rpfc`` itself).
+PACKAGES = (
+    "rpfc",
+    "rpfc.analysis",
+    "rpfc.baselines",
+    "rpfc.campaign",
+    "rpfc.codegen",
+    "rpfc.control",
+    "rpfc.quadrotor",
+    "rpfc.report",
+    "rpfc.schema",
+    "rpfc.sim",
+    "rpfc.tuning",
+)
+#: numpydoc's checks: no docstring, no summary, a parameter not documented, an unknown
+#: parameter documented, no Returns section.
+CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
+
+#: Public objects that still miss sections (owned by other parts of the package): the
+#: codes they miss. Fix one and remove it here.
+NOT_YET: dict[str, set[str]] = {
+    "rpfc.analysis.loop.closed_loop_matrices": {"PR01", "RT01"},
+    "rpfc.analysis.loop.to_statespace": {"PR01", "RT01"},
+    "rpfc.analysis.metrics.StepMetrics.to_dict": {"RT01"},
+    "rpfc.analysis.metrics.step_metrics": {"PR01", "RT01"},
+    "rpfc.analysis.result.LinearResult.column": {"PR01", "RT01"},
+    "rpfc.analysis.result.LinearResult.group": {"PR01", "RT01"},
+    "rpfc.analysis.result.LinearResult.metrics_table": {"RT01"},
+    "rpfc.analysis.result.LinearResult.plot": {"PR01", "RT01"},
+    "rpfc.analysis.result.LinearResult.to_arrow": {"RT01"},
+    "rpfc.analysis.result.LinearResult.to_csv": {"PR01", "RT01"},
+    "rpfc.analysis.result.LinearResult.to_dict": {"RT01"},
+    "rpfc.analysis.result.LinearResult.to_pandas": {"RT01"},
+    "rpfc.analysis.robustness.LoopTransfer.channel": {"PR01", "RT01"},
+    "rpfc.analysis.robustness.LoopTransfer.response": {"PR01", "RT01"},
+    "rpfc.analysis.robustness.LoopTransfer.to_statespace": {"RT01"},
+    "rpfc.analysis.robustness.RobustnessReport.bode": {"PR01", "RT01"},
+    "rpfc.analysis.robustness.RobustnessReport.nyquist": {"PR01", "RT01"},
+    "rpfc.analysis.robustness.RobustnessReport.to_dict": {"RT01"},
+    "rpfc.analysis.robustness.loop_transfer": {"PR01", "RT01"},
+    "rpfc.analysis.signals.Ramp": {"PR01"},
+    "rpfc.analysis.signals.Ramp.values": {"PR01", "RT01"},
+    "rpfc.analysis.signals.Sine": {"PR01"},
+    "rpfc.analysis.signals.Sine.values": {"PR01", "RT01"},
+    "rpfc.analysis.signals.Step.values": {"PR01", "RT01"},
+    "rpfc.baselines.ismc.ISMCDesign": {"PR01"},
+    "rpfc.baselines.ismc.ISMCDesign.initial_state": {"PR01", "RT01"},
+    "rpfc.baselines.ismc.ISMCDesign.step": {"PR01", "RT01"},
+    "rpfc.baselines.ismc.design_ismc": {"PR01", "RT01"},
+    "rpfc.baselines.mpc.MPCDesign": {"PR01"},
+    "rpfc.baselines.mpc.MPCDesign.initial_state": {"PR01", "RT01"},
+    "rpfc.baselines.mpc.MPCDesign.step": {"PR01", "RT01"},
+    "rpfc.baselines.mpc.design_mpc": {"PR01", "RT01"},
+    "rpfc.baselines.mpc.lq_weight_like": {"PR01", "RT01"},
+    "rpfc.baselines.pid.PIDDesign.initial_state": {"PR01", "RT01"},
+    "rpfc.baselines.pid.PIDDesign.step": {"PR01", "RT01"},
+    "rpfc.baselines.pid.design_pid": {"PR01", "RT01"},
+    "rpfc.baselines.pid.pid_gains_like": {"PR01", "RT01"},
+    "rpfc.campaign.batch.fly_batch": {"RT01"},
+    "rpfc.campaign.runner.CampaignResult": {"PR01"},
+    "rpfc.campaign.runner.compute_chunk": {"PR01", "RT01"},
+    "rpfc.campaign.runner.run_campaign": {"RT01"},
+    "rpfc.campaign.summary.summarize": {"PR01", "RT01"},
+    "rpfc.codegen.export.ExportResult": {"PR01"},
+    "rpfc.codegen.flight.export_flight_controller": {"PR01", "RT01"},
+    "rpfc.codegen.gains.c_literal": {"PR01", "RT01"},
+    "rpfc.control.constraints.InputLimits.of": {"PR01"},
+    "rpfc.control.hypersurface.paper_switching_matrix": {"PR01", "RT01"},
+    "rpfc.control.hypersurface.sliding_dynamics": {"PR01", "RT01"},
+    "rpfc.control.pfc.PFCDesign.initial_state": {"PR01", "RT01"},
+    "rpfc.control.pfc.PFCDesign.step": {"PR01", "RT01"},
+    "rpfc.control.rpfc.RPFCDesign.initial_state": {"PR01", "RT01"},
+    "rpfc.control.rpfc.RPFCDesign.step": {"PR01", "RT01"},
+    "rpfc.control.rpfc.rpfc_initial_state": {"PR01", "RT01"},
+    "rpfc.control.stability.ClosedLoopReport": {"PR01"},
+    "rpfc.control.stability.ClosedLoopReport.gain_norms": {"RT01"},
+    "rpfc.control.stability.ClosedLoopReport.to_dict": {"RT01"},
+    "rpfc.quadrotor.cascade.FlightController": {"PR01"},
+    "rpfc.quadrotor.cascade.FlightController.reset": {"PR01"},
+    "rpfc.quadrotor.cascade.FlightController.step": {"PR01", "RT01"},
+    "rpfc.quadrotor.cascade.rotor_forces": {"PR01", "RT01"},
+    "rpfc.quadrotor.dynamics.euler_rates": {"PR01", "RT01"},
+    "rpfc.quadrotor.dynamics.hover_state": {"PR01", "RT01"},
+    "rpfc.quadrotor.dynamics.rotation_body_to_inertial": {"PR01", "RT01"},
+    "rpfc.quadrotor.integrators.euler_step": {"PR01", "RT01"},
+    "rpfc.quadrotor.integrators.rk4_step": {"PR01", "RT01"},
+    "rpfc.quadrotor.models.rotational_model": {"PR01", "RT01"},
+    "rpfc.quadrotor.models.translational_model": {"PR01", "RT01"},
+    "rpfc.quadrotor.params.QuadrotorParams.as_vector": {"RT01"},
+    "rpfc.quadrotor.params.QuadrotorParams.scaled": {"PR01", "RT01"},
+    "rpfc.quadrotor.params.QuadrotorParams.to_dict": {"RT01"},
+    "rpfc.sim.metrics.ise": {"PR01", "RT01"},
+    "rpfc.sim.metrics.msv": {"PR01", "RT01"},
+    "rpfc.sim.result.FlightResult.columns": {"RT01"},
+    "rpfc.sim.result.FlightResult.load": {"PR01"},
+    "rpfc.sim.result.FlightResult.save": {"PR01", "RT01"},
+    "rpfc.sim.result.FlightResult.summary": {"RT01"},
+    "rpfc.sim.result.FlightResult.to_csv": {"PR01"},
+    "rpfc.sim.result.FlightResult.to_dict": {"RT01"},
+    "rpfc.sim.result.FlightStatus": {"PR01"},
+    "rpfc.tuning.rules.StartingDesign.controller_table": {"RT01"},
+    "rpfc.tuning.rules.starting_design": {"RT01"},
+    "rpfc.tuning.rules.step_fraction_point": {"PR01", "RT01"},
+}
+
+
+def public_objects() -> dict[str, Any]:
+    """Full dotted name -> object of every public function, class and public method."""
+    out: dict[str, Any] = {}
+    for package in PACKAGES:
+        module = importlib.import_module(package)
+        for name in getattr(module, "__all__", ()):
+            obj = getattr(module, name)
+            if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+                continue
+            full = f"{obj.__module__}.{obj.__qualname__}"
+            out[full] = obj
+            if inspect.isclass(obj) and not issubclass(obj, (enum.Enum, BaseException)):
+                for attr, value in vars(obj).items():
+                    if attr.startswith("_"):
+                        continue
+                    if inspect.isfunction(value) or isinstance(value, (classmethod, staticmethod)):
+                        out[f"{full}.{attr}"] = value
+    return out
+
+
+def _documented_attributes(cls: type) -> set[str]:
+    doc = docscrape.NumpyDocString(inspect.getdoc(cls) or "")
+    return {n.strip() for p in doc["Attributes"] for n in p.name.split(",")}
+
+
+def missing(full: str, obj: Any) -> set[str]:
+    """The codes of :data:`CHECKS` that ``full`` fails."""
+    if inspect.isclass(obj) and getattr(obj, "_is_protocol", False):
+        return set()  # a protocol is documented by its methods (its __init__ is generic)
+    found = numpydoc_validate.validate(full)["errors"]
+    codes = set()
+    for code, message in found:
+        if code not in CHECKS:
+            continue
+        if code == "PR01" and inspect.isclass(obj):
+            names = message.split("{", 1)[1].rsplit("}", 1)[0].replace("'", "").split(", ")
+            if {n.strip("* ") for n in names} <= _documented_attributes(obj):
+                continue  # documented as Attributes
+        codes.add(code)
+    return codes
+
+
+OBJECTS = public_objects()
+
+
+def test_the_public_api_is_found() -> None:
+    assert "rpfc.sim.runner.simulate" in OBJECTS
+    assert "rpfc.control.pfc.design_pfc" in OBJECTS
+    assert len(OBJECTS) > 150
+
+
+@pytest.mark.parametrize("full", sorted(OBJECTS))
+def test_numpydoc_sections(full: str) -> None:
+    codes = missing(full, OBJECTS[full])
+    expected = NOT_YET.get(full, set())
+    assert codes == expected, f"{full}: numpydoc {sorted(codes)}" + (
+        f" (listed as missing {sorted(expected)}: update NOT_YET)" if expected else ""
+    )
+
+
+def test_not_yet_names_public_objects() -> None:
+    assert set(NOT_YET) <= set(OBJECTS)
