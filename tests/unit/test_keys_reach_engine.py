@@ -220,3 +220,36 @@ def test_key_changes_the_flight(dotted: str, context: dict[str, Any], value: Any
             f"{dotted} = {value!r} did not change the {engine} engine's flight "
             f"(context {context}): wire it, or declare it in rpfc.sim.specs.NOT_FLOWN"
         )
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("kernel", ["lockstep", "per-flight"])
+def test_every_key_reaches_the_campaign_kernels(kernel: str) -> None:
+    """The campaign kernels generate the signals from the components' parameter vectors:
+    a key that changes a flight's state must change its campaign metrics too."""
+    from rpfc.campaign.batch import fly_batch
+
+    pairs, names = [], []
+    for name, dotted, context, value in CASE_LIST:
+        before = _base()
+        for k, v in context.items():
+            _set(before, k, v)
+        after = copy.deepcopy(before)
+        _set(after, dotted, value)
+        a, b = load_scenario(before), load_scenario(after)
+        if compiled.unsupported_reason(a) or compiled.unsupported_reason(b):
+            continue  # campaigns refuse these at load
+        ra, rb = simulate(a, engine="python"), simulate(b, engine="python")
+        if ra.state.shape == rb.state.shape and np.array_equal(ra.state, rb.state):
+            continue  # a key that changes only the loops' records (anti-windup held)
+        pairs += [a, b]
+        names.append(name)
+    out = fly_batch(pairs, threads=1, kernel=kernel)
+    same = [
+        name
+        for i, name in enumerate(names)
+        if out.status[2 * i] == out.status[2 * i + 1]
+        and np.array_equal(out.metrics[2 * i], out.metrics[2 * i + 1], equal_nan=True)
+    ]
+    assert len(names) > 60
+    assert same == [], f"{same} do not reach the {kernel} campaign kernel"
