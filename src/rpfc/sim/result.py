@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
 from rpfc.io import atomic_path, atomic_write_text
+from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.layout import LOOP_SIGNALS
 from rpfc.sim.metrics import ise, msv
 from rpfc.sim.scenario import Scenario, load_scenario
@@ -81,7 +82,7 @@ class FlightStatus(enum.StrEnum):
         """The status of a kernel's integer code."""
         return cls(STATUS_CODES[code])
 
-    def message(self, limits: Any) -> str:
+    def message(self, limits: LimitsSpec) -> str:
         """The one-line reason for this status (the same from both engines), with the
         limits of a :class:`~rpfc.sim.conditions.LimitsSpec`."""
         return {
@@ -99,7 +100,7 @@ class FlightStatus(enum.StrEnum):
 STATUS_CODES: tuple[str, ...] = tuple(s.value for s in FlightStatus)
 
 
-def status_message(status: FlightStatus, lim: Any) -> str:
+def status_message(status: FlightStatus, lim: LimitsSpec) -> str:
     """The one-line reason for a status (the same from both engines)."""
     return FlightStatus(status).message(lim)
 
