@@ -67,16 +67,10 @@ NOT_YET: dict[str, set[str]] = {
     "rpfc.analysis.signals.Sine.values": {"PR01", "RT01"},
     "rpfc.analysis.signals.Step.values": {"PR01", "RT01"},
     "rpfc.baselines.ismc.ISMCDesign": {"PR01"},
-    "rpfc.baselines.ismc.ISMCDesign.initial_state": {"PR01", "RT01"},
-    "rpfc.baselines.ismc.ISMCDesign.step": {"PR01", "RT01"},
     "rpfc.baselines.ismc.design_ismc": {"PR01", "RT01"},
     "rpfc.baselines.mpc.MPCDesign": {"PR01"},
-    "rpfc.baselines.mpc.MPCDesign.initial_state": {"PR01", "RT01"},
-    "rpfc.baselines.mpc.MPCDesign.step": {"PR01", "RT01"},
     "rpfc.baselines.mpc.design_mpc": {"PR01", "RT01"},
     "rpfc.baselines.mpc.lq_weight_like": {"PR01", "RT01"},
-    "rpfc.baselines.pid.PIDDesign.initial_state": {"PR01", "RT01"},
-    "rpfc.baselines.pid.PIDDesign.step": {"PR01", "RT01"},
     "rpfc.baselines.pid.design_pid": {"PR01", "RT01"},
     "rpfc.baselines.pid.pid_gains_like": {"PR01", "RT01"},
     "rpfc.campaign.batch.fly_batch": {"RT01"},
@@ -87,14 +81,6 @@ NOT_YET: dict[str, set[str]] = {
     "rpfc.codegen.export.ExportResult": {"PR01"},
     "rpfc.codegen.flight.export_flight_controller": {"PR01", "RT01"},
     "rpfc.codegen.gains.c_literal": {"PR01", "RT01"},
-    "rpfc.control.constraints.InputLimits.of": {"PR01"},
-    "rpfc.control.hypersurface.paper_switching_matrix": {"PR01", "RT01"},
-    "rpfc.control.hypersurface.sliding_dynamics": {"PR01", "RT01"},
-    "rpfc.control.pfc.PFCDesign.initial_state": {"PR01", "RT01"},
-    "rpfc.control.pfc.PFCDesign.step": {"PR01", "RT01"},
-    "rpfc.control.rpfc.RPFCDesign.initial_state": {"PR01", "RT01"},
-    "rpfc.control.rpfc.RPFCDesign.step": {"PR01", "RT01"},
-    "rpfc.control.rpfc.rpfc_initial_state": {"PR01", "RT01"},
     "rpfc.control.stability.ClosedLoopReport": {"PR01"},
     "rpfc.control.stability.ClosedLoopReport.gain_norms": {"RT01"},
     "rpfc.control.stability.ClosedLoopReport.to_dict": {"RT01"},
@@ -112,15 +98,6 @@ NOT_YET: dict[str, set[str]] = {
     "rpfc.quadrotor.params.QuadrotorParams.as_vector": {"RT01"},
     "rpfc.quadrotor.params.QuadrotorParams.scaled": {"PR01", "RT01"},
     "rpfc.quadrotor.params.QuadrotorParams.to_dict": {"RT01"},
-    "rpfc.sim.metrics.ise": {"PR01", "RT01"},
-    "rpfc.sim.metrics.msv": {"PR01", "RT01"},
-    "rpfc.sim.result.FlightResult.columns": {"RT01"},
-    "rpfc.sim.result.FlightResult.load": {"PR01"},
-    "rpfc.sim.result.FlightResult.save": {"PR01", "RT01"},
-    "rpfc.sim.result.FlightResult.summary": {"RT01"},
-    "rpfc.sim.result.FlightResult.to_csv": {"PR01"},
-    "rpfc.sim.result.FlightResult.to_dict": {"RT01"},
-    "rpfc.sim.result.FlightStatus": {"PR01"},
     "rpfc.tuning.rules.StartingDesign.controller_table": {"RT01"},
     "rpfc.tuning.rules.starting_design": {"RT01"},
     "rpfc.tuning.rules.step_fraction_point": {"PR01", "RT01"},
@@ -156,11 +133,14 @@ def missing(full: str, obj: Any) -> set[str]:
     """The codes of :data:`CHECKS` that ``full`` fails."""
     if inspect.isclass(obj) and getattr(obj, "_is_protocol", False):
         return set()  # a protocol is documented by its methods (its __init__ is generic)
+    enum_class = inspect.isclass(obj) and issubclass(obj, enum.Enum)
     found = numpydoc_validate.validate(full)["errors"]
     codes = set()
     for code, message in found:
         if code not in CHECKS:
             continue
+        if code == "PR01" and enum_class:
+            continue  # an enum is made from its value, not from documented parameters
         if code == "PR01" and inspect.isclass(obj):
             names = message.split("{", 1)[1].rsplit("}", 1)[0].replace("'", "").split(", ")
             if {n.strip("* ") for n in names} <= _documented_attributes(obj):

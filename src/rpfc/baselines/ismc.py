@@ -90,7 +90,18 @@ class ISMCDesign:
         return self.pfc.Kc
 
     def initial_state(self, x0: ArrayLike) -> RPFCState:
-        """z(0) = S x(0)."""
+        """z(0) = S x(0).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        RPFCState
+            The state the first :meth:`step` takes.
+        """
         x = check_vector(x0, self.model.n, "x0")
         zero = np.zeros(self.model.m)
         return RPFCState(z=self.switching_matrix @ x, u0=zero, u1=zero, sigma=zero)
@@ -98,7 +109,26 @@ class ISMCDesign:
     def step(
         self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, RPFCState]:
-        """One ISMC step (pure: returns the new state)."""
+        """One ISMC step (pure: returns the new state).
+
+        Parameters
+        ----------
+        state : RPFCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : RPFCState
+            The new state.
+        """
         if check:
             x = check_vector(x, self.model.n, "x")
             yc = check_vector(yc, self.model.m, "yc")

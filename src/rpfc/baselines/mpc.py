@@ -162,7 +162,18 @@ class MPCDesign:
         return us + self.K @ xs
 
     def initial_state(self, x0: ArrayLike) -> MPCState:
-        """A fresh OSQP workspace set up for this problem."""
+        """A fresh OSQP workspace set up for this problem.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        MPCState
+            The state the first :meth:`step` takes.
+        """
         try:
             import osqp
         except ImportError as exc:  # pragma: no cover - optional dependency
@@ -189,6 +200,24 @@ class MPCDesign:
         """Solve the QP for x(k), yc(k) (warm-started) and return u_0.
 
         The OSQP workspace in ``state`` is updated in place and returned.
+
+        Parameters
+        ----------
+        state : MPCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : MPCState
+            The new state.
         """
         if check:
             x = check_vector(x, self.model.n, "x")

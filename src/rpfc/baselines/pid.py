@@ -134,7 +134,18 @@ class PIDDesign:
         return np.diag(self.Kp)
 
     def initial_state(self, x0: ArrayLike) -> PIDState:
-        """Zero integral and derivative, y_prev = C x0."""
+        """Zero integral and derivative, y_prev = C x0.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        PIDState
+            The state the first :meth:`step` takes.
+        """
         x = check_vector(x0, self.model.n, "x0")
         m = self.model.m
         y = self.model.C @ x
@@ -143,7 +154,26 @@ class PIDDesign:
     def step(
         self, state: PIDState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, PIDState]:
-        """One PID step (pure: returns the new state)."""
+        """One PID step (pure: returns the new state).
+
+        Parameters
+        ----------
+        state : PIDState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : PIDState
+            The new state.
+        """
         if check:
             x = check_vector(x, self.model.n, "x")
             yc = check_vector(yc, self.model.m, "yc")

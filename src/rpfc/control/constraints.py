@@ -141,7 +141,29 @@ class InputLimits:
         rate: ArrayLike | None = None,
         name: str = "input_limits",
     ) -> InputLimits:
-        """Validated limits for an ``m``-input law (scalars broadcast to every channel)."""
+        """Validated limits for an ``m``-input law (scalars broadcast to every channel).
+
+        Parameters
+        ----------
+        m : int
+            The number of inputs.
+        lower, upper : array_like, optional
+            The bounds of each input, in its units (default unbounded).
+        rate : array_like, optional
+            The largest change of each input per second (units/s; default none).
+        name : str, optional
+            The key the messages name.
+
+        Returns
+        -------
+        InputLimits
+            The frozen, validated limits.
+
+        Raises
+        ------
+        DesignError
+            A bound of the wrong size, not finite where it must be, or lower >= upper.
+        """
         lo = _frozen_vector(lower, m, f"{name}.lower")
         hi = _frozen_vector(upper, m, f"{name}.upper")
         for i in range(m):

@@ -44,6 +44,18 @@ FloatArray = NDArray[np.float64]
 def paper_switching_matrix(m: int = 3, weight: float = 10.0) -> FloatArray:
     """The paper's ``S = [I_m, weight I_m]`` (Tables 2 and 3) for ``x = [y; y_dot]``.
 
+    Parameters
+    ----------
+    m : int, optional
+        The number of outputs (3 for each quadrotor loop).
+    weight : float, optional
+        The weight of the rates, s (10 in the paper).
+
+    Returns
+    -------
+    ndarray, shape (m, 2 m)
+        S.
+
     Examples
     --------
     >>> paper_switching_matrix(1).tolist()
@@ -178,6 +190,23 @@ def sliding_dynamics(model: DiscreteModel, switching_matrix: ArrayLike) -> Float
 
     Computed as the equivalent-control closed loop
     ``A - B (S B)^-1 S A`` restricted to the null space of S.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The plant (n states, m inputs).
+    switching_matrix : array_like, shape (m, n)
+        S; ``S B`` must be invertible.
+
+    Returns
+    -------
+    ndarray, shape (n - m, n - m)
+        The sliding dynamics in an orthonormal basis of the null space of S.
+
+    Raises
+    ------
+    DesignError
+        S has the wrong shape or ``S B`` is singular.
 
     Examples
     --------

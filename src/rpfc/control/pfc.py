@@ -114,14 +114,44 @@ class PFCDesign:
     records_sliding: ClassVar[bool] = False
 
     def initial_state(self, x0: ArrayLike) -> PFCState:
-        """The (empty) state after a reset; ``x0``, shape (n,), is only validated."""
+        """The (empty) state after a reset; ``x0``, shape (n,), is only validated.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        PFCState
+            The state the first :meth:`step` takes.
+        """
         check_vector(x0, self.model.n, "x0")
         return PFCState()
 
     def step(
         self, state: PFCState | None, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, PFCState]:
-        """One step of the law: :func:`pfc_step`."""
+        """One step of the law: :func:`pfc_step`.
+
+        Parameters
+        ----------
+        state : PFCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : PFCState
+            The new state.
+        """
         return pfc_step(self, state, x, yc, check=check)
 
 

@@ -173,13 +173,43 @@ class RPFCDesign:
     records_sliding: ClassVar[bool] = True
 
     def initial_state(self, x0: ArrayLike) -> RPFCState:
-        """The state after a reset at ``x0``: :func:`rpfc_initial_state`."""
+        """The state after a reset at ``x0``: :func:`rpfc_initial_state`.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        RPFCState
+            The state the first :meth:`step` takes.
+        """
         return rpfc_initial_state(self, x0)
 
     def step(
         self, state: RPFCState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, RPFCState]:
-        """One step of the law: :func:`rpfc_step`."""
+        """One step of the law: :func:`rpfc_step`.
+
+        Parameters
+        ----------
+        state : RPFCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : RPFCState
+            The new state.
+        """
         return rpfc_step(self, state, x, yc, check=check)
 
 
@@ -354,6 +384,18 @@ def design_rpfc(
 
 def rpfc_initial_state(design: RPFCDesign, x0: ArrayLike) -> RPFCState:
     """State after a reset at x0: ``z(0) = S x(0)`` (eq. 26).
+
+    Parameters
+    ----------
+    design : RPFCDesign
+        The law.
+    x0 : array_like, shape (n,)
+        The measured state at the reset, in the model's units.
+
+    Returns
+    -------
+    RPFCState
+        ``z = S x0``, and zero ``u0``, ``u1``, ``sigma``.
 
     Examples
     --------

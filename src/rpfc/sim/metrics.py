@@ -23,6 +23,18 @@ def ise(
 ) -> dict[str, float]:
     """Integral (sum) of squared error per channel.
 
+    Parameters
+    ----------
+    command, output : array_like, shape (K, len(keys))
+        The commanded and the flown signals per sample (m or rad).
+    keys : tuple of str, optional
+        The channels' names (default :data:`ISE_KEYS`).
+
+    Returns
+    -------
+    dict
+        Channel -> ``sum_k (command - output)^2`` (m^2 or rad^2; no dt).
+
     Examples
     --------
     >>> ise([[1.0, 0.0]], [[0.0, 0.0]], keys=("a", "b"))
@@ -34,6 +46,18 @@ def ise(
 
 def msv(speeds: ArrayLike, keys: tuple[str, ...] = MSV_KEYS) -> dict[str, float]:
     """Mean squared value per rotor.
+
+    Parameters
+    ----------
+    speeds : array_like, shape (K, 4)
+        The rotor speeds per sample, rad/s.
+    keys : tuple of str, optional
+        The rotors' names (default :data:`MSV_KEYS`).
+
+    Returns
+    -------
+    dict
+        Rotor -> ``mean_k speed^2``, (rad/s)^2.
 
     Examples
     --------

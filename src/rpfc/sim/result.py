@@ -252,7 +252,13 @@ class FlightResult:
     # ------------------------------------------------------------------ exports
     def to_dict(self) -> dict[str, Any]:
         """The JSON run record: controller, condition, status, ise, msv (+ details);
-        a non-finite metric (a diverged flight) is ``None`` (JSON ``null``, never NaN)."""
+        a non-finite metric (a diverged flight) is ``None`` (JSON ``null``, never NaN).
+
+        Returns
+        -------
+        dict
+            JSON-ready values (``rpfc simulate --json`` writes a list of them).
+        """
         return _json_safe(
             {
                 "name": self.scenario.name,
@@ -274,7 +280,13 @@ class FlightResult:
         )
 
     def columns(self) -> dict[str, FloatArray]:
-        """All time series as named columns (the CSV layout)."""
+        """All time series as named columns (the CSV layout).
+
+        Returns
+        -------
+        dict
+            Column name (:data:`rpfc.sim.layout.FLIGHT_COLUMNS`) -> array, shape (K,).
+        """
         cols: dict[str, FloatArray] = {"t": self.t}
         names = {
             "position": ("x", "y", "z"),
@@ -318,6 +330,11 @@ class FlightResult:
         Angles are in rad, positions in the NED frame (z down). A path ending in
         ``.gz`` is written gzip-compressed (the same text; pandas and polars read it
         directly).
+
+        Parameters
+        ----------
+        path : str or Path
+            The CSV file to write (``.csv`` or ``.csv.gz``).
 
         Returns
         -------
@@ -364,7 +381,18 @@ class FlightResult:
         return target
 
     def save(self, path: str | Path) -> Path:
-        """Save to a NumPy ``.npz`` archive with the scenario and metadata as JSON."""
+        """Save to a NumPy ``.npz`` archive with the scenario and metadata as JSON.
+
+        Parameters
+        ----------
+        path : str or Path
+            The archive to write (atomically).
+
+        Returns
+        -------
+        pathlib.Path
+            The archive written.
+        """
         arrays = {
             "t": self.t,
             "state": self.state,
@@ -398,7 +426,23 @@ class FlightResult:
 
     @classmethod
     def load(cls, path: str | Path) -> FlightResult:
-        """Load a result written by :meth:`save`."""
+        """Load a result written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.npz`` archive.
+
+        Returns
+        -------
+        FlightResult
+            The result, its scenario validated again.
+
+        Raises
+        ------
+        SimulationError
+            The file cannot be read.
+        """
         try:
             with np.load(Path(path), allow_pickle=False) as z:
                 data = {k: z[k] for k in z.files}
@@ -424,7 +468,13 @@ class FlightResult:
         )
 
     def summary(self) -> str:
-        """Two lines: status and metrics."""
+        """Two lines: status and metrics (and what the limits did).
+
+        Returns
+        -------
+        str
+            The text ``rpfc simulate`` prints.
+        """
         ise = ", ".join(f"{k} {v:.3f}" for k, v in self.ise.items())
         msv = ", ".join(f"{k} {v:,.0f}" for k, v in self.msv.items())
         head = f"{self.scenario.name}: {self.status.value}"
