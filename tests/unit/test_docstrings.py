@@ -66,21 +66,11 @@ NOT_YET: dict[str, set[str]] = {
     "rpfc.analysis.signals.Sine": {"PR01"},
     "rpfc.analysis.signals.Sine.values": {"PR01", "RT01"},
     "rpfc.analysis.signals.Step.values": {"PR01", "RT01"},
-    "rpfc.baselines.ismc.ISMCDesign": {"PR01"},
-    "rpfc.baselines.ismc.design_ismc": {"PR01", "RT01"},
-    "rpfc.baselines.mpc.MPCDesign": {"PR01"},
-    "rpfc.baselines.mpc.design_mpc": {"PR01", "RT01"},
-    "rpfc.baselines.mpc.lq_weight_like": {"PR01", "RT01"},
-    "rpfc.baselines.pid.design_pid": {"PR01", "RT01"},
-    "rpfc.baselines.pid.pid_gains_like": {"PR01", "RT01"},
     "rpfc.campaign.batch.fly_batch": {"RT01"},
     "rpfc.campaign.runner.CampaignResult": {"PR01"},
     "rpfc.campaign.runner.compute_chunk": {"PR01", "RT01"},
     "rpfc.campaign.runner.run_campaign": {"RT01"},
     "rpfc.campaign.summary.summarize": {"PR01", "RT01"},
-    "rpfc.codegen.export.ExportResult": {"PR01"},
-    "rpfc.codegen.flight.export_flight_controller": {"PR01", "RT01"},
-    "rpfc.codegen.gains.c_literal": {"PR01", "RT01"},
     "rpfc.control.stability.ClosedLoopReport": {"PR01"},
     "rpfc.control.stability.ClosedLoopReport.gain_norms": {"RT01"},
     "rpfc.control.stability.ClosedLoopReport.to_dict": {"RT01"},
@@ -143,7 +133,8 @@ def missing(full: str, obj: Any) -> set[str]:
             continue  # an enum is made from its value, not from documented parameters
         if code == "PR01" and inspect.isclass(obj):
             names = message.split("{", 1)[1].rsplit("}", 1)[0].replace("'", "").split(", ")
-            if {n.strip("* ") for n in names} <= _documented_attributes(obj):
+            public = {n.strip("* ") for n in names if not n.strip().startswith("_")}
+            if public <= _documented_attributes(obj):
                 continue  # documented as Attributes
         codes.add(code)
     return codes

@@ -43,6 +43,10 @@ class ISMCDesign:
         eps, units of sigma per s.
     boundary_layer : float or None
         phi (None: the sign function).
+    SB, SB_inv : ndarray, shape (m, m)
+        ``S B`` and its inverse.
+    SAmI : ndarray, shape (m, n)
+        ``S (A - I)``.
 
     Examples
     --------
@@ -153,6 +157,24 @@ def design_ismc(
     boundary_layer: float | None = None,
 ) -> ISMCDesign:
     """Build an ISMC on the PFC nominal law and the switching matrix S.
+
+    Parameters
+    ----------
+    pfc : PFCDesign
+        The nominal law u0 (its model is the loop's).
+    switching_matrix : array_like, shape (m, n)
+        S of ``sigma = S x - z``; ``S B`` must be invertible.
+    reaching_rate : float
+        q, 1/s.
+    switching_gain : float
+        eps, units of sigma per s.
+    boundary_layer : float, optional
+        phi, units of sigma (None: the sign function).
+
+    Returns
+    -------
+    ISMCDesign
+        The controller.
 
     Examples
     --------

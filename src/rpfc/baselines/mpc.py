@@ -60,6 +60,16 @@ def lq_gain(model: DiscreteModel, Q: FloatArray, R: FloatArray) -> tuple[FloatAr
 def lq_weight_like(pfc: PFCDesign) -> float:
     """rho such that LQ with ``Q = C'C``, ``R = rho I`` has PFC's spectral radius.
 
+    Parameters
+    ----------
+    pfc : PFCDesign
+        The PFC design of the same loop.
+
+    Returns
+    -------
+    float
+        rho, dimensionless.
+
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
@@ -104,7 +114,9 @@ class MPCDesign:
     Attributes
     ----------
     model : DiscreteModel
+        The prediction model.
     horizon : int
+        N, steps.
     Q, R, P : ndarray
         Stage state, input and terminal weights.
     K : ndarray
@@ -261,8 +273,15 @@ def design_mpc(
         of the same loop) by :func:`lq_weight_like`, or ``R = I`` without ``like``.
     u_min, u_max : float or array_like
         Input bounds.
+    like : PFCDesign, optional
+        A PFC design of the same loop, to tune ``R`` to its speed.
     eps : float
         OSQP absolute and relative tolerances.
+
+    Returns
+    -------
+    MPCDesign
+        The controller (:meth:`MPCDesign.initial_state` sets up the OSQP workspace).
 
     Examples
     --------

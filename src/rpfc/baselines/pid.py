@@ -54,6 +54,16 @@ class PIDState:
 def pid_gains_like(pfc: PFCDesign) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """(Kp, Ki, Kd, Tf) by the rule above, from a PFC design of a double-integrator loop.
 
+    Parameters
+    ----------
+    pfc : PFCDesign
+        The PFC design of the loop.
+
+    Returns
+    -------
+    tuple of 4 ndarray, shape (m,)
+        Kp, Ki, Kd and the derivative filter time constant Tf (s).
+
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
@@ -210,6 +220,29 @@ def design_pid(
     u_max: ArrayLike | float = math.inf,
 ) -> PIDDesign:
     """Build a PID design: explicit gains, or the triple-pole rule matched to ``like``.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The loop's model (its outputs are the controlled variables).
+    Kp, Ki, Kd : array_like, optional
+        Proportional, integral and derivative gains per channel (with ``Tf``, or ``like``).
+    Tf : array_like, optional
+        Derivative filter time constant per channel, s.
+    like : PFCDesign, optional
+        A PFC design of the loop whose speed the gains match (:func:`pid_gains_like`).
+    u_min, u_max : float or array_like, optional
+        Input bounds (anti-windup by clamping).
+
+    Returns
+    -------
+    PIDDesign
+        The controller.
+
+    Raises
+    ------
+    DesignError
+        Neither all four gains nor ``like`` are given, or ``Tf`` is not positive.
 
     Examples
     --------

@@ -36,6 +36,23 @@ class ExportResult:
     ``multiplications`` counts the gain multiplications of one step (fewer with
     ``eliminate_zeros``); ``design_hash`` is the ``NAME_DESIGN_HASH`` of the header.
 
+    Attributes
+    ----------
+    name : str
+        The C identifier prefixing every symbol.
+    out_dir : Path
+        The folder written.
+    files : dict
+        File name -> path of each file written.
+    precision : str
+        "double" or "float".
+    runtime_gains, eliminate_zeros : bool
+        The export's options.
+    multiplications : int
+        Gain multiplications of one step.
+    design_hash : str
+        The design's hash in the header.
+
     Examples
     --------
     >>> import tempfile

@@ -96,6 +96,26 @@ def export_flight_controller(
     refused step writes ``NAME_HOVER_OMEGA`` to every rotor. The options are those of
     :func:`~rpfc.codegen.export.export_c`.
 
+    Parameters
+    ----------
+    source : Scenario or FlightControllerDesign
+        The scenario whose cascade to export (designed here), or its design.
+    out_dir : str or Path
+        The folder of the ``.c`` and ``.h`` files.
+    name : str, optional
+        The C identifier prefixing every symbol.
+    precision : {"double", "float"}, optional
+        The C type of the arithmetic.
+    runtime_gains : bool, optional
+        Read the gains from a struct at run time instead of compiling them in.
+    eliminate_zeros : bool, optional
+        Leave out the multiplications by gains that are exactly zero.
+
+    Returns
+    -------
+    ExportResult
+        The files written and the export's options.
+
     Examples
     --------
     >>> import tempfile, rpfc

@@ -29,6 +29,23 @@ PRODUCTS_RPFC = ("Kx", "Kc", "S", "Ksigma", "SAmI", "SB")
 def c_literal(value: float, precision: str) -> str:
     """A C literal that round-trips ``value`` in the chosen precision.
 
+    Parameters
+    ----------
+    value : float
+        A finite number.
+    precision : {"double", "float"}
+        The C type the literal is read as.
+
+    Returns
+    -------
+    str
+        The literal (with an ``f`` suffix for float).
+
+    Raises
+    ------
+    DesignError
+        ``value`` is not finite.
+
     Examples
     --------
     >>> c_literal(2.0, "double"), c_literal(0.1, "float"), c_literal(-1e-20, "double")
