@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.errors import DesignError
@@ -166,6 +165,8 @@ class DiscreteModel:
         Ac, Bc, Cc = as_matrix(A, "A"), as_matrix(B, "B"), as_matrix(C, "C")
         cls(Ac, Bc, Cc, float(dt))  # validates the dimensions before scipy sees them
         D = np.zeros((Cc.shape[0], Bc.shape[1]))
+        import scipy.signal  # here, not at import: the declarations load no scipy
+
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow: refused below
             Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete((Ac, Bc, Cc, D), float(dt), method="zoh")

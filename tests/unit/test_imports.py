@@ -63,7 +63,7 @@ def test_import_linter_contracts_hold(capsys: pytest.CaptureFixture[str]) -> Non
 # ------------------------------------------------------------------ start-up and lazy names
 
 #: Packages whose public names are imported on first use (PEP 562).
-LAZY_PACKAGES = ("rpfc", "rpfc.sim", "rpfc.campaign", "rpfc.quadrotor")
+LAZY_PACKAGES = ("rpfc", "rpfc.sim", "rpfc.campaign", "rpfc.quadrotor", "rpfc.control")
 HEAVY = ("numba", "scipy", "pydantic")
 
 
@@ -95,9 +95,14 @@ def test_version_and_help_load_no_engine_nor_validator(argv: list[str]) -> None:
 
 
 def test_the_declarations_import_without_the_engines() -> None:
-    loaded = _loaded_after("import rpfc.sim.specs, rpfc.sim.scenario")
+    code = (
+        "import rpfc.sim.specs\nfrom rpfc.sim.scenario import load_scenario\n"
+        "load_scenario({'controller': {'kind': 'pfc'}, 'command': {'kind': 'step'}})"
+    )
+    loaded = _loaded_after(code)
     assert "rpfc.sim.specs" in loaded
     assert "numba" not in loaded
+    assert "scipy" not in loaded  # validating a scenario designs nothing
     engines = {m for m in loaded if m.startswith(("rpfc.sim.compiled", "rpfc.sim.lockstep"))}
     assert engines | {m for m in loaded if m in ("rpfc.sim.runner", "rpfc.sim.harness")} == set()
 

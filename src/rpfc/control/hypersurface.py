@@ -22,8 +22,6 @@ eigenvalues are the placed poles.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.control.basis import singular_values
@@ -114,6 +112,8 @@ def switching_matrix_place(model: DiscreteModel, poles: ArrayLike) -> FloatArray
     >>> bool(np.allclose(np.linalg.eigvals(sliding_dynamics(m, S)), np.exp(-0.001)))
     True
     """
+    import scipy.signal  # here, not at import: the declarations load no scipy
+
     n, m = model.n, model.m
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     if p.shape != (n - m,):
@@ -164,6 +164,8 @@ def switching_matrix_lq(
     >>> bool(np.all(np.abs(np.linalg.eigvals(sliding_dynamics(m, S))) < 1))
     True
     """
+    import scipy.linalg  # here, not at import: the declarations load no scipy
+
     n, m = model.n, model.m
     Qm = np.eye(n) if Q is None else as_matrix(Q, "Q")
     if Qm.shape != (n, n) or not np.allclose(Qm, Qm.T):
@@ -214,6 +216,8 @@ def sliding_dynamics(model: DiscreteModel, switching_matrix: ArrayLike) -> Float
     >>> float(sliding_dynamics(m, [[1.0, 10.0]])[0, 0])  # doctest: +NUMBER
     0.999
     """
+    import scipy.linalg  # here, not at import: the declarations load no scipy
+
     S = as_matrix(switching_matrix, "switching_matrix")
     n, m = model.n, model.m
     if S.shape != (m, n):

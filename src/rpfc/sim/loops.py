@@ -11,7 +11,6 @@ import numpy as np
 from pydantic import BeforeValidator, ValidatorFunctionWrapHandler, WrapValidator
 
 from rpfc.control.constraints import ANTI_WINDUP_MODES
-from rpfc.control.hypersurface import paper_switching_matrix
 from rpfc.control.law import LoopDesign, LoopLaw
 from rpfc.control.pfc import PFCDesign, design_pfc
 from rpfc.control.rpfc import SIGMA_REFERENCES, RPFCDesign, design_rpfc
@@ -80,6 +79,8 @@ Bounds3 = Annotated[
 
 
 def _paper_s() -> tuple[tuple[float, ...], ...]:
+    from rpfc.control.hypersurface import paper_switching_matrix
+
     return tuple(map(tuple, paper_switching_matrix().tolist()))
 
 
