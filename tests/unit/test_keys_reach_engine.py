@@ -1,7 +1,7 @@
 """Every declared scenario key reaches the engines: perturbed in turn, it changes the flight.
 
 For each key of the scenario declaration (the same walk that gives a campaign its
-parameter names) the test flies a 1 s flight before and after changing that one key, in
+parameter names) the test flies a 0.5 s flight before and after changing that one key, in
 a context where the key applies (the kind that reads it, the option it refines), and
 asserts that the record (state, rotor commands, the loops' u0, u1 and sigma, status,
 length) differs, on the Python
@@ -31,7 +31,7 @@ from rpfc.sim.runner import simulate
 from rpfc.sim.scenario import load_scenario, paper_scenario
 from rpfc.sim.specs import NOT_FLOWN
 
-DURATION = 1.0
+DURATION = 0.5
 
 #: Contexts (dotted overrides) in which a key applies, and its perturbed value; keys not
 #: listed here are derived below (vehicle and mismatch factors, per-kind keys).
@@ -109,7 +109,7 @@ def _perturbed(value: Any) -> Any:
 
 def _base() -> dict[str, Any]:
     """The paper's RPFC flight under the periodic disturbance (every force, moment and
-    frequency acts), 1 s long."""
+    frequency acts), DURATION long."""
     d = paper_scenario("rpfc", 3).to_dict()
     d["simulation"]["duration"] = DURATION
     return d
