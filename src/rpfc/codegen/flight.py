@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc.codegen.export import (
     ExportResult,
@@ -24,6 +24,10 @@ from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.quadrotor.limits import YAW_THRUST_SHARE
+
+if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import FlightControllerDesign
+    from rpfc.sim.scenario import Scenario
 
 __all__ = ["PITCH_MARGIN_DEG", "export_flight_controller"]
 
@@ -79,7 +83,7 @@ def _cascade_ctx(lim: Any, par: Any, precision: str) -> dict[str, Any]:
 
 
 def export_flight_controller(
-    source: Any,
+    source: Scenario | FlightControllerDesign,
     out_dir: str | Path,
     name: str = "rpfc_flight",
     precision: str = "double",

@@ -55,7 +55,7 @@ holds in the unconstrained region only.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, cast
 
@@ -71,6 +71,7 @@ __all__ = [
     "ANTI_WINDUP_MODES",
     "BACKCALC_GAIN",
     "InputLimits",
+    "InputLimitsLike",
     "backcalc_radius",
     "check_anti_windup",
     "check_backcalc",
@@ -184,7 +185,15 @@ class InputLimits:
         return int(self.lower.shape[0])
 
 
-def check_input_limits(value: Any, m: int, name: str = "input_limits") -> InputLimits | None:
+#: What a design's ``input_limits`` accepts (:func:`check_input_limits`): None (unbounded),
+#: an :class:`InputLimits`, a ``(lower, upper)`` pair, or a mapping with ``lower``,
+#: ``upper`` and ``rate`` (any of them).
+InputLimitsLike = InputLimits | Sequence[ArrayLike] | Mapping[str, ArrayLike] | None
+
+
+def check_input_limits(
+    value: InputLimitsLike, m: int, name: str = "input_limits"
+) -> InputLimits | None:
     """``value`` as :class:`InputLimits` for ``m`` inputs: None, an InputLimits, a
     ``(lower, upper)`` pair or a mapping with ``lower``, ``upper`` and ``rate``.
 

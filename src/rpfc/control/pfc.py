@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,7 +31,7 @@ from rpfc.control.basis import (
     power_stack,
     response_lambda,
 )
-from rpfc.control.constraints import InputLimits, check_input_limits, constrain
+from rpfc.control.constraints import InputLimits, InputLimitsLike, check_input_limits, constrain
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
@@ -194,7 +194,7 @@ def design_pfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
-    input_limits: Any = None,
+    input_limits: InputLimitsLike = None,
 ) -> PFCDesign:
     """Design a PFC controller offline (eqs. 13-22).
 

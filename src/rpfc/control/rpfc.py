@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -34,6 +34,7 @@ from rpfc.control.basis import (
 from rpfc.control.constraints import (
     BACKCALC_GAIN,
     InputLimits,
+    InputLimitsLike,
     check_anti_windup,
     check_backcalc,
     check_input_limits,
@@ -263,7 +264,7 @@ def design_rpfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
-    input_limits: Any = None,
+    input_limits: InputLimitsLike = None,
     anti_windup: str = "none",
 ) -> RPFCDesign:
     """Design an RPFC controller offline (eqs. 23-51).
