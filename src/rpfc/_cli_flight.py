@@ -124,11 +124,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     count = {"n": 0}
     total = flight_count(args.variant, args.explain)
 
+    from rpfc._jit import compile_timer
+
+    seen = {"compile": 0.0, "in_flights": 0.0}
+
     def progress(ctrl: str, cond: int, r: Any) -> None:
         count["n"] += 1
+        spent = compiled.seconds - seen["compile"]  # compiled during this flight
+        seen["compile"] = compiled.seconds
+        flight = r.elapsed
+        if r.engine == "compiled":  # its kernel compiles within its timed first call
+            flight -= spent
+            seen["in_flights"] += spent
+        extra = f" and {spent:.1f} s compiling the kernels" if spent >= 0.05 else ""
         con.print(
             f"  [{count['n']}/{total}] {run_label(ctrl, cond, r)}: "
-            f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine})"
+            f"{r.status.value}, {1e3 * max(0.0, flight):.1f} ms ({r.engine}){extra}"
         )
 
     engine = args.engine or "auto"
@@ -140,17 +151,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
     if engine != "python":
         _note_compiling(con, "rpfc.sim.compiled")
-    rep = reproduce(
-        args.out, engine=engine, on_flight=progress, variant=args.variant, explain=args.explain
-    )
+    with compile_timer() as compiled:
+        rep = reproduce(
+            args.out, engine=engine, on_flight=progress, variant=args.variant, explain=args.explain
+        )
     if rep.variant.name != "paper":
         con.print(f"variant {rep.variant.name}: {escape(rep.variant.description)}")
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
     con.print(
         f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
-        f"flights took {rep.flight_seconds:.3f} s, "
-        f"everything {time.perf_counter() - t0:.2f} s"
+        f"flights took {max(0.0, rep.flight_seconds - seen['in_flights']):.3f} s"
+        + (f" (and {compiled.seconds:.1f} s compiling)" if compiled.seconds >= 0.05 else "")
+        + f", everything {time.perf_counter() - t0:.2f} s"
     )
     if rep.explanation is not None:
         from rpfc.report.explain import explain_rich
