@@ -55,6 +55,7 @@ def breakdown(campaign: str, vehicles: int, changes: dict[str, object]) -> dict[
     }
     sums: dict[str, np.ndarray] = {}
     failed: dict[str, int] = {}
+    last: dict[str, np.ndarray] = {}
     masses = np.empty(0)
     bounds = np.empty(0)
     for kind in ("pfc", "rpfc"):
@@ -66,11 +67,12 @@ def breakdown(campaign: str, vehicles: int, changes: dict[str, object]) -> dict[
         ][:vehicles]
         out = np.empty((len(chosen), len(WINDOWS), 3))
         fails = 0
-        ms, bs = [], []
+        ms, bs, lt = [], [], []
         for i, run in enumerate(chosen):
             s = apply_parameters(spec.scenario(run), changes) if changes else spec.scenario(run)
             r = simulate(s)
-            fails += r.status.value != "ok"
+            fails += not r.flown  # stopped early (a criteria status flew the whole flight)
+            lt.append(last_limit_time(r))
             e2 = (r.position_command - r.position) ** 2
             for w, (a, b) in enumerate(WINDOWS):
                 out[i, w] = e2[(r.t >= a) & (r.t < b)].sum(axis=0)
@@ -95,9 +97,16 @@ def breakdown(campaign: str, vehicles: int, changes: dict[str, object]) -> dict[
                 )
         sums[kind] = out
         failed[kind] = fails
+        last[kind] = np.array(lt)
         if kind == "pfc":
             masses, bounds = np.array(ms), np.array(bs)
-    return {"sums": sums, "failed": failed, "mass": masses, "climb_bound": bounds}
+    return {
+        "sums": sums,
+        "failed": failed,
+        "mass": masses,
+        "climb_bound": bounds,
+        "last_limit": last,
+    }
 
 
 def report(res: dict[str, object]) -> str:
@@ -129,8 +138,42 @@ def report(res: dict[str, object]) -> str:
         "RPFC with the least climb / PFC as flown: "
         f"{np.median(bound + rest_r) / np.median(tp):.3f}",
         f"both with the least climb: {np.median(bound + rest_r) / np.median(bound + rest_p):.3f}",
+        # the strict bound: only the least climb and the part after 20 s, the same under
+        # every anti-windup mode (no limit acts there, see "last limit action")
+        "RPFC strict bound (least climb + its 20-100 s part) / PFC as flown: "
+        f"{np.median(bound + R[:, 2, :].sum(axis=1)) / np.median(tp):.3f}",
+        f"outside the climb, per-vehicle medians: PFC {np.median(rest_p):.1f}, "
+        f"RPFC {np.median(rest_r):.1f}; a shared climb cost C gives 60 % for C <= "
+        f"{(0.6 * np.median(rest_p) - np.median(rest_r)) / 0.4:.1f}",
     ]
+    last: dict[str, np.ndarray] = res.get("last_limit", {})  # type: ignore[assignment]
+    for kind, t in last.items():
+        lines.append(f"last limit action, {kind}: latest over the vehicles t = {np.max(t):.2f} s")
     return "\n".join(lines)
+
+
+def last_limit_time(r: object) -> float:
+    """The last time (s) any limit acted in a flight: a rotor command at omega_min /
+    omega_max, the mixer giving up part of the moment not counted (no per-sample record),
+    or the cascade's tilt limit / thrust bounds changing the force f_u."""
+    from rpfc.quadrotor.limits import limit_force_into
+
+    s = r.scenario  # type: ignore[attr-defined]
+    act, cascade = s.actuators, s.cascade_limits()
+    cmd = r.rotor_command  # type: ignore[attr-defined]
+    acted = np.zeros(cmd.shape[0], dtype=bool)
+    if math.isfinite(act.omega_max):
+        acted |= (cmd >= act.omega_max - 1e-9).any(axis=1)
+    if act.omega_min > 0:
+        acted |= (cmd <= act.omega_min + 1e-9).any(axis=1)
+    if cascade is not None:
+        p = s.vehicle.as_vector()
+        f_a = np.empty(3)
+        for k, f_u in enumerate(r.force):  # type: ignore[attr-defined]
+            limit_force_into(f_u, p, cascade.max_tilt, cascade.min_thrust, cascade.max_thrust, f_a)
+            acted[k] |= bool(np.any(f_a != f_u))
+    idx = np.flatnonzero(acted)
+    return float(r.t[idx[-1]]) if idx.size else 0.0  # type: ignore[attr-defined]
 
 
 def main(argv: Sequence[str] | None = None) -> None:

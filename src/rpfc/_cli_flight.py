@@ -88,6 +88,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from rpfc._cli_view import write_animation_cli
 
         write_animation_cli(con, result, args.animation)
+    if result.flown and not result.ok:
+        import sys
+
+        print(
+            f"rpfc simulate: flight {result.status.value} (flown whole, outside the "
+            f"criteria): {result.message}",
+            file=sys.stderr,
+        )
+        return result.status.exit_code
     if not result.ok:
         import sys
 

@@ -34,7 +34,7 @@ from rpfc.sim.layout import (
     finish_metrics,
 )
 from rpfc.sim.lockstep import BLOCK, fly_lockstep
-from rpfc.sim.result import FlightStatus
+from rpfc.sim.result import FlightStatus, judge
 from rpfc.sim.scenario import Scenario
 from rpfc.sim.signals import fill_signals_into, plant_options
 
@@ -325,11 +325,21 @@ def fly_batch(
             metrics[r] = np.nan
             continue
         s = FlightStatus.from_code(int(status[r]))
-        names.append(s.value)
-        steps.append(None if step[r] < 0 else int(step[r]))
         sc = scenarios[r]
         assert not isinstance(sc, BaseException)
         messages[r] = s.message(sc.limits)
+        if s is FlightStatus.OK:  # flown whole: judged against [criteria]
+            m = dict(zip(METRIC_NAMES, metrics[r].tolist(), strict=True))
+            s, messages[r] = judge(
+                sc,
+                ise={k: m[f"ise_{k}"] for k in ("x", "y", "z", "psi")},
+                max_tilt_deg=m["max_tilt_deg"],
+                saturation=sat[r],
+                clipped_steps=int(clipped[r]),
+                samples=int(n_rec[r]),
+            )
+        names.append(s.value)
+        steps.append(None if step[r] < 0 else int(step[r]))
     return BatchOutput(
         metrics=metrics,
         saturation=sat,

@@ -13,32 +13,41 @@ import numpy as np
 from rpfc.campaign.batch import METRIC_NAMES
 from rpfc.campaign.spec import CampaignSpec
 from rpfc.io import atomic_path, write_json
+from rpfc.sim.criteria import CRITERIA_STATUSES
 
-__all__ = ["METRICS_SUMMARIZED", "grid_keys", "summarize", "summary_markdown", "write_outputs"]
+__all__ = ["FLOWN", "METRICS_SUMMARIZED", "grid_keys", "summarize", "summary_markdown", "write_outputs"]
 
 
 METRICS_SUMMARIZED = (*METRIC_NAMES, "clipped_steps")
 
 
+#: Statuses of a run flown whole: ``ok`` and the criteria statuses (:mod:`rpfc.sim.criteria`).
+FLOWN = ("ok", *CRITERIA_STATUSES)
+
+
 def _controller_entries(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Per controller kind: runs, ok, share diverged, errors, metric statistics."""
+    """Per controller kind: runs, ok, flown, shares diverged and outside the criteria,
+    errors, metric statistics (over the runs flown whole)."""
     out: dict[str, Any] = {}
     for kind in sorted({str(r["controller"]) for r in rows}):
         sub = [r for r in rows if str(r["controller"]) == kind]
-        ok = [r for r in sub if r["status"] == "ok"]
+        flown = [r for r in sub if r["status"] in FLOWN]
         statuses: dict[str, int] = {}
         for r in sub:
             statuses[str(r["status"])] = statuses.get(str(r["status"]), 0) + 1
         entry: dict[str, Any] = {
             "runs": len(sub),
-            "ok": len(ok),
-            "diverged_share": sum(r["status"] not in ("ok", "error") for r in sub) / len(sub),
+            "ok": statuses.get("ok", 0),
+            "flown": len(flown),
+            "diverged_share": sum(r["status"] not in (*FLOWN, "error") for r in sub) / len(sub),
+            "outside_criteria_share": sum(r["status"] in CRITERIA_STATUSES for r in sub)
+            / len(sub),
             "errors": sum(r["status"] == "error" for r in sub),
             "statuses": dict(sorted(statuses.items())),
             "metrics": {},
         }
         for name in METRICS_SUMMARIZED:
-            vals = np.array([r[name] for r in ok], dtype=float)
+            vals = np.array([r[name] for r in flown], dtype=float)
             if vals.size:
                 entry["metrics"][name] = {
                     "median": float(np.median(vals)),
@@ -58,22 +67,28 @@ def grid_keys(spec: CampaignSpec | None, rows: list[dict[str, Any]]) -> list[str
 
 
 def summarize(rows: Iterable[dict[str, Any]], spec: CampaignSpec | None = None) -> dict[str, Any]:
-    """Per controller kind: runs, share diverged, errors, the count of each status and
-    median/p95/max of each metric over the runs that flew the whole duration — pooled over
-    the campaign (``controllers``) and per grid point (``grid_points``: one entry per
-    combination of the grid's values, ``{"parameters": {...}, "controllers": {...}}``).
+    """Per controller kind: runs, ``ok`` (flown whole within the scenario's
+    ``[criteria]``), ``flown`` (flown whole), the share that stopped early
+    (``diverged_share``) and the share flown whole but outside the criteria
+    (``outside_criteria_share``), errors, the count of each status and median/p95/max of
+    each metric over the runs flown whole — pooled over the campaign (``controllers``) and
+    per grid point (``grid_points``: one entry per combination of the grid's values,
+    ``{"parameters": {...}, "controllers": {...}}``).
 
     Examples
     --------
-    A diverged run counts in ``diverged_share`` but not in the metrics:
+    A diverged run counts in ``diverged_share`` but not in the metrics; a run flown whole
+    outside the criteria counts in the metrics but not as ``ok``:
 
     >>> def row(status, value):
     ...     return {"controller": "pfc", "status": status,
     ...             **dict.fromkeys(METRICS_SUMMARIZED, value)}
-    >>> s = summarize([row("ok", 1.0), row("ok", 3.0), row("tilt_exceeded", 99.0)])
+    >>> s = summarize([row("ok", 1.0), row("yaw_error", 3.0), row("tilt_exceeded", 99.0)])
     >>> e = s["controllers"]["pfc"]
-    >>> e["runs"], e["ok"], round(e["diverged_share"], 4), e["errors"], e["statuses"]
-    (3, 2, 0.3333, 0, {'ok': 2, 'tilt_exceeded': 1})
+    >>> e["runs"], e["ok"], e["flown"], round(e["diverged_share"], 4), e["errors"]
+    (3, 1, 2, 0.3333, 0)
+    >>> round(e["outside_criteria_share"], 4), e["statuses"]
+    (0.3333, {'ok': 1, 'tilt_exceeded': 1, 'yaw_error': 1})
     >>> e["metrics"]["ise_x"]
     {'median': 2.0, 'p95': 2.9, 'max': 3.0}
     """
@@ -112,8 +127,9 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         keys = summary["grid_parameters"]
         lines.append("## Per grid point\n")
         lines.append(
-            "Failed: the share of runs that did not fly the whole duration; the medians are "
-            "over the runs that did (a grid point whose runs all failed has none).\n"
+            "Failed: the share of runs not `ok`: stopped early, or flown whole but outside "
+            "the scenario's `[criteria]` (the statuses say which); the medians are over the "
+            "runs flown whole (a grid point whose runs all stopped early has none).\n"
         )
         head = [
             *keys,
@@ -156,7 +172,8 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     for kind, e in summary["controllers"].items():
         lines.append(
             f"### {kind.upper()}: {e['runs']} runs, {e['ok']} ok, "
-            f"diverged {100 * e['diverged_share']:.1f} %, errors {e['errors']}\n"
+            f"diverged {100 * e['diverged_share']:.1f} %, outside the criteria "
+            f"{100 * e.get('outside_criteria_share', 0.0):.1f} %, errors {e['errors']}\n"
         )
         lines.append("| metric | median | p95 | max |")
         lines.append("|---|---|---|---|")

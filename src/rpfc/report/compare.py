@@ -246,7 +246,7 @@ def plot_comparison(cmp: Comparison) -> Figure:
             y = get(r)
             color = COLORS.get(kind, "k")
             ax.plot(r.t, y, color=color, lw=1.0, label=kind.upper())
-            if not r.ok and r.t.size:
+            if not r.flown and r.t.size:
                 ax.plot([r.t[-1]], [y[-1]], "x", color=color, ms=7)
         ax.set_ylabel(label)
         ax.set_xlabel("time, s")
@@ -265,7 +265,7 @@ def plot_comparison(cmp: Comparison) -> Figure:
     key.axis("off")
     handles, labels = grid[0, 0].get_legend_handles_labels()
     for kind, r in cmp.results.items():
-        if not r.ok:
+        if not r.flown:
             handles.append(Line2D([], [], color=COLORS.get(kind, "k"), marker="x", ls=""))
             labels.append(f"{kind.upper()} {stop_label(r)}")
     key.legend(handles, labels, loc="center", fontsize=9, title="controllers")

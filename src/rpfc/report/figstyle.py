@@ -105,9 +105,12 @@ def stop_label(result: FlightResult) -> str:
 
 
 def status_suffix(result: FlightResult) -> str:
-    """Empty for a whole flight, else ``" — <status> at t = 1.01 s of 100 s"``."""
+    """Empty for a good flight, ``" — <status>"`` for one flown whole outside its
+    criteria, else ``" — <status> at t = 1.01 s of 100 s"``."""
     if result.ok:
         return ""
+    if result.flown:
+        return f" — {result.status.value}"
     return (
         f" — {result.status.value} at {stop_time_text(result)} "
         f"of {result.scenario.simulation.duration:g} s"

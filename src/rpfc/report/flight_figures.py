@@ -68,7 +68,7 @@ def root_figure(ax: Axes) -> Figure:
 
 def mark_stop(ax: Axes, result: FlightResult) -> Line2D | None:
     """Vertical line at the stop time of a diverged flight; None for a whole flight."""
-    if result.ok:
+    if result.flown:
         return None
     return ax.axvline(stop_time(result), label=stop_label(result), **STOP_STYLE)
 
@@ -78,7 +78,7 @@ def time_span(ax: Axes, result: FlightResult, zoom: float | None = None) -> None
     zoomed to what was flown."""
     duration = result.scenario.simulation.duration
     stop = stop_time(result)
-    end = duration if result.ok or stop <= 0.0 else min(duration, 1.1 * stop)
+    end = duration if result.flown or stop <= 0.0 else min(duration, 1.1 * stop)
     ax.set_xlim(0.0, end if zoom is None else min(end, zoom))
     ax.grid(True, linewidth=0.4, alpha=0.5)
 
@@ -282,7 +282,7 @@ def plot_trajectory(result: FlightResult, ax: Axes3D | None = None) -> Figure:
     c, p = result.position_command[:n], result.position
     ax.plot(c[:, 0], c[:, 1], -c[:, 2], label="command", color="black", **COMMAND_STYLE)
     ax.plot(p[:, 0], p[:, 1], -p[:, 2], label="output", color="tab:red", **OUTPUT_STYLE)
-    if not result.ok:
+    if not result.flown:
         ax.scatter(
             [p[-1, 0]],
             [p[-1, 1]],

@@ -206,7 +206,7 @@ def time_series_html(flights: Mapping[str, FlightResult], div_id: str = "series-
         hovermode="x unified",
     )
     for j, (label, r) in enumerate(items):
-        if not r.ok:  # one dotted line through every panel, named once at the top
+        if not r.flown:  # one dotted line through every panel, named once at the top
             fig.add_shape(
                 type="line",
                 xref="x",

@@ -146,7 +146,9 @@ def flight_summary_html(result: FlightResult) -> str:
     True
     """
     status = result.status.value
-    if not result.ok:
+    if result.flown and not result.ok:
+        status = f'<span class="status-bad">{_e(status)}</span>: {_e(result.message)}'
+    elif not result.ok:
         status = (
             f'<span class="status-bad">{_e(status)}</span> at step {result.status_step} '
             f"({_e(stop_time_text(result))}): {_e(result.message)}"

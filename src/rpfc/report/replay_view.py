@@ -122,7 +122,7 @@ def replay_html(
                 y=p[idx, 1],
                 z=-p[idx, 2],
                 mode="lines",
-                name=f"{label.upper()} path" + ("" if r.ok else f" ({stop_label(r)})"),
+                name=f"{label.upper()} path" + ("" if r.flown else f" ({stop_label(r)})"),
                 line={"color": color, "width": 3},
                 opacity=0.8,
             )
@@ -174,7 +174,7 @@ def replay_html(
             att = np.degrees(r.attitude[i])
             parts.append(
                 f"{label.upper()}: Φ {att[0]:+.1f}°, Θ {att[1]:+.1f}°, Ψ {att[2]:+.1f}°"
-                + ("" if r.ok or t <= r.t[-1] else " (stopped)")
+                + ("" if r.flown or t <= r.t[-1] else " (stopped)")
             )
         name = f"{t:.2f}"
         rows = ["; ".join(parts[i : i + per_line]) for i in range(0, len(parts), per_line)]

@@ -16,11 +16,19 @@ from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
 from rpfc.io import atomic_path, atomic_write_text
+from rpfc.sim.criteria import CRITERIA_STATUSES, verdict
 from rpfc.sim.layout import LOOP_SIGNALS
 from rpfc.sim.metrics import ise, msv
 from rpfc.sim.scenario import Scenario, load_scenario
 
-__all__ = ["LOOP_SIGNALS", "STATUS_CODES", "FlightResult", "FlightStatus", "status_message"]
+__all__ = [
+    "LOOP_SIGNALS",
+    "STATUS_CODES",
+    "FlightResult",
+    "FlightStatus",
+    "judge",
+    "status_message",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -28,21 +36,28 @@ FloatArray = NDArray[np.float64]
 class FlightStatus(enum.StrEnum):
     """How a flight ended.
 
-    ``OK`` — the whole duration was flown. The others stop the flight and keep the
-    record up to the last sample before the failure: ``NON_FINITE`` (NaN/inf in the
-    state), ``ATTITUDE_SINGULAR`` (|Theta| reached the limit near 90 deg where R_r is
-    singular), ``POSITION_DIVERGED`` (|zeta| beyond the position bound),
-    ``TILT_EXCEEDED`` (|roll| or |pitch| beyond the tilt limit for the tilt time, by
-    default 60 deg for 0.3 s as PX4's failure detector). Rotor saturation is not fatal:
-    it is a flag with the share of time per rotor (:attr:`FlightResult.rotor_saturation`).
+    ``OK`` — the whole duration was flown, within the scenario's ``[criteria]``. Four
+    statuses stop the flight and keep the record up to the last sample before the
+    failure: ``NON_FINITE`` (NaN/inf in the state), ``ATTITUDE_SINGULAR`` (|Theta| reached
+    the limit near 90 deg where R_r is singular), ``POSITION_DIVERGED`` (|zeta| beyond the
+    position bound), ``TILT_EXCEEDED`` (|roll| or |pitch| beyond the tilt limit for the
+    tilt time, by default 60 deg for 0.3 s as PX4's failure detector). Four more are
+    given after the flight to one flown whole but badly (:mod:`rpfc.sim.criteria`):
+    ``POSITION_ERROR`` (RMS position error), ``YAW_ERROR`` (RMS yaw error),
+    ``TILT_HIGH`` (largest tilt) and ``SATURATED`` (share of samples the actuators could
+    not give what was asked) above their bounds. :attr:`flown` is True for ``OK`` and
+    these four.
 
     Examples
     --------
     >>> s = FlightStatus("tilt_exceeded")
-    >>> s is FlightStatus.TILT_EXCEEDED, s.diverged, s.exit_code
-    (True, True, 4)
+    >>> s is FlightStatus.TILT_EXCEEDED, s.diverged, s.flown, s.exit_code
+    (True, True, False, 4)
     >>> FlightStatus.OK == "ok", FlightStatus.OK.diverged, FlightStatus.OK.exit_code
     (True, False, 0)
+    >>> y = FlightStatus.YAW_ERROR
+    >>> y.diverged, y.flown, y.exit_code
+    (False, True, 9)
     >>> FlightStatus.from_code(FlightStatus.TILT_EXCEEDED.code) is FlightStatus.TILT_EXCEEDED
     True
     """
@@ -52,23 +67,34 @@ class FlightStatus(enum.StrEnum):
     ATTITUDE_SINGULAR = "attitude_singular"
     POSITION_DIVERGED = "position_diverged"
     TILT_EXCEEDED = "tilt_exceeded"
+    # flown whole, outside [criteria] (never a kernel's code; the order of
+    # rpfc.sim.criteria.CRITERIA_STATUSES)
+    POSITION_ERROR = "position_error"
+    YAW_ERROR = "yaw_error"
+    TILT_HIGH = "tilt_high"
+    SATURATED = "saturated"
 
     @property
     def exit_code(self) -> int:
         """CLI exit code: 0 ok, 3 non_finite, 4 tilt_exceeded, 5 position_diverged,
-        6 attitude_singular."""
+        6 attitude_singular, 9 flown whole but outside the criteria."""
         return {
             "ok": 0,
             "non_finite": 3,
             "tilt_exceeded": 4,
             "position_diverged": 5,
             "attitude_singular": 6,
-        }[self.value]
+        }.get(self.value, 9)
 
     @property
     def diverged(self) -> bool:
-        """True for every status but OK."""
-        return self is not FlightStatus.OK
+        """True when the flight stopped before its end (not :attr:`flown`)."""
+        return not self.flown
+
+    @property
+    def flown(self) -> bool:
+        """True when the whole duration was flown: OK or a criteria status."""
+        return self is FlightStatus.OK or self.value in CRITERIA_STATUSES
 
     @property
     def code(self) -> int:
@@ -82,8 +108,9 @@ class FlightStatus(enum.StrEnum):
         return cls(STATUS_CODES[code])
 
     def message(self, limits: Any) -> str:
-        """The one-line reason for this status (the same from both engines), with the
-        limits of a :class:`~rpfc.sim.conditions.LimitsSpec`."""
+        """The one-line reason for a status the kernels give (the same from both
+        engines), with the limits of a :class:`~rpfc.sim.conditions.LimitsSpec`; a
+        criteria status's reason comes from :func:`rpfc.sim.criteria.verdict`."""
         return {
             "ok": "",
             "non_finite": "the state became non-finite",
@@ -92,7 +119,7 @@ class FlightStatus(enum.StrEnum):
             "tilt_exceeded": f"|roll| or |pitch| exceeded {limits.tilt:g} deg for "
             f"{limits.tilt_time:g} s",
             "position_diverged": f"|zeta| exceeded {limits.position:g} m",
-        }[self.value]
+        }.get(self.value, f"flown whole, outside the criteria ({self.value})")
 
 
 #: Kernel status codes -> FlightStatus values, in the order the members are declared.
@@ -102,6 +129,41 @@ STATUS_CODES: tuple[str, ...] = tuple(s.value for s in FlightStatus)
 def status_message(status: FlightStatus, lim: Any) -> str:
     """The one-line reason for a status (the same from both engines)."""
     return FlightStatus(status).message(lim)
+
+
+def judge(
+    scenario: Scenario,
+    *,
+    ise: dict[str, float],
+    max_tilt_deg: float,
+    saturation: Any,
+    clipped_steps: int,
+    samples: int,
+) -> tuple[FlightStatus, str]:
+    """The status of a flight the kernels flew whole (``ok``) under the scenario's
+    ``[criteria]`` (:func:`rpfc.sim.criteria.verdict`), and its reason: the one place
+    every engine's flight is judged, from the metrics every engine returns (a recorded
+    :class:`FlightResult` and a campaign batch's metric row alike).
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> s = rpfc.paper_scenario("rpfc", 2)
+    >>> ise = dict.fromkeys(("x", "y", "z", "psi"), 0.0)
+    >>> judge(s, ise=ise, max_tilt_deg=55.0, saturation=(0.0,) * 4, clipped_steps=0,
+    ...       samples=10001)
+    (<FlightStatus.TILT_HIGH: 'tilt_high'>, 'largest tilt 55 deg above criteria.tilt = 50 deg')
+    """
+    name, message = verdict(
+        scenario.criteria,
+        ise=ise,
+        max_tilt_deg=max_tilt_deg,
+        saturation=tuple(float(v) for v in saturation),
+        clipped_steps=int(clipped_steps),
+        samples=int(samples),
+        dt=scenario.simulation.dt,
+    )
+    return FlightStatus(name), message
 
 
 @dataclass(eq=False)
@@ -128,8 +190,11 @@ class FlightResult:
     loops : dict
         For RPFC: ``{"translational": {"u0":..,"u1":..,"sigma":..}, "rotational": {...}}``.
     status : FlightStatus
+        A flight the engine flew whole (``ok``) is judged against the scenario's
+        ``[criteria]`` when the result is made (:func:`judge`): ``ok`` means flown
+        whole *and* within them.
     status_step : int or None
-        Sample index where the flight stopped (None if OK).
+        Sample index where the flight stopped (None if it was flown whole).
     message : str
         One-line reason.
     clipped_steps : int
@@ -185,6 +250,17 @@ class FlightResult:
     rotor_saturation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     step_time: dict[str, FloatArray] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if self.status is FlightStatus.OK and self.t.size:
+            self.status, self.message = judge(
+                self.scenario,
+                ise=self.ise,
+                max_tilt_deg=self.max_tilt_deg,
+                saturation=self.rotor_saturation,
+                clipped_steps=self.clipped_steps,
+                samples=int(self.t.size),
+            )
+
     # ------------------------------------------------------------------ views
     @property
     def position(self) -> FloatArray:
@@ -232,8 +308,22 @@ class FlightResult:
 
     @property
     def ok(self) -> bool:
-        """True when the whole flight was flown."""
+        """True when the whole flight was flown within the scenario's ``[criteria]``."""
         return self.status is FlightStatus.OK
+
+    @property
+    def flown(self) -> bool:
+        """True when the whole flight was flown (``ok`` or a criteria status)."""
+        return self.status.flown
+
+    @property
+    def max_tilt_deg(self) -> float:
+        """Largest tilt arccos(cos Phi cos Theta) over the recorded samples, deg (the
+        ``max_tilt_deg`` metric of the kernels)."""
+        if not self.t.size:
+            return 0.0
+        c = np.cos(self.attitude[:, 0]) * np.cos(self.attitude[:, 1])
+        return float(np.degrees(np.arccos(np.clip(np.min(c), -1.0, 1.0))))
 
     @property
     def ise(self) -> dict[str, float]:
@@ -427,8 +517,10 @@ class FlightResult:
         ise = ", ".join(f"{k} {v:.3f}" for k, v in self.ise.items())
         msv = ", ".join(f"{k} {v:,.0f}" for k, v in self.msv.items())
         head = f"{self.scenario.name}: {self.status.value}"
-        if not self.ok:
+        if not self.flown:
             head += f" at step {self.status_step} (t = {self.status_time:.2f} s): {self.message}"
+        elif not self.ok:
+            head += f" (flown whole, outside the criteria): {self.message}"
         if self.rotor_saturated:
             share = ", ".join(f"{100 * v:.1f} %" for v in self.rotor_saturation)
             head += f"\n  plant clipped the rotor commands: share of time per rotor {share}"

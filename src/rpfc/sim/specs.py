@@ -28,6 +28,7 @@ from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
+from rpfc.sim.criteria import CriteriaSpec
 from rpfc.sim.disturbances import (
     ConstantDisturbance,
     Disturbance,
@@ -287,6 +288,7 @@ class Scenario:
     sensors: SensorSpec = field(default_factory=SensorSpec)
     limits: LimitsSpec = field(default_factory=LimitsSpec)
     wind: WindSpec = field(default_factory=WindSpec)
+    criteria: CriteriaSpec = field(default_factory=CriteriaSpec)
 
     @pydantic.model_validator(mode="after")
     def _budgets(self) -> Any:
@@ -360,7 +362,7 @@ class Scenario:
             d[section] = _plain(asdict(getattr(self, section)))
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
-        for section in ("actuators", "sensors", "limits"):
+        for section in ("actuators", "sensors", "limits", "criteria"):
             value, default = getattr(self, section), type(getattr(self, section))()
             if value != default:
                 d[section] = {k: v for k, v in asdict(value).items() if v != getattr(default, k)}
