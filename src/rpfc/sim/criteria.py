@@ -155,8 +155,8 @@ def verdict(
         return "ok", ""
     # averaged over at least averaging_time: a short flight is on target for the rest
     n = max(float(samples), criteria.averaging_time / dt)
-    pos = math.sqrt(max(0.0, ise["x"] + ise["y"] + ise["z"]) / n)
-    yaw = math.degrees(math.sqrt(max(0.0, ise["psi"]) / n))
+    pos = math.sqrt((ise["x"] + ise["y"] + ise["z"]) / n)  # sums of squares: >= 0 or NaN
+    yaw = math.degrees(math.sqrt(ise["psi"] / n))
     share = max(max(saturation) * samples, float(clipped_steps)) / n
     checks = (  # (status, key, what, value, bound, unit)
         ("position_error", "position_error", "RMS position error", pos, criteria.position_error, "m"),
