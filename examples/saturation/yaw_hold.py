@@ -31,7 +31,9 @@ def hover_thrust(scale: float, force: np.ndarray, weight: float, frame: str) -> 
     f = scale * force
     if frame == "body":
         horizontal = f[0] ** 2 + f[1] ** 2
-        return float(f[2] + math.sqrt(weight**2 - horizontal)) if horizontal < weight**2 else math.nan
+        return (
+            float(f[2] + math.sqrt(weight**2 - horizontal)) if horizontal < weight**2 else math.nan
+        )
     return float(np.linalg.norm(np.array([f[0], f[1], f[2] + weight])))
 
 

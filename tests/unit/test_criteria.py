@@ -38,10 +38,15 @@ def judged(criteria=None, *, ise=None, tilt=0.0, sat=(0.0,) * 4, clipped=0, n=10
 def test_criteria_statuses_are_flown_and_exit_9():
     for name in CRITERIA_STATUSES:
         s = FlightStatus(name)
-        assert s.flown and not s.diverged and s.exit_code == 9
+        assert s.flown
+        assert not s.diverged
+        assert s.exit_code == 9
     for s in (FlightStatus.NON_FINITE, FlightStatus.TILT_EXCEEDED, FlightStatus.POSITION_DIVERGED):
-        assert s.diverged and not s.flown and s.exit_code in (3, 4, 5)
-    assert FlightStatus.OK.flown and FlightStatus.OK.exit_code == 0
+        assert s.diverged
+        assert not s.flown
+        assert s.exit_code in (3, 4, 5)
+    assert FlightStatus.OK.flown
+    assert FlightStatus.OK.exit_code == 0
     assert set(FLOWN) == {"ok", *CRITERIA_STATUSES}
 
 
@@ -126,7 +131,7 @@ def test_criteria_keys_are_declared_typed_and_round_trip(tmp_path):
         CriteriaSpec(yaw_error="5")
     with pytest.raises(ScenarioError, match=r"criteria.averaging_time"):
         CriteriaSpec(averaging_time=math.inf)
-    with pytest.raises(ScenarioError, match="criteria.tilts"):
+    with pytest.raises(ScenarioError, match=r"criteria\.tilts"):
         load_scenario({"criteria": {"tilts": 3.0}})
     s = load_scenario({"criteria": {"tilt": 30.0, "position_error": math.inf}})
     assert s.criteria == CriteriaSpec(tilt=30.0, position_error=math.inf)
@@ -136,7 +141,7 @@ def test_criteria_keys_are_declared_typed_and_round_trip(tmp_path):
     assert load_scenario(path).criteria == s.criteria
     assert "criteria" not in paper_scenario("rpfc", 2).to_dict()  # the defaults are omitted
     assert apply_parameters(s, {"criteria.yaw_error": 2.0}).criteria.yaw_error == 2.0
-    with pytest.raises(ScenarioError, match="criteria.yaw_error"):
+    with pytest.raises(ScenarioError, match=r"criteria\.yaw_error"):
         apply_parameters(s, {"criteria.yaw_error": -2.0})
 
 
@@ -163,7 +168,9 @@ def _record_metrics(r):
     yaw = math.degrees(
         math.sqrt(float(np.sum((r.attitude_command[:, 2] - r.attitude[:, 2]) ** 2)) / max(n, 2000))
     )
-    tilt = math.degrees(float(np.max(np.arccos(np.cos(r.attitude[:, 0]) * np.cos(r.attitude[:, 1])))))
+    tilt = math.degrees(
+        float(np.max(np.arccos(np.cos(r.attitude[:, 0]) * np.cos(r.attitude[:, 1]))))
+    )
     return pos, yaw, tilt
 
 
@@ -185,7 +192,8 @@ def test_a_flight_outside_its_criteria_gets_the_status_on_every_engine():
         python = simulate(s, engine="python")
         for r in (compiled, python):
             assert r.status.value == expected
-            assert r.status_step is None and r.flown
+            assert r.status_step is None
+            assert r.flown
         assert lockstep.status[j] == per_flight.status[j] == expected
         assert lockstep.messages[j] == compiled.message == python.message
         assert (compiled.to_dict()["status"], compiled.ok) == (expected, expected == "ok")
@@ -196,7 +204,8 @@ def test_criteria_status_survives_save_load_and_summary(tmp_path):
     assert r.status is FlightStatus.TILT_HIGH
     assert "(flown whole, outside the criteria)" in r.summary()
     back = rpfc.FlightResult.load(r.save(tmp_path / "f.npz"))
-    assert back.status is FlightStatus.TILT_HIGH and back.message == r.message
+    assert back.status is FlightStatus.TILT_HIGH
+    assert back.message == r.message
 
 
 def test_cli_simulate_exits_9_with_one_line(tmp_path, capsys):

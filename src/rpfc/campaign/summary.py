@@ -15,7 +15,14 @@ from rpfc.campaign.spec import CampaignSpec
 from rpfc.io import atomic_path, write_json
 from rpfc.sim.criteria import CRITERIA_STATUSES
 
-__all__ = ["FLOWN", "METRICS_SUMMARIZED", "grid_keys", "summarize", "summary_markdown", "write_outputs"]
+__all__ = [
+    "FLOWN",
+    "METRICS_SUMMARIZED",
+    "grid_keys",
+    "summarize",
+    "summary_markdown",
+    "write_outputs",
+]
 
 
 METRICS_SUMMARIZED = (*METRIC_NAMES, "clipped_steps")
@@ -40,8 +47,7 @@ def _controller_entries(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "ok": statuses.get("ok", 0),
             "flown": len(flown),
             "diverged_share": sum(r["status"] not in (*FLOWN, "error") for r in sub) / len(sub),
-            "outside_criteria_share": sum(r["status"] in CRITERIA_STATUSES for r in sub)
-            / len(sub),
+            "outside_criteria_share": sum(r["status"] in CRITERIA_STATUSES for r in sub) / len(sub),
             "errors": sum(r["status"] == "error" for r in sub),
             "statuses": dict(sorted(statuses.items())),
             "metrics": {},

@@ -170,7 +170,8 @@ def markdown(schemas: dict[str, dict[str, Any]]) -> str:
         "of a kind, for an editor (Even Better TOML / taplo) to validate a file as it is "
         f"typed: `rpfc schema {kinds[0]} > {kinds[0]}.schema.json`, then start the TOML file "
         f"with the line `#:schema ./{kinds[0]}.schema.json` (or map the files to the schema "
-        "in `.taplo.toml`). Units are SI, except the angles of `[limits]` and `[criteria]` (degrees).",
+        "in `.taplo.toml`). Units are SI, except the angles of `[limits]` and `[criteria]` "
+        "(degrees).",
         "",
         "An unknown key, a wrong type (a boolean or a string where a number is meant, a "
         "float where an integer is meant), a list of the wrong length or a value out of "

@@ -67,7 +67,7 @@ class CriteriaSpec:
     >>> CriteriaSpec(tilt=-1.0)
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: criteria.tilt must be greater than 0 (deg), got -1.0
+    rpfc.errors.ScenarioError: criteria.tilt must be positive (deg), got -1.0
     """
 
     position_error: Number = key(
@@ -159,7 +159,14 @@ def verdict(
     yaw = math.degrees(math.sqrt(ise["psi"] / n))
     share = max(max(saturation) * samples, float(clipped_steps)) / n
     checks = (  # (status, key, what, value, bound, unit)
-        ("position_error", "position_error", "RMS position error", pos, criteria.position_error, "m"),
+        (
+            "position_error",
+            "position_error",
+            "RMS position error",
+            pos,
+            criteria.position_error,
+            "m",
+        ),
         ("yaw_error", "yaw_error", "RMS yaw error", yaw, criteria.yaw_error, "deg"),
         ("tilt_high", "tilt", "largest tilt", max_tilt_deg, criteria.tilt, "deg"),
         ("saturated", "saturation", "saturated share", share, criteria.saturation, ""),
