@@ -251,6 +251,7 @@ class FlightResult:
     step_time: dict[str, FloatArray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        self.status = FlightStatus(self.status)
         if self.status is FlightStatus.OK and self.t.size:
             self.status, self.message = judge(
                 self.scenario,
