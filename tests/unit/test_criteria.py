@@ -229,3 +229,17 @@ def test_summary_splits_ok_flown_diverged_and_errors():
     assert e["outside_criteria_share"] == pytest.approx(2 / 6)
     assert e["diverged_share"] == pytest.approx(1 / 6)
     assert e["metrics"]["ise_x"]["median"] == 1.5  # over the 4 flown: 0, 1, 2, 3
+
+
+def test_reports_of_a_flight_flown_whole_outside_its_criteria(tmp_path):
+    from rpfc.report.figstyle import status_suffix
+    from rpfc.report.pages import flight_summary_html, write_flight_page
+
+    r = simulate(_short(1.0, tilt=1.0))
+    assert status_suffix(r) == " — tilt_high"  # no stop time: the flight was flown whole
+    html = flight_summary_html(r)
+    assert "tilt_high" in html
+    assert "criteria.tilt = 1 deg" in html
+    assert "at step" not in html
+    page = write_flight_page(r, tmp_path / "f.html")
+    assert "tilt_high" in page.read_text()
