@@ -20,7 +20,10 @@ __all__ = [
     "c_comment",
     "c_string",
     "check_c_name",
+    "check_symbols",
+    "declared_symbols",
     "environment",
+    "include_guard",
 ]
 
 #: Longest comment text kept (characters); the rest is cut and marked with "...".
@@ -61,6 +64,78 @@ C_RESERVED = frozenset(
 GENERATED_FILE_STEMS = frozenset(
     {"example_main", "example", "Makefile", "CMakeLists", "semihost", "startup"}
 )
+
+
+#: The file-scope identifiers of the generated files that do not carry the export's name:
+#: the helpers, constants, macros and typedefs of ``NAME.c``, the examples, ``baremetal/``
+#: and the replay harness of :mod:`rpfc.codegen.firmware` (kept complete by a test that
+#: scans the rendered templates). A name whose public symbols hit one is refused.
+INTERNAL_SYMBOLS = frozenset(
+    " ".join(
+        (
+            "real gains_ptr G FINITE MASS GRAVITY ARM CL CD TAN_MAX_TILT MIN_THRUST MAX_THRUST",
+            "OMEGA_SQ_MIN OMEGA_SQ_MAX BOUND_TOL law law_applied law_translational",
+            "law_translational_applied law_rotational law_rotational_applied split_state",
+            "state_status attitude_command limit_force priority_mixer gave_up loop_reset",
+            "loop_finite loops_init gain_ok A B C X main fault semihost_call semihost_puts",
+            "semihost_exit semihost_hex semihost_int Reset_Handler RPFC_SEMIHOST_H put_real",
+            "vectors plant_step plant_derivative",
+        )
+    ).split()
+)
+
+_DECL = re.compile(
+    r"^(?:#define\s+(\w+)|typedef\b[^;{]*?(\w+)\s*;|}\s*(\w+)\s*;|"
+    r"(?:(?:static|extern|const|unsigned|volatile|int|void|long|float|double|char|\w+_t|\w+)"
+    r"[\s*]+)+(\w+)\s*[(\[=;])",
+    re.M,
+)
+
+
+def declared_symbols(text: str) -> set[str]:
+    """The file-scope identifiers a generated C file declares (macros, typedefs,
+    functions, objects): every declaration the templates write starts in column 0."""
+    return {next(g for g in m.groups() if g) for m in _DECL.finditer(text)}
+
+
+def include_guard(name: str) -> str:
+    """An include guard unique per name, also between names that differ only in case:
+    ``NAME_H_`` and the hex mask of the lower-case letters.
+
+    Examples
+    --------
+    >>> include_guard("ab"), include_guard("AB"), include_guard("Ab")
+    ('AB_H_3', 'AB_H_0', 'AB_H_2')
+    """
+    mask = sum(1 << i for i, c in enumerate(name) if c.islower())
+    return f"{name.upper()}_H_{mask:X}"
+
+
+def check_symbols(name: str, texts: dict[str, str], tables: list[str], option: str = "name") -> None:
+    """Refuse ``name`` when a public symbol of the export (declared in ``NAME.h``, or a gain
+    table ``name_TABLE`` of ``NAME.c``) is a C keyword or library name, or also a symbol the
+    export declares for itself (:data:`INTERNAL_SYMBOLS`, or found in another file).
+
+    Examples
+    --------
+    >>> h = "#define LOOP_NX 6\ntypedef struct { int a; } loop_state;\nint loop_reset(void);\n"
+    >>> check_symbols("loop", {"loop.h": h, "loop.c": ""}, [])
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: name 'loop' makes the generated symbol 'loop_reset' clash ...
+    """
+    header = f"{name}.h"
+    public = declared_symbols(texts.get(header, "")) | {f"{name}_{t}" for t in tables}
+    own = set(INTERNAL_SYMBOLS)
+    for fname, text in texts.items():
+        if fname != header:
+            own |= declared_symbols(text) - public
+    for sym in sorted(public):
+        if sym in own or sym in C_RESERVED:
+            raise DesignError(
+                f"{option} {name!r} makes the generated symbol {sym!r} clash with a symbol "
+                "the export declares for itself or with C; choose another --name"
+            )
 
 
 class CSafe(str):

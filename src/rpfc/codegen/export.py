@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from rpfc.codegen.escape import check_c_name, environment
+from rpfc.codegen.escape import check_c_name, check_symbols, environment, include_guard
 from rpfc.codegen.gains import c_literal, design_hash, loop_data
 from rpfc.control.constraints import BACKCALC_GAIN
 from rpfc.control.controllers import PFC, RPFC
@@ -27,6 +27,8 @@ from rpfc.io import atomic_write_text
 __all__ = ["ExportResult", "c_literal", "export_c"]
 
 PRECISIONS = {"double": "double", "float": "float"}
+#: A runtime gain must be within this factor of the design's (both ways), of the same sign.
+GAIN_RANGE = 10.0
 
 
 @dataclass
@@ -57,6 +59,7 @@ class ExportResult:
     eliminate_zeros: bool = False
     multiplications: int = 0
     design_hash: str = ""
+    matrices: list[tuple[str, int, int]] = field(default_factory=list)
 
 
 def _env() -> Any:
@@ -112,13 +115,18 @@ def _common(precision: str, runtime_gains: bool, eliminate_zeros: bool) -> dict[
         "backcalc_gain": lit(BACKCALC_GAIN),
         "thousand": lit(1000.0),
         "fs": "" if precision == "double" else "f",
+        "gain_range": lit(GAIN_RANGE),
         "precision": precision,
         "runtime": bool(runtime_gains),
         "sparse": bool(eliminate_zeros),
     }
 
 
-def _write(out: Path, files: dict[str, str]) -> dict[str, Path]:
+def _write(
+    out: Path, files: dict[str, str], name: str = "", tables: tuple[str, ...] = ()
+) -> dict[str, Path]:
+    if name:
+        check_symbols(name, files, list(tables))  # before anything is written
     out.mkdir(parents=True, exist_ok=True)
     written = {}
     for fname, text in files.items():
@@ -225,6 +233,7 @@ def export_c(
         **_common(precision, runtime_gains, eliminate_zeros),
         "name": name,
         "NAME": name.upper(),
+        "guard": include_guard(name),
         "rpfc": rp,
         "kind_title": "RPFC" if rp else "PFC",
         "nx": model.n,
@@ -254,10 +263,11 @@ def export_c(
     return ExportResult(
         name=name,
         out_dir=Path(out_dir),
-        files=_write(Path(out_dir), files),
+        files=_write(Path(out_dir), files, name, tuple(m["name"] for m in law["matrices"])),
         precision=precision,
         runtime_gains=runtime_gains,
         eliminate_zeros=eliminate_zeros,
         multiplications=law["multiplications"],
         design_hash=dhash,
+        matrices=[(m["name"], m["rows"], m["cols"]) for m in law["matrices"]],
     )

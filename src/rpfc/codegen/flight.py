@@ -19,17 +19,49 @@ from rpfc.codegen.export import (
     _env,
     _write,
 )
+from rpfc.codegen.escape import include_guard
 from rpfc.codegen.gains import c_literal, c_real, design_hash, loop_data
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.quadrotor.limits import YAW_THRUST_SHARE
 
-__all__ = ["PITCH_MARGIN_DEG", "export_flight_controller"]
+__all__ = ["HOLD_TIME", "PITCH_MARGIN_DEG", "check_rotor_limits", "export_flight_controller"]
 
-#: A step is refused when the pitch is within this many degrees of +-90 deg, where the
-#: Euler-rate transform (eq. 64) divides by cos(Theta) (1/cos 85 deg = 11.5).
+#: A step is refused when the pitch (or the roll) is within this many degrees of +-90 deg
+#: or beyond: the Euler-rate transform (eq. 64) divides by cos(Theta) (1/cos 85 deg = 11.5),
+#: and the attitude command (eqs. 83-84) is made for a vehicle the right way up.
 PITCH_MARGIN_DEG = 5.0
+#: Refused steps in a row (times dt, s) for which the last valid command is held; from the
+#: next refusal on the fallback is the hover command, and the step accepted after such a
+#: run (or after an attitude refusal) starts from a re-initialised state.
+HOLD_TIME = 0.5
+
+
+def check_rotor_limits(lim: Any, where: str) -> None:
+    """Refuse a flight controller whose rotor commands would not be bounded.
+
+    Without cascade limits the paper's mixer writes 0 rad/s for a negative square and has no
+    upper bound; the export needs ``[limits] max_tilt`` with ``[actuators] omega_min > 0``
+    and a finite ``omega_max`` (``where`` names the source in the message).
+    """
+    if lim is None:
+        raise DesignError(
+            f"{where}: the flight-controller export needs the vehicle's rotor limits, and "
+            "this design has none (without them the paper mixer commands 0 rad/s or any speed): "
+            "set [limits] max_tilt and [actuators] omega_min > 0 and a finite omega_max "
+            "(as scenarios/realistic-limits.toml does)"
+        )
+    if not (math.isfinite(lim.omega_min) and lim.omega_min > 0.0):
+        raise DesignError(
+            f"{where}: actuators.omega_min must be > 0 rad/s for the flight-controller "
+            f"export (the rotors must never be commanded to stop), got {lim.omega_min!r}"
+        )
+    if not math.isfinite(lim.omega_max):
+        raise DesignError(
+            f"{where}: actuators.omega_max must be finite for the flight-controller "
+            f"export (an unbounded rotor command), got {lim.omega_max!r}"
+        )
 
 
 def _loops(design: Any) -> dict[str, PFCDesign | RPFCDesign]:
@@ -46,35 +78,36 @@ def _loops(design: Any) -> dict[str, PFCDesign | RPFCDesign]:
     return loops
 
 
-def _cascade_ctx(lim: Any, par: Any, precision: str) -> dict[str, Any]:
+def _cascade_ctx(lim: Any, par: Any, dt: float, precision: str) -> dict[str, Any]:
     """Literals of the cascade limits, computed as rpfc.quadrotor.limits computes them."""
-    if lim is None:
-        hover = par.hover_speed
-        return {"cascade": False, "hover_cmd": c_literal(hover, precision)}
     lo = lim.omega_min * lim.omega_min
     hi = lim.omega_max * lim.omega_max
     hover = min(max(par.hover_speed, lim.omega_min), lim.omega_max)
-    real = lambda v: c_real(v, precision)  # noqa: E731
-    text = lambda v: f"{v:g}".replace("inf", "unbounded")  # noqa: E731
+    real = lambda v, k: c_real(v, precision, k)  # noqa: E731
+    lit = lambda v, k: c_literal(v, precision, k)  # noqa: E731
     return {
         "cascade": True,
-        "hover_cmd": c_literal(hover, precision),
-        "tan_max_tilt": real(math.tan(lim.max_tilt)),
-        "min_thrust": real(lim.min_thrust),
-        "max_thrust": real(lim.max_thrust),
-        "omega_sq_min": real(lo),
-        "omega_sq_max": real(hi),
-        "bound_tol": real(1e-9 * hi if math.isfinite(hi) else 0.0),
-        "one_plus_1e9": c_literal(1.0 + 1e-9, precision),
-        "one_minus_share": c_literal(1.0 - YAW_THRUST_SHARE, precision),
-        "one_plus_share": c_literal(1.0 + YAW_THRUST_SHARE, precision),
-        "e9": c_literal(1e-9, precision),
-        "e6": c_literal(1e-6, precision),
+        "hover_cmd": lit(hover, "hover speed"),
+        "tan_max_tilt": real(math.tan(lim.max_tilt), "tan(limits.max_tilt)"),
+        "min_thrust": real(lim.min_thrust, "limits.thrust_min"),
+        "max_thrust": real(lim.max_thrust, "limits.thrust_max"),
+        "omega_sq_min": real(lo, "actuators.omega_min squared"),
+        "omega_sq_max": real(hi, "actuators.omega_max squared"),
+        "bound_tol": real(1e-9 * hi, "the rounding tolerance 1e-9 omega_max^2"),
+        "one_plus_1e9": lit(1.0 + 1e-9, "1 + 1e-9"),
+        "one_minus_share": lit(1.0 - YAW_THRUST_SHARE, "1 - YAW_THRUST_SHARE"),
+        "one_plus_share": lit(1.0 + YAW_THRUST_SHARE, "1 + YAW_THRUST_SHARE"),
+        "e9": lit(1e-9, "1e-9"),
+        "e6": lit(1e-6, "1e-6"),
         "max_tilt_deg": f"{math.degrees(lim.max_tilt):.6g}",
-        "min_thrust_text": text(lim.min_thrust),
-        "max_thrust_text": text(lim.max_thrust),
-        "omega_min_text": text(lim.omega_min),
-        "omega_max_text": text(lim.omega_max),
+        "min_thrust_text": f"{lim.min_thrust:g}",
+        "max_thrust_text": f"{lim.max_thrust:g}",
+        "omega_min_text": f"{lim.omega_min:g}",
+        "omega_max_text": f"{lim.omega_max:g}",
+        "omega_min_lit": lit(lim.omega_min, "actuators.omega_min"),
+        "omega_max_lit": lit(lim.omega_max, "actuators.omega_max"),
+        "hold_steps": max(1, round(HOLD_TIME / dt)),
+        "hold_time": f"{HOLD_TIME:g}",
     }
 
 
@@ -122,7 +155,9 @@ def export_flight_controller(
         )
     loops = _loops(design)
     t_design, r_design = loops["translational"], loops["rotational"]
-    cascade = design.limits is not None
+    where = f"scenario {scen_name!r}" if scen_name else "FlightControllerDesign.limits"
+    check_rotor_limits(design.limits, where)
+    cascade = True
     par = design.params
     lit = lambda v: c_literal(v, precision)  # noqa: E731
     env = _env()
@@ -158,9 +193,10 @@ def export_flight_controller(
     )
     ctx = {
         **_common(precision, runtime_gains, eliminate_zeros),
-        **_cascade_ctx(lim, par, precision),
+        **_cascade_ctx(lim, par, t_design.model.dt, precision),
         "name": name,
         "NAME": name.upper(),
+        "guard": include_guard(name),
         "t_kind": "RPFC" if t_design.records_sliding else "PFC",
         "r_kind": "RPFC" if r_design.records_sliding else "PFC",
         "t_law": t_law,
@@ -170,13 +206,13 @@ def export_flight_controller(
         "scenario_description": scen_description,
         "t_comment": _describe(t_design),
         "r_comment": _describe(r_design),
-        "dt_literal": lit(t_design.model.dt),
-        "mass": lit(par.mass),
-        "gravity": lit(par.gravity),
-        "arm": lit(par.arm_length),
-        "cl": lit(par.lift_coefficient),
-        "cd": lit(par.drag_coefficient),
-        "hover": lit(par.hover_speed),
+        "dt_literal": c_literal(t_design.model.dt, precision, "simulation.dt"),
+        "mass": c_literal(par.mass, precision, "vehicle.mass"),
+        "gravity": c_literal(par.gravity, precision, "vehicle.gravity"),
+        "arm": c_literal(par.arm_length, precision, "vehicle.arm_length"),
+        "cl": c_literal(par.lift_coefficient, precision, "vehicle.lift_coefficient"),
+        "cd": c_literal(par.drag_coefficient, precision, "vehicle.drag_coefficient"),
+        "hover": c_literal(par.hover_speed, precision, "hover speed"),
         "min_cos_pitch": lit(math.cos(math.radians(90.0 - PITCH_MARGIN_DEG))),
         "pitch_margin_deg": f"{PITCH_MARGIN_DEG:g}",
         "matrices": matrices,
@@ -184,7 +220,10 @@ def export_flight_controller(
         "mults_dense": dense,
         "design_hash": dhash,
         "flight": True,
-        "fallback_doc": f"{name.upper()}_HOVER_OMEGA on every rotor (the safe hover command)",
+        "fallback_doc": (
+            f"the last valid command for up to {name.upper()}_HOLD_STEPS refused steps in a "
+            f"row, then {name.upper()}_HOVER_OMEGA on every rotor"
+        ),
         "ldlibs": "-lm",
     }
     files = _build_files(env, ctx, "flight_example_main.c.j2")
@@ -193,10 +232,11 @@ def export_flight_controller(
     return ExportResult(
         name=name,
         out_dir=Path(out_dir),
-        files=_write(Path(out_dir), files),
+        files=_write(Path(out_dir), files, name, tuple(m["name"] for m in matrices)),
         precision=precision,
         runtime_gains=runtime_gains,
         eliminate_zeros=eliminate_zeros,
         multiplications=ctx["mults"],
         design_hash=dhash,
+        matrices=[(m["name"], m["rows"], m["cols"]) for m in matrices],
     )

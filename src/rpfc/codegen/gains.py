@@ -24,21 +24,42 @@ __all__ = ["c_literal", "c_real", "design_hash", "loop_data", "multiplications"]
 
 PRODUCTS_PFC = ("Kx", "Kc")
 PRODUCTS_RPFC = ("Kx", "Kc", "S", "Ksigma", "SAmI", "SB")
+#: Smallest positive float (subnormal): a non-zero value below half of it rounds to 0.
+FLOAT_TINY = np.float32(np.finfo(np.float32).smallest_subnormal)
 
 
-def c_literal(value: float, precision: str) -> str:
+def c_literal(value: float, precision: str, key: str = "value") -> str:
     """A C literal that round-trips ``value`` in the chosen precision.
+
+    A value that is not finite, overflows float or rounds to 0 in float although it is not
+    0 is refused, naming ``key`` (the matrix entry or constant).
 
     Examples
     --------
     >>> c_literal(2.0, "double"), c_literal(0.1, "float"), c_literal(-1e-20, "double")
     ('2.0', '0.100000001f', '-9.9999999999999995e-21')
+    >>> c_literal(1e39, "float", "T_Kx[0][0]")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: T_Kx[0][0] = 1e+39 overflows float (largest 3.40282e+38); ...
     """
     v = float(value)
     if not math.isfinite(v):
-        raise DesignError(f"cannot export a non-finite value {v!r}")
+        raise DesignError(f"{key}: cannot export a non-finite value {v!r}")
     if precision == "float":
-        text = f"{float(np.float32(v)):.9g}"
+        with np.errstate(over="ignore", under="ignore"):
+            f = np.float32(v)
+        if not math.isfinite(float(f)):
+            raise DesignError(
+                f"{key} = {v:g} overflows float (largest {float(np.finfo(np.float32).max):g}); "
+                "export with precision double"
+            )
+        if f == 0.0 and v != 0.0:
+            raise DesignError(
+                f"{key} = {v:g} rounds to 0 in float (smallest {float(FLOAT_TINY):g}); "
+                "export with precision double"
+            )
+        text = f"{float(f):.9g}"
     else:
         text = f"{v:.17g}"
         if float(text) != v:  # pragma: no cover - .17g always round-trips
@@ -48,7 +69,7 @@ def c_literal(value: float, precision: str) -> str:
     return text + ("f" if precision == "float" else "")
 
 
-def c_real(value: float, precision: str) -> str:
+def c_real(value: float, precision: str, key: str = "value") -> str:
     """Like :func:`c_literal`, with ``+-inf`` as ``HUGE_VAL`` / ``HUGE_VALF`` (math.h).
 
     Examples
@@ -59,7 +80,7 @@ def c_real(value: float, precision: str) -> str:
     v = float(value)
     if math.isinf(v):
         return ("-" if v < 0 else "") + ("HUGE_VALF" if precision == "float" else "HUGE_VAL")
-    return c_literal(v, precision)
+    return c_literal(v, precision, key)
 
 
 def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> dict[str, Any]:
@@ -69,7 +90,13 @@ def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> di
         "doc": doc,
         "rows": a.shape[0],
         "cols": a.shape[1],
-        "entries": [[c_literal(v, precision) for v in row] for row in a],
+        "entries": [
+            [c_literal(v, precision, f"{name}[{i}][{j}]") for j, v in enumerate(row)]
+            for i, row in enumerate(a)
+        ],
+        "kind": name.rsplit("_", 1)[-1] if name.endswith(("lower", "upper")) else (
+            "rate" if name.endswith("rate_dt") else "gain"
+        ),
         "values": a,
     }
 
