@@ -8,7 +8,8 @@ import subprocess
 
 import pytest
 
-import rpfc
+from codegen_support import limits_scenario
+
 from rpfc.codegen import export_flight_controller
 from rpfc.codegen.check import STRICT_FLAGS, build_shared, find_compiler
 
@@ -30,7 +31,7 @@ HOSTILE = {
 
 def _export(tmp_path, key: str):
     text = HOSTILE[key]
-    sc = rpfc.paper_scenario("rpfc", 2).replace(name=text[:200], description=text)
+    sc = limits_scenario().replace(name=text[:200], description=text)
     return export_flight_controller(sc, tmp_path / key), sc
 
 

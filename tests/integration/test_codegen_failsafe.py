@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from codegen_support import paper_with_limits
+
 import rpfc
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.check import (
@@ -161,12 +163,12 @@ def test_flight_export_loop_limits_and_anti_windup_on_random_steps(tmp_path, mod
 
 @pytest.fixture(scope="module")
 def paper_fc(tmp_path_factory):
-    scen = rpfc.paper_scenario("rpfc", 2)
-    res = export_flight_controller(scen, tmp_path_factory.mktemp("pfc"), name="pfc_fc")
-    return scen.flight_controller(), build_shared(res)
+    design = paper_with_limits("rpfc", 2)
+    res = export_flight_controller(design, tmp_path_factory.mktemp("pfc"), name="pfc_fc")
+    return design, build_shared(res)
 
 
-def test_flight_refuses_bad_inputs_with_the_hover_command_and_keeps_its_state(paper_fc):
+def test_flight_refuses_bad_inputs_with_the_last_valid_command_and_keeps_its_state(paper_fc):
     design, lib = paper_fc
     c = CFlightController(lib, "pfc_fc", "double")
     x = hover_state(PAR)
@@ -174,16 +176,15 @@ def test_flight_refuses_bad_inputs_with_the_hover_command_and_keeps_its_state(pa
     good = c.step(x, np.array([1.0, 0.0, -1.0]))
     assert c.status == STATUS["ok"]
     sigma = c.state.translational.sigma[:]
-    hover = np.full(4, PAR.hover_speed)
     cases = {
         "input_rejected": (np.where(np.arange(16) == 2, np.nan, x), np.zeros(3)),
         "input_rejected ": (x, np.array([0.0, np.inf, 0.0])),
-        "output_nonfinite": (np.where(np.arange(16) == 0, 1e300, x), np.zeros(3)),
+        "output_nonfinite": (np.where(np.arange(16) == 0, 1e308, x), np.zeros(3)),
     }
     for status, (xb, zb) in cases.items():
         out = c.step(xb, zb)
         assert c.status == STATUS[status.strip()], status
-        np.testing.assert_array_equal(out, hover)
+        np.testing.assert_array_equal(out, good)  # held: fewer refusals than HOLD_STEPS
         assert c.state.translational.sigma[:] == sigma  # the refused step changed nothing
         _, ref_status, _, _ = flight_step_status(
             design, flight_control_initial_state(design, x), good, xb, zb
@@ -243,19 +244,44 @@ def test_controller_keeps_the_last_valid_command_and_checks_only_read_inputs(tmp
     np.testing.assert_array_equal(big, c.field("u_last"))
 
 
-def test_fast_math_is_refused_unless_opted_in(tmp_path):
-    export_flight_controller(rpfc.paper_scenario("rpfc", 2), tmp_path, name="fm")
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ("-ffast-math",),
+        ("-funsafe-math-optimizations",),
+        ("-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math"),  # __ASSOCIATIVE_MATH__
+        ("-ffinite-math-only",),  # __FINITE_MATH_ONLY__ 1
+        ("-fno-signed-zeros",),  # __NO_SIGNED_ZEROS__
+    ],
+    ids=["fast-math", "unsafe-math", "associative-math", "finite-math-only", "no-signed-zeros"],
+)
+@pytest.mark.parametrize("kind", ["flight", "controller"])
+def test_fast_math_flags_are_refused_unless_opted_in(tmp_path, flags, kind):
+    """Each flag that defines __FAST_MATH__, __ASSOCIATIVE_MATH__, __FINITE_MATH_ONLY__ or
+    __NO_SIGNED_ZEROS__ (gcc -dM -E) stops the build with the #error naming the opt-in."""
+    if kind == "flight":
+        export_flight_controller(paper_with_limits(), tmp_path, name="fm")
+    else:
+        export_c(paper_with_limits().translational, tmp_path, name="fm", precision="float")
     cc = find_compiler()
     src = str(tmp_path / "fm.c")
     base = [cc, *STRICT_FLAGS, "-O2", "-c", "-o", str(tmp_path / "fm.o"), src]
-    refused = subprocess.run([*base, "-ffast-math"], capture_output=True, text=True)
+    macros = subprocess.run(
+        [cc, *flags, "-dM", "-E", "-"], input="", capture_output=True, text=True
+    ).stdout
+    assert any(
+        m in macros
+        for m in ("__FAST_MATH__", "__ASSOCIATIVE_MATH__", "__NO_SIGNED_ZEROS__",
+                  "__FINITE_MATH_ONLY__ 1")
+    )  # fmt: skip
+    refused = subprocess.run([*base, *flags], capture_output=True, text=True)
     assert refused.returncode != 0
-    assert "FM_ALLOW_FAST_MATH" in refused.stderr
-    assert subprocess.run([*base, "-ffinite-math-only"], capture_output=True).returncode != 0
+    assert "#error" in refused.stderr and "FM_ALLOW_FAST_MATH" in refused.stderr
     allowed = subprocess.run(
-        [*base, "-ffast-math", "-DFM_ALLOW_FAST_MATH"], capture_output=True, text=True
+        [*base, *flags, "-DFM_ALLOW_FAST_MATH"], capture_output=True, text=True
     )
     assert allowed.returncode == 0, allowed.stderr
+    assert subprocess.run(base, capture_output=True).returncode == 0  # and without the flags
 
 
 def test_flight_reset_refuses_a_bad_initial_state_and_changes_nothing(paper_fc):

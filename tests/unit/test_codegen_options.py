@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 import rpfc
+from codegen_support import paper_file_with_limits, paper_with_limits
+
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.gains import design_hash
 
@@ -50,7 +52,7 @@ def test_zero_elimination_multiplies_only_the_non_zero_gains(tmp_path):
 
 
 def test_flight_controller_op_count(tmp_path):
-    scen = rpfc.paper_scenario("rpfc", 2)
+    scen = paper_with_limits("rpfc", 2)
     dense = export_flight_controller(scen, tmp_path / "d", name="f")
     sparse = export_flight_controller(scen, tmp_path / "s", name="f", eliminate_zeros=True)
     assert (dense.multiplications, sparse.multiplications) == (162, 48)  # two loops as above
@@ -90,6 +92,9 @@ def test_flight_header_documents_hover_command_and_limits(tmp_path):
     assert "tilt at most 45 deg" in h
     assert "100..700 rad/s" in h
     assert "#define LIM_STATUS_PITCH_REJECTED 5" in h
+    assert "#define LIM_OMEGA_MIN 100.0" in h
+    assert "#define LIM_OMEGA_MAX 700.0" in h
+    assert "#define LIM_HOLD_STEPS 50" in h  # 0.5 s at dt = 0.01 s
 
 
 @pytest.mark.parametrize("opt", ["runtime_gains", "eliminate_zeros"])
@@ -101,7 +106,7 @@ def test_options_must_be_booleans(tmp_path, opt):
 def test_cli_flags(tmp_path):
     from rpfc.cli import main
 
-    scen = str(ROOT / "scenarios" / "paper-rpfc-condition2.toml")
+    scen = str(paper_file_with_limits(tmp_path))
     args = ["export-c", scen, "--flight-controller",
             "--out", str(tmp_path), "--name", "cf", "--runtime-gains",
             "--eliminate-zeros"]  # fmt: skip
@@ -115,3 +120,50 @@ def test_cli_flags(tmp_path):
     cmake = (tmp_path / "CMakeLists.txt").read_text()
     assert "add_library(cf STATIC" in cmake
     assert "add_executable(cf_example" in cmake
+
+
+def test_flight_export_without_rotor_limits_is_refused_naming_the_keys(tmp_path):
+    """The paper cascade (no [limits]) would command 0 rad/s and unbounded speeds."""
+    with pytest.raises(rpfc.DesignError, match=r"\[limits\] max_tilt.*omega_min > 0"):
+        export_flight_controller(rpfc.paper_scenario("rpfc", 2), tmp_path / "a")
+    import dataclasses
+
+    base = paper_with_limits()
+    for key, value in (("omega_min", 0.0), ("omega_max", float("inf"))):
+        bad = dataclasses.replace(base, limits=dataclasses.replace(base.limits, **{key: value}))
+        with pytest.raises(rpfc.DesignError, match=f"actuators.{key}"):
+            export_flight_controller(bad, tmp_path / key)
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_float_overflow_or_flush_to_zero_of_a_constant_is_refused_naming_it(tmp_path):
+    """A gain beyond float's range (3.4e38) would print inf.0f; one below half its least
+    subnormal (1.4e-45) would become 0.0f: both refused, naming the table entry."""
+    import dataclasses
+
+    pfc = rpfc.PFC(rpfc.quadrotor.translational_model(PAR, 0.01), (80, 90, 150), 0.2).design
+    huge = dataclasses.replace(pfc, Kx=pfc.Kx * 1e40)
+    with pytest.raises(rpfc.DesignError, match=r"Kx\[0\]\[0\] = .* overflows float"):
+        export_c(huge, tmp_path / "h", precision="float")
+    export_c(huge, tmp_path / "hd", precision="double")  # fits double
+    tiny = dataclasses.replace(pfc, Kc=pfc.Kc * 1e-50)
+    with pytest.raises(rpfc.DesignError, match=r"Kc\[0\]\[0\] = .* rounds to 0 in float"):
+        export_c(tiny, tmp_path / "t", precision="float")
+    assert not (tmp_path / "h").exists() and not (tmp_path / "t").exists()
+
+
+@pytest.mark.parametrize("name", ["loop", "split", "put"])
+def test_names_whose_symbols_clash_with_the_exports_own_are_refused(tmp_path, name):
+    """loop_reset, split_state and put_real are the export's own helpers."""
+    with pytest.raises(rpfc.DesignError, match=f"name {name!r} makes the generated symbol"):
+        export_flight_controller(paper_with_limits(), tmp_path, name=name)
+    assert not any(tmp_path.iterdir())
+
+
+def test_include_guards_differ_between_names_that_differ_only_in_case(tmp_path):
+    guards = set()
+    for name in ("ab", "AB", "Ab", "aB"):
+        export_c(_rpfc_t(), tmp_path / name, name=name)
+        h = (tmp_path / name / f"{name}.h").read_text()
+        guards.add(re.search(r"#ifndef (\w+)", h).group(1))
+    assert len(guards) == 4

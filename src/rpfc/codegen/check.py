@@ -110,7 +110,53 @@ STATUS = {
     "output_nonfinite": 3,
     "state_nonfinite": 4,
     "pitch_rejected": 5,
+    "roll_rejected": 6,
+    "not_initialised": 7,
+    "gains_rejected": 8,
 }
+
+
+class _Params:
+    """A writable copy of ``NAME_default_params`` and ``NAME_set_params`` (runtime gains)."""
+
+    def __init__(self, lib: Any, name: str, real: Any, matrices: list[tuple[str, int, int]]):
+        fields = [(m, real * (r * c)) for m, r, c in matrices]
+        self.shapes = {m: (r, c) for m, r, c in matrices}
+        self.struct_type = type("Params", (ctypes.Structure,), {"_fields_": fields})
+        default = self.struct_type.in_dll(lib, f"{name}_default_params")
+        self.current = self.struct_type()
+        ctypes.memmove(ctypes.byref(self.current), ctypes.byref(default), ctypes.sizeof(default))
+        self.default = {m: self.table(default, m) for m in self.shapes}
+        self._set = getattr(lib, f"{name}_set_params")
+        self._set.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        self._set.restype = ctypes.c_int
+
+    def table(self, struct: Any, m: str) -> NDArray[np.float64]:
+        return np.array(getattr(struct, m)[:], dtype=np.float64).reshape(self.shapes[m])
+
+    def set(self, tables: dict[str, ArrayLike]) -> int:
+        """Call ``NAME_set_params`` with the current tables, some replaced; its status."""
+        src = self.struct_type()
+        ctypes.memmove(ctypes.byref(src), ctypes.byref(self.current), ctypes.sizeof(src))
+        for m, v in tables.items():
+            flat = np.asarray(v, dtype=np.float64).reshape(-1)
+            getattr(src, m)[:] = [float(a) for a in flat]
+        return int(self._set(ctypes.byref(self.current), ctypes.byref(src)))
+
+    @property
+    def pointer(self) -> Any:
+        return ctypes.c_void_p(ctypes.addressof(self.current))
+
+
+def _params(
+    obj: Any, name: str, real: Any, runtime: bool, matrices: list[tuple[str, int, int]] | None
+) -> _Params | None:
+    """With runtime gains and the export's table layout: the calls use a writable copy."""
+    if not (runtime and matrices):
+        return None
+    params = _Params(obj.lib, name, real, matrices)
+    obj._lead = (params.pointer,)
+    return params
 
 
 class CController:
@@ -128,6 +174,7 @@ class CController:
         precision: str,
         limited: bool = False,
         runtime_gains: bool = False,
+        matrices: list[tuple[str, int, int]] | None = None,
     ) -> None:
         real = _real(precision)
         self._np = np.float64 if precision == "double" else np.float32
@@ -146,6 +193,8 @@ class CController:
                 ("hold", ctypes.c_int * nu),
                 ("have_prev", ctypes.c_int),
                 ("status", ctypes.c_int),
+                ("refusals", ctypes.c_int),
+                ("initialised", ctypes.c_ulong),
             ]
 
         self.nx, self.nu = nx, nu
@@ -154,6 +203,7 @@ class CController:
         self.lib, self._reset, self._step, self._ptr, self._lead = _bind(
             lib_path, name, State, real, runtime_gains
         )
+        self.params = _params(self, name, real, runtime_gains, matrices)
 
     def _arr(self, v: ArrayLike, n: int) -> NDArray[Any]:
         return np.ascontiguousarray(np.asarray(v, dtype=self._np).reshape(n))
@@ -187,7 +237,12 @@ class CFlightController:
     """ctypes view of an exported flight controller (:attr:`status` after :meth:`step`)."""
 
     def __init__(
-        self, lib_path: Path, name: str, precision: str, runtime_gains: bool = False
+        self,
+        lib_path: Path,
+        name: str,
+        precision: str,
+        runtime_gains: bool = False,
+        matrices: list[tuple[str, int, int]] | None = None,
     ) -> None:
         real = _real(precision)
         self._np = np.float64 if precision == "double" else np.float32
@@ -219,6 +274,9 @@ class CFlightController:
                 ("omega_last", real * 4),
                 ("clipped", ctypes.c_int),
                 ("status", ctypes.c_int),
+                ("refusals", ctypes.c_int),
+                ("reinit", ctypes.c_int),
+                ("initialised", ctypes.c_ulong),
             ]
 
         self.state = State()
@@ -226,6 +284,7 @@ class CFlightController:
         self.lib, self._reset, self._step, self._ptr, self._lead = _bind(
             lib_path, name, State, real, runtime_gains
         )
+        self.params = _params(self, name, real, runtime_gains, matrices)
 
     def reset(self, x0: ArrayLike) -> int:
         """Call ``NAME_reset``; return its ``NAME_STATUS_*`` code."""

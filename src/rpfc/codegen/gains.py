@@ -20,7 +20,7 @@ from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 
-__all__ = ["c_literal", "c_real", "design_hash", "loop_data", "multiplications"]
+__all__ = ["c_literal", "c_real", "design_hash", "loop_data", "matrix_kind", "multiplications"]
 
 PRODUCTS_PFC = ("Kx", "Kc")
 PRODUCTS_RPFC = ("Kx", "Kc", "S", "Ksigma", "SAmI", "SB")
@@ -83,20 +83,34 @@ def c_real(value: float, precision: str, key: str = "value") -> str:
     return c_literal(v, precision, key)
 
 
+def matrix_kind(name: str) -> str:
+    """What an exported table holds: ``"lower"``, ``"upper"``, ``"rate"`` (the input
+    limits) or ``"gain"`` (any other table), from its name.
+
+    Examples
+    --------
+    >>> [matrix_kind(n) for n in ("T_Kx", "R_lower", "upper", "T_rate_dt")]
+    ['gain', 'lower', 'upper', 'rate']
+    """
+    for kind, suffix in (("lower", "lower"), ("upper", "upper"), ("rate", "rate_dt")):
+        if name == suffix or name.endswith("_" + suffix):
+            return kind
+    return "gain"
+
+
 def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> dict[str, Any]:
     a = np.atleast_2d(np.asarray(arr, dtype=float))
+    conv = c_literal if matrix_kind(name) == "gain" else c_real  # bounds may be +-inf
     return {
         "name": name,
         "doc": doc,
         "rows": a.shape[0],
         "cols": a.shape[1],
         "entries": [
-            [c_literal(v, precision, f"{name}[{i}][{j}]") for j, v in enumerate(row)]
+            [conv(v, precision, f"{name}[{i}][{j}]") for j, v in enumerate(row)]
             for i, row in enumerate(a)
         ],
-        "kind": name.rsplit("_", 1)[-1] if name.endswith(("lower", "upper")) else (
-            "rate" if name.endswith("rate_dt") else "gain"
-        ),
+        "kind": matrix_kind(name),
         "values": a,
     }
 
@@ -116,17 +130,18 @@ def _gains(d: PFCDesign | RPFCDesign) -> dict[str, tuple[NDArray[np.float64], st
 def _bounds(
     d: PFCDesign | RPFCDesign, precision: str
 ) -> dict[str, tuple[NDArray[np.float64], str]]:
-    """The input bounds as 1 x m rows (+-inf as the largest finite value of the precision)."""
+    """The input bounds as 1 x m rows (+-inf stays infinite: HUGE_VAL in C, so that the
+    clip of an overflowing demand is the one Python makes)."""
+    del precision
     lim = d.input_limits
     if lim is None:
         return {}
-    big = float(np.finfo(np.float64 if precision == "double" else np.float32).max)
     out = {
-        "lower": (np.clip(lim.lower, -big, big).reshape(1, -1), "lower bounds of u"),
-        "upper": (np.clip(lim.upper, -big, big).reshape(1, -1), "upper bounds of u"),
+        "lower": (np.asarray(lim.lower, dtype=float).reshape(1, -1), "lower bounds of u"),
+        "upper": (np.asarray(lim.upper, dtype=float).reshape(1, -1), "upper bounds of u"),
     }
     if lim.rate is not None:
-        rate = np.clip(lim.rate * d.model.dt, -big, big).reshape(1, -1)
+        rate = (np.asarray(lim.rate, dtype=float) * d.model.dt).reshape(1, -1)
         out["rate_dt"] = (rate, "rate bounds times dt, per step")
     return out
 
