@@ -14,6 +14,8 @@ import zlib
 import numpy as np
 import pytest
 
+from codegen_support import paper_file_with_limits, paper_with_limits
+
 import rpfc
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.check import (
@@ -123,7 +125,7 @@ def test_generated_files_have_no_dynamic_memory_or_division_in_the_step(tmp_path
             assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", text), path
         src = _code((tmp_path / key / f"{key}.c").read_text())
         assert "/" not in src  # the step uses +, -, * and comparisons only
-        assert "#include <math.h>" not in src
+        assert "#include <math.h>" not in src  # no unbounded input limit: no HUGE_VAL
         header = (tmp_path / key / f"{key}.h").read_text()
         for sym in (
             f"typedef double {key}_real;",
@@ -165,16 +167,17 @@ def test_example_builds_with_make_and_runs(tmp_path, precision):
 class GainFormFlight:
     """The flight controller's step as the compiled engine computes it: both loops in the
     gain form (:func:`~rpfc.control.kernel.gain_law_into`, sigma summed with Kahan
-    compensation), the attitude command and the mixer, run as plain Python. The
+    compensation), the tilt limit and thrust cap, the attitude command and the priority
+    mixer, run as plain Python, for a design whose loops have no input limits. The
     generated C mirrors these functions line by line."""
 
-    def __init__(self, scen, x0):
-        from rpfc.control.kernel import gain_law_reset
+    def __init__(self, design, x0):
+        from rpfc.control.kernel import gain_law_reset, gain_pack
         from rpfc.quadrotor.dynamics import controller_states_into
-        from rpfc.sim.designs import flight_packs
 
-        self.packs = flight_packs(scen)[:2]
-        self.p = scen.vehicle.as_vector()
+        self.design = design
+        self.packs = (gain_pack(design.translational), gain_pack(design.rotational))
+        self.p = design.param_vector
         self.xs = (np.empty(6), np.empty(6))
         controller_states_into(np.asarray(x0, dtype=float), *self.xs)
         # per loop: sigma, S x(k-1), q(k-1), compensation, hold
@@ -184,16 +187,19 @@ class GainFormFlight:
 
     def step(self, x, yc):
         from rpfc.control.kernel import gain_law_into
-        from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+        from rpfc.quadrotor.cascade import attitude_command_into
         from rpfc.quadrotor.dynamics import controller_states_into
+        from rpfc.quadrotor.limits import limit_force_into, priority_mixer_into
 
+        lim = self.design.limits
         controller_states_into(x, *self.xs)
         (LT, LR), (xt, xr), (ct, cr) = self.packs, self.xs, self.carried
-        ut, ur, eta_c, oc = np.empty(3), np.empty(3), np.empty(3), np.empty(4)
+        ut, ur, eta_c, oc, fa = np.empty(3), np.empty(3), np.empty(3), np.empty(4), np.empty(3)
         gain_law_into(*LT, *ct, xt, yc, np.empty(3), np.empty(3), ut)
-        Fz = attitude_command_into(ut, self.p, eta_c)
+        limit_force_into(ut, self.p, lim.max_tilt, lim.min_thrust, lim.max_thrust, fa)
+        Fz = attitude_command_into(fa, self.p, eta_c)
         gain_law_into(*LR, *cr, xr, eta_c, np.empty(3), np.empty(3), ur)
-        mixer_into(Fz, ur, self.p, oc)
+        priority_mixer_into(Fz, ur, self.p, lim.omega_min, lim.omega_max, oc, np.empty(3))
         return oc
 
 
@@ -217,8 +223,8 @@ def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ct
     from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
 
     scen = rpfc.paper_scenario(ctrl, 2)
-    design = scen.flight_controller()
-    res = export_flight_controller(scen, tmp_path, name="fc", precision=precision)
+    design = paper_with_limits(ctrl, 2)  # the paper's loops; the wide limits never act
+    res = export_flight_controller(design, tmp_path, name="fc", precision=precision)
     c = CFlightController(build_shared(res), "fc", precision)
     t = np.arange(scen.simulation.samples) * scen.simulation.dt
     zc = scen.command.build()(t)
@@ -227,14 +233,14 @@ def test_flight_controller_against_python_cascade_on_a_paper_flight(tmp_path, ct
     x = hover_state(PAR)
     c.reset(x)
     st = flight_control_initial_state(design, x)
-    gain = GainFormFlight(scen, x) if precision == "double" else None
+    gain = GainFormFlight(design, x) if precision == "double" else None
     ours, ref, gain_ref = [], [], []
     w = np.zeros(13)
     rnd = (lambda a: a.astype(np.float32).astype(float)) if precision == "float" else (lambda a: a)
     for k in range(t.size):  # the whole flight, closed through the Python plant with C's commands
         xin, zin = rnd(x), rnd(zc[k])  # both controllers see the same inputs
         oc = c.step(xin, zin)
-        assert c.status in (0, 1)
+        assert c.status == 0  # the limits never act
         out, st = flight_control_step(design, st, xin, zin)
         ours.append(oc)
         ref.append(out.rotor_command)
@@ -289,7 +295,7 @@ def test_cli_export_c(tmp_path, capsys):
         main(
             [
                 "export-c",
-                "scenarios/paper-rpfc-condition2.toml",
+                str(paper_file_with_limits(tmp_path)),
                 "--flight-controller",
                 "--out",
                 str(tmp_path / "b"),
@@ -298,6 +304,10 @@ def test_cli_export_c(tmp_path, capsys):
         == 0
     )
     assert (tmp_path / "b" / "rpfc_flight.c").exists()
+    flight = ["export-c", "scenarios/paper-rpfc-condition2.toml", "--flight-controller"]
+    assert main([*flight, "--out", str(tmp_path / "e")]) == 2  # no rotor limits
+    assert "[limits] max_tilt" in capsys.readouterr().err
+    assert not (tmp_path / "e").exists()
     assert (
         main(
             [

@@ -242,6 +242,9 @@ def export_c(
         "design_comment": _describe(d),
         "law": law,
         "matrices": law["matrices"],
+        "needs_huge_val": any(
+            "HUGE_VAL" in e for m in law["matrices"] for row in m["entries"] for e in row
+        ),
         "limited": law["limited"],
         "rated": law["rated"],
         "aw": law["aw"],
