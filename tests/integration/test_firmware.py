@@ -1,7 +1,9 @@
 """The float exports cross-compiled for a Cortex-M4F and run bare-metal on QEMU's MPS2
-AN386 board over 500 steps of a paper flight's recorded inputs, against Python (float
-within 1e-5 relative, per channel against its largest magnitude); the build files
-cross-compile and two exports live in one CMake project.
+AN386 board: over 500 steps of a paper flight's recorded inputs against Python (float
+within 1e-5 relative, per channel against its largest magnitude), and flying the
+nonlinear plant in the firmware for the whole 100 s (the position within a bound derived
+from float's epsilon of the Python closed loop); the build files cross-compile and two
+exports live in one CMake project.
 
 Needs gcc-arm-none-eabi, libnewlib-arm-none-eabi and qemu-system-arm (and cmake for the
 CMake tests): skipped without them, except under CI=true, where a missing tool fails.
@@ -17,11 +19,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from codegen_support import limits_scenario, paper_with_limits
+
 import rpfc
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen import firmware as fw
+from rpfc.codegen.firmware_loop import build_closed_loop_firmware, run_closed_loop
 from rpfc.codegen.check import STATUS
-from rpfc.codegen.reference import flight_step_status, hover_command, loop_step_status
+from rpfc.codegen.reference import (
+    FlightReference,
+    flight_step_status,
+    hover_command,
+    loop_step_status,
+)
 from rpfc.control.law import initial_state
 from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
@@ -91,17 +101,17 @@ def _rel(ours, ref):
 
 
 def _exports(tmp: Path):
-    paper = rpfc.paper_scenario("rpfc", 2)
-    limits = rpfc.load_scenario(ROOT / "scenarios" / "realistic-limits.toml")
+    paper = paper_with_limits("rpfc", 2)  # the paper's loops, wide rotor limits
+    limits = limits_scenario()
     return {
-        "flight_paper": (paper.flight_controller(), {}, paper),
+        "flight_paper": (paper, {}, paper),
         "flight_limits": (limits.flight_controller(), {}, limits),
         "flight_runtime_sparse": (
-            paper.flight_controller(),
+            paper,
             {"runtime_gains": True, "eliminate_zeros": True},
             paper,
         ),
-        "rpfc_translational": (paper.flight_controller().translational, {}, None),
+        "rpfc_translational": (paper.translational, {}, None),
     }
 
 
@@ -129,6 +139,8 @@ def test_float_export_on_an_emulated_cortex_m4f_equals_python(
     needs = fw.undefined_symbols(obj)
     assert not [s for s in needs if s.startswith("__aeabi_d")], needs
     assert "sqrtf" not in needs  # -fno-math-errno: one vsqrt.f32, no library call
+    if scen is not None:  # the worst-case stack in NAME.c, and measured with libm
+        assert fw.worst_stack(obj, "fw_step") >= fw.stack_usage(obj)["fw_step"]
     elf = fw.build_replay_firmware(res, states, ZC, out_dir=tmp_path)
     status, out = fw.run_firmware(elf, "float", timeout=60.0)
     assert out.shape == ref.shape
@@ -143,9 +155,9 @@ def cmake_tool():
 
 
 def _two_exports(root: Path):
-    paper = rpfc.paper_scenario("rpfc", 2)
+    paper = paper_with_limits("rpfc", 2)
     export_flight_controller(paper, root / "fc", name="fc_a", precision="float")
-    export_c(paper.flight_controller().translational, root / "tr", name="tr_b")
+    export_c(paper.translational, root / "tr", name="tr_b")
     (root / "CMakeLists.txt").write_text(
         "cmake_minimum_required(VERSION 3.15)\nproject(two C)\n"
         "add_subdirectory(fc)\nadd_subdirectory(tr)\n"
@@ -215,3 +227,55 @@ def test_float_flight_export_cross_compiles_for_m7_and_m0(arm_tools, tmp_path, c
     needs = fw.undefined_symbols(obj)
     assert not [s for s in needs if s.startswith("__aeabi_d")], needs
     assert "sqrtf" not in needs or "cortex-m0" in cpu[0]  # vsqrt.f32 inline on an FPU
+
+
+#: Float's epsilon: the controller reads the true state rounded to float, a relative error
+#: of eps/2 on the position alone (3e-7 m at 5 m); the closed loop carries an error of that
+#: order. The bound: 4 eps times the largest position of the flight.
+EPS_F = float(np.finfo(np.float32).eps)
+LOOP_EPS_FACTOR = 4.0
+
+
+def _python_closed_loop(design, scen, zc, F, M):
+    """The Python reference flying the Python plant; the controller reads float inputs."""
+    par = scen.plant_vehicle.as_vector()
+    x = hover_state(design.params)
+    ref = FlightReference(design)
+    assert ref.reset(_f32(x)) == "ok"
+    pos, status, w = [], [], np.zeros(13)
+    for k in range(zc.shape[0]):
+        pos.append(x[:3].copy())
+        om, st = ref.step(_f32(x), _f32(zc[k]))
+        status.append(STATUS[st])
+        w[0:4], w[4:7], w[7:10] = om, F[k], M[k]
+        x = rk4_step(quadrotor_derivative, x, w, par, scen.simulation.dt)
+    return np.array(pos), np.array(status)
+
+
+@pytest.mark.parametrize("key", ["realistic_limits", "paper_wide_limits"])
+def test_float_flight_controller_flies_100_s_closed_loop_on_the_emulated_m4f(
+    arm_tools, tmp_path, key
+):
+    """The whole 100 s flight with the plant in the firmware (double, RK4): the status of
+    every printed step and the true position within 4 eps_f max|zeta| of Python."""
+    if key == "realistic_limits":
+        scen = limits_scenario()
+        design = scen.flight_controller()
+    else:
+        scen, design = rpfc.paper_scenario("rpfc", 2), paper_with_limits("rpfc", 2)
+    dt = scen.simulation.dt
+    t = np.arange(scen.simulation.samples) * dt
+    assert t[-1] >= 99.98  # the whole flight
+    zc = scen.command.build()(t)
+    F, M = scen.disturbance.build()(t)
+    res = export_flight_controller(design, tmp_path / "x", name="fw", precision="float")
+    elf = build_closed_loop_firmware(
+        res, scen.plant_vehicle.as_vector(), hover_state(design.params), _f32(zc),
+        np.hstack([F, M]), dt, out_dir=tmp_path,
+    )  # fmt: skip
+    ks, status, pos, refused = run_closed_loop(elf, timeout=600.0)
+    ref_pos, ref_status = _python_closed_loop(design, scen, zc, F, M)
+    assert ks[-1] * dt >= 99.9 and refused == 0
+    np.testing.assert_array_equal(status, ref_status[ks])
+    tol = LOOP_EPS_FACTOR * EPS_F * float(np.abs(ref_pos).max())
+    assert float(np.abs(pos - ref_pos[ks]).max()) <= tol

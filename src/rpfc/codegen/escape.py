@@ -79,7 +79,7 @@ INTERNAL_SYMBOLS = frozenset(
             "state_status attitude_command limit_force priority_mixer gave_up loop_reset",
             "loop_finite loops_init gain_ok A B C X main fault semihost_call semihost_puts",
             "semihost_exit semihost_hex semihost_int Reset_Handler RPFC_SEMIHOST_H put_real",
-            "vectors plant_step plant_derivative",
+            "vectors plant_step plant_derivative paint_stack stack_used PAINT PAINT_WORDS ZC FD",
         )
     ).split()
 )

@@ -33,12 +33,14 @@ __all__ = [
     "build_replay_firmware",
     "cross_object",
     "instructions_per_step",
+    "measured_stack",
     "missing_tools",
     "object_sizes",
     "run_firmware",
     "run_semihosted",
     "stack_usage",
     "undefined_symbols",
+    "worst_stack",
 ]
 
 #: Debian packages that provide the cross toolchain, its C library and the emulator.
@@ -50,7 +52,7 @@ ACCURACY_FLAGS = ("-ffp-contract=off", "-fno-math-errno")
 #: Functions of the replay harness (not counted as the step's instructions).
 HARNESS_SYMBOLS = frozenset(
     {"main", "Reset_Handler", "fault", "semihost_call", "semihost_puts", "semihost_hex",
-     "semihost_int", "semihost_exit", "put_real"}
+     "semihost_int", "semihost_exit", "put_real", "paint_stack", "stack_used"}
 )  # fmt: skip
 CROSS = "arm-none-eabi-"
 
@@ -92,12 +94,14 @@ def cross_object(
     out: Path | None = None,
 ) -> Path:
     """Compile ``NAME.c`` with ``arm-none-eabi-gcc`` (strict flags, ``-Werror``,
-    :data:`ACCURACY_FLAGS`, ``-fstack-usage``); return the object (``NAME.su`` beside it)."""
+    :data:`ACCURACY_FLAGS`, ``-fstack-usage -fcallgraph-info=su``); return the object
+    (``.su`` and ``.ci`` beside it)."""
     obj = out or export.out_dir / f"{export.name}.arm.o"
     _run(
         [
             f"{CROSS}gcc", *cpu_flags, *STRICT_FLAGS, *extra, opt, *ACCURACY_FLAGS,
-            "-fstack-usage", "-c", "-o", str(obj), str(export.out_dir / f"{export.name}.c"),
+            "-fstack-usage", "-fcallgraph-info=su", "-c", "-o", str(obj),
+            str(export.out_dir / f"{export.name}.c"),
         ],
         "cross-compilation",
     )  # fmt: skip
@@ -136,6 +140,37 @@ def stack_usage(obj: Path) -> dict[str, int]:
     return usage
 
 
+def worst_stack(obj: Path, root: str) -> int:
+    """Worst-case stack bytes of ``root`` and the functions of the object it calls, from
+    the call graph gcc writes with ``-fcallgraph-info=su`` (``.ci`` beside the object):
+    the largest sum of frames along a call path. Functions of other objects (libm,
+    ``memcpy``) count 0 here; :func:`measured_stack` includes them."""
+    ci = obj.parent / (obj.name.rsplit(".", 1)[0] + ".ci")
+    text = ci.read_text()
+    size: dict[str, int] = {}
+    for m in re.finditer(r'node: \{ title: "([^"]+)" label: "[^"]*?\\n(\d+) bytes', text):
+        size[m.group(1)] = int(m.group(2))
+    calls: dict[str, set[str]] = {}
+    for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+        calls.setdefault(m.group(1), set()).add(m.group(2))
+
+    def depth(f: str, seen: frozenset[str]) -> int:
+        if f in seen:  # the export has no recursion; a cycle would be unbounded
+            raise DesignError(f"recursion through {f} in {ci}")
+        below = [depth(g, seen | {f}) for g in calls.get(f, ())]
+        return size.get(f, 0) + max(below, default=0)
+
+    return depth(root, frozenset())
+
+
+def measured_stack(output: str) -> int:
+    """The stack bytes a replay firmware measured (the ``stack N`` line it prints)."""
+    m = re.search(r"^stack (\d+)$", output, re.M)
+    if m is None:
+        raise DesignError("the firmware printed no stack measurement")
+    return int(m.group(1))
+
+
 def _c_array(name: str, ctype: str, rows: np.ndarray) -> str:
     suffix = "f" if ctype == "float" else ""
     body = ",\n".join(
@@ -154,6 +189,29 @@ def _replay_main(export: ExportResult, X: np.ndarray, C: np.ndarray) -> str:
         + _c_array("X", ctype, X)
         + _c_array("C", ctype, C)
         + f"""
+#define PAINT_WORDS 4096u
+#define PAINT 0xA5C3E1F7u
+
+/* Paint PAINT_WORDS words of the free stack below the caller's frame (volatile stores:
+   kept by the compiler); return the painted region's top. */
+static __attribute__((noinline)) volatile uint32_t *paint_stack(void)
+{{
+    volatile uint32_t *top = (volatile uint32_t *)__builtin_frame_address(0) - 64;
+    volatile uint32_t *q;
+    for (q = top - PAINT_WORDS; q < top; ++q) {{ *q = PAINT; }}
+    return top;
+}}
+
+/* Bytes below the caller's frame that were written since (256 B margin included). */
+static uint32_t stack_used(volatile uint32_t *top)
+{{
+    volatile uint32_t *q;
+    for (q = top - PAINT_WORDS; q < top; ++q) {{
+        if (*q != PAINT) {{ return 4u * (uint32_t)(top - q) + 256u; }}
+    }}
+    return 256u;
+}}
+
 static void put_real({n}_real v)
 {{
     union {{ {n}_real v; uint32_t w[{words}]; }} u;
@@ -167,6 +225,7 @@ int main(void)
     static {n}_state s;
     {n}_real out[{N}_NU];
     int k, i, st;
+    volatile uint32_t *top = paint_stack();
     {n}_reset({lead}&s, X[0]);
     for (k = 0; k < {X.shape[0]}; ++k) {{
         st = {n}_step({lead}&s, X[k], C[k], out);
@@ -175,6 +234,9 @@ int main(void)
         for (i = 0; i < {N}_NU; ++i) {{ put_real(out[i]); }}
         semihost_puts("\\n");
     }}
+    semihost_puts("stack ");
+    semihost_int((long)stack_used(top));
+    semihost_puts("\\n");
     return 0;
 }}
 """
