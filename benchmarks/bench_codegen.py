@@ -1,8 +1,9 @@
 """Exported C step cost: ns per step in C beside the Python step, and code size.
 
 python benchmarks/bench_codegen.py             # host: ns per step, object sizes
-python benchmarks/bench_codegen.py --firmware  # Cortex-M4F on QEMU: the table of
-                                               # docs/guide/export-c.md
+python benchmarks/bench_codegen.py --firmware  # Cortex-M4F on QEMU: the size, stack and
+                                               # instruction table and the closed-loop
+                                               # table of docs/guide/export-c.md
 """
 
 from __future__ import annotations
@@ -19,6 +20,10 @@ import numpy as np
 
 import rpfc
 from rpfc.codegen import export_c, export_flight_controller
+from rpfc.codegen.flight import with_rotor_limits
+
+#: The paper's loops with wide rotor limits (the flight export needs bounded rotors).
+PAPER_FC = with_rotor_limits(rpfc.paper_scenario("rpfc", 2).flight_controller(), 50.0, 2000.0)
 
 HARNESS = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -110,12 +115,10 @@ def main() -> None:
                 f"({py * 1e3 / ns:6.0f} x); object {obj_size(res)}"
             )
     for prec in ("double", "float"):
-        res = export_flight_controller(
-            rpfc.paper_scenario("rpfc", 2), tempfile.mkdtemp(), name="bench_fc", precision=prec
-        )
+        res = export_flight_controller(PAPER_FC, tempfile.mkdtemp(), name="bench_fc", precision=prec)
         fill = "for (j = 12; j < 16; ++j) x[j] = (bench_fc_real)495.0;"
         ns = c_step_ns(res, 16, 3, 4, fill=fill)
-        fc = rpfc.quadrotor.FlightController(rpfc.paper_scenario("rpfc", 2).flight_controller())
+        fc = rpfc.quadrotor.FlightController(PAPER_FC)
         xs = rpfc.quadrotor.hover_state(par)
         fc.reset(xs)
         t0 = time.perf_counter()
@@ -174,13 +177,13 @@ def firmware_table(steps: int = 50) -> str:
     exports = [
         ("RPFC translational loop", loop(design.translational), X[:, :6]),
         ("PFC translational loop", loop(pfc_t), X[:, :6]),
-        ("flight controller, RPFC (paper)", flight(paper), X),
+        ("flight controller, RPFC (paper loops, rotors 50..2000 rad/s)", flight(PAPER_FC), X),
         ("flight controller, RPFC, realistic limits", flight(limits), X),
     ]
     rows = [
-        "| export | precision | zeros | multiplications | .text B | .rodata B | step stack B "
-        "| instructions / step |",
-        "|---|---|---|---|---|---|---|---|",
+        "| export | precision | zeros | multiplications | .text B | .rodata B | step frame B "
+        "| worst-case stack B | measured stack B | instructions / step |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, make, states in exports:
         for prec in ("float", "double"):
@@ -192,14 +195,62 @@ def firmware_table(steps: int = 50) -> str:
                 size = fw.object_sizes(obj)
                 su = fw.stack_usage(obj)
                 elf = fw.build_replay_firmware(res, states, ZC)
+                measured = fw.measured_stack(fw.run_semihosted(elf))
                 n = fw.instructions_per_step(elf, steps)
                 rows.append(
                     f"| {label} | {prec} | {'eliminated' if sparse else 'dense'} | "
                     f"{res.multiplications} | {size['text']} | {size['rodata']} | "
-                    f"{su.get('fw_step', 0)} | {n:,.0f} |"
+                    f"{su.get('fw_step', 0)} | {fw.worst_stack(obj, 'fw_step')} | "
+                    f"{measured} | {n:,.0f} |"
                 )
+    return "\n".join(rows)
+
+
+def closed_loop_table() -> str:
+    """The float flight controller flying the plant inside the emulated M4F for 100 s,
+    against the Python closed loop (the test's bound: 4 eps_f max|zeta|)."""
+    from rpfc.codegen.firmware_loop import build_closed_loop_firmware, run_closed_loop
+    from rpfc.codegen.reference import FlightReference
+    from rpfc.quadrotor import hover_state, quadrotor_derivative, rk4_step
+
+    eps = float(np.finfo(np.float32).eps)
+    f32 = lambda a: np.asarray(a, dtype=np.float32).astype(float)  # noqa: E731
+    limits = rpfc.load_scenario(
+        Path(__file__).resolve().parents[1] / "scenarios/realistic-limits.toml"
+    )
+    rows = [
+        "| flight (100 s) | steps | refused | largest position error vs Python, m "
+        "| bound 4 eps_f max abs(zeta), m |",
+        "|---|---|---|---|---|",
+    ]
+    for label, scen, design in (
+        ("realistic limits", limits, limits.flight_controller()),
+        ("paper loops, rotors 50..2000 rad/s", rpfc.paper_scenario("rpfc", 2), PAPER_FC),
+    ):
+        dt = scen.simulation.dt
+        t = np.arange(scen.simulation.samples) * dt
+        zc = scen.command.build()(t)
+        F, M = scen.disturbance.build()(t)
+        res = export_flight_controller(design, tempfile.mkdtemp(), name="fw", precision="float")
+        x0 = hover_state(design.params)
+        elf = build_closed_loop_firmware(
+            res, scen.plant_vehicle.as_vector(), x0, f32(zc), np.hstack([F, M]), dt
+        )
+        ks, _, pos, refused = run_closed_loop(elf)
+        ref, x, w, ref_pos = FlightReference(design), x0.copy(), np.zeros(13), []
+        ref.reset(f32(x))
+        for k in range(t.size):
+            ref_pos.append(x[:3].copy())
+            w[0:4], w[4:7], w[7:10] = ref.step(f32(x), f32(zc[k]))[0], F[k], M[k]
+            x = rk4_step(quadrotor_derivative, x, w, scen.plant_vehicle.as_vector(), dt)
+        P = np.array(ref_pos)
+        err = float(np.abs(pos - P[ks]).max())
+        bound = 4.0 * eps * float(np.abs(P).max())
+        rows.append(f"| {label} | {t.size:,} | {refused} | {err:.2g} | {bound:.2g} |")
     return "\n".join(rows)
 
 
 if __name__ == "__main__" and "--firmware" in __import__("sys").argv:
     print(firmware_table())
+    print()
+    print(closed_loop_table())

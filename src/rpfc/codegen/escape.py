@@ -118,7 +118,7 @@ def check_symbols(name: str, texts: dict[str, str], tables: list[str], option: s
 
     Examples
     --------
-    >>> h = "#define LOOP_NX 6\ntypedef struct { int a; } loop_state;\nint loop_reset(void);\n"
+    >>> h = "#define LOOP_NX 6\\nint loop_reset(void);\\n"
     >>> check_symbols("loop", {"loop.h": h, "loop.c": ""}, [])
     Traceback (most recent call last):
     ...

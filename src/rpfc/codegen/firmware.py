@@ -196,20 +196,20 @@ def _replay_main(export: ExportResult, X: np.ndarray, C: np.ndarray) -> str:
    kept by the compiler); return the painted region's top. */
 static __attribute__((noinline)) volatile uint32_t *paint_stack(void)
 {{
-    volatile uint32_t *top = (volatile uint32_t *)__builtin_frame_address(0) - 64;
+    volatile uint32_t *top = (volatile uint32_t *)__builtin_frame_address(0) - 16;
     volatile uint32_t *q;
     for (q = top - PAINT_WORDS; q < top; ++q) {{ *q = PAINT; }}
     return top;
 }}
 
-/* Bytes below the caller's frame that were written since (256 B margin included). */
+/* Bytes below the caller's frame that were written since (the 64 B margin included). */
 static uint32_t stack_used(volatile uint32_t *top)
 {{
     volatile uint32_t *q;
     for (q = top - PAINT_WORDS; q < top; ++q) {{
-        if (*q != PAINT) {{ return 4u * (uint32_t)(top - q) + 256u; }}
+        if (*q != PAINT) {{ return 4u * (uint32_t)(top - q) + 64u; }}
     }}
-    return 256u;
+    return 64u;
 }}
 
 static void put_real({n}_real v)

@@ -26,7 +26,13 @@ from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.quadrotor.limits import YAW_THRUST_SHARE
 
-__all__ = ["HOLD_TIME", "PITCH_MARGIN_DEG", "check_rotor_limits", "export_flight_controller"]
+__all__ = [
+    "HOLD_TIME",
+    "PITCH_MARGIN_DEG",
+    "check_rotor_limits",
+    "export_flight_controller",
+    "with_rotor_limits",
+]
 
 #: A step is refused when the pitch (or the roll) is within this many degrees of +-90 deg
 #: or beyond: the Euler-rate transform (eq. 64) divides by cos(Theta) (1/cos 85 deg = 11.5),
@@ -62,6 +68,36 @@ def check_rotor_limits(lim: Any, where: str) -> None:
             f"{where}: actuators.omega_max must be finite for the flight-controller "
             f"export (an unbounded rotor command), got {lim.omega_max!r}"
         )
+
+
+def with_rotor_limits(
+    design: Any, omega_min: float, omega_max: float, max_tilt_deg: float = 80.0
+) -> Any:
+    """``design`` (a FlightControllerDesign) with cascade limits: rotors within
+    ``[omega_min, omega_max]`` rad/s, thrust from the rotors' least to their full thrust
+    ``4 C_L omega^2``, tilt at most ``max_tilt_deg``; the loops are unchanged.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> d = with_rotor_limits(rpfc.paper_scenario("rpfc", 2).flight_controller(), 50, 2000)
+    >>> d.limits.omega_min, d.limits.omega_max, round(d.limits.max_thrust, 6)
+    (50.0, 2000.0, 80.0)
+    """
+    import dataclasses
+
+    from rpfc.quadrotor.limits import CascadeLimits
+
+    cl = design.params.lift_coefficient
+    lim = CascadeLimits(
+        max_tilt=math.radians(max_tilt_deg),
+        min_thrust=4.0 * cl * float(omega_min) ** 2,
+        max_thrust=4.0 * cl * float(omega_max) ** 2,
+        omega_min=float(omega_min),
+        omega_max=float(omega_max),
+    )
+    check_rotor_limits(lim, "with_rotor_limits")
+    return dataclasses.replace(design, limits=lim)
 
 
 def _loops(design: Any) -> dict[str, PFCDesign | RPFCDesign]:
@@ -123,16 +159,20 @@ def export_flight_controller(
     """Export the whole cascade of a scenario (or a FlightControllerDesign) as C.
 
     ``NAME_step(state, x[16], zeta_c[3], omega_c[4])`` runs: translational law ->
-    (tilt limit and thrust cap) -> attitude-command generator -> rotational law ->
-    mixer (with priority and rotor limits when the design has cascade limits), exactly
-    as :func:`rpfc.quadrotor.cascade.flight_control_step`, and returns a status; a
-    refused step writes ``NAME_HOVER_OMEGA`` to every rotor. The options are those of
-    :func:`~rpfc.codegen.export.export_c`.
+    tilt limit and thrust cap -> attitude-command generator -> rotational law ->
+    priority mixer within the rotor limits, exactly as
+    :func:`rpfc.quadrotor.cascade.flight_control_step`, and returns a status. The design
+    must have cascade limits with ``omega_min > 0`` and a finite ``omega_max``
+    (:func:`check_rotor_limits`; :func:`with_rotor_limits` adds them to a design), so that
+    every rotor command is bounded. The fail-safe contract (refusal count, the held and
+    hover fallbacks, the re-initialised resume) is in the header and
+    docs/guide/export-c.md. The options are those of :func:`~rpfc.codegen.export.export_c`.
 
     Examples
     --------
     >>> import tempfile, rpfc
-    >>> res = export_flight_controller(rpfc.paper_scenario("rpfc", 2), tempfile.mkdtemp())
+    >>> design = with_rotor_limits(rpfc.paper_scenario("rpfc", 2).flight_controller(), 50, 2000)
+    >>> res = export_flight_controller(design, tempfile.mkdtemp())
     >>> [f for f in sorted(res.files) if f.startswith("rpfc")]
     ['rpfc_flight.c', 'rpfc_flight.h']
     """

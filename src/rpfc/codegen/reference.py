@@ -188,9 +188,10 @@ class FlightReference:
     Examples
     --------
     >>> import rpfc
+    >>> from rpfc.codegen.flight import with_rotor_limits
     >>> from rpfc.quadrotor import hover_state
-    >>> ref = FlightReference(rpfc.load_scenario("scenarios/realistic-limits.toml")
-    ...                       .flight_controller())
+    >>> ref = FlightReference(with_rotor_limits(rpfc.paper_scenario("rpfc", 2)
+    ...                                         .flight_controller(), 50, 2000))
     >>> x = hover_state(ref.design.params)
     >>> ref.step(x, np.zeros(3))[1]
     'not_initialised'
