@@ -115,7 +115,9 @@ def main() -> None:
                 f"({py * 1e3 / ns:6.0f} x); object {obj_size(res)}"
             )
     for prec in ("double", "float"):
-        res = export_flight_controller(PAPER_FC, tempfile.mkdtemp(), name="bench_fc", precision=prec)
+        res = export_flight_controller(
+            PAPER_FC, tempfile.mkdtemp(), name="bench_fc", precision=prec
+        )
         fill = "for (j = 12; j < 16; ++j) x[j] = (bench_fc_real)495.0;"
         ns = c_step_ns(res, 16, 3, 4, fill=fill)
         fc = rpfc.quadrotor.FlightController(PAPER_FC)

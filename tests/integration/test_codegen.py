@@ -14,9 +14,8 @@ import zlib
 import numpy as np
 import pytest
 
-from codegen_support import paper_file_with_limits, paper_with_limits
-
 import rpfc
+from codegen_support import paper_file_with_limits, paper_with_limits
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.check import (
     STRICT_FLAGS,

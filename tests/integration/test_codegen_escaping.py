@@ -8,8 +8,8 @@ import subprocess
 
 import pytest
 
+import rpfc
 from codegen_support import limits_scenario
-
 from rpfc.codegen import export_flight_controller
 from rpfc.codegen.check import STRICT_FLAGS, build_shared, find_compiler
 
@@ -92,3 +92,41 @@ def test_header_comment_keeps_readable_text(tmp_path):
     header = (res.out_dir / "rpfc_flight.h").read_text()
     assert " * Scenario: x __ int injected_by_description = 42; __ y (x __ int" in header
     assert header.count("*/") == header.count("/*")  # every comment closed by its own */
+
+
+#: Names near the export's own symbols, C names and each other (case).
+NAMES = ["loop", "split", "put", "law", "state", "gave", "G", "real", "ab", "AB", "Ab",
+         "rpfc_semihost", "limit", "X", "A", "C", "main", "int", "semihost", "MASS", "gain",
+         "loops", "priority", "attitude", "fault", "vectors", "paint", "plant", "FINITE",
+         "x", "s", "p", "n", "i", "st", "w", "u"]  # fmt: skip
+
+
+@pytest.mark.parametrize(("kind", "runtime"), [("flight", False), ("flight", True), ("loop", True)])
+def test_every_name_is_refused_or_compiles(tmp_path, kind, runtime):
+    """Each name is refused with a DesignError before anything is written, or its export
+    (NAME.c and the hosted example) compiles with the strict flags and -Wshadow."""
+    from rpfc.codegen import export_c
+
+    design = limits_scenario().flight_controller()
+    refused, built = [], []
+    for name in NAMES:
+        out = tmp_path / name
+        try:
+            if kind == "flight":
+                export_flight_controller(design, out, name=name, runtime_gains=runtime)
+            else:
+                export_c(design.translational, out, name=name, runtime_gains=runtime)
+        except rpfc.DesignError:
+            assert not out.exists()
+            refused.append(name)
+            continue
+        proc = subprocess.run(
+            [find_compiler(), *STRICT_FLAGS, "-Wshadow", "-O0", "-I", str(out), "-o",
+             str(out / "ex"), str(out / f"{name}.c"), str(out / "example_main.c"), "-lm"],
+            capture_output=True, text=True,
+        )  # fmt: skip
+        assert proc.returncode == 0, (name, proc.stderr[:2000])
+        assert not proc.stderr, (name, proc.stderr[:2000])
+        built.append(name)
+    assert {"loop", "split", "put", "main", "int"} <= set(refused)
+    assert {"ab", "AB", "Ab", "law", "state", "G", "real"} <= set(built)

@@ -11,9 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen_support import paper_with_limits
-
 import rpfc
+from codegen_support import paper_with_limits
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.check import (
     STATUS,
@@ -276,7 +275,8 @@ def test_fast_math_flags_are_refused_unless_opted_in(tmp_path, flags, kind):
     )  # fmt: skip
     refused = subprocess.run([*base, *flags], capture_output=True, text=True)
     assert refused.returncode != 0
-    assert "#error" in refused.stderr and "FM_ALLOW_FAST_MATH" in refused.stderr
+    assert "#error" in refused.stderr
+    assert "FM_ALLOW_FAST_MATH" in refused.stderr
     allowed = subprocess.run(
         [*base, *flags, "-DFM_ALLOW_FAST_MATH"], capture_output=True, text=True
     )

@@ -12,9 +12,8 @@ import math
 
 import numpy as np
 import pytest
-from codegen_support import limits_scenario
 
-import rpfc
+from codegen_support import limits_scenario
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.check import STATUS, CController, CFlightController, build_shared, find_compiler
 from rpfc.codegen.faults import dropout, fly_with_faults, recovery_time
@@ -53,7 +52,8 @@ def _c(fc, key="static"):
 
 def _check_run(run, lim):
     np.testing.assert_array_equal(run.status_c, run.status_ref)
-    assert np.all(run.omega_c >= lim.omega_min) and np.all(run.omega_c <= lim.omega_max)
+    assert np.all(run.omega_c >= lim.omega_min)
+    assert np.all(run.omega_c <= lim.omega_max)
     scale = np.abs(run.omega_ref).max()
     assert float(np.abs(run.omega_c - run.omega_ref).max()) <= TOL * scale
 
@@ -133,7 +133,8 @@ def test_attitude_through_90_degrees_and_back_resumes_from_a_reinitialised_state
     design = scen.flight_controller()
     c, ref = _c(fc), FlightReference(design)
     x0 = hover_state(design.params)
-    assert c.reset(x0) == STATUS["ok"] and ref.reset(x0) == "ok"
+    assert c.reset(x0) == STATUS["ok"]
+    assert ref.reset(x0) == "ok"
     zc = np.array([0.5, -0.3, -1.0])
     angles = sign * np.radians(np.concatenate([np.linspace(0, 120, 61), np.linspace(120, 0, 61)]))
     code = STATUS["roll_rejected" if axis == 6 else "pitch_rejected"]
@@ -144,7 +145,8 @@ def test_attitude_through_90_degrees_and_back_resumes_from_a_reinitialised_state
         out = c.step(x, zc)
         om, status = ref.step(x, zc)
         assert c.status == STATUS[status], (k, np.degrees(a))
-        assert np.all(out >= design.limits.omega_min) and np.all(out <= design.limits.omega_max)
+        assert np.all(out >= design.limits.omega_min)
+        assert np.all(out <= design.limits.omega_max)
         np.testing.assert_allclose(out, om, rtol=TOL, atol=0)
         outside = math.cos(a) < math.cos(math.radians(85.0))
         assert (c.status == code) == outside

@@ -19,13 +19,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen_support import limits_scenario, paper_with_limits
-
 import rpfc
+from codegen_support import limits_scenario, paper_with_limits
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen import firmware as fw
-from rpfc.codegen.firmware_loop import build_closed_loop_firmware, run_closed_loop
 from rpfc.codegen.check import STATUS
+from rpfc.codegen.firmware_loop import build_closed_loop_firmware, run_closed_loop
 from rpfc.codegen.reference import (
     FlightReference,
     flight_step_status,
@@ -275,7 +274,8 @@ def test_float_flight_controller_flies_100_s_closed_loop_on_the_emulated_m4f(
     )  # fmt: skip
     ks, status, pos, refused = run_closed_loop(elf, timeout=600.0)
     ref_pos, ref_status = _python_closed_loop(design, scen, zc, F, M)
-    assert ks[-1] * dt >= 99.9 and refused == 0
+    assert ks[-1] * dt >= 99.9
+    assert refused == 0
     np.testing.assert_array_equal(status, ref_status[ks])
     tol = LOOP_EPS_FACTOR * EPS_F * float(np.abs(ref_pos).max())
     assert float(np.abs(pos - ref_pos[ks]).max()) <= tol

@@ -12,7 +12,6 @@ import pytest
 
 import rpfc
 from codegen_support import paper_file_with_limits, paper_with_limits
-
 from rpfc.codegen import export_c, export_flight_controller
 from rpfc.codegen.gains import design_hash
 
@@ -149,7 +148,8 @@ def test_float_overflow_or_flush_to_zero_of_a_constant_is_refused_naming_it(tmp_
     tiny = dataclasses.replace(pfc, Kc=pfc.Kc * 1e-50)
     with pytest.raises(rpfc.DesignError, match=r"Kc\[0\]\[0\] = .* rounds to 0 in float"):
         export_c(tiny, tmp_path / "t", precision="float")
-    assert not (tmp_path / "h").exists() and not (tmp_path / "t").exists()
+    assert not (tmp_path / "h").exists()
+    assert not (tmp_path / "t").exists()
 
 
 @pytest.mark.parametrize("name", ["loop", "split", "put"])
@@ -167,3 +167,37 @@ def test_include_guards_differ_between_names_that_differ_only_in_case(tmp_path):
         h = (tmp_path / name / f"{name}.h").read_text()
         guards.add(re.search(r"#ifndef (\w+)", h).group(1))
     assert len(guards) == 4
+
+
+def test_internal_symbols_list_every_symbol_the_export_declares_for_itself(tmp_path):
+    """Every file-scope identifier of the generated files and of the firmware harnesses
+    that does not carry the export's name is in INTERNAL_SYMBOLS, so that a name whose
+    public symbols would hit one is refused (test above)."""
+    from rpfc.codegen import firmware as fw
+    from rpfc.codegen import firmware_loop as fl
+    from rpfc.codegen.escape import INTERNAL_SYMBOLS, declared_symbols
+
+    lim = paper_with_limits()
+    limited_loop = rpfc.design_rpfc(
+        rpfc.quadrotor.translational_model(PAR, 0.01), (80, 90, 150), 0.2,
+        rpfc.paper_switching_matrix(), (100, 110, 200), 0.5, "zero",
+        input_limits=(-1.0, 1.0), anti_windup="backcalc",
+    )  # fmt: skip
+    makers = {
+        "flight": lambda o, **k: export_flight_controller(lim, o, **k),
+        "loop": lambda o, **k: export_c(limited_loop, o, **k),
+        "pfc": lambda o, **k: export_c(lim.translational.pfc, o, **k),
+    }
+    found: set[str] = set()
+    for key, make in makers.items():
+        for runtime in (False, True):
+            res = make(tmp_path / f"{key}{runtime}", name="probe", runtime_gains=runtime)
+            for path in res.files.values():
+                found |= declared_symbols(path.read_text())
+            nx = 16 if key == "flight" else 6
+            found |= declared_symbols(fw._replay_main(res, np.zeros((2, nx)), np.zeros((2, 3))))
+            if key == "flight":
+                found |= declared_symbols(fl._PLANT + fl._main(res, 10, 1, 0.01))
+    own = {s for s in found if not s.startswith(("probe_", "PROBE_", "__"))}
+    assert "split_state" in own and "loop_reset" in own  # the scan sees the helpers
+    assert own <= INTERNAL_SYMBOLS, sorted(own - INTERNAL_SYMBOLS)

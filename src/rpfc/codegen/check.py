@@ -122,8 +122,9 @@ class _Params:
     def __init__(self, lib: Any, name: str, real: Any, matrices: list[tuple[str, int, int]]):
         fields = [(m, real * (r * c)) for m, r, c in matrices]
         self.shapes = {m: (r, c) for m, r, c in matrices}
-        self.struct_type = type("Params", (ctypes.Structure,), {"_fields_": fields})
-        default = self.struct_type.in_dll(lib, f"{name}_default_params")
+        struct_type: Any = type("Params", (ctypes.Structure,), {"_fields_": fields})
+        self.struct_type = struct_type
+        default = struct_type.in_dll(lib, f"{name}_default_params")
         self.current = self.struct_type()
         ctypes.memmove(ctypes.byref(self.current), ctypes.byref(default), ctypes.sizeof(default))
         self.default = {m: self.table(default, m) for m in self.shapes}

@@ -80,6 +80,7 @@ INTERNAL_SYMBOLS = frozenset(
             "loop_finite loops_init gain_ok A B C X main fault semihost_call semihost_puts",
             "semihost_exit semihost_hex semihost_int Reset_Handler RPFC_SEMIHOST_H put_real",
             "vectors plant_step plant_derivative paint_stack stack_used PAINT PAINT_WORDS ZC FD",
+            "PAR PAR_ X0 put_double",
         )
     ).split()
 )
@@ -111,7 +112,9 @@ def include_guard(name: str) -> str:
     return f"{name.upper()}_H_{mask:X}"
 
 
-def check_symbols(name: str, texts: dict[str, str], tables: list[str], option: str = "name") -> None:
+def check_symbols(
+    name: str, texts: dict[str, str], tables: list[str], option: str = "name"
+) -> None:
     """Refuse ``name`` when a public symbol of the export (declared in ``NAME.h``, or a gain
     table ``name_TABLE`` of ``NAME.c``) is a C keyword or library name, or also a symbol the
     export declares for itself (:data:`INTERNAL_SYMBOLS`, or found in another file).

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from rpfc.codegen.check import STATUS
 from rpfc.codegen.reference import FlightReference
 
-__all__ = ["FaultRun", "RECOVERY_BAND", "dropout", "fly_with_faults", "recovery_time"]
+__all__ = ["RECOVERY_BAND", "FaultRun", "dropout", "fly_with_faults", "recovery_time"]
 
 FloatArray = NDArray[np.float64]
 #: Recovered: the position is back within this distance (m) of the fault-free flight's and
@@ -80,7 +80,7 @@ def fly_with_faults(
     ref = FlightReference(design)
     c.reset(x)
     ref.reset(x)
-    out = {k: [] for k in ("sc", "sr", "oc", "or", "n", "pos")}
+    out: dict[str, list[Any]] = {k: [] for k in ("sc", "sr", "oc", "or", "n", "pos")}
     w = np.zeros(13)
     for k in range(steps):
         xs, zs = (x, zc_all[k]) if fault is None else fault(k, x, zc_all[k])

@@ -156,8 +156,9 @@ def build_closed_loop_firmware(
     src = (
         f'#include <math.h>\n#include <stdint.h>\n#include "{export.name}.h"\n'
         '#include "semihost.h"\n'
-        + _c_array("PAR", "double", np.asarray(params, dtype=float).reshape(1, -1))
-        .replace("PAR[1][9]", "PAR_[1][9]")
+        + _c_array("PAR", "double", np.asarray(params, dtype=float).reshape(1, -1)).replace(
+            "PAR[1][9]", "PAR_[1][9]"
+        )
         + "#define PAR (PAR_[0])\n"
         + _c_array("X0", "double", np.asarray(x0, dtype=float).reshape(1, 16))
         + _c_array("ZC", ctype, zc)

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from rpfc.codegen.escape import include_guard
 from rpfc.codegen.export import (
     ExportResult,
     _build_files,
@@ -19,7 +20,6 @@ from rpfc.codegen.export import (
     _env,
     _write,
 )
-from rpfc.codegen.escape import include_guard
 from rpfc.codegen.gains import c_literal, c_real, design_hash, loop_data
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign

@@ -291,7 +291,8 @@ def params_status(
     is not finite, has another sign than the design's (or is not 0 where it is 0) or is
     more than :data:`~rpfc.codegen.export.GAIN_RANGE` times larger or smaller in
     magnitude; or when a limit is NaN, a lower bound exceeds its upper one or a rate is
-    negative (infinite limits are allowed). Tables by name (``T_Kx``, ``lower``, ...), in the export's precision.
+    negative (infinite limits are allowed). Tables by name (``T_Kx``, ``lower``, ...), in
+    the export's precision.
 
     Examples
     --------
@@ -300,12 +301,12 @@ def params_status(
     >>> params_status({"Kx": [[2.0, -1.0]]}, {"Kx": [[4.0, 0.5]]})
     'gains_rejected'
     """
-    dt = np.float64 if precision == "double" else np.float32
+    dt: Any = np.float64 if precision == "double" else np.float32
     rng = dt(GAIN_RANGE)
     with np.errstate(all="ignore"):
         for key, dv in defaults.items():
-            d = np.asarray(dv, dtype=dt)
-            v = np.asarray(candidate[key], dtype=dt)
+            d: Any = np.asarray(dv, dtype=dt)
+            v: Any = np.asarray(candidate[key], dtype=dt)
             kind = matrix_kind(key)
             if kind == "gain" and not np.all(np.isfinite(v)):
                 return "gains_rejected"
@@ -320,7 +321,7 @@ def params_status(
                 if np.any(np.abs(vn) > rng * np.abs(dn)) or np.any(np.abs(vn) * rng < np.abs(dn)):
                     return "gains_rejected"
             elif kind == "lower":
-                up = np.asarray(candidate[key[: -len("lower")] + "upper"], dtype=dt)
+                up: Any = np.asarray(candidate[key[: -len("lower")] + "upper"], dtype=dt)
                 if not np.all(v <= up):  # NaN fails
                     return "gains_rejected"
             elif kind == "rate" and not np.all(v >= 0):
