@@ -243,8 +243,6 @@ def test_reset_refuses_hostile_gains(fc):
     c = _c(fc, "runtime")
     x = hover_state(scen.flight_controller().params)
     assert c.reset(x) == STATUS["ok"]
-    bad = c.params.default["R_Kx"].copy()
-    bad[0, 0] = math.nan
     getattr(c.params.current, "R_Kx")[0] = math.nan  # write around set_params
     sx = c.state.rotational.sx_prev[:]
     assert c.reset(x + 0.1) == STATUS["gains_rejected"]

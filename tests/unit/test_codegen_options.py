@@ -199,5 +199,6 @@ def test_internal_symbols_list_every_symbol_the_export_declares_for_itself(tmp_p
             if key == "flight":
                 found |= declared_symbols(fl._PLANT + fl._main(res, 10, 1, 0.01))
     own = {s for s in found if not s.startswith(("probe_", "PROBE_", "__"))}
-    assert "split_state" in own and "loop_reset" in own  # the scan sees the helpers
+    assert "split_state" in own  # the scan sees the helpers
+    assert "loop_reset" in own
     assert own <= INTERNAL_SYMBOLS, sorted(own - INTERNAL_SYMBOLS)
