@@ -1,0 +1,399 @@
+"""Build the Crazyflie firmware's controllers into a Python extension, from a checkout the
+user names.
+
+The firmware (GPL-3.0) is never part of rpfc: this module compiles it from where the user
+keeps it (``firmware=`` or the ``RPFC_CRAZYFLIE_FIRMWARE`` environment variable) into a cache
+folder outside both trees (``cache_dir=``, ``RPFC_CRAZYFLIE_CACHE`` or
+``~/.cache/rpfc/crazyflie``). The checkout is only read: the kbuild configuration header
+(``autoconf.h``), which ``make cf2_defconfig && make silentoldconfig`` writes inside the tree,
+is generated in a temporary copy.
+
+What is built (the controllers alone need neither the Kalman filter nor its CMSIS-DSP
+submodule): the PID cascade, Mellinger, Brescianini and Lee controllers and the quadrotor
+power distribution, wrapped by rpfc's own SWIG interface (``cffirmware.i`` beside this
+file) as the module ``cffirmware``, the name the firmware's own ``test_python`` tests import.
+A build is cached under the SHA-256 digest of everything it reads (the sources, every header
+of the include folders, the kbuild inputs, the interface, the flags, the Python ABI and the
+tools' versions): a changed checkout is rebuilt, an unchanged one is loaded at once.
+
+Needs ``swig``, ``gcc``, ``make``, ``flex``, ``bison`` and the Python headers
+(:data:`DEBIAN_PACKAGES`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+from rpfc.errors import EnvironmentFailureError, RpfcError
+from rpfc.io import write_json
+
+__all__ = [
+    "CACHE_ENV",
+    "DEBIAN_PACKAGES",
+    "FIRMWARE_ENV",
+    "FirmwareBuild",
+    "FirmwareCheckoutError",
+    "FirmwareToolError",
+    "build_extension",
+    "load_extension",
+    "missing_tools",
+    "resolve_firmware",
+    "source_digest",
+]
+
+#: Environment variable naming the firmware checkout.
+FIRMWARE_ENV = "RPFC_CRAZYFLIE_FIRMWARE"
+#: Environment variable naming the cache folder of the builds.
+CACHE_ENV = "RPFC_CRAZYFLIE_CACHE"
+#: Debian packages that provide the tools of a build.
+DEBIAN_PACKAGES = ("swig", "gcc", "make", "flex", "bison", "python3-dev")
+#: The SWIG module's name (the firmware's ``test_python`` imports it by this name).
+MODULE = "cffirmware"
+
+#: Include folders, relative to the checkout (``build/include/generated`` is the cache's).
+INCLUDE_DIRS = (
+    "src/modules/interface",
+    "src/modules/interface/controller",
+    "src/hal/interface",
+    "src/utils/interface",
+    "src/utils/interface/lighthouse",
+    "src/config",
+    "src/drivers/interface",
+    "src/platform/interface",
+)
+#: C sources compiled into the extension, relative to the checkout.
+SOURCES = (
+    "src/modules/src/controller/controller_pid.c",
+    "src/modules/src/controller/position_controller_pid.c",
+    "src/modules/src/controller/attitude_pid_controller.c",
+    "src/modules/src/controller/controller_mellinger.c",
+    "src/modules/src/controller/controller_brescianini.c",
+    "src/modules/src/controller/controller_lee.c",
+    "src/utils/src/pid.c",
+    "src/utils/src/filter.c",
+    "src/utils/src/num.c",
+    "src/modules/src/power_distribution_quadrotor.c",
+)
+#: Files the kbuild configuration step reads besides the ``Kconfig*`` files of the tree.
+KBUILD_INPUTS = ("Makefile", "configs/cf2_defconfig", "configs/all.config")
+#: Compiler flags of the firmware's own Python bindings, plus position-independent code.
+CFLAGS = ("-O2", "-fPIC", "-fno-strict-aliasing", "-Wno-address-of-packed-member",
+          "-DUNIT_TEST_MODE")  # fmt: skip
+INTERFACE = Path(__file__).with_name("cffirmware.i")
+
+
+class FirmwareCheckoutError(RpfcError, ValueError):
+    """The firmware checkout is not named, does not exist or lacks a file the build needs.
+
+    Examples
+    --------
+    >>> resolve_firmware("/nonexistent/crazyflie-firmware")
+    Traceback (most recent call last):
+    ...
+    rpfc.crazyflie.firmware.FirmwareCheckoutError: firmware checkout /nonexistent/...
+    """
+
+
+class FirmwareToolError(EnvironmentFailureError):
+    """A tool of the build (swig, gcc, make, flex, bison, the Python headers) is missing or
+    failed; the message names it and the Debian packages to install."""
+
+
+@dataclass(frozen=True)
+class FirmwareBuild:
+    """A built (or cached) extension.
+
+    Attributes
+    ----------
+    directory : Path
+        Folder holding ``cffirmware.py`` and ``_cffirmware*.so`` (put it on ``sys.path``).
+    digest : str
+        SHA-256 of everything the build read (:func:`source_digest`).
+    firmware : Path
+        The checkout it was built from.
+    cached : bool
+        True if the build was found in the cache (nothing was compiled).
+    """
+
+    directory: Path
+    digest: str
+    firmware: Path
+    cached: bool
+
+
+def resolve_firmware(firmware: str | os.PathLike[str] | None = None) -> Path:
+    """The firmware checkout: ``firmware``, else ``$RPFC_CRAZYFLIE_FIRMWARE``; checked to
+    hold every file the build reads.
+
+    Raises
+    ------
+    FirmwareCheckoutError
+        If neither names a folder, or a source, an include folder or a kbuild input is
+        missing (the message names it).
+    """
+    if firmware is None:
+        firmware = os.environ.get(FIRMWARE_ENV) or None
+        if firmware is None:
+            raise FirmwareCheckoutError(
+                f"no Crazyflie firmware checkout named: pass firmware=DIR (--firmware DIR) or "
+                f"set {FIRMWARE_ENV} to a clone of bitcraze/crazyflie-firmware"
+            )
+    root = Path(firmware).expanduser().resolve()
+    if not root.is_dir():
+        raise FirmwareCheckoutError(
+            f"firmware checkout {root} is not a folder (from firmware= or {FIRMWARE_ENV})"
+        )
+    wanted = [*SOURCES, *KBUILD_INPUTS[:2], "src/modules/interface/stabilizer_types.h"]
+    for rel in wanted:
+        if not (root / rel).is_file():
+            raise FirmwareCheckoutError(
+                f"firmware checkout {root} lacks {rel}: not a crazyflie-firmware clone, "
+                f"or of an unsupported version"
+            )
+    for rel in INCLUDE_DIRS:
+        if not (root / rel).is_dir():
+            raise FirmwareCheckoutError(f"firmware checkout {root} lacks the folder {rel}")
+    return root
+
+
+def _python_include() -> Path:
+    return Path(sysconfig.get_paths()["include"])
+
+
+def missing_tools() -> list[str]:
+    """The tools of a build that cannot be found (``[]`` if all are there).
+
+    Examples
+    --------
+    >>> isinstance(missing_tools(), list)
+    True
+    """
+    missing = [t for t in ("swig", "gcc", "make", "flex", "bison") if shutil.which(t) is None]
+    if not (_python_include() / "Python.h").is_file():
+        missing.append(f"Python.h (looked in {_python_include()})")
+    return missing
+
+
+def _require_tools() -> None:
+    missing = missing_tools()
+    if missing:
+        raise FirmwareToolError(
+            f"building the Crazyflie firmware extension needs {', '.join(missing)}; "
+            f"install the Debian packages: apt-get install {' '.join(DEBIAN_PACKAGES)}"
+        )
+
+
+def _tool_version(cmd: Sequence[str]) -> str:
+    try:
+        proc = subprocess.run(list(cmd), capture_output=True, text=True, timeout=30)
+    except OSError:
+        return ""
+    return (proc.stdout + proc.stderr).strip()
+
+
+def _digest_files(root: Path) -> Iterator[Path]:
+    """Every file of the checkout a build reads, in a fixed order."""
+    files: set[Path] = {root / rel for rel in (*SOURCES, *KBUILD_INPUTS)}
+    for rel in INCLUDE_DIRS:
+        files.update(p for p in (root / rel).glob("*.h"))
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = sorted(d for d in dirnames if d not in (".git", "build"))
+        files.update(Path(dirpath) / f for f in filenames if f.startswith("Kconfig"))
+    files.update(p for p in (root / "tools" / "kbuild").rglob("*") if p.is_file())
+    files.update(p for p in (root / "scripts").rglob("*") if p.is_file())
+    yield from sorted(f for f in files if f.is_file())
+
+
+def source_digest(firmware: str | os.PathLike[str]) -> str:
+    """SHA-256 (hex) of everything a build of ``firmware`` reads and of how it is built.
+
+    It covers the C sources, every header of the include folders, the kbuild inputs
+    (``Kconfig*`` files, ``configs/``, ``scripts/``, ``tools/kbuild``), rpfc's SWIG interface,
+    the compiler flags, the Python ABI and the versions of swig and gcc.
+    """
+    root = Path(firmware).resolve()
+    h = hashlib.sha256()
+    for part in (
+        INTERFACE.read_text(encoding="utf-8"),
+        " ".join(CFLAGS),
+        sysconfig.get_config_var("EXT_SUFFIX") or "",
+        str(_python_include()),
+        _tool_version(["swig", "-version"]),
+        _tool_version(["gcc", "--version"]),
+    ):
+        h.update(part.encode() + b"\0")
+    for f in _digest_files(root):
+        h.update(str(f.relative_to(root)).encode() + b"\0")
+        h.update(hashlib.sha256(f.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def _cache_root(cache_dir: str | os.PathLike[str] | None) -> Path:
+    if cache_dir is not None:
+        return Path(cache_dir).expanduser().resolve()
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env).expanduser().resolve()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "rpfc" / "crazyflie"
+
+
+def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float = 300.0) -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "KBUILD_OUTPUT")}
+    try:
+        proc = subprocess.run(
+            list(cmd), cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
+        )
+    except subprocess.TimeoutExpired as exc:
+        raise FirmwareToolError(f"{what} took more than {timeout:g} s: {' '.join(cmd)}") from exc
+    except OSError as exc:
+        raise FirmwareToolError(
+            f"{what} could not run {cmd[0]} ({exc.strerror}); install the Debian packages: "
+            f"apt-get install {' '.join(DEBIAN_PACKAGES)}"
+        ) from exc
+    if proc.returncode != 0:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        raise FirmwareToolError(f"{what} failed ({' '.join(cmd)}):\n{tail}")
+
+
+def _generate_autoconf(root: Path, scratch: Path, generated: Path) -> None:
+    """``make cf2_defconfig && make silentoldconfig`` in a writable copy of the tree; the
+    resulting ``autoconf.h`` is copied to ``generated``."""
+    copy = scratch / "firmware"
+    shutil.copytree(root, copy, ignore=shutil.ignore_patterns(".git", "build"), symlinks=True)
+    for dirpath, _, filenames in os.walk(copy):  # a read-only checkout copies read-only
+        os.chmod(dirpath, 0o755)
+        for f in filenames:
+            p = Path(dirpath) / f
+            if not p.is_symlink():
+                os.chmod(p, os.stat(p).st_mode | 0o200)
+    _run(["make", "cf2_defconfig"], copy, "the firmware's kbuild (make cf2_defconfig)")
+    _run(["make", "silentoldconfig"], copy, "the firmware's kbuild (make silentoldconfig)")
+    header = copy / "build" / "include" / "generated" / "autoconf.h"
+    if not header.is_file():
+        raise FirmwareToolError(f"the firmware's kbuild wrote no {header.relative_to(copy)}")
+    generated.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(header, generated / "autoconf.h")
+
+
+def _compile(root: Path, stage: Path) -> None:
+    generated = stage / "include" / "generated"
+    includes = [f"-I{root / d}" for d in INCLUDE_DIRS] + [f"-I{generated}"]
+    interface = stage / INTERFACE.name
+    shutil.copy2(INTERFACE, interface)
+    wrap = stage / f"{MODULE}_wrap.c"
+    _run(["swig", "-python", *includes, "-outdir", str(stage), "-o", str(wrap), str(interface)],
+         stage, "swig")  # fmt: skip
+    objects = []
+    for src in [*(root / s for s in SOURCES), wrap]:
+        obj = stage / "obj" / (src.stem + ".o")
+        obj.parent.mkdir(exist_ok=True)
+        _run(["gcc", *CFLAGS, *includes, f"-I{_python_include()}", "-c", str(src), "-o", str(obj)],
+             stage, f"gcc ({src.name})")  # fmt: skip
+        objects.append(str(obj))
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    _run(["gcc", "-shared", *objects, "-lm", "-o", str(stage / f"_{MODULE}{suffix}")],
+         stage, "gcc (link)")  # fmt: skip
+    shutil.rmtree(stage / "obj")
+
+
+def build_extension(
+    firmware: str | os.PathLike[str] | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+    *,
+    force: bool = False,
+) -> FirmwareBuild:
+    """Build the extension from ``firmware`` (or load it from the cache).
+
+    Parameters
+    ----------
+    firmware : path, optional
+        The firmware checkout (default ``$RPFC_CRAZYFLIE_FIRMWARE``). Only read.
+    cache_dir : path, optional
+        Where builds are kept, one folder per digest (default ``$RPFC_CRAZYFLIE_CACHE``,
+        else ``$XDG_CACHE_HOME/rpfc/crazyflie`` or ``~/.cache/rpfc/crazyflie``).
+    force : bool
+        Rebuild even if the cache holds this digest.
+
+    Returns
+    -------
+    FirmwareBuild
+
+    Raises
+    ------
+    FirmwareCheckoutError
+        The checkout is not named, missing or incomplete.
+    FirmwareToolError
+        A tool is missing (the message names the Debian packages) or a step failed.
+    """
+    root = resolve_firmware(firmware)
+    _require_tools()
+    digest = source_digest(root)
+    cache = _cache_root(cache_dir)
+    final = cache / digest[:16]
+    manifest = final / "build.json"
+    if manifest.is_file() and not force:
+        return FirmwareBuild(final, digest, root, cached=True)
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix=".build-", dir=cache) as tmp:
+            scratch = Path(tmp)
+            stage = scratch / "stage"
+            stage.mkdir()
+            _generate_autoconf(root, scratch, stage / "include" / "generated")
+            _compile(root, stage)
+            write_json(stage / "build.json", {"digest": digest, "firmware": str(root),
+                                              "sources": list(SOURCES), "cflags": list(CFLAGS)})  # fmt: skip
+            if final.exists():
+                shutil.rmtree(final)
+            os.replace(stage, final)  # a reader sees the old build or the whole new one
+    except OSError as exc:
+        raise EnvironmentFailureError(
+            f"cannot build the Crazyflie extension in {cache}: {exc.strerror or exc}"
+        ) from exc
+    return FirmwareBuild(final, digest, root, cached=False)
+
+
+def load_extension(
+    firmware: str | os.PathLike[str] | None = None,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> ModuleType:
+    """Build (or find in the cache) and import the extension; returns the ``cffirmware``
+    module.
+
+    One build per process: the module's C state (the PID controller's integrators, the
+    power distribution's idle thrust) is global, and the name ``cffirmware`` is taken by the
+    first build imported.
+
+    Raises
+    ------
+    FirmwareCheckoutError, FirmwareToolError
+        As :func:`build_extension`; also if another ``cffirmware`` is already imported.
+    """
+    build = build_extension(firmware, cache_dir)
+    loaded = sys.modules.get(MODULE)
+    if loaded is not None:
+        where = Path(getattr(loaded, "__file__", "") or "").parent
+        if where != build.directory:
+            raise FirmwareToolError(
+                f"another {MODULE} module is already imported (from {where}); one firmware "
+                f"build per process, start a new one to load {build.directory}"
+            )
+        return loaded
+    sys.path.insert(0, str(build.directory))
+    try:
+        module = importlib.import_module(MODULE)
+    finally:
+        sys.path.remove(str(build.directory))
+    return module

@@ -1,0 +1,73 @@
+"""rpfc.crazyflie.firmware without compiling: the checkout's resolution and its errors, a
+missing tool, and the build digest (what changes it, what does not)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from rpfc.crazyflie import firmware as cf
+from rpfc.errors import EnvironmentFailureError, RpfcError
+
+
+def fake_checkout(root: Path) -> Path:
+    """The files the build reads, empty (enough for resolve_firmware and the digest)."""
+    for rel in (*cf.SOURCES, *cf.KBUILD_INPUTS, "src/modules/interface/stabilizer_types.h"):
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(f"/* {rel} */\n")
+    for rel in cf.INCLUDE_DIRS:
+        (root / rel).mkdir(parents=True, exist_ok=True)
+    (root / "src" / "Kconfig").write_text("menu x\n")
+    return root
+
+
+def test_no_checkout_named(monkeypatch):
+    monkeypatch.delenv(cf.FIRMWARE_ENV, raising=False)
+    with pytest.raises(cf.FirmwareCheckoutError, match=f"firmware=DIR.*{cf.FIRMWARE_ENV}"):
+        cf.resolve_firmware()
+
+
+def test_checkout_from_environment(monkeypatch, tmp_path):
+    root = fake_checkout(tmp_path / "fw")
+    monkeypatch.setenv(cf.FIRMWARE_ENV, str(root))
+    assert cf.resolve_firmware() == root.resolve()
+
+
+def test_missing_folder_and_missing_file(tmp_path):
+    with pytest.raises(cf.FirmwareCheckoutError, match="is not a folder"):
+        cf.resolve_firmware(tmp_path / "absent")
+    root = fake_checkout(tmp_path / "fw")
+    (root / "src/modules/src/controller/controller_lee.c").unlink()
+    with pytest.raises(cf.FirmwareCheckoutError, match="lacks src/modules/src/controller/controller_lee.c"):
+        cf.resolve_firmware(root)
+    err = cf.FirmwareCheckoutError("x")
+    assert isinstance(err, RpfcError) and isinstance(err, ValueError)
+
+
+def test_missing_tools_name_the_debian_packages(monkeypatch, tmp_path):
+    root = fake_checkout(tmp_path / "fw")
+    monkeypatch.setenv("PATH", str(tmp_path / "empty-bin"))
+    assert {"swig", "gcc", "make", "flex", "bison"} <= set(cf.missing_tools())
+    with pytest.raises(cf.FirmwareToolError, match=r"needs swig, gcc.*apt-get install swig gcc make flex bison python3-dev"):
+        cf.build_extension(root, tmp_path / "cache")
+    assert issubclass(cf.FirmwareToolError, EnvironmentFailureError)
+    assert not (tmp_path / "cache").exists()  # nothing written before the tools are checked
+
+
+def test_digest_follows_what_the_build_reads(tmp_path):
+    root = fake_checkout(tmp_path / "fw")
+    d0 = cf.source_digest(root)
+    assert cf.source_digest(root) == d0 and len(d0) == 64
+    (root / "README.md").write_text("not read by the build\n")
+    (root / "src/modules/src/other.c").write_text("int x;\n")
+    assert cf.source_digest(root) == d0
+    for rel in ("src/utils/src/num.c", "src/modules/interface/stabilizer_types.h",
+                "src/Kconfig", "configs/cf2_defconfig"):  # fmt: skip
+        before = cf.source_digest(root)
+        (root / rel).write_text((root / rel).read_text() + "/* changed */\n")
+        assert cf.source_digest(root) != before, rel
+    (root / "src/config/new_header.h").write_text("#define X 1\n")  # a new header in a folder
+    before = cf.source_digest(root)
+    (root / "src/config/new_header.h").write_text("#define X 2\n")
+    assert cf.source_digest(root) != before
