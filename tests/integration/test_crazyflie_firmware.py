@@ -57,8 +57,9 @@ def _tree_listing(root: Path) -> list[tuple[str, int, int]]:
     out = []
     for dirpath, _, files in os.walk(root):
         for f in files:
-            st = os.stat(os.path.join(dirpath, f))
-            out.append((os.path.relpath(os.path.join(dirpath, f), root), st.st_size, st.st_mtime_ns))
+            path = os.path.join(dirpath, f)
+            st = os.stat(path)
+            out.append((os.path.relpath(path, root), st.st_size, st.st_mtime_ns))
     return sorted(out)
 
 
@@ -76,17 +77,21 @@ def test_firmware_own_tests_pass_against_the_extension(build, tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     # 4 controller tests and 10 power-distribution tests in this snapshot; at least one each.
     summary = proc.stdout.strip().splitlines()[-1]
-    assert "passed" in summary and "failed" not in summary, summary
+    assert "passed" in summary, summary
+    assert "failed" not in summary, summary
     assert int(summary.split()[0]) >= len(FIRMWARE_TESTS)
 
 
 def test_second_build_is_cached_and_checkout_untouched(build, tmp_path_factory):
     before = _tree_listing(build.firmware)
     again = cf.build_extension(build.firmware, build.directory.parent)
-    assert again.cached and again.directory == build.directory and again.digest == build.digest
+    assert again.cached
+    assert again.directory == build.directory
+    assert again.digest == build.digest
     assert _tree_listing(build.firmware) == before  # no build/ folder, no changed file
     names = {p.name for p in build.directory.iterdir()}
-    assert "cffirmware.py" in names and any(n.startswith("_cffirmware") for n in names)
+    assert "cffirmware.py" in names
+    assert any(n.startswith("_cffirmware") for n in names)
     assert (build.directory / "include" / "generated" / "autoconf.h").is_file()
 
 

@@ -39,17 +39,21 @@ def test_missing_folder_and_missing_file(tmp_path):
         cf.resolve_firmware(tmp_path / "absent")
     root = fake_checkout(tmp_path / "fw")
     (root / "src/modules/src/controller/controller_lee.c").unlink()
-    with pytest.raises(cf.FirmwareCheckoutError, match="lacks src/modules/src/controller/controller_lee.c"):
+    with pytest.raises(
+        cf.FirmwareCheckoutError, match=r"lacks src/modules/src/controller/controller_lee\.c"
+    ):
         cf.resolve_firmware(root)
     err = cf.FirmwareCheckoutError("x")
-    assert isinstance(err, RpfcError) and isinstance(err, ValueError)
+    assert isinstance(err, RpfcError)
+    assert isinstance(err, ValueError)
 
 
 def test_missing_tools_name_the_debian_packages(monkeypatch, tmp_path):
     root = fake_checkout(tmp_path / "fw")
     monkeypatch.setenv("PATH", str(tmp_path / "empty-bin"))
     assert {"swig", "gcc", "make", "flex", "bison"} <= set(cf.missing_tools())
-    with pytest.raises(cf.FirmwareToolError, match=r"needs swig, gcc.*apt-get install swig gcc make flex bison python3-dev"):
+    fix = "apt-get install swig gcc make flex bison python3-dev"
+    with pytest.raises(cf.FirmwareToolError, match=f"needs swig, gcc.*{fix}"):
         cf.build_extension(root, tmp_path / "cache")
     assert issubclass(cf.FirmwareToolError, EnvironmentFailureError)
     assert not (tmp_path / "cache").exists()  # nothing written before the tools are checked
@@ -58,7 +62,8 @@ def test_missing_tools_name_the_debian_packages(monkeypatch, tmp_path):
 def test_digest_follows_what_the_build_reads(tmp_path):
     root = fake_checkout(tmp_path / "fw")
     d0 = cf.source_digest(root)
-    assert cf.source_digest(root) == d0 and len(d0) == 64
+    assert cf.source_digest(root) == d0
+    assert len(d0) == 64
     (root / "README.md").write_text("not read by the build\n")
     (root / "src/modules/src/other.c").write_text("int x;\n")
     assert cf.source_digest(root) == d0

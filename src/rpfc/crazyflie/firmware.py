@@ -353,8 +353,9 @@ def build_extension(
             stage.mkdir()
             _generate_autoconf(root, scratch, stage / "include" / "generated")
             _compile(root, stage)
-            write_json(stage / "build.json", {"digest": digest, "firmware": str(root),
-                                              "sources": list(SOURCES), "cflags": list(CFLAGS)})  # fmt: skip
+            record = {"digest": digest, "firmware": str(root), "sources": list(SOURCES),
+                      "cflags": list(CFLAGS)}  # fmt: skip
+            write_json(stage / "build.json", record)
             if final.exists():
                 shutil.rmtree(final)
             os.replace(stage, final)  # a reader sees the old build or the whole new one
