@@ -18,6 +18,8 @@ from pathlib import Path
 import pytest
 
 from rpfc.crazyflie import firmware as cf
+from rpfc.crazyflie.vehicles import vehicle
+from rpfc.errors import ScenarioError
 
 pytestmark = pytest.mark.integration
 
@@ -117,3 +119,20 @@ def test_loaded_module_steps_a_controller(build):
     module.controllerMellinger(ctrl, control, setpoint, sensors, state, 100)
     assert control.controlMode == module.controlModeLegacy
     assert control.thrust > 0.0  # at the height setpoint: the hover feedforward alone
+
+
+def test_a_vehicles_propeller_setup_reaches_the_build(build):
+    """The L250 preset's firmware option (legacy propellers) replaces the default setup in
+    autoconf.h; an option the firmware's Kconfig does not know is refused by name."""
+    legacy = vehicle("cf2x_L250")
+    options = legacy.firmware_options
+    b = cf.build_extension(build.firmware, build.directory.parent, options=options)
+    assert b.digest != build.digest
+    header = (b.directory / "include" / "generated" / "autoconf.h").read_text()
+    assert "#define CONFIG_CRAZYFLIE_LEGACY_PROPELLERS 1" in header
+    assert "CONFIG_CRAZYFLIE_21_PLUS" not in header
+    default = (build.directory / "include" / "generated" / "autoconf.h").read_text()
+    assert "#define CONFIG_CRAZYFLIE_21_PLUS 1" in default
+    with pytest.raises(ScenarioError, match="did not accept 'CONFIG_NO_SUCH_SYMBOL=y'"):
+        cf.build_extension(build.firmware, build.directory.parent,
+                           options=["CONFIG_NO_SUCH_SYMBOL=y"])  # fmt: skip

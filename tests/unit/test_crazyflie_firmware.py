@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from rpfc.crazyflie import firmware as cf
-from rpfc.errors import EnvironmentFailureError, RpfcError
+from rpfc.errors import EnvironmentFailureError, RpfcError, ScenarioError
 
 
 def fake_checkout(root: Path) -> Path:
@@ -76,3 +76,17 @@ def test_digest_follows_what_the_build_reads(tmp_path):
     before = cf.source_digest(root)
     (root / "src/config/new_header.h").write_text("#define X 2\n")
     assert cf.source_digest(root) != before
+
+
+def test_configuration_is_checked_before_building(tmp_path):
+    root = fake_checkout(tmp_path / "fw")
+    with pytest.raises(
+        ScenarioError, match=r"defconfig 'cf9_defconfig' is not a configuration.*cf2_defconfig"
+    ):
+        cf.build_extension(root, tmp_path / "cache", defconfig="cf9_defconfig")
+    with pytest.raises(ScenarioError, match="firmware option 'CONFIG_X' is not a kbuild line"):
+        cf.build_extension(root, tmp_path / "cache", options=["CONFIG_X"])
+    assert not (tmp_path / "cache").exists()
+    base = cf.source_digest(root)
+    assert cf.source_digest(root, options=["CONFIG_CRAZYFLIE_LEGACY_PROPELLERS=y"]) != base
+    assert cf.source_digest(root, defconfig="cf21bl_defconfig") != base

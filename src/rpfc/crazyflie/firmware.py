@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -35,12 +36,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from rpfc.errors import EnvironmentFailureError, RpfcError
+from rpfc.errors import EnvironmentFailureError, RpfcError, ScenarioError
 from rpfc.io import write_json
 
 __all__ = [
     "CACHE_ENV",
     "DEBIAN_PACKAGES",
+    "DEFCONFIG",
     "FIRMWARE_ENV",
     "FirmwareBuild",
     "FirmwareCheckoutError",
@@ -85,6 +87,8 @@ SOURCES = (
     "src/utils/src/num.c",
     "src/modules/src/power_distribution_quadrotor.c",
 )
+#: The firmware configuration built by default (the Crazyflie 2.x, 2.1+ propellers).
+DEFCONFIG = "cf2_defconfig"
 #: Files the kbuild configuration step reads besides the ``Kconfig*`` files of the tree.
 KBUILD_INPUTS = ("Makefile", "configs/cf2_defconfig", "configs/all.config")
 #: Compiler flags of the firmware's own Python bindings, plus position-independent code.
@@ -210,21 +214,29 @@ def _digest_files(root: Path) -> Iterator[Path]:
     for dirpath, dirnames, filenames in os.walk(root):
         dirnames[:] = sorted(d for d in dirnames if d not in (".git", "build"))
         files.update(Path(dirpath) / f for f in filenames if f.startswith("Kconfig"))
+    files.update(p for p in (root / "configs").glob("*"))
     files.update(p for p in (root / "tools" / "kbuild").rglob("*") if p.is_file())
     files.update(p for p in (root / "scripts").rglob("*") if p.is_file())
     yield from sorted(f for f in files if f.is_file())
 
 
-def source_digest(firmware: str | os.PathLike[str]) -> str:
+def source_digest(
+    firmware: str | os.PathLike[str],
+    defconfig: str = DEFCONFIG,
+    options: Sequence[str] = (),
+) -> str:
     """SHA-256 (hex) of everything a build of ``firmware`` reads and of how it is built.
 
     It covers the C sources, every header of the include folders, the kbuild inputs
-    (``Kconfig*`` files, ``configs/``, ``scripts/``, ``tools/kbuild``), rpfc's SWIG interface,
-    the compiler flags, the Python ABI and the versions of swig and gcc.
+    (``Kconfig*`` files, ``configs/``, ``scripts/``, ``tools/kbuild``), the configuration
+    asked for (``defconfig`` and ``options``), rpfc's SWIG interface, the compiler flags, the
+    Python ABI and the versions of swig and gcc.
     """
     root = Path(firmware).resolve()
     h = hashlib.sha256()
     for part in (
+        defconfig,
+        *options,
         INTERFACE.read_text(encoding="utf-8"),
         " ".join(CFLAGS),
         sysconfig.get_config_var("EXT_SUFFIX") or "",
@@ -267,9 +279,60 @@ def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float = 300.0) -> No
         raise FirmwareToolError(f"{what} failed ({' '.join(cmd)}):\n{tail}")
 
 
-def _generate_autoconf(root: Path, scratch: Path, generated: Path) -> None:
-    """``make cf2_defconfig && make silentoldconfig`` in a writable copy of the tree; the
-    resulting ``autoconf.h`` is copied to ``generated``."""
+_OPTION = re.compile(r"^(CONFIG_(\w+)=(\S+)|# CONFIG_(\w+) is not set)$")
+
+
+def _check_config(root: Path, defconfig: str, options: Sequence[str]) -> None:
+    if (
+        not re.fullmatch(r"[\w.-]+_defconfig", defconfig)
+        or not (root / "configs" / defconfig).is_file()
+    ):
+        known = sorted(p.name for p in (root / "configs").glob("*_defconfig"))
+        raise ScenarioError(
+            f"defconfig {defconfig!r} is not a configuration of the firmware checkout {root}; "
+            f"one of {', '.join(known)}"
+        )
+    for line in options:
+        if not isinstance(line, str) or not _OPTION.match(line):
+            raise ScenarioError(
+                f"firmware option {line!r} is not a kbuild line ('CONFIG_NAME=value' or "
+                f"'# CONFIG_NAME is not set')"
+            )
+
+
+def _set_options(config: Path, options: Sequence[str]) -> None:
+    """Replace the lines of ``options``' symbols in ``.config``; the new lines go last (the
+    last line of a Kconfig choice wins)."""
+    names = set()
+    for line in options:
+        m = _OPTION.match(line)  # every line matches (checked by _check_config)
+        if m is not None:
+            names.add(m.group(2) or m.group(4))
+    kept = [
+        line
+        for line in config.read_text().splitlines()
+        if not any(re.match(rf"^(# )?CONFIG_{n}[= ]", line) for n in names)
+    ]
+    config.write_text("\n".join([*kept, *options]) + "\n")
+
+
+def _check_options(header: Path, options: Sequence[str]) -> None:
+    text = header.read_text()
+    for line in options:
+        m = _OPTION.match(line)
+        if m is not None and m.group(3) == "y" and f"#define CONFIG_{m.group(2)} 1" not in text:
+            raise ScenarioError(
+                f"the firmware's Kconfig did not accept {line!r} (a dependency is missing, "
+                f"or the symbol does not exist in this firmware version)"
+            )
+
+
+def _generate_autoconf(
+    root: Path, scratch: Path, generated: Path, defconfig: str, options: Sequence[str]
+) -> None:
+    """``make <defconfig> && make silentoldconfig`` in a writable copy of the tree, with
+    ``options`` written into ``.config`` between the two; the resulting ``autoconf.h`` is
+    copied to ``generated``."""
     copy = scratch / "firmware"
     shutil.copytree(root, copy, ignore=shutil.ignore_patterns(".git", "build"), symlinks=True)
     for dirpath, _, filenames in os.walk(copy):  # a read-only checkout copies read-only
@@ -278,11 +341,14 @@ def _generate_autoconf(root: Path, scratch: Path, generated: Path) -> None:
             p = Path(dirpath) / f
             if not p.is_symlink():
                 os.chmod(p, os.stat(p).st_mode | 0o200)
-    _run(["make", "cf2_defconfig"], copy, "the firmware's kbuild (make cf2_defconfig)")
+    _run(["make", defconfig], copy, f"the firmware's kbuild (make {defconfig})")
+    if options:
+        _set_options(copy / "build" / ".config", options)
     _run(["make", "silentoldconfig"], copy, "the firmware's kbuild (make silentoldconfig)")
     header = copy / "build" / "include" / "generated" / "autoconf.h"
     if not header.is_file():
         raise FirmwareToolError(f"the firmware's kbuild wrote no {header.relative_to(copy)}")
+    _check_options(header, options)
     generated.mkdir(parents=True, exist_ok=True)
     shutil.copy2(header, generated / "autoconf.h")
 
@@ -312,6 +378,8 @@ def build_extension(
     firmware: str | os.PathLike[str] | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
     *,
+    defconfig: str = DEFCONFIG,
+    options: Sequence[str] = (),
     force: bool = False,
 ) -> FirmwareBuild:
     """Build the extension from ``firmware`` (or load it from the cache).
@@ -323,6 +391,13 @@ def build_extension(
     cache_dir : path, optional
         Where builds are kept, one folder per digest (default ``$RPFC_CRAZYFLIE_CACHE``,
         else ``$XDG_CACHE_HOME/rpfc/crazyflie`` or ``~/.cache/rpfc/crazyflie``).
+    defconfig : str
+        The firmware's configuration (a file of its ``configs/``): ``"cf2_defconfig"`` for
+        the Crazyflie 2.x, ``"cf21bl_defconfig"`` for the 2.1 Brushless
+        (:attr:`CrazyflieVehicle.firmware_defconfig <rpfc.crazyflie.vehicles.CrazyflieVehicle>`).
+    options : sequence of str
+        kbuild lines written into the configuration (``"CONFIG_CRAZYFLIE_LEGACY_PROPELLERS=y"``;
+        the preset's ``firmware_options``); each ``=y`` line is checked to reach ``autoconf.h``.
     force : bool
         Rebuild even if the cache holds this digest.
 
@@ -336,10 +411,14 @@ def build_extension(
         The checkout is not named, missing or incomplete.
     FirmwareToolError
         A tool is missing (the message names the Debian packages) or a step failed.
+    ScenarioError
+        ``defconfig`` or an option is not valid, or the firmware's Kconfig refused an option.
     """
     root = resolve_firmware(firmware)
+    options = tuple(options)
+    _check_config(root, defconfig, options)
     _require_tools()
-    digest = source_digest(root)
+    digest = source_digest(root, defconfig, options)
     cache = _cache_root(cache_dir)
     final = cache / digest[:16]
     manifest = final / "build.json"
@@ -351,14 +430,17 @@ def build_extension(
             scratch = Path(tmp)
             stage = scratch / "stage"
             stage.mkdir()
-            _generate_autoconf(root, scratch, stage / "include" / "generated")
+            _generate_autoconf(root, scratch, stage / "include" / "generated", defconfig, options)
             _compile(root, stage)
-            record = {"digest": digest, "firmware": str(root), "sources": list(SOURCES),
+            record = {"digest": digest, "firmware": str(root), "defconfig": defconfig,
+                      "options": list(options), "sources": list(SOURCES),
                       "cflags": list(CFLAGS)}  # fmt: skip
             write_json(stage / "build.json", record)
             if final.exists():
                 shutil.rmtree(final)
             os.replace(stage, final)  # a reader sees the old build or the whole new one
+    except FirmwareToolError:
+        raise
     except OSError as exc:
         raise EnvironmentFailureError(
             f"cannot build the Crazyflie extension in {cache}: {exc.strerror or exc}"
@@ -369,6 +451,9 @@ def build_extension(
 def load_extension(
     firmware: str | os.PathLike[str] | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
+    *,
+    defconfig: str = DEFCONFIG,
+    options: Sequence[str] = (),
 ) -> ModuleType:
     """Build (or find in the cache) and import the extension; returns the ``cffirmware``
     module.
@@ -382,7 +467,7 @@ def load_extension(
     FirmwareCheckoutError, FirmwareToolError
         As :func:`build_extension`; also if another ``cffirmware`` is already imported.
     """
-    build = build_extension(firmware, cache_dir)
+    build = build_extension(firmware, cache_dir, defconfig=defconfig, options=options)
     loaded = sys.modules.get(MODULE)
     if loaded is not None:
         where = Path(getattr(loaded, "__file__", "") or "").parent

@@ -1,0 +1,174 @@
+"""The firmware's four controllers stepped from rpfc's state through the adapters: hover
+thrust at a hover state (the controllers' own feedforward, closed forms from the firmware's
+constants), restoring moments of the right sign on the right motors for a roll, pitch and
+yaw error, their loop rates through stabilizerStep, and the firmware's force/torque power
+distribution against the preset's mixing matrix.
+
+Needs the tools and the checkout of test_crazyflie_firmware (skipped without them, except
+under CI=true).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from integration.test_crazyflie_firmware import firmware_checkout
+from rpfc.crazyflie.adapters import (
+    ADAPTERS,
+    DEFAULT_BATTERY_VOLTAGE,
+    TICK,
+    LeeController,
+    firmware_for,
+)
+from rpfc.crazyflie.vehicles import vehicle
+from rpfc.errors import ControllerStateError
+
+pytestmark = pytest.mark.integration
+
+VEHICLE = vehicle("cf2x_P250")  # the vehicle of the firmware's default configuration
+HOVER = np.zeros(16)
+HOVER[2] = -1.0  # 1 m up
+HOVER[12:16] = VEHICLE.hover_speed
+SETPOINT = [0.0, 0.0, -1.0]
+
+
+@pytest.fixture(scope="module")
+def cf(tmp_path_factory):
+    return firmware_for(VEHICLE, firmware_checkout(), tmp_path_factory.getbasetemp() / "cf-cache")
+
+
+def fly(ctrl, x, ticks=20, command=SETPOINT):
+    ctrl.reset()
+    for _ in range(ticks):
+        out = ctrl.step(x, command)
+    return out
+
+
+def platform_define(cf_dir, name):
+    """A numeric #define of the firmware's cf2 platform header (the checkout's own text)."""
+    text = (cf_dir / "src/platform/interface/platform_defaults_cf2.h").read_text()
+    return float(re.search(rf"#define\s+{name}\s+([-0-9.eE]+)f?", text).group(1))
+
+
+def quantum(pwm):
+    """Thrust of one PWM count at ``pwm`` (N): the resolution of a motor."""
+    v = DEFAULT_BATTERY_VOLTAGE
+    return VEHICLE.motor_thrust(pwm + 1, v) - VEHICLE.motor_thrust(pwm, v)
+
+
+def test_hover_thrust_is_the_controllers_feedforward(cf):
+    checkout = firmware_checkout()
+    lee_self = cf.controllerLee_t()
+    cf.controllerLeeInit(lee_self)
+    mel_self = cf.controllerMellinger_t()
+    cf.controllerMellingerInit(mel_self)
+    cf_mass, g = lee_self.mass, 9.81  # CF_MASS (both controllers take it), GRAVITY_MAGNITUDE
+    tmax = VEHICLE.thrust_max
+    expected = {  # total thrust, N, of each controller at rest at its setpoint
+        "cf-pid": 4 * platform_define(checkout, "PID_VEL_THRUST_BASE") / 65535 * tmax,
+        "cf-mellinger": 4 * mel_self.massThrust * mel_self.mass * g / 65535 * tmax,
+        "cf-brescianini": cf_mass * g,
+        "cf-lee": cf_mass * g,
+    }
+    assert mel_self.mass == cf_mass
+    for name, cls in ADAPTERS.items():
+        out = fly(cls(cf, VEHICLE), HOVER)
+        assert len(set(out.pwm)) == 1, (name, out.pwm)  # no moment: four equal motors
+        assert out.moments == (0.0, 0.0, 0.0), name
+        assert not out.capped
+        # truncations: one thrust-ratio count and one PWM count per motor
+        tol = 4 * (tmax / 65535 + quantum(out.pwm[0]))
+        assert abs(sum(out.motor_thrust) - expected[name]) <= tol, (name, out)
+        assert out.rotor_command[0] == pytest.approx(
+            VEHICLE.speed_for_thrust(out.motor_thrust[0]), rel=1e-12
+        )
+    # The firmware's hover guess is for its own CF_MASS, not the preset's mass: stated, not
+    # hidden (the firmware's integrators make up the difference in flight).
+    assert cf_mass == pytest.approx(0.029)
+    assert VEHICLE.mass == pytest.approx(0.0318)
+
+
+@pytest.mark.parametrize("name", list(ADAPTERS))
+def test_restoring_moments_on_the_right_motors(cf, name):
+    """rpfc's signs: +roll = right side down, +pitch = nose up, +yaw = nose right (FRD).
+    Motors M1 front right, M2 rear right, M3 rear left, M4 front left; M2 and M4 push
+    the nose left (their drag torque is +z of FLU)."""
+    ctrl = ADAPTERS[name](cf, VEHICLE)
+    e = math.radians(5.0)
+    for axis, (more, less) in {
+        6: ((0, 1), (2, 3)),
+        7: ((1, 2), (0, 3)),
+        8: ((1, 3), (0, 2)),
+    }.items():
+        x = HOVER.copy()
+        x[axis] = e
+        f = fly(ctrl, x).motor_thrust
+        assert min(f[i] for i in more) > max(f[i] for i in less), (name, axis, f)
+
+
+@pytest.mark.parametrize(
+    ("name", "period"),
+    [("cf-pid", 10), ("cf-mellinger", 2), ("cf-brescianini", 10), ("cf-lee", 2)],
+)
+def test_loops_run_at_their_rates_through_the_tick(cf, name, period):
+    """A position step at tick 13: the first change of the moments is at the first tick
+    after it of the loop that sees the position (PID's position loop at 100 Hz, Mellinger
+    and Lee at 500 Hz, Brescianini's update at 100 Hz); the moments then change only on
+    multiples of the attitude period."""
+    ctrl = ADAPTERS[name](cf, VEHICLE)
+    ctrl.reset()
+    changes, prev = [], None
+    for tick in range(1, 60):
+        assert ctrl.tick == tick
+        cmd = SETPOINT if tick < 13 else [0.2, 0.3, -1.0]
+        m = ctrl.step(HOVER, cmd).moments
+        if prev is not None and m != prev:
+            changes.append(tick)
+        prev = m
+    assert changes[0] == 20 if period == 10 else changes[0] == 14
+    assert all(t % 2 == 0 for t in changes)
+    assert TICK == 1e-3
+
+
+def test_force_torque_distribution_matches_the_preset_mixing(cf):
+    """The firmware's force/torque power distribution (Lee's output) inverted by the preset's
+    mixing matrix and moment arm gives back the controller's thrust and moments."""
+    x = HOVER.copy()
+    x[6:9] = np.radians([3.0, -2.0, 4.0])
+    out = fly(LeeController(cf, VEHICLE), x)
+    f = np.array(out.thrust_ratio) / 65535 * VEHICLE.thrust_max  # before the PWM stage
+    M = np.array(VEHICLE.mixing_matrix)
+    arm = VEHICLE.moment_arm
+    got = [f.sum(), arm * M[0] @ f, arm * M[1] @ f, VEHICLE.thrust_to_torque * M[2] @ f]
+    want = [out.thrust, *out.moments]
+    count = VEHICLE.thrust_max / 65535  # one thrust-ratio count per motor
+    tols = [4 * count, 4 * arm * count, 4 * arm * count, 4 * VEHICLE.thrust_to_torque * count]
+    for g_, w_, t in zip(got, want, tols, strict=True):
+        assert abs(g_ - w_) <= t + 1e-6 * abs(w_), (got, want)
+
+
+def test_step_before_reset(cf):
+    with pytest.raises(ControllerStateError, match=r"LeeController\.step called before reset"):
+        LeeController(cf, VEHICLE).step(HOVER, SETPOINT)
+
+
+@pytest.mark.parametrize("name", list(ADAPTERS))
+def test_reset_makes_flights_independent_of_what_flew_before(cf, name):
+    """Three flights of one controller (with a changing state and a setpoint step) after
+    reset() give the same outputs, tick for tick: no C state leaks from one to the next."""
+    moving = HOVER.copy()
+    moving[6], moving[9] = 0.05, 0.3
+    flights = []
+    for _ in range(3):
+        ctrl = ADAPTERS[name](cf, VEHICLE)
+        ctrl.reset()
+        flights.append([
+            ctrl.step(moving if t % 3 else HOVER, SETPOINT if t < 13 else [0.2, 0.3, -1.0])
+            for t in range(1, 60)
+        ])  # fmt: skip
+    assert flights[1] == flights[0]
+    assert flights[2] == flights[0]
