@@ -1,2 +1,58 @@
-"""The Crazyflie 2.x: its firmware's controllers built from the user's checkout
-(:mod:`rpfc.crazyflie.firmware`)."""
+"""The Crazyflie 2.x: vehicle presets of four identified variants, their first-principles
+plant in rpfc's state convention, and the flight firmware's own controllers, built from a
+checkout the user names and stepped from rpfc's state through one conventions module.
+
+- :mod:`rpfc.crazyflie.vehicles`: the presets (:func:`vehicle`, :data:`VEHICLES`).
+- :mod:`rpfc.crazyflie.dynamics`: the derivative (x frame, quadratic rotor curves, drag).
+- :mod:`rpfc.crazyflie.firmware`: the SWIG extension of the firmware's controllers.
+- :mod:`rpfc.crazyflie.conventions`: rpfc's state in the firmware's frames and units.
+- :mod:`rpfc.crazyflie.adapters`: one ``reset()``/``step()`` adapter per firmware controller.
+"""
+
+from rpfc.crazyflie.adapters import (
+    ADAPTERS,
+    BrescianiniController,
+    FirmwareController,
+    FirmwareOutput,
+    LeeController,
+    MellingerController,
+    PidController,
+    firmware_for,
+)
+from rpfc.crazyflie.dynamics import (
+    crazyflie_derivative,
+    crazyflie_derivative_into,
+    crazyflie_hover_state,
+    crazyflie_parameters,
+)
+from rpfc.crazyflie.firmware import (
+    FirmwareBuild,
+    FirmwareCheckoutError,
+    FirmwareToolError,
+    build_extension,
+    load_extension,
+)
+from rpfc.crazyflie.vehicles import VEHICLES, CrazyflieVehicle, vehicle
+
+__all__ = [
+    "ADAPTERS",
+    "VEHICLES",
+    "BrescianiniController",
+    "CrazyflieVehicle",
+    "FirmwareBuild",
+    "FirmwareCheckoutError",
+    "FirmwareController",
+    "FirmwareOutput",
+    "FirmwareToolError",
+    "LeeController",
+    "MellingerController",
+    "PidController",
+    "build_extension",
+    "crazyflie_derivative",
+    "crazyflie_derivative_into",
+    "crazyflie_hover_state",
+    "crazyflie_parameters",
+    "firmware_for",
+    "load_extension",
+    "vehicle",
+]

@@ -158,6 +158,11 @@ class CrazyflieVehicle:
             If the curve cannot give ``thrust`` (below its minimum).
         """
         k0, k1, k2 = self.rpm_to_thrust
+        if not k2 > 0.0:
+            raise ScenarioError(
+                f"{self.name}'s rpm_to_thrust {self.rpm_to_thrust} has no positive quadratic "
+                f"term: it cannot be inverted for a rotor speed"
+            )
         disc = k1 * k1 - 4.0 * k2 * (k0 - thrust)
         if disc < 0.0:
             raise ScenarioError(
