@@ -70,6 +70,7 @@ nav:
       - Performance: guide/performance.md
       - Reports and replays: guide/report.md
       - Tuning PFC and RPFC: guide/tuning.md
+      - Crazyflie: guide/crazyflie.md
   - Reference:
       - Conventions: conventions.md
       - Equation map: equations.md
@@ -91,6 +92,7 @@ nav:
       - rpfc.codegen: api/codegen.md
       - rpfc.report: api/report.md
       - rpfc.baselines: api/baselines.md
+      - rpfc.crazyflie: api/crazyflie.md
       - rpfc.tuning: api/tuning.md
       - rpfc.errors, io and cli: api/errors.md
   - Changelog: changelog.md
