@@ -4,7 +4,8 @@ checkout the user names and stepped from rpfc's state through one conventions mo
 
 - :mod:`rpfc.crazyflie.vehicles`: the presets (:func:`vehicle`, :data:`VEHICLES`).
 - :mod:`rpfc.crazyflie.dynamics`: the derivative (x frame, quadratic rotor curves, drag).
-- :mod:`rpfc.crazyflie.firmware`: the SWIG extension of the firmware's controllers.
+- :mod:`rpfc.crazyflie.firmware`: the SWIG extension of the firmware's controllers
+  (:mod:`rpfc.crazyflie.toolchain`: its tools and the firmware's kbuild step).
 - :mod:`rpfc.crazyflie.conventions`: rpfc's state in the firmware's frames and units.
 - :mod:`rpfc.crazyflie.adapters`: one ``reset()``/``step()`` adapter per firmware controller.
 """

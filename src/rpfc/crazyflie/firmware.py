@@ -24,10 +24,9 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import json
 import os
-import re
 import shutil
-import subprocess
 import sys
 import sysconfig
 import tempfile
@@ -36,7 +35,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 
-from rpfc.errors import EnvironmentFailureError, RpfcError, ScenarioError
+from rpfc.crazyflie.toolchain import (
+    DEBIAN_PACKAGES,
+    FirmwareToolError,
+    check_config,
+    generate_autoconf,
+    missing_tools,
+    python_include,
+    require_tools,
+    run,
+    tool_version,
+)
+from rpfc.errors import EnvironmentFailureError, RpfcError
 from rpfc.io import write_json
 
 __all__ = [
@@ -58,8 +68,6 @@ __all__ = [
 FIRMWARE_ENV = "RPFC_CRAZYFLIE_FIRMWARE"
 #: Environment variable naming the cache folder of the builds.
 CACHE_ENV = "RPFC_CRAZYFLIE_CACHE"
-#: Debian packages that provide the tools of a build.
-DEBIAN_PACKAGES = ("swig", "gcc", "make", "flex", "bison", "python3-dev")
 #: The SWIG module's name (the firmware's ``test_python`` imports it by this name).
 MODULE = "cffirmware"
 
@@ -95,6 +103,8 @@ KBUILD_INPUTS = ("Makefile", "configs/cf2_defconfig", "configs/all.config")
 CFLAGS = ("-O2", "-fPIC", "-fno-strict-aliasing", "-Wno-address-of-packed-member",
           "-DUNIT_TEST_MODE")  # fmt: skip
 INTERFACE = Path(__file__).with_name("cffirmware.i")
+#: The file of a build folder that records what it was built from (written last).
+MANIFEST = "build.json"
 
 
 class FirmwareCheckoutError(RpfcError, ValueError):
@@ -107,11 +117,6 @@ class FirmwareCheckoutError(RpfcError, ValueError):
     ...
     rpfc.crazyflie.firmware.FirmwareCheckoutError: firmware checkout /nonexistent/...
     """
-
-
-class FirmwareToolError(EnvironmentFailureError):
-    """A tool of the build (swig, gcc, make, flex, bison, the Python headers) is missing or
-    failed; the message names it and the Debian packages to install."""
 
 
 @dataclass(frozen=True)
@@ -150,8 +155,8 @@ def resolve_firmware(firmware: str | os.PathLike[str] | None = None) -> Path:
         firmware = os.environ.get(FIRMWARE_ENV) or None
         if firmware is None:
             raise FirmwareCheckoutError(
-                f"no Crazyflie firmware checkout named: pass firmware=DIR (--firmware DIR) or "
-                f"set {FIRMWARE_ENV} to a clone of bitcraze/crazyflie-firmware"
+                f"no Crazyflie firmware checkout named: pass firmware=DIR or set "
+                f"{FIRMWARE_ENV} to a clone of bitcraze/crazyflie-firmware"
             )
     root = Path(firmware).expanduser().resolve()
     if not root.is_dir():
@@ -169,41 +174,6 @@ def resolve_firmware(firmware: str | os.PathLike[str] | None = None) -> Path:
         if not (root / rel).is_dir():
             raise FirmwareCheckoutError(f"firmware checkout {root} lacks the folder {rel}")
     return root
-
-
-def _python_include() -> Path:
-    return Path(sysconfig.get_paths()["include"])
-
-
-def missing_tools() -> list[str]:
-    """The tools of a build that cannot be found (``[]`` if all are there).
-
-    Examples
-    --------
-    >>> isinstance(missing_tools(), list)
-    True
-    """
-    missing = [t for t in ("swig", "gcc", "make", "flex", "bison") if shutil.which(t) is None]
-    if not (_python_include() / "Python.h").is_file():
-        missing.append(f"Python.h (looked in {_python_include()})")
-    return missing
-
-
-def _require_tools() -> None:
-    missing = missing_tools()
-    if missing:
-        raise FirmwareToolError(
-            f"building the Crazyflie firmware extension needs {', '.join(missing)}; "
-            f"install the Debian packages: apt-get install {' '.join(DEBIAN_PACKAGES)}"
-        )
-
-
-def _tool_version(cmd: Sequence[str]) -> str:
-    try:
-        proc = subprocess.run(list(cmd), capture_output=True, text=True, timeout=30)
-    except OSError:
-        return ""
-    return (proc.stdout + proc.stderr).strip()
 
 
 def _digest_files(root: Path) -> Iterator[Path]:
@@ -240,9 +210,9 @@ def source_digest(
         INTERFACE.read_text(encoding="utf-8"),
         " ".join(CFLAGS),
         sysconfig.get_config_var("EXT_SUFFIX") or "",
-        str(_python_include()),
-        _tool_version(["swig", "-version"]),
-        _tool_version(["gcc", "--version"]),
+        str(python_include()),
+        tool_version(["swig", "-version"]),
+        tool_version(["gcc", "--version"]),
     ):
         h.update(part.encode() + b"\0")
     for f in _digest_files(root):
@@ -261,117 +231,33 @@ def _cache_root(cache_dir: str | os.PathLike[str] | None) -> Path:
     return Path(base) / "rpfc" / "crazyflie"
 
 
-def _run(cmd: Sequence[str], cwd: Path, what: str, timeout: float = 300.0) -> None:
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "KBUILD_OUTPUT")}
-    try:
-        proc = subprocess.run(
-            list(cmd), cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
-        )
-    except subprocess.TimeoutExpired as exc:
-        raise FirmwareToolError(f"{what} took more than {timeout:g} s: {' '.join(cmd)}") from exc
-    except OSError as exc:
-        raise FirmwareToolError(
-            f"{what} could not run {cmd[0]} ({exc.strerror}); install the Debian packages: "
-            f"apt-get install {' '.join(DEBIAN_PACKAGES)}"
-        ) from exc
-    if proc.returncode != 0:
-        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
-        raise FirmwareToolError(f"{what} failed ({' '.join(cmd)}):\n{tail}")
-
-
-_OPTION = re.compile(r"^(CONFIG_(\w+)=(\S+)|# CONFIG_(\w+) is not set)$")
-
-
-def _check_config(root: Path, defconfig: str, options: Sequence[str]) -> None:
-    if (
-        not re.fullmatch(r"[\w.-]+_defconfig", defconfig)
-        or not (root / "configs" / defconfig).is_file()
-    ):
-        known = sorted(p.name for p in (root / "configs").glob("*_defconfig"))
-        raise ScenarioError(
-            f"defconfig {defconfig!r} is not a configuration of the firmware checkout {root}; "
-            f"one of {', '.join(known)}"
-        )
-    for line in options:
-        if not isinstance(line, str) or not _OPTION.match(line):
-            raise ScenarioError(
-                f"firmware option {line!r} is not a kbuild line ('CONFIG_NAME=value' or "
-                f"'# CONFIG_NAME is not set')"
-            )
-
-
-def _set_options(config: Path, options: Sequence[str]) -> None:
-    """Replace the lines of ``options``' symbols in ``.config``; the new lines go last (the
-    last line of a Kconfig choice wins)."""
-    names = set()
-    for line in options:
-        m = _OPTION.match(line)  # every line matches (checked by _check_config)
-        if m is not None:
-            names.add(m.group(2) or m.group(4))
-    kept = [
-        line
-        for line in config.read_text().splitlines()
-        if not any(re.match(rf"^(# )?CONFIG_{n}[= ]", line) for n in names)
-    ]
-    config.write_text("\n".join([*kept, *options]) + "\n")
-
-
-def _check_options(header: Path, options: Sequence[str]) -> None:
-    text = header.read_text()
-    for line in options:
-        m = _OPTION.match(line)
-        if m is not None and m.group(3) == "y" and f"#define CONFIG_{m.group(2)} 1" not in text:
-            raise ScenarioError(
-                f"the firmware's Kconfig did not accept {line!r} (a dependency is missing, "
-                f"or the symbol does not exist in this firmware version)"
-            )
-
-
-def _generate_autoconf(
-    root: Path, scratch: Path, generated: Path, defconfig: str, options: Sequence[str]
-) -> None:
-    """``make <defconfig> && make silentoldconfig`` in a writable copy of the tree, with
-    ``options`` written into ``.config`` between the two; the resulting ``autoconf.h`` is
-    copied to ``generated``."""
-    copy = scratch / "firmware"
-    shutil.copytree(root, copy, ignore=shutil.ignore_patterns(".git", "build"), symlinks=True)
-    for dirpath, _, filenames in os.walk(copy):  # a read-only checkout copies read-only
-        os.chmod(dirpath, 0o755)
-        for f in filenames:
-            p = Path(dirpath) / f
-            if not p.is_symlink():
-                os.chmod(p, os.stat(p).st_mode | 0o200)
-    _run(["make", defconfig], copy, f"the firmware's kbuild (make {defconfig})")
-    if options:
-        _set_options(copy / "build" / ".config", options)
-    _run(["make", "silentoldconfig"], copy, "the firmware's kbuild (make silentoldconfig)")
-    header = copy / "build" / "include" / "generated" / "autoconf.h"
-    if not header.is_file():
-        raise FirmwareToolError(f"the firmware's kbuild wrote no {header.relative_to(copy)}")
-    _check_options(header, options)
-    generated.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(header, generated / "autoconf.h")
-
-
 def _compile(root: Path, stage: Path) -> None:
     generated = stage / "include" / "generated"
     includes = [f"-I{root / d}" for d in INCLUDE_DIRS] + [f"-I{generated}"]
     interface = stage / INTERFACE.name
     shutil.copy2(INTERFACE, interface)
     wrap = stage / f"{MODULE}_wrap.c"
-    _run(["swig", "-python", *includes, "-outdir", str(stage), "-o", str(wrap), str(interface)],
+    run(["swig", "-python", *includes, "-outdir", str(stage), "-o", str(wrap), str(interface)],
          stage, "swig")  # fmt: skip
     objects = []
     for src in [*(root / s for s in SOURCES), wrap]:
         obj = stage / "obj" / (src.stem + ".o")
         obj.parent.mkdir(exist_ok=True)
-        _run(["gcc", *CFLAGS, *includes, f"-I{_python_include()}", "-c", str(src), "-o", str(obj)],
+        run(["gcc", *CFLAGS, *includes, f"-I{python_include()}", "-c", str(src), "-o", str(obj)],
              stage, f"gcc ({src.name})")  # fmt: skip
         objects.append(str(obj))
     suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
-    _run(["gcc", "-shared", *objects, "-lm", "-o", str(stage / f"_{MODULE}{suffix}")],
+    run(["gcc", "-shared", *objects, "-lm", "-o", str(stage / f"_{MODULE}{suffix}")],
          stage, "gcc (link)")  # fmt: skip
     shutil.rmtree(stage / "obj")
+
+
+def _is_build(folder: Path, digest: str) -> bool:
+    """True if ``folder`` holds a finished build of ``digest`` (its manifest says so)."""
+    try:
+        return json.loads((folder / MANIFEST).read_text()).get("digest") == digest
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def build_extension(
@@ -416,13 +302,12 @@ def build_extension(
     """
     root = resolve_firmware(firmware)
     options = tuple(options)
-    _check_config(root, defconfig, options)
-    _require_tools()
+    check_config(root, defconfig, options)
+    require_tools()
     digest = source_digest(root, defconfig, options)
     cache = _cache_root(cache_dir)
     final = cache / digest[:16]
-    manifest = final / "build.json"
-    if manifest.is_file() and not force:
+    if not force and _is_build(final, digest):
         return FirmwareBuild(final, digest, root, cached=True)
     try:
         cache.mkdir(parents=True, exist_ok=True)
@@ -430,15 +315,19 @@ def build_extension(
             scratch = Path(tmp)
             stage = scratch / "stage"
             stage.mkdir()
-            _generate_autoconf(root, scratch, stage / "include" / "generated", defconfig, options)
+            generate_autoconf(root, scratch, stage / "include" / "generated", defconfig, options)
             _compile(root, stage)
             record = {"digest": digest, "firmware": str(root), "defconfig": defconfig,
                       "options": list(options), "sources": list(SOURCES),
                       "cflags": list(CFLAGS)}  # fmt: skip
-            write_json(stage / "build.json", record)
+            write_json(stage / MANIFEST, record)
             if final.exists():
                 shutil.rmtree(final)
-            os.replace(stage, final)  # a reader sees the old build or the whole new one
+            try:
+                os.replace(stage, final)  # a reader sees no build or the whole build
+            except OSError:
+                if not _is_build(final, digest):  # else another process just made it
+                    raise
     except FirmwareToolError:
         raise
     except OSError as exc:
