@@ -10,13 +10,17 @@ under CI=true).
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from integration.test_crazyflie_firmware import firmware_checkout
+from integration.test_crazyflie_firmware import ROOT, firmware_checkout
 from rpfc.crazyflie.adapters import (
     ADAPTERS,
     DEFAULT_BATTERY_VOLTAGE,
@@ -24,6 +28,7 @@ from rpfc.crazyflie.adapters import (
     LeeController,
     firmware_for,
 )
+from rpfc.crazyflie.dynamics import crazyflie_hover_state
 from rpfc.crazyflie.vehicles import vehicle
 from rpfc.errors import ControllerStateError
 
@@ -48,48 +53,82 @@ def fly(ctrl, x, ticks=20, command=SETPOINT):
     return out
 
 
-def platform_define(cf_dir, name):
-    """A numeric #define of the firmware's cf2 platform header (the checkout's own text)."""
-    text = (cf_dir / "src/platform/interface/platform_defaults_cf2.h").read_text()
+def platform_define(checkout, platform, name):
+    """A numeric #define of a firmware platform header (the checkout's own text)."""
+    text = (checkout / f"src/platform/interface/platform_defaults_{platform}.h").read_text()
     return float(re.search(rf"#define\s+{name}\s+([-0-9.eE]+)f?", text).group(1))
 
 
-def quantum(pwm):
-    """Thrust of one PWM count at ``pwm`` (N): the resolution of a motor."""
-    v = DEFAULT_BATTERY_VOLTAGE
-    return VEHICLE.motor_thrust(pwm + 1, v) - VEHICLE.motor_thrust(pwm, v)
-
-
-def test_hover_thrust_is_the_controllers_feedforward(cf):
-    checkout = firmware_checkout()
+def check_hover(cf, vehicle, checkout, platform, cf_mass_expected):
+    """At rest at the setpoint each controller drives four equal motors to its own hover
+    feedforward: Lee and Brescianini CF_MASS g (N), Mellinger massThrust CF_MASS g and PID
+    PID_VEL_THRUST_BASE (thrust-ratio units of thrust_max / 65535), within the truncations
+    of one thrust-ratio count and one PWM count per motor."""
+    hover = crazyflie_hover_state(vehicle, np.array([0.0, 0.0, -1.0]))
     lee_self = cf.controllerLee_t()
     cf.controllerLeeInit(lee_self)
     mel_self = cf.controllerMellinger_t()
     cf.controllerMellingerInit(mel_self)
     cf_mass, g = lee_self.mass, 9.81  # CF_MASS (both controllers take it), GRAVITY_MAGNITUDE
-    tmax = VEHICLE.thrust_max
+    assert mel_self.mass == cf_mass
+    assert cf_mass == pytest.approx(cf_mass_expected)
+    tmax = vehicle.thrust_max
     expected = {  # total thrust, N, of each controller at rest at its setpoint
-        "cf-pid": 4 * platform_define(checkout, "PID_VEL_THRUST_BASE") / 65535 * tmax,
+        "cf-pid": 4 * platform_define(checkout, platform, "PID_VEL_THRUST_BASE") / 65535 * tmax,
         "cf-mellinger": 4 * mel_self.massThrust * mel_self.mass * g / 65535 * tmax,
         "cf-brescianini": cf_mass * g,
         "cf-lee": cf_mass * g,
     }
-    assert mel_self.mass == cf_mass
+    vbat = DEFAULT_BATTERY_VOLTAGE
+    totals = {}
     for name, cls in ADAPTERS.items():
-        out = fly(cls(cf, VEHICLE), HOVER)
+        out = fly(cls(cf, vehicle), hover)
         assert len(set(out.pwm)) == 1, (name, out.pwm)  # no moment: four equal motors
         assert out.moments == (0.0, 0.0, 0.0), name
         assert not out.capped
-        # truncations: one thrust-ratio count and one PWM count per motor
-        tol = 4 * (tmax / 65535 + quantum(out.pwm[0]))
+        assert out.pwm[0] >= cf.powerDistributionGetIdleThrust()
+        count = vehicle.motor_thrust(out.pwm[0] + 1, vbat) - vehicle.motor_thrust(out.pwm[0], vbat)
+        tol = 4 * (tmax / 65535 + count)
         assert abs(sum(out.motor_thrust) - expected[name]) <= tol, (name, out)
         assert out.rotor_command[0] == pytest.approx(
-            VEHICLE.speed_for_thrust(out.motor_thrust[0]), rel=1e-12
+            vehicle.speed_for_thrust(out.motor_thrust[0]), rel=1e-12
         )
-    # The firmware's hover guess is for its own CF_MASS, not the preset's mass: stated, not
-    # hidden (the firmware's integrators make up the difference in flight).
-    assert cf_mass == pytest.approx(0.029)
-    assert VEHICLE.mass == pytest.approx(0.0318)
+        totals[name] = sum(out.motor_thrust)
+    return totals
+
+
+def test_hover_thrust_is_the_controllers_feedforward(cf):
+    """On the default configuration (cf2, 2.1+ propellers: the cf2x_P250 preset)."""
+    totals = check_hover(cf, VEHICLE, firmware_checkout(), "cf2", 0.029)
+    # The firmware's hover guess is for its own CF_MASS (29 g), not the preset's 31.8 g:
+    # stated, not hidden (the firmware's integrators make up the difference in flight).
+    ratio = totals["cf-lee"] / (VEHICLE.mass * VEHICLE.gravity)
+    assert ratio == pytest.approx(0.029 / 0.0318, rel=1e-4)  # 1e-4: the PWM resolution
+
+
+def test_hover_thrust_on_the_brushless_configuration(tmp_path_factory):
+    """cf21B_500 on cf21bl_defconfig (its own arm, mass, thrust range, idle thrust), in a
+    child Python: one build is imported per process."""
+    checkout = firmware_checkout()
+    cache = tmp_path_factory.getbasetemp() / "cf-cache"
+    code = (
+        "import sys, json\n"
+        "from pathlib import Path\n"
+        "from integration.test_crazyflie_adapters import check_hover\n"
+        "from rpfc.crazyflie import firmware_for, vehicle\n"
+        "v = vehicle('cf21B_500')\n"
+        "cf = firmware_for(v, sys.argv[1], sys.argv[2])\n"
+        "print(json.dumps(check_hover(cf, v, Path(sys.argv[1]), 'cf21bl', 0.0393)))\n"
+    )
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), str(ROOT / "tests")]))
+    proc = subprocess.run([sys.executable, "-c", code, str(checkout), str(cache)],
+                          env=env, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    totals = json.loads(proc.stdout.strip().splitlines()[-1])
+    # Mellinger's massThrust is one constant for every platform: on the brushless
+    # configuration its hover feedforward is 1.46 times the weight of the preset.
+    weight = vehicle("cf21B_500").mass * 9.81
+    assert totals["cf-mellinger"] / weight == pytest.approx(1.46, abs=0.01)
 
 
 @pytest.mark.parametrize("name", list(ADAPTERS))
