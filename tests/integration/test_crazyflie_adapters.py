@@ -211,3 +211,37 @@ def test_reset_makes_flights_independent_of_what_flew_before(cf, name):
         ])  # fmt: skip
     assert flights[1] == flights[0]
     assert flights[2] == flights[0]
+
+
+@pytest.mark.parametrize("name", list(ADAPTERS))
+def test_setpoints_pull_the_right_way(cf, name):
+    """From hover, a setpoint 0.3 m north makes every controller pitch nose down (rear
+    motors M2, M3 stronger), 0.3 m east roll right (left motors M3, M4 stronger), 10 degrees
+    of yaw to the right turn the nose right (M1, M3 stronger), 0.1 m up raise the thrust."""
+    ctrl = ADAPTERS[name](cf, VEHICLE)
+    hover_total = sum(fly(ctrl, HOVER).motor_thrust)
+    cases = {
+        "north": ([0.3, 0.0, -1.0], 0.0, (1, 2), (0, 3)),
+        "east": ([0.0, 0.3, -1.0], 0.0, (2, 3), (0, 1)),
+        "yaw right": (SETPOINT, math.radians(10.0), (0, 2), (1, 3)),
+    }
+    for what, (command, yaw, more, less) in cases.items():
+        ctrl.reset()
+        for _ in range(20):
+            f = ctrl.step(HOVER, command, yaw=yaw).motor_thrust
+        assert min(f[i] for i in more) > max(f[i] for i in less), (name, what, f)
+    up = fly(ctrl, HOVER, command=[0.0, 0.0, -1.1]).motor_thrust
+    assert sum(up) > hover_total, (name, up)
+
+
+def test_brescianini_nan_on_a_vertical_step_is_reported(cf):
+    """The firmware's Brescianini controller returns NaN moments for a purely vertical 0.3 m
+    step from a level hover (in this snapshot: the normalised vertical thrust direction
+    rounds below 1, its angle exceeds the 1-arcminute guard, and the rotation axis is the
+    normalised zero vector); the adapter says so (``finite`` False) and the motors get 0."""
+    out = fly(ADAPTERS["cf-brescianini"](cf, VEHICLE), HOVER, command=[0.0, 0.0, -1.3])
+    if all(math.isfinite(m) for m in out.moments):  # a fixed firmware: nothing to report
+        assert out.finite
+        return
+    assert not out.finite
+    assert out.pwm == (0, 0, 0, 0)

@@ -87,7 +87,8 @@ class FirmwareOutput:
     mode : str
         ``"legacy"`` (``thrust`` in thrust-ratio units of 65535, ``moments`` in the legacy
         int16 units), ``"force_torque"`` (``thrust`` in N, ``moments`` in N m, FLU) or
-        ``"force"``.
+        ``"force"`` (per-motor normalised forces; ``thrust`` and ``moments`` 0: none of the
+        four controllers uses it).
     thrust : float
         As ``mode`` says.
     moments : (3,) float
@@ -102,6 +103,9 @@ class FirmwareOutput:
         N per motor, by the vehicle's PWM curve.
     rotor_command : (4,) float
         rad/s, rotor speed commands for rpfc's plant (firmware motor order M1..M4).
+    finite : bool
+        False if the controller's ``control_t`` holds a NaN or an infinity (the firmware's
+        power distribution then turns it into 0 PWM: the motors stop).
     """
 
     mode: str
@@ -112,6 +116,7 @@ class FirmwareOutput:
     capped: bool
     motor_thrust: tuple[float, float, float, float]
     rotor_command: tuple[float, float, float, float]
+    finite: bool
 
 
 def _set3(target: Any, v: tuple[float, float, float]) -> None:
@@ -260,8 +265,10 @@ class FirmwareController:
                 (c.torqueX, c.torqueY, c.torqueZ),
             )
         else:
-            mode, total, moments = "force", float("nan"), (0.0, 0.0, 0.0)
+            mode, total, moments = "force", 0.0, (0.0, 0.0, 0.0)  # none of the four uses it
+        finite = bool(np.isfinite(total)) and bool(np.all(np.isfinite(moments)))
         return FirmwareOutput(
+            finite=finite,
             mode=mode,
             thrust=total,
             moments=(float(moments[0]), float(moments[1]), float(moments[2])),
