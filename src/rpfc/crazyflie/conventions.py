@@ -4,7 +4,8 @@
 angles ``(Phi, Theta, Psi)`` Z-Y-X in rad, body rates in rad/s, SI units.
 
 **The firmware** (``stabilizer_types.h``): world z up, body forward-left-up (FLU), SI units
-for position (m), velocity (m/s) and force/torque setpoints; but angles in **degrees**,
+for position (m, in ``state_t`` and ``setpoint_t``; its compressed logs and radio packets use
+mm), velocity (m/s) and force/torque setpoints; but angles in **degrees**,
 gyro rates in **deg/s**, accelerations in **G** (9.81 m/s^2), and ``state_t.attitude`` in the
 *legacy* CF2 convention, whose **pitch is inverted** (positive nose up, the opposite of the
 right-hand rule about y_FLU); ``state_t.attitudeQuaternion`` is not inverted (``x, y, z, w``,
