@@ -69,6 +69,15 @@ CASES: dict[str, tuple[dict[str, Any], Any]] = {
     "wind.seed": (LIGHT, 1),
     "wind.drag": ({"wind.steady": [2.0, 0.0, 0.0]}, 0.2),
     "wind.gusts": ({}, [{"start": 0.2, "length": 0.5, "amplitude": [3.0, 0.0, 0.0]}]),
+    # the criteria judge a flight flown whole: each bound, made tight, changes its status
+    "criteria.position_error": ({}, 1e-6),
+    "criteria.yaw_error": ({}, 1e-9),
+    "criteria.tilt": ({}, 1e-6),
+    "criteria.saturation": ({"actuators.omega_max": 496.0}, 0.01),  # clipped throughout
+    "criteria.averaging_time": (  # over the flight's 0.5 s instead of 20 s
+        {"actuators.omega_max": 496.0, "criteria.saturation": 0.05},
+        0.0,
+    ),
 }
 #: The perturbed value of a per-kind key ``None``: derived from the base value.
 KIND_VALUES: dict[str, Any] = {

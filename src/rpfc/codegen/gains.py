@@ -20,14 +20,19 @@ from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 
-__all__ = ["c_literal", "c_real", "design_hash", "loop_data", "multiplications"]
+__all__ = ["c_literal", "c_real", "design_hash", "loop_data", "matrix_kind", "multiplications"]
 
 PRODUCTS_PFC = ("Kx", "Kc")
 PRODUCTS_RPFC = ("Kx", "Kc", "S", "Ksigma", "SAmI", "SB")
+#: Smallest positive float (subnormal): a non-zero value below half of it rounds to 0.
+FLOAT_TINY = np.float32(np.finfo(np.float32).smallest_subnormal)
 
 
-def c_literal(value: float, precision: str) -> str:
+def c_literal(value: float, precision: str, key: str = "value") -> str:
     """A C literal that round-trips ``value`` in the chosen precision.
+
+    A value that is not finite, overflows float or rounds to 0 in float although it is not
+    0 is refused, naming ``key`` (the matrix entry or constant).
 
     Parameters
     ----------
@@ -35,6 +40,8 @@ def c_literal(value: float, precision: str) -> str:
         A finite number.
     precision : {"double", "float"}
         The C type the literal is read as.
+    key : str, optional
+        The name of the value in the messages (a matrix entry or a constant).
 
     Returns
     -------
@@ -44,18 +51,34 @@ def c_literal(value: float, precision: str) -> str:
     Raises
     ------
     DesignError
-        ``value`` is not finite.
+        ``value`` is not finite, overflows float, or rounds to 0 in float.
 
     Examples
     --------
     >>> c_literal(2.0, "double"), c_literal(0.1, "float"), c_literal(-1e-20, "double")
     ('2.0', '0.100000001f', '-9.9999999999999995e-21')
+    >>> c_literal(1e39, "float", "T_Kx[0][0]")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: T_Kx[0][0] = 1e+39 overflows float (largest 3.40282e+38); ...
     """
     v = float(value)
     if not math.isfinite(v):
-        raise DesignError(f"cannot export a non-finite value {v!r}")
+        raise DesignError(f"{key}: cannot export a non-finite value {v!r}")
     if precision == "float":
-        text = f"{float(np.float32(v)):.9g}"
+        with np.errstate(over="ignore", under="ignore"):
+            f = np.float32(v)
+        if not math.isfinite(float(f)):
+            raise DesignError(
+                f"{key} = {v:g} overflows float (largest {float(np.finfo(np.float32).max):g}); "
+                "export with precision double"
+            )
+        if f == 0.0 and v != 0.0:
+            raise DesignError(
+                f"{key} = {v:g} rounds to 0 in float (smallest {float(FLOAT_TINY):g}); "
+                "export with precision double"
+            )
+        text = f"{float(f):.9g}"
     else:
         text = f"{v:.17g}"
         if float(text) != v:  # pragma: no cover - .17g always round-trips
@@ -65,7 +88,7 @@ def c_literal(value: float, precision: str) -> str:
     return text + ("f" if precision == "float" else "")
 
 
-def c_real(value: float, precision: str) -> str:
+def c_real(value: float, precision: str, key: str = "value") -> str:
     """Like :func:`c_literal`, with ``+-inf`` as ``HUGE_VAL`` / ``HUGE_VALF`` (math.h).
 
     Examples
@@ -76,17 +99,37 @@ def c_real(value: float, precision: str) -> str:
     v = float(value)
     if math.isinf(v):
         return ("-" if v < 0 else "") + ("HUGE_VALF" if precision == "float" else "HUGE_VAL")
-    return c_literal(v, precision)
+    return c_literal(v, precision, key)
+
+
+def matrix_kind(name: str) -> str:
+    """What an exported table holds: ``"lower"``, ``"upper"``, ``"rate"`` (the input
+    limits) or ``"gain"`` (any other table), from its name.
+
+    Examples
+    --------
+    >>> [matrix_kind(n) for n in ("T_Kx", "R_lower", "upper", "T_rate_dt")]
+    ['gain', 'lower', 'upper', 'rate']
+    """
+    for kind, suffix in (("lower", "lower"), ("upper", "upper"), ("rate", "rate_dt")):
+        if name == suffix or name.endswith("_" + suffix):
+            return kind
+    return "gain"
 
 
 def _matrix(name: str, arr: NDArray[np.float64], doc: str, precision: str) -> dict[str, Any]:
     a = np.atleast_2d(np.asarray(arr, dtype=float))
+    conv = c_literal if matrix_kind(name) == "gain" else c_real  # bounds may be +-inf
     return {
         "name": name,
         "doc": doc,
         "rows": a.shape[0],
         "cols": a.shape[1],
-        "entries": [[c_literal(v, precision) for v in row] for row in a],
+        "entries": [
+            [conv(v, precision, f"{name}[{i}][{j}]") for j, v in enumerate(row)]
+            for i, row in enumerate(a)
+        ],
+        "kind": matrix_kind(name),
         "values": a,
     }
 
@@ -106,17 +149,18 @@ def _gains(d: PFCDesign | RPFCDesign) -> dict[str, tuple[NDArray[np.float64], st
 def _bounds(
     d: PFCDesign | RPFCDesign, precision: str
 ) -> dict[str, tuple[NDArray[np.float64], str]]:
-    """The input bounds as 1 x m rows (+-inf as the largest finite value of the precision)."""
+    """The input bounds as 1 x m rows (+-inf stays infinite: HUGE_VAL in C, so that the
+    clip of an overflowing demand is the one Python makes)."""
+    del precision
     lim = d.input_limits
     if lim is None:
         return {}
-    big = float(np.finfo(np.float64 if precision == "double" else np.float32).max)
     out = {
-        "lower": (np.clip(lim.lower, -big, big).reshape(1, -1), "lower bounds of u"),
-        "upper": (np.clip(lim.upper, -big, big).reshape(1, -1), "upper bounds of u"),
+        "lower": (np.asarray(lim.lower, dtype=float).reshape(1, -1), "lower bounds of u"),
+        "upper": (np.asarray(lim.upper, dtype=float).reshape(1, -1), "upper bounds of u"),
     }
     if lim.rate is not None:
-        rate = np.clip(lim.rate * d.model.dt, -big, big).reshape(1, -1)
+        rate = (np.asarray(lim.rate, dtype=float) * d.model.dt).reshape(1, -1)
         out["rate_dt"] = (rate, "rate bounds times dt, per step")
     return out
 

@@ -35,6 +35,7 @@ from rpfc.sim.commands import (
     Command,
 )
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
+from rpfc.sim.criteria import CriteriaSpec
 from rpfc.sim.disturbances import (
     DISTURBANCE_COMPONENTS,
     DISTURBANCE_KEYS,
@@ -348,6 +349,9 @@ class Scenario:
         Factors on the simulated plant that the controllers do not know.
     actuators, sensors, limits, wind : ActuatorSpec, SensorSpec, LimitsSpec, WindSpec
         Conditions beyond the paper (:mod:`rpfc.sim.conditions`, :mod:`rpfc.sim.wind`).
+    criteria : CriteriaSpec
+        Bounds of a good flight, checked after a flight flown whole
+        (:mod:`rpfc.sim.criteria`).
 
     Examples
     --------
@@ -372,6 +376,7 @@ class Scenario:
     sensors: SensorSpec = field(default_factory=SensorSpec)
     limits: LimitsSpec = field(default_factory=LimitsSpec)
     wind: WindSpec = field(default_factory=WindSpec)
+    criteria: CriteriaSpec = field(default_factory=CriteriaSpec)
 
     @pydantic.model_validator(mode="after")
     def _budgets(self) -> Self:
@@ -471,7 +476,7 @@ class Scenario:
             d[section] = _plain(_table(getattr(self, section)))
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
-        for section in ("actuators", "sensors", "limits"):
+        for section in ("actuators", "sensors", "limits", "criteria"):
             value, default = getattr(self, section), type(getattr(self, section))()
             if value != default:
                 d[section] = {k: v for k, v in asdict(value).items() if v != getattr(default, k)}
