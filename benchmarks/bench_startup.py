@@ -1,9 +1,9 @@
 """Start-up of the ``rpfc`` command: ``rpfc --version`` and ``rpfc --help`` against
 ``python -c "import numpy"``, in the same run.
 
-Each command runs ``REPEATS`` times in a fresh interpreter (the console script of this
-environment, with this checkout first on ``PYTHONPATH``); the median wall time of each is
-printed, and the ratios to ``import numpy``. The goal: ``rpfc --version`` within 2x of
+Each command runs ``REPEATS`` times (interleaved rounds) in a fresh interpreter (the
+console script of this environment, with this checkout first on ``PYTHONPATH``); the
+median wall time of each is printed, and the ratios to ``import numpy``. The goal: ``rpfc --version`` within 2x of
 ``import numpy`` (neither loads numba, scipy or pydantic: tests/unit/test_imports.py).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_startup.py
@@ -38,28 +38,32 @@ ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 9
 
 
-def median_seconds(cmd: list[str], repeats: int = REPEATS) -> float:
-    """The median wall time of ``cmd`` over ``repeats`` runs, s."""
+def median_seconds(cmds: dict[str, list[str]], repeats: int = REPEATS) -> dict[str, float]:
+    """The median wall time of each command over ``repeats`` rounds, s; each round runs
+    every command once (interleaved, so that a change of the machine's load shifts them
+    alike)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    times = []
+    times: dict[str, list[float]] = {name: [] for name in cmds}
     for _ in range(repeats):
-        start = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=True, env=env)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for name, cmd in cmds.items():
+            start = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=True, env=env)
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(t) for name, t in times.items()}
 
 
 def main() -> None:
     rpfc = shutil.which("rpfc") or str(Path(sys.executable).with_name("rpfc"))
-    rows = [
-        ("python -c pass", [sys.executable, "-c", "pass"]),
-        ("import numpy", [sys.executable, "-c", "import numpy"]),
-        ("rpfc --version", [rpfc, "--version"]),
-        ("rpfc --help", [rpfc, "--help"]),
-    ]
-    times = {name: median_seconds(cmd) for name, cmd in rows}
+    times = median_seconds(
+        {
+            "python -c pass": [sys.executable, "-c", "pass"],
+            "import numpy": [sys.executable, "-c", "import numpy"],
+            "rpfc --version": [rpfc, "--version"],
+            "rpfc --help": [rpfc, "--help"],
+        }
+    )
     numpy = times["import numpy"]
-    print(f"machine: {os.cpu_count()} cores; {REPEATS} runs each, median")
+    print(f"machine: {os.cpu_count()} cores; {REPEATS} interleaved runs each, median")
     print(f"{'command':<18} {'ms':>8} {'/ import numpy':>16}")
     for name, seconds in times.items():
         print(f"{name:<18} {1e3 * seconds:>8.0f} {seconds / numpy:>16.2f}")
