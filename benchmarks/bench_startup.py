@@ -3,13 +3,14 @@
 
 Each command runs ``REPEATS`` times (interleaved rounds) in a fresh interpreter (the
 console script of this environment, with this checkout first on ``PYTHONPATH``); the
-median wall time of each is printed, and the ratios to ``import numpy``. The goal: ``rpfc --version`` within 2x of
-``import numpy`` (neither loads numba, scipy or pydantic: tests/unit/test_imports.py).
+median wall time of each is printed, and the ratios to ``import numpy``. The goal:
+``rpfc --version`` within 2x of ``import numpy`` (neither loads numba, scipy or pydantic:
+tests/unit/test_imports.py).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_startup.py
 
 Measured on the 2-core development machine (shared by several jobs, so the ratios are the
-numbers to read):
+numbers to read; under a load average of 5-8 the ratio of ``--version`` read 1.2-1.9):
 
     ====================  ===========  ================
     command               median, ms   / import numpy
