@@ -118,6 +118,11 @@ class TuneError(ScenarioError):
 
     Examples
     --------
+    >>> from rpfc.tuning.setup import validate_tune
+    >>> validate_tune([])
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.TuneError: a tune file must be a table, got list
     >>> issubclass(TuneError, ScenarioError), TuneError.exit_code
     (True, 2)
     """

@@ -7,7 +7,7 @@ from typing import Any
 
 import pydantic
 
-from rpfc.errors import ScenarioError
+from rpfc.errors import ScenarioError, TuneError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.tune import TuneFile
@@ -22,22 +22,22 @@ def validate_tune(data: Any) -> TuneFile:
 
     Raises
     ------
-    ScenarioError
-        Naming the dotted key at fault.
+    TuneError
+        Naming the dotted key at fault (a :class:`~rpfc.ScenarioError`).
 
     Examples
     --------
     >>> validate_tune({"design": "d.toml", "objectives": ["ise"], "space": {"first_poin": {}}})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: tune file: unknown key space.first_poin; allowed keys in [space]: ...
+    rpfc.errors.TuneError: tune file: unknown key space.first_poin; allowed keys in [space]: ...
     """
     if not isinstance(data, dict):
-        raise ScenarioError(f"a tune file must be a table, got {type(data).__name__}")
+        raise TuneError(f"a tune file must be a table, got {type(data).__name__}")
     try:
         return TuneFile.model_validate(data)
     except pydantic.ValidationError as exc:
-        raise ScenarioError("tune file: " + error_message(exc, TuneFile)) from None
+        raise TuneError("tune file: " + error_message(exc, TuneFile)) from None
 
 
 def read_tune_file(
@@ -48,7 +48,7 @@ def read_tune_file(
         data, here, stem = source, folder or Path.cwd(), "tune"
     else:
         path = Path(source)
-        data = read_toml(path, ScenarioError, "tune")
+        data = read_toml(path, TuneError, "tune")
         here, stem = path.parent, path.stem
     declared = validate_tune(data)
     return declared, here, declared.name or stem
