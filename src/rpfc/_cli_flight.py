@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import shutil
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -46,14 +47,23 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         f"flying {escape(scenario.name)} ({scenario.controller.kind.upper()}, "
         f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ..."
     )
-    compiling = (args.engine or scenario.simulation.engine) != "python" and _note_compiling(
-        con, "rpfc.sim.compiled"
-    )
-    result = simulate(scenario, engine=args.engine)
-    con.print(
-        f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms"
-        + (" (most of it compiling)" if compiling and result.engine == "compiled" else "")
-    )
+    if (args.engine or scenario.simulation.engine) != "python":
+        _note_compiling(con, "rpfc.sim.compiled")
+    from rpfc._jit import compile_timer
+
+    with compile_timer() as compiled:
+        result = simulate(scenario, engine=args.engine)
+    first = result.elapsed
+    if result.engine == "compiled":  # the first call also compiles or loads the kernel
+        result = simulate(scenario, engine=args.engine)  # warm: the flight alone
+    setup = max(0.0, first - result.elapsed)
+    if compiled.seconds >= 0.05:
+        extra = f" (the first call also compiled the kernels: {setup:.1f} s, first run only)"
+    elif setup >= 0.01:
+        extra = f" (the first call also loaded the compiled kernels: {1e3 * setup:.0f} ms)"
+    else:
+        extra = ""
+    con.print(f"  engine {result.engine}, {1e3 * result.elapsed:.1f} ms{extra}")
     for note in result.notes:
         con.print(f"  note: {escape(note)}")
     con.print(escape(result.summary()))
@@ -123,11 +133,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     count = {"n": 0}
     total = flight_count(args.variant, args.explain)
 
+    from rpfc._jit import compile_timer
+
+    seen = {"compile": 0.0, "in_flights": 0.0}
+
     def progress(ctrl: str, cond: int, r: Any) -> None:
         count["n"] += 1
+        spent = compiled.seconds - seen["compile"]  # compiled during this flight
+        seen["compile"] = compiled.seconds
+        flight = r.elapsed
+        if r.engine == "compiled":  # its kernel compiles within its timed first call
+            flight -= spent
+            seen["in_flights"] += spent
+        extra = f" and {spent:.1f} s compiling the kernels" if spent >= 0.05 else ""
         con.print(
             f"  [{count['n']}/{total}] {run_label(ctrl, cond, r)}: "
-            f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine})"
+            f"{r.status.value}, {1e3 * max(0.0, flight):.1f} ms ({r.engine}){extra}"
         )
 
     engine = args.engine or "auto"
@@ -139,17 +160,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     )
     if engine != "python":
         _note_compiling(con, "rpfc.sim.compiled")
-    rep = reproduce(
-        args.out, engine=engine, on_flight=progress, variant=args.variant, explain=args.explain
-    )
+    with compile_timer() as compiled:
+        rep = reproduce(
+            args.out, engine=engine, on_flight=progress, variant=args.variant, explain=args.explain
+        )
     if rep.variant.name != "paper":
         con.print(f"variant {rep.variant.name}: {escape(rep.variant.description)}")
     con.print(rich_table(rep.cells, 5, "Table 5: ISE (paper vs rpfc)"))
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
     con.print(
         f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
-        f"flights took {rep.flight_seconds:.3f} s, "
-        f"everything {time.perf_counter() - t0:.2f} s"
+        f"flights took {max(0.0, rep.flight_seconds - seen['in_flights']):.3f} s"
+        + (f" (and {compiled.seconds:.1f} s compiling)" if compiled.seconds >= 0.05 else "")
+        + f", everything {time.perf_counter() - t0:.2f} s"
     )
     if rep.explanation is not None:
         from rpfc.report.explain import explain_rich
@@ -343,6 +366,22 @@ def _reproduction_page(rep: Any, out: Path) -> Path:
     )
 
 
+class _RunVariantNames:
+    """The names of :data:`rpfc.report.explain.RUN_VARIANTS`, read when argparse checks or
+    prints them (not when it builds the parser: ``rpfc --help`` loads no engine)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from rpfc.report.explain import RUN_VARIANTS
+
+        return tuple(RUN_VARIANTS)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+
 def register(sub: Any) -> None:
     """Add the flight subcommands to the ``rpfc`` parser."""
     p = sub.add_parser(
@@ -384,14 +423,14 @@ def register(sub: Any) -> None:
         default=None,
         help="simulator (default: the scenario's, i.e. auto = compiled when possible)",
     )
-    from rpfc.report.explain import RUN_VARIANTS
-
     p.add_argument(
         "--variant",
-        choices=tuple(RUN_VARIANTS),
+        choices=_RunVariantNames(),
+        metavar="VARIANT",
         default="paper",
         help="run variant of the tables: paper (the text's reading, default) or a "
-        "diagnostic of the paper's RPFC runs (rpfc-as-run and its two pieces; docs/fidelity.md)",
+        "diagnostic of the paper's RPFC runs (rpfc-as-run and its two pieces; "
+        "docs/fidelity.md): %(choices)s",
     )
     p.add_argument(
         "--explain",

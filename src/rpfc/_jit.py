@@ -12,25 +12,80 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.util
 import os
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit"]
+__all__ = ["HAVE_NUMBA", "CompileTime", "available", "compile_timer", "jitable", "jitted", "njit"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-try:  # numba is a core dependency, but keep the package importable without it
-    import numba
-except ImportError:  # pragma: no cover - depends on the environment
-    HAVE_NUMBA = False
-else:
-    HAVE_NUMBA = True
+#: numba is a core dependency, but the package stays importable without it. It is imported
+#: when the first kernel is compiled (:func:`njit`, :func:`jitted`), not with this module:
+#: the declarations and the command line's help load no numba.
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 _JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
 _INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
+
+
+class CompileTime:
+    """Seconds numba spent compiling inside a :func:`compile_timer` block (outermost
+    compilations only, so a kernel and the helpers compiled within it count once; a
+    kernel loaded from numba's on-disk cache does not compile).
+
+    Examples
+    --------
+    >>> with compile_timer() as compiling:
+    ...     pass
+    >>> compiling.seconds
+    0.0
+    """
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._depth = 0
+        self._since = 0.0
+
+    def start(self) -> None:
+        """A compilation starts (numba's ``numba:compile`` event)."""
+        import time
+
+        if self._depth == 0:
+            self._since = time.perf_counter()
+        self._depth += 1
+
+    def end(self) -> None:
+        """A compilation ends."""
+        import time
+
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._since
+
+
+@contextlib.contextmanager
+def compile_timer() -> Iterator[CompileTime]:
+    """Time numba's compilations inside the block (:class:`CompileTime`; 0 without
+    numba), e.g. to report a first flight's compilation apart from the flight."""
+    timer = CompileTime()
+    if not HAVE_NUMBA:  # pragma: no cover - without numba
+        yield timer
+        return
+    from numba.core import event
+
+    class _Listener(event.Listener):
+        def on_start(self, ev: Any) -> None:
+            timer.start()
+
+        def on_end(self, ev: Any) -> None:
+            timer.end()
+
+    with event.install_listener("numba:compile", _Listener()):
+        yield timer
 
 
 def available() -> bool:
@@ -69,6 +124,8 @@ def jitted(fn: Callable[..., Any]) -> Any:
         return fn
     if id(fn) not in _INLINED:
         _JITABLE.setdefault(id(fn), fn)
+        import numba
+
         _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
             _rebound(fn)
         )
@@ -113,6 +170,8 @@ def njit(
         options["parallel"] = True
     if refcounts is not None:
         options["_nrt"] = refcounts
+    import numba
+
     return _stamp_helpers(numba.njit(**options)(target), fn)
 
 

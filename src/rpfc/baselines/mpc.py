@@ -60,6 +60,16 @@ def lq_gain(model: DiscreteModel, Q: FloatArray, R: FloatArray) -> tuple[FloatAr
 def lq_weight_like(pfc: PFCDesign) -> float:
     """rho such that LQ with ``Q = C'C``, ``R = rho I`` has PFC's spectral radius.
 
+    Parameters
+    ----------
+    pfc : PFCDesign
+        The PFC design of the same loop.
+
+    Returns
+    -------
+    float
+        rho, dimensionless.
+
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
@@ -104,7 +114,9 @@ class MPCDesign:
     Attributes
     ----------
     model : DiscreteModel
+        The prediction model.
     horizon : int
+        N, steps.
     Q, R, P : ndarray
         Stage state, input and terminal weights.
     K : ndarray
@@ -162,7 +174,18 @@ class MPCDesign:
         return us + self.K @ xs
 
     def initial_state(self, x0: ArrayLike) -> MPCState:
-        """A fresh OSQP workspace set up for this problem."""
+        """A fresh OSQP workspace set up for this problem.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        MPCState
+            The state the first :meth:`step` takes.
+        """
         try:
             import osqp
         except ImportError as exc:  # pragma: no cover - optional dependency
@@ -189,6 +212,24 @@ class MPCDesign:
         """Solve the QP for x(k), yc(k) (warm-started) and return u_0.
 
         The OSQP workspace in ``state`` is updated in place and returned.
+
+        Parameters
+        ----------
+        state : MPCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : MPCState
+            The new state.
         """
         if check:
             x = check_vector(x, self.model.n, "x")
@@ -232,8 +273,15 @@ def design_mpc(
         of the same loop) by :func:`lq_weight_like`, or ``R = I`` without ``like``.
     u_min, u_max : float or array_like
         Input bounds.
+    like : PFCDesign, optional
+        A PFC design of the same loop, to tune ``R`` to its speed.
     eps : float
         OSQP absolute and relative tolerances.
+
+    Returns
+    -------
+    MPCDesign
+        The controller (:meth:`MPCDesign.initial_state` sets up the OSQP workspace).
 
     Examples
     --------

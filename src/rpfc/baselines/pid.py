@@ -54,6 +54,16 @@ class PIDState:
 def pid_gains_like(pfc: PFCDesign) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """(Kp, Ki, Kd, Tf) by the rule above, from a PFC design of a double-integrator loop.
 
+    Parameters
+    ----------
+    pfc : PFCDesign
+        The PFC design of the loop.
+
+    Returns
+    -------
+    tuple of 4 ndarray, shape (m,)
+        Kp, Ki, Kd and the derivative filter time constant Tf (s).
+
     Examples
     --------
     >>> from rpfc import DiscreteModel, design_pfc
@@ -134,7 +144,18 @@ class PIDDesign:
         return np.diag(self.Kp)
 
     def initial_state(self, x0: ArrayLike) -> PIDState:
-        """Zero integral and derivative, y_prev = C x0."""
+        """Zero integral and derivative, y_prev = C x0.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        PIDState
+            The state the first :meth:`step` takes.
+        """
         x = check_vector(x0, self.model.n, "x0")
         m = self.model.m
         y = self.model.C @ x
@@ -143,7 +164,26 @@ class PIDDesign:
     def step(
         self, state: PIDState, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, PIDState]:
-        """One PID step (pure: returns the new state)."""
+        """One PID step (pure: returns the new state).
+
+        Parameters
+        ----------
+        state : PIDState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : PIDState
+            The new state.
+        """
         if check:
             x = check_vector(x, self.model.n, "x")
             yc = check_vector(yc, self.model.m, "yc")
@@ -180,6 +220,29 @@ def design_pid(
     u_max: ArrayLike | float = math.inf,
 ) -> PIDDesign:
     """Build a PID design: explicit gains, or the triple-pole rule matched to ``like``.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The loop's model (its outputs are the controlled variables).
+    Kp, Ki, Kd : array_like, optional
+        Proportional, integral and derivative gains per channel (with ``Tf``, or ``like``).
+    Tf : array_like, optional
+        Derivative filter time constant per channel, s.
+    like : PFCDesign, optional
+        A PFC design of the loop whose speed the gains match (:func:`pid_gains_like`).
+    u_min, u_max : float or array_like, optional
+        Input bounds (anti-windup by clamping).
+
+    Returns
+    -------
+    PIDDesign
+        The controller.
+
+    Raises
+    ------
+    DesignError
+        Neither all four gains nor ``like`` are given, or ``Tf`` is not positive.
 
     Examples
     --------

@@ -52,10 +52,11 @@ import numpy as np
 import pydantic
 
 from rpfc.budget import check_campaign
-from rpfc.errors import ScenarioError
+from rpfc.errors import CampaignError, ScenarioError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
+from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
 from rpfc.sim.scenario_file import is_preset_name
 
@@ -65,6 +66,7 @@ __all__ = [
     "CampaignSpec",
     "RunSpec",
     "apply_parameters",
+    "check_flyable",
     "load_campaign",
 ]
 
@@ -74,6 +76,15 @@ _SEED_MASK = (1 << 63) - 1  # fits a signed 64-bit column (Parquet, CSV readers)
 @dataclass(frozen=True)
 class RunSpec:
     """One run: its index, the parameter values and its seed.
+
+    Attributes
+    ----------
+    index : int
+        The run's number, from 0 (grid order, then draws).
+    parameters : dict
+        Dotted key -> the value of this run.
+    seed : int
+        The low 63 bits of the first word of the run's SeedSequence child.
 
     Examples
     --------
@@ -108,7 +119,7 @@ def safe_folder_name(name: Any) -> str:
 
     Raises
     ------
-    ScenarioError
+    CampaignError
         Naming the key ``name``: only letters, digits, ``.``, ``_`` and ``-``, starting with
         a letter or digit, at most 100 characters (so never a path, ``..`` or hidden).
 
@@ -119,10 +130,10 @@ def safe_folder_name(name: Any) -> str:
     >>> safe_folder_name("../../x")
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: campaign name must be a folder name (letters, digits, ...
+    rpfc.errors.CampaignError: campaign name must be a folder name (letters, digits, ...
     """
     if not isinstance(name, str) or not _FOLDER_NAME.fullmatch(name):
-        raise ScenarioError(
+        raise CampaignError(
             "campaign name must be a folder name (letters, digits, '.', '_', '-', starting "
             f"with a letter or digit, at most 100 characters), got {name!r}; set name = "
             '"..." in the campaign file'
@@ -191,12 +202,24 @@ class CampaignSpec:
         return n * self.draws
 
     def digest(self) -> str:
-        """A hash of the campaign definition (guards ``--resume`` against edits)."""
+        """A hash of the campaign definition (guards ``--resume`` against edits).
+
+        Returns
+        -------
+        str
+            16 hexadecimal digits of the sha256 of the parsed file.
+        """
         blob = json.dumps(self.source, sort_keys=True, default=str).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
     def runs(self) -> list[RunSpec]:
-        """Expand into runs (grid order, then draws), each with its own seed."""
+        """Expand into runs (grid order, then draws), each with its own seed.
+
+        Returns
+        -------
+        list of RunSpec
+            :attr:`size` runs.
+        """
         root = np.random.SeedSequence(self.seed)
         children = root.spawn(self.draws if self.paired else self.size)
         keys = list(self.grid)
@@ -216,7 +239,18 @@ class CampaignSpec:
         return out
 
     def scenario(self, run: RunSpec) -> Scenario:
-        """The validated scenario of one run."""
+        """The validated scenario of one run.
+
+        Parameters
+        ----------
+        run : RunSpec
+            One of :meth:`runs`.
+
+        Returns
+        -------
+        Scenario
+            :attr:`base` with the run's parameters applied (:func:`apply_parameters`).
+        """
         return apply_parameters(self.base, run.parameters)
 
 
@@ -247,7 +281,7 @@ def _nest(params: dict[str, Any]) -> dict[str, Any]:
         for part in parents:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
-                raise ScenarioError(f"campaign parameter {dotted!r}: {part} is not a table")
+                raise CampaignError(f"campaign parameter {dotted!r}: {part} is not a table")
         node[last] = value
     return tree
 
@@ -264,7 +298,7 @@ def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
     try:
         return cls.__pydantic_validator__.validate_python(values)
     except pydantic.ValidationError as exc:
-        raise ScenarioError(error_message(exc, cls, where.rstrip("."))) from None
+        raise CampaignError(error_message(exc, cls, where.rstrip("."))) from None
 
 
 @functools.lru_cache(maxsize=8)
@@ -281,6 +315,23 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     before the other keys apply; ``disturbance.scale`` (and ``force_scale``,
     ``moment_scale``) multiply the disturbance afterwards.
 
+    Parameters
+    ----------
+    base : Scenario
+        The scenario every run starts from.
+    params : dict
+        Dotted scenario key (or a campaign key of :data:`SPECIAL_KEYS`) -> value.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario of the run.
+
+    Raises
+    ------
+    CampaignError
+        Naming the key at fault.
+
     Examples
     --------
     >>> s = apply_parameters(paper_scenario("rpfc", 1), {"condition": 2, "disturbance.scale": 2.0})
@@ -289,13 +340,13 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
     >>> apply_parameters(s, {"mismatch.mass": True})
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: mismatch.mass must be a number, got True
+    rpfc.errors.CampaignError: mismatch.mass must be a number, got True
     """
     changes = _nest(params)
     if "condition" in params:
         cond = params["condition"]
         if isinstance(cond, bool) or not isinstance(cond, int):
-            raise ScenarioError(f"condition must be 1, 2 or 3, got {cond!r}")
+            raise CampaignError(f"condition must be 1, 2 or 3, got {cond!r}")
         changes["disturbance"] = {**_condition_disturbance(cond), **changes.get("disturbance", {})}
         changes["condition"] = cond
     scenario = _with(base, changes, "") if changes else base
@@ -305,7 +356,7 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
 def _factor(params: dict[str, Any], key: str) -> float:
     value = params.get(key, 1.0)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"{key} must be a finite number (a factor), got {value!r}")
+        raise CampaignError(f"{key} must be a finite number (a factor), got {value!r}")
     return float(value)
 
 
@@ -318,12 +369,47 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     return scenario
 
 
+def check_flyable(scenario: Scenario, where: str) -> None:
+    """Refuse a run the campaign kernels cannot fly, naming the controller or the part.
+
+    The campaign kernels fly PFC and RPFC loops and the built-in command and disturbance
+    kinds; the baselines (``mpc``, ``pid``, ``ismc``, ``ismc-bl``) and user objects fly
+    one flight at a time on the Python engine (``rpfc compare``, :func:`rpfc.simulate`).
+
+    Raises
+    ------
+    CampaignError
+        Naming ``where``, the loop and the controller kind.
+
+    Examples
+    --------
+    >>> check_flyable(paper_scenario("mpc", 1), "base")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.CampaignError: base: controller kind 'mpc' (translational loop): campaigns ...
+    """
+    c = scenario.controller
+    for loop in ("translational", "rotational"):
+        kind = getattr(c, loop).kind or c.kind
+        if kind not in COMPILED_CONTROLLER_KINDS:
+            raise CampaignError(
+                f"{where}: controller kind {kind!r} ({loop} loop): campaigns fly "
+                f"{' and '.join(COMPILED_CONTROLLER_KINDS)} loops; fly {kind!r} with "
+                "`rpfc compare` or rpfc.simulate (the Python engine)"
+            )
+    for part in ("command", "disturbance"):
+        if getattr(scenario, part).kind == "custom":
+            raise CampaignError(
+                f"{where}: a user's {part} object: campaigns fly the built-in {part} kinds"
+            )
+
+
 def _base_scenario(value: str, folder: Path) -> Scenario:
     if is_preset_name(value):
         try:
             return load_scenario(value)
         except ScenarioError as exc:
-            raise ScenarioError(f"base: {exc}") from None
+            raise CampaignError(f"base: {exc}") from None
     path = Path(value)
     if not path.is_absolute():
         path = folder / path
@@ -333,10 +419,24 @@ def _base_scenario(value: str, folder: Path) -> Scenario:
 def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = None) -> CampaignSpec:
     """Read and validate a campaign file (or dict).
 
+    Parameters
+    ----------
+    source : path or dict
+        A campaign TOML file, or its parsed table.
+    folder : Path, optional
+        Where a dict's relative ``base`` file is found (default the working folder; a
+        file's own folder for a path).
+
+    Returns
+    -------
+    CampaignSpec
+        The validated campaign.
+
     Raises
     ------
-    ScenarioError
-        Naming the key at fault; every run's scenario is also validated.
+    CampaignError
+        Naming the key at fault; every run's scenario is also validated, and a
+        controller the campaign kernels do not fly is refused (:func:`check_flyable`).
 
     Examples
     --------
@@ -350,7 +450,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
         data, here = source, folder or Path.cwd()
     else:
         path = Path(source)
-        data = read_toml(path, ScenarioError, "campaign")
+        data = read_toml(path, CampaignError, "campaign")
         here = path.parent
     declared = validate_campaign(data)
     base = _base_scenario(declared.base, here)
@@ -376,9 +476,9 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
     for name, dist in random.items():  # every listed choice, not only the first draw's
         for i, value in enumerate(dist.get("choice", ())):
             try:
-                apply_parameters(base, {name: value})
+                check_flyable(apply_parameters(base, {name: value}), "run")
             except ScenarioError as exc:
-                raise ScenarioError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
+                raise CampaignError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
     runs = spec.runs()
@@ -389,7 +489,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
             continue
         seen.add(sig)
         try:
-            spec.scenario(run)
+            check_flyable(spec.scenario(run), "run")
         except ScenarioError as exc:
-            raise ScenarioError(f"campaign run {run.index} ({run.parameters}): {exc}") from exc
+            raise CampaignError(f"campaign run {run.index} ({run.parameters}): {exc}") from exc
     return spec

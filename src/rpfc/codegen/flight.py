@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc.codegen.escape import include_guard
 from rpfc.codegen.export import (
@@ -25,6 +25,10 @@ from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.quadrotor.limits import YAW_THRUST_SHARE
+
+if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import FlightControllerDesign
+    from rpfc.sim.scenario import Scenario
 
 __all__ = [
     "HOLD_TIME",
@@ -148,7 +152,7 @@ def _cascade_ctx(lim: Any, par: Any, dt: float, precision: str) -> dict[str, Any
 
 
 def export_flight_controller(
-    source: Any,
+    source: Scenario | FlightControllerDesign,
     out_dir: str | Path,
     name: str = "rpfc_flight",
     precision: str = "double",
@@ -167,6 +171,26 @@ def export_flight_controller(
     every rotor command is bounded. The fail-safe contract (refusal count, the held and
     hover fallbacks, the re-initialised resume) is in the header and
     docs/guide/export-c.md. The options are those of :func:`~rpfc.codegen.export.export_c`.
+
+    Parameters
+    ----------
+    source : Scenario or FlightControllerDesign
+        The scenario whose cascade to export (designed here), or its design.
+    out_dir : str or Path
+        The folder of the ``.c`` and ``.h`` files.
+    name : str, optional
+        The C identifier prefixing every symbol.
+    precision : {"double", "float"}, optional
+        The C type of the arithmetic.
+    runtime_gains : bool, optional
+        Read the gains from a struct at run time instead of compiling them in.
+    eliminate_zeros : bool, optional
+        Leave out the multiplications by gains that are exactly zero.
+
+    Returns
+    -------
+    ExportResult
+        The files written and the export's options.
 
     Examples
     --------

@@ -34,6 +34,25 @@ def c_literal(value: float, precision: str, key: str = "value") -> str:
     A value that is not finite, overflows float or rounds to 0 in float although it is not
     0 is refused, naming ``key`` (the matrix entry or constant).
 
+    Parameters
+    ----------
+    value : float
+        A finite number.
+    precision : {"double", "float"}
+        The C type the literal is read as.
+    key : str, optional
+        The name of the value in the messages (a matrix entry or a constant).
+
+    Returns
+    -------
+    str
+        The literal (with an ``f`` suffix for float).
+
+    Raises
+    ------
+    DesignError
+        ``value`` is not finite, overflows float, or rounds to 0 in float.
+
     Examples
     --------
     >>> c_literal(2.0, "double"), c_literal(0.1, "float"), c_literal(-1e-20, "double")

@@ -22,8 +22,6 @@ eigenvalues are the placed poles.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from rpfc.control.basis import singular_values
@@ -43,6 +41,18 @@ FloatArray = NDArray[np.float64]
 
 def paper_switching_matrix(m: int = 3, weight: float = 10.0) -> FloatArray:
     """The paper's ``S = [I_m, weight I_m]`` (Tables 2 and 3) for ``x = [y; y_dot]``.
+
+    Parameters
+    ----------
+    m : int, optional
+        The number of outputs (3 for each quadrotor loop).
+    weight : float, optional
+        The weight of the rates, s (10 in the paper).
+
+    Returns
+    -------
+    ndarray, shape (m, 2 m)
+        S.
 
     Examples
     --------
@@ -102,6 +112,8 @@ def switching_matrix_place(model: DiscreteModel, poles: ArrayLike) -> FloatArray
     >>> bool(np.allclose(np.linalg.eigvals(sliding_dynamics(m, S)), np.exp(-0.001)))
     True
     """
+    import scipy.signal  # here, not at import: the declarations load no scipy
+
     n, m = model.n, model.m
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     if p.shape != (n - m,):
@@ -152,6 +164,8 @@ def switching_matrix_lq(
     >>> bool(np.all(np.abs(np.linalg.eigvals(sliding_dynamics(m, S))) < 1))
     True
     """
+    import scipy.linalg  # here, not at import: the declarations load no scipy
+
     n, m = model.n, model.m
     Qm = np.eye(n) if Q is None else as_matrix(Q, "Q")
     if Qm.shape != (n, n) or not np.allclose(Qm, Qm.T):
@@ -179,12 +193,31 @@ def sliding_dynamics(model: DiscreteModel, switching_matrix: ArrayLike) -> Float
     Computed as the equivalent-control closed loop
     ``A - B (S B)^-1 S A`` restricted to the null space of S.
 
+    Parameters
+    ----------
+    model : DiscreteModel
+        The plant (n states, m inputs).
+    switching_matrix : array_like, shape (m, n)
+        S; ``S B`` must be invertible.
+
+    Returns
+    -------
+    ndarray, shape (n - m, n - m)
+        The sliding dynamics in an orthonormal basis of the null space of S.
+
+    Raises
+    ------
+    DesignError
+        S has the wrong shape or ``S B`` is singular.
+
     Examples
     --------
     >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
     >>> float(sliding_dynamics(m, [[1.0, 10.0]])[0, 0])  # doctest: +NUMBER
     0.999
     """
+    import scipy.linalg  # here, not at import: the declarations load no scipy
+
     S = as_matrix(switching_matrix, "switching_matrix")
     n, m = model.n, model.m
     if S.shape != (m, n):

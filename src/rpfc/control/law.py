@@ -76,7 +76,18 @@ class LoopLaw(Protocol[StateT]):
         ...
 
     def initial_state(self, x0: ArrayLike) -> StateT:
-        """The state after a reset at the measured state ``x0``, shape (n,)."""
+        """The state after a reset at the measured state ``x0``.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state, in the model's units.
+
+        Returns
+        -------
+        state
+            The law's own state type.
+        """
         ...
 
     def step(
@@ -84,8 +95,24 @@ class LoopLaw(Protocol[StateT]):
     ) -> tuple[FloatArray, StateT]:
         """One step: the input u(k), shape (m,), and the new state (pure).
 
-        ``check=False`` skips validating the shapes and finiteness of ``x`` and ``yc``
-        (hot loops that already validated them).
+        Parameters
+        ----------
+        state : state
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc`` (hot
+            loops that already validated them).
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k).
+        state : state
+            The new state.
         """
         ...
 
@@ -114,10 +141,27 @@ class SlidingState(Protocol):
     def sigma(self) -> FloatArray: ...
 
 
-#: Any loop law (the name other modules use for a loop's design).
+@runtime_checkable
+class LoopState(Protocol):
+    """The state a loop law carries from one sample to the next: what its
+    ``initial_state`` returns and its ``step`` takes back. Opaque to the cascade, which
+    only hands it back to the law (and records ``u0``, ``u1``, ``sigma`` of a
+    :class:`SlidingState`): :class:`~rpfc.PFCState`, :class:`~rpfc.RPFCState`, the
+    baselines' states, or a user law's own.
+
+    Examples
+    --------
+    >>> from rpfc import PFCState
+    >>> isinstance(PFCState(), LoopState)
+    True
+    """
+
+
+#: A loop law of any state type (the name other modules use for a loop's design). Its
+#: state type is the law's own, so the parameter is ``Any`` here: a law taking a
+#: ``PFCState`` is not a law taking every :class:`LoopState` (its ``step`` is invariant
+#: in the state), and :func:`initial_state` / :func:`law_step` keep the law's own type.
 LoopDesign = LoopLaw[Any]
-#: The state of a loop law (its type depends on the law).
-LoopState = Any
 
 
 def initial_state(design: LoopLaw[StateT], x0: ArrayLike) -> StateT:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,7 +31,7 @@ from rpfc.control.basis import (
     power_stack,
     response_lambda,
 )
-from rpfc.control.constraints import InputLimits, check_input_limits, constrain
+from rpfc.control.constraints import InputLimits, InputLimitsLike, check_input_limits, constrain
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
@@ -114,14 +114,44 @@ class PFCDesign:
     records_sliding: ClassVar[bool] = False
 
     def initial_state(self, x0: ArrayLike) -> PFCState:
-        """The (empty) state after a reset; ``x0``, shape (n,), is only validated."""
+        """The (empty) state after a reset; ``x0``, shape (n,), is only validated.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            The measured state at the reset, in the model's units.
+
+        Returns
+        -------
+        PFCState
+            The state the first :meth:`step` takes.
+        """
         check_vector(x0, self.model.n, "x0")
         return PFCState()
 
     def step(
         self, state: PFCState | None, x: ArrayLike, yc: ArrayLike, *, check: bool = True
     ) -> tuple[FloatArray, PFCState]:
-        """One step of the law: :func:`pfc_step`."""
+        """One step of the law: :func:`pfc_step`.
+
+        Parameters
+        ----------
+        state : PFCState
+            What the last step (or :meth:`initial_state`) returned.
+        x : array_like, shape (n,)
+            The measured state x(k).
+        yc : array_like, shape (m,)
+            The command yc(k).
+        check : bool, optional
+            False skips validating the shapes and finiteness of ``x`` and ``yc``.
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The input u(k), in the model's input units.
+        state : PFCState
+            The new state.
+        """
         return pfc_step(self, state, x, yc, check=check)
 
 
@@ -164,7 +194,7 @@ def design_pfc(
     basis_functions: int | None = None,
     max_condition: float = DEFAULT_MAX_CONDITION,
     warn_unstable: bool = True,
-    input_limits: Any = None,
+    input_limits: InputLimitsLike = None,
 ) -> PFCDesign:
     """Design a PFC controller offline (eqs. 13-22).
 

@@ -14,7 +14,9 @@ through :func:`command_sample_into`, from the component's :meth:`parameters` vec
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Protocol, runtime_checkable
 
@@ -25,7 +27,11 @@ from rpfc._jit import jitable, njit
 from rpfc.sim.kinds import COMMAND_KINDS
 
 __all__ = [
+    "COMMAND_COMPONENTS",
+    "COMMAND_KEYS",
     "COMMAND_PARAMETERS",
+    "PAPER_AMPLITUDE",
+    "PAPER_COMMAND_FREQUENCY",
     "AsPrintedCommand",
     "Command",
     "HoverCommand",
@@ -52,6 +58,12 @@ PAPER = COMMAND_KINDS.index("paper")
 AS_PRINTED = COMMAND_KINDS.index("as-printed")
 HOVER = COMMAND_KINDS.index("hover")
 STEP = COMMAND_KINDS.index("step")
+
+
+#: The paper's command amplitude (c_x, c_y, c_z), m (Table 1), and w_c, rad/s: the one set
+#: of defaults of the components and of the ``[command]`` keys.
+PAPER_AMPLITUDE: tuple[float, float, float] = (2.5, 2.5, 2.0)
+PAPER_COMMAND_FREQUENCY = 2.0 * math.pi / 100.0
 
 
 @jitable
@@ -107,14 +119,18 @@ def _commands_into_py(p: FloatArray, t: FloatArray, out: FloatArray) -> None:
         command_sample_into(p, t[k], out[k])
 
 
-_commands_into = njit(_commands_into_py)
+@functools.cache
+def _commands_into() -> Callable[..., None]:
+    """The compiled loop over the times, made on first use (importing this module
+    compiles nothing and loads no numba)."""
+    return njit(_commands_into_py)
 
 
 def _evaluate(p: FloatArray, t: FloatArray) -> FloatArray:
     """The command of parameters ``p`` at the times ``t``, shape (K, 3)."""
     tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
     out = np.empty((tv.size, 3))
-    _commands_into(p, tv, out)
+    _commands_into()(p, tv, out)
     return out
 
 
@@ -160,12 +176,21 @@ class PaperCommand:
     [[0.0, 0.0, -2.0]]
     """
 
-    amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
-    angular_frequency: float = 2.0 * math.pi / 100.0
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
+    angular_frequency: float = PAPER_COMMAND_FREQUENCY
     code: ClassVar[int] = PAPER
+    kind: ClassVar[str] = "paper"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -179,18 +204,34 @@ class AsPrintedCommand:
     From y(0) = 0 the ``c_y cos`` term is a 2.5 m step, and ``+c_z`` in NED asks for a
     downward acceleration; both controllers diverge with it.
 
+    Attributes
+    ----------
+    amplitude : tuple of 3 float
+        (c_x, c_y, c_z), m.
+    angular_frequency : float
+        w_c, rad/s.
+
     Examples
     --------
     >>> AsPrintedCommand()(np.array([0.0])).tolist()
     [[0.0, 2.5, 2.0]]
     """
 
-    amplitude: tuple[float, float, float] = (2.5, 2.5, 2.0)
-    angular_frequency: float = 2.0 * math.pi / 100.0
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
+    angular_frequency: float = PAPER_COMMAND_FREQUENCY
     code: ClassVar[int] = AS_PRINTED
+    kind: ClassVar[str] = "as-printed"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -201,6 +242,11 @@ class AsPrintedCommand:
 class HoverCommand:
     """Hold a fixed position (default the origin).
 
+    Attributes
+    ----------
+    position : tuple of 3 float
+        The position held, m (NED).
+
     Examples
     --------
     >>> HoverCommand()(np.array([0.0, 1.0])).shape
@@ -209,9 +255,18 @@ class HoverCommand:
 
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     code: ClassVar[int] = HOVER
+    kind: ClassVar[str] = "hover"
+    keys: ClassVar[tuple[str, ...]] = ()  # the file's hover holds the start (origin)
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`; the position as amplitude).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.position, 0.0, 0.0])
 
     def __call__(self, t: FloatArray) -> FloatArray:
@@ -222,19 +277,49 @@ class HoverCommand:
 class StepCommand:
     """A step to ``amplitude`` (m, NED) at ``t >= start`` (s) from the origin.
 
+    The defaults are those of ``[command]`` (:data:`PAPER_AMPLITUDE`, ``start = 0``), so
+    that ``StepCommand()`` flies what ``kind = "step"`` alone flies.
+
+    Attributes
+    ----------
+    amplitude : tuple of 3 float
+        The target position, m (NED).
+    start : float
+        Step time, s.
+
     Examples
     --------
     >>> StepCommand((1.0, 0.0, -1.0), start=0.5)(np.array([0.0, 1.0])).tolist()
     [[0.0, 0.0, 0.0], [1.0, 0.0, -1.0]]
     """
 
-    amplitude: tuple[float, float, float] = (1.0, 1.0, -1.0)
+    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
     start: float = 0.0
     code: ClassVar[int] = STEP
+    kind: ClassVar[str] = "step"
+    keys: ClassVar[tuple[str, ...]] = ("amplitude", "start")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`)."""
+        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
+            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
+        """
         return np.array([self.code, *self.amplitude, 0.0, self.start])
 
     def __call__(self, t: FloatArray) -> FloatArray:
         return _evaluate(self.parameters(), t)
+
+
+#: The component of each ``[command] kind`` (one class per kind, in COMMAND_KINDS order):
+#: a component's ``keys`` are the ``[command]`` keys it is built from (and reads).
+COMMAND_COMPONENTS: dict[
+    str, type[PaperCommand | AsPrintedCommand | HoverCommand | StepCommand]
+] = {c.kind: c for c in (PaperCommand, AsPrintedCommand, HoverCommand, StepCommand)}
+#: The ``[command]`` keys each kind reads (besides ``kind``).
+COMMAND_KEYS: dict[str, tuple[str, ...]] = {k: c.keys for k, c in COMMAND_COMPONENTS.items()}
+if tuple(COMMAND_COMPONENTS) != COMMAND_KINDS:  # pragma: no cover - a declaration error
+    raise ImportError("COMMAND_COMPONENTS must list every command kind, in COMMAND_KINDS order")

@@ -28,7 +28,9 @@ it is installed) and the batch kernel of :mod:`rpfc.campaign.batch` runs
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar, Protocol, runtime_checkable
 
@@ -39,8 +41,11 @@ from rpfc._jit import jitable, njit
 from rpfc.sim.kinds import DISTURBANCE_KINDS, FRAMES
 
 __all__ = [
+    "DISTURBANCE_COMPONENTS",
     "DISTURBANCE_INPUT_WIDTH",
+    "DISTURBANCE_KEYS",
     "DISTURBANCE_PARAMETERS",
+    "PAPER_DISTURBANCE_FREQUENCY",
     "ConstantDisturbance",
     "Disturbance",
     "NoDisturbance",
@@ -70,6 +75,10 @@ NONE = DISTURBANCE_KINDS.index("none")
 CONSTANT = DISTURBANCE_KINDS.index("constant")
 PERIODIC = DISTURBANCE_KINDS.index("periodic")
 INERTIAL = FRAMES.index("inertial")
+
+#: The fitted w_d of the paper's periodic disturbance, rad/s (Table 1 prints 2 pi / 3;
+#: see docs/readings.md): the default of the component and of ``[disturbance]``.
+PAPER_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 10.0
 
 #: Columns of the disturbance inputs per sample (``w[4:13]`` of the dynamics' input):
 #: body force (N), body moment (N m), inertial force (N).
@@ -120,7 +129,11 @@ def _disturbances_into_py(p: FloatArray, t: FloatArray, F: FloatArray, M: FloatA
             M[k, i] = row[3 + i]
 
 
-_disturbances_into = njit(_disturbances_into_py)
+@functools.cache
+def _disturbances_into() -> Callable[..., None]:
+    """The compiled loop over the times, made on first use (importing this module
+    compiles nothing and loads no numba)."""
+    return njit(_disturbances_into_py)
 
 
 def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -128,7 +141,7 @@ def _evaluate(p: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
     tv = np.ascontiguousarray(np.asarray(t, dtype=np.float64).reshape(-1))
     F = np.empty((tv.size, 3))
     M = np.empty((tv.size, 3))
-    _disturbances_into(p, tv, F, M)
+    _disturbances_into()(p, tv, F, M)
     return F, M
 
 
@@ -187,9 +200,18 @@ class NoDisturbance:
 
     frame: str = "body"
     code: ClassVar[int] = NONE
+    kind: ClassVar[str] = "none"
+    keys: ClassVar[tuple[str, ...]] = ()
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -199,6 +221,15 @@ class NoDisturbance:
 @dataclass(frozen=True)
 class ConstantDisturbance:
     """Constant body force and moment (Condition 2).
+
+    Attributes
+    ----------
+    force : tuple of 3 float
+        F_d, N, in ``frame``.
+    moment : tuple of 3 float
+        M_d, N m, body frame.
+    frame : str
+        Frame of the force: "body" or "inertial".
 
     Examples
     --------
@@ -211,9 +242,18 @@ class ConstantDisturbance:
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frame: str = "body"
     code: ClassVar[int] = CONSTANT
+    kind: ClassVar[str] = "constant"
+    keys: ClassVar[tuple[str, ...]] = ("force", "moment", "frame")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, self.force, self.moment, 0.0, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -223,6 +263,17 @@ class ConstantDisturbance:
 @dataclass(frozen=True)
 class PeriodicDisturbance:
     """Force ``F cos(w t)`` and moment ``M sin(w t)`` in the body frame (Condition 3).
+
+    Attributes
+    ----------
+    force : tuple of 3 float
+        F amplitude, N, in ``frame``.
+    moment : tuple of 3 float
+        M amplitude, N m, body frame.
+    angular_frequency : float
+        w_d, rad/s.
+    frame : str
+        Frame of the force: "body" or "inertial".
 
     Examples
     --------
@@ -234,13 +285,35 @@ class PeriodicDisturbance:
 
     force: tuple[float, float, float] = (0.0, 0.0, 0.0)
     moment: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    angular_frequency: float = 2.0 * math.pi / 10.0
+    angular_frequency: float = PAPER_DISTURBANCE_FREQUENCY
     frame: str = "body"
     code: ClassVar[int] = PERIODIC
+    kind: ClassVar[str] = "periodic"
+    keys: ClassVar[tuple[str, ...]] = ("force", "moment", "angular_frequency", "frame")
 
     def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`)."""
+        """Parameter vector (layout :data:`DISTURBANCE_PARAMETERS`).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            The kind's code (:data:`~rpfc.sim.kinds.DISTURBANCE_KINDS` index), then its
+            values in the layout of :data:`DISTURBANCE_PARAMETERS` (N, N m, rad/s, frame).
+        """
         return _parameters(self.code, self.force, self.moment, self.angular_frequency, self.frame)
 
     def __call__(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         return _evaluate(self.parameters(), t)
+
+
+#: The component of each ``[disturbance] kind`` (one class per kind, in DISTURBANCE_KINDS
+#: order): a component's ``keys`` are the ``[disturbance]`` keys it is built from.
+DISTURBANCE_COMPONENTS: dict[
+    str, type[NoDisturbance | ConstantDisturbance | PeriodicDisturbance]
+] = {c.kind: c for c in (NoDisturbance, ConstantDisturbance, PeriodicDisturbance)}
+#: The ``[disturbance]`` keys each kind reads (besides ``kind``).
+DISTURBANCE_KEYS: dict[str, tuple[str, ...]] = {
+    k: c.keys for k, c in DISTURBANCE_COMPONENTS.items()
+}
+if tuple(DISTURBANCE_COMPONENTS) != DISTURBANCE_KINDS:  # pragma: no cover
+    raise ImportError("DISTURBANCE_COMPONENTS must list every kind, in DISTURBANCE_KINDS order")

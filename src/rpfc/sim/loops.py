@@ -4,17 +4,16 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, field
-from typing import Annotated, Any
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
-from pydantic import BeforeValidator
+from pydantic import BeforeValidator, ValidatorFunctionWrapHandler, WrapValidator
 
 from rpfc.control.constraints import ANTI_WINDUP_MODES
-from rpfc.control.hypersurface import paper_switching_matrix
-from rpfc.control.law import LoopDesign
-from rpfc.control.pfc import design_pfc
-from rpfc.control.rpfc import SIGMA_REFERENCES, design_rpfc
+from rpfc.control.law import LoopDesign, LoopLaw
+from rpfc.control.pfc import PFCDesign, design_pfc
+from rpfc.control.rpfc import SIGMA_REFERENCES, RPFCDesign, design_rpfc
 from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
 from rpfc.fields import (
     Integer,
@@ -29,10 +28,47 @@ from rpfc.fields import (
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
-__all__ = ["ControllerSpec", "LoopSettings"]
+__all__ = ["LOOP_KEYS_BY_KIND", "ControllerSpec", "LoopSettings", "UserLoop"]
 
 #: The paper's baselines bound each translational input to this fraction of the weight.
 WEIGHT_FRACTION = 0.5
+
+_PFC_KEYS = ("coincidence_points", "time_constant", "input_limits")
+_ISMC_KEYS = (
+    "coincidence_points",
+    "time_constant",
+    "switching_matrix",
+    "sigma_time_constant",
+    "reaching_rate",
+    "switching_gain",
+)
+#: The ``[controller.<loop>]`` keys each controller kind reads (besides ``kind``): the
+#: keys :meth:`LoopSettings.design` passes on for that kind (the one home of this list;
+#: reports show these keys only).
+LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {
+    "pfc": _PFC_KEYS,
+    "rpfc": (
+        *_PFC_KEYS,
+        "switching_matrix",
+        "sigma_coincidence_points",
+        "sigma_time_constant",
+        "sigma_reference",
+        "anti_windup",
+    ),
+    "mpc": (
+        "coincidence_points",
+        "time_constant",
+        "horizon",
+        "input_weight",
+        "input_bound",
+        "input_weight_fraction",
+    ),
+    "pid": ("coincidence_points", "time_constant", "input_bound", "input_weight_fraction"),
+    "ismc": _ISMC_KEYS,
+    "ismc-bl": (*_ISMC_KEYS, "boundary_layer"),
+}
+if set(LOOP_KEYS_BY_KIND) != set(CONTROLLER_KINDS):  # pragma: no cover - a declaration error
+    raise ImportError("LOOP_KEYS_BY_KIND must list every controller kind")
 
 
 #: Three numbers, +-inf allowed (one bound per input channel).
@@ -43,6 +79,8 @@ Bounds3 = Annotated[
 
 
 def _paper_s() -> tuple[tuple[float, ...], ...]:
+    from rpfc.control.hypersurface import paper_switching_matrix
+
     return tuple(map(tuple, paper_switching_matrix().tolist()))
 
 
@@ -196,8 +234,17 @@ class LoopSettings:
         )
 
     def bound(self, weight: float | None) -> float:
-        """The input bound, N or N m: ``input_bound``, or (None) the weight fraction of
-        ``weight`` = M g, N.
+        """The input bound of the MPC and PID baselines.
+
+        Parameters
+        ----------
+        weight : float or None
+            The vehicle's weight M g, N (for ``input_bound = None``).
+
+        Returns
+        -------
+        float
+            ``input_bound``, or (None) ``input_weight_fraction * weight``; N or N m.
 
         Examples
         --------
@@ -223,14 +270,34 @@ class LoopSettings:
     ) -> LoopDesign:
         """Design this loop's controller on ``model``; errors name the loop.
 
-        ``kind`` is the scenario's controller kind; this loop's own ``kind`` wins.
-        ``weight`` is the vehicle's M g, N (for ``input_bound = None``). ``limited``:
-        the cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
-        limits (unbounded ones if none are set) through which it sees the input the
-        cascade really applied.
+        Parameters
+        ----------
+        model : DiscreteModel
+            The loop's linear model (6 states, 3 inputs, the control period).
+        kind : str
+            The scenario's controller kind; this loop's own ``kind`` wins.
+        loop : str
+            "translational" or "rotational" (for the messages).
+        weight : float or None, optional
+            The vehicle's M g, N (for ``input_bound = None``).
+        limited : bool, optional
+            The cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
+            limits (unbounded ones if none are set) through which it sees the input the
+            cascade really applied.
+
+        Returns
+        -------
+        LoopDesign
+            A PFC, RPFC or baseline design.
+
+        Raises
+        ------
+        ScenarioError
+            The design fails, naming ``controller.<loop>``.
         """
         kind = self.kind or kind
-        bounds: Any = self.input_limits
+        bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
+        bounds = self.input_limits
         if bounds is None and limited:
             bounds = ((-math.inf,) * 3, (math.inf,) * 3)
         try:
@@ -284,20 +351,115 @@ class LoopSettings:
             raise ResourceBudgetError(f"controller.{loop}.{exc}") from exc
 
 
+@dataclass(frozen=True, eq=False)
+class UserLoop:
+    """A user's loop law in a scenario (the Python API): any :class:`~rpfc.LoopLaw`
+    object given as ``ControllerSpec(translational=law)`` flies that loop as it is.
+
+    The Python engine flies any law; the compiled engines fly a
+    :class:`~rpfc.PFCDesign` or :class:`~rpfc.RPFCDesign` (their gain form) and refuse
+    the others, naming the loop (``engine="auto"`` then falls back to Python).
+
+    Attributes
+    ----------
+    law : LoopLaw
+        The designed law; its model must have the loop's sizes (6 states, 3 inputs).
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.models import translational_model
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> from rpfc import design_pfc
+    >>> model = translational_model(QuadrotorParams(), 0.01)
+    >>> loop = UserLoop(design_pfc(model, (80, 90, 150), 0.3))
+    >>> loop.kind, loop.design(model, "rpfc", "translational") is loop.law
+    ('pfc', True)
+    """
+
+    law: LoopDesign
+    input_limits: None = None  # the law's own limits act; none are added
+
+    def __repr__(self) -> str:
+        return f"UserLoop(law={type(self.law).__name__})"
+
+    @property
+    def kind(self) -> str:
+        """ "pfc" or "rpfc" for the gain-form designs (compiled engines), else "custom"."""
+        if isinstance(self.law, RPFCDesign):
+            return "rpfc"
+        return "pfc" if isinstance(self.law, PFCDesign) else "custom"
+
+    def design(
+        self,
+        model: DiscreteModel,
+        kind: str,
+        loop: str,
+        weight: float | None = None,
+        limited: bool = False,
+    ) -> LoopDesign:
+        """The user's law, once its model's sizes are checked against ``model``.
+
+        Parameters
+        ----------
+        model : DiscreteModel
+            The loop's linear model.
+        kind : str
+            Unused (the law is already designed).
+        loop : str
+            "translational" or "rotational" (for the message).
+        weight : float or None, optional
+            Unused.
+        limited : bool, optional
+            Unused (the law's own limits act).
+
+        Returns
+        -------
+        LoopDesign
+            :attr:`law`.
+        """
+        own = self.law.model
+        if (own.n, own.m) != (model.n, model.m):
+            raise ScenarioError(
+                f"controller.{loop}: the law's model has {own.n} states and {own.m} inputs, "
+                f"the {loop} loop {model.n} and {model.m}"
+            )
+        return self.law
+
+
 def _onto(preset: Any) -> Any:
-    """A loop table in a file overrides the loop's preset key by key."""
+    """A loop table in a file overrides the loop's preset key by key; a user's
+    :class:`~rpfc.LoopLaw` object is held as a :class:`UserLoop`."""
 
-    def merge(value: Any) -> Any:
+    def merge(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+        if isinstance(value, UserLoop):
+            return value
         if isinstance(value, dict):
-            return {**asdict(preset()), **value}
-        return value
+            return handler({**asdict(preset()), **value})
+        if not isinstance(value, LoopSettings) and isinstance(value, LoopLaw):
+            return UserLoop(value)
+        return handler(value)
 
-    return BeforeValidator(merge)
+    return WrapValidator(merge)
+
+
+if TYPE_CHECKING:
+    TranslationalField = LoopSettings | UserLoop
+    RotationalField = LoopSettings | UserLoop
+else:
+    TranslationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_translational)]
+    RotationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)]
 
 
 @declared("controller", ScenarioError)
 class ControllerSpec:
     """Controller kind and the two loops' settings.
+
+    Attributes
+    ----------
+    kind : str
+        The controller of both loops (a loop's own ``kind`` wins).
+    translational, rotational : LoopSettings or UserLoop
+        Each loop's settings (default the paper's Tables 2 and 3), or a user's law.
 
     Examples
     --------
@@ -315,9 +477,5 @@ class ControllerSpec:
     kind: Annotated[str, OneOf(CONTROLLER_KINDS)] = key(
         "the controller of both loops (a loop's own kind wins)", default="rpfc"
     )
-    translational: Annotated[LoopSettings, _onto(LoopSettings.paper_translational)] = field(
-        default_factory=LoopSettings.paper_translational
-    )
-    rotational: Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)] = field(
-        default_factory=LoopSettings.paper_rotational
-    )
+    translational: TranslationalField = field(default_factory=LoopSettings.paper_translational)
+    rotational: RotationalField = field(default_factory=LoopSettings.paper_rotational)

@@ -13,7 +13,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, field, replace
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Self
+
+if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import FlightControllerDesign
 
 import pydantic
 from pydantic import Field
@@ -21,35 +24,54 @@ from pydantic import Field
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
 from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
-from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.limits import CascadeLimits
-from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
-from rpfc.sim.commands import AsPrintedCommand, Command, HoverCommand, PaperCommand, StepCommand
+from rpfc.sim.commands import (
+    COMMAND_COMPONENTS,
+    COMMAND_KEYS,
+    PAPER_AMPLITUDE,
+    PAPER_COMMAND_FREQUENCY,
+    Command,
+)
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
 from rpfc.sim.criteria import CriteriaSpec
 from rpfc.sim.disturbances import (
-    ConstantDisturbance,
+    DISTURBANCE_COMPONENTS,
+    DISTURBANCE_KEYS,
+    PAPER_DISTURBANCE_FREQUENCY,
     Disturbance,
-    NoDisturbance,
-    PeriodicDisturbance,
 )
 from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, ENGINE_NAMES, FRAMES
-from rpfc.sim.loops import ControllerSpec
+from rpfc.sim.loops import ControllerSpec, LoopSettings, UserLoop
+from rpfc.sim.user import UserCommand, UserDisturbance, table_or_object
 from rpfc.sim.wind import WindSpec
 
 __all__ = [
+    "NOT_FLOWN",
+    "PAPER_DISTURBANCE_FREQUENCY",
     "CommandSpec",
     "DisturbanceSpec",
     "MismatchSpec",
     "Scenario",
     "SimulationSettings",
+    "UserCommand",
+    "UserDisturbance",
 ]
 
-#: The fitted w_d of the paper's periodic disturbance, rad/s (Table 1 prints 2 pi / 3;
-#: see docs/readings.md).
-PAPER_DISTURBANCE_FREQUENCY = 2.0 * math.pi / 10.0
+#: The declared keys that do not change a flight's record, and why (every other key
+#: does, for the kinds that read it: :data:`~rpfc.sim.commands.COMMAND_KEYS`,
+#: :data:`~rpfc.sim.disturbances.DISTURBANCE_KEYS`,
+#: :data:`~rpfc.sim.loops.LOOP_KEYS_BY_KIND`; tests/unit/test_keys_reach_engine.py
+#: perturbs each key in turn and checks it).
+NOT_FLOWN: dict[str, str] = {
+    "name": "a label",
+    "description": "a label",
+    "condition": "a label; the disturbance itself is declared in [disturbance]",
+    "simulation.engine": "chooses the engine; every engine flies the same record",
+    "controller.rotational.input_weight_fraction": "the rotational loop's input_bound is a "
+    "moment (N m), never a fraction of the weight",
+}
 
 
 @declared("simulation", ScenarioError)
@@ -97,7 +119,7 @@ class SimulationSettings:
     )
 
     @pydantic.model_validator(mode="after")
-    def _whole_samples(self) -> Any:
+    def _whole_samples(self) -> Self:
         steps = self.duration / self.dt
         check_flight(steps + 1)
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
@@ -143,22 +165,29 @@ class CommandSpec:
         default="paper",
     )
     amplitude: Vec3 = key(
-        "(c_x, c_y, c_z); for step the target position (NED)", "m", default=(2.5, 2.5, 2.0)
+        "(c_x, c_y, c_z); for step the target position (NED)", "m", default=PAPER_AMPLITUDE
     )
     angular_frequency: Number = key(
-        "w_c", "rad/s", default=2.0 * math.pi / 100.0, allow_inf_nan=False
+        "w_c", "rad/s", default=PAPER_COMMAND_FREQUENCY, allow_inf_nan=False
     )
     start: Number = key("step time (step only)", "s", default=0.0, allow_inf_nan=False)
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys this kind reads (besides ``kind``; :data:`~rpfc.sim.commands.COMMAND_KEYS`)."""
+        return COMMAND_KEYS[self.kind]
+
     def build(self) -> Command:
-        """The command component."""
-        if self.kind == "paper":
-            return PaperCommand(self.amplitude, self.angular_frequency)
-        if self.kind == "as-printed":
-            return AsPrintedCommand(self.amplitude, self.angular_frequency)
-        if self.kind == "hover":
-            return HoverCommand()
-        return StepCommand(self.amplitude, self.start)
+        """The command component of this kind, built from the keys it reads.
+
+        Returns
+        -------
+        Command
+            An instance of the kind's class in
+            :data:`~rpfc.sim.commands.COMMAND_COMPONENTS`.
+        """
+        component = COMMAND_COMPONENTS[self.kind]
+        return component(**{k: getattr(self, k) for k in component.keys})
 
 
 @declared("disturbance", ScenarioError)
@@ -207,22 +236,56 @@ class DisturbanceSpec:
         "frame of the force: body (the paper) or inertial (e.g. a wind force)", default="body"
     )
 
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The keys this kind reads (besides ``kind``;
+        :data:`~rpfc.sim.disturbances.DISTURBANCE_KEYS`)."""
+        return DISTURBANCE_KEYS[self.kind]
+
     def build(self) -> Disturbance:
-        """The disturbance component."""
-        if self.kind == "none":
-            return NoDisturbance()
-        if self.kind == "constant":
-            return ConstantDisturbance(self.force, self.moment, self.frame)
-        return PeriodicDisturbance(self.force, self.moment, self.angular_frequency, self.frame)
+        """The disturbance component of this kind, built from the keys it reads.
+
+        Returns
+        -------
+        Disturbance
+            An instance of the kind's class in
+            :data:`~rpfc.sim.disturbances.DISTURBANCE_COMPONENTS`.
+        """
+        component = DISTURBANCE_COMPONENTS[self.kind]
+        return component(**{k: getattr(self, k) for k in component.keys})
 
     def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
-        """A copy with the force and moment amplitudes multiplied by factors."""
+        """A copy with the force and moment amplitudes multiplied by factors.
+
+        Parameters
+        ----------
+        force, moment : float, optional
+            Dimensionless factors on the force and on the moment (default 1).
+
+        Returns
+        -------
+        DisturbanceSpec
+            The same kind, frame and frequency, the amplitudes scaled.
+        """
         (fx, fy, fz), (mx, my, mz) = self.force, self.moment
         return replace(
             self,
             force=(force * fx, force * fy, force * fz),
             moment=(moment * mx, moment * my, moment * mz),
         )
+
+
+if TYPE_CHECKING:
+    CommandField = CommandSpec | UserCommand
+    DisturbanceField = DisturbanceSpec | UserDisturbance
+else:
+    CommandField = Annotated[
+        CommandSpec, table_or_object(CommandSpec, UserCommand, COMMAND_COMPONENTS, "command")
+    ]
+    DisturbanceField = Annotated[
+        DisturbanceSpec,
+        table_or_object(DisturbanceSpec, UserDisturbance, DISTURBANCE_COMPONENTS, "disturbance"),
+    ]
 
 
 @declared("mismatch", ScenarioError)
@@ -265,6 +328,31 @@ class MismatchSpec:
 class Scenario:
     """A complete flight: settings, vehicle, command, disturbance, controller.
 
+    Attributes
+    ----------
+    name, description : str
+        The scenario's name (a file's stem when omitted) and one line on it.
+    condition : int or None
+        The paper's condition 1, 2 or 3, if any (a label).
+    simulation : SimulationSettings
+        Time grid, integrator and engine.
+    vehicle : QuadrotorParams
+        The vehicle the controllers are designed for (and, without ``mismatch``, flown).
+    command : CommandSpec or UserCommand
+        The position command: a declared kind, or a user's object
+        (:class:`~rpfc.sim.user.UserCommand`).
+    disturbance : DisturbanceSpec or UserDisturbance
+        The disturbance: a declared kind, or a user's object.
+    controller : ControllerSpec
+        The controller kind and its two loops (declared, or a user's law each).
+    mismatch : MismatchSpec
+        Factors on the simulated plant that the controllers do not know.
+    actuators, sensors, limits, wind : ActuatorSpec, SensorSpec, LimitsSpec, WindSpec
+        Conditions beyond the paper (:mod:`rpfc.sim.conditions`, :mod:`rpfc.sim.wind`).
+    criteria : CriteriaSpec
+        Bounds of a good flight, checked after a flight flown whole
+        (:mod:`rpfc.sim.criteria`).
+
     Examples
     --------
     >>> from rpfc.sim.presets import paper_scenario
@@ -280,8 +368,8 @@ class Scenario:
     )
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     vehicle: QuadrotorParams = field(default_factory=QuadrotorParams)
-    command: CommandSpec = field(default_factory=CommandSpec)
-    disturbance: DisturbanceSpec = field(default_factory=DisturbanceSpec)
+    command: CommandField = field(default_factory=CommandSpec)
+    disturbance: DisturbanceField = field(default_factory=DisturbanceSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     mismatch: MismatchSpec = field(default_factory=MismatchSpec)
     actuators: ActuatorSpec = field(default_factory=ActuatorSpec)
@@ -291,7 +379,7 @@ class Scenario:
     criteria: CriteriaSpec = field(default_factory=CriteriaSpec)
 
     @pydantic.model_validator(mode="after")
-    def _budgets(self) -> Any:
+    def _budgets(self) -> Self:
         """Refuse, before any work, a delay line or turbulence over the memory budget."""
         dt = self.simulation.dt
         self.actuators.delay_steps(dt)
@@ -317,7 +405,13 @@ class Scenario:
         """The cascade's limits (:mod:`rpfc.quadrotor.limits`), None without ``max_tilt``:
         the thrust stays within ``[thrust_min, thrust_max]`` of the rotors' full thrust
         ``4 C_L omega_max^2`` (and above their least ``4 C_L omega_min^2``), for the
-        controller's vehicle."""
+        controller's vehicle.
+
+        Returns
+        -------
+        CascadeLimits or None
+            Tilt limit (rad), thrust bounds (N) and rotor speed bounds (rad/s).
+        """
         lim, act = self.limits, self.actuators
         if lim.max_tilt is None:
             return None
@@ -332,7 +426,21 @@ class Scenario:
         )
 
     def flight_controller(self) -> FlightControllerDesign:
-        """Design both loops on the linear models of this scenario's vehicle."""
+        """Design both loops on the linear models of this scenario's vehicle.
+
+        Returns
+        -------
+        FlightControllerDesign
+            Both loops' designs, the vehicle and the cascade limits.
+
+        Raises
+        ------
+        ScenarioError
+            A loop's settings do not give a design (naming the loop).
+        """
+        from rpfc.quadrotor.cascade import FlightControllerDesign
+        from rpfc.quadrotor.models import rotational_model, translational_model
+
         dt = self.simulation.dt
         kind = self.controller.kind
         weight = self.vehicle.mass * self.vehicle.gravity
@@ -352,14 +460,20 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dictionary in the file schema (round-trips via
         :func:`~rpfc.load_scenario`): lists for vectors, no None values, the optional
-        sections only where they differ from their defaults."""
+        sections only where they differ from their defaults.
+
+        Returns
+        -------
+        dict
+            Section name -> table (a user's object as ``{kind = "custom", object}``).
+        """
         d: dict[str, Any] = {"name": self.name}
         if self.description:
             d["description"] = self.description
         if self.condition is not None:
             d["condition"] = self.condition
         for section in ("simulation", "vehicle", "command", "disturbance", "controller"):
-            d[section] = _plain(asdict(getattr(self, section)))
+            d[section] = _plain(_table(getattr(self, section)))
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
         for section in ("actuators", "sensors", "limits", "criteria"):
@@ -371,8 +485,47 @@ class Scenario:
         return d
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with top-level fields replaced (``dataclasses.replace``)."""
+        """A copy with top-level fields replaced (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            Section or key name -> new value (validated as in the constructor).
+
+        Returns
+        -------
+        Scenario
+            The validated copy.
+        """
         return replace(self, **changes)
+
+
+def _table(
+    section: SimulationSettings
+    | QuadrotorParams
+    | CommandSpec
+    | UserCommand
+    | DisturbanceSpec
+    | UserDisturbance
+    | ControllerSpec
+    | LoopSettings
+    | UserLoop,
+) -> dict[str, Any]:
+    """A section as a table; a user's object as ``{kind, object}`` (its repr: such a
+    scenario is described, not written back to a file)."""
+    if isinstance(section, (UserCommand, UserDisturbance)):
+        return {"kind": section.kind, "object": repr(section.component)}
+    if isinstance(section, ControllerSpec):
+        return {
+            name: _table(value) if name != "kind" else value
+            for name, value in ((f, getattr(section, f)) for f in ("kind", *LOOPS))
+        }
+    if isinstance(section, UserLoop):
+        return {"kind": section.kind, "object": repr(section.law)}
+    return asdict(section)
+
+
+LOOPS = ("translational", "rotational")
 
 
 def _plain(v: Any) -> Any:

@@ -30,12 +30,11 @@ the vehicle's own velocity is not modelled), with ``k_w`` = ``drag`` in N s/m.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Self
 
 import numpy as np
 import pydantic
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 from rpfc.budget import check_turbulence
 from rpfc.errors import ScenarioError
@@ -114,6 +113,7 @@ def dryden_velocity(
     >>> v.shape
     (1000, 3)
     """
+    import scipy.linalg
     import scipy.signal
 
     if airspeed <= 0:
@@ -130,7 +130,7 @@ def dryden_velocity(
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A * dt
         M[:n, n:] = B * dt
-        E = expm(M) if np.all(np.isfinite(M)) else M
+        E = scipy.linalg.expm(M) if np.all(np.isfinite(M)) else M
         if not np.all(np.isfinite(E)):
             raise ScenarioError(
                 f"wind.airspeed ({airspeed} m/s) gives a Dryden filter that overflows at "
@@ -229,7 +229,7 @@ class WindSpec:
     seed: Integer = key("seed of the turbulence generator", default=0, ge=0)
 
     @pydantic.model_validator(mode="after")
-    def _turbulence_needs(self) -> Any:
+    def _turbulence_needs(self) -> Self:
         if self.turbulence != "none" and self.airspeed <= 0:
             raise ValueError("airspeed must be positive for turbulence")
         if self.turbulence == "custom" and self.w20 <= 0:
