@@ -10,8 +10,10 @@ and the loop transfer, in python-control's negative-feedback convention, is
 ``L(z) = -Ko (z I - Ao)^-1 Bo`` (m x m); closing ``v = u`` gives back the closed loop.
 
 * Per channel ``i`` (loop-at-a-time, the other channels closed): the SISO loop ``L_i``,
-  its gain margin, phase margin, stability margin, as ``control.stability_margins``
-  defines them, and its disk margin.
+  its gain margins (upper and lower), phase margin, delay margin, stability margin and
+  disk margin on the whole unit circle, ``z = 1`` and ``z = -1`` included
+  (:mod:`rpfc.analysis.margins`; ``control.stability_margins`` defines them the same way
+  but stops short of the Nyquist frequency).
 * The whole loop: ``S = (I + L)^-1``, ``T = I - S``; ``Ms = max sigma_max(S)``,
   ``Mt = max sigma_max(T)``; and the multiloop disk margin (balanced, skew 0): the
   smallest ``alpha = 1 / mu(S - I/2)`` over frequency, mu for one complex scalar per
@@ -19,7 +21,12 @@ and the loop transfer, in python-control's negative-feedback convention, is
   here the D-scaled upper bound ``min_D sigma_max(D M D^-1)`` is minimised directly, a
   convex problem in ``log D``; for two or three channels it is mu itself).
 
-Frequencies are in rad/s, on ``(0, pi / dt]``; margins in dB and degrees.
+Frequencies are in rad/s, on ``[0, pi / dt]``; margins in dB and degrees.
+
+Margins belong to a stable loop: the report carries the verdict of the loop it measured
+(on the given plant) and, unless it is STABLE, prints no margin and exports them as
+null (a margin of an unstable or marginal loop does not say how far it is from
+instability).
 """
 
 from __future__ import annotations
@@ -32,6 +39,14 @@ import scipy.optimize
 from numpy.typing import NDArray
 
 from rpfc.analysis.loop import check_plant, design_of
+from rpfc.analysis.margins import (
+    ChannelMargins,
+    default_omega,
+    disk_margin_from_alpha,
+    frequency_grid,
+    siso_margins,
+)
+from rpfc.control.augmented import MARGINAL_TOLERANCE, stability_verdict
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
@@ -40,6 +55,7 @@ __all__ = [
     "ChannelMargins",
     "LoopTransfer",
     "RobustnessReport",
+    "default_omega",
     "disk_margin_from_alpha",
     "loop_transfer",
     "robustness",
@@ -121,30 +137,6 @@ def loop_transfer(controller: object, plant: DiscreteModel | None = None) -> Loo
     return LoopTransfer(A, B, -K, p.dt)
 
 
-def disk_margin_from_alpha(alpha: float, skew: float = 0.0) -> tuple[float, float]:
-    """Disk-based gain margin (dB) and phase margin (deg) of a disk margin ``alpha``.
-
-    The formulas of ``control.disk_margins``: the disk's real-axis intercepts
-    ``gamma_min = (1 - alpha (1 - skew) / 2) / (1 + alpha (1 + skew) / 2)`` and
-    ``gamma_max = (1 + alpha (1 - skew) / 2) / (1 - alpha (1 + skew) / 2)``.
-
-    Examples
-    --------
-    >>> [round(v, 4) for v in disk_margin_from_alpha(0.5)]
-    [4.4370, 28.0725]
-    """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gmin = (1 - 0.5 * alpha * (1 - skew)) / (1 + 0.5 * alpha * (1 + skew))
-        gmax = (1 + 0.5 * alpha * (1 - skew)) / (1 - 0.5 * alpha * (1 + skew))
-        dgm = float(20 * np.log10(np.minimum(1 / gmin, gmax)))
-    if np.isnan(dgm):
-        dgm = float("inf")
-    if np.isinf(gmax):
-        return dgm, 90.0
-    c = (1 + gmin * gmax) / (gmin + gmax)
-    return dgm, float("inf") if abs(c) >= 1.0 else float(np.degrees(np.arccos(c)))
-
-
 def _mu_upper(M: NDArray[np.complexfloating[Any, Any]]) -> float:
     """``min_D sigma_max(D M D^-1)`` over positive diagonal D (one complex scalar per channel)."""
     m = M.shape[0]
@@ -167,60 +159,20 @@ def _mu_upper(M: NDArray[np.complexfloating[Any, Any]]) -> float:
     return float(min(best.fun, f(x0)))
 
 
-def _peak_mu(M: NDArray[np.complexfloating[Any, Any]]) -> float:
-    """``max_k mu(M[k])`` over the grid; the D-scaled bound at each frequency is at most
-    ``sigma_max(M[k])``, so frequencies are visited by decreasing sigma_max and the search
-    stops when that bound falls below the best value found (the same maximum, sooner)."""
+def _peak_mu(M: NDArray[np.complexfloating[Any, Any]]) -> tuple[float, int]:
+    """``max_k mu(M[k])`` over the grid and its index; the D-scaled bound at each frequency
+    is at most ``sigma_max(M[k])``, so frequencies are visited by decreasing sigma_max and
+    the search stops when that bound falls below the best value found (the same maximum,
+    sooner)."""
     upper = np.linalg.norm(M, 2, axis=(1, 2))
-    best = 0.0
+    best, at = 0.0, 0
     for k in np.argsort(-upper, kind="stable"):
         if upper[k] <= best:
             break
-        best = max(best, _mu_upper(M[k]))
-    return best
-
-
-@dataclass(frozen=True)
-class ChannelMargins:
-    """Loop-at-a-time margins of one plant-input channel (the other channels closed).
-
-    Attributes
-    ----------
-    gain_margin : float
-        Factor (``inf``: no phase crossover); ``gain_margin_db`` in dB.
-    phase_margin : float
-        Degrees (``inf``: no gain crossover).
-    stability_margin : float
-        Smallest ``|1 + L_i|`` (dimensionless).
-    phase_crossover, gain_crossover : float or None
-        Frequencies of the gain and phase margins, rad/s.
-    disk_margin : float
-        Balanced disk margin alpha of the channel.
-    disk_gain_margin, disk_phase_margin : float
-        dB and degrees.
-    phase_crossovers, gain_margins : tuple of float
-        Every phase crossover on the grid (rad/s) and its gain margin (factor).
-    gain_crossovers, phase_margins : tuple of float
-        Every gain crossover on the grid (rad/s) and its phase margin (deg).
-    """
-
-    gain_margin: float
-    phase_margin: float
-    stability_margin: float
-    phase_crossover: float | None
-    gain_crossover: float | None
-    disk_margin: float
-    disk_gain_margin: float
-    disk_phase_margin: float
-    phase_crossovers: tuple[float, ...] = ()
-    gain_margins: tuple[float, ...] = ()
-    gain_crossovers: tuple[float, ...] = ()
-    phase_margins: tuple[float, ...] = ()
-
-    @property
-    def gain_margin_db(self) -> float:
-        """Gain margin in dB."""
-        return float(20 * np.log10(self.gain_margin)) if self.gain_margin > 0 else -np.inf
+        v = _mu_upper(M[k])
+        if v > best:
+            best, at = v, int(k)
+    return best, at
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,12 +183,20 @@ class RobustnessReport:
     ----------
     loop : LoopTransfer
     omega : ndarray
-        The frequency grid, rad/s.
+        The frequency grid, rad/s (with 0, pi / dt and points near the loop's poles).
     channels : tuple of ChannelMargins
     Ms, Mt : float
         Peaks of ``sigma_max(S)`` and ``sigma_max(T)`` (dimensionless).
     disk_margin, disk_gain_margin, disk_phase_margin : float
         Multiloop (all channels at once) balanced disk margin, dB, degrees.
+    verdict : str
+        "STABLE", "MARGINAL" or "UNSTABLE": of the closed loop ``Ao - Bo Co`` the margins
+        were measured on. Margins are meaningful only when it is STABLE
+        (:attr:`meaningful`).
+    spectral_radius : float
+        Of that closed loop.
+    disk_frequency : float or None
+        Where the multiloop disk margin is reached, rad/s.
     """
 
     loop: LoopTransfer
@@ -247,14 +207,29 @@ class RobustnessReport:
     disk_margin: float
     disk_gain_margin: float
     disk_phase_margin: float
+    verdict: str = "STABLE"
+    spectral_radius: float = 0.0
+    disk_frequency: float | None = None
+
+    @property
+    def meaningful(self) -> bool:
+        """True iff the loop is STABLE, so that its margins say how far it is from
+        instability."""
+        return self.verdict == "STABLE"
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary (``None`` for an infinite margin)."""
+        """A JSON-ready dictionary (``None`` for an infinite margin; every margin None and
+        ``margins_meaningful`` false unless the loop is STABLE)."""
 
         def num(v: float | None) -> float | None:
+            if not self.meaningful:
+                return None
             return None if v is None or not np.isfinite(v) else float(v)
 
         return {
+            "verdict": self.verdict,
+            "spectral_radius": float(self.spectral_radius),
+            "margins_meaningful": self.meaningful,
             "Ms": num(self.Ms),
             "Mt": num(self.Mt),
             "disk_margin": num(self.disk_margin),
@@ -263,7 +238,11 @@ class RobustnessReport:
             "channels": [
                 {
                     "gain_margin_db": num(c.gain_margin_db),
+                    "upper_gain_margin_db": num(c.upper_gain_margin_db),
+                    "lower_gain_margin_db": num(c.lower_gain_margin_db),
                     "phase_margin_deg": num(c.phase_margin),
+                    "delay_margin_s": num(c.delay_margin),
+                    "delay_margin_samples": num(c.delay_margin_samples),
                     "stability_margin": num(c.stability_margin),
                     "phase_crossover_rad_s": num(c.phase_crossover),
                     "gain_crossover_rad_s": num(c.gain_crossover),
@@ -277,19 +256,35 @@ class RobustnessReport:
 
     def __str__(self) -> str:
         def f(v: float | None, unit: str = "") -> str:
-            return "inf" if v is None or not np.isfinite(v) else f"{v:.4g}{unit}"
+            if v is None:
+                return "-"
+            return ("inf" if v > 0 else "-inf") if not np.isfinite(v) else f"{v:.4g}{unit}"
 
+        head = "Robustness (loop broken at the plant input):"
+        if not self.meaningful:
+            return (
+                f"{head}\n  no margins: this closed loop is {self.verdict} (spectral radius "
+                f"{self.spectral_radius:.6g}); gain, phase, delay and disk margins measure the "
+                "distance of a STABLE loop from instability and mean nothing here"
+            )
         lines = [
-            "Robustness (loop broken at the plant input):",
+            head,
             f"  Ms = {f(self.Ms)}, Mt = {f(self.Mt)}; multiloop disk margin alpha = "
             f"{f(self.disk_margin)} ({f(self.disk_gain_margin, ' dB')}, "
             f"{f(self.disk_phase_margin, ' deg')})",
         ]
         for i, c in enumerate(self.channels):
+            both = (
+                f" (upper {f(c.upper_gain_margin_db, ' dB')}, lower "
+                f"{f(c.lower_gain_margin_db, ' dB')})"
+                if c.lower_gain_margin > 0.0
+                else ""
+            )
             lines.append(
                 f"  channel {i}: GM = {f(c.gain_margin_db, ' dB')} at {f(c.phase_crossover)} "
-                f"rad/s, PM = {f(c.phase_margin, ' deg')} at {f(c.gain_crossover)} rad/s, "
-                f"disk margin {f(c.disk_margin)}"
+                f"rad/s{both}, PM = {f(c.phase_margin, ' deg')} at {f(c.gain_crossover)} "
+                f"rad/s, delay margin {f(c.delay_margin, ' s')} "
+                f"({f(c.delay_margin_samples)} samples), disk margin {f(c.disk_margin)}"
             )
         return "\n".join(lines)
 
@@ -306,95 +301,44 @@ class RobustnessReport:
         return nyquist_figure(self, path)
 
 
-def default_omega(dt: float, points: int = 4000) -> FloatArray:
-    """Log-spaced grid from ``1e-6 pi / dt`` to ``pi / dt`` (the Nyquist frequency), rad/s."""
-    nyq = np.pi / dt
-    return np.logspace(np.log10(nyq * 1e-6), np.log10(nyq), points)
-
-
-def _crossings(fun: Any, w: FloatArray, vals: FloatArray) -> list[float]:
-    """Roots of ``fun`` between grid points where ``vals = fun(w)`` changes sign."""
-    out = [float(w[k]) for k in np.flatnonzero(vals == 0.0)]
-    for k in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
-        out.append(float(scipy.optimize.brentq(fun, w[k], w[k + 1], xtol=1e-14, rtol=1e-15)))
-    return sorted(out)
-
-
-def _siso_margins(L: LoopTransfer, w: FloatArray) -> ChannelMargins:
-    """Margins of a SISO loop on the grid, with the conventions of control.stability_margins."""
-
-    def resp(v: float) -> complex:
-        if v == 0.0:
-            dc = _dc_gain(L)
-            return complex(np.inf if dc is None else dc)
-        return complex(L.response([v])[0, 0, 0])
-
-    # Below the Nyquist frequency only: control.stability_margins keeps angles in [0, pi).
-    w = w[w < np.pi / L.dt * (1 - 1e-12)]
-    Lw = L.response(w)[:, 0, 0]
-    # phase crossovers: Im L = 0 with Re L <= 0; GM = 1 / |L| there
-    w180 = tuple(v for v in _crossings(lambda v: resp(v).imag, w, Lw.imag) if resp(v).real <= 0)
-    dc = _dc_gain(L)
-    if dc is not None and dc <= 0.0:  # control.stability_margins counts omega = 0 too
-        w180 = (0.0, *w180)
-    gms = np.array([1.0 / abs(resp(v)) if resp(v) != 0 else np.inf for v in w180])
-    # gain crossovers: |L| = 1; PM = angle(L) mod 360 - 180
-    wc = tuple(_crossings(lambda v: abs(resp(v)) - 1.0, w, np.abs(Lw) - 1.0))
-    pms = np.array([np.remainder(np.degrees(np.angle(resp(v))), 360.0) - 180.0 for v in wc])
-    if gms.size and not np.all(np.isinf(gms)):
-        k = int(np.argmin(np.abs(np.log(gms))))
-        gm, wpc = float(gms[k]), w180[k]
-    else:
-        gm, wpc = float("inf"), None
-    if pms.size:
-        k = int(np.argmin(np.abs(pms)))
-        pm, wgc = float(pms[k]), wc[k]
-    else:
-        pm, wgc = float("inf"), None
-    sm = _refined_min(lambda v: abs(1.0 + resp(v)), w, np.abs(1.0 + Lw))
-    dm = 1.0 / float(np.max(np.abs(1.0 / (1.0 + Lw) - 0.5)))  # balanced disk (skew 0)
-    dgm, dpm = disk_margin_from_alpha(dm)
-    return ChannelMargins(
-        gain_margin=gm,
-        phase_margin=pm,
-        stability_margin=sm,
-        phase_crossover=wpc,
-        gain_crossover=wgc,
-        disk_margin=dm,
-        disk_gain_margin=dgm,
-        disk_phase_margin=dpm,
-        phase_crossovers=w180,
-        gain_margins=tuple(float(g) for g in gms),
-        gain_crossovers=wc,
-        phase_margins=tuple(float(v) for v in pms),
-    )
-
-
-def _dc_gain(L: LoopTransfer) -> float | None:
-    """``L(1)`` of a SISO loop, or None when it has a pole at z = 1 (an integrator)."""
-    M = np.eye(L.A.shape[0]) - L.A
-    if np.linalg.cond(M) > 1e12:
-        return None
-    return float((L.C @ np.linalg.solve(M, L.B))[0, 0])
-
-
-def _refined_min(fun: Any, w: FloatArray, vals: FloatArray) -> float:
-    """Minimum of ``fun``: the grid's smallest ``vals`` refined between its neighbours."""
-    k = int(np.argmin(vals))
-    lo, hi = w[max(k - 1, 0)], w[min(k + 1, w.size - 1)]
-    if hi <= lo:
-        return float(vals[k])
-    res = scipy.optimize.minimize_scalar(
-        fun, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13 * hi}
-    )
-    return float(min(res.fun, vals[k]))
+def _response(L: LoopTransfer, w: FloatArray) -> tuple[ComplexArray, NDArray[np.bool_]]:
+    """``L`` at each frequency (the ends at the real z = 1, -1) and where it is finite
+    (False at a pole on the unit circle, e.g. an integrator's z = 1)."""
+    nyq = np.pi / L.dt
+    out = np.zeros((w.size, L.m, L.m), dtype=np.complex128)
+    ok = np.ones(w.size, dtype=bool)
+    n = L.A.shape[0]
+    for k, v in enumerate(w):
+        z = 1.0 if v == 0.0 else (-1.0 if v == nyq else np.exp(1j * v * L.dt))
+        M = z * np.eye(n) - L.A
+        if np.linalg.cond(M) > 1e14:
+            ok[k] = False
+            continue
+        out[k] = L.C @ np.linalg.solve(M, L.B)
+    return out, ok
 
 
 def _sigma_max(L: LoopTransfer, v: float, which: str) -> float:
-    Lw = L.response([v])[0]
-    S = np.linalg.inv(np.eye(L.m) + Lw)
+    Lw, ok = _response(L, np.array([v]))
+    if not ok[0]:
+        return 0.0 if which == "S" else 1.0
+    S = np.linalg.inv(np.eye(L.m) + Lw[0])
     M = S if which == "S" else np.eye(L.m) - S
     return float(np.linalg.norm(M, 2))
+
+
+def _refined_max(fun: Any, w: FloatArray, vals: FloatArray) -> tuple[float, float]:
+    k = int(np.argmax(vals))
+    best, at = float(vals[k]), float(w[k])
+    lo, hi = w[max(k - 1, 0)], w[min(k + 1, w.size - 1)]
+    if hi > lo:
+        res = scipy.optimize.minimize_scalar(
+            lambda v: -fun(v), bounds=(lo, hi), method="bounded",
+            options={"xatol": 1e-13 * max(hi, 1.0)},
+        )  # fmt: skip
+        if -float(res.fun) > best:
+            best, at = -float(res.fun), float(res.x)
+    return best, at
 
 
 def robustness(
@@ -402,6 +346,7 @@ def robustness(
     plant: DiscreteModel | None = None,
     *,
     omega: ArrayLikeFloat = None,
+    tolerance: float = MARGINAL_TOLERANCE,
 ) -> RobustnessReport:
     """Margins of a controller's loop on ``plant`` (default the design model).
 
@@ -409,12 +354,15 @@ def robustness(
     ----------
     controller : PFC, RPFC or their design
     plant : DiscreteModel, optional
-        The plant the loop is closed on (same n, m, dt).
+        The true plant the loop is closed on (same n, m, dt): a plant other than the
+        design model gives the margins under that mismatch.
     omega : array_like, optional
-        Frequencies, rad/s, in ``(0, pi / dt]`` (default :func:`default_omega`). The
-        disk margins are the worst case over this grid (as ``control.disk_margins``);
-        crossovers are refined between grid points, the peaks Ms, Mt and the
-        stability margin around the worst grid point.
+        Frequencies, rad/s, in ``(0, pi / dt]`` (default :func:`default_omega`); 0,
+        pi / dt and points near the loop's poles are added. Crossovers are refined
+        between grid points (Brent), the peaks Ms, Mt, the stability margin and the disk
+        margins around their worst grid point.
+    tolerance : float, optional
+        The MARGINAL band of the verdict (:func:`~rpfc.control.augmented.stability_verdict`).
 
     Returns
     -------
@@ -425,8 +373,8 @@ def robustness(
     >>> from rpfc import DiscreteModel, PFC
     >>> m = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
     >>> rep = robustness(PFC(m, (80, 90, 150), 0.2))
-    >>> round(rep.channels[0].phase_margin, 2) > 30, rep.Ms >= 1.0
-    (True, True)
+    >>> rep.verdict, round(rep.channels[0].phase_margin, 2) > 30, rep.Ms >= 1.0
+    ('STABLE', True, True)
     """
     L = loop_transfer(controller, plant)
     w = default_omega(L.dt) if omega is None else np.asarray(omega, dtype=np.float64).ravel()
@@ -434,22 +382,51 @@ def robustness(
         raise DesignError("omega must be at least 2 increasing positive frequencies (rad/s)")
     if w[-1] > np.pi / L.dt * (1 + 1e-12):
         raise DesignError(f"omega must not exceed the Nyquist frequency pi / dt = {np.pi / L.dt:g}")
-    channels = tuple(_siso_margins(L.channel(i), w) for i in range(L.m))
-    Lw = L.response(w)
-    S = np.linalg.inv(np.eye(L.m)[None] + Lw)
+    w = np.minimum(w, np.pi / L.dt)
+    rho = float(np.max(np.abs(np.linalg.eigvals(L.A - L.B @ L.C))))
+    verdict = stability_verdict(rho, tolerance)
+    channels = tuple(siso_margins(L.channel(i), w) for i in range(L.m))
+    grid = frequency_grid(L.A, L.dt, w)
+    Lw, ok = _response(L, grid)
+    grid, Lw = grid[ok], Lw[ok]
+    eye = np.eye(L.m)
+    S = np.linalg.inv(eye[None] + Lw)
     sv_S = np.linalg.norm(S, 2, axis=(1, 2))
-    sv_T = np.linalg.norm(np.eye(L.m)[None] - S, 2, axis=(1, 2))
-    Ms = -_refined_min(lambda v: -_sigma_max(L, v, "S"), w, -sv_S)
-    Mt = -_refined_min(lambda v: -_sigma_max(L, v, "T"), w, -sv_T)
-    alpha = 1.0 / _peak_mu(S - 0.5 * np.eye(L.m)[None])
+    sv_T = np.linalg.norm(eye[None] - S, 2, axis=(1, 2))
+    Ms, _ = _refined_max(lambda v: _sigma_max(L, v, "S"), grid, sv_S)
+    Mt, _ = _refined_max(lambda v: _sigma_max(L, v, "T"), grid, sv_T)
+    if L.m == 1:
+        alpha, wdm = channels[0].disk_margin, channels[0].disk_frequency
+    else:
+        peak, k = _peak_mu(S - 0.5 * eye[None])
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+
+        def mu_at(v: float) -> float:
+            Lv, fine = _response(L, np.array([v]))
+            if not fine[0]:
+                return 0.5
+            return _mu_upper(np.linalg.inv(eye + Lv[0]) - 0.5 * eye)
+
+        wdm = float(grid[k])
+        if hi > lo:
+            res = scipy.optimize.minimize_scalar(
+                lambda v: -mu_at(v), bounds=(lo, hi), method="bounded",
+                options={"xatol": 1e-12 * max(hi, 1.0)},
+            )  # fmt: skip
+            if -float(res.fun) > peak:
+                peak, wdm = -float(res.fun), float(res.x)
+        alpha = float("inf") if peak == 0.0 else 1.0 / peak
     dgm, dpm = disk_margin_from_alpha(alpha)
     return RobustnessReport(
         loop=L,
         omega=w,
-        channels=tuple(channels),
+        channels=channels,
         Ms=Ms,
         Mt=Mt,
         disk_margin=alpha,
         disk_gain_margin=dgm,
         disk_phase_margin=dpm,
+        verdict=verdict,
+        spectral_radius=rho,
+        disk_frequency=wdm,
     )
