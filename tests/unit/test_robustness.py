@@ -93,20 +93,37 @@ def test_gain_and_phase_margins_equal_control_stability_margins(case):
     for i, ch in enumerate(rep.channels):
         sys = rep.loop.channel(i).to_statespace()
         (w180, gm), (wc, pm) = _oracle(sys, rep.omega[0], nyq)
-        np.testing.assert_allclose(sorted(ch.phase_crossovers), sorted(w180), rtol=TOL)
-        np.testing.assert_allclose(sorted(ch.gain_margins), sorted(gm), rtol=TOL, atol=TOL)
+        # python-control stops short of the Nyquist frequency (z = -1) and below the grid
+        inner = [
+            (v, g)
+            for v, g in zip(ch.phase_crossovers, ch.gain_margins, strict=True)
+            if v < nyq * (1 - 1e-12) and (v == 0.0 or v >= rep.omega[0])
+        ]
+        np.testing.assert_allclose(sorted(v for v, _ in inner), sorted(w180), rtol=TOL)
+        np.testing.assert_allclose(sorted(g for _, g in inner), sorted(gm), rtol=TOL, atol=TOL)
         np.testing.assert_allclose(sorted(ch.gain_crossovers), sorted(wc), rtol=TOL)
         np.testing.assert_allclose(sorted(ch.phase_margins), sorted(pm), atol=TOL)
         assert len(ch.phase_margins) >= 1
+        # the z = -1 crossing python-control misses: L(-1) real and negative
+        Lm1 = complex(sys(-1.0))
+        at_nyq = [g for v, g in zip(ch.phase_crossovers, ch.gain_margins, strict=True) if v == nyq]
+        if Lm1.real < 0:
+            assert at_nyq == [pytest.approx(1 / abs(Lm1), rel=1e-12)]
+        else:
+            assert at_nyq == []
 
 
 def test_disk_margins_equal_control_disk_margins(case):
     _, _, rep = case
     for i, ch in enumerate(rep.channels):
-        dm, dgm, dpm = control.disk_margins(rep.loop.channel(i).to_statespace(), rep.omega)
+        sys = rep.loop.channel(i).to_statespace()
+        # at the worst frequency rpfc finds, python-control's disk margin is rpfc's ...
+        dm, dgm, dpm = control.disk_margins(sys, np.array([ch.disk_frequency]))
         assert ch.disk_margin == pytest.approx(dm, abs=TOL)
         assert ch.disk_gain_margin == pytest.approx(dgm, abs=TOL)
         assert ch.disk_phase_margin == pytest.approx(dpm, abs=TOL)
+        # ... and on the grid alone (no refinement, no z = +-1) it is no smaller
+        assert control.disk_margins(sys, rep.omega)[0] >= ch.disk_margin - 1e-12
     if rep.loop.m == 1:
         assert rep.disk_margin == pytest.approx(rep.channels[0].disk_margin, abs=1e-12)
 
@@ -114,7 +131,7 @@ def test_disk_margins_equal_control_disk_margins(case):
 def test_multiloop_disk_margin_equals_control_disk_margins():
     pytest.importorskip("slycot")  # python-control's MIMO disk margins use slycot's ab13md
     rep = robustness(CASES["two-mass-rpfc"]())
-    dm, dgm, dpm = control.disk_margins(rep.loop.to_statespace(), rep.omega)
+    dm, dgm, dpm = control.disk_margins(rep.loop.to_statespace(), np.array([rep.disk_frequency]))
     assert rep.disk_margin == pytest.approx(dm, abs=TOL)
     assert rep.disk_gain_margin == pytest.approx(dgm, abs=TOL)
     assert rep.disk_phase_margin == pytest.approx(dpm, abs=TOL)
@@ -174,7 +191,7 @@ def test_three_channel_disk_margin_equals_control_disk_margins():
     S = np.hstack([np.eye(3), 0.5 * np.eye(3)])
     ctrl = RPFC(m, (40, 60, 100), 0.2, S, (40, 60, 100), 0.3)
     rep = robustness(ctrl, omega=np.geomspace(1e-3, np.pi / 0.01, 600))
-    dm, dgm, dpm = control.disk_margins(rep.loop.to_statespace(), rep.omega)
+    dm, dgm, dpm = control.disk_margins(rep.loop.to_statespace(), np.array([rep.disk_frequency]))
     assert rep.disk_margin == pytest.approx(dm, abs=TOL)
     assert rep.disk_gain_margin == pytest.approx(dgm, abs=TOL)
     assert rep.disk_phase_margin == pytest.approx(dpm, abs=TOL)

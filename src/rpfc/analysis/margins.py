@@ -13,7 +13,12 @@ Here, on ``omega`` in ``[0, pi / dt]``:
   ``z = 1`` and ``z = -1``; gain margins ``k = 1 / |L|`` there;
 * gain crossovers ``|L| = 1`` likewise; phase margins ``angle(L) mod 360 - 180``;
 * the delay margin: the smallest extra delay ``tau`` with ``omega_c tau = PM`` (mod
-  2 pi) over the gain crossovers, in s and in samples (``tau / dt``, fractional);
+  2 pi) over the gain crossovers, in s and in samples (``tau / dt``, fractional; the
+  classical definition, as MATLAB's ``allmargin``). A fractional delay is not a rational
+  discrete system, and where ``|L(-1)| >= 1`` a whole sample of delay can destabilise the
+  loop before ``tau``; so the whole samples the loop tolerates are also counted exactly,
+  from the eigenvalues of the loop with ``d = 1, 2, ...`` delay states
+  (``delay_samples_tolerated``, up to :data:`DELAY_SCAN_LIMIT`);
 * the stability margin ``min |1 + L|`` and the balanced disk margin
   ``alpha = 1 / max |1 / (1 + L) - 1/2|`` (skew 0), refined around their worst grid point.
 
@@ -39,8 +44,10 @@ if TYPE_CHECKING:
     from rpfc.analysis.robustness import LoopTransfer
 
 __all__ = [
+    "DELAY_SCAN_LIMIT",
     "ChannelMargins",
     "default_omega",
+    "delayed_loop",
     "disk_margin_from_alpha",
     "frequency_grid",
     "siso_margins",
@@ -48,6 +55,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
+
+#: Whole samples of extra delay checked by eigenvalues for ``delay_samples_tolerated``.
+DELAY_SCAN_LIMIT = 50
 
 
 def default_omega(dt: float, points: int = 4000) -> FloatArray:
@@ -149,6 +159,10 @@ class ChannelMargins:
         Sampling time, s.
     disk_frequency, stability_margin_frequency : float or None
         Where the disk margin and the stability margin are reached, rad/s.
+    delay_samples_tolerated : int
+        Largest ``d`` such that the loop with 0, 1, ..., d whole samples of extra delay at
+        the plant input is stable (eigenvalues; at most :data:`DELAY_SCAN_LIMIT`, which
+        then means "at least"; -1 for a loop that is not stable).
     """
 
     gain_margin: float
@@ -169,6 +183,7 @@ class ChannelMargins:
     dt: float = 1.0
     disk_frequency: float | None = None
     stability_margin_frequency: float | None = None
+    delay_samples_tolerated: int = -1
 
     @property
     def gain_margin_db(self) -> float:
@@ -259,6 +274,36 @@ def _extreme(fun: Callable[[float], float], w: FloatArray, vals: FloatArray) -> 
     return best, at
 
 
+def delayed_loop(L: LoopTransfer, d: int) -> FloatArray:
+    """Closed-loop matrix of ``L`` with ``d`` whole samples of delay at the plant input:
+    ``s+ = A s + B q_d``, ``q_1+ = -C s``, ``q_(j+1)+ = q_j``.
+
+    Examples
+    --------
+    >>> from rpfc.analysis.robustness import LoopTransfer
+    >>> one = np.eye(1)
+    >>> delayed_loop(LoopTransfer(0.5 * one, one, 0.2 * one, 1.0), 1).tolist()
+    [[0.5, 1.0], [-0.2, 0.0]]
+    """
+    n = L.A.shape[0]
+    if d == 0:
+        return L.A - L.B @ L.C
+    M = np.zeros((n + d, n + d))
+    M[:n, :n] = L.A
+    M[:n, n + d - 1] = L.B[:, 0]
+    M[n, :n] = -L.C[0]
+    for j in range(1, d):
+        M[n + j, n + j - 1] = 1.0
+    return M
+
+
+def _tolerated(L: LoopTransfer, limit: int) -> int:
+    for d in range(limit + 1):
+        if float(np.max(np.abs(np.linalg.eigvals(delayed_loop(L, d))))) >= 1.0:
+            return d - 1
+    return limit
+
+
 def siso_margins(L: LoopTransfer, omega: FloatArray) -> ChannelMargins:
     """Margins of a SISO loop on the unit circle (module docstring), ``omega`` in rad/s."""
     dt = L.dt
@@ -331,5 +376,8 @@ def siso_margins(L: LoopTransfer, omega: FloatArray) -> ChannelMargins:
         dt=dt,
         disk_frequency=wdm,
         stability_margin_frequency=wsm,
+        delay_samples_tolerated=_tolerated(
+            L, int(min(DELAY_SCAN_LIMIT, np.ceil(delay / dt) + 1 if np.isfinite(delay) else DELAY_SCAN_LIMIT))
+        ),
     )
 
