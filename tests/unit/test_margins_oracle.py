@@ -180,8 +180,12 @@ def test_dc_motor_rpfc_gain_margin_is_at_z_minus_1():
         ),
         lambda: RPFC(
             DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01),
-            (80, 90, 150), 0.2, [[1.0, 10.0]], (100, 110, 200), 0.5,
-        ),  # fmt: skip
+            (80, 90, 150),
+            0.2,
+            [[1.0, 10.0]],
+            (100, 110, 200),
+            0.5,
+        ),
     ],
     ids=["dc-motor-pfc", "maglev-pfc", "double-integrator-rpfc"],
 )
@@ -196,9 +200,13 @@ def test_unstable_loop_prints_no_margins():
     c = PFC(m, (10, 20, 40), 0.05)
     bad = DiscreteModel(m.A * 1.2, m.B, m.C, m.dt)  # a true plant the loop cannot hold
     rep = robustness(c, bad)
-    assert rep.verdict == "UNSTABLE" and rep.spectral_radius > 1.0
+    assert rep.verdict == "UNSTABLE"
+    assert rep.spectral_radius > 1.0
     text = str(rep)
-    assert "no margins" in text and "UNSTABLE" in text and "Ms =" not in text
+    assert "no margins" in text
+    assert "UNSTABLE" in text
+    assert "Ms =" not in text
     d = rep.to_dict()
-    assert d["margins_meaningful"] is False and d["disk_margin"] is None
+    assert d["margins_meaningful"] is False
+    assert d["disk_margin"] is None
     assert all(v is None for ch in d["channels"] for v in ch.values())

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from rpfc.control.controllers import PFC, RPFC
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
+from rpfc.control.stability import check_plant as _check_plant
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
@@ -43,20 +44,9 @@ def design_of(controller: object) -> PFCDesign | RPFCDesign:
 
 
 def check_plant(design: PFCDesign | RPFCDesign, plant: DiscreteModel | None) -> DiscreteModel:
-    """The flown plant: the design model by default; a given one must match its shape."""
-    model = design.model
-    if plant is None:
-        return model
-    if not isinstance(plant, DiscreteModel):
-        raise DesignError(f"plant must be a DiscreteModel, got {type(plant).__name__}")
-    if (plant.n, plant.m) != (model.n, model.m):
-        raise DesignError(
-            f"plant must have the controller's n = {model.n} states and m = {model.m} inputs "
-            f"(the law feeds back the full state), got n = {plant.n}, m = {plant.m}"
-        )
-    if not np.isclose(plant.dt, model.dt, rtol=1e-12, atol=0.0):
-        raise DesignError(f"plant.dt = {plant.dt} s differs from the controller's {model.dt} s")
-    return plant
+    """The flown plant: the design model by default; a given one must match its shape
+    (:func:`rpfc.control.stability.check_plant`)."""
+    return _check_plant(design.model, plant)
 
 
 @dataclass(frozen=True, eq=False)

@@ -339,7 +339,9 @@ def siso_margins(L: LoopTransfer, omega: FloatArray) -> ChannelMargins:
         pm, wgc = float(pms[k]), wc[k]
     else:
         pm, wgc = float("inf"), None
-    delays = [np.remainder(np.radians(p), 2 * np.pi) / v for p, v in zip(pms, wc, strict=True) if v > 0]
+    delays = [
+        np.remainder(np.radians(p), 2 * np.pi) / v for p, v in zip(pms, wc, strict=True) if v > 0
+    ]
     delay = float(min(delays)) if delays else float("inf")
 
     def dist(v: float) -> float:
@@ -377,7 +379,12 @@ def siso_margins(L: LoopTransfer, omega: FloatArray) -> ChannelMargins:
         disk_frequency=wdm,
         stability_margin_frequency=wsm,
         delay_samples_tolerated=_tolerated(
-            L, int(min(DELAY_SCAN_LIMIT, np.ceil(delay / dt) + 1 if np.isfinite(delay) else DELAY_SCAN_LIMIT))
+            L,
+            int(
+                min(
+                    DELAY_SCAN_LIMIT,
+                    np.ceil(delay / dt) + 1 if np.isfinite(delay) else DELAY_SCAN_LIMIT,
+                )
+            ),
         ),
     )
-
