@@ -24,7 +24,7 @@ __all__ = [
 ]
 
 #: Exit code of ``rpfc simulate DESIGN.toml`` per simulation status (docs/failures.md).
-LINEAR_EXIT_CODES = {"ok": 0, "non_finite": 3}
+LINEAR_EXIT_CODES = {"ok": 0, "non_finite": 3, "diverged": 5}
 
 
 def is_design_file(path: str | Path) -> bool:
@@ -99,9 +99,5 @@ def simulate_design(args: argparse.Namespace) -> int:
         result.plot(args.plot, title=f"{kind} on {Path(args.scenario).name}")
         con.print(f"wrote {args.plot}")
     if result.status != "ok":
-        print(
-            f"rpfc simulate: the linear loop diverged at t = {result.t[-1] + result.dt:g} s "
-            "(non-finite state)",
-            file=sys.stderr,
-        )
+        print(f"rpfc simulate: the linear loop {result.status}: {result.message}", file=sys.stderr)
     return LINEAR_EXIT_CODES[result.status]

@@ -93,7 +93,7 @@ def test_bad_simulation_tables_name_the_key(tmp_path, capsys, table, message):
     assert message in capsys.readouterr().err
 
 
-def test_a_diverging_linear_loop_exits_3(tmp_path, capsys):
+def test_a_diverging_linear_loop_exits_5(tmp_path, capsys):
     # non-minimum-phase plant, first point at 1: spectral radius 2 (docs/failures.md)
     p = tmp_path / "nmp.toml"
     p.write_text(
@@ -105,5 +105,7 @@ def test_a_diverging_linear_loop_exits_3(tmp_path, capsys):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnstableDesignWarning)
         assert main(["design", str(p)]) == 3
-        assert main(["simulate", str(p)]) == 3
-    assert "diverged" in capsys.readouterr().err
+        assert main(["simulate", str(p)]) == 5
+    captured = capsys.readouterr()
+    assert "diverged" in captured.err
+    assert "no margins: this closed loop is UNSTABLE" in captured.out

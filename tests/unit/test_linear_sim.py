@@ -55,7 +55,10 @@ def test_step_metrics_agree_with_control_step_info_on_second_order():
     c = PFC(m, (80, 90, 150), 0.2)
     res = simulate_linear(c, 6.0)
     sys = to_statespace(c)[0, 0]
-    info = control.step_info(sys, T=res.t, SettlingTimeThreshold=0.02, yfinal=1.0)
+    y = control.step_response(sys, T=res.t).outputs
+    np.testing.assert_allclose(res.column("y[0]"), y, atol=1e-12)
+    # step_info on the output's samples: final value = the last sample
+    info = control.step_info(y, res.t, SettlingTimeThreshold=0.02)
     s = res.metrics[0]
     assert s.rise_time == pytest.approx(info["RiseTime"], abs=1e-12)
     assert s.settling_time == pytest.approx(info["SettlingTime"], abs=1e-12)
@@ -133,10 +136,30 @@ def test_unstable_loop_stops_at_the_first_non_finite_state():
     m = DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0)
     c = PFC(m, [1], 1.0)
     plant = DiscreteModel([[1.0]], [[-10.0]], [[1.0]], 1.0)  # gain sign flipped
-    res = simulate_linear(c, 1000.0, plant=plant)
+    res = simulate_linear(c, 1000.0, plant=plant, divergence_limit=np.inf)
     assert res.status == "non_finite"
     assert np.all(np.isfinite(res.column("y[0]")))
     assert res.t.size < 1001
+
+
+def test_unstable_loop_stops_when_the_output_leaves_the_divergence_limit():
+    m = DiscreteModel([[1.0]], [[1.0]], [[1.0]], 1.0)
+    c = PFC(m, [1], 1.0)
+    plant = DiscreteModel([[1.0]], [[-10.0]], [[1.0]], 1.0)  # gain sign flipped
+    res = simulate_linear(c, 1000.0, plant=plant)
+    # y(k+1) = y + 10 lam (y - 1) with lam = 1 - e^-1: |y| grows by 1 + 10 lam per sample
+    lam = 1 - np.exp(-1.0)
+    y = res.column("y[0]")
+    assert res.status == "diverged"
+    assert np.max(np.abs(y)) <= 1e6 < abs(y[-1]) * (1 + 10 * lam) * 1.01
+    assert "exceeded 1e+06" in res.message
+    assert res.to_dict()["status"] == "diverged"
+    # a stated limit
+    res = simulate_linear(c, 1000.0, plant=plant, divergence_limit=10.0)
+    assert res.status == "diverged"
+    assert np.max(np.abs(res.column("y[0]"))) <= 10.0
+    with pytest.raises(DesignError, match="divergence_limit"):
+        simulate_linear(c, 1.0, divergence_limit=-1.0)
 
 
 @pytest.mark.parametrize(

@@ -11,7 +11,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.analysis.metrics import StepMetrics, step_metrics
+from rpfc.analysis.metrics import (
+    DisturbanceMetrics,
+    StepMetrics,
+    disturbance_metrics,
+    step_metrics,
+)
 from rpfc.errors import DesignError
 from rpfc.io import atomic_write_text
 
@@ -38,9 +43,20 @@ class LinearResult:
         law's value before the bounds), ``disturbance[i]`` (input units), ``x[j]``;
         for RPFC also ``u0[i]``, ``u1[i]`` and ``sigma[i]`` (eqs. 23, 25).
     status : str
-        "ok", or "non_finite" when the state overflowed (the record stops before).
+        "ok"; "diverged" when an output left the divergence limit, "non_finite" when the
+        state overflowed (the record stops before either; :func:`simulate_linear`).
+    message : str
+        Why the run stopped ("" for ok).
+    setpoint_output : ndarray or None
+        Shape (samples, m): the output of the same run without the disturbances (None
+        when the run has none): the setpoint response the step metrics are measured on.
+    disturbance_active : ndarray of bool or None
+        Per sample, True where a disturbance (input or output) is non-zero.
     metrics : tuple of StepMetrics
-        Per channel (output i with input i); see :mod:`rpfc.analysis.metrics`.
+        Per channel (output i with input i): setpoint metrics, and costs over the run; see
+        :mod:`rpfc.analysis.metrics`.
+    disturbance : tuple of (DisturbanceMetrics or None)
+        Per channel, the disturbance rejection (None without a disturbance).
 
     Examples
     --------
@@ -56,14 +72,33 @@ class LinearResult:
     m: int
     columns: dict[str, FloatArray]
     status: str = "ok"
+    message: str = ""
+    setpoint_output: FloatArray | None = None
+    disturbance_active: NDArray[np.bool_] | None = None
     metrics: tuple[StepMetrics, ...] = field(init=False)
+    disturbance: tuple[DisturbanceMetrics | None, ...] = field(init=False)
 
     def __post_init__(self) -> None:
         c = self.columns
+        ref = self.setpoint_output
         per = tuple(
-            step_metrics(c["t"], c[f"y[{i}]"], c[f"yc[{i}]"], c[f"u[{i}]"]) for i in range(self.m)
+            step_metrics(
+                c["t"],
+                c[f"y[{i}]"],
+                c[f"yc[{i}]"],
+                c[f"u[{i}]"],
+                None if ref is None else ref[:, i],
+            )
+            for i in range(self.m)
         )
         object.__setattr__(self, "metrics", per)
+        dist: tuple[DisturbanceMetrics | None, ...] = (None,) * self.m
+        if ref is not None and self.disturbance_active is not None:
+            dist = tuple(
+                disturbance_metrics(c["t"], c[f"y[{i}]"], ref[:, i], self.disturbance_active)
+                for i in range(self.m)
+            )
+        object.__setattr__(self, "disturbance", dist)
 
     @property
     def names(self) -> list[str]:
@@ -97,7 +132,9 @@ class LinearResult:
             "kind": self.kind,
             "dt": self.dt,
             "status": self.status,
+            "message": self.message,
             "metrics": [s.to_dict() for s in self.metrics],
+            "disturbance": [None if d is None else d.to_dict() for d in self.disturbance],
             "columns": {k: v.tolist() for k, v in self.columns.items()},
         }
 
@@ -120,23 +157,52 @@ class LinearResult:
         return atomic_write_text(path, buf.getvalue())
 
     def metrics_table(self) -> str:
-        """The step metrics as aligned text, one column per channel."""
-        rows = [
+        """The metrics as aligned text, one column per channel: the setpoint response
+        (without the disturbances), the costs of the whole run and, with a disturbance,
+        its rejection."""
+        setpoint = [
             ("rise time 10-90 %", "rise_time", "s"),
             ("settling time 2 %", "settling_time", "s"),
             ("overshoot", "overshoot", "%"),
+            ("undershoot", "undershoot", "%"),
+            ("peak |y - y0|", "peak", ""),
+            ("peak time", "peak_time", "s"),
+            ("final value", "final_value", ""),
+        ]
+        costs = [
             ("steady-state error", "steady_state_error", ""),
             ("ISE", "ise", ""),
             ("IAE", "iae", ""),
             ("control effort sum u^2 dt", "control_effort", ""),
+            ("peak input max |u|", "peak_input", ""),
             ("total variation of u", "total_variation", ""),
         ]
-        head = f"  {'metric':<28}" + "".join(f"{f'channel {i}':>14}" for i in range(self.m))
-        lines = [head]
-        for label, attr, unit in rows:
-            vals = [getattr(s, attr) for s in self.metrics]
-            cells = "".join(f"{'-' if v is None else f'{v:.4g}':>14}" for v in vals)
-            lines.append(f"  {label + (f' [{unit}]' if unit else ''):<28}{cells}")
+        rejection = [
+            ("peak deviation", "peak_deviation", ""),
+            ("peak deviation time", "peak_time", "s"),
+            ("recovery time 2 %", "recovery_time", "s"),
+            ("offset", "offset", ""),
+            ("IAE of the deviation", "iae", ""),
+        ]
+        head = f"  {'metric':<30}" + "".join(f"{f'channel {i}':>14}" for i in range(self.m))
+        what = "setpoint response" + (
+            " (run without the disturbance)" if self.setpoint_output is not None else ""
+        )
+        lines = [head, f"  {what}:"]
+
+        def rows(spec: list[tuple[str, str, str]], objs: Any) -> None:
+            for label, attr, unit in spec:
+                vals = [None if o is None else getattr(o, attr) for o in objs]
+                cells = "".join(f"{'-' if v is None else f'{v:.4g}':>14}" for v in vals)
+                lines.append(f"    {label + (f' [{unit}]' if unit else ''):<28}{cells}")
+
+        rows(setpoint, self.metrics)
+        lines.append("  whole run:")
+        rows(costs, self.metrics)
+        if any(d is not None for d in self.disturbance):
+            onset = next(d.onset for d in self.disturbance if d is not None)
+            lines.append(f"  disturbance rejection (y - setpoint response, from {onset:g} s):")
+            rows(rejection, self.disturbance)
         return "\n".join(lines)
 
     def plot(self, path: str | Path | None = None, *, title: str | None = None) -> Any:

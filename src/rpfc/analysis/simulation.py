@@ -9,6 +9,10 @@ Each sample ``k`` (``t = k dt``):
 
 ``input_bounds`` clip what the plant receives; the controller is not told (any
 anti-windup is the controller's own setting).
+
+The run stops, like a flight (docs/failures.md), at the first sample whose state is not
+finite (status ``non_finite``) or whose output leaves ``|y_i| <= divergence_limit``
+(status ``diverged``); the record keeps the samples before it.
 """
 
 from __future__ import annotations
@@ -25,9 +29,13 @@ from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
-__all__ = ["simulate_linear"]
+__all__ = ["DIVERGENCE_FACTOR", "simulate_linear"]
 
 FloatArray = NDArray[np.float64]
+
+#: Default divergence limit: this many times the largest of 1 and the magnitudes of the
+#: command, the disturbances and the initial state (output units).
+DIVERGENCE_FACTOR = 1e6
 
 
 def _bounds(value: Any, m: int) -> tuple[FloatArray, FloatArray] | None:
@@ -73,6 +81,7 @@ def simulate_linear(
     input_bounds: ArrayLike | None = None,
     noise_std: float | ArrayLike = 0.0,
     seed: int | None = None,
+    divergence_limit: float | None = None,
 ) -> LinearResult:
     """Simulate a PFC/RPFC controller on a square linear plant.
 
@@ -103,6 +112,11 @@ def simulate_linear(
         Standard deviation of Gaussian noise added to the measured state (state units).
     seed : int, optional
         Seed of the noise generator (:func:`numpy.random.default_rng`).
+    divergence_limit : float, optional
+        An output beyond ``|y_i| > divergence_limit`` stops the run with status
+        ``diverged`` (output units, > 0). Default ``DIVERGENCE_FACTOR`` times the largest
+        of 1 and the magnitudes of ``command``, ``disturbance``, ``output_disturbance``
+        and ``x0``.
 
     Returns
     -------
@@ -120,6 +134,13 @@ def simulate_linear(
     >>> res = simulate_linear(c, 1.0)
     >>> res.status, res.column("y[0]")[:3].round(4).tolist()
     ('ok', [0.0, 0.6321, 0.8647])
+
+    On a plant with the opposite input sign and 10 times the gain, the loop runs away:
+
+    >>> bad = DiscreteModel([[0.5]], [[-10.0]], [[1.0]], 0.1)
+    >>> res = simulate_linear(c, 60.0, plant=bad)
+    >>> res.status, res.message
+    ('diverged', '|y[0]| exceeded 1e+06 at t = ... s')
     """
     design = design_of(controller)
     p = check_plant(design, plant)
@@ -150,16 +171,38 @@ def simulate_linear(
     x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64).reshape(-1)
     if x.shape != (n,) or not np.all(np.isfinite(x)):
         raise DesignError(f"x0 must be {n} finite numbers, got {x0!r}")
+    if divergence_limit is None:
+        scale = max(1.0, *(float(np.max(np.abs(a), initial=0.0)) for a in (yc, d, dy, x)))
+        limit = DIVERGENCE_FACTOR * scale
+    else:
+        try:
+            limit = float(divergence_limit)
+        except (TypeError, ValueError) as exc:
+            raise DesignError(
+                f"divergence_limit must be a number > 0 (output units), got {divergence_limit!r}"
+            ) from exc
+        if isinstance(divergence_limit, bool) or not limit > 0.0:
+            raise DesignError(
+                f"divergence_limit must be a number > 0 (output units), got {divergence_limit!r}"
+            )
     sliding = isinstance(design, RPFCDesign)
     X, U_law, U = np.zeros((K, n)), np.zeros((K, m)), np.zeros((K, m))
     U0, U1, SIG = np.zeros((K, m)), np.zeros((K, m)), np.zeros((K, m))
     state: Any = design.initial_state(x)
     Ap, Bp = p.A, p.B
-    status, last = "ok", K
+    status, last, message = "ok", K, ""
+    C = p.C
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(K):
             if not np.all(np.isfinite(x)):
                 status, last = "non_finite", k
+                message = f"the state became non-finite at t = {k * dt:g} s"
+                break
+            y_k = np.abs(C @ x + dy[k])
+            if np.any(y_k > limit):
+                i = int(np.argmax(y_k))
+                status, last = "diverged", k
+                message = f"|y[{i}]| exceeded {limit:g} at t = {k * dt:g} s"
                 break
             X[k] = x
             u, state = design.step(state, x + noise[k], yc[k], check=False)
@@ -181,4 +224,24 @@ def simulate_linear(
     for i in range(n):
         cols[f"x[{i}]"] = X[:, i]
     cols = {k: v[:last].copy() for k, v in cols.items()}
-    return LinearResult(kind="rpfc" if sliding else "pfc", dt=dt, m=m, columns=cols, status=status)
+    active = np.any(d != 0.0, axis=1) | np.any(dy != 0.0, axis=1)
+    ref: FloatArray | None = None
+    if np.any(active[:last]):  # the setpoint response: the same run without disturbances
+        base = simulate_linear(
+            controller, duration, command=yc, plant=plant, x0=x0,
+            input_bounds=input_bounds, noise_std=noise_std, seed=seed,
+            divergence_limit=limit,
+        )  # fmt: skip
+        ref = np.full((last, m), np.nan)
+        k = min(last, base.t.size)
+        ref[:k] = base.group("y")[:k]
+    return LinearResult(
+        kind="rpfc" if sliding else "pfc",
+        dt=dt,
+        m=m,
+        columns=cols,
+        status=status,
+        message=message,
+        setpoint_output=ref,
+        disturbance_active=None if ref is None else active[:last],
+    )
