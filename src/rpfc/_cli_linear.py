@@ -40,7 +40,7 @@ def is_design_file(path: str | Path) -> bool:
 
 def design_diagnostics_lines(con: Console, report: Any) -> None:
     """Print the achieved time constants and bandwidth beside the requested T, and the
-    design warnings with their fix (:func:`rpfc.control.stability.design_diagnostics`)."""
+    design warnings with their fix (:func:`rpfc.control.diagnostics.design_diagnostics`)."""
     if report.diagnostics is not None:
         con.print("Diagnostics:\n" + str(report.diagnostics), markup=False, highlight=False)
 

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rpfc import PFC, RPFC, DiscreteModel
-from rpfc.control.stability import CONDITION_WARNING, closed_loop, design_diagnostics
+from rpfc.control.diagnostics import CONDITION_WARNING, design_diagnostics
+from rpfc.control.stability import closed_loop
 
 DT = 0.01
 DI = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], DT)

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from rpfc import PFC, RPFC, DiscreteModel
 from rpfc.analysis import robustness
 from rpfc.analysis.margins import DELAY_SCAN_LIMIT, default_omega, siso_margins
-from rpfc.analysis.robustness import LoopTransfer
+from rpfc.analysis.transfer import LoopTransfer
 
 
 def _rho(A, B, C, f):

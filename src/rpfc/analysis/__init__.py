@@ -3,17 +3,13 @@ metrics, robustness margins and the python-control round trip (docs/guide/own-pl
 """
 
 from rpfc.analysis.loop import ClosedLoopMatrices, closed_loop_matrices, to_statespace
+from rpfc.analysis.margins import ChannelMargins
 from rpfc.analysis.metrics import StepMetrics, step_metrics
 from rpfc.analysis.result import LinearResult
-from rpfc.analysis.robustness import (
-    ChannelMargins,
-    LoopTransfer,
-    RobustnessReport,
-    loop_transfer,
-    robustness,
-)
+from rpfc.analysis.robustness import RobustnessReport, robustness
 from rpfc.analysis.signals import Ramp, Sine, Step
 from rpfc.analysis.simulation import simulate_linear
+from rpfc.analysis.transfer import LoopTransfer, loop_transfer
 
 __all__ = [
     "ChannelMargins",

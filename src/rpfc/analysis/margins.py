@@ -41,7 +41,7 @@ import scipy.optimize
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from rpfc.analysis.robustness import LoopTransfer
+    from rpfc.analysis.transfer import LoopTransfer
 
 __all__ = [
     "DELAY_SCAN_LIMIT",
@@ -246,15 +246,15 @@ def _roots(fun: Callable[[float], float], w: FloatArray, vals: FloatArray) -> li
     for k in np.flatnonzero((s[:-1] * s[1:] < 0) & ok[:-1] & ok[1:]):
         out.append(float(scipy.optimize.brentq(fun, w[k], w[k + 1], xtol=1e-14, rtol=1e-15)))
     a = np.abs(vals)
-    for k in range(1, w.size - 1):
-        if not (ok[k - 1] and ok[k] and ok[k + 1]) or s[k - 1] * s[k + 1] <= 0 or s[k] == 0:
+    for i in range(1, w.size - 1):
+        if not (ok[i - 1] and ok[i] and ok[i + 1]) or s[i - 1] * s[i + 1] <= 0 or s[i] == 0:
             continue
-        if a[k] <= a[k - 1] and a[k] <= a[k + 1] and s[k] == s[k - 1]:
+        if a[i] <= a[i - 1] and a[i] <= a[i + 1] and s[i] == s[i - 1]:
             res = scipy.optimize.minimize_scalar(
-                lambda v: abs(fun(v)), bounds=(w[k - 1], w[k + 1]), method="bounded",
-                options={"xatol": 1e-14 * w[k + 1]},
+                lambda v: abs(fun(v)), bounds=(w[i - 1], w[i + 1]), method="bounded",
+                options={"xatol": 1e-14 * w[i + 1]},
             )  # fmt: skip
-            if abs(float(res.fun)) <= 1e-12 * max(1.0, a[k - 1], a[k + 1]):
+            if abs(float(res.fun)) <= 1e-12 * max(1.0, a[i - 1], a[i + 1]):
                 out.append(float(res.x))
     return sorted(set(out))
 
@@ -280,7 +280,7 @@ def delayed_loop(L: LoopTransfer, d: int) -> FloatArray:
 
     Examples
     --------
-    >>> from rpfc.analysis.robustness import LoopTransfer
+    >>> from rpfc.analysis.transfer import LoopTransfer
     >>> one = np.eye(1)
     >>> delayed_loop(LoopTransfer(0.5 * one, one, 0.2 * one, 1.0), 1).tolist()
     [[0.5, 1.0], [-0.2, 0.0]]

@@ -38,7 +38,6 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from rpfc.analysis.loop import check_plant, design_of
 from rpfc.analysis.margins import (
     ChannelMargins,
     default_omega,
@@ -46,18 +45,13 @@ from rpfc.analysis.margins import (
     frequency_grid,
     siso_margins,
 )
+from rpfc.analysis.transfer import LoopTransfer, loop_transfer
 from rpfc.control.augmented import MARGINAL_TOLERANCE, stability_verdict
-from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
 __all__ = [
-    "ChannelMargins",
-    "LoopTransfer",
     "RobustnessReport",
-    "default_omega",
-    "disk_margin_from_alpha",
-    "loop_transfer",
     "robustness",
 ]
 
@@ -65,76 +59,6 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 #: Frequencies in rad/s (anything :func:`numpy.asarray` takes).
 ArrayLikeFloat = Any
-
-
-@dataclass(frozen=True, eq=False)
-class LoopTransfer:
-    """``L(z) = C (z I - A)^-1 B`` of the loop broken at the plant input (D = 0).
-
-    Attributes
-    ----------
-    A, B, C : ndarray
-        A state-space realisation; ``C`` carries the minus sign of negative feedback.
-    dt : float
-        Sampling time, s.
-    """
-
-    A: FloatArray
-    B: FloatArray
-    C: FloatArray
-    dt: float
-
-    @property
-    def m(self) -> int:
-        """Number of loop channels (plant inputs)."""
-        return int(self.B.shape[1])
-
-    def response(self, omega: ArrayLikeFloat) -> ComplexArray:
-        """``L(e^{j omega dt})`` at each frequency (rad/s), shape (len(omega), m, m)."""
-        w = np.atleast_1d(np.asarray(omega, dtype=np.float64))
-        z = np.exp(1j * w * self.dt)
-        n = self.A.shape[0]
-        M = z[:, None, None] * np.eye(n)[None] - self.A[None]
-        X = np.linalg.solve(M, np.broadcast_to(self.B, (w.size, *self.B.shape)))
-        return np.einsum("ij,wjk->wik", self.C, X)
-
-    def channel(self, i: int) -> LoopTransfer:
-        """The SISO loop of channel ``i`` with every other channel closed."""
-        others = [j for j in range(self.m) if j != i]
-        # closing v_j = u_j = -(C s)_j for j != i
-        A = self.A - self.B[:, others] @ self.C[others, :]
-        return LoopTransfer(A, self.B[:, [i]], self.C[[i], :], self.dt)
-
-    def to_statespace(self) -> Any:
-        """As a discrete ``control.StateSpace`` (needs python-control)."""
-        import control
-
-        return control.ss(self.A, self.B, self.C, np.zeros((self.m, self.m)), self.dt)
-
-
-def loop_transfer(controller: object, plant: DiscreteModel | None = None) -> LoopTransfer:
-    """The loop transfer ``L`` of a controller on ``plant``, broken at the plant input.
-
-    Examples
-    --------
-    >>> from rpfc import DiscreteModel, PFC
-    >>> c = PFC(DiscreteModel([[0.5]], [[1.0]], [[1.0]], 1.0), [1], 1.0)
-    >>> L = loop_transfer(c)
-    >>> bool(np.isclose(L.response([0.0])[0, 0, 0], -c.Kx[0, 0] / (1 - 0.5)))
-    True
-    """
-    design = design_of(controller)
-    p = check_plant(design, plant)
-    n, m = p.n, p.m
-    Kx = np.asarray(design.Kx)
-    if isinstance(design, RPFCDesign):
-        S, Ks = design.switching_matrix, design.Ksigma
-        A = np.block([[p.A, np.zeros((n, m))], [design.SAmI + design.SB @ Kx, np.eye(m)]])
-        B = np.vstack([p.B, np.zeros((m, m))])
-        K = np.hstack([Kx + Ks @ S, -Ks])
-    else:
-        A, B, K = p.A, p.B, Kx
-    return LoopTransfer(A, B, -K, p.dt)
 
 
 def _mu_upper(M: NDArray[np.complexfloating[Any, Any]]) -> float:
@@ -405,7 +329,7 @@ def robustness(
             Lv, fine = _response(L, np.array([v]))
             if not fine[0]:
                 return 0.5
-            return _mu_upper(np.linalg.inv(eye + Lv[0]) - 0.5 * eye)
+            return _mu_upper((np.linalg.inv(eye + Lv[0]) - 0.5 * eye).astype(np.complex128))
 
         wdm = float(grid[k])
         if hi > lo:

@@ -20,29 +20,16 @@ from numpy.typing import NDArray
 
 from rpfc.control.augmented import MARGINAL_TOLERANCE, augmented_matrices, stability_verdict
 from rpfc.control.controllers import PFC, RPFC
-from rpfc.control.diagnostics import (
-    CONDITION_WARNING,
-    DOMINANT_MULTIPLE,
-    LAMBDA_NO_EFFECT,
-    DesignDiagnostics,
-    DesignWarning,
-    design_diagnostics,
-)
+from rpfc.control.diagnostics import DesignDiagnostics, design_diagnostics
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 
 __all__ = [
-    "CONDITION_WARNING",
-    "DOMINANT_MULTIPLE",
-    "LAMBDA_NO_EFFECT",
     "ClosedLoopReport",
-    "DesignDiagnostics",
-    "DesignWarning",
     "check_plant",
     "closed_loop",
-    "design_diagnostics",
     "rpfc_augmented",
 ]
 

@@ -11,7 +11,7 @@
     stable plant (a final value); T defaults to the plant's dominant time constant.
 ``lambda``
     This package's rule, from the ``lambda(i_1) > 0.95`` diagnostic
-    (:func:`rpfc.control.stability.design_diagnostics`): put the first point where the
+    (:func:`rpfc.control.diagnostics.design_diagnostics`): put the first point where the
     reference has covered a fraction ``target`` of the way, ``i_1 = -T ln(1 - target) / dt``
     (``target = 1 - 1/e``: ``i_1 = T / dt``), so T sets the loop's speed; the other points
     spread evenly up to ``spread i_1``. Works on integrating and unstable plants too.
