@@ -81,13 +81,16 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
         knobs = ", ".join(knob_text(k, v, res.problem.dt) for k, v in res.chosen["params"].items())
         con.print("  knobs: " + knobs, markup=False)
+        for note in res.warnings:
+            con.print(f"  warning: {note}", markup=False)
     if res.importance:
         con.print("importance (first objective): " + ", ".join(
             f"{k} {v:.2f}" for k, v in res.importance.items()), markup=False)  # fmt: skip
     v = res.validation
     if v:
+        what = "vehicles" if res.problem.kind == "flights" else "true plants"
         con.print(
-            f"validation on a fresh draw ({v['draws']} vehicles, seed {v['seed']}): base "
+            f"validation on a fresh draw ({v['draws']} {what}, seed {v['seed']}): base "
             + _fmt(v["baseline"], names)
             + "; chosen "
             + _fmt(v["chosen"], names),

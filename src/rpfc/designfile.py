@@ -171,11 +171,14 @@ def design_summary(controller: PFC | RPFC) -> dict[str, Any]:
     return out
 
 
-def simulation_of(data: dict[str, Any], controller: PFC | RPFC) -> LinearResult | None:
+def simulation_of(
+    data: dict[str, Any], controller: PFC | RPFC, plant: DiscreteModel | None = None
+) -> LinearResult | None:
     """Fly the ``[simulation]`` table of a design dictionary; None if there is none.
 
     The command and the disturbance are steps (:class:`rpfc.analysis.Step`) on the
-    design model; a single value applies to every channel.
+    design model, or on ``plant`` (a true plant of the same n, m, dt); a single value
+    applies to every channel.
 
     Raises
     ------
@@ -198,5 +201,9 @@ def simulation_of(data: dict[str, Any], controller: PFC | RPFC) -> LinearResult 
             )
         steps[name] = Step(tuple(values), at=at)
     return simulate_linear(
-        controller, table.duration, command=steps["command"], disturbance=steps["disturbance"]
+        controller,
+        table.duration,
+        command=steps["command"],
+        disturbance=steps["disturbance"],
+        plant=plant,
     )

@@ -19,18 +19,24 @@ Example (``examples/tuning/dc-motor-pfc.toml``)::
 
 A scenario target puts its knobs per loop (``[space.translational]``,
 ``[space.rotational]``) and flies a Monte Carlo campaign per trial (``[flights]``).
+
+A design target can draw the true plant of each trial (``[mismatch]``): factors on the
+design file's plant matrices from stated distributions, or a list of plants; the goals
+are then statistics over the draws (``median_ise``, ``quantile_ise``, ``worst_ise``,
+``failed_share``, ...; :data:`ROBUST_STATISTICS`).
 """
 
 from __future__ import annotations
 
 import difflib
+import re
 from typing import Annotated, Any, Literal
 
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, Strict
 from pydantic_core import PydanticCustomError
 
-from rpfc.fields import Finite, Integer, OneOf, Text, key
+from rpfc.fields import Finite, Integer, Matrix, OneOf, Text, key
 from rpfc.schema.campaign import Distribution, parameter_keys
 
 __all__ = [
@@ -40,16 +46,21 @@ __all__ = [
     "KNOB_UNITS",
     "LINEAR_OBJECTIVES",
     "MAXIMIZED",
+    "ROBUST_OBJECTIVES",
+    "ROBUST_STATISTICS",
     "SAMPLERS",
     "Bounds",
     "FlightsTable",
     "KnobSpace",
     "Limit",
+    "MismatchPlant",
+    "MismatchTable",
     "SpaceTable",
     "TuneFile",
 ]
 
 _CONFIG = ConfigDict(extra="forbid", frozen=True)
+_FACTOR_KEY = re.compile(r"[ABC](\[\d+\]\[\d+\])?")
 
 #: The knobs of one PFC/RPFC loop a tune may vary (the others keep the base value).
 KNOBS: tuple[str, ...] = (
@@ -67,14 +78,29 @@ KNOBS: tuple[str, ...] = (
 LINEAR_OBJECTIVES: tuple[str, ...] = (
     "settling_time",
     "overshoot",
+    "undershoot",
     "rise_time",
     "ise",
     "effort",
+    "peak_input",
     "spectral_radius",
     "dominant_time_constant",
     "disk_margin",
     "gain_margin",
     "phase_margin",
+    "delay_margin",
+)
+#: Statistics of a linear goal over the drawn true plants (``[mismatch]``): the median,
+#: the ``[mismatch] quantile`` (the bad side: high for a minimised goal, low for a
+#: maximised one) and the worst draw, named ``median_ise``, ``quantile_ise``,
+#: ``worst_ise``, ...
+ROBUST_STATISTICS: tuple[str, ...] = ("median", "quantile", "worst")
+#: Goals of a tune with ``[mismatch]``: every statistic of every linear goal, and
+#: ``failed_share``: the share of draws whose loop is not STABLE or whose run did not end
+#: ``ok`` (0-1).
+ROBUST_OBJECTIVES: tuple[str, ...] = (
+    *(f"{s}_{g}" for s in ROBUST_STATISTICS for g in LINEAR_OBJECTIVES),
+    "failed_share",
 )
 #: Goals from the flights of a Monte Carlo campaign (quadrotor scenario).
 FLIGHT_OBJECTIVES: tuple[str, ...] = (
@@ -89,14 +115,17 @@ FLIGHT_OBJECTIVES: tuple[str, ...] = (
 GOAL_UNITS: dict[str, str] = {
     "settling_time": "s",
     "overshoot": "%",
+    "undershoot": "%",
     "rise_time": "s",
     "ise": "output² s",
     "effort": "input² s",
+    "peak_input": "input",
     "spectral_radius": "1",
     "dominant_time_constant": "s",
     "disk_margin": "1",
     "gain_margin": "dB",
     "phase_margin": "deg",
+    "delay_margin": "s",
     "median_ise": "m² s",
     "p95_ise": "m² s",
     "failed_share": "fraction",
@@ -114,8 +143,12 @@ KNOB_UNITS: dict[str, str] = {
     "sigma_time_constant": "s",
     "max_downward_force": "of M g",
 }
+GOAL_UNITS.update({f"{s}_{g}": GOAL_UNITS[g] for s in ROBUST_STATISTICS for g in LINEAR_OBJECTIVES})
 #: Goals that are maximised (the others are minimised).
-MAXIMIZED: frozenset[str] = frozenset({"disk_margin", "gain_margin", "phase_margin"})
+_MARGINS = ("disk_margin", "gain_margin", "phase_margin", "delay_margin")
+MAXIMIZED: frozenset[str] = frozenset(
+    {*_MARGINS, *(f"{s}_{g}" for s in ROBUST_STATISTICS for g in _MARGINS)}
+)
 #: Optuna samplers by name.
 SAMPLERS: tuple[str, ...] = ("tpe", "nsga2", "random")
 
@@ -230,6 +263,59 @@ class FlightsTable(BaseModel):
     validate_seed: Integer = key("seed of the validation draw (not seen by the tuner)", default=1)
 
 
+class MismatchPlant(BaseModel):
+    """One true plant of ``[mismatch] plants``: the design file's plant with these matrices
+    (same form and dt; a matrix left out keeps the design file's)."""
+
+    model_config = _CONFIG
+    A: Matrix | None = key("state matrix, n x n", default=None)
+    B: Matrix | None = key("input matrix, n x m", default=None)
+    C: Matrix | None = key("output matrix, m x n", default=None)
+
+
+class MismatchTable(BaseModel):
+    """``[mismatch]`` (design target): the true plants each trial is analysed on."""
+
+    model_config = _CONFIG
+    factors: dict[str, Distribution] = key(
+        "matrix or entry = distribution of a factor on it: A, B, C (the whole matrix) or "
+        "A[i][j] (one entry, 0-based), on the design file's plant as written (before the "
+        "zero-order hold of a continuous plant); every draw draws each factor",
+        factory=dict,
+    )
+    plants: list[MismatchPlant] = key(
+        "a list of true plants instead of factors (each analysed every trial)", factory=list
+    )
+    draws: Integer = key("true plants drawn per trial (the same every trial)", default=50, ge=1)
+    seed: Integer = key("seed of the trials' draws", default=506, ge=0)
+    quantile: Finite = key(
+        "the quantile of the quantile_ goals (the bad side), 0-1", default=0.95, ge=0, le=1
+    )
+    validate_draws: Integer = key(
+        "fresh draws of the final validation of the base and the chosen design (0: none)",
+        default=1000,
+        ge=0,
+    )
+    validate_seed: Integer = key(
+        "seed of the validation draws (not seen by the tuner)", default=1, ge=0
+    )
+
+    @pydantic.model_validator(mode="after")
+    def _one_source(self) -> Any:
+        if bool(self.factors) == bool(self.plants):
+            raise PydanticCustomError(
+                "mismatch_source", "give factors (distributions) or plants (a list), not both"
+            )
+        for name in self.factors:
+            if not _FACTOR_KEY.fullmatch(name):
+                raise PydanticCustomError(
+                    "mismatch_factor",
+                    "factors: {name!r} is not A, B, C or an entry such as A[0][1]",
+                    {"name": name},
+                )
+        return self
+
+
 class TuneFile(BaseModel):
     """A tune file."""
 
@@ -254,6 +340,10 @@ class TuneFile(BaseModel):
     )
     space: SpaceTable = key(meaning="the search space")
     flights: FlightsTable = key(factory=FlightsTable, meaning="scenario target: the Monte Carlo")
+    mismatch: MismatchTable | None = key(
+        "design target: the true plants of each trial (robust tuning); goals over the draws",
+        default=None,
+    )
     trials: Integer = key("trials in the study (a resumed study counts its own)", default=100, ge=1)
     timeout: Finite | None = key("stop starting trials after this long (s)", default=None, gt=0)
     seed: Integer = key("seed of the sampler", default=0, ge=0)
@@ -273,8 +363,17 @@ class TuneFile(BaseModel):
             raise PydanticCustomError(
                 "tune_target", "give design (a design file) or scenario (flights), not both"
             )
-        names = FLIGHT_OBJECTIVES if self.scenario is not None else LINEAR_OBJECTIVES
-        what = "flights (scenario)" if self.scenario is not None else "a design file"
+        if self.scenario is not None and self.mismatch is not None:
+            raise PydanticCustomError(
+                "tune_target",
+                "mismatch: a scenario draws its vehicles in [flights] random, not [mismatch]",
+            )
+        if self.scenario is not None:
+            names, what = FLIGHT_OBJECTIVES, "flights (scenario)"
+        elif self.mismatch is not None:
+            names, what = ROBUST_OBJECTIVES, "a design file with [mismatch]"
+        else:
+            names, what = LINEAR_OBJECTIVES, "a design file"
         for where, goals in (("objectives", self.objectives), ("constraints", self.constraints)):
             for goal in goals:
                 if goal not in names:

@@ -13,6 +13,7 @@ from typing import Any
 from rpfc.io import write_json
 from rpfc.schema.tune import GOAL_UNITS, KNOB_UNITS, MAXIMIZED, TuneFile
 from rpfc.tuning.problem import TuneProblem, design_dict, flight_goals, fly, scenario_parameters
+from rpfc.tuning.validation import bound_warnings, linear_validation
 
 __all__ = [
     "TuneResult",
@@ -86,7 +87,10 @@ class TuneResult:
     importance : dict
         Knob -> importance (0-1) for the first objective (``optuna.importance``).
     validation : dict
-        Flights: ``{"baseline": goals, "chosen": goals, "draws", "seed"}`` on a fresh draw.
+        ``{"baseline": goals, "chosen": goals, "draws", "seed"}`` on a fresh draw (flights,
+        or the true plants of a design file's ``[mismatch]``).
+    warnings : list of str
+        Chosen knobs that sit at a bound of the space.
     files : dict
         Output name -> path.
     seconds : float
@@ -103,6 +107,7 @@ class TuneResult:
     pareto: list[dict[str, Any]]
     importance: dict[str, float]
     validation: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
     files: dict[str, Path] = field(default_factory=dict)
     seconds: float = 0.0
     evaluated: int = 0
@@ -401,6 +406,7 @@ def write_outputs(
     out: Path,
     validate: bool,
     source: Path | None = None,
+    space_knobs: list[Any] | None = None,
 ) -> Any:
     """Write every output of a finished study; return the :class:`TuneResult`
     (``source``: the tune file, named in the tuned file's header)."""
@@ -441,6 +447,11 @@ def write_outputs(
             "baseline": flight_goals(base_rows, problem.metric),
             "chosen": flight_goals(rows, problem.metric),
         }
+    mm = declared.mismatch
+    if validate and mm is not None and chosen is not None and mm.validate_draws > 0:
+        validation = linear_validation(problem, chosen["params"], mm.validate_draws,
+                                       mm.validate_seed)  # fmt: skip
+    notes = [] if chosen is None else bound_warnings(space_knobs or [], chosen["params"])
     summary = {
         "study": study.study_name,
         "objectives": list(declared.objectives),
@@ -451,6 +462,7 @@ def write_outputs(
         "pareto": front,
         "importance": importance,
         "validation": validation,
+        "warnings": notes,
     }
     write_json(out / "summary.json", _finite(summary))
     files["summary.json"] = out / "summary.json"
@@ -463,5 +475,6 @@ def write_outputs(
         pareto=front,
         importance=importance,
         validation=validation,
+        warnings=notes,
         files=files,
     )

@@ -4,12 +4,20 @@
 :func:`evaluate` turns a trial's knob values into every goal of the problem.
 
 Linear goals (the design file's ``[simulation]`` step command and step disturbance,
-:func:`rpfc.analysis.simulate_linear`; worst channel): ``settling_time`` (2 %, s; the
-duration when not settled), ``overshoot`` (%), ``rise_time`` (s), ``ise`` and ``effort``
-(summed over the channels), ``spectral_radius`` and ``dominant_time_constant`` (s) of the
-closed loop (:func:`rpfc.control.stability.closed_loop`), and the margins
-(:func:`rpfc.analysis.robustness`): ``disk_margin``, ``gain_margin`` (dB) and
-``phase_margin`` (degrees), smallest over the channels.
+:func:`rpfc.analysis.simulate_linear`; worst channel): the setpoint response's
+``settling_time`` (2 %, s; the duration when not settled), ``overshoot`` and
+``undershoot`` (%), ``rise_time`` (s), measured without the disturbance; ``ise`` and
+``effort`` (summed over the channels) and ``peak_input`` (``max |u|``) of the whole run;
+``spectral_radius`` and ``dominant_time_constant`` (s) of the closed loop
+(:func:`rpfc.control.stability.closed_loop`), and the margins
+(:func:`rpfc.analysis.robustness`), smallest over the channels: ``disk_margin``,
+``gain_margin`` (dB: the nearer to instability of the upper margin and the lower one,
+``min(GM_up, -GM_low)``; ``inf`` when no gain destabilises the loop), ``phase_margin``
+(degrees) and ``delay_margin`` (s). A loop that is not STABLE has the worst value of every
+goal but ``spectral_radius``.
+
+With ``[mismatch]`` each goal is computed on every drawn true plant and the goals are
+statistics over the draws (:mod:`rpfc.tuning.mismatch`).
 
 Flight goals (:func:`rpfc.campaign.compute_chunk`: the compiled engine, one batch of
 ``[flights] draws`` vehicles, the same draws every trial): ``median_ise`` and ``p95_ise``
@@ -65,6 +73,9 @@ class TuneProblem:
     goals : tuple of str
         The goals the tune uses (the margins are computed only when one is asked for;
         empty: every goal).
+    mismatch : dict or None
+        Design target: ``[mismatch]`` as plain data (``factors`` or ``plants``, ``draws``,
+        ``seed``, ``quantile``); None: the design model is the true plant.
     """
 
     kind: str
@@ -77,6 +88,7 @@ class TuneProblem:
     weight: float = 0.0
     goals: tuple[str, ...] = ()
     metric: str = "position"
+    mismatch: dict[str, Any] | None = None
 
 
 def _sliding_matrix(tau: float, rows: int) -> list[list[float]]:
@@ -104,9 +116,25 @@ def design_dict(problem: TuneProblem, values: dict[str, float]) -> dict[str, Any
         n, m = len(data["plant"]["A"]), len(data["plant"]["B"][0])
         ctrl["switching_matrix"] = {
             "method": "place",
-            "poles": [float(np.exp(-problem.dt / tau))] * (n - m),
+            "poles": sliding_poles(tau, n, m, problem.dt),
         }
     return data
+
+
+def sliding_poles(tau: float, n: int, m: int, dt: float) -> list[float]:
+    """The ``n - m`` sliding poles of ``sliding_time_constant = tau``: ``exp(-dt / tau_k)``
+    with ``tau_k = tau / (1 + 0.5 (k // m))``, so that no pole repeats more than ``m``
+    times (pole placement on the ``(n - m)``-state reduced system with ``m`` inputs cannot
+    place a pole of higher multiplicity).
+
+    Examples
+    --------
+    >>> [round(p, 6) for p in sliding_poles(1.0, 4, 1, 0.1)]
+    [0.904837, 0.860708, 0.818731]
+    >>> len(set(sliding_poles(1.0, 4, 2, 0.1)))
+    1
+    """
+    return [float(np.exp(-dt * (1.0 + 0.5 * (k // m)) / tau)) for k in range(n - m)]
 
 
 def scenario_parameters(problem: TuneProblem, values: dict[str, float]) -> dict[str, Any]:
@@ -125,43 +153,78 @@ def scenario_parameters(problem: TuneProblem, values: dict[str, float]) -> dict[
     return out
 
 
-_MARGINS = ("disk_margin", "gain_margin", "phase_margin")
+_MARGINS = ("disk_margin", "gain_margin", "phase_margin", "delay_margin")
+_RUN_GOALS = ("settling_time", "overshoot", "undershoot", "rise_time", "ise", "effort",
+              "peak_input")  # fmt: skip
 
 
-def _linear_goals(data: dict[str, Any], wanted: tuple[str, ...] = ()) -> dict[str, float]:
+def linear_goals(
+    data: dict[str, Any], wanted: tuple[str, ...] = (), plant: Any = None
+) -> dict[str, float]:
+    """Every linear goal (module docstring) of a design dictionary on ``plant`` (default
+    the design model); ``failed`` is 1.0 when the loop is not STABLE or its run not ok."""
     from rpfc.analysis import robustness
     from rpfc.control.stability import closed_loop
     from rpfc.designfile import controller_from_dict, simulation_of
 
     controller = controller_from_dict(data)
-    rep = closed_loop(controller)
+    rep = closed_loop(controller, plant)
     goals: dict[str, float] = {"spectral_radius": rep.spectral_radius}
     diag = rep.diagnostics
     goals["dominant_time_constant"] = diag.dominant_time_constant if diag else WORST
-    result = simulation_of(data, controller) if "simulation" in data else None
-    if result is not None and result.status == "ok" and rep.spectral_radius < 1.0:
+    result = simulation_of(data, controller, plant=plant) if "simulation" in data else None
+    ok = rep.stable and (result is None or result.status == "ok")
+    goals["failed"] = 0.0 if ok else 1.0
+    if result is not None and ok:
         duration = float(result.t[-1])
         ms = result.metrics
         goals["settling_time"] = max(
             duration if s.settling_time is None else s.settling_time for s in ms
         )
         goals["overshoot"] = max(0.0 if s.overshoot is None else s.overshoot for s in ms)
+        goals["undershoot"] = max(0.0 if s.undershoot is None else s.undershoot for s in ms)
         goals["rise_time"] = max(duration if s.rise_time is None else s.rise_time for s in ms)
         goals["ise"] = float(sum(s.ise for s in ms))
         goals["effort"] = float(sum(s.control_effort for s in ms))
+        goals["peak_input"] = float(max(s.peak_input for s in ms))
     else:
-        for k in ("settling_time", "overshoot", "rise_time", "ise", "effort"):
-            goals[k] = WORST
-    if wanted and not set(wanted) & set(_MARGINS):
+        goals.update(dict.fromkeys(_RUN_GOALS, WORST))
+    if wanted and not any(w.endswith(_MARGINS) for w in wanted):
         return goals
-    if rep.spectral_radius < 1.0:
-        margins = robustness(controller)
+    if rep.stable:
+        margins = robustness(controller, plant)
+        ch = margins.channels
         goals["disk_margin"] = float(margins.disk_margin)
-        goals["gain_margin"] = float(min(c.gain_margin_db for c in margins.channels))
-        goals["phase_margin"] = float(min(c.phase_margin for c in margins.channels))
+        goals["gain_margin"] = float(
+            min(min(c.upper_gain_margin_db, -c.lower_gain_margin_db) for c in ch)
+        )
+        goals["phase_margin"] = float(min(abs(c.phase_margin) for c in ch))
+        goals["delay_margin"] = float(min(c.delay_margin for c in ch))
     else:
-        goals.update(disk_margin=0.0, gain_margin=-WORST, phase_margin=-WORST)
+        goals.update(disk_margin=0.0, gain_margin=-WORST, phase_margin=-WORST,
+                     delay_margin=-WORST)  # fmt: skip
     return goals
+
+
+def _linear_goals(problem: TuneProblem, data: dict[str, Any]) -> dict[str, float]:
+    if problem.mismatch is None:
+        goals = linear_goals(data, problem.goals)
+        goals.pop("failed", None)
+        return goals
+    return mismatch_goals(problem, data, problem.mismatch["draws"], problem.mismatch["seed"])
+
+
+def mismatch_goals(
+    problem: TuneProblem, data: dict[str, Any], draws: int, seed: int
+) -> dict[str, float]:
+    """The goals over ``draws`` true plants of ``problem.mismatch`` from ``seed``."""
+    from rpfc.tuning.mismatch import draw_plants, robust_goals
+
+    spec = problem.mismatch or {}
+    wanted = tuple(g.split("_", 1)[1] if g != "failed_share" else g for g in problem.goals)
+    plants = draw_plants(data["plant"], spec, draws, seed)
+    per = [linear_goals(data, wanted, p) for p in plants]
+    return robust_goals(per, float(spec.get("quantile", 0.95)))
 
 
 def flight_goals(rows: list[dict[str, Any]], metric: str = "position") -> dict[str, float]:
@@ -213,7 +276,7 @@ def evaluate(problem: TuneProblem, values: dict[str, float]) -> dict[str, float]
     """Every goal of ``problem`` for a trial's knob values; a design the package refuses
     (a singular basis, an unstable gamma) raises its :class:`~rpfc.errors.RpfcError`."""
     if problem.kind == "linear":
-        return _linear_goals(design_dict(problem, values), problem.goals)
+        return _linear_goals(problem, design_dict(problem, values))
     rows = fly(problem, scenario_parameters(problem, values), problem.draws, problem.seed)
     return flight_goals(rows, problem.metric)
 

@@ -83,7 +83,32 @@ def build_problem(declared: TuneFile, here: Path) -> TuneProblem:
                 "sigma_coincidence_points": getattr(d, "sigma_coincidence_points", None),
             }
         )
-        return TuneProblem(kind="linear", target=data, bases={"": _loop_base(table)}, dt=d.model.dt)
+        mm = declared.mismatch
+        mismatch = (
+            None
+            if mm is None
+            else {
+                "factors": {k: dict([dist.pick()]) for k, dist in mm.factors.items()},
+                "plants": [p.model_dump(exclude_none=True) for p in mm.plants],
+                "draws": len(mm.plants) or mm.draws,
+                "seed": mm.seed,
+                "quantile": mm.quantile,
+            }
+        )
+        goals = tuple(dict.fromkeys([*declared.objectives, *declared.constraints]))
+        problem = TuneProblem(
+            kind="linear",
+            target=data,
+            bases={"": _loop_base(table)},
+            dt=d.model.dt,
+            goals=goals,
+            mismatch=mismatch,
+        )
+        if mismatch is not None:
+            from rpfc.tuning.mismatch import draw_plants
+
+            draw_plants(data["plant"], mismatch, 1, mm.seed if mm else 0)  # refuse bad keys now
+        return problem
     from rpfc.sim.scenario import load_scenario
     from rpfc.sim.scenario_file import is_preset_name
 

@@ -59,18 +59,25 @@ def violations(goals: dict[str, float], limits: dict[str, tuple[float, float]]) 
 
     Examples
     --------
+    An infinite goal is what it says: a gain margin of ``inf`` (no gain destabilises the
+    loop) meets any minimum and breaks any maximum.
+
     >>> violations({"overshoot": 3.0, "ise": 1.0}, {"overshoot": (-math.inf, 2.0)})
     [1.0]
+    >>> violations({"gain_margin": math.inf}, {"gain_margin": (6.0, math.inf)})
+    [-1.0]
+    >>> violations({"gain_margin": -math.inf}, {"gain_margin": (6.0, math.inf)})
+    [1e+30]
     """
     out: list[float] = []
     for name, (lo, hi) in limits.items():
-        v = goals.get(name, math.inf)
-        if not math.isfinite(v):
+        v = goals.get(name, math.nan)
+        if math.isnan(v):
             out.append(1e30)
             continue
-        out.append(
-            max(v - hi if math.isfinite(hi) else -1.0, lo - v if math.isfinite(lo) else -1.0)
-        )
+        over = -1.0 if not math.isfinite(hi) else (1e30 if v == math.inf else v - hi)
+        under = -1.0 if not math.isfinite(lo) else (1e30 if v == -math.inf else lo - v)
+        out.append(max(over, under) if math.isfinite(v) else max(over, under, -1.0))
     return out
 
 
@@ -220,7 +227,9 @@ def tune(
                 eta = elapsed / max(evaluated, 1) * (total - done)
                 progress(done, total, _best(study, declared), eta)
     path = None if isinstance(source, dict) else Path(source)
-    result = write_outputs(study, declared, problem, baseline, limits, out_dir, validate, path)
+    result = write_outputs(
+        study, declared, problem, baseline, limits, out_dir, validate, path, space_knobs=knobs
+    )
     result.seconds = time.perf_counter() - start
     result.evaluated = evaluated
     return result
@@ -257,8 +266,10 @@ def _tell(
     vals = []
     for g in declared.objectives:
         v = goals[g]
-        if not math.isfinite(v):  # Optuna refuses inf: a large, dominated value
+        if math.isnan(v):  # a goal that could not be measured: the worst value
             v = -1e30 if g in MAXIMIZED else 1e30
+        elif math.isinf(v):  # Optuna refuses inf: +-1e30 keeps its meaning
+            v = math.copysign(1e30, v)
         vals.append(v)
     study.tell(trial, vals)
 
