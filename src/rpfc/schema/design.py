@@ -24,11 +24,11 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import pydantic
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag
 from pydantic_core import PydanticCustomError
 
 from rpfc.control.rpfc import SIGMA_REFERENCES
-from rpfc.fields import Finite, Matrix, Number, OneOf, Points, key
+from rpfc.fields import Finite, Matrix, Number, OneOf, key
 
 __all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable", "SimulationTable"]
 
@@ -57,7 +57,8 @@ class PlaceMethod(BaseModel):
     model_config = _CONFIG
     method: Literal["place"] = key(meaning="place the sliding poles")
     poles: Annotated[
-        list[Finite], key(meaning="discrete-time poles of the sliding dynamics (n - m of them)")
+        list[Pole],
+        key(meaning="discrete-time poles of the sliding dynamics (n - m of them, |z| < 1)"),
     ]
 
 
@@ -88,8 +89,14 @@ Switching = Annotated[
 ]
 
 
+#: Coincidence points in samples: positive integers (their order is checked by the design).
+Points = Annotated[tuple[Annotated[int, Strict(), Field(ge=1)], ...], Field(min_length=1)]
 #: Coincidence points in seconds (each on a sample: a multiple of dt).
-Times = Annotated[tuple[Finite, ...], Field(min_length=1)]
+Times = Annotated[
+    tuple[Annotated[float, Strict(), Field(gt=0, allow_inf_nan=False)], ...], Field(min_length=1)
+]
+#: A sliding pole: real, inside the unit circle.
+Pole = Annotated[float, Strict(), Field(gt=-1, lt=1, allow_inf_nan=False)]
 
 
 def _one_of(table: Any, points: str) -> None:
@@ -137,7 +144,9 @@ class PFCTable(BaseModel):
         units="s",
         default=None,
     )
-    time_constant: Number = key(meaning="T, the reference trajectory's time constant", units="s")
+    time_constant: Finite = key(
+        meaning="T, the reference trajectory's time constant", units="s", gt=0
+    )
 
     @pydantic.model_validator(mode="after")
     def _points_or_times(self) -> Any:
@@ -171,8 +180,8 @@ class RPFCTable(PFCTable):
         units="s",
         default=None,
     )
-    sigma_time_constant: Number = key(
-        meaning="T_sigma, the time constant of sigma's reference", units="s"
+    sigma_time_constant: Finite = key(
+        meaning="T_sigma, the time constant of sigma's reference", units="s", gt=0
     )
     sigma_reference: Annotated[str, OneOf(SIGMA_REFERENCES)] = key(
         "reading of sigma's reference (eq. 44)", default="decay"

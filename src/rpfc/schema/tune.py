@@ -51,11 +51,15 @@ __all__ = [
     "SAMPLERS",
     "Bounds",
     "FlightsTable",
+    "FractionBounds",
     "KnobSpace",
     "Limit",
     "MismatchPlant",
     "MismatchTable",
+    "PointBounds",
     "SpaceTable",
+    "SpreadBounds",
+    "TimeBounds",
     "TuneFile",
 ]
 
@@ -177,6 +181,34 @@ class Bounds(BaseModel):
         return self
 
 
+class PointBounds(Bounds):
+    """The interval of a coincidence point, in s or samples."""
+
+    unit: Annotated[str, OneOf(("s", "samples"))] | None = key(
+        "units of low and high: s or samples (default samples)", default=None
+    )
+
+
+class SpreadBounds(Bounds):
+    """The interval of a spread: last point / first point, a ratio >= 1."""
+
+    low: Finite = key(meaning="lowest ratio", ge=1)
+    high: Finite = key(meaning="highest ratio", ge=1)
+    unit: Annotated[str, OneOf(("ratio",))] | None = key("ratio (the default)", default=None)
+
+
+class TimeBounds(Bounds):
+    """The interval of a time constant, s."""
+
+    unit: Annotated[str, OneOf(("s",))] | None = key("s (the default)", default=None)
+
+
+class FractionBounds(Bounds):
+    """The interval of a fraction (of the vehicle weight)."""
+
+    unit: Annotated[str, OneOf(("ratio",))] | None = key("ratio (the default)", default=None)
+
+
 def _spread_meaning(what: str) -> str:
     return (
         f"{what}: the last point over the first (ratio >= 1); the points in between are "
@@ -188,20 +220,22 @@ class KnobSpace(BaseModel):
     """The knobs of one loop; a knob left out keeps the base design's value."""
 
     model_config = _CONFIG
-    first_point: Bounds | None = key("first coincidence point i_1", default=None)
-    point_spread: Bounds | None = key(_spread_meaning("coincidence points"), default=None)
-    time_constant: Bounds | None = key("T, the reference time constant (s)", default=None)
-    sliding_time_constant: Bounds | None = key(
+    first_point: PointBounds | None = key("first coincidence point i_1", default=None)
+    point_spread: SpreadBounds | None = key(_spread_meaning("coincidence points"), default=None)
+    time_constant: TimeBounds | None = key("T, the reference time constant (s)", default=None)
+    sliding_time_constant: TimeBounds | None = key(
         "RPFC: tau of the sliding surface, S = [I, tau I] (quadrotor) or its n - m poles at "
         "exp(-dt / tau) (a design file), s",
         default=None,
     )
-    sigma_first_point: Bounds | None = key("RPFC: first sigma coincidence point", default=None)
-    sigma_point_spread: Bounds | None = key(
+    sigma_first_point: PointBounds | None = key(
+        "RPFC: first sigma coincidence point", default=None
+    )
+    sigma_point_spread: SpreadBounds | None = key(
         _spread_meaning("RPFC: sigma coincidence points"), default=None
     )
-    sigma_time_constant: Bounds | None = key("RPFC: T_sigma (s)", default=None)
-    max_downward_force: Bounds | None = key(
+    sigma_time_constant: TimeBounds | None = key("RPFC: T_sigma (s)", default=None)
+    max_downward_force: FractionBounds | None = key(
         "quadrotor translational loop: the upper bound of the z force f_u,z as a fraction of "
         "the nominal weight M g (input_limits, with the applied anti-windup); the rotors "
         "cannot pull down, and a demand near M g leaves little thrust, so the tilt for "
@@ -249,7 +283,9 @@ class FlightsTable(BaseModel):
 
     model_config = _CONFIG
     draws: Integer = key("vehicles per trial", default=150, ge=1)
-    seed: Integer = key("seed of the trials' draws (the same vehicles every trial)", default=506)
+    seed: Integer = key(
+        "seed of the trials' draws (the same vehicles every trial)", default=506, ge=0
+    )
     random: Annotated[dict[str, Distribution], pydantic.AfterValidator(_known_parameters)] = key(
         "parameter = distribution, as a campaign's [random] (docs/guide/campaigns.md)",
         factory=dict,
@@ -260,7 +296,9 @@ class FlightsTable(BaseModel):
     validate_draws: Integer = key(
         "vehicles of the final validation on a fresh draw (0: none)", default=1000, ge=0
     )
-    validate_seed: Integer = key("seed of the validation draw (not seen by the tuner)", default=1)
+    validate_seed: Integer = key(
+        "seed of the validation draw (not seen by the tuner)", default=1, ge=0
+    )
 
 
 class MismatchPlant(BaseModel):
