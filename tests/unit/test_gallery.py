@@ -36,3 +36,18 @@ def test_gallery_command_is_in_the_docs(name):
     command = f"python examples/gallery/{name}.py --out gallery-out"
     assert command in (GALLERY / f"{name}.py").read_text()
     assert command in page
+
+
+@pytest.mark.integration  # six designs, their margins three ways (~7 s)
+def test_margins_gallery_agrees_with_its_oracle_and_is_the_one_in_the_docs():
+    module = runpy.run_path(str(GALLERY / "margins.py"), run_name="gallery")
+    rows = module["rows"]()
+    assert len(rows) == 7
+    for r in rows:
+        assert r["verdict"] == "STABLE"
+        assert r["rpfc_gm"] == pytest.approx(r["oracle_gm"], abs=1e-6)
+        assert r["rpfc_pm"] == pytest.approx(r["oracle_pm"], abs=1e-6)
+        assert r["rpfc_dm"] <= r["control_dm"] + 1e-12  # the grid alone finds no worse point
+    page = (GALLERY.parents[1] / "docs" / "guide" / "own-plant.md").read_text()
+    shown = page.split("<!-- gallery-margins -->\n")[1].split("\n<!-- /gallery-margins -->")[0]
+    assert shown == module["table"](rows)

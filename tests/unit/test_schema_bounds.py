@@ -19,6 +19,7 @@ from rpfc.designfile import controller_from_dict, simulation_of
 from rpfc.errors import RpfcError, UnstableDesignWarning
 from rpfc.schema import json_schema as _json_schema
 
+
 @functools.cache
 def json_schema(kind: str) -> dict:
     return _json_schema(kind)

@@ -228,9 +228,7 @@ class KnobSpace(BaseModel):
         "exp(-dt / tau) (a design file), s",
         default=None,
     )
-    sigma_first_point: PointBounds | None = key(
-        "RPFC: first sigma coincidence point", default=None
-    )
+    sigma_first_point: PointBounds | None = key("RPFC: first sigma coincidence point", default=None)
     sigma_point_spread: SpreadBounds | None = key(
         _spread_meaning("RPFC: sigma coincidence points"), default=None
     )
