@@ -17,6 +17,7 @@ It prints a Markdown table (the one in docs/guide/own-plant.md).
 
 from __future__ import annotations
 
+import itertools
 import warnings
 
 import numpy as np
@@ -84,7 +85,7 @@ def _rho(A, B, C, f):
 
 def _first(fun, lo, hi, points, geometric):
     xs = np.geomspace(lo, hi, points) if geometric else np.linspace(lo, hi, points)
-    for a, b in zip(xs[:-1], xs[1:], strict=True):
+    for a, b in itertools.pairwise(xs):
         if fun(b) >= 0.0:
             return float(scipy.optimize.brentq(fun, a, b, xtol=1e-15, rtol=1e-14))
     return None
@@ -93,12 +94,11 @@ def _first(fun, lo, hi, points, geometric):
 def oracle(L):
     """(upper gain margin dB, phase margin deg) from eigenvalue scans of the loop."""
     up = _first(lambda k: _rho(L.A, L.B, L.C, k) - 1.0, 1.0, 1e6, 3000, True)
-    pms = [
-        _first(
-            lambda t, s=s: _rho(L.A, L.B, L.C, np.exp(-1j * s * t)) - 1.0, 0.0, np.pi, 3000, False
-        )  # fmt: skip
-        for s in (1.0, -1.0)
-    ]
+
+    def rotated(sign: float):
+        return lambda t: _rho(L.A, L.B, L.C, np.exp(-1j * sign * t)) - 1.0
+
+    pms = [_first(rotated(s), 0.0, np.pi, 3000, False) for s in (1.0, -1.0)]
     pms = [p for p in pms if p is not None]
     return (
         np.inf if up is None else 20 * np.log10(up),
@@ -120,7 +120,7 @@ def rows() -> list[dict[str, object]]:
             Li = rep.loop.channel(i)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                gm, pm, _, wpc, wgc, _ = control.stability_margins(Li.to_statespace())
+                gm, pm, _, wpc, _, _ = control.stability_margins(Li.to_statespace())
             ogm, opm = oracle(Li) if rep.meaningful else (np.nan, np.nan)
             dm = control.disk_margins(Li.to_statespace(), rep.omega)[0]
             out.append({
