@@ -315,7 +315,7 @@ class MismatchTable(BaseModel):
     model_config = _CONFIG
     factors: dict[str, Distribution] = key(
         "matrix or entry = distribution of a factor on it: A, B, C (the whole matrix) or "
-        "A[i][j] (one entry, 0-based), on the design file's plant as written (before the "
+        "`A[i][j]` (one entry, 0-based), on the design file's plant as written (before the "
         "zero-order hold of a continuous plant); every draw draws each factor",
         factory=dict,
     )
@@ -346,7 +346,7 @@ class MismatchTable(BaseModel):
             if not _FACTOR_KEY.fullmatch(name):
                 raise PydanticCustomError(
                     "mismatch_factor",
-                    "factors: {name!r} is not A, B, C or an entry such as A[0][1]",
+                    "factors: {name!r} is not A, B, C or an entry such as `A[0][1]`",
                     {"name": name},
                 )
         return self
