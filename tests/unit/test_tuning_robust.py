@@ -118,6 +118,20 @@ def test_infinite_goals_mean_what_they_say():
     assert violations({"ise": math.nan}, {"ise": (-math.inf, 1.0)}) == [1e30]
 
 
+def test_a_gain_margin_minimum_is_met_by_finite_margins(tmp_path):
+    """Every trial used to have GM = inf (the z = -1 crossing missed) and to count inf as a
+    violation: no feasible trial."""
+    from rpfc.tuning import tune
+
+    shutil.copy(EXAMPLES / "dc-motor.toml", tmp_path / "dc-motor.toml")
+    data = tomllib.loads((EXAMPLES / "dc-motor-pfc.toml").read_text())
+    data.update(trials=4, batch=4, constraints={"gain_margin": {"min": 6.0}})
+    res = tune(data, tmp_path / "out", folder=tmp_path)
+    assert res.chosen is not None
+    gm = res.chosen["goals"]["gain_margin"]
+    assert 6.0 <= gm < math.inf
+
+
 def test_sliding_time_constant_on_a_siso_plant_with_three_states(tmp_path):
     """Every trial used to fail: n - m = 2 repeated poles cannot be placed with one input."""
     from rpfc.tuning import tune

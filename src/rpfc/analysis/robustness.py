@@ -167,6 +167,9 @@ class RobustnessReport:
                     "phase_margin_deg": num(c.phase_margin),
                     "delay_margin_s": num(c.delay_margin),
                     "delay_margin_samples": num(c.delay_margin_samples),
+                    "delay_samples_tolerated": c.delay_samples_tolerated
+                    if self.meaningful
+                    else None,
                     "stability_margin": num(c.stability_margin),
                     "phase_crossover_rad_s": num(c.phase_crossover),
                     "gain_crossover_rad_s": num(c.gain_crossover),
