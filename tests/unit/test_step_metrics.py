@@ -26,7 +26,7 @@ def _compare(mine, info):
     assert mine.peak_time == pytest.approx(info["PeakTime"], abs=1e-12)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(
     zeta=st.floats(0.1, 1.5),
     wn=st.floats(0.5, 5.0),

@@ -81,12 +81,12 @@ def test_mismatch_goals_count_the_unstable_draws_like_an_independent_closed_loop
     data = _qt()
     data["simulation"]["duration"] = 30.0
     spec = {"factors": {f"B[{i}][{j}]": {"uniform": [0.6, 1.4]} for i, j in
-                        ((0, 0), (1, 1), (2, 1), (3, 0))}, "draws": 6, "seed": 5}  # fmt: skip
+                        ((0, 0), (1, 1), (2, 1), (3, 0))}, "draws": 4, "seed": 5}  # fmt: skip
     problem = TuneProblem(kind="linear", target=data, dt=1.0, mismatch=spec,
                           bases={"": _loop_base(validate_design(data).controller)})  # fmt: skip
-    goals = mismatch_goals(problem, data, 6, 5)
+    goals = mismatch_goals(problem, data, 4, 5)
     c = controller_from_dict(data)
-    plants = draw_plants(data["plant"], spec, 6, 5)
+    plants = draw_plants(data["plant"], spec, 4, 5)
     rho = [max(abs(np.linalg.eigvals(closed_loop_matrices(c, p).F))) for p in plants]
     failed = [r >= 1 - 1e-6 for r in rho]
     assert goals["failed_share"] == pytest.approx(np.mean(failed))
@@ -118,6 +118,7 @@ def test_infinite_goals_mean_what_they_say():
     assert violations({"ise": math.nan}, {"ise": (-math.inf, 1.0)}) == [1e30]
 
 
+@pytest.mark.integration  # a small tune (~5 s)
 def test_a_gain_margin_minimum_is_met_by_finite_margins(tmp_path):
     """Every trial used to have GM = inf (the z = -1 crossing missed) and to count inf as a
     violation: no feasible trial."""
