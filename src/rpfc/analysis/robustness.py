@@ -235,9 +235,12 @@ def _response(L: LoopTransfer, w: FloatArray) -> tuple[ComplexArray, NDArray[np.
     out = np.zeros((w.size, L.m, L.m), dtype=np.complex128)
     ok = np.ones(w.size, dtype=bool)
     n = L.A.shape[0]
-    for k, v in enumerate(w):
-        z = 1.0 if v == 0.0 else (-1.0 if v == nyq else np.exp(1j * v * L.dt))
-        M = z * np.eye(n) - L.A
+    inner = (w > 0.0) & (w < nyq)
+    if inner.any():
+        out[inner] = L.response(w[inner])  # no pole strictly inside (0, pi / dt) is expected
+        ok[inner] = np.all(np.isfinite(out[inner]), axis=(1, 2))
+    for k in np.flatnonzero(~inner):
+        M = (1.0 if w[k] == 0.0 else -1.0) * np.eye(n) - L.A
         if np.linalg.cond(M) > 1e14:
             ok[k] = False
             continue

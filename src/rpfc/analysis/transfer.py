@@ -58,7 +58,15 @@ class LoopTransfer:
         z = np.exp(1j * w * self.dt)
         n = self.A.shape[0]
         M = z[:, None, None] * np.eye(n)[None] - self.A[None]
-        X = np.linalg.solve(M, np.broadcast_to(self.B, (w.size, *self.B.shape)))
+        try:
+            X = np.linalg.solve(M, np.broadcast_to(self.B, (w.size, *self.B.shape)))
+        except np.linalg.LinAlgError:  # a frequency exactly on a pole: inf there
+            X = np.empty((w.size, *self.B.shape), dtype=np.complex128)
+            for k in range(w.size):
+                try:
+                    X[k] = np.linalg.solve(M[k], self.B)
+                except np.linalg.LinAlgError:
+                    X[k] = np.inf
         return np.einsum("ij,wjk->wik", self.C, X)
 
     def channel(self, i: int) -> LoopTransfer:
