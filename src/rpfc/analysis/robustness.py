@@ -248,11 +248,26 @@ def _response(L: LoopTransfer, w: FloatArray) -> tuple[ComplexArray, NDArray[np.
     return out, ok
 
 
+def _sensitivity(M: ComplexArray) -> ComplexArray:
+    """``M^-1`` per frequency; inf where ``I + L`` is singular (a closed-loop eigenvalue on
+    the unit circle: a loop that is not STABLE, whose margins are not shown)."""
+    try:
+        return np.asarray(np.linalg.inv(M), dtype=np.complex128)
+    except np.linalg.LinAlgError:
+        out = np.empty_like(M)
+        for k in range(M.shape[0]):
+            try:
+                out[k] = np.linalg.inv(M[k])
+            except np.linalg.LinAlgError:
+                out[k] = np.inf
+        return out
+
+
 def _sigma_max(L: LoopTransfer, v: float, which: str) -> float:
     Lw, ok = _response(L, np.array([v]))
     if not ok[0]:
         return 0.0 if which == "S" else 1.0
-    S = np.linalg.inv(np.eye(L.m) + Lw[0])
+    S = _sensitivity(np.eye(L.m)[None] + Lw)[0]
     M = S if which == "S" else np.eye(L.m) - S
     return float(np.linalg.norm(M, 2))
 
@@ -318,9 +333,12 @@ def robustness(
     channels = tuple(siso_margins(L.channel(i), w) for i in range(L.m))
     grid = frequency_grid(L.A, L.dt, w)
     Lw, ok = _response(L, grid)
-    grid, Lw = grid[ok], Lw[ok]
     eye = np.eye(L.m)
-    S = np.linalg.inv(eye[None] + Lw)
+    with np.errstate(all="ignore"):  # at (rounding away from) a pole of L: S = 0 there
+        ok &= np.all(np.isfinite(Lw), axis=(1, 2))
+        ok[ok] &= np.linalg.cond(eye[None] + Lw[ok]) < 1e14
+    grid, Lw = grid[ok], Lw[ok]
+    S = _sensitivity(eye[None] + Lw)
     sv_S = np.linalg.norm(S, 2, axis=(1, 2))
     sv_T = np.linalg.norm(eye[None] - S, 2, axis=(1, 2))
     Ms, _ = _refined_max(lambda v: _sigma_max(L, v, "S"), grid, sv_S)
@@ -335,7 +353,7 @@ def robustness(
             Lv, fine = _response(L, np.array([v]))
             if not fine[0]:
                 return 0.5
-            return _mu_upper((np.linalg.inv(eye + Lv[0]) - 0.5 * eye).astype(np.complex128))
+            return _mu_upper(_sensitivity((eye + Lv[0])[None])[0] - 0.5 * eye)
 
         wdm = float(grid[k])
         if hi > lo:
