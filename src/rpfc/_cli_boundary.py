@@ -36,6 +36,7 @@ __all__ = [
     "input_path",
     "memory_size",
     "one_line_warnings",
+    "output_roots",
 ]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
@@ -160,16 +161,31 @@ def _output_folder(path: Path) -> None:
         raise RpfcError(f"{path} exists and is not a folder")
 
 
+#: The subcommands whose ``--out`` is a folder (``rpfc view --out`` is a page).
+FOLDER_OUT = frozenset({"reproduce", "campaign", "export-c", "compare", "tune"})
+#: The output-file options of the subcommands.
+_OUTPUT_FILES = ("json", "csv", "plot", "html", "animation")
+
 #: The path arguments of the subcommands and their check (before any work).
 _PATH_CHECKS = {
     "file": _input_file,
     "scenario": _input_file,
     "campaign": _input_file,
-    "json": _output_file,
-    "csv": _output_file,
-    "plot": _output_file,
+    **dict.fromkeys(_OUTPUT_FILES, _output_file),
     "out": _output_folder,
 }
+
+
+def output_roots(args: argparse.Namespace) -> list[Path]:
+    """The output folders of a command: its ``--out`` folder and the folder of each
+    output file (resolved once by the writer; no link below them is followed)."""
+    roots = []
+    for name in (*_OUTPUT_FILES, "out"):
+        value = getattr(args, name, None)
+        if isinstance(value, Path):
+            folder = name == "out" and args.command in FOLDER_OUT
+            roots.append(value if folder else value.parent)
+    return roots
 
 
 def input_path(args: argparse.Namespace) -> Path | None:
@@ -187,6 +203,8 @@ def check_paths(args: argparse.Namespace) -> None:
     for name, check in _PATH_CHECKS.items():
         value = getattr(args, name, None)
         if isinstance(value, Path):
+            if name == "out" and args.command not in FOLDER_OUT:
+                check = _output_file
             check(value)
 
 

@@ -174,6 +174,9 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     con = Console(highlight=False, soft_wrap=True)
     spec = load_campaign(args.campaign)
     out = args.out or Path("campaigns-out") / spec.name
+    from rpfc.io import add_output_root
+
+    add_output_root(out)
     con.print(
         f"campaign {escape(spec.name)}: {spec.size} flights, parameters "
         f"{escape(', '.join(spec.parameter_names)) or '(none)'} -> {escape(str(out))}/"

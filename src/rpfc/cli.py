@@ -39,6 +39,7 @@ from rpfc._cli_boundary import (
     input_path,
     memory_size,
     one_line_warnings,
+    output_roots,
 )
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
@@ -273,7 +274,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         with one_line_warnings(args.command):
             try:
                 check_paths(args)
-                return int(args.func(args))
+                from rpfc.io import output_transaction
+
+                with output_transaction(output_roots(args)):  # a failure takes back its files
+                    return int(args.func(args))
             except BaseException as exc:
                 if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):
                     raise

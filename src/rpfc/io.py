@@ -10,13 +10,16 @@ symlink, directory, FIFO or device node at the target is refused unless the call
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import json
 import os
 import re
+import shutil
 import stat
 import tempfile
-from collections.abc import Callable, Iterator
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -24,9 +27,14 @@ from typing import IO, Any
 from rpfc.errors import ScenarioError
 
 __all__ = [
+    "add_output_root",
     "atomic_path",
     "atomic_write_text",
     "check_replaceable",
+    "ensure_dir",
+    "move_into_place",
+    "output_path",
+    "output_transaction",
     "read_toml",
     "remove_stale_temporaries",
     "write_json",
@@ -112,7 +120,7 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
     """
     target = Path(path)
     removed = []
-    pattern = str(target.parent / f".{glob.escape(target.name)}{_TMP_TAG}*.tmp")
+    pattern = str(target.parent / f"{glob.escape(_tmp_prefix(target.name))}{_TMP_TAG}*.tmp")
     for name in glob.glob(pattern, include_hidden=True):
         m = _TMP_PID.search(name)
         if m is None or _pid_alive(int(m.group(1))):
@@ -127,13 +135,214 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
     return removed
 
 
+class _Journal:
+    """What the running command has written: undone whole if the command fails."""
+
+    def __init__(self, roots: list[Path]) -> None:
+        self.lock = threading.Lock()
+        self.roots: list[tuple[str, Path]] = []
+        self.new_files: list[Path] = []
+        self.backups: list[tuple[Path, Path]] = []  # (backup, target)
+        self.new_dirs: list[Path] = []
+        for root in roots:
+            self.add_root(root)
+
+    def add_root(self, root: Path) -> None:
+        given = os.path.abspath(root)
+        real = Path(os.path.realpath(given))  # resolved once: a link AT the root is the user's
+        with self.lock:
+            self.roots.append((given, real))
+            self.roots.sort(key=lambda r: -len(r[0]))  # the deepest root first
+
+    def locate(self, target: Path) -> tuple[Path, tuple[str, ...]] | None:
+        """(resolved root, parts below it) of ``target``, or None outside every root."""
+        absolute = os.path.abspath(target)
+        for given, real in self.roots:
+            for base in (given, str(real)):
+                if absolute == base or absolute.startswith(base.rstrip(os.sep) + os.sep):
+                    rel = os.path.relpath(absolute, base)
+                    return real, () if rel == "." else tuple(Path(rel).parts)
+        return None
+
+
+_journal: _Journal | None = None
+
+
+def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder: bool) -> Path:
+    """``root / parts`` after checking that no existing folder below ``root`` is a link or
+    not a folder (a link inside an output folder is never followed)."""
+    here = root
+    try:
+        mode = os.stat(root).st_mode
+    except FileNotFoundError:
+        return root.joinpath(*parts)
+    if not stat.S_ISDIR(mode):
+        raise ScenarioError(f"refusing to write {target}: {root} is not a folder")
+    for part in parts if folder else parts[:-1]:
+        here = here / part
+        try:
+            mode = os.lstat(here).st_mode
+        except FileNotFoundError:
+            return root.joinpath(*parts)
+        if not stat.S_ISDIR(mode):
+            raise ScenarioError(
+                f"refusing to write {target}: {here} is {_kind(mode)}, not a folder "
+                "(links inside an output folder are never followed; remove it)"
+            )
+    return root.joinpath(*parts)
+
+
+def output_path(path: str | os.PathLike[str], *, folder: bool = False) -> Path:
+    """Where a write to ``path`` lands: inside an output folder of the running command
+    (:func:`output_transaction`), the path below the folder resolved once, after refusing
+    every link, FIFO or device on the way (``path`` itself too if it is a ``folder``);
+    elsewhere ``path`` itself."""
+    target = Path(path)
+    journal = _journal
+    found = journal.locate(target) if journal is not None else None
+    if found is None:
+        return target
+    root, parts = found
+    return _refuse_link_below(root, parts, target, folder) if parts else root
+
+
+def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
+    """Create the folder ``path`` (and its parents) if missing; return it.
+
+    A folder made by a command that then fails is removed again (unless ``durable``:
+    a campaign's resumable state). An existing link or file on the way is refused
+    inside an output folder (:func:`output_path`).
+    """
+    folder = output_path(path, folder=True)
+    missing = []
+    here = folder
+    while True:
+        try:
+            mode = os.stat(here).st_mode  # links below an output folder were refused above
+        except FileNotFoundError:
+            missing.append(here)
+            here = here.parent
+            continue
+        if not stat.S_ISDIR(mode):
+            raise ScenarioError(f"refusing to write into {path}: {here} is {_kind(mode)}")
+        break
+    for d in reversed(missing):
+        try:
+            os.mkdir(d)
+        except FileExistsError:
+            continue
+        journal = _journal
+        if journal is not None and not durable:
+            with journal.lock:
+                journal.new_dirs.append(d)
+    return folder
+
+
 @contextmanager
-def atomic_path(path: str | os.PathLike[str], *, replace_special: bool = False) -> Iterator[Path]:
+def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator[None]:
+    """Run a command's writes as one: if the block fails, every file it wrote is removed,
+    every file it replaced is restored and every folder it made is removed (files
+    written with ``durable=True``, a campaign's resumable state, stay).
+
+    ``roots`` are the command's output folders (``--out``) and the folders of its output
+    files: each is resolved once, and below it no link is followed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with output_transaction([d]):
+    ...         _ = atomic_write_text(d / "sub" / "a.txt", "half of the outputs")
+    ...         raise RuntimeError("the command fails")
+    ... except RuntimeError:
+    ...     pass
+    >>> list(d.iterdir())
+    []
+    """
+    global _journal
+    saved = _journal
+    journal = _journal = _Journal([Path(r) for r in roots])
+    try:
+        yield
+    except BaseException:
+        for f in reversed(journal.new_files):
+            with contextlib.suppress(OSError):
+                f.unlink()
+        for bak, target in reversed(journal.backups):
+            with contextlib.suppress(OSError):
+                os.replace(bak, target)
+        for d in reversed(journal.new_dirs):
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+    else:
+        for bak, _ in journal.backups:
+            with contextlib.suppress(OSError):
+                bak.unlink()
+    finally:
+        _journal = saved
+
+
+def add_output_root(path: str | os.PathLike[str]) -> None:
+    """Declare ``path`` an output folder of the running command (no-op outside one)."""
+    if _journal is not None:
+        _journal.add_root(Path(path))
+
+
+def _tmp_prefix(name: str) -> str:
+    """The temporaries' prefix of a file ``name``; a name too long to carry the suffix
+    (file names are at most 255 bytes) is shortened, by whole characters."""
+    prefix = f".{name}"
+    while len(f"{prefix}{_TMP_TAG}{os.getpid()}-XXXXXXXX.bak.tmp".encode()) > 255:
+        prefix = prefix[:-1]
+    return prefix if prefix == f".{name}" else f"{prefix}~"
+
+
+def move_into_place(
+    src: Path, target: Path, *, durable: bool = False, replace_special: bool = False
+) -> None:
+    """Rename the finished file ``src`` onto ``target`` (same folder), recording it in the
+    running command's journal so that a failure later in the command takes it back."""
+    check_replaceable(target, replace_special)  # may have appeared meanwhile
+    journal = None if durable else _journal
+    if journal is None:
+        os.replace(src, target)
+        return
+    backup = None
+    if os.path.lexists(target) and stat.S_ISREG(os.lstat(target).st_mode):
+        fd, name = tempfile.mkstemp(
+            prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
+            suffix=".bak.tmp",
+            dir=target.parent,
+        )
+        os.close(fd)
+        backup = Path(name)
+        os.unlink(backup)
+        try:
+            os.link(target, backup)
+        except OSError:
+            shutil.copy2(target, backup)
+    os.replace(src, target)
+    with journal.lock:
+        if backup is not None:
+            journal.backups.append((backup, target))
+        else:
+            journal.new_files.append(target)
+
+
+@contextmanager
+def atomic_path(
+    path: str | os.PathLike[str], *, replace_special: bool = False, durable: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
 
     On any exception the temporary file is removed and ``path`` is left untouched.
     Temporaries left by killed runs are removed first (:func:`remove_stale_temporaries`);
-    a target that is not a regular file is refused (:func:`check_replaceable`).
+    a target that is not a regular file is refused (:func:`check_replaceable`), and so is
+    a link inside an output folder on the way (:func:`output_path`). Inside a command
+    (:func:`output_transaction`) the file is taken back if the command fails later,
+    unless ``durable``. A write error names the path.
 
     Examples
     --------
@@ -144,20 +353,26 @@ def atomic_path(path: str | os.PathLike[str], *, replace_special: bool = False) 
     >>> (d / "a.txt").read_text()
     'hello'
     """
-    target = Path(path)
+    target = output_path(path)
     check_replaceable(target, replace_special)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    ensure_dir(target.parent, durable=durable)
     remove_stale_temporaries(target)
     fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.name}{_TMP_TAG}{os.getpid()}-", suffix=".tmp", dir=target.parent
+        prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
+        suffix=".tmp",
+        dir=target.parent,
     )
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        check_replaceable(target, replace_special)  # may have appeared meanwhile
-        os.replace(tmp, target)
+        move_into_place(tmp, target, durable=durable, replace_special=replace_special)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None and exc.errno is not None:  # e.g. ENOSPC from a write
+            raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from exc
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -170,7 +385,11 @@ def _umask() -> int:
 
 
 def atomic_write_text(
-    path: str | os.PathLike[str], text: str, *, replace_special: bool = False
+    path: str | os.PathLike[str],
+    text: str,
+    *,
+    replace_special: bool = False,
+    durable: bool = False,
 ) -> Path:
     """Write ``text`` to ``path`` atomically; return the path.
 
@@ -181,12 +400,18 @@ def atomic_write_text(
     >>> p.read_text()
     '1'
     """
-    with atomic_path(path, replace_special=replace_special) as tmp:
+    with atomic_path(path, replace_special=replace_special, durable=durable) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
 
 
-def write_json(path: str | os.PathLike[str], data: Any, *, replace_special: bool = False) -> Path:
+def write_json(
+    path: str | os.PathLike[str],
+    data: Any,
+    *,
+    replace_special: bool = False,
+    durable: bool = False,
+) -> Path:
     """Write ``data`` as indented JSON, atomically.
 
     Examples
@@ -197,7 +422,7 @@ def write_json(path: str | os.PathLike[str], data: Any, *, replace_special: bool
     {'a': 1}
     """
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    return atomic_write_text(path, text, replace_special=replace_special)
+    return atomic_write_text(path, text, replace_special=replace_special, durable=durable)
 
 
 def read_toml(path: str | os.PathLike[str], error: type[Exception], what: str) -> dict[str, Any]:

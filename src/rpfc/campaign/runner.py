@@ -40,7 +40,7 @@ from rpfc.campaign.integrity import chunk_ok, file_sha256, lock_output, read_man
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
-from rpfc.io import atomic_path, write_json
+from rpfc.io import atomic_path, ensure_dir, write_json
 
 __all__ = ["CampaignResult", "compute_chunk", "run_campaign"]
 
@@ -184,11 +184,12 @@ def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> di
                 )
         new["chunks"] = dict(old.get("chunks", {}))
     else:
-        if (out / "chunks").exists() and any((out / "chunks").iterdir()):
+        ensure_dir(out / "chunks", durable=True)  # a link named chunks/ is refused first
+        if any((out / "chunks").iterdir()):
             raise SimulationError(f"{out}/chunks has files but no manifest.json; clean it first")
         new["chunks"] = {}
-        write_json(man_path, new)
-    (out / "chunks").mkdir(parents=True, exist_ok=True)
+        write_json(man_path, new, durable=True)
+    ensure_dir(out / "chunks", durable=True)
     for stale in (out / "chunks").glob(".chunk-*.tmp"):  # left by a killed writer
         stale.unlink(missing_ok=True)
     return new
@@ -289,7 +290,7 @@ def run_campaign(
     try:
         if out.exists() and not out.is_dir():
             raise ScenarioError(f"--out {out} exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+        ensure_dir(out, durable=True)
         with lock_output(out):
             return _run_locked(
                 spec,
@@ -336,10 +337,10 @@ def _run_locked(
     def done(i: int, rows: list[dict[str, Any]]) -> None:
         # the record first, then the file's rename: a kill in between leaves a record
         # without a file (recomputed), never a file without a record
-        with atomic_path(_chunk_path(out, i)) as tmp:
+        with atomic_path(_chunk_path(out, i), durable=True) as tmp:
             _write_rows(tmp, rows)
             manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(tmp)}
-            write_json(out / "manifest.json", manifest)
+            write_json(out / "manifest.json", manifest, durable=True)
         if on_chunk is not None:
             on_chunk(len(rows), len(runs))
 

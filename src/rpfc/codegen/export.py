@@ -22,7 +22,7 @@ from rpfc.control.controllers import PFC, RPFC
 from rpfc.control.pfc import PFCDesign
 from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import DesignError
-from rpfc.io import atomic_write_text
+from rpfc.io import atomic_write_text, ensure_dir
 
 __all__ = ["ExportResult", "c_literal", "export_c"]
 
@@ -119,12 +119,10 @@ def _common(precision: str, runtime_gains: bool, eliminate_zeros: bool) -> dict[
 
 
 def _write(out: Path, files: dict[str, str]) -> dict[str, Path]:
-    out.mkdir(parents=True, exist_ok=True)
+    ensure_dir(out)
     written = {}
     for fname, text in files.items():
-        path = out / fname
-        path.parent.mkdir(parents=True, exist_ok=True)
-        written[fname] = atomic_write_text(path, text)
+        written[fname] = atomic_write_text(out / fname, text)
     return written
 
 

@@ -258,13 +258,17 @@ def write_animation(
         return [trail, target_mark, *arm_lines, *discs]
 
     anim = FuncAnimation(fig, draw, frames=int(idx.size), blit=False)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    from rpfc.io import check_replaceable, ensure_dir, move_into_place, output_path
+
+    target = output_path(target)  # no link inside an output folder is followed
+    check_replaceable(target)  # a FIFO or link named like the video is refused, not replaced
+    ensure_dir(target.parent)
     # the writers pick the format from the suffix: render under the real name in a
     # private folder beside the target, then move it in whole (atomic on one file system)
     work = Path(tempfile.mkdtemp(prefix=".replay-", dir=target.parent))
     try:
         anim.save(str(work / f"replay{suffix}"), writer=writer, dpi=dpi)
-        os.replace(work / f"replay{suffix}", target)
+        move_into_place(work / f"replay{suffix}", target)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return target

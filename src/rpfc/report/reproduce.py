@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rpfc.io import atomic_write_text, write_json
+from rpfc.io import atomic_write_text, ensure_dir, write_json
 from rpfc.report.explain import (
     AS_RUN_TRANSLATIONAL_T,
     GapExplanation,
@@ -141,8 +141,7 @@ def reproduce(
     """
     start = time.perf_counter()
     v = run_variant(variant)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_dir(out_dir)
     results = run_paper_flights(engine, on_flight, variant=v)
     flight_seconds = sum(r.elapsed for r in results.values())
     rep = Reproduction(results=results, cells=[], flight_seconds=flight_seconds, variant=v)

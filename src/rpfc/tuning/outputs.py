@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from rpfc.io import write_json
+from rpfc.io import atomic_path, atomic_write_text, write_json
 from rpfc.schema.tune import GOAL_UNITS, KNOB_UNITS, MAXIMIZED, TuneFile
 from rpfc.tuning.problem import TuneProblem, design_dict, flight_goals, fly, scenario_parameters
 
@@ -238,7 +238,8 @@ def _figure(study: Any, front: list[dict[str, Any]], baseline: dict[str, float],
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
 
 
@@ -392,6 +393,17 @@ def _importance(study: Any, declared: TuneFile) -> dict[str, float]:
     return {k: float(v) for k, v in imp.items()}
 
 
+#: The files :func:`write_outputs` writes into the output folder (beside study.sqlite3).
+OUTPUT_FILES = (
+    "pareto.csv",
+    "pareto.md",
+    "pareto.png",
+    "importance.json",
+    "tuned.toml",
+    "summary.json",
+)
+
+
 def write_outputs(
     study: Any,
     declared: TuneFile,
@@ -407,7 +419,7 @@ def write_outputs(
     front = feasible_front(study, declared)
     chosen = front[0] if front else None
     files: dict[str, Path] = {"study": out / "study.sqlite3"}
-    with open(out / "pareto.csv", "w", newline="") as fh:
+    with atomic_path(out / "pareto.csv") as tmp, open(tmp, "w", newline="") as fh:
         w = csv.writer(fh)
         goals = sorted({g for r in front for g in r["goals"]})
         knobs = sorted({k for r in front for k in r["params"]})
@@ -418,7 +430,7 @@ def write_outputs(
             )
     files["pareto.csv"] = out / "pareto.csv"
     metric = problem.metric if problem.kind == "flights" else "position"
-    (out / "pareto.md").write_text(_table(front, baseline, declared, metric))
+    atomic_write_text(out / "pareto.md", _table(front, baseline, declared, metric))
     files["pareto.md"] = out / "pareto.md"
     _figure(study, front, baseline, declared, out / "pareto.png")
     files["pareto.png"] = out / "pareto.png"
@@ -427,7 +439,7 @@ def write_outputs(
     files["importance.json"] = out / "importance.json"
     if chosen is not None:
         header = _header(study, declared, problem, chosen, baseline, source)
-        (out / "tuned.toml").write_text(chosen_file_text(problem, chosen["params"], header))
+        atomic_write_text(out / "tuned.toml", chosen_file_text(problem, chosen["params"], header))
         files["tuned.toml"] = out / "tuned.toml"
     validation: dict[str, Any] = {}
     fl = declared.flights

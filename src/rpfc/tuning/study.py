@@ -168,8 +168,13 @@ def tune(
         raise DesignError(f"trials must be >= 1, got {total}")
     if workers < 1:
         raise DesignError(f"workers must be >= 1, got {workers}")
-    out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from rpfc.io import check_replaceable, ensure_dir, output_path
+
+    out_dir = ensure_dir(out)  # removed again if the tune is refused before its study
+    from rpfc.tuning.outputs import OUTPUT_FILES
+
+    for fname in ("study.sqlite3", *OUTPUT_FILES):  # a link or FIFO is refused before the work
+        check_replaceable(output_path(out_dir / fname))
     start = time.perf_counter()
     baseline = safe_evaluate(problem, {})
     if "error" in baseline:
