@@ -137,14 +137,14 @@ class OneLineParser(argparse.ArgumentParser):
 
 def _input_file(path: Path) -> None:
     """An input path that exists must be a readable regular file (not a folder, a device
-    or a FIFO); a missing one is reported by its loader."""
-    if not path.exists():
-        return
-    if not path.is_file():
-        raise RpfcError(f"{path} is not a regular file")
+    or a FIFO: refused at once, never waited on); a missing one is reported by its loader."""
+    from rpfc.inputs import open_input
+
     try:
-        with path.open("rb") as fh:
+        with open_input(path, RpfcError, "the input") as fh:
             fh.read(1)
+    except FileNotFoundError:
+        return
     except OSError as exc:
         reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
         raise RpfcError(f"cannot read {path}: {reason}") from None

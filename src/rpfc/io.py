@@ -17,6 +17,7 @@ import os
 import re
 import shutil
 import stat
+import sys
 import tempfile
 import threading
 from collections.abc import Callable, Iterable, Iterator
@@ -25,16 +26,20 @@ from pathlib import Path
 from typing import IO, Any
 
 from rpfc.errors import ScenarioError
+from rpfc.inputs import MAX_TEXT_BYTES, kind_of, open_input, read_input, read_toml
 
 __all__ = [
+    "MAX_TEXT_BYTES",
     "add_output_root",
     "atomic_path",
     "atomic_write_text",
     "check_replaceable",
     "ensure_dir",
     "move_into_place",
+    "open_input",
     "output_path",
     "output_transaction",
+    "read_input",
     "read_toml",
     "remove_stale_temporaries",
     "write_json",
@@ -43,20 +48,6 @@ __all__ = [
 
 _TMP_TAG = ".rpfc-"
 _TMP_PID = re.compile(r"\.rpfc-(\d+)-[^/]*\.tmp\Z")
-
-
-def _kind(mode: int) -> str:
-    for test, kind in (
-        (stat.S_ISLNK, "a symbolic link"),
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return kind
-    return "not a regular file"
 
 
 def check_replaceable(path: str | os.PathLike[str], replace_special: bool = False) -> None:
@@ -85,7 +76,7 @@ def check_replaceable(path: str | os.PathLike[str], replace_special: bool = Fals
         return
     if stat.S_ISREG(mode):
         return
-    kind = _kind(mode)
+    kind = kind_of(mode)
     if stat.S_ISDIR(mode):
         raise ScenarioError(f"refusing to write {target}: it is {kind}, not a regular file")
     if not replace_special:
@@ -168,6 +159,19 @@ class _Journal:
 _journal: _Journal | None = None
 
 
+def _state() -> dict[str, Any]:
+    """The namespace holding the running command's journal: that of the module registered
+    as ``rpfc.io`` (one journal even if this file was imported twice, as a test runner's
+    doctest collection does)."""
+    module = sys.modules.get(__name__)
+    return vars(module) if module is not None else globals()
+
+
+def _active() -> _Journal | None:
+    journal: _Journal | None = _state().get("_journal")
+    return journal
+
+
 def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder: bool) -> Path:
     """``root / parts`` after checking that no existing folder below ``root`` is a link or
     not a folder (a link inside an output folder is never followed)."""
@@ -186,7 +190,7 @@ def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder:
             return root.joinpath(*parts)
         if not stat.S_ISDIR(mode):
             raise ScenarioError(
-                f"refusing to write {target}: {here} is {_kind(mode)}, not a folder "
+                f"refusing to write {target}: {here} is {kind_of(mode)}, not a folder "
                 "(links inside an output folder are never followed; remove it)"
             )
     return root.joinpath(*parts)
@@ -198,7 +202,7 @@ def output_path(path: str | os.PathLike[str], *, folder: bool = False) -> Path:
     every link, FIFO or device on the way (``path`` itself too if it is a ``folder``);
     elsewhere ``path`` itself."""
     target = Path(path)
-    journal = _journal
+    journal = _active()
     found = journal.locate(target) if journal is not None else None
     if found is None:
         return target
@@ -224,14 +228,14 @@ def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
             here = here.parent
             continue
         if not stat.S_ISDIR(mode):
-            raise ScenarioError(f"refusing to write into {path}: {here} is {_kind(mode)}")
+            raise ScenarioError(f"refusing to write into {path}: {here} is {kind_of(mode)}")
         break
     for d in reversed(missing):
         try:
             os.mkdir(d)
         except FileExistsError:
             continue
-        journal = _journal
+        journal = _active()
         if journal is not None and not durable:
             with journal.lock:
                 journal.new_dirs.append(d)
@@ -260,9 +264,9 @@ def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator
     >>> list(d.iterdir())
     []
     """
-    global _journal
-    saved = _journal
-    journal = _journal = _Journal([Path(r) for r in roots])
+    state = _state()
+    saved = state.get("_journal")
+    journal = state["_journal"] = _Journal([Path(r) for r in roots])
     try:
         yield
     except BaseException:
@@ -281,13 +285,14 @@ def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator
             with contextlib.suppress(OSError):
                 bak.unlink()
     finally:
-        _journal = saved
+        state["_journal"] = saved
 
 
 def add_output_root(path: str | os.PathLike[str]) -> None:
     """Declare ``path`` an output folder of the running command (no-op outside one)."""
-    if _journal is not None:
-        _journal.add_root(Path(path))
+    journal = _active()
+    if journal is not None:
+        journal.add_root(Path(path))
 
 
 def _tmp_prefix(name: str) -> str:
@@ -305,7 +310,7 @@ def move_into_place(
     """Rename the finished file ``src`` onto ``target`` (same folder), recording it in the
     running command's journal so that a failure later in the command takes it back."""
     check_replaceable(target, replace_special)  # may have appeared meanwhile
-    journal = None if durable else _journal
+    journal = None if durable else _active()
     if journal is None:
         os.replace(src, target)
         return
@@ -423,33 +428,6 @@ def write_json(
     """
     text = json.dumps(data, indent=2, allow_nan=False) + "\n"
     return atomic_write_text(path, text, replace_special=replace_special, durable=durable)
-
-
-def read_toml(path: str | os.PathLike[str], error: type[Exception], what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing file or bad TOML raises ``error`` naming ``what``.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.toml"
-    >>> _ = p.write_text("x = 1")
-    >>> read_toml(p, ValueError, "scenario")
-    {'x': 1}
-    >>> read_toml(p.with_name("missing.toml"), ValueError, "scenario")
-    Traceback (most recent call last):
-    ...
-    ValueError: scenario file not found: ...missing.toml
-    """
-    import tomllib
-
-    target = Path(path)
-    try:
-        with target.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise error(f"{what} file not found: {target}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{target} is not valid TOML: {exc}") from exc
 
 
 def write_with(

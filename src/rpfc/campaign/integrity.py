@@ -88,8 +88,10 @@ def read_manifest(path: Path) -> dict[str, Any] | None:
     ...
     rpfc.errors.ScenarioError: .../manifest.json is corrupt (not valid JSON: ...); ...
     """
+    from rpfc.io import read_input
+
     try:
-        raw = path.read_bytes()
+        raw = read_input(path, ScenarioError, "campaign manifest")
     except FileNotFoundError:
         return None
     except OSError as exc:
@@ -115,8 +117,10 @@ def file_sha256(path: Path) -> str:
     >>> file_sha256(p)[:16]
     'ba7816bf8f01cfea'
     """
+    from rpfc.io import open_input
+
     h = hashlib.sha256()
-    with path.open("rb") as fh:
+    with open_input(path, ScenarioError, "campaign chunk") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
