@@ -10,7 +10,6 @@ rpfc view FLIGHT.npz | COMPARE_DIR | CAMPAIGN_DIR | REPRODUCE_DIR [--out PAGE.ht
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -79,11 +78,11 @@ def write_animation_cli(con: Console, result: Any, target: Path) -> None:
 
 
 def _load_folder_flights(folder: Path) -> dict[str, Any]:
+    from rpfc.report.archive import load_flight_archive
     from rpfc.report.pages import FLIGHTS_DIR
-    from rpfc.sim.result import FlightResult
 
     flights_dir = folder / FLIGHTS_DIR
-    return {p.stem: FlightResult.load(p) for p in sorted(flights_dir.glob("*.npz"))}
+    return {p.stem: load_flight_archive(p) for p in sorted(flights_dir.glob("*.npz"))}
 
 
 def _data_links(folder: Path, patterns: tuple[str, ...]) -> list[tuple[str, Path]]:
@@ -98,27 +97,26 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
     """Write the page of ``args.result``; return it and the flight to animate (or None)."""
     from rpfc.errors import ScenarioError
     from rpfc.report import pages
+    from rpfc.report.archive import read_json_object
     from rpfc.report.pages import FLIGHTS_DIR
 
     src: Path = args.result
-    if src.is_file():
+    if not src.is_dir():
         if src.suffix != ".npz":
             raise ScenarioError(
                 f"{src} is not a saved flight (.npz): give a flight archive "
                 "(rpfc simulate --html writes one), a comparison, campaign or "
                 "reproduction folder"
             )
-        from rpfc.sim.result import FlightResult
+        from rpfc.report.archive import load_flight_archive
 
-        result = FlightResult.load(src)
+        result = load_flight_archive(src)
         page = args.out or src.with_suffix(".html")
         links = _data_links(
             src.parent, (f"{src.stem}.csv", f"{src.stem}.csv.gz", f"{src.stem}.units.json")
         )
         pages.write_flight_page(result, page, data_files=[*links, (src.name, src)])
         return page, result
-    if not src.is_dir():
-        raise ScenarioError(f"{src} does not exist")
     if (src / "compare.json").is_file():
         from rpfc.report.compare import comparison_from_flights, comparison_markdown_html
 
@@ -134,10 +132,23 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         )
         return page, next(iter(flights.values()))
     if (src / "summary.json").is_file() and (src / "results.parquet").is_file():
+        from rpfc.report.archive import ArchiveError, read_result_rows
         from rpfc.report.campaign_page import write_campaign_page
 
         page = args.out or src / "report.html"
-        write_campaign_page(src, page)
+        summary = read_json_object(
+            src / "summary.json",
+            "a campaign summary",
+            {"runs": (int,), "controllers": (dict,)},
+        )
+        rows = read_result_rows(src / "results.parquet")
+        try:
+            write_campaign_page(src, page, rows=rows, summary=summary)
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            raise ArchiveError(
+                f"{src}: summary.json and results.parquet do not have the shape rpfc writes "
+                f"({type(exc).__name__}: {exc})"
+            ) from None
         return page, None
     if (src / "runs.json").is_file():
         flights = _load_folder_flights(src)
@@ -147,7 +158,7 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
                 "with this version to save the flights"
             )
         page = args.out or src / "interactive.html"
-        runs = json.loads((src / "runs.json").read_text(encoding="utf-8"))
+        runs = read_json_object(src / "runs.json", "a reproduction's runs", {"runs": (list,)})
         pages.write_flights_page(
             flights,
             page,
