@@ -10,6 +10,7 @@ rpfc view FLIGHT.npz | COMPARE_DIR | CAMPAIGN_DIR | REPRODUCE_DIR [--out PAGE.ht
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -101,6 +102,8 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
     from rpfc.report.pages import FLIGHTS_DIR
 
     src: Path = args.result
+    if not os.path.lexists(src):
+        raise ScenarioError(f"{src} does not exist")
     if not src.is_dir():
         if src.suffix != ".npz":
             raise ScenarioError(
