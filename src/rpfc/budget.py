@@ -175,3 +175,24 @@ def check_turbulence(samples: float, key: str = "wind.turbulence") -> None:
 def check_campaign(runs: float, key: str = "campaign size (grid x draws)") -> None:
     """Refuse a campaign of more runs than the budget holds (checked before expanding)."""
     require(key, runs, RUN_BYTES, "runs")
+
+
+#: Bytes per tune trial: Optuna's in-memory trial (parameters, values, attributes) and its
+#: rows in the study database (an upper estimate).
+TRIAL_BYTES = 16 * 1024
+
+
+def check_tune(trials: float, draws: float = 0, validate_draws: float = 0) -> None:
+    """Refuse a tune whose trials, or whose flights per trial (one campaign batch of
+    ``[flights] draws`` runs) or validation draws exceed the budget (checked before the
+    study starts)."""
+    require("trials", trials, TRIAL_BYTES, "trials")
+    require("flights.draws", draws, RUN_BYTES, "flights per trial")
+    require("flights.validate_draws", validate_draws, RUN_BYTES, "validation flights")
+
+
+def check_linear(samples: float, n: int, m: int, key: str = "simulation.duration") -> None:
+    """Refuse a linear-loop simulation (a design file's ``[simulation]``) whose record
+    (states, inputs, command, disturbances, noise and outputs per sample) exceeds the
+    budget."""
+    require(key, samples, 8 * (4 * n + 16 * m + 8), "samples")

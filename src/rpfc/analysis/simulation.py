@@ -132,9 +132,13 @@ def simulate_linear(
         ) from exc
     if not np.isfinite(T) or T <= 0.0 or isinstance(duration, bool):
         raise DesignError(f"duration must be a positive number of seconds, got {duration!r}")
-    K = round(T / dt) + 1
-    if K > 10_000_000:
-        raise DesignError(f"duration / dt gives {K} samples; at most 10 000 000")
+    q = T / dt
+    if not np.isfinite(q) or q >= 10_000_000:  # an inf ratio would not round to an int
+        raise DesignError(f"duration / dt gives {q:.6g} samples; at most 10 000 000")
+    K = round(q) + 1
+    from rpfc.budget import check_linear
+
+    check_linear(K, n, m)  # the record below, before it is allocated
     t = np.arange(K, dtype=np.float64) * dt
     yc = signal_values(command, t, m, "command")
     d = np.zeros((K, m)) if disturbance is None else signal_values(disturbance, t, m, "disturbance")

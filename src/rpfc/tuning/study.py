@@ -168,6 +168,12 @@ def tune(
         raise DesignError(f"trials must be >= 1, got {total}")
     if workers < 1:
         raise DesignError(f"workers must be >= 1, got {workers}")
+    from rpfc.budget import check_tune
+
+    if problem.kind == "flights":
+        check_tune(total, problem.draws, declared.flights.validate_draws)
+    else:
+        check_tune(total)
     from rpfc.io import check_replaceable, ensure_dir, output_path
 
     out_dir = ensure_dir(out)  # removed again if the tune is refused before its study

@@ -1,0 +1,136 @@
+"""Budgets on every size a user controls: tune trials, flights per trial and validation
+draws, a design file's linear simulation, a saved archive (test_hostile_view.py); each is
+refused before the work with exit 7 naming the key. And the peak memory of an accepted
+run stays within the budget plus the baseline of the same command on a tiny input."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from hostile import DESIGN, ROOT, assert_one_line, run_cli
+from rpfc.budget import SAMPLE_BYTES, TRIAL_BYTES, require
+
+TUNING = ROOT / "examples" / "tuning"
+
+
+def _tune(tmp_path: Path, name: str, **changes) -> Path:
+    import tomli_w
+
+    for f in TUNING.glob("*.toml"):
+        shutil.copy(f, tmp_path / f.name)
+    data = tomllib.loads((TUNING / name).read_text())
+    for key, value in changes.items():
+        table, _, leaf = key.rpartition(".")
+        (data.setdefault(table, {}) if table else data)[leaf] = value
+    path = tmp_path / "t.toml"
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("name", "changes", "key"),
+    [
+        ("dc-motor-pfc.toml", {"trials": 10**9}, "trials asks for 1e+09 trials"),
+        ("quadrotor-condition2.toml", {"flights.draws": 10**9}, "flights.draws asks for 1e+09"),
+        (
+            "quadrotor-condition2.toml",
+            {"flights.validate_draws": 10**9},
+            "flights.validate_draws asks for 1e+09",
+        ),
+    ],
+)
+def test_tune_sizes_are_budgeted_before_the_study(tmp_path, capsys, name, changes, key):
+    pytest.importorskip("optuna")
+    path = _tune(tmp_path, name, **changes)
+    code, err = run_cli(["tune", str(path), "--out", str(tmp_path / "o")], capsys)
+    assert code == 7, err
+    assert_one_line(err, key)
+    assert not (tmp_path / "o").exists()  # refused before the folder or its study
+
+
+def test_trial_budget_is_the_stated_bytes_per_trial():
+    """2 GiB hold exactly 2 GiB / TRIAL_BYTES trials, one more is refused."""
+    limit = 2 * 1024**3
+    require("trials", limit // TRIAL_BYTES, TRIAL_BYTES, "trials", budget=limit)
+    with pytest.raises(Exception, match="trials asks for"):
+        require("trials", limit // TRIAL_BYTES + 1, TRIAL_BYTES, "trials", budget=limit)
+
+
+@pytest.mark.parametrize(
+    ("duration", "budget", "code", "key"),
+    [
+        ("1000.0", "1M", 7, "simulation.duration asks for 1e+05 samples"),
+        ("1e300", None, 2, "duration / dt gives 1e+302 samples"),
+        ("1e5", None, 2, "at most 10 000 000"),
+    ],
+)
+def test_a_design_files_simulation_is_budgeted(tmp_path, capsys, duration, budget, code, key):
+    design = tmp_path / "d.toml"
+    design.write_text(DESIGN.replace("duration = 6.0", f"duration = {duration}"))
+    argv = (["--memory-budget", budget] if budget else []) + ["simulate", str(design)]
+    got, err = run_cli(argv, capsys)
+    assert got == code, err
+    assert_one_line(err, key)
+
+
+def _peak_rss_kib(argv: list[str], cwd: Path) -> int:
+    """Peak resident memory (KiB) of ``rpfc ARGV`` in a fresh process."""
+    code = (
+        "import resource, subprocess, sys\n"
+        "r = subprocess.run(sys.argv[1:], capture_output=True)\n"
+        "assert r.returncode == 0, r.stderr.decode()\n"
+        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    rpfc = [sys.executable, "-m", "rpfc.cli"]
+    out = subprocess.run(
+        [sys.executable, "-c", code, *rpfc, *argv],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=900,
+        check=True,
+    )
+    return int(out.stdout.split()[-1])
+
+
+@pytest.mark.integration
+def test_peak_memory_of_an_accepted_flight_stays_within_budget_plus_baseline(tmp_path):
+    """The longest flight a 32 MiB budget accepts (its samples x SAMPLE_BYTES just under
+    the budget) peaks at most 32 MiB above the same command flying 0.05 s (the baseline:
+    the interpreter, numpy and the imports)."""
+    budget = 32 * 1024**2
+    scenario = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
+    samples = budget // SAMPLE_BYTES - 10
+    dt = float(re.search(r"dt = ([0-9.]+)", scenario).group(1))
+    for name, duration in (("tiny", 0.05), ("large", (samples - 1) * dt)):
+        text = scenario.replace("duration = 100.0", f"duration = {duration!r}")
+        (tmp_path / f"{name}.toml").write_text(text)
+    flags = ["--memory-budget", str(budget), "simulate"]
+    tail = ["--engine", "python", "--json", "r.json"]
+    base = _peak_rss_kib([*flags, "tiny.toml", *tail], tmp_path)
+    peak = _peak_rss_kib([*flags, "large.toml", *tail], tmp_path)
+    print(f"peak RSS: baseline {base / 1024:.0f} MiB, accepted run {peak / 1024:.0f} MiB")
+    assert peak <= base + budget // 1024
+    # and one sample more than the budget holds is refused before the flight
+    text = scenario.replace("duration = 100.0", f"duration = {(samples + 20) * dt!r}")
+    (tmp_path / "over.toml").write_text(text)
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    r = subprocess.run(
+        [sys.executable, "-m", "rpfc.cli", *flags, "over.toml", *tail],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=300,
+    )
+    assert r.returncode == 7, r.stderr
