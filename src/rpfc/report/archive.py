@@ -155,7 +155,7 @@ def load_flight_archive(path: str | Path) -> Any:
                 heads = _headers(zf, src)
                 _check_shapes(heads, src)
                 try:
-                    data = {}
+                    data: dict[str, Any] = {}
                     for info in zf.infolist():
                         with zf.open(info) as member:
                             array = np.lib.format.read_array(member, allow_pickle=False)
