@@ -13,11 +13,14 @@ import concurrent.futures
 import contextlib
 import errno
 import math
+import re
 import sys
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, NoReturn
+
+from rich.console import Console
 
 from rpfc.errors import (
     EXIT_BAD_INPUT,
@@ -30,8 +33,10 @@ from rpfc.errors import (
 from rpfc.io import check_replaceable
 
 __all__ = [
+    "CleanConsole",
     "OneLineParser",
     "check_paths",
+    "clean",
     "failure",
     "input_path",
     "memory_size",
@@ -49,9 +54,39 @@ OPTIONAL_EXTRAS = {
 }
 
 
+#: Characters that drive a terminal (C0 and C1 controls, DEL) or reorder its text (the
+#: bidirectional overrides): never printed as they are.
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def clean(text: object) -> str:
+    """``text`` with every terminal control character shown as its escape (``\\x1b``):
+    a file name, key or scenario name cannot retitle, clear or recolour the terminal.
+
+    Examples
+    --------
+    >>> clean("a\x1b]0;PWN\x07b")
+    'a\\x1b]0;PWN\\x07b'
+    """
+
+    def shown(m: re.Match[str]) -> str:
+        c = ord(m.group())
+        return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+    return _CONTROL.sub(shown, str(text))
+
+
+class CleanConsole(Console):
+    """A rich console that prints every string argument :func:`clean` (tabs and newlines
+    kept)."""
+
+    def print(self, *objects: Any, **kwargs: Any) -> None:
+        super().print(*(clean(o) if isinstance(o, str) else o for o in objects), **kwargs)
+
+
 def _line(text: object) -> str:
-    """One line: newlines folded, never empty."""
-    s = " ".join(str(text).split())
+    """One line: newlines folded, control characters shown escaped, never empty."""
+    s = " ".join(clean(text).split())
     return s or "(no message)"
 
 

@@ -11,7 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
-from rpfc._cli_boundary import positive_int, positive_seconds
+from rpfc._cli_boundary import CleanConsole, clean, positive_int, positive_seconds
 from rpfc.campaign.executors import DASK_CONNECT_TIMEOUT, DASK_WORKER_WAIT
 from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
 
@@ -34,7 +34,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(
+    con = CleanConsole(
         highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns)
     )
     from rpfc._cli_view import check_animation_target
@@ -95,7 +95,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
         print(
             f"rpfc simulate: flight {result.status.value} at step {result.status_step} "
-            f"({stop_time_text(result)}): {result.message}",
+            f"({stop_time_text(result)}): {clean(result.message)}",
             file=sys.stderr,
         )
         return result.status.exit_code
@@ -107,7 +107,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from rpfc.report.reproduce import flight_count, reproduce, run_label
     from rpfc.report.tables import rich_table
 
-    con = Console(
+    con = CleanConsole(
         highlight=False, soft_wrap=True, width=max(110, shutil.get_terminal_size().columns)
     )
     t0 = time.perf_counter()
@@ -171,7 +171,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     from rpfc.campaign import load_campaign, run_campaign
 
-    con = Console(highlight=False, soft_wrap=True)
+    con = CleanConsole(highlight=False, soft_wrap=True)
     spec = load_campaign(args.campaign)
     out = args.out or Path("campaigns-out") / spec.name
     from rpfc.io import add_output_root
@@ -252,7 +252,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     from rpfc.sim.scenario import load_scenario
 
-    con = Console(
+    con = CleanConsole(
         highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns)
     )
     scenario = load_scenario(args.scenario)
@@ -263,12 +263,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         "(Python engine, timed) ..."
     )
     cmp = compare(scenario, kinds)
-    tab = Table(title=f"{escape(scenario.name)}: value (ratio to RPFC)", title_justify="left")
+    title = f"{escape(clean(scenario.name))}: value (ratio to RPFC)"
+    tab = Table(title=title, title_justify="left")
     head, rows = comparison_rows(cmp)
     for i, name in enumerate(head):
-        tab.add_column(escape(name), justify="left" if i == 0 else "right")
+        tab.add_column(escape(clean(name)), justify="left" if i == 0 else "right")
     for row in rows:
-        tab.add_row(*(escape(c) for c in row))
+        tab.add_row(*(escape(clean(c)) for c in row))
     con.print(tab)
     if args.out:
         for path in write_comparison(cmp, args.out).values():

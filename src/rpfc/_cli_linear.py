@@ -13,6 +13,7 @@ from typing import Any
 
 from rich.console import Console
 
+from rpfc._cli_boundary import CleanConsole
 from rpfc.errors import DesignError, RpfcError
 
 __all__ = [
@@ -72,7 +73,7 @@ def simulate_design(args: argparse.Namespace) -> int:
     from rpfc.designfile import controller_from_dict, simulation_of
     from rpfc.io import read_toml, write_json
 
-    con = Console(highlight=False, soft_wrap=True, markup=False)
+    con = CleanConsole(highlight=False, soft_wrap=True, markup=False)
     data = read_toml(args.scenario, DesignError, "design")
     controller = controller_from_dict(data)
     result = simulation_of(data, controller)

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
+from rpfc._cli_boundary import CleanConsole
 
 __all__ = ["register"]
 
@@ -28,7 +28,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     for flag, value in (("--trials", args.trials), ("--workers", args.workers)):
         if value is not None and value < 1:
             raise DesignError(f"{flag} must be >= 1, got {value}")
-    con = Console(highlight=False, soft_wrap=True)
+    con = CleanConsole(highlight=False, soft_wrap=True)
     declared, here, name = read_tune_file(args.file)
     knobs_for(declared, build_problem(declared, here))  # the target and bounds, before the bar
     names = list(declared.objectives) + list(declared.constraints)

@@ -18,6 +18,8 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
+from rpfc._cli_boundary import CleanConsole
+
 __all__ = [
     "check_animation_target",
     "compile_note",
@@ -177,7 +179,7 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     check_animation_target(args.animation)
-    con = Console(highlight=False, soft_wrap=True)
+    con = CleanConsole(highlight=False, soft_wrap=True)
     page, flight = _view(args, con)
     con.print(f"[bold]page: {escape(str(page))}[/]")
     if args.animation:

@@ -33,6 +33,7 @@ from rich.markup import escape
 from rpfc import __version__, _cli_flight, _cli_view
 from rpfc._cli_boundary import (
     OPTIONAL_EXTRAS,
+    CleanConsole,
     OneLineParser,
     check_paths,
     failure,
@@ -50,7 +51,7 @@ DESIGN_EXIT_CODES = {"STABLE": 0, "UNSTABLE": 3, "MARGINAL": 4}
 
 
 def _console() -> Console:
-    return Console(highlight=False, soft_wrap=True)
+    return CleanConsole(highlight=False, soft_wrap=True)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:

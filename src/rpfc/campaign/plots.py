@@ -202,10 +202,10 @@ def plot_metric_vs_parameter(
                     )
     for ax, title in zip(axes, panels, strict=False):
         ax.set_title(title)
-        ax.set_xlabel(parameter)
+        ax.set_xlabel(parameter, parse_math=False)
         ax.grid(True, alpha=0.3)
         if categorical:
-            ax.set_xticks([pos[v] for v in uniq], [str(v) for v in uniq])
+            ax.set_xticks([pos[v] for v in uniq], [str(v) for v in uniq], parse_math=False)
     axes[len(metrics)].set_ylim(-5, 105)
     for ax in axes[len(panels) :]:
         ax.set_visible(False)
@@ -215,11 +215,16 @@ def plot_metric_vs_parameter(
         for s in sorted(statuses_seen)
     ]
     labels += [f"failed run: {s} (drawn at the top)" for s in sorted(statuses_seen)]
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=8)
+    legend = fig.legend(
+        handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=8
+    )
+    for text in legend.get_texts():  # statuses and values are text, never TeX
+        text.set_parse_math(False)
     fig.suptitle(
         f"metrics against {parameter} (medians over the runs that flew the whole duration"
         + (f", in {_BINS} bins of {parameter}" if binned else "")
         + ")"
-        + ("; other grid parameters pooled" if pooled else "")
+        + ("; other grid parameters pooled" if pooled else ""),
+        parse_math=False,
     )
     return fig

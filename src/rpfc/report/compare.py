@@ -269,7 +269,7 @@ def plot_comparison(cmp: Comparison) -> Figure:
             handles.append(Line2D([], [], color=COLORS.get(kind, "k"), marker="x", ls=""))
             labels.append(f"{kind.upper()} {stop_label(r)}")
     key.legend(handles, labels, loc="center", fontsize=9, title="controllers")
-    fig.suptitle(f"{cmp.scenario.name}: controllers compared")
+    fig.suptitle(f"{cmp.scenario.name}: controllers compared", parse_math=False)  # a name, not TeX
     return fig
 
 

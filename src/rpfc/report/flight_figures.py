@@ -237,7 +237,7 @@ def plot_flight(result: FlightResult, fig: Figure | None = None) -> Figure:
     zoom[0].set_title(f"first {ZOOM_SECONDS:g} s", loc="left", fontsize=10)
     main[-1].set_xlabel("time, s")
     zoom[-1].set_xlabel("time, s")
-    fig.suptitle(f"{result.scenario.name}{status_suffix(result) or ' — ok'}")
+    fig.suptitle(f"{result.scenario.name}{status_suffix(result) or ' — ok'}", parse_math=False)
     return fig
 
 

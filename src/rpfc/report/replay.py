@@ -254,6 +254,7 @@ def write_animation(
             f"{result.scenario.name}  t = {result.t[i]:.2f} s\n"
             f"Phi {att[0]:+.1f} deg, Theta {att[1]:+.1f} deg, Psi {att[2]:+.1f} deg",
             fontsize=9,
+            parse_math=False,  # the scenario's name is text, never TeX
         )
         return [trail, target_mark, *arm_lines, *discs]
 

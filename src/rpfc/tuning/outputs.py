@@ -234,7 +234,7 @@ def _figure(study: Any, front: list[dict[str, Any]], baseline: dict[str, float],
 
     ax.set_xlabel(label(gx))
     ax.set_ylabel(label(gy) if gy else "trial")
-    ax.set_title(f"{study.study_name}: {len(trials)} trials")
+    ax.set_title(f"{study.study_name}: {len(trials)} trials", parse_math=False)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
