@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import glob
 import json
+import math
 import os
 import re
 import shutil
@@ -35,6 +36,7 @@ __all__ = [
     "atomic_write_text",
     "check_replaceable",
     "ensure_dir",
+    "json_safe",
     "move_into_place",
     "open_input",
     "output_path",
@@ -410,6 +412,24 @@ def atomic_write_text(
     return Path(path)
 
 
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float (NaN, inf) replaced by ``None``: strict JSON
+    has no such numbers, and a reader must not mistake one for a value.
+
+    Examples
+    --------
+    >>> json_safe({"gain": float("inf"), "ok": [1.5, float("nan")]})
+    {'gain': None, 'ok': [1.5, None]}
+    """
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def write_json(
     path: str | os.PathLike[str],
     data: Any,
@@ -417,7 +437,7 @@ def write_json(
     replace_special: bool = False,
     durable: bool = False,
 ) -> Path:
-    """Write ``data`` as indented JSON, atomically.
+    """Write ``data`` as indented JSON, atomically (non-finite floats as ``null``).
 
     Examples
     --------
@@ -426,7 +446,7 @@ def write_json(
     >>> json.loads(p.read_text())
     {'a': 1}
     """
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    text = json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
     return atomic_write_text(path, text, replace_special=replace_special, durable=durable)
 
 

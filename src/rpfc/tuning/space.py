@@ -40,6 +40,10 @@ class Knob:
         return float(trial.suggest_float(self.name, self.low, self.high, log=self.log))
 
 
+#: The last coincidence point a tune may ask for, samples (a longer horizon is refused).
+MAX_POINT = 10_000_000
+
+
 def _knob(name: str, knob: str, b: Bounds, dt: float) -> Knob:
     unit = b.unit
     if knob in _POINT_KNOBS:
@@ -47,6 +51,11 @@ def _knob(name: str, knob: str, b: Bounds, dt: float) -> Knob:
         if unit == "ratio":
             raise DesignError(f"space.{name}.unit must be 's' or 'samples' for a point")
         lo, hi = (b.low / dt, b.high / dt) if unit == "s" else (b.low, b.high)
+        if not (math.isfinite(hi) and hi <= MAX_POINT):  # a point far past any horizon
+            raise DesignError(
+                f"space.{name}.high: {b.high} {unit} is {hi:.4g} samples at dt = {dt} s; "
+                f"at most {MAX_POINT:,}"
+            )
         ilo, ihi = max(1, math.ceil(lo - 1e-9)), math.floor(hi + 1e-9)
         if ilo > ihi:
             raise DesignError(
@@ -58,6 +67,8 @@ def _knob(name: str, knob: str, b: Bounds, dt: float) -> Knob:
             raise DesignError(f"space.{name}.unit must be 'ratio' (last point / first point)")
         if b.low < 1.0:
             raise DesignError(f"space.{name}.low must be >= 1 (a ratio of points), got {b.low}")
+        if not b.high <= MAX_POINT:
+            raise DesignError(f"space.{name}.high must be <= {MAX_POINT:,} (a ratio), got {b.high}")
         return Knob(name, b.low, b.high, b.log, False)
     if knob == "max_downward_force":
         if unit not in (None, "ratio"):
