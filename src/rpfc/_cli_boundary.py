@@ -125,6 +125,15 @@ def failure(exc: BaseException, source: Path | None = None) -> tuple[int, str]:
         return EXIT_BAD_INPUT, (
             f"an integer in {text} has more than {sys.get_int_max_str_digits()} digits"
         )
+    if isinstance(exc, OverflowError):  # a number of the input too large for a float
+        return EXIT_BAD_INPUT, (
+            f"a number in {text} is out of range ({_line(exc)}); give values a float can hold"
+        )
+    if isinstance(exc, ZeroDivisionError):
+        return EXIT_BAD_INPUT, (
+            f"a value in {text} gives a division by zero ({_line(exc)}); check the zeros "
+            "and the tiny values of the file"
+        )
     if isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError)):
         return EXIT_ENVIRONMENT, (
             f"the computation was cancelled ({type(exc).__name__}: {_line(exc)}): the "

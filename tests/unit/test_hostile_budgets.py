@@ -134,3 +134,74 @@ def test_peak_memory_of_an_accepted_flight_stays_within_budget_plus_baseline(tmp
         timeout=300,
     )
     assert r.returncode == 7, r.stderr
+
+
+# --- overflows and non-finite values ------------------------------------------------------
+
+
+def test_non_finite_values_never_reach_json(tmp_path):
+    """Every JSON rpfc writes is strict: NaN and inf (a design's 1/T for a tiny T, a
+    diverged flight's metrics) are written as null, never as NaN/Infinity or a failure."""
+    import json
+
+    from rpfc.io import write_json
+
+    data = {"a": float("inf"), "b": [float("nan"), 1.5, -float("inf")], "c": {"d": 2}}
+    data["e"] = float(np.float64(1e308)) * 10  # Python floats overflow to inf silently
+    text = write_json(tmp_path / "x.json", data).read_text()
+    got = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-finite {c} in JSON"))
+    assert got == {"a": None, "b": [None, 1.5, None], "c": {"d": 2}, "e": None}
+
+
+def test_an_overflowing_rotor_speed_is_refused_naming_the_key(tmp_path, capsys):
+    scenario = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
+    text = scenario.replace("duration = 100.0", "duration = 0.05")
+    text += "\n[limits]\nmax_tilt = 30.0\n"
+    if "[actuators]" in text:
+        text = text.replace("[actuators]\n", "[actuators]\nomega_max = 1e200\n", 1)
+    else:
+        text += "[actuators]\nomega_max = 1e200\n"
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    code, err = run_cli(["simulate", str(path)], capsys)
+    assert code == 2, err
+    assert_one_line(err, "actuators.omega_max = 1e+200")
+
+
+def test_a_tune_space_past_any_horizon_is_refused_naming_the_key(tmp_path, capsys):
+    pytest.importorskip("optuna")
+    path = _tune(tmp_path, "dc-motor-pfc.toml")
+    data = tomllib.loads(path.read_text())
+    data["space"]["first_point"]["high"] = 5e299
+    import tomli_w
+
+    path.write_text(tomli_w.dumps(data))
+    code, err = run_cli(["tune", str(path), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2, err
+    assert_one_line(err, "space.first_point.high: 5e+299 s is 5e+301 samples")
+
+
+@pytest.mark.parametrize("address", ["garbage:::", "inproc://x", "tcp://"])
+def test_a_garbage_scheduler_address_is_bad_input(tmp_path, capsys, address):
+    pytest.importorskip("distributed")
+    campaign = tmp_path / "c.toml"
+    campaign.write_text('base = "paper-pfc-condition1"\n')
+    argv = ["campaign", str(campaign), "--out", str(tmp_path / "o"), "--scheduler", address]
+    code, err = run_cli(argv, capsys)
+    assert code == 2, err
+    assert_one_line(err, f"--scheduler {address!r} is not a Dask scheduler address")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("exc", "key"),
+    [(OverflowError("(34, 'Numerical result out of range')"), "is out of range"),
+     (ZeroDivisionError("float division by zero"), "gives a division by zero")],
+)  # fmt: skip
+def test_an_arithmetic_failure_is_bad_input_naming_the_file(exc, key):
+    from rpfc._cli_boundary import failure
+
+    code, message = failure(exc, Path("input.toml"))
+    assert code == 2
+    assert key in message
+    assert "input.toml" in message

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rpfc.campaign.errors import CampaignEnvironmentError
-from rpfc.errors import SimulationError
+from rpfc.errors import ScenarioError, SimulationError
 
 __all__ = ["DASK_CONNECT_TIMEOUT", "DASK_WORKER_WAIT", "die_with_parent", "spawn_context"]
 
@@ -74,6 +74,11 @@ def dask_client(
     if scheduler:
         try:
             return Client(scheduler, timeout=connect_timeout), None
+        except ValueError as exc:  # not an address: bad input, not an unreachable host
+            raise ScenarioError(
+                f"--scheduler {scheduler!r} is not a Dask scheduler address "
+                f"(e.g. tcp://HOST:8786): {exc}; nothing was written"
+            ) from None
         except (OSError, TimeoutError) as exc:
             raise CampaignEnvironmentError(
                 f"Dask scheduler {scheduler} did not answer within {connect_timeout:g} s "
