@@ -147,7 +147,7 @@ def test_non_finite_values_never_reach_json(tmp_path):
     from rpfc.io import write_json
 
     data = {"a": float("inf"), "b": [float("nan"), 1.5, -float("inf")], "c": {"d": 2}}
-    data["e"] = float(np.float64(1e308)) * 10  # Python floats overflow to inf silently
+    data["e"] = 1e308 * 10  # Python floats overflow to inf silently
     text = write_json(tmp_path / "x.json", data).read_text()
     got = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-finite {c} in JSON"))
     assert got == {"a": None, "b": [None, 1.5, None], "c": {"d": 2}, "e": None}
