@@ -146,10 +146,17 @@ def _open(browser, page_path: Path):
     errors: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(f"uncaught: {e}"))
-    page.goto(page_path.as_uri())
-    page.wait_for_function("() => window.Plotly !== undefined")
-    page.wait_for_timeout(1500)
+    page.set_default_timeout(LOAD_TIMEOUT_MS)
+    page.goto(page_path.as_uri(), timeout=LOAD_TIMEOUT_MS)
+    # the page's own signal: every figure drawn (rpfc.report.html.READY_SCRIPT)
+    page.wait_for_function(READY, timeout=LOAD_TIMEOUT_MS)
     return page, errors, outside
+
+
+#: The page marks itself ready once every Plotly figure is drawn.
+READY = "() => document.documentElement.getAttribute('data-rpfc-ready') === '1'"
+#: Generous: a loaded 2-core machine renders a page many times slower than an idle one.
+LOAD_TIMEOUT_MS = 300_000
 
 
 VEHICLE_X = """(id) => { const gd = document.getElementById(id);
@@ -235,12 +242,33 @@ def test_replay_renders_slider_moves_vehicle_and_play_advances(browser, pages, o
         page.context.close()
 
 
-def test_reproduce_writes_the_interactive_page_and_view_rewrites_it(tmp_path, capsys):
-    """Not a browser test: the reproduction's page holds the six flights, the tables and
-    each condition's own disturbance; `rpfc view` rebuilds it from flights/."""
+def test_reproduce_writes_the_interactive_page_and_view_rewrites_it(
+    tmp_path, capsys, browser, out_dir
+):
+    """The reproduction's page holds the six flights, the tables and each condition's own
+    disturbance; it is at most 3 MB (the Plotly library shared beside it, the replay
+    frames and curves thinned), renders offline without an error; `rpfc view` rebuilds it
+    from flights/."""
+    import time
+
     from rpfc.cli import main
 
     assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    size = (tmp_path / "interactive.html").stat().st_size
+    assert size <= 3 * 1024**2, size
+    assert len(list(tmp_path.glob("plotly-*.min.js"))) == 1  # one library for the folder
+    t0 = time.perf_counter()
+    shown, errors, outside = _open(browser, tmp_path / "interactive.html")
+    seconds = time.perf_counter() - t0
+    try:
+        with capsys.disabled():
+            print(f"\ninteractive.html: {size / 1e6:.2f} MB, ready in {seconds:.1f} s (here)")
+        assert errors == []
+        assert outside == []
+        assert shown.evaluate("() => document.querySelectorAll('.js-plotly-plot').length") == 12
+        shown.screenshot(path=str(out_dir / "reproduction.png"), full_page=False)
+    finally:
+        shown.context.close()
     page = (tmp_path / "interactive.html").read_text(encoding="utf-8")
     assert sum(f'id="replay-{j}"' in page for j in range(1, 7)) == 6
     assert "Table 5: ISE, paper vs rpfc" in page

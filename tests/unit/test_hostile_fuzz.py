@@ -120,3 +120,39 @@ def test_mutated_shipped_file_keeps_the_contract(tmp_path_factory, command, pick
     assert len(errors) <= 1, text
     if code == 2:
         assert len(errors) == 1, text
+
+
+# --- the fuzzer over the shipped files, classes counted (tests/hostile.py) -----------------
+
+
+def _fuzz_and_report(commands: dict[str, int], root: Path, capsys, seed: int) -> None:
+    import hostile
+
+    hostile.FAILURES.clear()
+    counts = hostile.Counter()
+    for command, count in commands.items():
+        counts += hostile.fuzz([command], count, root / command, seed=seed)
+    line = hostile.report(counts)
+    with capsys.disabled():
+        print(f"\nfuzz (seed {seed}): {line}")
+    assert sum(counts[c] for c in hostile.CLASSES) == sum(commands.values())
+    broken = {c: counts[c] for c in hostile.CLASSES[2:] if counts[c]}
+    assert not broken, (line, [f[:3] for f in hostile.FAILURES[:10]])
+
+
+@pytest.mark.filterwarnings("ignore")  # a mutant's warnings are one line each (documented)
+def test_fuzz_fast_subset_keeps_the_contract(tmp_path, capsys):
+    """100 mutants (design, export-c, simulate, tune): 0 internal errors, tracebacks,
+    hangs, partial outputs, escapes or injections."""
+    pytest.importorskip("optuna")
+    counts = {"design": 30, "export-c": 20, "simulate": 30, "tune": 20}
+    _fuzz_and_report(counts, tmp_path, capsys, seed=7)
+
+
+@pytest.mark.integration
+@pytest.mark.filterwarnings("ignore")
+def test_fuzz_two_thousand_mutants_keep_the_contract(tmp_path, capsys, compiled_kernels):
+    """>= 2,000 mutants of the five shipped inputs, campaigns included."""
+    pytest.importorskip("optuna")
+    counts = {"design": 500, "export-c": 350, "simulate": 500, "tune": 400, "campaign": 250}
+    _fuzz_and_report(counts, tmp_path, capsys, seed=26)

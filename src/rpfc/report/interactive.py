@@ -58,15 +58,17 @@ _INTERRUPTED_ANIMATION = (
 
 
 def plotly_head() -> str:
-    """The Plotly library as one inline ``<script>`` (about 4.5 MB), for ``<head>``."""
-    from plotly.offline import get_plotlyjs
+    """The ``<head>`` of an interactive page: the Plotly library (about 4.5 MB), written
+    once per folder beside the page by :func:`rpfc.report.html.write_report` and loaded by
+    a ``<script src>``."""
+    from rpfc.report.html import PLOTLY_MARKER
 
-    return f'<script type="text/javascript">{get_plotlyjs()}</script>' + _INTERRUPTED_ANIMATION
+    return PLOTLY_MARKER + _INTERRUPTED_ANIMATION
 
 
-def thin(n: int) -> NDArray[np.int64]:
-    """Indices of at most :data:`MAX_POINTS` evenly spread samples of ``n``, the last kept."""
-    step = max(1, math.ceil(n / MAX_POINTS))
+def thin(n: int, max_points: int = MAX_POINTS) -> NDArray[np.int64]:
+    """Indices of at most ``max_points`` evenly spread samples of ``n``, the last kept."""
+    step = max(1, math.ceil(n / max_points))
     idx = np.arange(0, n, step, dtype=np.int64)
     if n and idx[-1] != n - 1:
         idx = np.append(idx, n - 1)
@@ -142,7 +144,9 @@ def _cursor() -> dict[str, Any]:
     }
 
 
-def time_series_html(flights: Mapping[str, FlightResult], div_id: str = "series-1") -> str:
+def time_series_html(
+    flights: Mapping[str, FlightResult], div_id: str = "series-1", max_points: int = MAX_POINTS
+) -> str:
     """Zoomable time series of one flight, or of several flights overlaid (a comparison).
 
     Parameters
@@ -151,6 +155,8 @@ def time_series_html(flights: Mapping[str, FlightResult], div_id: str = "series-
         ``{label: FlightResult}``; one entry gives the single-flight view.
     div_id : str
         Id of the plot's ``<div>``.
+    max_points : int
+        At most this many points per curve (evenly thinned; shown as 32-bit floats).
 
     Returns
     -------
@@ -195,9 +201,9 @@ def time_series_html(flights: Mapping[str, FlightResult], div_id: str = "series-
         subplot_titles=titles,
     )
     if single:
-        _single_series(fig, items[0][1])
+        _single_series(fig, items[0][1], max_points)
     else:
-        _overlaid_series(fig, items)
+        _overlaid_series(fig, items, max_points)
     fig.update_xaxes(title_text="time, s", row=len(titles), col=1)
     fig.update_layout(
         updatemenus=_zoom_buttons(end),
@@ -230,11 +236,17 @@ def time_series_html(flights: Mapping[str, FlightResult], div_id: str = "series-
     return plotly_div(fig, div_id, 820 if single else 1900)
 
 
-def _single_series(fig: Any, r: FlightResult) -> None:
+def _f32(values: Any) -> NDArray[np.float32]:
+    """Values for the page as 32-bit floats: half the bytes, 7 digits (the data files keep
+    the 64-bit samples)."""
+    return np.asarray(values, dtype=np.float32)
+
+
+def _single_series(fig: Any, r: FlightResult, max_points: int = MAX_POINTS) -> None:
     import plotly.graph_objects as go
 
-    idx = thin(int(r.t.size))
-    t = r.t[idx]
+    idx = thin(int(r.t.size), max_points)
+    t = _f32(r.t[idx])
     n = r.t.size
     blocks = (
         (1, ("x", "y", "z"), r.position_command[:n], r.position),
@@ -244,14 +256,16 @@ def _single_series(fig: Any, r: FlightResult) -> None:
         for i, name in enumerate(names):
             color = AXIS_HEX[i]
             fig.add_trace(
-                go.Scatter(x=t, y=out[idx, i], name=name, legendgroup=name, line={"color": color}),
+                go.Scatter(
+                    x=t, y=_f32(out[idx, i]), name=name, legendgroup=name, line={"color": color}
+                ),
                 row=row,
                 col=1,
             )
             fig.add_trace(
                 go.Scatter(
                     x=t,
-                    y=cmd[idx, i],
+                    y=_f32(cmd[idx, i]),
                     name=f"{name} command",
                     legendgroup=name,
                     line={"color": color, "dash": "dash", "width": 1},
@@ -263,7 +277,7 @@ def _single_series(fig: Any, r: FlightResult) -> None:
         fig.add_trace(
             go.Scatter(
                 x=t,
-                y=r.rotor_speed[idx, i],
+                y=_f32(r.rotor_speed[idx, i]),
                 name=f"Ω{i + 1}",
                 line={"color": ROTOR_HEX[i], "dash": _DASH[i]},
             ),
@@ -272,12 +286,14 @@ def _single_series(fig: Any, r: FlightResult) -> None:
         )
 
 
-def _overlaid_series(fig: Any, items: Sequence[tuple[str, FlightResult]]) -> None:
+def _overlaid_series(
+    fig: Any, items: Sequence[tuple[str, FlightResult]], max_points: int = MAX_POINTS
+) -> None:
     import plotly.graph_objects as go
 
     for j, (label, r) in enumerate(items):
-        idx = thin(int(r.t.size))
-        t = r.t[idx]
+        idx = thin(int(r.t.size), max_points)
+        t = _f32(r.t[idx])
         color = CONTROLLER_HEX.get(label, AXIS_HEX[j % 3])
         columns = [
             *(r.position[idx, i] for i in range(3)),
@@ -288,7 +304,7 @@ def _overlaid_series(fig: Any, items: Sequence[tuple[str, FlightResult]]) -> Non
             fig.add_trace(
                 go.Scatter(
                     x=t,
-                    y=y,
+                    y=_f32(y),
                     name=label.upper(),
                     legendgroup=label,
                     showlegend=row == 1,

@@ -168,19 +168,32 @@ def flight_summary_html(result: FlightResult) -> str:
     return f'<table class="summary"><tbody>{body}</tbody></table>'
 
 
+#: Replay frames and points per curve of each flight on a page of several flights (the
+#: reproduction's six): lighter than a single flight's page, so the page stays small
+#: (about 0.4 MB per flight) and renders quickly; the data files keep every sample.
+LIGHT_FRAMES = 81
+LIGHT_POINTS = 1200
+
+
 def interactive_sections(
-    flights: Mapping[str, FlightResult], prefix: str = "1"
+    flights: Mapping[str, FlightResult],
+    prefix: str = "1",
+    *,
+    light: bool = False,
 ) -> list[tuple[str, str]]:
-    """``[("Replay", ...), ("Time series", ...)]`` of some flights, linked by the cursor."""
+    """``[("Replay", ...), ("Time series", ...)]`` of some flights, linked by the cursor;
+    ``light``: fewer replay frames and points (:data:`LIGHT_FRAMES`, :data:`LIGHT_POINTS`)."""
     rid, sid = f"replay-{prefix}", f"series-{prefix}"
+    frames = {"max_frames": LIGHT_FRAMES} if light else {}
+    points = {"max_points": LIGHT_POINTS} if light else {}
     return [
         (
             "Replay (drag to rotate, scroll to zoom)",
-            replay_html(flights, rid),
+            replay_html(flights, rid, **frames, **points),
         ),
         (
             "Time series (drag to zoom, double-click to reset)",
-            time_series_html(flights, sid) + sync_script(rid, sid),
+            time_series_html(flights, sid, **points) + sync_script(rid, sid),
         ),
     ]
 
@@ -259,7 +272,7 @@ def write_flights_page(
     page = Path(path)
     sections: list[tuple[str, str]] = [("Tables", render_tables(tables))] if tables else []
     for j, (label, r) in enumerate(flights.items(), start=1):
-        inner = interactive_sections({r.scenario.controller.kind: r}, str(j))
+        inner = interactive_sections({r.scenario.controller.kind: r}, str(j), light=True)
         body = (
             flight_summary_html(r)
             + "".join(f"<h3>{_e(t)}</h3>{frag}" for t, frag in inner)

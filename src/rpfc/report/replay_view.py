@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.report.figstyle import AXIS_HEX, CONTROLLER_HEX, stop_label
-from rpfc.report.interactive import plotly_div, thin
+from rpfc.report.interactive import MAX_POINTS, plotly_div, thin
 from rpfc.report.replay import round_frame_indices, vehicle_scale, vehicle_segments
 from rpfc.sim.result import FlightResult
 
@@ -58,7 +58,10 @@ def _frame_traces(r: FlightResult, i: int, arm: float) -> list[dict[str, Any]]:
 
 
 def replay_html(
-    flights: Mapping[str, FlightResult], div_id: str = "replay-1", max_frames: int = 201
+    flights: Mapping[str, FlightResult],
+    div_id: str = "replay-1",
+    max_frames: int = 201,
+    max_points: int = MAX_POINTS,
 ) -> str:
     """The 3-D replay: paths, the vehicle at its attitude, the command, slider and play.
 
@@ -72,6 +75,8 @@ def replay_html(
     max_frames : int
         At most this many replay frames (at multiples of a round step, and the end;
         :func:`~rpfc.report.replay.round_frame_indices`).
+    max_points : int
+        At most this many points per path.
 
     Returns
     -------
@@ -99,7 +104,7 @@ def replay_html(
     fig = go.Figure()
     moving: list[int] = []
     single = len(items) == 1
-    idx0 = thin(int(lead.t.size))
+    idx0 = thin(int(lead.t.size), max_points)
     c = lead.position_command[: lead.t.size]
     fig.add_trace(
         go.Scatter3d(
@@ -114,7 +119,7 @@ def replay_html(
     starts: list[int] = []
     for j, (label, r) in enumerate(items):
         color = "#d62728" if single else CONTROLLER_HEX.get(label, AXIS_HEX[j % 3])
-        idx = thin(int(r.t.size))
+        idx = thin(int(r.t.size), max_points)
         p = r.position
         fig.add_trace(
             go.Scatter3d(
