@@ -3,6 +3,7 @@ site_description: Robust Predictive Functional Control (PFC/RPFC) for square lin
 docs_dir: docs
 site_dir: site
 strict: true
+use_directory_urls: false  # links to page.html: the built site browses straight from disk (file:)
 exclude_docs: |
   *.py
 

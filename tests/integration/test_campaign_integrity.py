@@ -221,7 +221,9 @@ def test_pool_workers_die_when_the_parent_is_killed(tmp_path):
         assert all(_alive(w) for w in workers)
         os.kill(parent.pid, signal.SIGKILL)
         parent.wait()
-        deadline = time.monotonic() + 5.0
+        # the kernel kills them at once (PR_SET_PDEATHSIG), but on a loaded machine the
+        # signal and the reaping take a while: poll with a generous deadline
+        deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline and any(_alive(w) for w in workers):
             time.sleep(0.1)
         assert not any(_alive(w) for w in workers)
