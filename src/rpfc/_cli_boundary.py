@@ -60,7 +60,7 @@ _CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
 
 
 def clean(text: object) -> str:
-    """``text`` with every terminal control character shown as its escape (``\\x1b``):
+    r"""``text`` with every terminal control character shown as its escape (``\x1b``):
     a file name, key or scenario name cannot retitle, clear or recolour the terminal.
 
     Examples

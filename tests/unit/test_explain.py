@@ -98,7 +98,7 @@ def test_variant_scenarios_change_the_rpfc_translational_t_only():
 
 def test_extra_samples_add_three_times_the_first_squared_error():
     s = paper_scenario("rpfc", 2).replace(simulation=SimulationSettings(duration=0.2))
-    r = simulate(s)
+    r = simulate(s, engine="python")  # a unit test never pays the kernels' compilation
     # independent e(0): the command at t = 0 is (0, 0, -c_z) (eq. 90), the start is the origin
     e0 = np.array([0.0, 0.0, -s.command.amplitude[2]])
     plain, counted = r.ise, run_variant("rpfc-as-run-samples").ise(r)
@@ -106,7 +106,8 @@ def test_extra_samples_add_three_times_the_first_squared_error():
         assert counted[k] - plain[k] == pytest.approx(3 * e0[i] ** 2, abs=1e-12)
     for k in ("phi", "theta", "psi"):  # eta_c(0) = eta(0) = 0
         assert counted[k] == plain[k]
-    pfc = simulate(paper_scenario("pfc", 2).replace(simulation=SimulationSettings(duration=0.2)))
+    short = SimulationSettings(duration=0.2)
+    pfc = simulate(paper_scenario("pfc", 2).replace(simulation=short), engine="python")
     assert run_variant("rpfc-as-run").ise(pfc) == pfc.ise  # PFC runs are never changed
 
 

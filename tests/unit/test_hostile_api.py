@@ -47,15 +47,15 @@ def test_internal_error_is_one_line_and_debug_shows_it(tmp_path, capsys, monkeyp
     import rpfc.designfile
 
     def boom(*_a, **_k):
-        raise ZeroDivisionError("boom")
+        raise KeyError("boom")
 
     monkeypatch.setattr(rpfc.designfile, "load_design_file", boom)
     src = tmp_path / "d.toml"
     src.write_text(DESIGN)
     got, err = run_cli(["design", str(src)], capsys)
     assert got == 1
-    assert_one_line(err, "internal error ZeroDivisionError: boom")
-    with pytest.raises(ZeroDivisionError):
+    assert_one_line(err, "internal error KeyError: 'boom'")
+    with pytest.raises(KeyError):
         main(["--debug", "design", str(src)])
 
 

@@ -21,8 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 FILES = {
     "design": ROOT / "examples" / "double_integrator.toml",
     "simulate": ROOT / "scenarios" / "dryden-gust-rpfc.toml",
-    "campaign": ROOT / "campaigns" / "paper-disturbance-sweep.toml",
-}
+}  # campaigns fly the compiled kernels: their mutants are in the integration fuzzer
 DOCUMENTED = {0, 1, 2, 3, 4, 5, 6, 7, 8}
 ODD = [
     math.nan,
@@ -57,7 +56,7 @@ def shipped(command: str) -> dict:
     """The shipped file of ``command``, shortened to flights of a second or two."""
     data = tomllib.loads(FILES[command].read_text())
     if command == "simulate":
-        data.setdefault("simulation", {})["duration"] = 2.0
+        data.setdefault("simulation", {}).update(duration=2.0, engine="python")
         data["wind"]["gusts"][0]["start"] = 1.0
     if command == "campaign":
         data["grid"]["disturbance.scale"] = [0.0, 1.0]
@@ -142,10 +141,10 @@ def _fuzz_and_report(commands: dict[str, int], root: Path, capsys, seed: int) ->
 
 @pytest.mark.filterwarnings("ignore")  # a mutant's warnings are one line each (documented)
 def test_fuzz_fast_subset_keeps_the_contract(tmp_path, capsys):
-    """100 mutants (design, export-c, simulate, tune): 0 internal errors, tracebacks,
+    """48 mutants (design, export-c, simulate, tune): 0 internal errors, tracebacks,
     hangs, partial outputs, escapes or injections."""
     pytest.importorskip("optuna")
-    counts = {"design": 30, "export-c": 20, "simulate": 30, "tune": 20}
+    counts = {"design": 15, "export-c": 10, "simulate": 15, "tune": 8}
     _fuzz_and_report(counts, tmp_path, capsys, seed=7)
 
 

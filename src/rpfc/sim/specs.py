@@ -319,13 +319,14 @@ class Scenario:
         lim, act = self.limits, self.actuators
         if lim.max_tilt is None:
             return None
-        least = 4.0 * self.vehicle.lift_coefficient * act.omega_min * act.omega_min
-        full = 4.0 * self.vehicle.lift_coefficient * act.omega_max * act.omega_max
-        if not math.isfinite(full):  # float ** would raise OverflowError instead
+        try:
+            least = 4.0 * self.vehicle.lift_coefficient * act.omega_min**2
+            full = 4.0 * self.vehicle.lift_coefficient * act.omega_max**2
+        except OverflowError:  # a finite speed whose square is not (inf means no limit)
             raise ScenarioError(
-                f"actuators.omega_max = {act.omega_max:g} rad/s gives an infinite full "
-                "thrust 4 C_L omega_max^2 for limits.max_tilt; give a real rotor speed"
-            )
+                f"actuators.omega_max = {act.omega_max:g} rad/s (or omega_min) overflows the "
+                "full thrust 4 C_L omega^2 of limits.max_tilt; give a real rotor speed"
+            ) from None
         return CascadeLimits(
             max_tilt=math.radians(lim.max_tilt),
             min_thrust=max(least, lim.thrust_min * full),
