@@ -13,11 +13,14 @@ import concurrent.futures
 import contextlib
 import errno
 import math
+import re
 import sys
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, NoReturn
+
+from rich.console import Console
 
 from rpfc.errors import (
     EXIT_BAD_INPUT,
@@ -30,12 +33,15 @@ from rpfc.errors import (
 from rpfc.io import check_replaceable
 
 __all__ = [
+    "CleanConsole",
     "OneLineParser",
     "check_paths",
+    "clean",
     "failure",
     "input_path",
     "memory_size",
     "one_line_warnings",
+    "output_roots",
 ]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
@@ -48,9 +54,39 @@ OPTIONAL_EXTRAS = {
 }
 
 
+#: Characters that drive a terminal (C0 and C1 controls, DEL) or reorder its text (the
+#: bidirectional overrides): never printed as they are.
+_CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def clean(text: object) -> str:
+    r"""``text`` with every terminal control character shown as its escape (``\x1b``):
+    a file name, key or scenario name cannot retitle, clear or recolour the terminal.
+
+    Examples
+    --------
+    >>> clean("a\x1b]0;PWN\x07b")
+    'a\\x1b]0;PWN\\x07b'
+    """
+
+    def shown(m: re.Match[str]) -> str:
+        c = ord(m.group())
+        return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+    return _CONTROL.sub(shown, str(text))
+
+
+class CleanConsole(Console):
+    """A rich console that prints every string argument :func:`clean` (tabs and newlines
+    kept)."""
+
+    def print(self, *objects: Any, **kwargs: Any) -> None:
+        super().print(*(clean(o) if isinstance(o, str) else o for o in objects), **kwargs)
+
+
 def _line(text: object) -> str:
-    """One line: newlines folded, never empty."""
-    s = " ".join(str(text).split())
+    """One line: newlines folded, control characters shown escaped, never empty."""
+    s = " ".join(clean(text).split())
     return s or "(no message)"
 
 
@@ -88,6 +124,15 @@ def failure(exc: BaseException, source: Path | None = None) -> tuple[int, str]:
     if isinstance(exc, ValueError) and "integer string conversion" in str(exc):
         return EXIT_BAD_INPUT, (
             f"an integer in {text} has more than {sys.get_int_max_str_digits()} digits"
+        )
+    if isinstance(exc, OverflowError):  # a number of the input too large for a float
+        return EXIT_BAD_INPUT, (
+            f"a number in {text} is out of range ({_line(exc)}); give values a float can hold"
+        )
+    if isinstance(exc, ZeroDivisionError):
+        return EXIT_BAD_INPUT, (
+            f"a value in {text} gives a division by zero ({_line(exc)}); check the zeros "
+            "and the tiny values of the file"
         )
     if isinstance(exc, (asyncio.CancelledError, concurrent.futures.CancelledError)):
         return EXIT_ENVIRONMENT, (
@@ -136,14 +181,14 @@ class OneLineParser(argparse.ArgumentParser):
 
 def _input_file(path: Path) -> None:
     """An input path that exists must be a readable regular file (not a folder, a device
-    or a FIFO); a missing one is reported by its loader."""
-    if not path.exists():
-        return
-    if not path.is_file():
-        raise RpfcError(f"{path} is not a regular file")
+    or a FIFO: refused at once, never waited on); a missing one is reported by its loader."""
+    from rpfc.inputs import open_input
+
     try:
-        with path.open("rb") as fh:
+        with open_input(path, RpfcError, "the input") as fh:
             fh.read(1)
+    except FileNotFoundError:
+        return
     except OSError as exc:
         reason = exc.strerror or errno.errorcode.get(exc.errno or 0, str(exc))
         raise RpfcError(f"cannot read {path}: {reason}") from None
@@ -160,16 +205,31 @@ def _output_folder(path: Path) -> None:
         raise RpfcError(f"{path} exists and is not a folder")
 
 
+#: The subcommands whose ``--out`` is a folder (``rpfc view --out`` is a page).
+FOLDER_OUT = frozenset({"reproduce", "campaign", "export-c", "compare", "tune"})
+#: The output-file options of the subcommands.
+_OUTPUT_FILES = ("json", "csv", "plot", "html", "animation")
+
 #: The path arguments of the subcommands and their check (before any work).
 _PATH_CHECKS = {
     "file": _input_file,
     "scenario": _input_file,
     "campaign": _input_file,
-    "json": _output_file,
-    "csv": _output_file,
-    "plot": _output_file,
+    **dict.fromkeys(_OUTPUT_FILES, _output_file),
     "out": _output_folder,
 }
+
+
+def output_roots(args: argparse.Namespace) -> list[Path]:
+    """The output folders of a command: its ``--out`` folder and the folder of each
+    output file (resolved once by the writer; no link below them is followed)."""
+    roots = []
+    for name in (*_OUTPUT_FILES, "out"):
+        value = getattr(args, name, None)
+        if isinstance(value, Path):
+            folder = name == "out" and args.command in FOLDER_OUT
+            roots.append(value if folder else value.parent)
+    return roots
 
 
 def input_path(args: argparse.Namespace) -> Path | None:
@@ -187,6 +247,8 @@ def check_paths(args: argparse.Namespace) -> None:
     for name, check in _PATH_CHECKS.items():
         value = getattr(args, name, None)
         if isinstance(value, Path):
+            if name == "out" and args.command not in FOLDER_OUT:
+                check = _output_file
             check(value)
 
 

@@ -33,12 +33,14 @@ from rich.markup import escape
 from rpfc import __version__, _cli_flight, _cli_view
 from rpfc._cli_boundary import (
     OPTIONAL_EXTRAS,
+    CleanConsole,
     OneLineParser,
     check_paths,
     failure,
     input_path,
     memory_size,
     one_line_warnings,
+    output_roots,
 )
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
@@ -49,7 +51,7 @@ DESIGN_EXIT_CODES = {"STABLE": 0, "UNSTABLE": 3, "MARGINAL": 4}
 
 
 def _console() -> Console:
-    return Console(highlight=False, soft_wrap=True)
+    return CleanConsole(highlight=False, soft_wrap=True)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -273,7 +275,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         with one_line_warnings(args.command):
             try:
                 check_paths(args)
-                return int(args.func(args))
+                from rpfc.io import output_transaction
+
+                with output_transaction(output_roots(args)):  # a failure takes back its files
+                    return int(args.func(args))
             except BaseException as exc:
                 if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):
                     raise

@@ -10,23 +10,38 @@ symlink, directory, FIFO or device node at the target is refused unless the call
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import json
+import math
 import os
 import re
+import shutil
 import stat
+import sys
 import tempfile
-from collections.abc import Callable, Iterator
+import threading
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
 from rpfc.errors import ScenarioError
+from rpfc.inputs import MAX_TEXT_BYTES, kind_of, open_input, read_input, read_toml
 
 __all__ = [
+    "MAX_TEXT_BYTES",
+    "add_output_root",
     "atomic_path",
     "atomic_write_text",
     "check_replaceable",
+    "ensure_dir",
+    "json_safe",
+    "move_into_place",
+    "open_input",
+    "output_path",
+    "output_transaction",
+    "read_input",
     "read_toml",
     "remove_stale_temporaries",
     "write_json",
@@ -35,20 +50,6 @@ __all__ = [
 
 _TMP_TAG = ".rpfc-"
 _TMP_PID = re.compile(r"\.rpfc-(\d+)-[^/]*\.tmp\Z")
-
-
-def _kind(mode: int) -> str:
-    for test, kind in (
-        (stat.S_ISLNK, "a symbolic link"),
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return kind
-    return "not a regular file"
 
 
 def check_replaceable(path: str | os.PathLike[str], replace_special: bool = False) -> None:
@@ -77,7 +78,7 @@ def check_replaceable(path: str | os.PathLike[str], replace_special: bool = Fals
         return
     if stat.S_ISREG(mode):
         return
-    kind = _kind(mode)
+    kind = kind_of(mode)
     if stat.S_ISDIR(mode):
         raise ScenarioError(f"refusing to write {target}: it is {kind}, not a regular file")
     if not replace_special:
@@ -112,7 +113,7 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
     """
     target = Path(path)
     removed = []
-    pattern = str(target.parent / f".{glob.escape(target.name)}{_TMP_TAG}*.tmp")
+    pattern = str(target.parent / f"{glob.escape(_tmp_prefix(target.name))}{_TMP_TAG}*.tmp")
     for name in glob.glob(pattern, include_hidden=True):
         m = _TMP_PID.search(name)
         if m is None or _pid_alive(int(m.group(1))):
@@ -127,13 +128,228 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
     return removed
 
 
+class _Journal:
+    """What the running command has written: undone whole if the command fails."""
+
+    def __init__(self, roots: list[Path]) -> None:
+        self.lock = threading.Lock()
+        self.roots: list[tuple[str, Path]] = []
+        self.new_files: list[Path] = []
+        self.backups: list[tuple[Path, Path]] = []  # (backup, target)
+        self.new_dirs: list[Path] = []
+        for root in roots:
+            self.add_root(root)
+
+    def add_root(self, root: Path) -> None:
+        given = os.path.abspath(root)
+        real = Path(os.path.realpath(given))  # resolved once: a link AT the root is the user's
+        with self.lock:
+            self.roots.append((given, real))
+            self.roots.sort(key=lambda r: -len(r[0]))  # the deepest root first
+
+    def locate(self, target: Path) -> tuple[Path, tuple[str, ...]] | None:
+        """(resolved root, parts below it) of ``target``, or None outside every root."""
+        absolute = os.path.abspath(target)
+        for given, real in self.roots:
+            for base in (given, str(real)):
+                if absolute == base or absolute.startswith(base.rstrip(os.sep) + os.sep):
+                    rel = os.path.relpath(absolute, base)
+                    return real, () if rel == "." else tuple(Path(rel).parts)
+        return None
+
+
+_journal: _Journal | None = None
+
+
+def _state() -> dict[str, Any]:
+    """The namespace holding the running command's journal: that of the module registered
+    as ``rpfc.io`` (one journal even if this file was imported twice, as a test runner's
+    doctest collection does)."""
+    module = sys.modules.get(__name__)
+    return vars(module) if module is not None else globals()
+
+
+def _active() -> _Journal | None:
+    journal: _Journal | None = _state().get("_journal")
+    return journal
+
+
+def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder: bool) -> Path:
+    """``root / parts`` after checking that no existing folder below ``root`` is a link or
+    not a folder (a link inside an output folder is never followed)."""
+    here = root
+    try:
+        mode = os.stat(root).st_mode
+    except FileNotFoundError:
+        return root.joinpath(*parts)
+    if not stat.S_ISDIR(mode):
+        raise ScenarioError(f"refusing to write {target}: {root} is not a folder")
+    for part in parts if folder else parts[:-1]:
+        here = here / part
+        try:
+            mode = os.lstat(here).st_mode
+        except FileNotFoundError:
+            return root.joinpath(*parts)
+        if not stat.S_ISDIR(mode):
+            raise ScenarioError(
+                f"refusing to write {target}: {here} is {kind_of(mode)}, not a folder "
+                "(links inside an output folder are never followed; remove it)"
+            )
+    return root.joinpath(*parts)
+
+
+def output_path(path: str | os.PathLike[str], *, folder: bool = False) -> Path:
+    """Where a write to ``path`` lands: inside an output folder of the running command
+    (:func:`output_transaction`), the path below the folder resolved once, after refusing
+    every link, FIFO or device on the way (``path`` itself too if it is a ``folder``);
+    elsewhere ``path`` itself."""
+    target = Path(path)
+    journal = _active()
+    found = journal.locate(target) if journal is not None else None
+    if found is None:
+        return target
+    root, parts = found
+    return _refuse_link_below(root, parts, target, folder) if parts else root
+
+
+def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
+    """Create the folder ``path`` (and its parents) if missing; return it.
+
+    A folder made by a command that then fails is removed again (unless ``durable``:
+    a campaign's resumable state). An existing link or file on the way is refused
+    inside an output folder (:func:`output_path`).
+    """
+    folder = output_path(path, folder=True)
+    missing = []
+    here = folder
+    while True:
+        try:
+            mode = os.stat(here).st_mode  # links below an output folder were refused above
+        except FileNotFoundError:
+            missing.append(here)
+            here = here.parent
+            continue
+        if not stat.S_ISDIR(mode):
+            raise ScenarioError(f"refusing to write into {path}: {here} is {kind_of(mode)}")
+        break
+    for d in reversed(missing):
+        try:
+            os.mkdir(d)
+        except FileExistsError:
+            continue
+        journal = _active()
+        if journal is not None and not durable:
+            with journal.lock:
+                journal.new_dirs.append(d)
+    return folder
+
+
 @contextmanager
-def atomic_path(path: str | os.PathLike[str], *, replace_special: bool = False) -> Iterator[Path]:
+def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator[None]:
+    """Run a command's writes as one: if the block fails, every file it wrote is removed,
+    every file it replaced is restored and every folder it made is removed (files
+    written with ``durable=True``, a campaign's resumable state, stay).
+
+    ``roots`` are the command's output folders (``--out``) and the folders of its output
+    files: each is resolved once, and below it no link is followed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with output_transaction([d]):
+    ...         _ = atomic_write_text(d / "sub" / "a.txt", "half of the outputs")
+    ...         raise RuntimeError("the command fails")
+    ... except RuntimeError:
+    ...     pass
+    >>> list(d.iterdir())
+    []
+    """
+    state = _state()
+    saved = state.get("_journal")
+    journal = state["_journal"] = _Journal([Path(r) for r in roots])
+    try:
+        yield
+    except BaseException:
+        for f in reversed(journal.new_files):
+            with contextlib.suppress(OSError):
+                f.unlink()
+        for bak, target in reversed(journal.backups):
+            with contextlib.suppress(OSError):
+                os.replace(bak, target)
+        for d in reversed(journal.new_dirs):
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise
+    else:
+        for bak, _ in journal.backups:
+            with contextlib.suppress(OSError):
+                bak.unlink()
+    finally:
+        state["_journal"] = saved
+
+
+def add_output_root(path: str | os.PathLike[str]) -> None:
+    """Declare ``path`` an output folder of the running command (no-op outside one)."""
+    journal = _active()
+    if journal is not None:
+        journal.add_root(Path(path))
+
+
+def _tmp_prefix(name: str) -> str:
+    """The temporaries' prefix of a file ``name``; a name too long to carry the suffix
+    (file names are at most 255 bytes) is shortened, by whole characters."""
+    prefix = f".{name}"
+    while len(f"{prefix}{_TMP_TAG}{os.getpid()}-XXXXXXXX.bak.tmp".encode()) > 255:
+        prefix = prefix[:-1]
+    return prefix if prefix == f".{name}" else f"{prefix}~"
+
+
+def move_into_place(
+    src: Path, target: Path, *, durable: bool = False, replace_special: bool = False
+) -> None:
+    """Rename the finished file ``src`` onto ``target`` (same folder), recording it in the
+    running command's journal so that a failure later in the command takes it back."""
+    check_replaceable(target, replace_special)  # may have appeared meanwhile
+    journal = None if durable else _active()
+    if journal is None:
+        os.replace(src, target)
+        return
+    backup = None
+    if os.path.lexists(target) and stat.S_ISREG(os.lstat(target).st_mode):
+        fd, name = tempfile.mkstemp(
+            prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
+            suffix=".bak.tmp",
+            dir=target.parent,
+        )
+        os.close(fd)
+        backup = Path(name)
+        os.unlink(backup)
+        try:
+            os.link(target, backup)
+        except OSError:
+            shutil.copy2(target, backup)
+    os.replace(src, target)
+    with journal.lock:
+        if backup is not None:
+            journal.backups.append((backup, target))
+        else:
+            journal.new_files.append(target)
+
+
+@contextmanager
+def atomic_path(
+    path: str | os.PathLike[str], *, replace_special: bool = False, durable: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
 
     On any exception the temporary file is removed and ``path`` is left untouched.
     Temporaries left by killed runs are removed first (:func:`remove_stale_temporaries`);
-    a target that is not a regular file is refused (:func:`check_replaceable`).
+    a target that is not a regular file is refused (:func:`check_replaceable`), and so is
+    a link inside an output folder on the way (:func:`output_path`). Inside a command
+    (:func:`output_transaction`) the file is taken back if the command fails later,
+    unless ``durable``. A write error names the path.
 
     Examples
     --------
@@ -144,20 +360,26 @@ def atomic_path(path: str | os.PathLike[str], *, replace_special: bool = False) 
     >>> (d / "a.txt").read_text()
     'hello'
     """
-    target = Path(path)
+    target = output_path(path)
     check_replaceable(target, replace_special)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    ensure_dir(target.parent, durable=durable)
     remove_stale_temporaries(target)
     fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.name}{_TMP_TAG}{os.getpid()}-", suffix=".tmp", dir=target.parent
+        prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
+        suffix=".tmp",
+        dir=target.parent,
     )
     os.close(fd)
     tmp = Path(tmp_name)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        check_replaceable(target, replace_special)  # may have appeared meanwhile
-        os.replace(tmp, target)
+        move_into_place(tmp, target, durable=durable, replace_special=replace_special)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None and exc.errno is not None:  # e.g. ENOSPC from a write
+            raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from exc
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -170,7 +392,11 @@ def _umask() -> int:
 
 
 def atomic_write_text(
-    path: str | os.PathLike[str], text: str, *, replace_special: bool = False
+    path: str | os.PathLike[str],
+    text: str,
+    *,
+    replace_special: bool = False,
+    durable: bool = False,
 ) -> Path:
     """Write ``text`` to ``path`` atomically; return the path.
 
@@ -181,13 +407,37 @@ def atomic_write_text(
     >>> p.read_text()
     '1'
     """
-    with atomic_path(path, replace_special=replace_special) as tmp:
+    with atomic_path(path, replace_special=replace_special, durable=durable) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
 
 
-def write_json(path: str | os.PathLike[str], data: Any, *, replace_special: bool = False) -> Path:
-    """Write ``data`` as indented JSON, atomically.
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float (NaN, inf) replaced by ``None``: strict JSON
+    has no such numbers, and a reader must not mistake one for a value.
+
+    Examples
+    --------
+    >>> json_safe({"gain": float("inf"), "ok": [1.5, float("nan")]})
+    {'gain': None, 'ok': [1.5, None]}
+    """
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_json(
+    path: str | os.PathLike[str],
+    data: Any,
+    *,
+    replace_special: bool = False,
+    durable: bool = False,
+) -> Path:
+    """Write ``data`` as indented JSON, atomically (non-finite floats as ``null``).
 
     Examples
     --------
@@ -196,35 +446,8 @@ def write_json(path: str | os.PathLike[str], data: Any, *, replace_special: bool
     >>> json.loads(p.read_text())
     {'a': 1}
     """
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
-    return atomic_write_text(path, text, replace_special=replace_special)
-
-
-def read_toml(path: str | os.PathLike[str], error: type[Exception], what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing file or bad TOML raises ``error`` naming ``what``.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> p = pathlib.Path(tempfile.mkdtemp()) / "a.toml"
-    >>> _ = p.write_text("x = 1")
-    >>> read_toml(p, ValueError, "scenario")
-    {'x': 1}
-    >>> read_toml(p.with_name("missing.toml"), ValueError, "scenario")
-    Traceback (most recent call last):
-    ...
-    ValueError: scenario file not found: ...missing.toml
-    """
-    import tomllib
-
-    target = Path(path)
-    try:
-        with target.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise error(f"{what} file not found: {target}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{target} is not valid TOML: {exc}") from exc
+    text = json.dumps(json_safe(data), indent=2, allow_nan=False) + "\n"
+    return atomic_write_text(path, text, replace_special=replace_special, durable=durable)
 
 
 def write_with(
