@@ -2,10 +2,10 @@
 step: the reference the exported C is tested against.
 
 A step is refused as a whole (the state is unchanged) when an input the law reads is
-not finite, when the pitch is within :data:`~rpfc.codegen.flight.PITCH_MARGIN_DEG` of
-90 deg (flight controller), or when the command or the carried state would not be
-finite; the outputs are then the last valid command (a controller) or the hover
-command (the flight controller). An accepted step is ``saturated`` when a bound acted.
+not finite, when the pitch or the roll is within
+:data:`~rpfc.codegen.flight.PITCH_MARGIN_DEG` of 90 deg or beyond (flight controller), or
+when the command or the carried state would not be finite; the outputs are then the
+fallback command below. An accepted step is ``saturated`` when a bound acted.
 A reset is refused (the state unchanged) when an entry of x0 it reads is not finite,
 and for the flight controller also at a pitch or roll a step refuses.
 
