@@ -50,11 +50,38 @@ def test_zero_elimination_multiplies_only_the_non_zero_gains(tmp_path):
     assert "#define T_MULTIPLICATIONS 24" in (sparse.out_dir / "t.h").read_text()
 
 
+def test_pfc_multiplies_only_its_feedforward_and_state_gains(tmp_path):
+    # PFC: u = Kx x + Kc yc, 18 + 9 dense; decoupled axes: Kx 2 a row, Kc diagonal: 6 + 3
+    d = rpfc.paper_scenario("pfc", 2).flight_controller().translational
+    dense = export_c(d, tmp_path / "d", name="t")
+    sparse = export_c(d, tmp_path / "s", name="t", eliminate_zeros=True)
+    assert (dense.multiplications, sparse.multiplications) == (27, 9)
+
+
 def test_flight_controller_op_count(tmp_path):
     scen = paper_with_limits("rpfc", 2)
     dense = export_flight_controller(scen, tmp_path / "d", name="f")
     sparse = export_flight_controller(scen, tmp_path / "s", name="f", eliminate_zeros=True)
     assert (dense.multiplications, sparse.multiplications) == (162, 48)  # two loops as above
+
+
+def test_limited_flight_controller_counts_every_product_of_its_step(tmp_path):
+    # realistic limits: both loops RPFC with input limits and "backcalc" anti-windup, told
+    # the force/moment applied downstream every step. Per loop, dense: the 81 of the law,
+    # S B (u_c - u) in the limit step and S B (applied - u) in the downstream report (9
+    # each), the tracking gain g on each of the 3 channels of both (3 each): 105; zeros
+    # eliminated: 24 + 3 + 3 + 3 + 3 = 36 (S B diagonal).
+    scen = rpfc.load_scenario(ROOT / "scenarios" / "realistic-limits.toml")
+    assert scen.controller.translational.anti_windup == "backcalc"
+    for sparse, per_loop in ((False, 105), (True, 36)):
+        res = export_flight_controller(scen, tmp_path / str(sparse), name="f",
+                                       eliminate_zeros=sparse)  # fmt: skip
+        text = (res.out_dir / "f.c").read_text()
+        step = text.split("static int law_translational", 1)[1].split("int f_reset", 1)[0]
+        step = step.split("static void loops_init", 1)[0]  # the reset's S x0 is not a step's
+        g = len(re.findall(r"q\[\d\] \+= 3\.0f? \* a;", step))
+        assert _products(step) + g == 2 * per_loop
+        assert res.multiplications == 2 * per_loop
 
 
 def test_runtime_gains_put_the_gains_in_a_parameter_struct(tmp_path):

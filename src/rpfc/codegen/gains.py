@@ -197,20 +197,27 @@ def loop_data(
         "x_used": x_used,
         "yc_used": yc_used,
         "matrices": mats,
-        "multiplications": multiplications(cols, rp, lim is not None, d),
+        "multiplications": multiplications(cols, rp, lim is not None, d, downstream),
     }
 
 
 def multiplications(
-    cols: dict[str, list[list[int]]], rp: bool, limited: bool, d: PFCDesign | RPFCDesign
+    cols: dict[str, list[list[int]]],
+    rp: bool,
+    limited: bool,
+    d: PFCDesign | RPFCDesign,
+    downstream: bool = False,
 ) -> int:
-    """Multiplications by a gain in one step of the loop (the products of the law)."""
+    """Multiplications by a gain in one step of the loop (the products of the law; with
+    ``downstream``, a limited loop is also told the input applied downstream every step,
+    which feeds z once more)."""
     keys = PRODUCTS_RPFC if rp else PRODUCTS_PFC
     count = sum(len(row) for k in keys for row in cols[k])
     if rp and limited and isinstance(d, RPFCDesign) and d.anti_windup in ("applied", "backcalc"):
-        count += sum(len(row) for row in cols["SB"])  # q += S B (u_c - u)
+        feeds = 2 if downstream else 1  # q += S B (u_c - u); downstream: q += S B (applied - u)
+        count += feeds * sum(len(row) for row in cols["SB"])
         if d.anti_windup == "backcalc":
-            count += len(cols["SB"])  # times the tracking gain g, per channel
+            count += feeds * len(cols["SB"])  # times the tracking gain g, per channel
     return count
 
 
