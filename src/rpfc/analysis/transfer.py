@@ -53,7 +53,18 @@ class LoopTransfer:
         return int(self.B.shape[1])
 
     def response(self, omega: ArrayLikeFloat) -> ComplexArray:
-        """``L(e^{j omega dt})`` at each frequency (rad/s), shape (len(omega), m, m)."""
+        """``L(e^{j omega dt})`` at each frequency.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies, rad/s (a scalar or a 1-D array).
+
+        Returns
+        -------
+        ndarray of complex, shape (len(omega), m, m)
+            The loop's frequency response; ``inf`` at a frequency exactly on a pole.
+        """
         w = np.atleast_1d(np.asarray(omega, dtype=np.float64))
         z = np.exp(1j * w * self.dt)
         n = self.A.shape[0]
@@ -70,14 +81,31 @@ class LoopTransfer:
         return np.einsum("ij,wjk->wik", self.C, X)
 
     def channel(self, i: int) -> LoopTransfer:
-        """The SISO loop of channel ``i`` with every other channel closed."""
+        """The SISO loop of channel ``i`` with every other channel closed.
+
+        Parameters
+        ----------
+        i : int
+            The channel (plant input), 0-based.
+
+        Returns
+        -------
+        LoopTransfer
+            A one-input, one-output loop broken at input ``i``.
+        """
         others = [j for j in range(self.m) if j != i]
         # closing v_j = u_j = -(C s)_j for j != i
         A = self.A - self.B[:, others] @ self.C[others, :]
         return LoopTransfer(A, self.B[:, [i]], self.C[[i], :], self.dt)
 
     def to_statespace(self) -> Any:
-        """As a discrete ``control.StateSpace`` (needs python-control)."""
+        """As a discrete ``control.StateSpace`` (needs python-control).
+
+        Returns
+        -------
+        control.StateSpace
+            ``(A, B, C, 0)`` with sampling time ``dt``.
+        """
         import control
 
         return control.ss(self.A, self.B, self.C, np.zeros((self.m, self.m)), self.dt)
@@ -85,6 +113,18 @@ class LoopTransfer:
 
 def loop_transfer(controller: object, plant: DiscreteModel | None = None) -> LoopTransfer:
     """The loop transfer ``L`` of a controller on ``plant``, broken at the plant input.
+
+    Parameters
+    ----------
+    controller : PFC, RPFC, PFCDesign or RPFCDesign
+        The controller (or its design).
+    plant : DiscreteModel, optional
+        The true plant; by default the design model.
+
+    Returns
+    -------
+    LoopTransfer
+        A realisation of ``L(z)``; an RPFC loop carries its sigma integrators as states.
 
     Examples
     --------
