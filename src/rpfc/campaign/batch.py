@@ -11,106 +11,44 @@ reference the lockstep kernel is tested against.
 
 from __future__ import annotations
 
+import contextlib
 import numbers
 import time
-from collections.abc import Callable
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import HAVE_NUMBA, njit
-from rpfc.control.kernel import GainPack, LimitPack
+from rpfc._jit import HAVE_NUMBA
 from rpfc.errors import SimulationError
-from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
 from rpfc.sim import compiled
-from rpfc.sim.commands import COMMAND_PARAMETERS
-from rpfc.sim.designs import flight_packs
-from rpfc.sim.disturbances import DISTURBANCE_INPUT_WIDTH, DISTURBANCE_PARAMETERS
-from rpfc.sim.layout import (
-    METRIC_NAMES,
-    METRICS_WIDTH,
-    OPTION_NAMES,
-    finish_metrics,
-)
-from rpfc.sim.lockstep import BLOCK, fly_lockstep
+from rpfc.sim.engines import unsupported_reason
+from rpfc.sim.layout import METRIC_NAMES, finish_metrics
+from rpfc.sim.lockstep import BLOCK, fly_runs
+from rpfc.sim.packing import no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightStatus
 from rpfc.sim.scenario import Scenario
-from rpfc.sim.signals import fill_signals_into, plant_options
 
 __all__ = ["BATCH_KERNELS", "METRIC_NAMES", "BatchOutput", "fly_batch"]
 
 FloatArray = NDArray[np.float64]
 
 
-def _batch_py(
-    cmd: FloatArray,
-    dist: FloatArray,
-    x0: FloatArray,
-    pp: FloatArray,
-    pc: FloatArray,
-    dt: FloatArray,
-    K: NDArray[np.int64],
-    integ: NDArray[np.int64],
-    rp: NDArray[np.bool_],
-    Kx: FloatArray,
-    Kc: FloatArray,
-    S: FloatArray,
-    Ks: FloatArray,
-    AmI: FloatArray,
-    Bm: FloatArray,
-    opts: FloatArray,
-    metrics: FloatArray,
-    sat: FloatArray,
-    status: NDArray[np.int64],
-    step: NDArray[np.int64],
-    clipped: NDArray[np.int64],
-) -> None:
-    R = cmd.shape[0]
-    for r in numba_prange(R):
-        zc = np.empty((K[r], 3))
-        D = np.empty((K[r], DISTURBANCE_INPUT_WIDTH))
-        fill_signals_into(cmd[r], dist[r], dt[r], zc, D)
-        LT = GainPack(rp[r, 0], Kx[r, 0], Kc[r, 0], S[r, 0], Ks[r, 0], AmI[r, 0], Bm[r, 0])
-        LR = GainPack(rp[r, 1], Kx[r, 1], Kc[r, 1], S[r, 1], Ks[r, 1], AmI[r, 1], Bm[r, 1])
-        inf = np.full(3, np.inf)
-        free = LimitPack(False, 0, -inf, inf, inf)  # limited runs are not batched
-        st, sp, cl, _ = compiled._fly(
-            x0[r],
-            zc,
-            D,
-            pp[r],
-            pc[r],
-            dt[r],
-            integ[r],
-            LT,
-            LR,
-            free,
-            free,
-            opts[r],
-            np.zeros((1, STATE_SIZE)),
-            False,
-            False,
-            np.empty(1),
-            metrics[r],
-            sat[r],
-        )
-        status[r] = st
-        step[r] = sp
-        clipped[r] = cl
-
-
-# Typed for mypy only: jitted, these are numba dispatchers; without numba, the plain
-# functions (and ``range`` for ``prange``).
-numba_prange: type[range]
-_batch: Callable[..., None]
-if HAVE_NUMBA:
+@contextlib.contextmanager
+def _threads(threads: int | None) -> Iterator[None]:
+    """numba's thread count set to ``threads`` for the block (None: left as it is)."""
+    if threads is None or not HAVE_NUMBA:
+        yield
+        return
     import numba
 
-    numba_prange = numba.prange
-else:  # pragma: no cover - without numba
-    numba_prange = range
-_batch = njit(_batch_py, parallel=True)
+    old = numba.get_num_threads()
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 def _numba_threads() -> int:
@@ -141,13 +79,11 @@ class BatchOutput:
 BATCH_KERNELS = ("lockstep", "per-flight")
 
 
-def batchable(scenario: Scenario, kernel: str = "per-flight") -> bool:
-    """True if the in-kernel signal generation covers the scenario (no wind, no noise)
-    and, for the per-flight kernel, it has no input limits (those fly one by one through
-    the same kernel; the lockstep kernel flies them in its blocks)."""
-    if scenario.wind.active or scenario.sensors.active:
-        return False
-    return kernel == "lockstep" or not scenario.limited
+def batchable(scenario: Scenario) -> bool:
+    """True if the batch kernels fly the scenario in their blocks (the table of
+    :mod:`rpfc.sim.engines`: no wind, no sensor noise); the others fly one by one
+    through the compiled single flight."""
+    return unsupported_reason(scenario, "batch") is None
 
 
 def fly_batch(
@@ -202,35 +138,9 @@ def fly_batch(
     ):
         raise SimulationError(f"block must be a positive integer, got {block!r}")
     R = len(scenarios)
-    opts = np.zeros((R, len(OPTION_NAMES)))
-    cmd = np.zeros((R, len(COMMAND_PARAMETERS)))
-    dist = np.zeros((R, len(DISTURBANCE_PARAMETERS)))
-    x0 = np.zeros((R, STATE_SIZE))
-    pp = np.zeros((R, 9))
-    pc = np.zeros((R, 9))
-    dt = np.full(R, 0.01)
-    K = np.ones(R, dtype=np.int64)
-    integ = np.zeros(R, dtype=np.int64)
-    rp = np.zeros((R, 2), dtype=np.bool_)
-    Kx = np.zeros((R, 2, 3, 6))
-    Kc = np.zeros((R, 2, 3, 3))
-    S = np.zeros((R, 2, 3, 6))
-    Ks = np.zeros((R, 2, 3, 3))
-    AmI = np.zeros((R, 2, 3, 6))  # S (A - I)
-    Bm = np.zeros((R, 2, 3, 3))  # S B
-    lim = np.zeros((R, 2), dtype=np.bool_)  # input limits of each loop
-    mode = np.zeros((R, 2), dtype=np.int64)
-    lower = np.full((R, 2, 3), -np.inf)
-    upper = np.full((R, 2, 3), np.inf)
-    rate_dt = np.full((R, 2, 3), np.inf)
     messages = [""] * R
     bad = np.zeros(R, dtype=bool)
     single = np.zeros(R, dtype=bool)
-    metrics = np.zeros((R, METRICS_WIDTH))
-    sat = np.zeros((R, 4))
-    status = np.zeros(R, dtype=np.int64)
-    step = np.full(R, -1, dtype=np.int64)
-    clipped = np.zeros(R, dtype=np.int64)
     start = time.perf_counter()
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
@@ -239,78 +149,39 @@ def fly_batch(
         reason = compiled.unsupported_reason(sc)
         if reason is not None:
             bad[r], messages[r] = True, reason
-            continue
-        if not batchable(sc, kernel):
-            try:
-                out = compiled.fly_compiled(sc, sc.limits, record=False)
-            except Exception as exc:  # recorded as the run's status
-                bad[r], messages[r] = True, str(exc)
-                continue
+        elif not batchable(sc):
             single[r] = True
-            metrics[r] = out.metrics
-            sat[r] = out.saturated
-            status[r] = out.status.code
-            step[r] = -1 if out.status_step is None else out.status_step
-            clipped[r] = out.clipped
-            K[r] = sc.simulation.samples
-            continue
+    skip = ValueError("not in the batch")
+    inputs, errors = pack_runs([skip if bad[r] or single[r] else sc for r, sc in enumerate(scenarios)])
+    outputs = run_outputs(R)
+    for r, err in enumerate(errors):
+        if err is not None and not (bad[r] or single[r]):
+            bad[r], messages[r] = True, err
+    for r in np.flatnonzero(single):
         try:
-            gt, gr, mt, mr = flight_packs(sc)
-            for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
-                rp[r, j] = pk.is_rpfc
-                Kx[r, j], Kc[r, j], S[r, j] = pk.Kx, pk.Kc, pk.S
-                Ks[r, j], AmI[r, j], Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
-                lim[r, j], mode[r, j] = lp.limited, lp.mode
-                lower[r, j], upper[r, j], rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
+            out = compiled.fly_compiled(scenarios[r], scenarios[r].limits, record=False)
         except Exception as exc:  # recorded as the run's status
             bad[r], messages[r] = True, str(exc)
             continue
-        cmd[r] = sc.command.build().parameters()  # type: ignore[attr-defined]
-        dist[r] = sc.disturbance.build().parameters()  # type: ignore[attr-defined]
-        plant = sc.plant_vehicle  # built once: the mismatch applied to the vehicle
-        x0[r] = hover_state(plant)
-        pp[r] = plant.as_vector()
-        pc[r] = sc.vehicle.as_vector()
-        dt[r] = sc.simulation.dt
-        K[r] = sc.simulation.samples
-        integ[r] = compiled.INTEGRATOR_CODES[sc.simulation.integrator]
-        try:
-            opts[r] = plant_options(sc, sc.limits)
-        except Exception as exc:
-            bad[r], messages[r] = True, str(exc)
+        inputs.K[r] = scenarios[r].simulation.samples
+        outputs.metrics[r], outputs.sat[r] = out.metrics, out.saturated
+        outputs.status[r] = out.status.code
+        outputs.step[r] = -1 if out.status_step is None else out.status_step
+        outputs.clipped[r] = out.clipped
     good = ~bad & ~single
     if good.any():
         idx = np.flatnonzero(good)
-        arrays = (cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm)
-        sub = [a[idx] for a in arrays]
-        if kernel == "lockstep":
-            sub += [a[idx] for a in (lim, mode, lower, upper, rate_dt)]
-        sub.append(opts[idx])
-        m_sub = np.zeros((idx.size, METRICS_WIDTH))
-        s_sub = np.zeros((idx.size, 4))
-        st_sub = np.zeros(idx.size, dtype=np.int64)
-        sp_sub = np.full(idx.size, -1, dtype=np.int64)
-        cl_sub = np.zeros(idx.size, dtype=np.int64)
-        old = None
-        if threads is not None and HAVE_NUMBA:
-            import numba
-
-            old = numba.get_num_threads()
-            numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-        try:
-            if kernel == "lockstep":
-                if block is None:  # every thread gets a block
-                    block = max(1, min(BLOCK, -(-idx.size // _numba_threads())))
-                fly_lockstep(int(block), *sub, m_sub, s_sub, st_sub, sp_sub, cl_sub)
-            else:
-                _batch(*sub, m_sub, s_sub, st_sub, sp_sub, cl_sub)
-        finally:
-            if old is not None:
-                import numba
-
-                numba.set_num_threads(old)
-        metrics[idx], status[idx], step[idx], clipped[idx] = m_sub, st_sub, sp_sub, cl_sub
-        sat[idx] = s_sub
+        part = outputs.rows(idx)
+        if kernel == "per-flight":
+            block = 1
+        elif block is None:  # every thread gets a block
+            block = max(1, min(BLOCK, -(-idx.size // _numba_threads())))
+        with _threads(threads):
+            fly_runs(int(block), inputs.rows(idx), part, no_extras())
+        for a, b in zip(outputs, part, strict=True):
+            a[idx] = b
+    metrics, sat, status, step, clipped = outputs
+    K = inputs.K
     elapsed = time.perf_counter() - start
     # MSV: the kernel sums O^2 over the recorded samples
     n_rec = np.where(step >= 0, step, K).astype(float)

@@ -1,18 +1,15 @@
-"""What the compiled flight engine returns, and its per-thread work buffer
-(:mod:`rpfc.sim.compiled`)."""
+"""What the compiled flight engine returns (:mod:`rpfc.sim.compiled`)."""
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.sim.disturbances import DISTURBANCE_INPUT_WIDTH
 from rpfc.sim.result import FlightStatus
 
-__all__ = ["CompiledFlight", "signal_buffer"]
+__all__ = ["CompiledFlight"]
 
 FloatArray = NDArray[np.float64]
 
@@ -56,16 +53,3 @@ class CompiledFlight:
     clipped: int
     saturated: FloatArray
     elapsed: float
-
-
-_scratch = threading.local()
-
-
-def signal_buffer(rows: int) -> FloatArray:
-    """A (rows, 9) work buffer for a flight's disturbance inputs, kept per thread (the
-    kernel fills it before flying; nothing keeps it after the flight)."""
-    buf = getattr(_scratch, "disturbance", None)
-    if buf is None or buf.shape[0] < rows:
-        buf = np.empty((rows, DISTURBANCE_INPUT_WIDTH))
-        _scratch.disturbance = buf
-    return buf[:rows]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.quadrotor.dynamics import STATE_SIZE
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE
 from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
 
 __all__ = [
@@ -25,6 +25,8 @@ __all__ = [
     "RECORD_COLUMNS",
     "RECORD_SLICES",
     "RECORD_WIDTH",
+    "WORK_ROW",
+    "WORK_WIDTH",
     "flight_column_units",
     "loop_columns",
     "record_arrays",
@@ -142,6 +144,55 @@ def record_views(
     signals = {loop: {s: view(f"{loop}.{s}") for s in LOOP_SIGNALS} for loop in loops}
     return blocks, signals
 
+
+# ---------------------------------------------------------------- state and input
+#: First index of each part of the vehicle state x (16,): position zeta (m), velocity
+#: (m/s), Euler angles eta (rad), body rates Omega (rad/s), rotor speeds O (rad/s).
+X_POSITION, X_VELOCITY, X_ANGLES, X_RATES, X_ROTORS = 0, 3, 6, 9, 12
+#: First index of each part of the plant input w (13,): the rotor speeds the actuators
+#: deliver (rad/s), then the disturbance inputs (:mod:`rpfc.sim.disturbances`).
+W_ROTORS, W_DISTURBANCE = 0, 4
+
+
+# ---------------------------------------------------------------- a flight's work row
+#: One loop's block of a flight's work row: the loop's state (x_t or x_r, 6), then the
+#: arrays its law and limits carry from sample to sample (3 values each): sigma, S x(k-1),
+#: q(k-1), the Kahan compensation, the "conditional" hold flags, the input applied at the
+#: last step, the input applied downstream (cascade limits), u, u0 and u1.
+LOOP_BLOCK: tuple[tuple[str, int], ...] = (
+    ("x", 6),
+    *((name, 3) for name in ("sigma", "Sx_prev", "q", "comp", "hold", "u_prev", "applied")),
+    *((name, 3) for name in ("u", "u0", "u1")),
+)
+#: One flight's work memory, one row of a block's ``work`` array (every address of a
+#: flight's sample is one base pointer plus a constant): the state, the state the
+#: controllers measure, the plant input, the integrator stages, each loop's block
+#: (:data:`LOOP_BLOCK`), the signals of the sample (eta_c, zeta_c, O_c, the disturbance
+#: inputs, F_z) and cos of the tilt with its least value over the flight.
+WORK_ROW: tuple[tuple[str, int], ...] = (
+    ("x", STATE_SIZE),
+    ("x_measured", STATE_SIZE),
+    ("w", INPUT_SIZE),
+    *((stage, STATE_SIZE) for stage in ("k1", "k2", "k3", "k4", "tmp")),  # RK4 stages
+    *((loop, sum(w for _, w in LOOP_BLOCK)) for loop in ("translational", "rotational")),
+    ("eta_c", 3),
+    ("zeta_c", 3),
+    ("omega_c", 4),
+    ("d", INPUT_SIZE - W_DISTURBANCE),  # w[4:13] of the sample
+    ("Fz", 1),
+    ("ctilt", 1),
+    ("min_ctilt", 1),
+)
+
+
+def _starts(columns: tuple[tuple[str, int], ...]) -> dict[str, int]:
+    return {name: sl.start for name, sl in _slices(columns).items()}
+
+
+LOOP_START: dict[str, int] = _starts(LOOP_BLOCK)
+WORK_START: dict[str, int] = _starts(WORK_ROW)
+#: Width of a flight's row, rounded up to 8 doubles (rows start on cache lines).
+WORK_WIDTH: int = -(-sum(w for _, w in WORK_ROW) // 8) * 8
 
 # ---------------------------------------------------------------- plant-side options
 #: The plant-side settings both engines use, one float each: rotor speed limits (rad/s),

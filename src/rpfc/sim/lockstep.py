@@ -1,24 +1,16 @@
-"""Lockstep flights: a block of flights advanced sample by sample together, metrics only.
+"""The compiled engines' one kernel: blocks of flights advanced sample by sample together.
 
-One flight's step is a serial chain (the law, the attitude command, four dependent RK4
+One flight's sample is a serial chain (the law, the attitude command, four dependent RK4
 stages with six special functions each), so a single flight leaves most of a core idle
 waiting on latencies. Here each thread flies a block of flights; each part of a sample
-(controller states, signals, each loop's law and limits, the cascade, the metrics, the
-actuators, each integrator stage, the checks; :mod:`rpfc.sim.lockstep_sample`) runs
-for every flight of the block before the next part, so the independent work of many
-flights fills the pipeline. Every part calls the same per-sample function as the
-per-flight kernel (:func:`rpfc.sim.compiled._fly_py`), in the same order: the rows are
-the same numbers.
+(:mod:`rpfc.sim.sample`) runs for every flight of the block before the next part, so
+the independent work of many flights fills the pipeline. A single flight
+(:func:`rpfc.simulate`) is a block of one, flown by the same code with its record; the
+campaign's "per-flight" kernel flies blocks of one in a ``prange``; its lockstep kernel
+blocks of up to :data:`BLOCK`. The order of a sample is written once, in the parts.
 
-Layout: each flight's work arrays are one row of the block's memory (flight index
-outermost). The special functions (sin, cos, tan, asin, atan, sqrt) are library calls,
-so numba cannot vectorise a part across flights whichever way the data lie; with a
-flight's arrays at constant offsets from one pointer, its step needs one base register
-instead of one per array (measured 1.2x faster than the flight index innermost).
-
-A flight that fails (its status and step recorded exactly as the per-flight kernel does)
-or ends is masked for the rest of the block; the others go on. ``prange`` spreads the
-blocks over numba's threads.
+A flight that fails (its status and step recorded) or ends is masked for the rest of the
+block; the others go on. ``prange`` spreads the blocks over numba's threads.
 """
 
 from __future__ import annotations
@@ -29,123 +21,49 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit
-from rpfc.control.kernel import gain_law_reset
-from rpfc.quadrotor.dynamics import STATE_SIZE, controller_states_into
-from rpfc.sim.harness import command_queue, max_tilt_of
-from rpfc.sim.layout import MET_MAX_TILT, OPT_DELAY_STEPS, OPT_MAX_TILT
-from rpfc.sim.lockstep_sample import (
-    _CR,
-    _CT,
-    _CTILT,
-    _MINCT,
-    _RR,
-    _RT,
-    _SR,
-    _ST,
-    _X,
-    _XPR,
-    _XPT,
-    _XR,
-    _XT,
-    BLOCK,
-    WORK_WIDTH,
-    _check_shapes,
-    plant,
-)
-from rpfc.sim.lockstep_sample import controls as _controls
-from rpfc.sim.lockstep_sample import controls_free as _controls_free
+from rpfc.sim.harness import command_queue
+from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
+from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
+from rpfc.sim.sample import controls as _controls
+from rpfc.sim.sample import controls_free as _controls_free
+from rpfc.sim.sample import finish, plant, start
 
-__all__ = ["BLOCK", "fly_lockstep", "needs_limits"]
+__all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits"]
 
 FloatArray = NDArray[np.float64]
 
-_law_reset = njit(gain_law_reset, inline=True)
+#: Flights per block (one thread flies a block in lockstep).
+BLOCK = 64
 
 
 def _block_py(
     lo: int,
     hi: int,
-    cmd: FloatArray,
-    dist: FloatArray,
-    x0: FloatArray,
-    pp: FloatArray,
-    pc: FloatArray,
-    dt: FloatArray,
-    K: NDArray[np.int64],
-    integ: NDArray[np.int64],
-    rp: NDArray[np.bool_],
-    Kx: FloatArray,
-    Kc: FloatArray,
-    S: FloatArray,
-    Ks: FloatArray,
-    AmI: FloatArray,
-    Bm: FloatArray,
-    lim: NDArray[np.bool_],
-    mode: NDArray[np.int64],
-    lower: FloatArray,
-    upper: FloatArray,
-    rate_dt: FloatArray,
-    opts: FloatArray,
-    metrics: FloatArray,
-    sat: FloatArray,
-    status: NDArray[np.int64],
-    step: NDArray[np.int64],
-    clipped: NDArray[np.int64],
+    I: RunInputs,
+    O: RunOutputs,
+    X: FlightExtras,
     work: FloatArray,
     tilt_count: NDArray[np.int64],
     depth: NDArray[np.int64],
     alive: NDArray[np.bool_],
     queue: FloatArray,
 ) -> None:
-    """Fly runs ``lo .. hi - 1`` in lockstep (the arguments of :func:`fly_lockstep`),
-    with the work arrays of :func:`_work` (``queue`` already holds the initial
-    commands). Allocates nothing, so the variant without limits compiles without
-    reference counting."""
+    """Fly runs ``lo .. hi - 1`` in lockstep with the work arrays of :func:`_work`
+    (``queue`` already holds the initial commands). Allocates nothing, so it compiles
+    without reference counting."""
     N = hi - lo
-    _check_shapes(work, Kx, Kc, S, Ks, AmI, Bm)
-    kmax = 0
-    for f in range(N):
-        r = lo + f
-        v = work[f]
-        kmax = max(kmax, K[r])
-        alive[f] = True
-        v[_MINCT] = 1.0
-        tilt_count[f] = 0
-        for i in range(STATE_SIZE):
-            v[_X + i] = x0[r, i]
-        for i in range(metrics.shape[1]):
-            metrics[r, i] = 0.0
-        for i in range(4):
-            sat[r, i] = 0.0
-        status[r] = 0
-        step[r] = -1
-        clipped[r] = 0
-        x, xt, xr = v[_X : _X + 16], v[_XT : _XT + 6], v[_XR : _XR + 6]
-        v[_CTILT] = controller_states_into(x, xt, xr)
-        _law_reset(
-            S[r, 0], xt, v[_ST : _ST + 3], v[_XPT : _XPT + 3], v[_RT : _RT + 3], v[_CT : _CT + 3]
-        )
-        _law_reset(
-            S[r, 1], xr, v[_SR : _SR + 3], v[_XPR : _XPR + 3], v[_RR : _RR + 3], v[_CR : _CR + 3]
-        )
+    kmax = start(lo, N, I, O, X, work, alive, tilt_count)
     n_alive = N
     for k in range(kmax):
         if n_alive == 0:
             break
-        _controls(
-            lo, N, k, alive, work, cmd, dist, dt, pc, rp, Kx, Kc, S, Ks, AmI, Bm,
-            lim, mode, lower, upper, rate_dt, opts, clipped,
-        )  # fmt: skip
-        n_alive -= plant(
-            lo, N, k, alive, work, K, integ, pp, dt, opts, metrics, sat, status, step,
-            queue, depth, tilt_count,
-        )  # fmt: skip
-    for f in range(N):
-        metrics[lo + f, MET_MAX_TILT] = max_tilt_of(work[f, _MINCT])
+        _controls(lo, N, k, I, O, X, work, alive)
+        n_alive -= plant(lo, N, k, I, O, X, work, alive, queue, depth, tilt_count)
+    finish(lo, N, O, work)
 
 
 def _work_py(
-    lo: int, hi: int, x0: FloatArray, opts: FloatArray
+    lo: int, hi: int, I: RunInputs
 ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
     """The work arrays of a block of runs ``lo .. hi - 1`` (a row of work memory, the
     tilt count, the actuator delay depth and the alive flag per flight) and its ring
@@ -154,11 +72,11 @@ def _work_py(
     depth = np.empty(N, dtype=np.int64)
     deepest = 1
     for f in range(N):
-        depth[f] = int(opts[lo + f, OPT_DELAY_STEPS]) + 1
+        depth[f] = int(I.opts[lo + f, OPT_DELAY_STEPS]) + 1
         deepest = max(deepest, depth[f])
     queue = np.zeros((N, deepest, 4))
     for f in range(N):
-        q0 = command_queue(opts[lo + f], x0[lo + f])
+        q0 = command_queue(I.opts[lo + f], I.x0[lo + f])
         for j in range(q0.shape[0]):
             for i in range(4):
                 queue[f, j, i] = q0[j, i]
@@ -166,51 +84,18 @@ def _work_py(
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue
 
 
-def _lockstep_py(
-    block: int,
-    cmd: FloatArray,
-    dist: FloatArray,
-    x0: FloatArray,
-    pp: FloatArray,
-    pc: FloatArray,
-    dt: FloatArray,
-    K: NDArray[np.int64],
-    integ: NDArray[np.int64],
-    rp: NDArray[np.bool_],
-    Kx: FloatArray,
-    Kc: FloatArray,
-    S: FloatArray,
-    Ks: FloatArray,
-    AmI: FloatArray,
-    Bm: FloatArray,
-    lim: NDArray[np.bool_],
-    mode: NDArray[np.int64],
-    lower: FloatArray,
-    upper: FloatArray,
-    rate_dt: FloatArray,
-    opts: FloatArray,
-    metrics: FloatArray,
-    sat: FloatArray,
-    status: NDArray[np.int64],
-    step: NDArray[np.int64],
-    clipped: NDArray[np.int64],
-) -> None:
-    R = cmd.shape[0]
+def _runs_py(block: int, I: RunInputs, O: RunOutputs, X: FlightExtras) -> None:
+    R = I.K.shape[0]
     nb = (R + block - 1) // block
     for b in numba_prange(nb):
         lo = b * block
         hi = min(R, lo + block)
-        work, tilt_count, depth, alive, queue = _work(lo, hi, x0, opts)
-        _block(
-            lo, hi, cmd, dist, x0, pp, pc, dt, K, integ, rp, Kx, Kc, S, Ks, AmI, Bm,
-            lim, mode, lower, upper, rate_dt, opts, metrics, sat, status, step, clipped,
-            work, tilt_count, depth, alive, queue,
-        )  # fmt: skip
+        work, tilt_count, depth, alive, queue = _work(lo, hi, I)
+        _block(lo, hi, I, O, X, work, tilt_count, depth, alive, queue)
 
 
 numba_prange: type[range]
 _block: Callable[..., None]
-_lockstep: Callable[..., None]
 if HAVE_NUMBA:
     import numba
 
@@ -222,10 +107,16 @@ _block = njit(_block_py, refcounts=False)
 _block_free = njit(
     _block_py, variant="free", constants={"_controls": _controls_free}, refcounts=False
 )
-_lockstep = njit(_lockstep_py, parallel=True)
-_lockstep_free = njit(
-    _lockstep_py, parallel=True, variant="free", constants={"_block": _block_free}
-)
+#: The kernels by (limits, parallel): with or without the limits' code, a ``prange``
+#: over blocks (a batch) or one block (a single flight).
+_KERNELS = {
+    (True, True): njit(_runs_py, parallel=True),
+    (False, True): njit(_runs_py, parallel=True, variant="free", constants={"_block": _block_free}),
+    (True, False): njit(_runs_py, variant="one", constants={"numba_prange": range}),
+    (False, False): njit(
+        _runs_py, variant="one_free", constants={"numba_prange": range, "_block": _block_free}
+    ),
+}
 
 
 def needs_limits(lim: NDArray[np.bool_], opts: FloatArray) -> NDArray[np.bool_]:
@@ -234,27 +125,26 @@ def needs_limits(lim: NDArray[np.bool_], opts: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(lim.any(axis=1) | np.isfinite(opts[:, OPT_MAX_TILT]))
 
 
-def fly_lockstep(block: int, *arrays: NDArray) -> None:
-    """Fly every run of the packed arrays in lockstep blocks of ``block`` flights.
+def fly_runs(block: int, inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
+    """Fly every run of ``inputs`` in blocks of ``block`` flights (``prange`` over the
+    blocks), writing ``outputs``. Runs without limits fly in the kernel compiled without
+    them; the others in the kernel with them. ``extras`` must be empty
+    (:func:`~rpfc.sim.packing.no_extras`) unless there is a single run."""
+    limited = needs_limits(inputs.lim, inputs.opts)
+    if inputs.K.shape[0] > 1 and any(a.shape[0] for a in extras):
+        raise ValueError("a record, wind or noise needs a single run")
+    if not limited.any() or limited.all():
+        _KERNELS[bool(limited.any()), True](int(block), inputs, outputs, extras)
+        return
+    for rows in (~limited, limited):
+        idx = np.flatnonzero(rows)
+        part = outputs.rows(idx)
+        _KERNELS[bool(limited[idx[0]]), True](int(block), inputs.rows(idx), part, extras)
+        for a, b in zip(outputs, part, strict=True):
+            a[idx] = b
 
-    The arrays are those of the per-flight batch kernel (:mod:`rpfc.campaign.batch`:
-    parameters of the command and the disturbance, initial state, plant and controller
-    vehicle vectors, dt, samples, integrator code, the gain packs of both loops), then the
-    limits of both loops (limited flag, anti-windup code, lower, upper, rate times dt),
-    the plant options and the outputs (metrics, saturated samples, status code, status
-    step, clipped samples), one row per run. Runs without limits fly in the kernel
-    compiled without them; the others in the kernel with them.
-    """
-    lim, opts = arrays[15], arrays[20]
-    limited = needs_limits(lim, opts)
-    if not limited.any():
-        _lockstep_free(int(block), *arrays)
-    elif limited.all():
-        _lockstep(int(block), *arrays)
-    else:
-        for kernel, rows in ((_lockstep_free, ~limited), (_lockstep, limited)):
-            idx = np.flatnonzero(rows)
-            sub = [a[idx] for a in arrays]
-            kernel(int(block), *sub)
-            for a, part in zip(arrays[21:], sub[21:], strict=True):
-                a[idx] = part
+
+def fly_block_of_one(inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
+    """Fly the single run of ``inputs`` (a block of one, on this thread), with its
+    record, wind and noise in ``extras``."""
+    _KERNELS[bool(needs_limits(inputs.lim, inputs.opts)[0]), False](1, inputs, outputs, extras)

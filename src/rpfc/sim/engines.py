@@ -1,0 +1,126 @@
+"""What each engine flies: one table, checked when the package loads.
+
+The engines are the readable Python engine ("python"), the compiled single flight
+("compiled", :func:`rpfc.simulate`) and the compiled batch kernels of the campaigns
+("batch", :func:`rpfc.campaign.batch.fly_batch`: lockstep or per-flight). Each row of
+:data:`SUPPORT` names a scenario feature, how to recognise it and the engines that fly
+it; a scenario an engine cannot fly is refused with the feature's name (the batch flies
+such a run through the compiled single flight when that one can).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+from rpfc._jit import available
+from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS, CONTROLLER_KINDS, ENGINE_NAMES
+from rpfc.sim.layout import LOOP_NAMES
+from rpfc.sim.packing import INTEGRATOR_CODES
+
+__all__ = ["ENGINES", "SUPPORT", "Feature", "support_markdown", "unsupported_reason"]
+
+#: The engines of the table.
+ENGINES: tuple[str, ...] = ("python", "compiled", "batch")
+
+
+class Feature(NamedTuple):
+    """One row of :data:`SUPPORT`: a scenario feature and the engines that fly it."""
+
+    name: str
+    present: Callable[[Any], str | None]  # None, or what the scenario uses
+    engines: frozenset[str]
+
+
+def _loop_kinds(scenario: Any) -> str | None:
+    c = scenario.controller
+    for loop in LOOP_NAMES:
+        kind = getattr(c, loop).kind or c.kind
+        if kind not in COMPILED_CONTROLLER_KINDS:
+            return f"controller kind {kind!r} ({loop} loop)"
+    return None
+
+
+def _integrator(scenario: Any) -> str | None:
+    name = scenario.simulation.integrator
+    return None if name in INTEGRATOR_CODES else f"integrator {name!r}"
+
+
+def _component(what: str) -> Callable[[Any], str | None]:
+    def present(scenario: Any) -> str | None:
+        built = getattr(scenario, what).build()
+        return None if hasattr(built, "parameters") else f"a {what} without parameters()"
+
+    return present
+
+
+def _flag(what: str, label: str) -> Callable[[Any], str | None]:
+    return lambda scenario: label if getattr(scenario, what).active else None
+
+
+_ALL = frozenset(ENGINES)
+#: The table: a feature the scenario has (``present`` returns what) flies on these
+#: engines only.
+SUPPORT: tuple[Feature, ...] = (
+    Feature("controller kinds other than pfc/rpfc", _loop_kinds, frozenset({"python"})),
+    Feature("integrators other than rk4/euler", _integrator, frozenset({"python"})),
+    Feature("custom commands", _component("command"), frozenset({"python"})),
+    Feature("custom disturbances", _component("disturbance"), frozenset({"python"})),
+    Feature("wind", _flag("wind", "wind"), frozenset({"python", "compiled"})),
+    Feature("sensor noise", _flag("sensors", "sensor noise"), frozenset({"python", "compiled"})),
+)
+
+
+def _check_table() -> None:
+    """The table names only known engines, and the compiled kinds are controller kinds."""
+    for row in SUPPORT:
+        if not row.engines <= _ALL or "python" not in row.engines:
+            raise RuntimeError(f"engine table: bad engines in row {row.name!r}")
+    if not set(COMPILED_CONTROLLER_KINDS) <= set(CONTROLLER_KINDS):
+        raise RuntimeError("engine table: a compiled controller kind is not a controller kind")
+    if not {"compiled", "python"} <= set(ENGINE_NAMES):
+        raise RuntimeError("engine table: the scenario engines changed")
+
+
+_check_table()
+
+
+def unsupported_reason(scenario: Any, engine: str = "compiled") -> str | None:
+    """Why ``engine`` (one of :data:`ENGINES`) cannot fly ``scenario``, or None.
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> s = rpfc.paper_scenario("pfc", 1)
+    >>> unsupported_reason(s, "python") is None
+    True
+    >>> d = s.to_dict(); d["wind"] = {"steady": [1.0, 0.0, 0.0]}
+    >>> unsupported_reason(rpfc.load_scenario(d), "batch")
+    'the batch engine does not fly wind (wind)'
+    """
+    if engine not in _ALL:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if engine != "python" and not available():
+        return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
+    for row in SUPPORT:
+        if engine in row.engines:
+            continue
+        used = row.present(scenario)
+        if used is not None:
+            return f"the {engine} engine does not fly {row.name} ({used})"
+    return None
+
+
+def support_markdown() -> str:
+    """The table as Markdown (the docs' performance page shows it).
+
+    Examples
+    --------
+    >>> print(support_markdown().splitlines()[0])
+    | feature | python | compiled | batch |
+    """
+    lines = ["| feature | " + " | ".join(ENGINES) + " |", "|---" * (len(ENGINES) + 1) + "|"]
+    for row in SUPPORT:
+        marks = ("yes" if e in row.engines else "no" for e in ENGINES)
+        lines.append(f"| {row.name} | " + " | ".join(marks) + " |")
+    return "\n".join(lines)

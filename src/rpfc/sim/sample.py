@@ -1,0 +1,420 @@
+"""One sample of a flight, written once: the parts every compiled engine schedules.
+
+A block of flights (one flight for :func:`rpfc.simulate`, up to
+:data:`~rpfc.sim.lockstep.BLOCK` in a campaign's lockstep kernel) is advanced sample by
+sample; each part below runs for every live flight of the block before the next part,
+on the flight's row of work memory (:data:`~rpfc.sim.layout.WORK_ROW`: every address of
+a flight's sample is one base pointer plus a constant). The order of a sample is:
+
+1. :func:`start`: at k = 0, the state, the loops' states and their laws' reset (eq. 26);
+2. :func:`controls`: the loops' states from the (measured) state, the command zeta_c(k)
+   and the disturbance inputs, the translational law, its limits, the cascade's force
+   limit and the attitude command (eqs. 76, 82-85), the rotational law, its limits and
+   the mixer (eqs. 86-89);
+3. :func:`plant`: the metrics and the record of sample k, the actuators (delay,
+   saturation), the integrator stages from k to k + 1, the checks.
+
+The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
+:mod:`rpfc.sim.harness`) are plain Python; compiled, they are inlined into the parts
+(:func:`rpfc._jit.jitable`). The inputs are the named tuples of
+:mod:`rpfc.sim.packing`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rpfc._jit import jitable, njit
+from rpfc.control.kernel import (
+    gain_applied_into,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+)
+from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+from rpfc.quadrotor.dynamics import (
+    INPUT_SIZE,
+    STATE_SIZE,
+    controller_states_into,
+    quadrotor_derivative_into,
+)
+from rpfc.quadrotor.integrators import rk4_combine_into, stage_into
+from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
+from rpfc.sim.commands import command_sample_into
+from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
+from rpfc.sim.harness import (
+    actuate_into,
+    max_tilt_of,
+    metrics_sample_into,
+    record_sample_into,
+    status_code,
+    tilt_count_after,
+)
+from rpfc.sim.layout import (
+    LOOP_START,
+    MET_MAX_TILT,
+    OPT_MAX_THRUST,
+    OPT_MAX_TILT,
+    OPT_MIN_THRUST,
+    OPT_OMEGA_MAX,
+    OPT_OMEGA_MIN,
+    W_DISTURBANCE,
+    WORK_START,
+    WORK_WIDTH,
+    X_ANGLES,
+)
+from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, RunInputs, RunOutputs
+
+__all__ = ["controls", "controls_free", "finish", "plant", "start"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+
+for _helper in (
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_applied_into,
+    attitude_command_into,
+    mixer_into,
+    limit_force_into,
+    priority_mixer_into,
+    gave_up,
+):
+    jitable(_helper)  # inlined into the compiled parts
+
+RK4 = INTEGRATOR_CODES["rk4"]
+EULER = INTEGRATOR_CODES["euler"]
+NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
+# Offsets in a flight's row (module-level integers: numba reads them as constants).
+_X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
+_K1, _K2, _K3, _K4, _TMP = (WORK_START[n] for n in ("k1", "k2", "k3", "k4", "tmp"))
+_ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
+_FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
+_LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
+# Offsets in a loop's block (rpfc.sim.layout.LOOP_BLOCK).
+_LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
+_HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
+_U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
+
+#: Limits in the controls (a compile-time constant; False in their "free" variant).
+_LIMITS = True
+
+
+@jitable
+def _loop_states(v: FloatArray, x: FloatArray) -> float:
+    """The loops' states x_t, x_r from ``x``; returns cos(Phi) cos(Theta)."""
+    return controller_states_into(x, v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6])
+
+
+@jitable
+def _measure(v: FloatArray, X: FlightExtras, k: int) -> float:
+    """The loops' states at sample ``k`` and cos of the true tilt: from the state the
+    controllers measure (with noise) or the state itself."""
+    x = v[_X : _X + NX]
+    if X.noise.shape[0] == 0:
+        return _loop_states(v, x)
+    xm = v[_XM : _XM + NX]
+    for i in range(NX):
+        xm[i] = x[i] + X.noise[k, i]
+    _loop_states(v, xm)
+    return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
+
+
+@jitable
+def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
+    """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
+    gain_law_reset(
+        S,
+        v[b + _LX : b + _LX + 6],
+        v[b + _SIG : b + _SIG + 3],
+        v[b + _SXP : b + _SXP + 3],
+        v[b + _Q : b + _Q + 3],
+        v[b + _COMP : b + _COMP + 3],
+    )
+
+
+@jitable
+def _loop_law(v: FloatArray, b: int, yc: int, I: RunInputs, r: int, j: int) -> None:
+    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
+    gain_law_into(
+        I.rp[r, j],
+        I.Kx[r, j],
+        I.Kc[r, j],
+        I.S[r, j],
+        I.Ks[r, j],
+        I.AmI[r, j],
+        I.Bm[r, j],
+        v[b + _SIG : b + _SIG + 3],
+        v[b + _SXP : b + _SXP + 3],
+        v[b + _Q : b + _Q + 3],
+        v[b + _COMP : b + _COMP + 3],
+        v[b + _HOLD : b + _HOLD + 3],
+        v[b + _LX : b + _LX + 6],
+        v[yc : yc + 3],
+        v[b + _U0 : b + _U0 + 3],
+        v[b + _U1 : b + _U1 + 3],
+        v[b + _U : b + _U + 3],
+    )
+
+
+@jitable
+def _loop_limit(v: FloatArray, b: int, I: RunInputs, r: int, j: int, k: int) -> None:
+    """Input limits and anti-windup of loop ``j`` (block at ``b``), if it has them."""
+    if I.lim[r, j]:
+        gain_limit_into(
+            I.mode[r, j],
+            I.lower[r, j],
+            I.upper[r, j],
+            I.rate_dt[r, j],
+            k > 0,
+            v[b + _UPREV : b + _UPREV + 3],
+            I.Bm[r, j],
+            v[b + _U : b + _U + 3],
+            v[b + _Q : b + _Q + 3],
+            v[b + _HOLD : b + _HOLD + 3],
+        )
+
+
+@jitable
+def _loop_applied(v: FloatArray, b: int, I: RunInputs, r: int, j: int) -> None:
+    """Tell limited loop ``j`` the input the cascade really applied (in its block)."""
+    if I.lim[r, j]:
+        gain_applied_into(
+            I.mode[r, j],
+            I.Bm[r, j],
+            v[b + _U : b + _U + 3],
+            v[b + _APPL : b + _APPL + 3],
+            v[b + _UPREV : b + _UPREV + 3],
+            v[b + _Q : b + _Q + 3],
+            v[b + _HOLD : b + _HOLD + 3],
+        )
+
+
+def _start_py(
+    lo: int,
+    N: int,
+    I: RunInputs,
+    O: RunOutputs,
+    X: FlightExtras,
+    work: FloatArray,
+    alive: BoolArray,
+    tilt_count: IntArray,
+) -> int:
+    """Reset the outputs and the rows of flights ``lo .. lo + N - 1`` at their initial
+    state; returns the most samples of the block."""
+    if work.shape[1] != WORK_WIDTH or I.Kx.shape[3] != 6 or I.pp.shape[1] != 9:
+        raise ValueError("compiled block: unexpected array shapes")
+    kmax = 0
+    for f in range(N):
+        r = lo + f
+        v = work[f]
+        kmax = max(kmax, I.K[r])
+        alive[f] = True
+        tilt_count[f] = 0
+        v[_MINCT] = 1.0
+        for i in range(NX):
+            v[_X + i] = I.x0[r, i]
+        for i in range(O.metrics.shape[1]):
+            O.metrics[r, i] = 0.0
+        for i in range(4):
+            O.sat[r, i] = 0.0
+        O.status[r] = 0
+        O.step[r] = -1
+        O.clipped[r] = 0
+        v[_CTILT] = _measure(v, X, 0)
+        _reset_loop(v, _LT, I.S[r, 0])
+        _reset_loop(v, _LR, I.S[r, 1])
+    return kmax
+
+
+def _controls_py(
+    lo: int,
+    N: int,
+    k: int,
+    I: RunInputs,
+    O: RunOutputs,
+    X: FlightExtras,
+    work: FloatArray,
+    alive: BoolArray,
+) -> None:
+    """Sample ``k`` of the block's flights up to the rotor commands."""
+    if work.shape[1] != WORK_WIDTH or I.Kx.shape[2] != 3 or I.Kx.shape[3] != 6:
+        raise ValueError("compiled block: unexpected array shapes")  # sizes known past here
+    if k > 0:
+        for f in range(N):
+            if alive[f]:
+                work[f, _CTILT] = _measure(work[f], X, k)
+    for f in range(N):
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            t = k * I.dt[r]
+            command_sample_into(I.cmd[r], t, v[_YC : _YC + 3])
+            disturbance_input_into(I.dist[r], t, v[_DK : _DK + ND])
+            if X.wind.shape[0] > 0:
+                for i in range(3):
+                    v[_DK + IN_INERTIAL_FORCE + i] += X.wind[k, i]
+            if X.zeta_c.shape[0] > 0:
+                for i in range(3):
+                    X.zeta_c[k, i] = v[_YC + i]
+    for f in range(N):  # translational loop
+        if alive[f]:
+            _loop_law(work[f], _LT, _YC, I, lo + f, 0)
+    for f in range(N):  # its limits and the attitude command
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            ut, eta_c = v[_LT + _U : _LT + _U + 3], v[_ETA : _ETA + 3]
+            if _LIMITS:
+                _loop_limit(v, _LT, I, r, 0, k)
+            if _LIMITS and math.isfinite(I.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
+                fa = v[_LT + _APPL : _LT + _APPL + 3]
+                opt = I.opts[r]
+                limit_force_into(
+                    ut, I.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
+                )
+                _loop_applied(v, _LT, I, r, 0)
+                v[_FZ] = attitude_command_into(fa, I.pc[r], eta_c)
+            else:
+                v[_FZ] = attitude_command_into(ut, I.pc[r], eta_c)
+    for f in range(N):  # rotational loop
+        if alive[f]:
+            _loop_law(work[f], _LR, _ETA, I, lo + f, 1)
+    for f in range(N):  # its limits and the mixer
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            ur, oc = v[_LR + _U : _LR + _U + 3], v[_OC : _OC + 4]
+            if _LIMITS:
+                _loop_limit(v, _LR, I, r, 1, k)
+            if _LIMITS and math.isfinite(I.opts[r, OPT_MAX_TILT]):  # mixer priority
+                ma = v[_LR + _APPL : _LR + _APPL + 3]
+                omin, omax = I.opts[r, OPT_OMEGA_MIN], I.opts[r, OPT_OMEGA_MAX]
+                priority_mixer_into(v[_FZ], ur, I.pc[r], omin, omax, oc, ma)
+                if gave_up(ur, ma):
+                    O.clipped[r] += 1
+                _loop_applied(v, _LR, I, r, 1)
+            elif mixer_into(v[_FZ], ur, I.pc[r], oc):
+                O.clipped[r] += 1
+
+
+@jitable
+def _record(v: FloatArray, X: FlightExtras, K: int, k: int) -> None:
+    """Sample ``k`` into the flight's record (when it has one)."""
+    if X.record.shape[0] == 0:
+        return
+    t, r = _LT, _LR
+    record_sample_into(
+        X.record,
+        K,
+        k,
+        v[_X : _X + NX],
+        v[_ETA : _ETA + 3],
+        v[_OC : _OC + 4],
+        v[t + _U : t + _U + 3],
+        v[r + _U : r + _U + 3],
+        v[t + _U0 : t + _U0 + 3],
+        v[t + _U1 : t + _U1 + 3],
+        v[t + _SIG : t + _SIG + 3],
+        v[r + _U0 : r + _U0 + 3],
+        v[r + _U1 : r + _U1 + 3],
+        v[r + _SIG : r + _SIG + 3],
+    )
+
+
+@jitable
+def _stages(v: FloatArray, p: FloatArray, h: float, k_in: int, k_out: int) -> None:
+    """One RK4 stage: tmp = x + h k_in, then k_out = f(tmp, w)."""
+    stage_into(v[_X : _X + NX], h, v[k_in : k_in + NX], v[_TMP : _TMP + NX])
+    quadrotor_derivative_into(v[_TMP : _TMP + NX], v[_W : _W + NW], p, v[k_out : k_out + NX])
+
+
+def _plant_py(
+    lo: int,
+    N: int,
+    k: int,
+    I: RunInputs,
+    O: RunOutputs,
+    X: FlightExtras,
+    work: FloatArray,
+    alive: BoolArray,
+    queue: FloatArray,
+    depth: IntArray,
+    tilt_count: IntArray,
+) -> int:
+    """The metrics and the record of sample ``k``, the actuators and the plant from
+    ``k`` to ``k + 1`` for the block's flights, then the checks; returns how many
+    flights ended."""
+    if work.shape[1] != WORK_WIDTH or I.pp.shape[1] != 9:
+        raise ValueError("compiled block: unexpected array shapes")
+    ended = 0
+    for f in range(N):
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            metrics_sample_into(O.metrics[r], v[_YC : _YC + 3], v[_ETA : _ETA + 3], v[_X : _X + NX])
+            if v[_CTILT] < v[_MINCT]:
+                v[_MINCT] = v[_CTILT]
+            _record(v, X, I.K[r], k)
+            omin, omax = I.opts[r, OPT_OMEGA_MIN], I.opts[r, OPT_OMEGA_MAX]
+            actuate_into(queue[f, : depth[f]], k, v[_OC : _OC + 4], omin, omax, O.sat[r], v[_W : _W + NW])
+            if k == I.K[r] - 1:  # flown to the end
+                alive[f] = False
+                ended += 1
+            else:
+                for i in range(ND):
+                    v[_W + W_DISTURBANCE + i] = v[_DK + i]
+    # the plant from k to k + 1 (rk4_step_into / euler_step_into, stage by stage)
+    for f in range(N):
+        if alive[f]:
+            v = work[f]
+            x, w = v[_X : _X + NX], v[_W : _W + NW]
+            quadrotor_derivative_into(x, w, I.pp[lo + f], v[_K1 : _K1 + NX])
+            if I.integ[lo + f] == EULER:
+                stage_into(x, I.dt[lo + f], v[_K1 : _K1 + NX], x)
+    for f in range(N):
+        if alive[f] and I.integ[lo + f] == RK4:
+            _stages(work[f], I.pp[lo + f], 0.5 * I.dt[lo + f], _K1, _K2)
+    for f in range(N):
+        if alive[f] and I.integ[lo + f] == RK4:
+            _stages(work[f], I.pp[lo + f], 0.5 * I.dt[lo + f], _K2, _K3)
+    for f in range(N):
+        if alive[f] and I.integ[lo + f] == RK4:
+            _stages(work[f], I.pp[lo + f], I.dt[lo + f], _K3, _K4)
+    for f in range(N):
+        if alive[f] and I.integ[lo + f] == RK4:
+            v = work[f]
+            k1, k2 = v[_K1 : _K1 + NX], v[_K2 : _K2 + NX]
+            rk4_combine_into(v[_X : _X + NX], I.dt[lo + f], k1, k2, v[_K3 : _K3 + NX], v[_K4 : _K4 + NX])
+    for f in range(N):  # the checks
+        if alive[f]:
+            r = lo + f
+            x = work[f, _X : _X + NX]
+            tilt_count[f] = tilt_count_after(x, I.opts[r], tilt_count[f])
+            code = status_code(x, I.opts[r], tilt_count[f])
+            if code != 0:
+                O.status[r] = code
+                O.step[r] = k + 1
+                alive[f] = False
+                ended += 1
+    return ended
+
+
+def _finish_py(lo: int, N: int, O: RunOutputs, work: FloatArray) -> None:
+    """The largest tilt of each flight of the block (rad)."""
+    for f in range(N):
+        O.metrics[lo + f, MET_MAX_TILT] = max_tilt_of(work[f, _MINCT])
+
+
+# Compiled without reference counting (numba counts the references to every array view
+# it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing.
+start = njit(_start_py, refcounts=False)
+plant = njit(_plant_py, refcounts=False)
+finish = njit(_finish_py, refcounts=False)
+controls = njit(_controls_py, refcounts=False)
+controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
