@@ -18,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit"]
+__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit", "with_globals"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -127,6 +127,16 @@ def _with_constants(
     copy.__qualname__ = f"{fn.__qualname__}__{variant}"
     copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
     return copy
+
+
+def with_globals(fn: F, names: dict[str, Any]) -> F:
+    """A plain-Python copy of ``fn`` whose module-level ``names`` take the given values
+    (the Python engine runs a compiled schedule with some of its parts replaced)."""
+    g = dict(fn.__globals__)
+    g.update(names)
+    copy = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    copy.__qualname__, copy.__doc__, copy.__module__ = fn.__qualname__, fn.__doc__, fn.__module__
+    return copy  # type: ignore[return-value]
 
 
 def _helper_sources(fn: Callable[..., Any]) -> str:

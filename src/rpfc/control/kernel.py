@@ -49,6 +49,7 @@ __all__ = [
     "gain_law_reset",
     "gain_limit_into",
     "gain_pack",
+    "gain_windup_into",
     "limit_pack",
 ]
 
@@ -319,18 +320,7 @@ def gain_limit_into(
         if mode == AW_CONDITIONAL:
             hold[i] = 1.0 if uc != u[i] else 0.0
         u_prev[i] = uc
-    if mode == AW_APPLIED:
-        for i in range(m):
-            a = 0.0
-            for j in range(m):
-                a += SB[i, j] * (u_prev[j] - u[j])
-            q[i] += a
-    elif mode == AW_BACKCALC:
-        for i in range(m):
-            a = 0.0
-            for j in range(m):
-                a += SB[i, j] * (u_prev[j] - u[j])
-            q[i] += BACKCALC_GAIN * a
+    gain_windup_into(mode, SB, u_prev, u, q)
     for i in range(m):
         u[i] = u_prev[i]
 
@@ -351,15 +341,19 @@ def gain_applied_into(
         if mode == AW_CONDITIONAL and applied[i] != u[i]:
             hold[i] = 1.0
         u_prev[i] = applied[i]
-    if mode == AW_APPLIED:
+    gain_windup_into(mode, SB, applied, u, q)
+
+
+def gain_windup_into(
+    mode: int, SB: FloatArray, applied: FloatArray, u: FloatArray, q: FloatArray
+) -> None:
+    """The anti-windup's z correction: "applied" adds ``S B (applied - u)`` to q (the z
+    increment), "backcalc" ``g S B (applied - u)``
+    (g = :data:`~rpfc.control.constraints.BACKCALC_GAIN`); other modes nothing."""
+    m = u.shape[0]
+    if mode == AW_APPLIED or mode == AW_BACKCALC:
         for i in range(m):
             a = 0.0
             for j in range(m):
                 a += SB[i, j] * (applied[j] - u[j])
-            q[i] += a
-    elif mode == AW_BACKCALC:
-        for i in range(m):
-            a = 0.0
-            for j in range(m):
-                a += SB[i, j] * (applied[j] - u[j])
-            q[i] += BACKCALC_GAIN * a
+            q[i] += a if mode == AW_APPLIED else BACKCALC_GAIN * a

@@ -20,15 +20,15 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import HAVE_NUMBA, njit
+from rpfc._jit import HAVE_NUMBA, njit, with_globals
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
-from rpfc.sim.sample import finish, plant, start
+from rpfc.sim.sample import finish, plant, plain_parts, start
 
-__all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits"]
+__all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
 FloatArray = NDArray[np.float64]
 
@@ -84,6 +84,13 @@ def _work_py(
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue
 
 
+def work_arrays(
+    lo: int, hi: int, I: RunInputs
+) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
+    """:func:`_work_py` as plain Python (the Python engine's block)."""
+    return _work_py(lo, hi, I)
+
+
 def _runs_py(block: int, I: RunInputs, O: RunOutputs, X: FlightExtras) -> None:
     R = I.K.shape[0]
     nb = (R + block - 1) // block
@@ -117,6 +124,14 @@ _KERNELS = {
         _runs_py, variant="one_free", constants={"numba_prange": range, "_block": _block_free}
     ),
 }
+
+
+def python_block(**parts: Callable[..., object]) -> Callable[..., None]:
+    """The schedule of a block (:func:`_block_py`) as plain Python, running the parts
+    of :mod:`rpfc.sim.sample` un-jitted, with the ``parts`` given (``start``,
+    ``_controls``, ``plant``, ``finish``) in their place. The Python engine flies its
+    block of one through it; the compiled engines run the same schedule compiled."""
+    return with_globals(_block_py, {**plain_parts(), **parts})
 
 
 def needs_limits(lim: NDArray[np.bool_], opts: FloatArray) -> NDArray[np.bool_]:

@@ -157,17 +157,19 @@ def _empty_inputs(R: int) -> RunInputs:
     )
 
 
-def _pack_row(I: RunInputs, r: int, sc: Any, limits: Any) -> None:
-    """Row ``r`` of ``I`` from the validated scenario ``sc``."""
-    gt, gr, mt, mr = flight_packs(sc)
-    for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
-        I.rp[r, j] = pk.is_rpfc
-        I.Kx[r, j], I.Kc[r, j], I.S[r, j] = pk.Kx, pk.Kc, pk.S
-        I.Ks[r, j], I.AmI[r, j], I.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
-        I.lim[r, j], I.mode[r, j] = lp.limited, lp.mode
-        I.lower[r, j], I.upper[r, j], I.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
-    I.cmd[r] = sc.command.build().parameters()
-    I.dist[r] = sc.disturbance.build().parameters()
+def _pack_row(I: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
+    """Row ``r`` of ``I`` from the validated scenario ``sc`` (without the gains and the
+    signal parameters unless ``controls``)."""
+    if controls:
+        gt, gr, mt, mr = flight_packs(sc)
+        for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
+            I.rp[r, j] = pk.is_rpfc
+            I.Kx[r, j], I.Kc[r, j], I.S[r, j] = pk.Kx, pk.Kc, pk.S
+            I.Ks[r, j], I.AmI[r, j], I.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
+            I.lim[r, j], I.mode[r, j] = lp.limited, lp.mode
+            I.lower[r, j], I.upper[r, j], I.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
+        I.cmd[r] = sc.command.build().parameters()
+        I.dist[r] = sc.disturbance.build().parameters()
     plant = sc.plant_vehicle  # built once: the mismatch applied to the vehicle
     I.x0[r] = hover_state(plant)
     I.pp[r] = plant.as_vector()
@@ -179,12 +181,13 @@ def _pack_row(I: RunInputs, r: int, sc: Any, limits: Any) -> None:
 
 
 def pack_runs(
-    scenarios: list[Any], limits: Any = None, *, strict: bool = False
+    scenarios: list[Any], limits: Any = None, *, strict: bool = False, controls: bool = True
 ) -> tuple[RunInputs, list[str | None]]:
     """The kernel inputs of validated scenarios, one row each, and per run None or the
     message of the error that stopped its packing (that row is left as a one-sample
     placeholder; with ``strict`` the error is raised). ``limits`` replaces every
-    scenario's ``[limits]`` when given.
+    scenario's ``[limits]`` when given. ``controls=False`` leaves out the gains and the
+    signal parameters (the Python engine runs its own loop laws and signals).
 
     Examples
     --------
@@ -200,7 +203,7 @@ def pack_runs(
             errors.append(str(sc))
             continue
         try:
-            _pack_row(inputs, r, sc, limits)
+            _pack_row(inputs, r, sc, limits, controls)
         except Exception as exc:  # recorded as the run's status
             if strict:
                 raise

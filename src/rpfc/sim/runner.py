@@ -14,29 +14,26 @@ import numpy as np
 
 from rpfc.errors import SimulationError
 from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, hover_state
-from rpfc.quadrotor.integrators import INTEGRATORS_INTO
-from rpfc.sim import compiled
+from rpfc.quadrotor.dynamics import STATE_SIZE
+from rpfc.sim import compiled, lockstep, sample
 from rpfc.sim.conditions import LimitsSpec
-from rpfc.sim.harness import actuate_into, command_queue, status_code, tilt_count_after
 from rpfc.sim.kinds import ENGINE_NAMES
-from rpfc.sim.layout import (
-    LOOP_NAMES,
-    OPT_OMEGA_MAX,
-    OPT_OMEGA_MIN,
-    RECORD_SLICES,
-    RECORD_WIDTH,
-    loop_columns,
-    record_arrays,
-)
+from rpfc.sim.layout import LOOP_NAMES, LOOP_START, RECORD_WIDTH, WORK_START, record_views
+from rpfc.sim.lockstep import python_block
+from rpfc.sim.packing import FlightExtras, no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.scenario import Scenario, load_scenario
-from rpfc.sim.signals import measurement_noise, plant_options, signals_of
+from rpfc.sim.signals import measurement_noise, signals_of
 
 __all__ = ["ENGINES", "FlightLimits", "signals_of", "simulate", "status_message"]
 
 #: Engines: "auto" picks "compiled" wherever it supports the scenario, else "python".
 ENGINES = ENGINE_NAMES
+
+_X, _YC, _DK = WORK_START["x"], WORK_START["zeta_c"], WORK_START["d"]
+_ETA, _OC = WORK_START["eta_c"], WORK_START["omega_c"]
+_LT, _LR = WORK_START["translational"], WORK_START["rotational"]
+_U, _U0, _U1, _SIG = (LOOP_START[n] for n in ("u", "u0", "u1", "sigma"))
 
 #: Failure limits (alias kept for callers): see :class:`rpfc.sim.conditions.LimitsSpec`.
 FlightLimits = LimitsSpec
@@ -102,94 +99,92 @@ def simulate(
 
 
 class _PythonFlight:
-    """The readable engine: the inputs of one flight, its record, and the loop.
+    """The readable engine: a block of one flight through the schedule every engine runs
+    (:func:`~rpfc.sim.lockstep.python_block`), as plain Python.
 
-    The plant side of each sample (delay and saturation, integration, the checks) runs
-    the same functions as the compiled kernel (:mod:`rpfc.sim.harness`,
-    :func:`~rpfc.quadrotor.integrators.rk4_step_into`), as plain Python.
+    Its start, plant and checks are the parts of :mod:`rpfc.sim.sample` un-jitted (delay
+    and saturation, the integrator stages, the checks; :mod:`rpfc.sim.harness`); its
+    controls are the cascade of loop-law objects
+    (:func:`~rpfc.quadrotor.cascade.flight_control_step`: any controller kind), whose
+    outputs it writes into the flight's work row.
     """
 
     def __init__(self, scenario: Scenario, lim: LimitsSpec, time_steps: bool) -> None:
         self.scenario, self.lim = scenario, lim
         self.t, self.zeta_c, self.D = signals_of(scenario)
         self.noise = measurement_noise(scenario)
-        self.opts = plant_options(scenario, lim)
         self.design = scenario.flight_controller()
-        self.p = scenario.plant_vehicle.as_vector()
-        self.integrate = INTEGRATORS_INTO[scenario.simulation.integrator]
+        self.inputs, _ = pack_runs([scenario], lim, strict=True, controls=False)
         K = self.t.size
-        self.record = np.zeros((K, RECORD_WIDTH))  # columns: rpfc.sim.layout.RECORD_COLUMNS
         self.times = np.empty(K) if time_steps else None
-        self.sat = np.zeros(4)
-        self.clipped = 0
-
-    def _record(self, k: int, x: np.ndarray, out: Any, state: Any, loops: tuple[str, ...]) -> None:
-        row, sl = self.record[k], RECORD_SLICES
-        row[sl["state"]] = x
-        row[sl["attitude_command"]] = out.attitude_command
-        row[sl["rotor_command"]] = out.rotor_command
-        row[sl["force"]] = out.force
-        row[sl["moment"]] = out.moment
-        self.clipped += out.clipped
-        for name in loops:
-            st = getattr(state, name)
-            u0, u1, sigma = loop_columns(name)
-            row[sl[u0]], row[sl[u1]], row[sl[sigma]] = st.u0, st.u1, st.sigma
-
-    def run(self, notes: list[str]) -> FlightResult:
-        """Fly; per sample: control, record, delay and saturate, integrate, check."""
-        K, noise, opts = self.t.size, self.noise, self.opts
-        dt = self.scenario.simulation.dt
-        x = hover_state(self.scenario.plant_vehicle)
-        state = flight_control_initial_state(self.design, x if noise is None else x + noise[0])
-        loops = tuple(
+        self.loops = tuple(
             name
             for name in LOOP_NAMES  # RPFC and ISMC loops
             if getattr(self.design, name).records_sliding
         )
-        queue = command_queue(opts, x)  # commands in flight (delay)
-        omin, omax = opts[OPT_OMEGA_MIN], opts[OPT_OMEGA_MAX]
-        w = np.empty(INPUT_SIZE)
-        work = [np.empty(STATE_SIZE) for _ in range(5)]  # integrator stages
-        status, status_step, n, tilt_count = FlightStatus.OK, None, K, 0
+        self.state: Any = None
+
+    def _start(self, lo: int, N: int, I: Any, O: Any, X: Any, work: Any, *rest: Any) -> int:
+        kmax = sample.plain_parts()["start"](lo, N, I, O, X, work, *rest)
+        x = work[0, _X : _X + STATE_SIZE]
+        x_meas = x if self.noise is None else x + self.noise[0]
+        self.state = flight_control_initial_state(self.design, x_meas)
+        return int(kmax)
+
+    def _controls(self, lo: int, N: int, k: int, I: Any, O: Any, X: Any, work: Any, *_: Any) -> None:
+        v = work[0]
+        x = v[_X : _X + STATE_SIZE]
+        x_meas = x if self.noise is None else x + self.noise[k]
+        t0 = time.perf_counter()
+        out, self.state = flight_control_step(self.design, self.state, x_meas, self.zeta_c[k])
+        if self.times is not None:
+            self.times[k] = time.perf_counter() - t0
+        v[_YC : _YC + 3] = self.zeta_c[k]
+        v[_DK : _DK + self.D.shape[1]] = self.D[k]
+        v[_ETA : _ETA + 3] = out.attitude_command
+        v[_OC : _OC + 4] = out.rotor_command
+        O.clipped[0] += out.clipped
+        for name, b, u in ((LOOP_NAMES[0], _LT, out.force), (LOOP_NAMES[1], _LR, out.moment)):
+            v[b + _U : b + _U + 3] = u
+            if name in self.loops:
+                st = getattr(self.state, name)
+                v[b + _U0 : b + _U0 + 3], v[b + _U1 : b + _U1 + 3] = st.u0, st.u1
+                v[b + _SIG : b + _SIG + 3] = st.sigma
+
+    @staticmethod
+    def _plant(lo: int, N: int, k: int, I: Any, O: Any, X: Any, work: Any, alive: Any, *rest: Any) -> int:
+        try:
+            return int(sample.plain_parts()["plant"](lo, N, k, I, O, X, work, alive, *rest))
+        except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
+            O.status[0], O.step[0], alive[0] = FlightStatus.NON_FINITE.code, k + 1, False
+            return 1
+
+    def run(self, notes: list[str]) -> FlightResult:
+        """Fly; per sample: control, record, delay and saturate, integrate, check."""
+        K, I = self.t.size, self.inputs
+        extras = FlightExtras(np.zeros(K * RECORD_WIDTH), *no_extras()[1:])
+        O = run_outputs(1)
+        block = python_block(start=self._start, _controls=self._controls, plant=self._plant)
         start = time.perf_counter()
-        for k in range(K):
-            x_meas = x if noise is None else x + noise[k]
-            t0 = time.perf_counter()
-            out, state = flight_control_step(self.design, state, x_meas, self.zeta_c[k])
-            if self.times is not None:
-                self.times[k] = time.perf_counter() - t0
-            self._record(k, x, out, state, loops)
-            actuate_into(queue, k, out.rotor_command, omin, omax, self.sat, w)
-            if k == K - 1:
-                break
-            w[4:13] = self.D[k]
-            try:
-                self.integrate(x, w, self.p, dt, *work)
-            except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
-                status, status_step, n = FlightStatus.NON_FINITE, k + 1, k + 1
-                break
-            tilt_count = tilt_count_after(x, opts, tilt_count)
-            code = status_code(x, opts, tilt_count)
-            if code != FlightStatus.OK.code:
-                status, status_step, n = FlightStatus.from_code(code), k + 1, k + 1
-                break
+        block(0, 1, I, O, extras, *lockstep.work_arrays(0, 1, I))
         elapsed = time.perf_counter() - start
-        blocks, signals = record_arrays(self.record[:n], loops)
+        step = int(O.step[0])
+        n = K if step < 0 else step
+        blocks, signals = record_views(extras.record, K, n, self.loops)
         return _result(
             self.scenario,
             self.t[:n],
             self.zeta_c[:n],
             blocks,
             signals,
-            status,
-            status_step,
+            FlightStatus.from_code(int(O.status[0])),
+            None if step < 0 else step,
             self.lim,
-            clipped=int(self.clipped),
+            clipped=int(O.clipped[0]),
             engine="python",
             elapsed=elapsed,
             notes=notes,
-            saturated=self.sat,
+            saturated=O.sat[0],
             samples=n,
             step_time={} if self.times is None else {"controller": self.times[:n]},
         )

@@ -23,6 +23,7 @@ The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,7 @@ from rpfc.control.kernel import (
     gain_law_into,
     gain_law_reset,
     gain_limit_into,
+    gain_windup_into,
 )
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import (
@@ -68,7 +70,7 @@ from rpfc.sim.layout import (
 )
 from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, RunInputs, RunOutputs
 
-__all__ = ["controls", "controls_free", "finish", "plant", "start"]
+__all__ = ["controls", "controls_free", "finish", "plain_parts", "plant", "start"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -79,6 +81,7 @@ for _helper in (
     gain_law_reset,
     gain_limit_into,
     gain_applied_into,
+    gain_windup_into,
     attitude_command_into,
     mixer_into,
     limit_force_into,
@@ -418,3 +421,8 @@ plant = njit(_plant_py, refcounts=False)
 finish = njit(_finish_py, refcounts=False)
 controls = njit(_controls_py, refcounts=False)
 controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
+
+
+def plain_parts() -> dict[str, Callable[..., object]]:
+    """The parts as plain Python, under the names the block schedule calls them."""
+    return {"start": _start_py, "_controls": _controls_py, "plant": _plant_py, "finish": _finish_py}
