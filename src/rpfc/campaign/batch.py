@@ -152,18 +152,22 @@ def fly_batch(
         elif not batchable(sc):
             single[r] = True
     skip = ValueError("not in the batch")
-    inputs, errors = pack_runs([skip if bad[r] or single[r] else sc for r, sc in enumerate(scenarios)])
+    inputs, errors = pack_runs(
+        [skip if bad[r] or single[r] else sc for r, sc in enumerate(scenarios)]
+    )
     outputs = run_outputs(R)
     for r, err in enumerate(errors):
         if err is not None and not (bad[r] or single[r]):
             bad[r], messages[r] = True, err
-    for r in np.flatnonzero(single):
+    for r in map(int, np.flatnonzero(single)):
+        sc = scenarios[r]
+        assert not isinstance(sc, BaseException)
         try:
-            out = compiled.fly_compiled(scenarios[r], scenarios[r].limits, record=False)
+            out = compiled.fly_compiled(sc, sc.limits, record=False)
         except Exception as exc:  # recorded as the run's status
             bad[r], messages[r] = True, str(exc)
             continue
-        inputs.K[r] = scenarios[r].simulation.samples
+        inputs.K[r] = sc.simulation.samples
         outputs.metrics[r], outputs.sat[r] = out.metrics, out.saturated
         outputs.status[r] = out.status.code
         outputs.step[r] = -1 if out.status_step is None else out.status_step

@@ -351,7 +351,7 @@ def gain_windup_into(
     increment), "backcalc" ``g S B (applied - u)``
     (g = :data:`~rpfc.control.constraints.BACKCALC_GAIN`); other modes nothing."""
     m = u.shape[0]
-    if mode == AW_APPLIED or mode == AW_BACKCALC:
+    if mode in (AW_APPLIED, AW_BACKCALC):
         for i in range(m):
             a = 0.0
             for j in range(m):

@@ -1,10 +1,11 @@
 """Fixed-step integrators, separate from the dynamics (inputs held over the step).
 
-The stage arithmetic is written once, in :func:`stage_into` and :func:`rk4_combine_into`.
-:func:`rk4_step_into` / :func:`euler_step_into` advance the quadrotor state in place
-with preallocated stages; both engines run them (the compiled engine under numba).
+The RK4 scheme is written once: its stages in :data:`RK4_STAGES` (each stage's state is
+``x + h dt k_prev``), their arithmetic in :func:`stage_into` and :func:`rk4_combine_into`.
 :func:`rk4_step` / :func:`euler_step` take any ``f(x, w, p) -> x_dot`` and return the
-state one step ``dt`` later.
+state one step ``dt`` later; :func:`rk4_step_into` / :func:`euler_step_into` advance the
+quadrotor state in place. The flight engines run the same stages one at a time over a
+block of flights (:mod:`rpfc.sim.sample`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from rpfc.quadrotor.dynamics import quadrotor_derivative_into
 __all__ = [
     "INTEGRATORS",
     "INTEGRATORS_INTO",
+    "RK4_STAGES",
     "euler_step",
     "euler_step_into",
     "rk4_combine_into",
@@ -30,6 +32,10 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 Derivative = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+
+
+#: The fraction of dt of each RK4 stage after the first: ``k_{i+1} = f(x + h_i dt k_i)``.
+RK4_STAGES = (0.5, 0.5, 1.0)
 
 
 @jitable
@@ -48,7 +54,6 @@ def rk4_combine_into(
         x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@jitable
 def rk4_step_into(
     x: FloatArray,
     w: FloatArray,
@@ -75,17 +80,14 @@ def rk4_step_into(
     >>> bool(np.allclose(x, hover_state(par), atol=1e-12))
     True
     """
+    ks = (k1, k2, k3, k4)
     quadrotor_derivative_into(x, w, p, k1)
-    stage_into(x, 0.5 * dt, k1, tmp)
-    quadrotor_derivative_into(tmp, w, p, k2)
-    stage_into(x, 0.5 * dt, k2, tmp)
-    quadrotor_derivative_into(tmp, w, p, k3)
-    stage_into(x, dt, k3, tmp)
-    quadrotor_derivative_into(tmp, w, p, k4)
+    for i, h in enumerate(RK4_STAGES):
+        stage_into(x, h * dt, ks[i], tmp)
+        quadrotor_derivative_into(tmp, w, p, ks[i + 1])
     rk4_combine_into(x, dt, k1, k2, k3, k4)
 
 
-@jitable
 def euler_step_into(
     x: FloatArray,
     w: FloatArray,
@@ -114,14 +116,11 @@ def rk4_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: flo
     """
     xv = np.array(x, dtype=np.float64)
     tmp = np.empty_like(xv)
-    k1 = np.asarray(f(xv, w, p), dtype=np.float64)
-    stage_into(xv, 0.5 * dt, k1, tmp)
-    k2 = np.asarray(f(tmp, w, p), dtype=np.float64)
-    stage_into(xv, 0.5 * dt, k2, tmp)
-    k3 = np.asarray(f(tmp, w, p), dtype=np.float64)
-    stage_into(xv, dt, k3, tmp)
-    k4 = np.asarray(f(tmp, w, p), dtype=np.float64)
-    rk4_combine_into(xv, dt, k1, k2, k3, k4)
+    ks = [np.asarray(f(xv, w, p), dtype=np.float64)]
+    for h in RK4_STAGES:
+        stage_into(xv, h * dt, ks[-1], tmp)
+        ks.append(np.asarray(f(tmp, w, p), dtype=np.float64))
+    rk4_combine_into(xv, dt, *ks)
     return xv
 
 

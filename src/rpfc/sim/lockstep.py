@@ -16,6 +16,7 @@ block; the others go on. ``prange`` spreads the blocks over numba's threads.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,7 +27,7 @@ from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
-from rpfc.sim.sample import finish, plant, plain_parts, start
+from rpfc.sim.sample import finish, plain_parts, plant, start
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
@@ -39,9 +40,9 @@ BLOCK = 64
 def _block_py(
     lo: int,
     hi: int,
-    I: RunInputs,
-    O: RunOutputs,
-    X: FlightExtras,
+    ins: RunInputs,
+    outs: RunOutputs,
+    ext: FlightExtras,
     work: FloatArray,
     tilt_count: NDArray[np.int64],
     depth: NDArray[np.int64],
@@ -52,18 +53,18 @@ def _block_py(
     (``queue`` already holds the initial commands). Allocates nothing, so it compiles
     without reference counting."""
     N = hi - lo
-    kmax = start(lo, N, I, O, X, work, alive, tilt_count)
+    kmax = start(lo, N, ins, outs, ext, work, alive, tilt_count)
     n_alive = N
     for k in range(kmax):
         if n_alive == 0:
             break
-        _controls(lo, N, k, I, O, X, work, alive)
-        n_alive -= plant(lo, N, k, I, O, X, work, alive, queue, depth, tilt_count)
-    finish(lo, N, O, work)
+        _controls(lo, N, k, ins, outs, ext, work, alive)
+        n_alive -= plant(lo, N, k, ins, outs, ext, work, alive, queue, depth, tilt_count)
+    finish(lo, N, outs, work)
 
 
 def _work_py(
-    lo: int, hi: int, I: RunInputs
+    lo: int, hi: int, ins: RunInputs
 ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
     """The work arrays of a block of runs ``lo .. hi - 1`` (a row of work memory, the
     tilt count, the actuator delay depth and the alive flag per flight) and its ring
@@ -72,11 +73,11 @@ def _work_py(
     depth = np.empty(N, dtype=np.int64)
     deepest = 1
     for f in range(N):
-        depth[f] = int(I.opts[lo + f, OPT_DELAY_STEPS]) + 1
+        depth[f] = int(ins.opts[lo + f, OPT_DELAY_STEPS]) + 1
         deepest = max(deepest, depth[f])
     queue = np.zeros((N, deepest, 4))
     for f in range(N):
-        q0 = command_queue(I.opts[lo + f], I.x0[lo + f])
+        q0 = command_queue(ins.opts[lo + f], ins.x0[lo + f])
         for j in range(q0.shape[0]):
             for i in range(4):
                 queue[f, j, i] = q0[j, i]
@@ -85,20 +86,20 @@ def _work_py(
 
 
 def work_arrays(
-    lo: int, hi: int, I: RunInputs
+    lo: int, hi: int, ins: RunInputs
 ) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
     """:func:`_work_py` as plain Python (the Python engine's block)."""
-    return _work_py(lo, hi, I)
+    return _work_py(lo, hi, ins)
 
 
-def _runs_py(block: int, I: RunInputs, O: RunOutputs, X: FlightExtras) -> None:
-    R = I.K.shape[0]
+def _runs_py(block: int, ins: RunInputs, outs: RunOutputs, ext: FlightExtras) -> None:
+    R = ins.K.shape[0]
     nb = (R + block - 1) // block
     for b in numba_prange(nb):
         lo = b * block
         hi = min(R, lo + block)
-        work, tilt_count, depth, alive, queue = _work(lo, hi, I)
-        _block(lo, hi, I, O, X, work, tilt_count, depth, alive, queue)
+        work, tilt_count, depth, alive, queue = _work(lo, hi, ins)
+        _block(lo, hi, ins, outs, ext, work, tilt_count, depth, alive, queue)
 
 
 numba_prange: type[range]
@@ -126,7 +127,7 @@ _KERNELS = {
 }
 
 
-def python_block(**parts: Callable[..., object]) -> Callable[..., None]:
+def python_block(**parts: Callable[..., Any]) -> Callable[..., None]:
     """The schedule of a block (:func:`_block_py`) as plain Python, running the parts
     of :mod:`rpfc.sim.sample` un-jitted, with the ``parts`` given (``start``,
     ``_controls``, ``plant``, ``finish``) in their place. The Python engine flies its

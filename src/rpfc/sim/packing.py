@@ -61,7 +61,7 @@ class RunInputs(NamedTuple):
     Kc: FloatArray  # (R, 2, 3, 3)
     S: FloatArray  # (R, 2, 3, 6) switching matrix (25)
     Ks: FloatArray  # (R, 2, 3, 3) Ksigma (48)-(49)
-    AmI: FloatArray  # (R, 2, 3, 6) S (A - I)
+    AmI: FloatArray  # (R, 2, 3, 6) S (A - ins)
     Bm: FloatArray  # (R, 2, 3, 3) S B
     lim: BoolArray  # (R, 2) the loop has input limits
     mode: IntArray  # (R, 2) anti-windup code
@@ -72,7 +72,7 @@ class RunInputs(NamedTuple):
 
     def rows(self, idx: NDArray[np.intp]) -> RunInputs:
         """The inputs of the runs ``idx`` (copies)."""
-        return RunInputs(*(a[idx] for a in self))
+        return type(self)._make(a[idx] for a in self)
 
 
 class RunOutputs(NamedTuple):
@@ -86,7 +86,7 @@ class RunOutputs(NamedTuple):
 
     def rows(self, idx: NDArray[np.intp]) -> RunOutputs:
         """The outputs of the runs ``idx`` (copies)."""
-        return RunOutputs(*(a[idx] for a in self))
+        return type(self)._make(a[idx] for a in self)
 
 
 class FlightExtras(NamedTuple):
@@ -157,27 +157,27 @@ def _empty_inputs(R: int) -> RunInputs:
     )
 
 
-def _pack_row(I: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
-    """Row ``r`` of ``I`` from the validated scenario ``sc`` (without the gains and the
+def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
+    """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
     signal parameters unless ``controls``)."""
     if controls:
         gt, gr, mt, mr = flight_packs(sc)
         for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
-            I.rp[r, j] = pk.is_rpfc
-            I.Kx[r, j], I.Kc[r, j], I.S[r, j] = pk.Kx, pk.Kc, pk.S
-            I.Ks[r, j], I.AmI[r, j], I.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
-            I.lim[r, j], I.mode[r, j] = lp.limited, lp.mode
-            I.lower[r, j], I.upper[r, j], I.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
-        I.cmd[r] = sc.command.build().parameters()
-        I.dist[r] = sc.disturbance.build().parameters()
+            ins.rp[r, j] = pk.is_rpfc
+            ins.Kx[r, j], ins.Kc[r, j], ins.S[r, j] = pk.Kx, pk.Kc, pk.S
+            ins.Ks[r, j], ins.AmI[r, j], ins.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
+            ins.lim[r, j], ins.mode[r, j] = lp.limited, lp.mode
+            ins.lower[r, j], ins.upper[r, j], ins.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
+        ins.cmd[r] = sc.command.build().parameters()
+        ins.dist[r] = sc.disturbance.build().parameters()
     plant = sc.plant_vehicle  # built once: the mismatch applied to the vehicle
-    I.x0[r] = hover_state(plant)
-    I.pp[r] = plant.as_vector()
-    I.pc[r] = sc.vehicle.as_vector()
-    I.dt[r] = sc.simulation.dt
-    I.K[r] = sc.simulation.samples
-    I.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
-    I.opts[r] = plant_options(sc, sc.limits if limits is None else limits)
+    ins.x0[r] = hover_state(plant)
+    ins.pp[r] = plant.as_vector()
+    ins.pc[r] = sc.vehicle.as_vector()
+    ins.dt[r] = sc.simulation.dt
+    ins.K[r] = sc.simulation.samples
+    ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
+    ins.opts[r] = plant_options(sc, sc.limits if limits is None else limits)
 
 
 def pack_runs(
@@ -192,8 +192,8 @@ def pack_runs(
     Examples
     --------
     >>> import rpfc
-    >>> I, errors = pack_runs([rpfc.paper_scenario("rpfc", 2), ValueError("bad")])
-    >>> I.K.tolist(), I.rp.tolist(), errors
+    >>> ins, errors = pack_runs([rpfc.paper_scenario("rpfc", 2), ValueError("bad")])
+    >>> ins.K.tolist(), ins.rp.tolist(), errors
     ([10001, 1], [[True, True], [False, False]], [None, 'bad'])
     """
     inputs = _empty_inputs(len(scenarios))

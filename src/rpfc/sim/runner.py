@@ -124,14 +124,16 @@ class _PythonFlight:
         )
         self.state: Any = None
 
-    def _start(self, lo: int, N: int, I: Any, O: Any, X: Any, work: Any, *rest: Any) -> int:
-        kmax = sample.plain_parts()["start"](lo, N, I, O, X, work, *rest)
+    def _start(self, lo: int, N: int, ins: Any, outs: Any, ext: Any, work: Any, *rest: Any) -> int:
+        kmax = sample.plain_parts()["start"](lo, N, ins, outs, ext, work, *rest)
         x = work[0, _X : _X + STATE_SIZE]
         x_meas = x if self.noise is None else x + self.noise[0]
         self.state = flight_control_initial_state(self.design, x_meas)
         return int(kmax)
 
-    def _controls(self, lo: int, N: int, k: int, I: Any, O: Any, X: Any, work: Any, *_: Any) -> None:
+    def _controls(
+        self, lo: int, N: int, k: int, ins: Any, outs: Any, ext: Any, work: Any, *_: Any
+    ) -> None:
         v = work[0]
         x = v[_X : _X + STATE_SIZE]
         x_meas = x if self.noise is None else x + self.noise[k]
@@ -143,7 +145,7 @@ class _PythonFlight:
         v[_DK : _DK + self.D.shape[1]] = self.D[k]
         v[_ETA : _ETA + 3] = out.attitude_command
         v[_OC : _OC + 4] = out.rotor_command
-        O.clipped[0] += out.clipped
+        outs.clipped[0] += out.clipped
         for name, b, u in ((LOOP_NAMES[0], _LT, out.force), (LOOP_NAMES[1], _LR, out.moment)):
             v[b + _U : b + _U + 3] = u
             if name in self.loops:
@@ -152,23 +154,25 @@ class _PythonFlight:
                 v[b + _SIG : b + _SIG + 3] = st.sigma
 
     @staticmethod
-    def _plant(lo: int, N: int, k: int, I: Any, O: Any, X: Any, work: Any, alive: Any, *rest: Any) -> int:
+    def _plant(
+        lo: int, N: int, k: int, ins: Any, outs: Any, ext: Any, work: Any, alive: Any, *rest: Any
+    ) -> int:
         try:
-            return int(sample.plain_parts()["plant"](lo, N, k, I, O, X, work, alive, *rest))
+            return int(sample.plain_parts()["plant"](lo, N, k, ins, outs, ext, work, alive, *rest))
         except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
-            O.status[0], O.step[0], alive[0] = FlightStatus.NON_FINITE.code, k + 1, False
+            outs.status[0], outs.step[0], alive[0] = FlightStatus.NON_FINITE.code, k + 1, False
             return 1
 
     def run(self, notes: list[str]) -> FlightResult:
         """Fly; per sample: control, record, delay and saturate, integrate, check."""
-        K, I = self.t.size, self.inputs
+        K, ins = self.t.size, self.inputs
         extras = FlightExtras(np.zeros(K * RECORD_WIDTH), *no_extras()[1:])
-        O = run_outputs(1)
+        outs = run_outputs(1)
         block = python_block(start=self._start, _controls=self._controls, plant=self._plant)
         start = time.perf_counter()
-        block(0, 1, I, O, extras, *lockstep.work_arrays(0, 1, I))
+        block(0, 1, ins, outs, extras, *lockstep.work_arrays(0, 1, ins))
         elapsed = time.perf_counter() - start
-        step = int(O.step[0])
+        step = int(outs.step[0])
         n = K if step < 0 else step
         blocks, signals = record_views(extras.record, K, n, self.loops)
         return _result(
@@ -177,14 +181,14 @@ class _PythonFlight:
             self.zeta_c[:n],
             blocks,
             signals,
-            FlightStatus.from_code(int(O.status[0])),
+            FlightStatus.from_code(int(outs.status[0])),
             None if step < 0 else step,
             self.lim,
-            clipped=int(O.clipped[0]),
+            clipped=int(outs.clipped[0]),
             engine="python",
             elapsed=elapsed,
             notes=notes,
-            saturated=O.sat[0],
+            saturated=outs.sat[0],
             samples=n,
             step_time={} if self.times is None else {"controller": self.times[:n]},
         )

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,7 +44,7 @@ from rpfc.quadrotor.dynamics import (
     controller_states_into,
     quadrotor_derivative_into,
 )
-from rpfc.quadrotor.integrators import rk4_combine_into, stage_into
+from rpfc.quadrotor.integrators import RK4_STAGES, rk4_combine_into, stage_into
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.commands import command_sample_into
 from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
@@ -104,6 +105,9 @@ _LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "
 _HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
 _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
+if (_K2, _K3, _K4) != (_K1 + NX, _K1 + 2 * NX, _K1 + 3 * NX):  # the stages index k1 + s NX
+    raise RuntimeError("the work row must hold k1..k4 one after the other")
+
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
 
@@ -115,15 +119,15 @@ def _loop_states(v: FloatArray, x: FloatArray) -> float:
 
 
 @jitable
-def _measure(v: FloatArray, X: FlightExtras, k: int) -> float:
+def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
     """The loops' states at sample ``k`` and cos of the true tilt: from the state the
     controllers measure (with noise) or the state itself."""
     x = v[_X : _X + NX]
-    if X.noise.shape[0] == 0:
+    if ext.noise.shape[0] == 0:
         return _loop_states(v, x)
     xm = v[_XM : _XM + NX]
     for i in range(NX):
-        xm[i] = x[i] + X.noise[k, i]
+        xm[i] = x[i] + ext.noise[k, i]
     _loop_states(v, xm)
     return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
 
@@ -142,16 +146,16 @@ def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
 
 
 @jitable
-def _loop_law(v: FloatArray, b: int, yc: int, I: RunInputs, r: int, j: int) -> None:
+def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) -> None:
     """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
     gain_law_into(
-        I.rp[r, j],
-        I.Kx[r, j],
-        I.Kc[r, j],
-        I.S[r, j],
-        I.Ks[r, j],
-        I.AmI[r, j],
-        I.Bm[r, j],
+        ins.rp[r, j],
+        ins.Kx[r, j],
+        ins.Kc[r, j],
+        ins.S[r, j],
+        ins.Ks[r, j],
+        ins.AmI[r, j],
+        ins.Bm[r, j],
         v[b + _SIG : b + _SIG + 3],
         v[b + _SXP : b + _SXP + 3],
         v[b + _Q : b + _Q + 3],
@@ -166,17 +170,17 @@ def _loop_law(v: FloatArray, b: int, yc: int, I: RunInputs, r: int, j: int) -> N
 
 
 @jitable
-def _loop_limit(v: FloatArray, b: int, I: RunInputs, r: int, j: int, k: int) -> None:
+def _loop_limit(v: FloatArray, b: int, ins: RunInputs, r: int, j: int, k: int) -> None:
     """Input limits and anti-windup of loop ``j`` (block at ``b``), if it has them."""
-    if I.lim[r, j]:
+    if ins.lim[r, j]:
         gain_limit_into(
-            I.mode[r, j],
-            I.lower[r, j],
-            I.upper[r, j],
-            I.rate_dt[r, j],
+            ins.mode[r, j],
+            ins.lower[r, j],
+            ins.upper[r, j],
+            ins.rate_dt[r, j],
             k > 0,
             v[b + _UPREV : b + _UPREV + 3],
-            I.Bm[r, j],
+            ins.Bm[r, j],
             v[b + _U : b + _U + 3],
             v[b + _Q : b + _Q + 3],
             v[b + _HOLD : b + _HOLD + 3],
@@ -184,12 +188,12 @@ def _loop_limit(v: FloatArray, b: int, I: RunInputs, r: int, j: int, k: int) -> 
 
 
 @jitable
-def _loop_applied(v: FloatArray, b: int, I: RunInputs, r: int, j: int) -> None:
+def _loop_applied(v: FloatArray, b: int, ins: RunInputs, r: int, j: int) -> None:
     """Tell limited loop ``j`` the input the cascade really applied (in its block)."""
-    if I.lim[r, j]:
+    if ins.lim[r, j]:
         gain_applied_into(
-            I.mode[r, j],
-            I.Bm[r, j],
+            ins.mode[r, j],
+            ins.Bm[r, j],
             v[b + _U : b + _U + 3],
             v[b + _APPL : b + _APPL + 3],
             v[b + _UPREV : b + _UPREV + 3],
@@ -201,37 +205,37 @@ def _loop_applied(v: FloatArray, b: int, I: RunInputs, r: int, j: int) -> None:
 def _start_py(
     lo: int,
     N: int,
-    I: RunInputs,
-    O: RunOutputs,
-    X: FlightExtras,
+    ins: RunInputs,
+    outs: RunOutputs,
+    ext: FlightExtras,
     work: FloatArray,
     alive: BoolArray,
     tilt_count: IntArray,
 ) -> int:
     """Reset the outputs and the rows of flights ``lo .. lo + N - 1`` at their initial
     state; returns the most samples of the block."""
-    if work.shape[1] != WORK_WIDTH or I.Kx.shape[3] != 6 or I.pp.shape[1] != 9:
+    if work.shape[1] != WORK_WIDTH or ins.Kx.shape[3] != 6 or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     kmax = 0
     for f in range(N):
         r = lo + f
         v = work[f]
-        kmax = max(kmax, I.K[r])
+        kmax = max(kmax, ins.K[r])
         alive[f] = True
         tilt_count[f] = 0
         v[_MINCT] = 1.0
         for i in range(NX):
-            v[_X + i] = I.x0[r, i]
-        for i in range(O.metrics.shape[1]):
-            O.metrics[r, i] = 0.0
+            v[_X + i] = ins.x0[r, i]
+        for i in range(outs.metrics.shape[1]):
+            outs.metrics[r, i] = 0.0
         for i in range(4):
-            O.sat[r, i] = 0.0
-        O.status[r] = 0
-        O.step[r] = -1
-        O.clipped[r] = 0
-        v[_CTILT] = _measure(v, X, 0)
-        _reset_loop(v, _LT, I.S[r, 0])
-        _reset_loop(v, _LR, I.S[r, 1])
+            outs.sat[r, i] = 0.0
+        outs.status[r] = 0
+        outs.step[r] = -1
+        outs.clipped[r] = 0
+        v[_CTILT] = _measure(v, ext, 0)
+        _reset_loop(v, _LT, ins.S[r, 0])
+        _reset_loop(v, _LR, ins.S[r, 1])
     return kmax
 
 
@@ -239,81 +243,81 @@ def _controls_py(
     lo: int,
     N: int,
     k: int,
-    I: RunInputs,
-    O: RunOutputs,
-    X: FlightExtras,
+    ins: RunInputs,
+    outs: RunOutputs,
+    ext: FlightExtras,
     work: FloatArray,
     alive: BoolArray,
 ) -> None:
     """Sample ``k`` of the block's flights up to the rotor commands."""
-    if work.shape[1] != WORK_WIDTH or I.Kx.shape[2] != 3 or I.Kx.shape[3] != 6:
+    if work.shape[1] != WORK_WIDTH or ins.Kx.shape[2] != 3 or ins.Kx.shape[3] != 6:
         raise ValueError("compiled block: unexpected array shapes")  # sizes known past here
     if k > 0:
         for f in range(N):
             if alive[f]:
-                work[f, _CTILT] = _measure(work[f], X, k)
+                work[f, _CTILT] = _measure(work[f], ext, k)
     for f in range(N):
         if alive[f]:
             r = lo + f
             v = work[f]
-            t = k * I.dt[r]
-            command_sample_into(I.cmd[r], t, v[_YC : _YC + 3])
-            disturbance_input_into(I.dist[r], t, v[_DK : _DK + ND])
-            if X.wind.shape[0] > 0:
+            t = k * ins.dt[r]
+            command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
+            disturbance_input_into(ins.dist[r], t, v[_DK : _DK + ND])
+            if ext.wind.shape[0] > 0:
                 for i in range(3):
-                    v[_DK + IN_INERTIAL_FORCE + i] += X.wind[k, i]
-            if X.zeta_c.shape[0] > 0:
+                    v[_DK + IN_INERTIAL_FORCE + i] += ext.wind[k, i]
+            if ext.zeta_c.shape[0] > 0:
                 for i in range(3):
-                    X.zeta_c[k, i] = v[_YC + i]
+                    ext.zeta_c[k, i] = v[_YC + i]
     for f in range(N):  # translational loop
         if alive[f]:
-            _loop_law(work[f], _LT, _YC, I, lo + f, 0)
+            _loop_law(work[f], _LT, _YC, ins, lo + f, 0)
     for f in range(N):  # its limits and the attitude command
         if alive[f]:
             r = lo + f
             v = work[f]
             ut, eta_c = v[_LT + _U : _LT + _U + 3], v[_ETA : _ETA + 3]
             if _LIMITS:
-                _loop_limit(v, _LT, I, r, 0, k)
-            if _LIMITS and math.isfinite(I.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
+                _loop_limit(v, _LT, ins, r, 0, k)
+            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
                 fa = v[_LT + _APPL : _LT + _APPL + 3]
-                opt = I.opts[r]
+                opt = ins.opts[r]
                 limit_force_into(
-                    ut, I.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
+                    ut, ins.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
                 )
-                _loop_applied(v, _LT, I, r, 0)
-                v[_FZ] = attitude_command_into(fa, I.pc[r], eta_c)
+                _loop_applied(v, _LT, ins, r, 0)
+                v[_FZ] = attitude_command_into(fa, ins.pc[r], eta_c)
             else:
-                v[_FZ] = attitude_command_into(ut, I.pc[r], eta_c)
+                v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
     for f in range(N):  # rotational loop
         if alive[f]:
-            _loop_law(work[f], _LR, _ETA, I, lo + f, 1)
+            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1)
     for f in range(N):  # its limits and the mixer
         if alive[f]:
             r = lo + f
             v = work[f]
             ur, oc = v[_LR + _U : _LR + _U + 3], v[_OC : _OC + 4]
             if _LIMITS:
-                _loop_limit(v, _LR, I, r, 1, k)
-            if _LIMITS and math.isfinite(I.opts[r, OPT_MAX_TILT]):  # mixer priority
+                _loop_limit(v, _LR, ins, r, 1, k)
+            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # mixer priority
                 ma = v[_LR + _APPL : _LR + _APPL + 3]
-                omin, omax = I.opts[r, OPT_OMEGA_MIN], I.opts[r, OPT_OMEGA_MAX]
-                priority_mixer_into(v[_FZ], ur, I.pc[r], omin, omax, oc, ma)
+                omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
+                priority_mixer_into(v[_FZ], ur, ins.pc[r], omin, omax, oc, ma)
                 if gave_up(ur, ma):
-                    O.clipped[r] += 1
-                _loop_applied(v, _LR, I, r, 1)
-            elif mixer_into(v[_FZ], ur, I.pc[r], oc):
-                O.clipped[r] += 1
+                    outs.clipped[r] += 1
+                _loop_applied(v, _LR, ins, r, 1)
+            elif mixer_into(v[_FZ], ur, ins.pc[r], oc):
+                outs.clipped[r] += 1
 
 
 @jitable
-def _record(v: FloatArray, X: FlightExtras, K: int, k: int) -> None:
+def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
     """Sample ``k`` into the flight's record (when it has one)."""
-    if X.record.shape[0] == 0:
+    if ext.record.shape[0] == 0:
         return
     t, r = _LT, _LR
     record_sample_into(
-        X.record,
+        ext.record,
         K,
         k,
         v[_X : _X + NX],
@@ -341,9 +345,9 @@ def _plant_py(
     lo: int,
     N: int,
     k: int,
-    I: RunInputs,
-    O: RunOutputs,
-    X: FlightExtras,
+    ins: RunInputs,
+    outs: RunOutputs,
+    ext: FlightExtras,
     work: FloatArray,
     alive: BoolArray,
     queue: FloatArray,
@@ -353,65 +357,67 @@ def _plant_py(
     """The metrics and the record of sample ``k``, the actuators and the plant from
     ``k`` to ``k + 1`` for the block's flights, then the checks; returns how many
     flights ended."""
-    if work.shape[1] != WORK_WIDTH or I.pp.shape[1] != 9:
+    if work.shape[1] != WORK_WIDTH or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     ended = 0
     for f in range(N):
         if alive[f]:
             r = lo + f
             v = work[f]
-            metrics_sample_into(O.metrics[r], v[_YC : _YC + 3], v[_ETA : _ETA + 3], v[_X : _X + NX])
+            metrics_sample_into(
+                outs.metrics[r], v[_YC : _YC + 3], v[_ETA : _ETA + 3], v[_X : _X + NX]
+            )
             if v[_CTILT] < v[_MINCT]:
                 v[_MINCT] = v[_CTILT]
-            _record(v, X, I.K[r], k)
-            omin, omax = I.opts[r, OPT_OMEGA_MIN], I.opts[r, OPT_OMEGA_MAX]
-            actuate_into(queue[f, : depth[f]], k, v[_OC : _OC + 4], omin, omax, O.sat[r], v[_W : _W + NW])
-            if k == I.K[r] - 1:  # flown to the end
+            _record(v, ext, ins.K[r], k)
+            omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
+            actuate_into(
+                queue[f, : depth[f]], k, v[_OC : _OC + 4], omin, omax, outs.sat[r], v[_W : _W + NW]
+            )
+            if k == ins.K[r] - 1:  # flown to the end
                 alive[f] = False
                 ended += 1
             else:
                 for i in range(ND):
                     v[_W + W_DISTURBANCE + i] = v[_DK + i]
-    # the plant from k to k + 1 (rk4_step_into / euler_step_into, stage by stage)
+    # the plant from k to k + 1 (rpfc.quadrotor.integrators, stage by stage)
     for f in range(N):
         if alive[f]:
             v = work[f]
             x, w = v[_X : _X + NX], v[_W : _W + NW]
-            quadrotor_derivative_into(x, w, I.pp[lo + f], v[_K1 : _K1 + NX])
-            if I.integ[lo + f] == EULER:
-                stage_into(x, I.dt[lo + f], v[_K1 : _K1 + NX], x)
+            quadrotor_derivative_into(x, w, ins.pp[lo + f], v[_K1 : _K1 + NX])
+            if ins.integ[lo + f] == EULER:
+                stage_into(x, ins.dt[lo + f], v[_K1 : _K1 + NX], x)
+    for s in range(len(RK4_STAGES)):  # the stages of RK4 (rk4_step_into)
+        h = RK4_STAGES[s]
+        for f in range(N):
+            if alive[f] and ins.integ[lo + f] == RK4:
+                _stages(work[f], ins.pp[lo + f], h * ins.dt[lo + f], _K1 + s * NX, _K2 + s * NX)
     for f in range(N):
-        if alive[f] and I.integ[lo + f] == RK4:
-            _stages(work[f], I.pp[lo + f], 0.5 * I.dt[lo + f], _K1, _K2)
-    for f in range(N):
-        if alive[f] and I.integ[lo + f] == RK4:
-            _stages(work[f], I.pp[lo + f], 0.5 * I.dt[lo + f], _K2, _K3)
-    for f in range(N):
-        if alive[f] and I.integ[lo + f] == RK4:
-            _stages(work[f], I.pp[lo + f], I.dt[lo + f], _K3, _K4)
-    for f in range(N):
-        if alive[f] and I.integ[lo + f] == RK4:
+        if alive[f] and ins.integ[lo + f] == RK4:
             v = work[f]
             k1, k2 = v[_K1 : _K1 + NX], v[_K2 : _K2 + NX]
-            rk4_combine_into(v[_X : _X + NX], I.dt[lo + f], k1, k2, v[_K3 : _K3 + NX], v[_K4 : _K4 + NX])
+            rk4_combine_into(
+                v[_X : _X + NX], ins.dt[lo + f], k1, k2, v[_K3 : _K3 + NX], v[_K4 : _K4 + NX]
+            )
     for f in range(N):  # the checks
         if alive[f]:
             r = lo + f
             x = work[f, _X : _X + NX]
-            tilt_count[f] = tilt_count_after(x, I.opts[r], tilt_count[f])
-            code = status_code(x, I.opts[r], tilt_count[f])
+            tilt_count[f] = tilt_count_after(x, ins.opts[r], tilt_count[f])
+            code = status_code(x, ins.opts[r], tilt_count[f])
             if code != 0:
-                O.status[r] = code
-                O.step[r] = k + 1
+                outs.status[r] = code
+                outs.step[r] = k + 1
                 alive[f] = False
                 ended += 1
     return ended
 
 
-def _finish_py(lo: int, N: int, O: RunOutputs, work: FloatArray) -> None:
+def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
     """The largest tilt of each flight of the block (rad)."""
     for f in range(N):
-        O.metrics[lo + f, MET_MAX_TILT] = max_tilt_of(work[f, _MINCT])
+        outs.metrics[lo + f, MET_MAX_TILT] = max_tilt_of(work[f, _MINCT])
 
 
 # Compiled without reference counting (numba counts the references to every array view
@@ -423,6 +429,6 @@ controls = njit(_controls_py, refcounts=False)
 controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
 
 
-def plain_parts() -> dict[str, Callable[..., object]]:
+def plain_parts() -> dict[str, Callable[..., Any]]:
     """The parts as plain Python, under the names the block schedule calls them."""
     return {"start": _start_py, "_controls": _controls_py, "plant": _plant_py, "finish": _finish_py}
