@@ -67,8 +67,10 @@ def test_the_set_covers_every_engine_feature():
     s = SCENARIOS
     assert {x.simulation.integrator for x in s} == {"rk4", "euler"}
     assert {x.controller.kind for x in s} == {"pfc", "rpfc"}
-    assert any(x.wind.active for x in s) and any(x.sensors.active for x in s)
-    assert any(x.cascade_limits() is not None for x in s) and any(x.limited for x in s)
+    assert any(x.wind.active for x in s)
+    assert any(x.sensors.active for x in s)
+    assert any(x.cascade_limits() is not None for x in s)
+    assert any(x.limited for x in s)
 
 
 @pytest.mark.parametrize("index", range(len(SCENARIOS)))
@@ -96,7 +98,9 @@ def _single_flight_metrics(s) -> np.ndarray:
     return row[0]
 
 
-@pytest.mark.parametrize("kernel, block", [("per-flight", None), ("lockstep", 3), ("lockstep", 64)])
+@pytest.mark.parametrize(
+    ("kernel", "block"), [("per-flight", None), ("lockstep", 3), ("lockstep", 64)]
+)
 def test_batch_kernels_equal_the_single_flight_bit_for_bit(kernel, block):
     batch = fly_batch(SCENARIOS, threads=1, kernel=kernel, block=block)
     for j, s in enumerate(SCENARIOS):
