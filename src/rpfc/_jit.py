@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import os
 import types
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "available", "jitable", "jitted", "njit", "with_globals"]
+__all__ = ["HAVE_NUMBA", "MATHS", "available", "jitable", "jitted", "njit", "with_globals"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -30,7 +31,11 @@ else:
     HAVE_NUMBA = True
 
 _JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
-_INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
+_INLINED: dict[tuple[int, str], Any] = {}  # (id, maths) -> its inlined dispatcher
+#: The special functions a kernel may be compiled with: the IEEE library ("ieee", the
+#: default and the reference) or the inline, vectorisable ones of :mod:`rpfc._vecmath`
+#: ("vector", at most 1 ulp from the library).
+MATHS = ("ieee", "vector")
 
 
 def available() -> bool:
@@ -44,35 +49,47 @@ def jitable(fn: F) -> F:
     return fn
 
 
-def _rebound(fn: Callable[..., Any]) -> Callable[..., Any]:
+def _rebound(fn: Callable[..., Any], maths: str = "ieee") -> Callable[..., Any]:
     """A copy of ``fn`` whose global names of :func:`jitable` helpers refer to their
-    compiled, inlined versions (the plain module keeps the plain functions)."""
+    compiled, inlined versions (the plain module keeps the plain functions); with
+    ``maths="vector"`` its global ``math`` is :func:`rpfc._vecmath.VECTOR_MATH`."""
     code = fn.__code__
-    names = {n for n in code.co_names if id(fn.__globals__.get(n)) in _JITABLE}
-    if not names:
+    names = {
+        n
+        for n in code.co_names
+        if id(fn.__globals__.get(n)) in _JITABLE and fn.__globals__.get(n) is not fn
+    }
+    swap = maths == "vector" and "math" in code.co_names and fn.__globals__.get("math") is math
+    if not names and not swap:
         return fn
     g = dict(fn.__globals__)
     for n in names:
-        g[n] = jitted(g[n])
+        g[n] = jitted(g[n], maths)
+    if swap:
+        from rpfc._vecmath import VECTOR_MATH
+
+        g["math"] = VECTOR_MATH()
     copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__, fn.__closure__)
     copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
     copy.__module__ = fn.__module__
     return copy
 
 
-def jitted(fn: Callable[..., Any]) -> Any:
-    """The compiled version of a helper, inlined into its callers (``fn`` without numba).
+def jitted(fn: Callable[..., Any], maths: str = "ieee") -> Any:
+    """The compiled version of a helper, inlined into its callers (``fn`` without numba),
+    with the special functions ``maths`` (:data:`MATHS`).
 
-    One dispatcher per function, so cache entries cannot collide.
+    One dispatcher per function and maths, so cache entries cannot collide.
     """
     if not HAVE_NUMBA:
         return fn
-    if id(fn) not in _INLINED:
+    key = (id(fn), maths)
+    if key not in _INLINED:
         _JITABLE.setdefault(id(fn), fn)
-        _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
-            _rebound(fn)
+        _INLINED[key] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
+            _rebound(fn, maths)
         )
-    return _INLINED[id(fn)]
+    return _INLINED[key]
 
 
 def njit(
@@ -83,6 +100,7 @@ def njit(
     variant: str = "",
     constants: dict[str, Any] | None = None,
     refcounts: bool | None = None,
+    maths: str = "ieee",
 ) -> Any:
     """``numba.njit`` with the package's options (cached on disk), or ``fn`` itself
     without numba. Only module-level functions are passed here, never closures built by
@@ -97,15 +115,19 @@ def njit(
     numba otherwise counts references to every array view it creates, an atomic
     operation each (measured: a third of a flight kernel's time). Left at None, a
     function called from such a kernel inherits the caller's setting; ``True`` keeps the
-    counting (and allocation) in a function called from one.
+    counting (and allocation) in a function called from one. ``maths="vector"`` compiles
+    ``fn`` and the helpers it inlines with the special functions of :mod:`rpfc._vecmath`
+    (a variant: it needs a variant name).
     """
-    if bool(variant) != bool(constants):
-        raise ValueError("a variant needs its constants, and constants a variant name")
+    if bool(variant) != bool(constants or maths != "ieee"):
+        raise ValueError("a variant needs its constants or maths, and those a variant name")
+    if maths not in MATHS:
+        raise ValueError(f"maths must be one of {MATHS}, got {maths!r}")
     if not HAVE_NUMBA:
         return _with_constants(fn, fn, variant, constants) if variant else fn
     if inline:
-        return jitted(fn)
-    target = _rebound(fn)
+        return jitted(fn, maths)
+    target = _rebound(fn, maths)
     if variant:
         target = _with_constants(fn, target, variant, constants)
     options: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
@@ -113,7 +135,8 @@ def njit(
         options["parallel"] = True
     if refcounts is not None:
         options["_nrt"] = refcounts
-    return _stamp_helpers(numba.njit(**options)(target), fn)
+    extra = () if maths == "ieee" else (str(Path(__file__).with_name("_vecmath.py")),)
+    return _stamp_helpers(numba.njit(**options)(target), fn, extra)
 
 
 def _with_constants(
@@ -139,10 +162,10 @@ def with_globals(fn: F, names: dict[str, Any]) -> F:
     return copy  # type: ignore[return-value]
 
 
-def _helper_sources(fn: Callable[..., Any]) -> str:
+def _helper_sources(fn: Callable[..., Any], extra: tuple[str, ...] = ()) -> str:
     """SHA-256 of the source files of the :func:`jitable` helpers ``fn`` reaches (calls by
     their global names, and those they call, ...): the same set in every process."""
-    files: set[str] = set()
+    files: set[str] = set(extra)
     seen: set[int] = set()
     todo: list[Any] = [fn]
     while todo:
@@ -165,7 +188,7 @@ def _helper_sources(fn: Callable[..., Any]) -> str:
     return digest.hexdigest()
 
 
-def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:
+def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any], extra: tuple[str, ...] = ()) -> Any:
     """Make the kernel's on-disk cache depend on its inlined helpers too.
 
     numba keys a cached kernel on the kernel's own source file (its time stamp and size)
@@ -179,5 +202,5 @@ def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:
         stamp = cache_file._source_stamp
     except AttributeError:  # pragma: no cover - another numba version's layout
         return dispatcher
-    cache_file._source_stamp = (stamp, _helper_sources(fn))
+    cache_file._source_stamp = (stamp, _helper_sources(fn, extra))
     return dispatcher
