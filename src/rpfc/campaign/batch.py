@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import HAVE_NUMBA
+from rpfc._jit import HAVE_NUMBA, MATHS
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
 from rpfc.sim.engines import unsupported_reason
@@ -92,6 +92,7 @@ def fly_batch(
     *,
     kernel: str = "lockstep",
     block: int | None = None,
+    maths: str = "ieee",
 ) -> BatchOutput:
     """Fly many scenarios in one compiled call; entries that are exceptions (a run whose
     scenario could not be built) are reported with status "error".
@@ -113,6 +114,11 @@ def fly_batch(
         Runs per lockstep block (one thread flies a block); default
         :data:`~rpfc.sim.lockstep.BLOCK` (64), fewer when that leaves a thread without a
         block.
+    maths : {"ieee", "vector"}, optional
+        The special functions of the kernel: the IEEE library (default, the reference;
+        what :func:`rpfc.simulate` uses) or the inline, vectorisable ones of
+        :mod:`rpfc._vecmath` (at most 1 ulp from the library; a campaign's default).
+        Runs with wind or sensor noise fly through the single flight (IEEE).
 
     Examples
     --------
@@ -137,6 +143,8 @@ def fly_batch(
         isinstance(block, bool) or not isinstance(block, numbers.Integral) or block < 1
     ):
         raise SimulationError(f"block must be a positive integer, got {block!r}")
+    if maths not in MATHS:
+        raise SimulationError(f"maths must be one of {', '.join(map(repr, MATHS))}, got {maths!r}")
     R = len(scenarios)
     messages = [""] * R
     bad = np.zeros(R, dtype=bool)
@@ -181,7 +189,7 @@ def fly_batch(
         elif block is None:  # every thread gets a block
             block = max(1, min(BLOCK, -(-idx.size // _numba_threads())))
         with _threads(threads):
-            fly_runs(int(block), inputs.rows(idx), part, no_extras())
+            fly_runs(int(block), inputs.rows(idx), part, no_extras(), maths)
         for a, b in zip(outputs, part, strict=True):
             a[idx] = b
     metrics, sat, status, step, clipped = outputs

@@ -27,7 +27,7 @@ from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
-from rpfc.sim.sample import finish, plain_parts, plant, start
+from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
@@ -103,7 +103,6 @@ def _runs_py(block: int, ins: RunInputs, outs: RunOutputs, ext: FlightExtras) ->
 
 
 numba_prange: type[range]
-_block: Callable[..., None]
 if HAVE_NUMBA:
     import numba
 
@@ -111,19 +110,40 @@ if HAVE_NUMBA:
 else:  # pragma: no cover - without numba
     numba_prange = range
 _work = njit(_work_py)
-_block = njit(_block_py, refcounts=False)
-_block_free = njit(
-    _block_py, variant="free", constants={"_controls": _controls_free}, refcounts=False
-)
-#: The kernels by (limits, parallel): with or without the limits' code, a ``prange``
-#: over blocks (a batch) or one block (a single flight).
+_block = njit(_block_py, refcounts=False)  # with the limits, IEEE maths
+
+
+def _block_variant(limits: bool, maths: str) -> Callable[..., None]:
+    """The block kernel with or without the limits' code, with the ``maths`` parts."""
+    if maths == "ieee":
+        if limits:
+            return _block
+        return njit(
+            _block_py, variant="free", constants={"_controls": _controls_free}, refcounts=False
+        )
+    v = VECTOR_PARTS
+    parts = {"start": v["start"], "plant": v["plant"]}
+    parts["_controls"] = v["controls"] if limits else v["controls_free"]
+    name = "vector" if limits else "free_vector"
+    return njit(_block_py, variant=name, constants=parts, refcounts=False)
+
+
+def _runs_variant(limits: bool, parallel: bool, maths: str) -> Callable[..., None]:
+    """The kernel over the blocks: a ``prange`` (a batch) or one block (a single flight)."""
+    name = ("" if limits else "free_") + maths + ("" if parallel else "_one")
+    constants: dict[str, Any] = {"_block": _block_variant(limits, maths)}
+    if not parallel:
+        constants["numba_prange"] = range
+    return njit(_runs_py, parallel=parallel, variant=name, constants=constants)
+
+
+#: The kernels by (limits, parallel, maths): with or without the limits' code, a
+#: ``prange`` over blocks (a batch) or one block (a single flight, IEEE maths only), the
+#: special functions of the IEEE library or the vector ones (rpfc._vecmath).
 _KERNELS = {
-    (True, True): njit(_runs_py, parallel=True),
-    (False, True): njit(_runs_py, parallel=True, variant="free", constants={"_block": _block_free}),
-    (True, False): njit(_runs_py, variant="one", constants={"numba_prange": range}),
-    (False, False): njit(
-        _runs_py, variant="one_free", constants={"numba_prange": range, "_block": _block_free}
-    ),
+    (limits, parallel, maths): _runs_variant(limits, parallel, maths)
+    for limits in (True, False)
+    for parallel, maths in ((True, "ieee"), (True, "vector"), (False, "ieee"))
 }
 
 
@@ -141,21 +161,28 @@ def needs_limits(lim: NDArray[np.bool_], opts: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(lim.any(axis=1) | np.isfinite(opts[:, OPT_MAX_TILT]))
 
 
-def fly_runs(block: int, inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
+def fly_runs(
+    block: int,
+    inputs: RunInputs,
+    outputs: RunOutputs,
+    extras: FlightExtras,
+    maths: str = "ieee",
+) -> None:
     """Fly every run of ``inputs`` in blocks of ``block`` flights (``prange`` over the
-    blocks), writing ``outputs``. Runs without limits fly in the kernel compiled without
-    them; the others in the kernel with them. ``extras`` must be empty
+    blocks), writing ``outputs``, with the special functions ``maths`` ("ieee" or
+    "vector", :data:`rpfc._jit.MATHS`). Runs without limits fly in the kernel compiled
+    without them; the others in the kernel with them. ``extras`` must be empty
     (:func:`~rpfc.sim.packing.no_extras`) unless there is a single run."""
     limited = needs_limits(inputs.lim, inputs.opts)
     if inputs.K.shape[0] > 1 and any(a.shape[0] for a in extras):
         raise ValueError("a record, wind or noise needs a single run")
     if not limited.any() or limited.all():
-        _KERNELS[bool(limited.any()), True](int(block), inputs, outputs, extras)
+        _KERNELS[bool(limited.any()), True, maths](int(block), inputs, outputs, extras)
         return
     for rows in (~limited, limited):
         idx = np.flatnonzero(rows)
         part = outputs.rows(idx)
-        _KERNELS[bool(limited[idx[0]]), True](int(block), inputs.rows(idx), part, extras)
+        _KERNELS[bool(limited[idx[0]]), True, maths](int(block), inputs.rows(idx), part, extras)
         for a, b in zip(outputs, part, strict=True):
             a[idx] = b
 
@@ -163,4 +190,6 @@ def fly_runs(block: int, inputs: RunInputs, outputs: RunOutputs, extras: FlightE
 def fly_block_of_one(inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
     """Fly the single run of ``inputs`` (a block of one, on this thread), with its
     record, wind and noise in ``extras``."""
-    _KERNELS[bool(needs_limits(inputs.lim, inputs.opts)[0]), False](1, inputs, outputs, extras)
+    _KERNELS[bool(needs_limits(inputs.lim, inputs.opts)[0]), False, "ieee"](
+        1, inputs, outputs, extras
+    )

@@ -71,7 +71,15 @@ from rpfc.sim.layout import (
 )
 from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, RunInputs, RunOutputs
 
-__all__ = ["controls", "controls_free", "finish", "plain_parts", "plant", "start"]
+__all__ = [
+    "VECTOR_PARTS",
+    "controls",
+    "controls_free",
+    "finish",
+    "plain_parts",
+    "plant",
+    "start",
+]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -427,7 +435,19 @@ plant = njit(_plant_py, refcounts=False)
 finish = njit(_finish_py, refcounts=False)
 controls = njit(_controls_py, refcounts=False)
 controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
-
+#: The parts with the vector special functions (rpfc._vecmath), by name.
+VECTOR_PARTS = {
+    "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
+    "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False),
+    "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
+    "controls_free": njit(
+        _controls_py,
+        variant="free_vector",
+        constants={"_LIMITS": False},
+        maths="vector",
+        refcounts=False,
+    ),
+}
 
 def plain_parts() -> dict[str, Callable[..., Any]]:
     """The parts as plain Python, under the names the block schedule calls them."""
