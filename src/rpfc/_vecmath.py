@@ -45,6 +45,7 @@ _PIO2_3 = 2.02226624871116645580e-21
 _PIO2_3T = 8.47842766036889956997e-32
 _ROUND = 6755399441055744.0  # 1.5 * 2^52: (y + _ROUND) - _ROUND rounds y to an integer
 _REDUCED_BELOW = 1e5
+_PIO4 = 7.85398163397448278999e-01  # below it the kernels take x itself
 # the library functions (names that are not those of this module's functions)
 _LIB_SIN, _LIB_COS, _LIB_ASIN, _COPYSIGN = _m.sin, _m.cos, _m.asin, _m.copysign
 
@@ -139,24 +140,26 @@ def _kcos(x: float, y: float) -> float:
 
 def sin(x: float) -> float:
     """sin(x), at most 1 ulp from the IEEE library's."""
-    if not abs(x) < _REDUCED_BELOW:  # large, inf or NaN: the library
+    ax = abs(x)
+    if ax <= _PIO4:  # no reduction (fdlibm)
+        return _ksin(x, 0.0)
+    if not ax < _REDUCED_BELOW:  # large, inf or NaN: the library
         return _LIB_SIN(x)
     y0, y1, n = _reduce(x)
-    s, c = _ksin(y0, y1), _kcos(y0, y1)
-    q = n & 3
-    a = c if q & 1 else s
-    return -a if q & 2 else a
+    a = _kcos(y0, y1) if n & 1 else _ksin(y0, y1)
+    return -a if n & 2 else a
 
 
 def cos(x: float) -> float:
     """cos(x), at most 1 ulp from the IEEE library's."""
-    if not abs(x) < _REDUCED_BELOW:
+    ax = abs(x)
+    if ax <= _PIO4:
+        return _kcos(x, 0.0)
+    if not ax < _REDUCED_BELOW:
         return _LIB_COS(x)
     y0, y1, n = _reduce(x)
-    s, c = _ksin(y0, y1), _kcos(y0, y1)
-    q = n & 3
-    a = s if q & 1 else c
-    return -a if (q + 1) & 2 else a
+    a = _ksin(y0, y1) if n & 1 else _kcos(y0, y1)
+    return -a if (n + 1) & 2 else a
 
 
 def atan(x: float) -> float:
