@@ -6,7 +6,8 @@ import time
 
 import numpy as np
 
-from rpfc.control.kernel import gain_pack
+from rpfc._jit import jitted
+from rpfc.control.kernel import gain_law_into, gain_pack
 from rpfc.sim import compiled
 
 
@@ -16,7 +17,7 @@ def compiled_law_ns(design, reps: int = 2_000_000) -> float | None:
         return None
     import numba
 
-    law = compiled._law
+    law = jitted(gain_law_into)
     pk = gain_pack(design)
     m, n = design.Kx.shape
 

@@ -174,3 +174,32 @@ def test_simulate_record_is_one_buffer_in_its_final_layout():
     assert all(a.flags.c_contiguous for a in arrays)
     assert len({id(a.base) for a in arrays}) == 1
     assert r.state.shape == (101, 16)
+
+
+VECTOR_RTOL = 1e-9  # the vector special functions: each within 1 ulp of the library
+
+
+@pytest.mark.parametrize("limited", [False, True])
+def test_vector_maths_rows_match_the_ieee_rows(limited):
+    """The kernel with the vector special functions (rpfc._vecmath) against the IEEE
+    one, the reference: on random scenarios of every setting (early failures, limits,
+    both integrators) each run's status and step are equal and every metric is within
+    1e-9 relative (absolute floor 1e-12)."""
+    scenarios = _scenarios(range(400, 430), limited=limited)
+    ref = fly_batch(scenarios, threads=2, maths="ieee")
+    out = fly_batch(scenarios, threads=2, maths="vector")
+    assert len(set(ref.status)) >= 2  # full flights and early failures
+    assert out.status == ref.status
+    assert out.status_step == ref.status_step
+    np.testing.assert_allclose(out.metrics, ref.metrics, rtol=VECTOR_RTOL, atol=1e-12)
+    np.testing.assert_array_equal(out.saturation, ref.saturation)
+    np.testing.assert_array_equal(out.clipped, ref.clipped)
+
+
+def test_vector_maths_paper_flights():
+    scenarios = [paper_scenario(c, k) for c in ("pfc", "rpfc") for k in (1, 2, 3)]
+    ref = fly_batch(scenarios, maths="ieee")
+    out = fly_batch(scenarios, maths="vector")
+    assert out.status == ref.status == ["ok"] * 6
+    np.testing.assert_allclose(out.metrics, ref.metrics, rtol=VECTOR_RTOL)
+    assert not np.array_equal(out.metrics, ref.metrics)  # other functions indeed

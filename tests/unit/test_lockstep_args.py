@@ -28,6 +28,12 @@ def test_block_must_be_a_positive_integer(block):
         fly_batch([], block=block)
 
 
+@pytest.mark.parametrize("maths", ["", "fast", None, "IEEE"])
+def test_unknown_maths_is_a_simulation_error(maths):
+    with pytest.raises(SimulationError, match="maths must be one of 'ieee', 'vector'"):
+        fly_batch([], maths=maths)
+
+
 def test_empty_batch():
     out = fly_batch([])
     assert out.metrics.shape == (0, 12)
