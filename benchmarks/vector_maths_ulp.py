@@ -18,8 +18,7 @@ import sys
 import numba
 import numpy as np
 
-from rpfc import _vecmath
-from rpfc._jit import jitted
+from rpfc._jit import vector_function
 
 #: (function, range name, low, high): the ranges the flights use. Angles: Euler angles
 #: and attitude commands (|x| <= pi); w t: the
@@ -39,7 +38,7 @@ RANGES = (
 
 def _pair(name: str):
     lib = getattr(math, name)
-    vec = jitted(getattr(_vecmath, name), "vector")
+    vec = vector_function(name)
 
     @numba.njit
     def both(x, a, b):

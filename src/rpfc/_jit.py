@@ -19,7 +19,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "MATHS", "available", "jitable", "jitted", "njit", "with_globals"]
+__all__ = [
+    "HAVE_NUMBA",
+    "MATHS",
+    "available",
+    "jitable",
+    "jitted",
+    "njit",
+    "vector_function",
+    "with_globals",
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -66,13 +75,37 @@ def _rebound(fn: Callable[..., Any], maths: str = "ieee") -> Callable[..., Any]:
     for n in names:
         g[n] = jitted(g[n], maths)
     if swap:
-        from rpfc._vecmath import VECTOR_MATH
-
-        g["math"] = VECTOR_MATH()
+        g["math"] = _vector_math()
     copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__, fn.__closure__)
     copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
     copy.__module__ = fn.__module__
     return copy
+
+
+_VECTOR_MATH: list[types.ModuleType] = []
+
+
+def _vector_math() -> types.ModuleType:
+    """A stand-in for the ``math`` module: the library's functions, with the compiled,
+    inlined ones of :mod:`rpfc._vecmath` in place of sin, cos, atan and asin (made once)."""
+    if not _VECTOR_MATH:
+        from rpfc import _vecmath
+
+        for helper in _vecmath.HELPERS:
+            jitable(helper)
+        mod = types.ModuleType("rpfc_vector_math")
+        for name in dir(math):
+            if not name.startswith("_"):
+                setattr(mod, name, getattr(math, name))
+        for fn in _vecmath.FUNCTIONS:
+            setattr(mod, fn.__name__, jitted(fn))
+        _VECTOR_MATH.append(mod)
+    return _VECTOR_MATH[0]
+
+
+def vector_function(name: str) -> Any:
+    """The compiled vector special function ``name`` ("sin", "cos", "atan", "asin")."""
+    return getattr(_vector_math(), name)
 
 
 def jitted(fn: Callable[..., Any], maths: str = "ieee") -> Any:

@@ -1,9 +1,10 @@
 """Accurate special functions that compile to inline, vectorisable code (no library call).
 
 The compiled campaign kernels can be built with these in place of the IEEE library's
-``sin``, ``cos``, ``asin`` and ``atan`` (:func:`rpfc._jit.njit` with
-``maths="vector"``): a library call costs 9-11 ns and stops LLVM from vectorising the
-loop around it; these are straight-line polynomial code a few nanoseconds long.
+``sin``, ``cos``, ``asin`` and ``atan`` (:func:`rpfc._jit.njit` with ``maths="vector"``
+puts :data:`FUNCTIONS` in place of the ``math`` module's). A library call costs 9-11 ns
+and stops LLVM from vectorising the loop around it; these are straight-line polynomial
+code (in a loop over an array without the library fallback, about 1 ns a value).
 
 - ``sin``, ``cos``: the argument is reduced to ``[-pi/4, pi/4]`` without
   branches by a three-part Cody-Waite reduction for ``|x| < 1e5`` (the reduced argument
@@ -30,11 +31,8 @@ The polynomial coefficients and the reduction constants are those of fdlibm:
 from __future__ import annotations
 
 import math as _m
-import types
 
-from rpfc._jit import jitable
-
-__all__ = ["VECTOR_MATH", "asin", "atan", "cos", "sin"]
+__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin"]
 
 # Cody-Waite pieces of pi/2 (33 bits each, so n * piece is exact for |n| < 2^20)
 _INVPIO2 = 6.36619772367581382433e-01
@@ -100,7 +98,6 @@ _QS3 = -6.88283971605453293030e-01
 _QS4 = 7.70381505559019352791e-02
 
 
-@jitable
 def _reduce(x: float) -> tuple[float, float, int]:
     """x = n pi/2 + (y0 + y1), |y0 + y1| <= pi/4 (about), for |x| < 1e5."""
     fn = (x * _INVPIO2 + _ROUND) - _ROUND
@@ -117,7 +114,6 @@ def _reduce(x: float) -> tuple[float, float, int]:
     return y0, y1, int(fn)
 
 
-@jitable
 def _ksin(x: float, y: float) -> float:
     """sin(x + y) on [-pi/4, pi/4], y the tail of x (fdlibm __kernel_sin)."""
     z = x * x
@@ -127,7 +123,6 @@ def _ksin(x: float, y: float) -> float:
     return x - ((z * (0.5 * y - v * r) - y) - v * _S1)
 
 
-@jitable
 def _kcos(x: float, y: float) -> float:
     """cos(x + y) on [-pi/4, pi/4], y the tail of x (fdlibm __kernel_cos)."""
     z = x * x
@@ -183,10 +178,7 @@ def atan(x: float) -> float:
     a = _AT
     s1 = z * (a[0] + w * (a[2] + w * (a[4] + w * (a[6] + w * (a[8] + w * a[10])))))
     s2 = w * (a[1] + w * (a[3] + w * (a[5] + w * (a[7] + w * a[9]))))
-    if i < 0:
-        r = ax - ax * (s1 + s2)
-    else:
-        r = _ATANHI[i] - ((t * (s1 + s2) - _ATANLO[i]) - t)
+    r = ax - ax * (s1 + s2) if i < 0 else _ATANHI[i] - ((t * (s1 + s2) - _ATANLO[i]) - t)
     return _COPYSIGN(r, x) if ax == ax else x + x  # NaN stays NaN
 
 
@@ -201,26 +193,7 @@ def asin(x: float) -> float:
     return x + x * (p / q)
 
 
-def _module() -> types.ModuleType:
-    """A stand-in for the ``math`` module: the library's functions, with the four above
-    in place of their library versions (the compiled ones, inlined)."""
-    from rpfc._jit import jitted
-
-    mod = types.ModuleType("rpfc_vector_math")
-    for name in dir(_m):
-        if not name.startswith("_"):
-            setattr(mod, name, getattr(_m, name))
-    for fn in (sin, cos, atan, asin):
-        setattr(mod, fn.__name__, jitted(fn))
-    return mod
-
-
-_VECTOR_MATH: types.ModuleType | None = None
-
-
-def VECTOR_MATH() -> types.ModuleType:  # noqa: N802 - a constant made on first use
-    """The ``math`` stand-in of the vector-maths kernels (made once)."""
-    global _VECTOR_MATH
-    if _VECTOR_MATH is None:
-        _VECTOR_MATH = _module()
-    return _VECTOR_MATH
+#: The helpers the four functions call (inlined into them when compiled).
+HELPERS = (_reduce, _ksin, _kcos)
+#: The functions that replace the library's in a kernel compiled with ``maths="vector"``.
+FUNCTIONS = (sin, cos, atan, asin)

@@ -9,8 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from rpfc import _vecmath
-from rpfc._jit import HAVE_NUMBA, jitted
+from rpfc._jit import HAVE_NUMBA, vector_function
 
 pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not available")
 
@@ -25,7 +24,7 @@ RANGES = {
 def _apply(name: str):
     import numba
 
-    lib, vec = getattr(math, name), jitted(getattr(_vecmath, name), "vector")
+    lib, vec = getattr(math, name), vector_function(name)
 
     @numba.njit
     def both(x, a, b):
@@ -80,7 +79,7 @@ def test_a_kernel_compiled_with_vector_maths_uses_them():
         return math.sin(x) + math.atan(x)
 
     ieee, vec = njit(f), njit(f, variant="test_vector", maths="vector")
-    vsin, vatan = jitted(_vecmath.sin, "vector"), jitted(_vecmath.atan, "vector")
+    vsin, vatan = vector_function("sin"), vector_function("atan")
     xs = np.random.default_rng(3).uniform(-3.0, 3.0, 200)
     x = next(float(v) for v in xs if vsin(v) != math.sin(v))  # a last-bit difference
     assert ieee(x) == math.sin(x) + math.atan(x)

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rpfc._jit import MATHS
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.campaign.executors import (
     DASK_CONNECT_TIMEOUT,
@@ -84,9 +85,12 @@ def _jsonable(v: Any) -> Any:
 
 
 def compute_chunk(
-    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None
+    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None, maths: str = "ieee"
 ) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
+
+    ``maths`` chooses the kernel's special functions (:func:`~rpfc.campaign.fly_batch`):
+    the IEEE library ("ieee", the reference) or the vector ones ("vector").
 
     Examples
     --------
@@ -113,7 +117,7 @@ def compute_chunk(
             scenarios.append(spec.scenario(run))
         except RpfcError as exc:
             scenarios.append(exc)
-    out = fly_batch(scenarios, threads=threads)
+    out = fly_batch(scenarios, threads=threads, maths=maths)
     rows = []
     for j, run in enumerate(runs):
         sc = scenarios[j]
@@ -154,8 +158,9 @@ def _read_rows(path: Path) -> list[dict[str, Any]]:
     return pq.read_table(path).to_pylist()
 
 
-def _manifest(spec: CampaignSpec, chunk_size: int) -> dict[str, Any]:
+def _manifest(spec: CampaignSpec, chunk_size: int, maths: str) -> dict[str, Any]:
     return {
+        "maths": maths,
         "name": spec.name,
         "digest": spec.digest(),
         "size": spec.size,
@@ -165,10 +170,12 @@ def _manifest(spec: CampaignSpec, chunk_size: int) -> dict[str, Any]:
     }
 
 
-def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> dict[str, Any]:
+def _prepare(
+    out: Path, spec: CampaignSpec, chunk_size: int, resume: bool, maths: str
+) -> dict[str, Any]:
     """Check or start the manifest (the lock is held); return it."""
     man_path = out / "manifest.json"
-    new = _manifest(spec, chunk_size)
+    new = _manifest(spec, chunk_size, maths)
     old = read_manifest(man_path)
     if old is not None:
         if not resume:
@@ -176,8 +183,8 @@ def _prepare(out: Path, spec: CampaignSpec, chunk_size: int, resume: bool) -> di
                 f"{out} already holds campaign {old.get('name')!r}; pass --resume to finish it "
                 "or choose another --out folder"
             )
-        for key in ("digest", "size", "chunk_size"):
-            if old.get(key) != new[key]:
+        for key in ("digest", "size", "chunk_size", "maths"):
+            if old.get(key, "ieee") != new[key]:
                 raise SimulationError(
                     f"cannot resume: the campaign changed since {out} was started "
                     f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder"
@@ -221,6 +228,7 @@ def run_campaign(
     on_chunk: Callable[[int, int], None] | None = None,
     connect_timeout: float = DASK_CONNECT_TIMEOUT,
     worker_wait: float = DASK_WORKER_WAIT,
+    maths: str = "ieee",
 ) -> CampaignResult:
     """Run (or resume) a campaign into ``out_dir``.
 
@@ -248,6 +256,9 @@ def run_campaign(
         Seconds to wait for ``scheduler`` to answer (s).
     worker_wait : float
         Seconds a Dask cluster may have no worker before the campaign stops (s).
+    maths : {"ieee", "vector"}
+        The kernel's special functions (:func:`~rpfc.campaign.fly_batch`), recorded in
+        the manifest (a resumed campaign keeps them).
 
     Raises
     ------
@@ -280,6 +291,8 @@ def run_campaign(
     """
     if chunk_size < 1:
         raise ScenarioError(f"chunk_size must be positive, got {chunk_size}")
+    if maths not in MATHS:
+        raise ScenarioError(f"maths must be one of {', '.join(map(repr, MATHS))}, got {maths!r}")
     if sum(x is not None for x in (workers, scheduler, dask_local)) > 1:
         raise ScenarioError("choose one of workers, scheduler, dask_local")
     out = Path(out_dir)
@@ -303,6 +316,7 @@ def run_campaign(
                 client,
                 f"dask[{scheduler or f'local {dask_local}'}]",
                 worker_wait,
+                maths,
             )
     finally:
         if client is not None:
@@ -321,8 +335,9 @@ def _run_locked(
     client: Any,
     dask_mode: str,
     worker_wait: float,
+    maths: str,
 ) -> CampaignResult:
-    manifest = _prepare(out, spec, chunk_size, resume)
+    manifest = _prepare(out, spec, chunk_size, resume, maths)
     runs = spec.runs()
     chunks = _chunks(runs, chunk_size)
     recorded = len(manifest["chunks"])
@@ -351,7 +366,7 @@ def _run_locked(
             initializer=die_with_parent,
             initargs=(os.getpid(),),
         ) as pool:
-            futs = {pool.submit(compute_chunk, spec, chunks[i], 1): i for i in pending}
+            futs = {pool.submit(compute_chunk, spec, chunks[i], 1, maths): i for i in pending}
             try:
                 for fut in as_completed(futs):
                     done(futs[fut], fut.result())
@@ -373,6 +388,7 @@ def _run_locked(
                 spec,
                 chunks[i],
                 1,
+                maths,
                 pure=False,
                 key=f"rpfc-chunk-{spec.digest()}-{i}",
             )
@@ -380,7 +396,7 @@ def _run_locked(
         run_on_dask(client, submit, pending, done, worker_wait)
     else:
         for i in pending:
-            done(i, compute_chunk(spec, chunks[i], threads))
+            done(i, compute_chunk(spec, chunks[i], threads, maths))
     seconds = time.perf_counter() - start
     rows = _assemble(out, len(chunks))
     summary = summarize(rows, spec)

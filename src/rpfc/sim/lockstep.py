@@ -25,9 +25,9 @@ from rpfc._jit import HAVE_NUMBA, njit, with_globals
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
+from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
-from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 

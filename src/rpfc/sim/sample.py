@@ -449,6 +449,7 @@ VECTOR_PARTS = {
     ),
 }
 
+
 def plain_parts() -> dict[str, Callable[..., Any]]:
     """The parts as plain Python, under the names the block schedule calls them."""
     return {"start": _start_py, "_controls": _controls_py, "plant": _plant_py, "finish": _finish_py}
