@@ -168,8 +168,7 @@ def njit(
         options["parallel"] = True
     if refcounts is not None:
         options["_nrt"] = refcounts
-    extra = () if maths == "ieee" else (str(Path(__file__).with_name("_vecmath.py")),)
-    return _stamp_helpers(numba.njit(**options)(target), fn, extra)
+    return _stamp_helpers(numba.njit(**options)(target), target)
 
 
 def _with_constants(
@@ -195,16 +194,19 @@ def with_globals(fn: F, names: dict[str, Any]) -> F:
     return copy  # type: ignore[return-value]
 
 
-def _helper_sources(fn: Callable[..., Any], extra: tuple[str, ...] = ()) -> str:
+def _helper_sources(fn: Callable[..., Any]) -> str:
     """SHA-256 of the source files of the :func:`jitable` helpers ``fn`` reaches (calls by
     their global names, and those they call, ...): the same set in every process."""
-    files: set[str] = set(extra)
+    files: set[str] = set()
     seen: set[int] = set()
     todo: list[Any] = [fn]
     while todo:
         f = todo.pop()
         for name in f.__code__.co_names:
             h: Any = f.__globals__.get(name)
+            if _VECTOR_MATH and h is _VECTOR_MATH[0]:  # the vector special functions
+                files.add(str(Path(__file__).with_name("_vecmath.py")))
+                continue
             if hasattr(h, "py_func") and hasattr(h, "signatures"):
                 h = h.py_func  # another compiled kernel: its code is linked into this one
             elif id(h) not in _JITABLE:
@@ -221,7 +223,7 @@ def _helper_sources(fn: Callable[..., Any], extra: tuple[str, ...] = ()) -> str:
     return digest.hexdigest()
 
 
-def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any], extra: tuple[str, ...] = ()) -> Any:
+def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:
     """Make the kernel's on-disk cache depend on its inlined helpers too.
 
     numba keys a cached kernel on the kernel's own source file (its time stamp and size)
@@ -235,5 +237,5 @@ def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any], extra: tuple[str, ..
         stamp = cache_file._source_stamp
     except AttributeError:  # pragma: no cover - another numba version's layout
         return dispatcher
-    cache_file._source_stamp = (stamp, _helper_sources(fn, extra))
+    cache_file._source_stamp = (stamp, _helper_sources(fn))
     return dispatcher
