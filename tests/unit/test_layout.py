@@ -4,6 +4,7 @@ engines run: each checked against closed forms or an independent reading."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -235,3 +236,44 @@ def test_in_place_integrators_equal_the_functional_ones():
     h = 0.1
     got = rk4_step(lambda v, w_, p_: -v, np.array([1.0]), np.zeros(0), np.zeros(0), h)[0]
     assert got == pytest.approx(1 - h + h**2 / 2 - h**3 / 6 + h**4 / 24, rel=1e-15)
+
+
+# ------------------------------------------------------------------ the work row and packing
+def test_work_row_tiles_the_row_and_holds_the_stages_in_order():
+    widths = dict(layout.WORK_ROW)
+    assert widths["x"] == widths["x_measured"] == 16
+    assert widths["w"] == 13  # 4 rotor speeds + 9 disturbance inputs
+    assert widths["translational"] == widths["rotational"] == 6 + 10 * 3
+    assert sum(dict(layout.LOOP_BLOCK).values()) == widths["translational"]
+    starts = layout.WORK_START
+    assert [starts[k] for k in ("k1", "k2", "k3", "k4")] == [
+        starts["k1"] + 16 * i for i in range(4)
+    ]
+    ends = sorted((starts[n], starts[n] + w) for n, w in layout.WORK_ROW)
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(ends))  # no gap, no overlap
+    assert layout.WORK_WIDTH % 8 == 0
+    assert ends[-1][1] <= layout.WORK_WIDTH < ends[-1][1] + 8
+    assert (layout.X_ANGLES, layout.X_ROTORS, layout.W_DISTURBANCE) == (6, 12, 4)
+
+
+def test_pack_runs_fills_each_named_field_from_the_scenario():
+    from rpfc import paper_scenario
+    from rpfc.sim.designs import flight_packs
+    from rpfc.sim.packing import RunInputs, pack_runs
+
+    s = paper_scenario("rpfc", 3)
+    ins, errors = pack_runs([ValueError("bad run"), s])
+    assert errors == ["bad run", None]
+    assert set(RunInputs._fields) >= {"Kx", "S", "Bm", "opts", "K", "dt"}
+    gt, gr, mt, mr = flight_packs(s)
+    for j, (g, lim) in enumerate(((gt, mt), (gr, mr))):
+        np.testing.assert_array_equal(ins.Kx[1, j], g.Kx)
+        np.testing.assert_array_equal(ins.Ks[1, j], g.Ksigma)
+        np.testing.assert_array_equal(ins.Bm[1, j], g.SB)
+        assert ins.lim[1, j] == lim.limited
+    assert ins.K.tolist() == [1, 10_001]  # the failed row is a one-sample placeholder
+    assert ins.dt[1] == s.simulation.dt
+    np.testing.assert_array_equal(ins.pp[1], s.plant_vehicle.as_vector())
+    sub = ins.rows(np.array([1]))
+    assert isinstance(sub, RunInputs)
+    assert sub.K.tolist() == [10_001]
