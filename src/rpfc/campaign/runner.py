@@ -85,12 +85,13 @@ def _jsonable(v: Any) -> Any:
 
 
 def compute_chunk(
-    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None, maths: str = "ieee"
+    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None, maths: str = "vector"
 ) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
 
     ``maths`` chooses the kernel's special functions (:func:`~rpfc.campaign.fly_batch`):
-    the IEEE library ("ieee", the reference) or the vector ones ("vector").
+    the vector ones (default: faster, each within 1 ulp of the library, every metric
+    within 1e-9 of the IEEE kernel's) or the IEEE library ("ieee", the reference).
 
     Examples
     --------
@@ -228,7 +229,7 @@ def run_campaign(
     on_chunk: Callable[[int, int], None] | None = None,
     connect_timeout: float = DASK_CONNECT_TIMEOUT,
     worker_wait: float = DASK_WORKER_WAIT,
-    maths: str = "ieee",
+    maths: str = "vector",
 ) -> CampaignResult:
     """Run (or resume) a campaign into ``out_dir``.
 
@@ -256,9 +257,10 @@ def run_campaign(
         Seconds to wait for ``scheduler`` to answer (s).
     worker_wait : float
         Seconds a Dask cluster may have no worker before the campaign stops (s).
-    maths : {"ieee", "vector"}
-        The kernel's special functions (:func:`~rpfc.campaign.fly_batch`), recorded in
-        the manifest (a resumed campaign keeps them).
+    maths : {"vector", "ieee"}
+        The kernel's special functions (:func:`~rpfc.campaign.fly_batch`): the vector
+        ones (default) or the IEEE library; recorded in the manifest (a resumed campaign
+        must use the same).
 
     Raises
     ------
