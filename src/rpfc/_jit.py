@@ -97,10 +97,21 @@ def _vector_math() -> types.ModuleType:
         for name in dir(math):
             if not name.startswith("_"):
                 setattr(mod, name, getattr(math, name))
-        for fn in _vecmath.FUNCTIONS:
-            setattr(mod, fn.__name__, jitted(fn))
+        for fn in _vecmath.FUNCTIONS:  # compiled once each, called (not inlined in IR)
+            setattr(mod, fn.__name__, _called(fn))
         _VECTOR_MATH.append(mod)
     return _VECTOR_MATH[0]
+
+
+def _called(fn: Callable[..., Any]) -> Any:
+    """``fn`` compiled on its own (its helpers inlined into it), for kernels to call: a
+    function inlined at every call site of a large kernel multiplies its compile time."""
+    if not HAVE_NUMBA:
+        return fn
+    key = (id(fn), "called")
+    if key not in _INLINED:
+        _INLINED[key] = numba.njit(cache=True, nogil=True, error_model="numpy")(_rebound(fn))
+    return _INLINED[key]
 
 
 def vector_function(name: str) -> Any:

@@ -1,10 +1,11 @@
-"""Accurate special functions that compile to inline, vectorisable code (no library call).
+"""Accurate special functions that compile to straight-line, vectorisable code.
 
 The compiled campaign kernels can be built with these in place of the IEEE library's
 ``sin``, ``cos``, ``asin`` and ``atan`` (:func:`rpfc._jit.njit` with ``maths="vector"``
-puts :data:`FUNCTIONS` in place of the ``math`` module's). A library call costs 9-11 ns
-and stops LLVM from vectorising the loop around it; these are straight-line polynomial
-code (in a loop over an array without the library fallback, about 1 ns a value).
+puts :data:`FUNCTIONS` in place of the ``math`` module's; each is compiled once and
+called by the kernels, its helpers inlined into it). A library call costs 9-11 ns and
+stops LLVM from vectorising the loop around it; these are polynomial code (in a loop
+over an array without the library fallback, about 1 ns a value).
 
 - ``sin``, ``cos``: the argument is reduced to ``[-pi/4, pi/4]`` without
   branches by a three-part Cody-Waite reduction for ``|x| < 1e5`` (the reduced argument
