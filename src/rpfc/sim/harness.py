@@ -34,6 +34,9 @@ from rpfc.sim.layout import (
     REC_TRANSLATIONAL_SIGMA,
     REC_TRANSLATIONAL_U0,
     REC_TRANSLATIONAL_U1,
+    X_ANGLES,
+    X_POSITION,
+    X_ROTORS,
 )
 from rpfc.sim.result import FlightStatus
 
@@ -63,7 +66,7 @@ def command_queue(opts: FloatArray, x0: FloatArray) -> FloatArray:
     queue = np.empty((int(opts[OPT_DELAY_STEPS]) + 1, 4))
     for j in range(queue.shape[0]):
         for i in range(4):
-            queue[j, i] = x0[12 + i]
+            queue[j, i] = x0[X_ROTORS + i]
     return queue
 
 
@@ -100,7 +103,8 @@ def actuate_into(
 @jitable
 def tilt_count_after(x: FloatArray, opts: FloatArray, count: int) -> int:
     """Consecutive samples with |roll| or |pitch| beyond the tilt limit, after ``x``."""
-    if abs(x[6]) > opts[OPT_TILT] or abs(x[7]) > opts[OPT_TILT]:
+    roll, pitch = x[X_ANGLES], x[X_ANGLES + 1]
+    if abs(roll) > opts[OPT_TILT] or abs(pitch) > opts[OPT_TILT]:
         return count + 1
     return 0
 
@@ -112,11 +116,12 @@ def status_code(x: FloatArray, opts: FloatArray, tilt_count: int) -> int:
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):
             return NON_FINITE
-    if abs(x[7]) >= opts[OPT_ATTITUDE_SINGULAR]:
+    if abs(x[X_ANGLES + 1]) >= opts[OPT_ATTITUDE_SINGULAR]:
         return ATTITUDE_SINGULAR
     if tilt_count >= opts[OPT_TILT_STEPS]:
         return TILT_EXCEEDED
-    if math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) > opts[OPT_POSITION]:
+    px, py, pz = x[X_POSITION], x[X_POSITION + 1], x[X_POSITION + 2]
+    if math.sqrt(px * px + py * py + pz * pz) > opts[OPT_POSITION]:
         return POSITION_DIVERGED
     return OK
 
@@ -168,12 +173,12 @@ def metrics_sample_into(
     ((rad/s)^2; MSV before the division by the samples) and the largest |O_i| (rad/s),
     from the command ``zeta_c``, the attitude command ``eta_c`` and the state ``x``."""
     for i in range(3):
-        e = zeta_c[i] - x[i]
+        e = zeta_c[i] - x[X_POSITION + i]
         metrics[MET_ISE + i] += e * e
-        e = eta_c[i] - x[6 + i]
+        e = eta_c[i] - x[X_ANGLES + i]
         metrics[MET_ISE + 3 + i] += e * e
     for i in range(4):
-        o = x[12 + i]
+        o = x[X_ROTORS + i]
         metrics[MET_MSV + i] += o * o
         if abs(o) > metrics[MET_MAX_ROTOR_SPEED]:
             metrics[MET_MAX_ROTOR_SPEED] = abs(o)
