@@ -13,13 +13,25 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import importlib.util
+import math
 import os
 import types
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["HAVE_NUMBA", "CompileTime", "available", "compile_timer", "jitable", "jitted", "njit"]
+__all__ = [
+    "HAVE_NUMBA",
+    "MATHS",
+    "CompileTime",
+    "available",
+    "compile_timer",
+    "jitable",
+    "jitted",
+    "njit",
+    "vector_function",
+    "with_globals",
+]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -29,7 +41,11 @@ F = TypeVar("F", bound=Callable[..., Any])
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 _JITABLE: dict[int, Callable[..., Any]] = {}  # id -> helper (the reference keeps the id)
-_INLINED: dict[int, Any] = {}  # id -> its inlined dispatcher
+_INLINED: dict[tuple[int, str], Any] = {}  # (id, maths) -> its inlined dispatcher
+#: The special functions a kernel may be compiled with: the IEEE library ("ieee", the
+#: default and the reference) or the inline, vectorisable ones of :mod:`rpfc._vecmath`
+#: ("vector", at most 1 ulp from the library).
+MATHS = ("ieee", "vector")
 
 
 class CompileTime:
@@ -99,37 +115,86 @@ def jitable(fn: F) -> F:
     return fn
 
 
-def _rebound(fn: Callable[..., Any]) -> Callable[..., Any]:
+def _rebound(fn: Callable[..., Any], maths: str = "ieee") -> Callable[..., Any]:
     """A copy of ``fn`` whose global names of :func:`jitable` helpers refer to their
-    compiled, inlined versions (the plain module keeps the plain functions)."""
+    compiled, inlined versions (the plain module keeps the plain functions); with
+    ``maths="vector"`` its global ``math`` is :func:`rpfc._vecmath.VECTOR_MATH`."""
     code = fn.__code__
-    names = {n for n in code.co_names if id(fn.__globals__.get(n)) in _JITABLE}
-    if not names:
+    names = {
+        n
+        for n in code.co_names
+        if id(fn.__globals__.get(n)) in _JITABLE and fn.__globals__.get(n) is not fn
+    }
+    swap = maths == "vector" and "math" in code.co_names and fn.__globals__.get("math") is math
+    if not names and not swap:
         return fn
     g = dict(fn.__globals__)
     for n in names:
-        g[n] = jitted(g[n])
+        g[n] = jitted(g[n], maths)
+    if swap:
+        g["math"] = _vector_math()
     copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__, fn.__closure__)
     copy.__qualname__, copy.__doc__ = fn.__qualname__, fn.__doc__
     copy.__module__ = fn.__module__
     return copy
 
 
-def jitted(fn: Callable[..., Any]) -> Any:
-    """The compiled version of a helper, inlined into its callers (``fn`` without numba).
+_VECTOR_MATH: list[types.ModuleType] = []
 
-    One dispatcher per function, so cache entries cannot collide.
+
+def _vector_math() -> types.ModuleType:
+    """A stand-in for the ``math`` module: the library's functions, with the compiled,
+    inlined ones of :mod:`rpfc._vecmath` in place of sin, cos, atan and asin (made once)."""
+    if not _VECTOR_MATH:
+        from rpfc import _vecmath
+
+        for helper in _vecmath.HELPERS:
+            jitable(helper)
+        mod = types.ModuleType("rpfc_vector_math")
+        for name in dir(math):
+            if not name.startswith("_"):
+                setattr(mod, name, getattr(math, name))
+        for fn in _vecmath.FUNCTIONS:  # compiled once each, called (not inlined in IR)
+            setattr(mod, fn.__name__, _called(fn))
+        _VECTOR_MATH.append(mod)
+    return _VECTOR_MATH[0]
+
+
+def _called(fn: Callable[..., Any]) -> Any:
+    """``fn`` compiled on its own (its helpers inlined into it), for kernels to call: a
+    function inlined at every call site of a large kernel multiplies its compile time."""
+    if not HAVE_NUMBA:
+        return fn
+    key = (id(fn), "called")
+    if key not in _INLINED:
+        import numba
+
+        _INLINED[key] = numba.njit(cache=True, nogil=True, error_model="numpy")(_rebound(fn))
+    return _INLINED[key]
+
+
+def vector_function(name: str) -> Any:
+    """The compiled vector special function ``name`` ("sin", "cos", "atan", "asin")."""
+    return getattr(_vector_math(), name)
+
+
+def jitted(fn: Callable[..., Any], maths: str = "ieee") -> Any:
+    """The compiled version of a helper, inlined into its callers (``fn`` without numba),
+    with the special functions ``maths`` (:data:`MATHS`).
+
+    One dispatcher per function and maths, so cache entries cannot collide.
     """
     if not HAVE_NUMBA:
         return fn
-    if id(fn) not in _INLINED:
+    key = (id(fn), maths)
+    if key not in _INLINED:
         _JITABLE.setdefault(id(fn), fn)
         import numba
 
-        _INLINED[id(fn)] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
-            _rebound(fn)
+        _INLINED[key] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
+            _rebound(fn, maths)
         )
-    return _INLINED[id(fn)]
+    return _INLINED[key]
 
 
 def njit(
@@ -140,6 +205,7 @@ def njit(
     variant: str = "",
     constants: dict[str, Any] | None = None,
     refcounts: bool | None = None,
+    maths: str = "ieee",
 ) -> Any:
     """``numba.njit`` with the package's options (cached on disk), or ``fn`` itself
     without numba. Only module-level functions are passed here, never closures built by
@@ -154,15 +220,19 @@ def njit(
     numba otherwise counts references to every array view it creates, an atomic
     operation each (measured: a third of a flight kernel's time). Left at None, a
     function called from such a kernel inherits the caller's setting; ``True`` keeps the
-    counting (and allocation) in a function called from one.
+    counting (and allocation) in a function called from one. ``maths="vector"`` compiles
+    ``fn`` and the helpers it inlines with the special functions of :mod:`rpfc._vecmath`
+    (a variant: it needs a variant name).
     """
-    if bool(variant) != bool(constants):
-        raise ValueError("a variant needs its constants, and constants a variant name")
+    if bool(variant) != bool(constants or maths != "ieee"):
+        raise ValueError("a variant needs its constants or maths, and those a variant name")
+    if maths not in MATHS:
+        raise ValueError(f"maths must be one of {MATHS}, got {maths!r}")
     if not HAVE_NUMBA:
         return _with_constants(fn, fn, variant, constants) if variant else fn
     if inline:
-        return jitted(fn)
-    target = _rebound(fn)
+        return jitted(fn, maths)
+    target = _rebound(fn, maths)
     if variant:
         target = _with_constants(fn, target, variant, constants)
     options: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
@@ -172,7 +242,7 @@ def njit(
         options["_nrt"] = refcounts
     import numba
 
-    return _stamp_helpers(numba.njit(**options)(target), fn)
+    return _stamp_helpers(numba.njit(**options)(target), target)
 
 
 def _with_constants(
@@ -188,6 +258,16 @@ def _with_constants(
     return copy
 
 
+def with_globals(fn: F, names: dict[str, Any]) -> F:
+    """A plain-Python copy of ``fn`` whose module-level ``names`` take the given values
+    (the Python engine runs a compiled schedule with some of its parts replaced)."""
+    g = dict(fn.__globals__)
+    g.update(names)
+    copy = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    copy.__qualname__, copy.__doc__, copy.__module__ = fn.__qualname__, fn.__doc__, fn.__module__
+    return copy  # type: ignore[return-value]
+
+
 def _helper_sources(fn: Callable[..., Any]) -> str:
     """SHA-256 of the source files of the :func:`jitable` helpers ``fn`` reaches (calls by
     their global names, and those they call, ...): the same set in every process."""
@@ -198,6 +278,9 @@ def _helper_sources(fn: Callable[..., Any]) -> str:
         f = todo.pop()
         for name in f.__code__.co_names:
             h: Any = f.__globals__.get(name)
+            if _VECTOR_MATH and h is _VECTOR_MATH[0]:  # the vector special functions
+                files.add(str(Path(__file__).with_name("_vecmath.py")))
+                continue
             if hasattr(h, "py_func") and hasattr(h, "signatures"):
                 h = h.py_func  # another compiled kernel: its code is linked into this one
             elif id(h) not in _JITABLE:
