@@ -64,16 +64,25 @@ def _builtin() -> Scenario:
     )
 
 
-@pytest.mark.parametrize("engine", ["python", "compiled"])
-def test_user_command_and_disturbance_fly_as_the_builtin_ones(engine):
+def test_user_command_and_disturbance_fly_as_the_builtin_ones():
     user = _builtin().replace(command=Step(), disturbance=Push())
     assert isinstance(user.command, UserCommand)
     assert isinstance(user.disturbance, UserDisturbance)
-    r = rpfc.simulate(user, engine=engine)
-    _same(r, rpfc.simulate(_builtin(), engine=engine))
-    assert r.engine == engine
+    r = rpfc.simulate(user, engine="python")
+    _same(r, rpfc.simulate(_builtin(), engine="python"))
+    assert r.engine == "python"
     assert r.state[-1, 0] > 0.01  # the push and the step act (north)
     assert user.to_dict()["command"]["kind"] == "custom"
+    # the compiled engine generates the signals in the kernel from declared parameters:
+    # it refuses a user's object, naming it; "auto" flies it on Python with the reason
+    with pytest.raises(SimulationError, match="custom commands"):
+        rpfc.simulate(user, engine="compiled")
+    with pytest.raises(SimulationError, match="custom disturbances"):
+        rpfc.simulate(_builtin().replace(disturbance=Push()), engine="compiled")
+    auto = rpfc.simulate(user)
+    assert auto.engine == "python"
+    assert any("custom commands" in note for note in auto.notes)
+    _same(auto, r)
 
 
 def test_builtin_component_objects_become_their_tables():
@@ -154,7 +163,7 @@ def test_the_guide_example_flies():
     scope: dict = {}
     exec(compile(code, "simulate.md", "exec"), scope)
     r = scope["r"]
-    assert r.engine == "compiled"
+    assert r.engine == "python"  # a user's command flies on the Python engine
     assert r.status.value == "ok"
     assert r.state[-1, 2] < -3.0  # climbed (NED: up is negative) toward -5 m at 10 s
     assert r.state[-1, 0] > 0.0  # pushed north
