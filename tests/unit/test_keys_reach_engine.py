@@ -17,6 +17,7 @@ Which keys each kind reads is taken from the declarations (``COMMAND_KEYS``,
 from __future__ import annotations
 
 import copy
+import json
 from typing import Any
 
 import numpy as np
@@ -199,7 +200,19 @@ def test_every_declared_key_is_flown_or_declared_not_flown() -> None:
     assert declared - set(NOT_FLOWN) == flown
 
 
+_FLOWN: dict[tuple[str, str], tuple[Any, ...]] = {}
+
+
 def _flight(tree: dict[str, Any], engine: str) -> tuple[Any, ...]:
+    """The flight of ``tree`` on ``engine``; the unperturbed trees recur, so each distinct
+    tree is flown once per engine."""
+    key = (json.dumps(tree, sort_keys=True, default=repr), engine)
+    if key not in _FLOWN:
+        _FLOWN[key] = _fly(tree, engine)
+    return _FLOWN[key]
+
+
+def _fly(tree: dict[str, Any], engine: str) -> tuple[Any, ...]:
     r = simulate(load_scenario(tree), engine=engine)
     loops = [a for name in sorted(r.loops) for _, a in sorted(r.loops[name].items())]
     return r.status.value, r.state, r.rotor_command, *loops
