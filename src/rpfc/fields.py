@@ -37,7 +37,6 @@ __all__ = [
     "Matrix3x6",
     "Number",
     "OneOf",
-    "Points",
     "PositiveVec3",
     "Text",
     "Vec3",
@@ -123,8 +122,6 @@ PositiveVec3 = Annotated[
     ],
     BeforeValidator(length_check(3, "a list of 3 positive numbers")),
 ]
-#: A non-empty list of integers (coincidence points, samples).
-Points = Annotated[tuple[Integer, ...], Field(min_length=1)]
 
 
 def _matrix_check(rows: int, cols: int) -> Callable[[Any], Any]:

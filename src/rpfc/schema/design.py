@@ -27,7 +27,8 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Strict, Tag
 from pydantic_core import PydanticCustomError
 
-from rpfc.control.rpfc import SIGMA_REFERENCES
+from rpfc.control import keys
+from rpfc.control.keys import SamplePoints, SecondPoints, SigmaReference, TimeConstant
 from rpfc.fields import Finite, Matrix, Number, OneOf, key
 
 __all__ = ["DESIGN_TAGS", "DesignFile", "PFCTable", "RPFCTable", "SimulationTable"]
@@ -89,12 +90,6 @@ Switching = Annotated[
 ]
 
 
-#: Coincidence points in samples: positive integers (their order is checked by the design).
-Points = Annotated[tuple[Annotated[int, Strict(), Field(ge=1)], ...], Field(min_length=1)]
-#: Coincidence points in seconds (each on a sample: a multiple of dt).
-Times = Annotated[
-    tuple[Annotated[float, Strict(), Field(gt=0, allow_inf_nan=False)], ...], Field(min_length=1)
-]
 #: A sliding pole: real, inside the unit circle.
 Pole = Annotated[float, Strict(), Field(gt=-1, lt=1, allow_inf_nan=False)]
 
@@ -133,20 +128,14 @@ class PFCTable(BaseModel):
         extra="forbid", frozen=True, json_schema_extra=_either("coincidence_points")
     )
     kind: Literal["pfc"] = key("the controller: pfc or rpfc", default="pfc")
-    coincidence_points: Points | None = key(
-        "coincidence points; their number is the number of basis functions "
-        "(give these or coincidence_times)",
-        units="samples",
-        default=None,
-    )
-    coincidence_times: Times | None = key(
-        "the coincidence points in seconds instead, each a multiple of plant.dt",
+    coincidence_points: SamplePoints | None = key(*keys.COINCIDENCE_POINTS, default=None)
+    coincidence_times: SecondPoints | None = key(
+        "the coincidence points in seconds instead of coincidence_points (give one of the "
+        "two), each a multiple of plant.dt",
         units="s",
         default=None,
     )
-    time_constant: Finite = key(
-        meaning="T, the reference trajectory's time constant", units="s", gt=0
-    )
+    time_constant: TimeConstant = key(*keys.TIME_CONSTANT)
 
     @pydantic.model_validator(mode="after")
     def _points_or_times(self) -> Any:
@@ -165,27 +154,18 @@ class RPFCTable(PFCTable):
         json_schema_extra=_either("coincidence_points", "sigma_coincidence_points"),
     )
     kind: Literal["rpfc"] = key(meaning="the controller: pfc or rpfc")  # type: ignore[assignment]
-    switching_matrix: Switching = key(
-        meaning="S (m x n) as a list of rows, or "
-        '{method = "place", poles = [...]} or '
-        '{method = "lq"}'
+    switching_matrix: Switching = key(*keys.SWITCHING_MATRIX)
+    sigma_coincidence_points: SamplePoints | None = key(
+        *keys.SIGMA_COINCIDENCE_POINTS, default=None
     )
-    sigma_coincidence_points: Points | None = key(
-        "coincidence points of the sigma law (give these or sigma_coincidence_times)",
-        units="samples",
-        default=None,
-    )
-    sigma_coincidence_times: Times | None = key(
-        "the sigma coincidence points in seconds instead, each a multiple of plant.dt",
+    sigma_coincidence_times: SecondPoints | None = key(
+        "the sigma coincidence points in seconds instead of sigma_coincidence_points (give "
+        "one of the two), each a multiple of plant.dt",
         units="s",
         default=None,
     )
-    sigma_time_constant: Finite = key(
-        meaning="T_sigma, the time constant of sigma's reference", units="s", gt=0
-    )
-    sigma_reference: Annotated[str, OneOf(SIGMA_REFERENCES)] = key(
-        "reading of sigma's reference (eq. 44)", default="decay"
-    )
+    sigma_time_constant: TimeConstant = key(*keys.SIGMA_TIME_CONSTANT)
+    sigma_reference: SigmaReference = key(*keys.SIGMA_REFERENCE, default="decay")
 
 
 def _kind_tag(value: Any) -> str:

@@ -62,7 +62,7 @@ def _loops(schema: dict[str, Any]) -> None:
             prop = d["properties"][name]
             prop.pop("default", None)
             prop.pop("x-default", None)
-            if value is None:
+            if value is None and name == "input_bound":
                 prop["x-default"] = "input_weight_fraction * M g"
             elif isinstance(value, float) and not math.isfinite(value):
                 prop["x-default"] = repr(value)

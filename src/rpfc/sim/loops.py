@@ -10,21 +10,13 @@ from typing import TYPE_CHECKING, Annotated, Any
 import numpy as np
 from pydantic import BeforeValidator, ValidatorFunctionWrapHandler, WrapValidator
 
-from rpfc.control.constraints import ANTI_WINDUP_MODES
+from rpfc.control import keys
+from rpfc.control.keys import AntiWindup, SamplePoints, SigmaReference, TimeConstant
 from rpfc.control.law import LoopDesign, LoopLaw
 from rpfc.control.pfc import PFCDesign, design_pfc
-from rpfc.control.rpfc import SIGMA_REFERENCES, RPFCDesign, design_rpfc
+from rpfc.control.rpfc import RPFCDesign, design_rpfc
 from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
-from rpfc.fields import (
-    Integer,
-    Matrix3x6,
-    Number,
-    OneOf,
-    Points,
-    declared,
-    key,
-    length_check,
-)
+from rpfc.fields import Integer, Matrix3x6, Number, OneOf, declared, key, length_check
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
@@ -141,32 +133,28 @@ class LoopSettings:
     >>> weight = 0.5 * 9.80665  # M g, N
     >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational", weight)).__name__
     'PIDDesign'
-    >>> LoopSettings((80, 90, 150), -1.0).design(model, "pfc", "translational")
+    >>> LoopSettings((90, 80, 150), 0.2).design(model, "pfc", "translational")
     Traceback (most recent call last):
     ...
-    rpfc.errors.ScenarioError: controller.translational: time_constant must be a positive ...
+    rpfc.errors.ScenarioError: controller.translational: coincidence_points must be strictly ...
+    >>> LoopSettings((80, 90, 150), -1.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: loop.time_constant must be positive (s), got -1.0
     >>> LoopSettings((80, 90, 150), True)
     Traceback (most recent call last):
     ...
     rpfc.errors.ScenarioError: loop.time_constant must be a number (s), got True
     """
 
-    coincidence_points: Points = key(meaning="coincidence points of the PFC law", units="samples")
-    time_constant: Number = key(meaning="T, the reference trajectory's time constant", units="s")
-    switching_matrix: Matrix3x6 = key(
-        factory=_paper_s,
-        meaning="S, the switching matrix of the sliding surface sigma = S x (RPFC, ISMC)",
+    coincidence_points: SamplePoints = key(*keys.COINCIDENCE_POINTS)
+    time_constant: TimeConstant = key(*keys.TIME_CONSTANT)
+    switching_matrix: Matrix3x6 = key(*keys.SWITCHING_MATRIX, factory=_paper_s)
+    sigma_coincidence_points: SamplePoints = key(
+        *keys.SIGMA_COINCIDENCE_POINTS, default=(100, 110, 200)
     )
-    sigma_coincidence_points: Points = key(
-        "coincidence points of the sigma law (RPFC)", "samples", default=(100, 110, 200)
-    )
-    sigma_time_constant: Number = key(
-        "T_sigma, the time constant of sigma's reference (RPFC)", "s", default=0.5
-    )
-    sigma_reference: Annotated[str, OneOf(SIGMA_REFERENCES)] = key(
-        "reading of sigma's reference (eq. 44): decay, printed or zero (the paper preset)",
-        default="zero",
-    )
+    sigma_time_constant: TimeConstant = key(*keys.SIGMA_TIME_CONSTANT, default=0.5)
+    sigma_reference: SigmaReference = key(*keys.SIGMA_REFERENCE, default="zero")
     kind: Annotated[str, OneOf(("", *CONTROLLER_KINDS))] = key(
         "this loop's controller; empty: the [controller] kind", default=""
     )
@@ -196,15 +184,8 @@ class LoopSettings:
         "ISMC reaching rate q (0: 1 / sigma_time_constant)", "1/s", default=0.0, ge=0
     )
 
-    input_limits: tuple[Bounds3, Bounds3] | None = key(
-        "[lower, upper] bounds of the PFC/RPFC input per channel (omitted: none)",
-        "N or N m",
-        default=None,
-    )
-    anti_windup: Annotated[str, OneOf(ANTI_WINDUP_MODES)] = key(
-        "RPFC anti-windup under saturation: none (the paper), applied, conditional or backcalc",
-        default="none",
-    )
+    input_limits: tuple[Bounds3, Bounds3] | None = key(*keys.INPUT_LIMITS, default=None)
+    anti_windup: AntiWindup = key(*keys.ANTI_WINDUP, default="none")
 
     @classmethod
     def paper_translational(cls) -> LoopSettings:
