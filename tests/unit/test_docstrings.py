@@ -42,33 +42,10 @@ CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
 #: Public objects that still miss sections (owned by other parts of the package): the
 #: codes they miss. Fix one and remove it here.
 NOT_YET: dict[str, set[str]] = {
-    "rpfc.analysis.loop.closed_loop_matrices": {"PR01", "RT01"},
-    "rpfc.analysis.loop.to_statespace": {"PR01", "RT01"},
-    "rpfc.analysis.metrics.StepMetrics.to_dict": {"RT01"},
-    "rpfc.analysis.metrics.step_metrics": {"PR01", "RT01"},
-    "rpfc.analysis.result.LinearResult.column": {"PR01", "RT01"},
-    "rpfc.analysis.result.LinearResult.group": {"PR01", "RT01"},
-    "rpfc.analysis.result.LinearResult.metrics_table": {"RT01"},
-    "rpfc.analysis.result.LinearResult.plot": {"PR01", "RT01"},
-    "rpfc.analysis.result.LinearResult.to_arrow": {"RT01"},
-    "rpfc.analysis.result.LinearResult.to_csv": {"PR01", "RT01"},
-    "rpfc.analysis.result.LinearResult.to_dict": {"RT01"},
-    "rpfc.analysis.result.LinearResult.to_pandas": {"RT01"},
-    "rpfc.analysis.robustness.RobustnessReport.bode": {"PR01", "RT01"},
-    "rpfc.analysis.robustness.RobustnessReport.nyquist": {"PR01", "RT01"},
-    "rpfc.analysis.robustness.RobustnessReport.to_dict": {"RT01"},
-    "rpfc.analysis.signals.Ramp": {"PR01"},
-    "rpfc.analysis.signals.Ramp.values": {"PR01", "RT01"},
-    "rpfc.analysis.signals.Sine": {"PR01"},
-    "rpfc.analysis.signals.Sine.values": {"PR01", "RT01"},
-    "rpfc.analysis.signals.Step.values": {"PR01", "RT01"},
     "rpfc.campaign.batch.fly_batch": {"RT01"},
     "rpfc.campaign.runner.CampaignResult": {"PR01"},
     "rpfc.campaign.runner.compute_chunk": {"PR01", "RT01"},
     "rpfc.campaign.runner.run_campaign": {"RT01"},
-    "rpfc.campaign.summary.summarize": {"PR01", "RT01"},
-    "rpfc.control.stability.ClosedLoopReport.gain_norms": {"RT01"},
-    "rpfc.control.stability.ClosedLoopReport.to_dict": {"RT01"},
     "rpfc.quadrotor.cascade.FlightController": {"PR01"},
     "rpfc.quadrotor.cascade.FlightController.reset": {"PR01"},
     "rpfc.quadrotor.cascade.FlightController.step": {"PR01", "RT01"},
@@ -83,9 +60,6 @@ NOT_YET: dict[str, set[str]] = {
     "rpfc.quadrotor.params.QuadrotorParams.as_vector": {"RT01"},
     "rpfc.quadrotor.params.QuadrotorParams.scaled": {"PR01", "RT01"},
     "rpfc.quadrotor.params.QuadrotorParams.to_dict": {"RT01"},
-    "rpfc.tuning.rules.StartingDesign.controller_table": {"RT01"},
-    "rpfc.tuning.rules.starting_design": {"RT01"},
-    "rpfc.tuning.rules.step_fraction_point": {"PR01", "RT01"},
 }
 
 

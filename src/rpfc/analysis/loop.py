@@ -83,6 +83,25 @@ def closed_loop_matrices(
 ) -> ClosedLoopMatrices:
     """The closed loop of a controller on ``plant`` (default: its design model).
 
+    Parameters
+    ----------
+    controller : PFC, RPFC, PFCDesign or RPFCDesign
+        The controller (or its design) whose gains close the loop.
+    plant : DiscreteModel or None, optional
+        The flown plant ``(Ap, Bp, C)``, of the design model's n, m and dt (a model
+        mismatch); None: the design model.
+
+    Returns
+    -------
+    ClosedLoopMatrices
+        ``F, G, H, J`` of the loop on ``[x; z]`` (``x`` alone for PFC), inputs
+        ``[yc; d]``, outputs ``[y; u]``, and the sampling time dt (s).
+
+    Raises
+    ------
+    DesignError
+        ``controller`` is not a PFC/RPFC (or design), or ``plant`` has another shape.
+
     Examples
     --------
     First-order plant ``x+ = 0.5 x + u``, one coincidence point: ``y(k+1) = y + lam (yc - y)``.
@@ -133,6 +152,24 @@ def to_statespace(controller: object, plant: DiscreteModel | None = None) -> Any
 
     Inputs ``yc[i]`` (command) and ``disturbance[i]`` (input-matched, added to the
     plant input); outputs ``y[i]`` (plant output) and ``u[i]`` (controller input).
+
+    Parameters
+    ----------
+    controller : PFC, RPFC, PFCDesign or RPFCDesign
+        The controller (or its design) whose gains close the loop.
+    plant : DiscreteModel or None, optional
+        The flown plant, of the design model's n, m and dt; None: the design model.
+
+    Returns
+    -------
+    control.StateSpace
+        The discrete closed loop (:func:`closed_loop_matrices`), sampling time dt (s),
+        with labelled inputs, outputs and states (``x[i]``, then ``z[i]`` for RPFC).
+
+    Raises
+    ------
+    DesignError
+        python-control is not installed, or as :func:`closed_loop_matrices`.
 
     Examples
     --------

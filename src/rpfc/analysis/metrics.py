@@ -115,7 +115,14 @@ class StepMetrics:
     peak_input: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary (None for a metric that does not apply or overflowed)."""
+        """A JSON-ready dictionary (None for a metric that does not apply or overflowed).
+
+        Returns
+        -------
+        dict
+            Each attribute by name, in the units listed above; a non-finite value
+            (a diverging loop) becomes None.
+        """
         return {k: _finite(v) for k, v in asdict(self).items()}
 
 
@@ -164,8 +171,27 @@ def step_metrics(
     u: FloatArray,
     setpoint_y: FloatArray | None = None,
 ) -> StepMetrics:
-    """Metrics of one channel: sample times ``t`` (s), output ``y``, command ``yc``, input
-    ``u``; ``setpoint_y`` the output of the same run without disturbances (default ``y``).
+    """Setpoint metrics and costs of one channel of a run (module docstring).
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, s (evenly spaced; ``dt = t[1] - t[0]``).
+    y : ndarray, shape (N,)
+        The output, output units.
+    yc : ndarray, shape (N,)
+        The command, output units; the step measured is its last change.
+    u : ndarray, shape (N,)
+        The controller input of the same channel, input units.
+    setpoint_y : ndarray, shape (N,), or None, optional
+        The output of the same run without disturbances, on which the step metrics are
+        measured; None: ``y``.
+
+    Returns
+    -------
+    StepMetrics
+        Rise and settling times (s), overshoot and undershoot (%), peak, final value and
+        steady-state error (output units), and the costs over the whole run.
 
     Examples
     --------

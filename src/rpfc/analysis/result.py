@@ -111,7 +111,23 @@ class LinearResult:
         return self.columns["t"]
 
     def column(self, name: str) -> FloatArray:
-        """One column by name (``"y[0]"``, ...); DesignError naming the known ones."""
+        """One column by name.
+
+        Parameters
+        ----------
+        name : str
+            A column name (``"t"``, ``"y[0]"``, ``"u[1]"``, ...; :attr:`names`).
+
+        Returns
+        -------
+        ndarray, shape (samples,)
+            Its values, one per sample, in the column's units (see ``columns``).
+
+        Raises
+        ------
+        DesignError
+            No such column, naming the known ones.
+        """
         try:
             return self.columns[name]
         except KeyError:
@@ -120,14 +136,38 @@ class LinearResult:
             ) from None
 
     def group(self, name: str) -> FloatArray:
-        """All channels of a signal (``"y"``, ``"u"``, ...), shape (samples, channels)."""
+        """All channels of a signal, side by side.
+
+        Parameters
+        ----------
+        name : str
+            A signal name without its channel index (``"y"``, ``"u"``, ``"x"``, ...).
+
+        Returns
+        -------
+        ndarray, shape (samples, channels)
+            Columns ``name[0]``, ``name[1]``, ... in order, in the signal's units.
+
+        Raises
+        ------
+        DesignError
+            No column of that signal, naming the known ones.
+        """
         keys = [k for k in self.columns if k.startswith(f"{name}[")]
         if not keys:
             raise DesignError(f"no signal {name!r}; the columns are {', '.join(self.columns)}")
         return np.column_stack([self.columns[k] for k in keys])
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary: kind, dt, status, metrics per channel and the columns."""
+        """A JSON-ready dictionary.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``dt`` (s), ``status``, ``message``, ``metrics`` and
+            ``disturbance`` (one dict per channel, :meth:`StepMetrics.to_dict`; None
+            without a disturbance) and ``columns`` (name to list of floats).
+        """
         return {
             "kind": self.kind,
             "dt": self.dt,
@@ -139,17 +179,40 @@ class LinearResult:
         }
 
     def to_arrow(self) -> Any:
-        """The columns as a :class:`pyarrow.Table`."""
+        """The columns as a :class:`pyarrow.Table`.
+
+        Returns
+        -------
+        pyarrow.Table
+            One float64 column per entry of ``columns``, one row per sample.
+        """
         import pyarrow as pa
 
         return pa.table(self.columns)
 
     def to_pandas(self) -> Any:
-        """The columns as a :class:`pandas.DataFrame` (needs pandas installed)."""
+        """The columns as a :class:`pandas.DataFrame` (needs pandas installed).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per entry of ``columns``, one row per sample.
+        """
         return self.to_arrow().to_pandas()
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the columns as CSV (header row, one row per sample), atomically."""
+        """Write the columns as CSV (header row, one row per sample), atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (replaced whole or left untouched).
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.names)
@@ -159,7 +222,14 @@ class LinearResult:
     def metrics_table(self) -> str:
         """The metrics as aligned text, one column per channel: the setpoint response
         (without the disturbances), the costs of the whole run and, with a disturbance,
-        its rejection."""
+        its rejection.
+
+        Returns
+        -------
+        str
+            One row per metric (units in brackets), one column per channel; ``-`` for a
+            metric that does not apply.
+        """
         setpoint = [
             ("rise time 10-90 %", "rise_time", "s"),
             ("settling time 2 %", "settling_time", "s"),
@@ -208,7 +278,18 @@ class LinearResult:
     def plot(self, path: str | Path | None = None, *, title: str | None = None) -> Any:
         """Outputs and commands, inputs (u0 and u1 for RPFC) and sigma over time.
 
-        Returns the matplotlib Figure; with ``path`` it is also saved (PNG, SVG, PDF).
+        Parameters
+        ----------
+        path : str or Path or None, optional
+            Also save the figure there, atomically (PNG, SVG or PDF by the suffix; no
+            suffix: PNG); None: only return it.
+        title : str or None, optional
+            The figure's title (None: the controller kind and the run's status).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
         """
         from rpfc.analysis.plots import plot_result
 

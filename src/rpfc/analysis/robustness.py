@@ -143,7 +143,17 @@ class RobustnessReport:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary (``None`` for an infinite margin; every margin None and
-        ``margins_meaningful`` false unless the loop is STABLE)."""
+        ``margins_meaningful`` false unless the loop is STABLE).
+
+        Returns
+        -------
+        dict
+            ``verdict``, ``spectral_radius``, ``margins_meaningful``, the peaks ``Ms`` and
+            ``Mt``, the disk margin (its gain margin in dB, phase margin in deg) and
+            ``channels``: per loop-broken channel the gain margins (dB), phase margin
+            (deg), delay margin (s and samples), stability margin, crossover frequencies
+            (rad/s) and disk margins.
+        """
 
         def num(v: float | None) -> float | None:
             if not self.meaningful:
@@ -216,13 +226,38 @@ class RobustnessReport:
         return "\n".join(lines)
 
     def bode(self, path: Any = None) -> Any:
-        """Bode figure of each channel's loop and sigma_max of S and T (:mod:`.plots`)."""
+        """Bode figure of each channel's loop and sigma_max of S and T.
+
+        Parameters
+        ----------
+        path : str or Path or None, optional
+            Also save the figure there, atomically (the format by the suffix, default
+            PNG); None: only return it.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Magnitude (dB) and phase (deg) of each ``L_i`` and the largest singular
+            values of S and T against frequency (rad/s), up to the Nyquist frequency.
+        """
         from rpfc.analysis.robustness_plots import bode_figure
 
         return bode_figure(self, path)
 
     def nyquist(self, path: Any = None) -> Any:
-        """Nyquist figure of each channel's loop with the -1 point and the unit circle."""
+        """Nyquist figure of each channel's loop with the -1 point and the unit circle.
+
+        Parameters
+        ----------
+        path : str or Path or None, optional
+            Also save the figure there, atomically (the format by the suffix, default
+            PNG); None: only return it.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Each ``L_i`` in the complex plane, zoomed to ``|L| <= 4``.
+        """
         from rpfc.analysis.robustness_plots import nyquist_figure
 
         return nyquist_figure(self, path)

@@ -40,14 +40,40 @@ class Step:
     at: float = 0.0
 
     def values(self, t: FloatArray, m: int) -> FloatArray:
-        """Samples at ``t``, shape (K, m)."""
+        """Samples at ``t``, shape (K, m).
+
+        Parameters
+        ----------
+        t : ndarray, shape (K,)
+            Sample times, s.
+        m : int
+            Number of channels.
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            ``amplitude`` per channel where ``t >= at``, else 0, in the unit of the signal.
+
+        Raises
+        ------
+        DesignError
+            ``amplitude`` is neither one number nor ``m`` finite numbers.
+        """
         a = _per_channel(self.amplitude, m, "amplitude")
         return np.where((t >= self.at - 1e-12)[:, None], a[None, :], 0.0)
 
 
 @dataclass(frozen=True)
 class Ramp:
-    """``slope (t - at)`` from ``at`` seconds on (0 before); ``slope`` in unit/s.
+    """``slope (t - at)`` from ``at`` seconds on (0 before).
+
+    Parameters
+    ----------
+    slope : float or sequence of float
+        Rate per channel (a scalar applies to every channel), in the unit of the signal
+        per s.
+    at : float
+        Start time, s.
 
     Examples
     --------
@@ -59,14 +85,42 @@ class Ramp:
     at: float = 0.0
 
     def values(self, t: FloatArray, m: int) -> FloatArray:
-        """Samples at ``t``, shape (K, m)."""
+        """Samples at ``t``, shape (K, m).
+
+        Parameters
+        ----------
+        t : ndarray, shape (K,)
+            Sample times, s.
+        m : int
+            Number of channels.
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            ``slope * max(t - at, 0)`` per channel, in the unit of the signal.
+
+        Raises
+        ------
+        DesignError
+            ``slope`` is neither one number nor ``m`` finite numbers.
+        """
         s = _per_channel(self.slope, m, "slope")
         return np.maximum(t - self.at, 0.0)[:, None] * s[None, :]
 
 
 @dataclass(frozen=True)
 class Sine:
-    """``amplitude sin(2 pi frequency t + phase)``; ``frequency`` in Hz, ``phase`` in rad.
+    """``amplitude sin(2 pi frequency t + phase)``, from ``t = 0``.
+
+    Parameters
+    ----------
+    amplitude : float or sequence of float
+        Amplitude per channel (a scalar applies to every channel), in the unit of the
+        signal.
+    frequency : float
+        Frequency, Hz.
+    phase : float
+        Phase at ``t = 0``, rad.
 
     Examples
     --------
@@ -79,7 +133,25 @@ class Sine:
     phase: float = 0.0
 
     def values(self, t: FloatArray, m: int) -> FloatArray:
-        """Samples at ``t``, shape (K, m)."""
+        """Samples at ``t``, shape (K, m).
+
+        Parameters
+        ----------
+        t : ndarray, shape (K,)
+            Sample times, s.
+        m : int
+            Number of channels.
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            ``amplitude * sin(2 pi frequency t + phase)`` per channel, in the unit of the signal.
+
+        Raises
+        ------
+        DesignError
+            ``amplitude`` is neither one number nor ``m`` finite numbers.
+        """
         a = _per_channel(self.amplitude, m, "amplitude")
         return np.sin(2.0 * np.pi * self.frequency * t + self.phase)[:, None] * a[None, :]
 

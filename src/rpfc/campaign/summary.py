@@ -81,6 +81,27 @@ def summarize(rows: Iterable[dict[str, Any]], spec: CampaignSpec | None = None) 
     per grid point (``grid_points``: one entry per combination of the grid's values,
     ``{"parameters": {...}, "controllers": {...}}``).
 
+    Parameters
+    ----------
+    rows : iterable of dict
+        One row per run (:mod:`rpfc.campaign.batch`): ``controller``, ``status``, the
+        metrics of :data:`METRICS_SUMMARIZED` (ISE per axis, a sum of squared errors in
+        m^2 or rad^2; MSV per rotor, (rad/s)^2; the largest tilt, deg, and rotor speed,
+        rad/s; clipped steps, a count) and the grid parameters' values.
+    spec : CampaignSpec or None, optional
+        The campaign: its name and grid split the rows into grid points; None: pooled
+        only.
+
+    Returns
+    -------
+    dict
+        ``runs`` (int), ``controllers`` (kind to its entry: ``runs``, ``ok``,
+        ``flown``, ``diverged_share`` and ``outside_criteria_share`` (fractions, 0-1),
+        ``errors``, ``statuses`` (status to count) and ``metrics`` (name to
+        ``median``, ``p95``, ``max``, in the metric's units)); with ``spec`` also
+        ``campaign`` and, when the grid has parameters besides ``controller.kind``,
+        ``grid_parameters`` and ``grid_points``.
+
     Examples
     --------
     A diverged run counts in ``diverged_share`` but not in the metrics; a run flown whole

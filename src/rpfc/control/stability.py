@@ -103,14 +103,31 @@ class ClosedLoopReport:
     mismatched: bool = False
 
     def gain_norms(self) -> dict[str, float]:
-        """Spectral norms of the gains (a size indicator for actuator demands)."""
+        """Spectral norms of the gains (a size indicator for actuator demands).
+
+        Returns
+        -------
+        dict of str to float
+            ``"Kx"`` and ``"Kc"``, and ``"Fe"`` for RPFC: the largest singular value of
+            each gain, in input units per state (or output) unit.
+        """
         out = {"Kx": float(np.linalg.norm(self.Kx, 2)), "Kc": float(np.linalg.norm(self.Kc, 2))}
         if self.Fe is not None:
             out["Fe"] = float(np.linalg.norm(self.Fe, 2))
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dictionary (complex numbers as [re, im])."""
+        """A JSON-ready dictionary (complex numbers as [re, im]).
+
+        Returns
+        -------
+        dict
+            ``kind``, ``dt`` (s), ``stable``, ``verdict``, ``tolerance``,
+            ``spectral_radius``, ``eigenvalues`` ([re, im] pairs), ``continuous_poles``
+            ([re, im] in 1/s and rad/s; re None for an eigenvalue at 0), ``Kx``, ``Kc``,
+            ``gain_norms`` (:meth:`gain_norms`), ``mismatched``, and ``Fe`` (RPFC) and
+            ``diagnostics`` when there are some.
+        """
 
         def cplx(a: NDArray[np.complex128]) -> list[list[float]]:
             return [[float(z.real), float(z.imag)] for z in a]

@@ -59,7 +59,14 @@ class StartingDesign:
     reason: str
 
     def controller_table(self) -> dict[str, Any]:
-        """The ``[controller]`` keys of a PFC design file."""
+        """The ``[controller]`` keys of a PFC design file.
+
+        Returns
+        -------
+        dict
+            ``kind = "pfc"``, ``coincidence_points`` (a list, samples) and
+            ``time_constant`` (s), ready to write as a design file's ``[controller]``.
+        """
         return {
             "kind": "pfc",
             "coincidence_points": list(self.coincidence_points),
@@ -89,6 +96,25 @@ def _final_and_response(model: DiscreteModel, horizon: int) -> tuple[np.ndarray,
 def step_fraction_point(model: DiscreteModel, fraction: float = 0.5) -> int:
     """First sample where every output's open-loop step response (a unit step on its own
     input) reaches ``fraction`` of its final value.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        A stable plant with a nonzero DC gain on every channel (square: output i is
+        driven by input i).
+    fraction : float, optional
+        The fraction of the final value, in (0, 1).
+
+    Returns
+    -------
+    int
+        The sample (>= 1) by which every channel has reached ``fraction``.
+
+    Raises
+    ------
+    DesignError
+        ``fraction`` is not in (0, 1), the plant is integrating or unstable, or a
+        channel's DC gain is zero.
 
     Examples
     --------
@@ -125,7 +151,10 @@ def starting_design(
     Parameters
     ----------
     model : DiscreteModel
+        The plant (its dt sets the sample of each point).
     rule : {"step-fraction", "lambda"}
+        step-fraction: one point where the open-loop step response reaches
+        ``fraction`` (:func:`step_fraction_point`); lambda: points from ``target``.
     fraction : float
         step-fraction: the fraction of the final value (0-1; the literature's range 0.4-0.8).
     time_constant : float, optional
@@ -136,6 +165,17 @@ def starting_design(
         lambda: ``lambda(i_1)``, 0-1 (default 1 - 1/e = 0.632).
     spread : float
         lambda: last point / first point (>= 1).
+
+    Returns
+    -------
+    StartingDesign
+        The coincidence points (samples), T (s), ``lambda(i_1)`` of the result and the
+        reason.
+
+    Raises
+    ------
+    DesignError
+        An unknown rule, or a value out of its range (naming it).
 
     Examples
     --------
