@@ -30,7 +30,10 @@ def _missing(what: str) -> None:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    pytest.importorskip("mkdocs", reason="needs mkdocs: pip install 'rpfc[docs]'")
+    try:
+        import mkdocs  # noqa: F401
+    except ImportError:
+        _missing("needs mkdocs: pip install 'rpfc[test]' (it brings the docs extra)")
     out = tmp_path_factory.mktemp("site")
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "NO_MKDOCS_2_WARNING": "1"}
     subprocess.run(
