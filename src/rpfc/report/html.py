@@ -8,11 +8,12 @@ or links to other sites, so the folder can be archived or opened offline; the on
 are the relative ones to the data files and the library beside the page. Each page marks
 itself ready (``data-rpfc-ready``) once its figures are drawn.
 
-All text given (title, captions, settings, errata, notes, link labels) is escaped with
-:func:`html.escape`. The table bodies, the extra sections and ``head`` are the exceptions:
-they are HTML fragments made by this package (:mod:`rpfc.report.tables`,
-:mod:`rpfc.report.interactive`) and are inserted as they are — do not pass untrusted
-markup there.
+The page is the template ``templates/page.html.j2`` (:mod:`rpfc.report.templating`,
+autoescape on): all text given (title, captions, settings, errata, notes, link labels) is
+escaped by the template engine. The table bodies, the sections and ``head`` are the
+exceptions: they are HTML fragments made by this package from its own templates
+(:mod:`rpfc.report.tables`, :mod:`rpfc.report.interactive`, ...) and are inserted as they
+are — do not pass untrusted markup there.
 
 Settings are shown as a table of key, value and unit, with only the keys that apply
 (:mod:`rpfc.report.settings`). A caption that already carries its number (``"Table 5:
@@ -22,16 +23,16 @@ ISE"``) keeps it; others are numbered in the order given.
 from __future__ import annotations
 
 import base64
-import html
 import mimetypes
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from rpfc.io import atomic_write_text
-from rpfc.report.settings import SettingsGroups, settings_groups
+from rpfc.report.settings import settings_groups
+from rpfc.report.templating import Markup, environment, render
 
 __all__ = ["STYLESHEET", "render_report", "render_tables", "write_report"]
 
@@ -76,26 +77,24 @@ footer { margin-top: 3rem; color: #666; font-size: 0.85rem; }
 """.strip()
 
 
-def _e(text: object) -> str:
-    return html.escape(str(text), quote=True)
-
-
-def _settings_rows(groups: SettingsGroups) -> Iterable[str]:
-    """One titled group per section, each row key, value and unit."""
-    for title, rows in groups:
-        yield f'<tr><th class="group" colspan="3">{_e(title)}</th></tr>'
-        for key, value, unit in rows:
-            yield (
-                f'<tr><td>{_e(key)}</td><td>{_e(value)}</td><td class="unit">{_e(unit)}</td></tr>'
-            )
-
-
 def _numbered(kind: str, i: int, caption: str) -> str:
-    """``"Table 1. ISE"``; a caption that carries its own number (``"Table 5: ISE"``)
-    keeps it instead of getting a second one."""
+    """``"Table 1. ISE"`` (plain text: the template escapes it); a caption that carries
+    its own number (``"Table 5: ISE"``) keeps it instead of getting a second one."""
     if re.match(rf"{kind}\s+\d+\b", caption):
-        return _e(caption)
-    return f"{kind} {i}. {_e(caption)}"
+        return caption
+    return f"{kind} {i}. {caption}"
+
+
+def _fragment(markup: str) -> Markup:
+    """A fragment parameter of :func:`render_report` as markup: by contract (see the
+    parameters) it is HTML this package made, from its templates."""
+    # Markup: trusted fragments only (tables, sections, head; never user text)
+    return markup if isinstance(markup, Markup) else Markup(markup)
+
+
+def _sections() -> Any:
+    """The macros of ``templates/sections.html.j2``."""
+    return environment().get_template("sections.html.j2").module
 
 
 def _data_uri(path: str | os.PathLike[str]) -> str:
@@ -107,7 +106,7 @@ def _data_uri(path: str | os.PathLike[str]) -> str:
     return f"data:{mime};base64,{data}"
 
 
-def render_tables(tables: Sequence[tuple[str, str]]) -> str:
+def render_tables(tables: Sequence[tuple[str, str]]) -> Markup:
     """Captioned, numbered tables (``(caption, html_table)``) as one HTML fragment.
 
     Examples
@@ -115,12 +114,11 @@ def render_tables(tables: Sequence[tuple[str, str]]) -> str:
     >>> render_tables([("Table 5: ISE", "<table></table>")]).count("Table 5")
     1
     """
-    return "".join(
-        f'<figure class="table" id="table-{i}">'
-        f"<figcaption>{_numbered('Table', i, caption)}</figcaption>"
-        f'<div class="scroll">{table}</div></figure>'
+    items = [
+        (_numbered("Table", i, caption), _fragment(table))
         for i, (caption, table) in enumerate(tables, start=1)
-    )
+    ]
+    return Markup(_sections().tables(items))  # Markup: rendered by the engine
 
 
 #: Marks the page ready (``<html data-rpfc-ready="1">``, ``window.rpfcReady``) once every
@@ -232,95 +230,49 @@ def render_report(
     """
     from rpfc import __version__  # late: rpfc/__init__ may import this module
 
-    nav: list[tuple[str, str]] = []
-    body: list[str] = []
+    sections: list[dict[str, Any]] = []
     used: set[str] = set()
+    macros = _sections()
 
     def section(name: str, content: str, anchor: str = "") -> None:
         anchor = anchor or re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-") or "section"
         while anchor in used:
             anchor += "-x"
         used.add(anchor)
-        nav.append((anchor, name))
-        body.append(f'<section id="{anchor}"><h2>{_e(name)}</h2>{content}</section>')
+        sections.append({"anchor": anchor, "name": name, "content": _fragment(content)})
 
     if notes:
-        section("Notes", "".join(f"<p>{_e(n)}</p>" for n in notes), "notes")
+        section("Notes", macros.notes(notes), "notes")
     for name, fragment in sections_first:
         section(name, fragment)
     if tables:
         section("Tables", render_tables(tables), "tables")
     if figures:
-        section(
-            "Figures",
-            "".join(
-                f'<figure id="figure-{i}"><img src="{_data_uri(path)}" '
-                f'alt="{_e(caption)}"><figcaption>{_numbered("Figure", i, caption)}'
-                "</figcaption></figure>"
-                for i, (caption, path) in enumerate(figures, start=1)
-            ),
-            "figures",
-        )
+        items = [
+            (_numbered("Figure", i, caption), caption, _data_uri(path))
+            for i, (caption, path) in enumerate(figures, start=1)
+        ]
+        section("Figures", macros.figures(items), "figures")
     if errata:
-        section(
-            "Errata and readings chosen",
-            '<div class="scroll"><table class="errata"><thead><tr><th>#</th>'
-            "<th>Erratum</th><th>Reading chosen</th></tr></thead><tbody>"
-            + "".join(
-                f"<tr><td>{i}</td><td>{_e(err)}</td><td>{_e(reading)}</td></tr>"
-                for i, (err, reading) in enumerate(errata, start=1)
-            )
-            + "</tbody></table></div>",
-            "errata",
-        )
+        section("Errata and readings chosen", macros.errata(errata), "errata")
     for name, fragment in extra_sections:
         section(name, fragment)
     if data_files:
-        section(
-            "Data files",
-            '<ul class="files">'
-            + "".join(
-                f'<li><a href="{_e(href)}">{_e(label)}</a></li>' for label, href in data_files
-            )
-            + "</ul>",
-        )
-    if settings:
-        groups = settings_groups(settings)
-        section(
-            "Settings used",
-            '<div class="scroll"><table class="settings"><thead><tr><th>Setting</th>'
-            "<th>Value</th><th>Unit</th></tr></thead><tbody>"
-            + "".join(_settings_rows(groups))
-            + "</tbody></table></div>",
-            "settings",
-        )
-    elif settings is not None:
-        section("Settings used", "<p>No settings recorded.</p>", "settings")
+        section("Data files", macros.files(data_files))
+    if settings is not None:
+        section("Settings used", macros.settings(settings_groups(settings)), "settings")
 
-    links = "".join(f'<a href="#{anchor}">{_e(label)}</a>' for anchor, label in nav)
-    return "\n".join(
-        [
-            "<!DOCTYPE html>",
-            '<html lang="en">',
-            "<head>",
-            '<meta charset="utf-8">',
-            '<meta name="viewport" content="width=device-width, initial-scale=1">',
-            f"<title>{_e(title)}</title>",
-            f"<style>\n{STYLESHEET}\n</style>",
-            head,
-            "</head>",
-            "<body>",
-            "<main>",
-            f"<h1>{_e(title)}</h1>",
-            f"<nav>{links}</nav>",
-            *body,
-            f"<footer>Generated by rpfc {_e(__version__)}.</footer>",
-            "</main>",
-            READY_SCRIPT if PLOTLY_MARKER in head else "",  # a static page has no script
-            "</body>",
-            "</html>",
-            "",
-        ]
+    return str(
+        render(
+            "page.html.j2",
+            title=title,
+            stylesheet=Markup(STYLESHEET),  # Markup: the package's own constant stylesheet
+            head=_fragment(head),
+            sections=sections,
+            version=__version__,
+            # a static page has no script
+            ready=Markup(READY_SCRIPT) if PLOTLY_MARKER in head else "",  # Markup: constant
+        )
     )
 
 
