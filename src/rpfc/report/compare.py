@@ -20,6 +20,7 @@ from matplotlib.lines import Line2D
 
 from rpfc.errors import ScenarioError
 from rpfc.report.figstyle import CONTROLLER_COLORS, stop_label
+from rpfc.report.templating import Markup, render
 from rpfc.sim.result import FlightResult
 from rpfc.sim.runner import simulate
 from rpfc.sim.scenario import CONTROLLER_KINDS, ControllerSpec, Scenario
@@ -306,7 +307,7 @@ def comparison_markdown(cmp: Comparison) -> str:
     return "\n".join(out) + "\n\n(value, and in brackets the ratio to RPFC)\n"
 
 
-def comparison_markdown_html(cmp: Comparison) -> str:
+def comparison_markdown_html(cmp: Comparison) -> Markup:
     """The comparison table (:func:`comparison_markdown`) as an HTML table; a failed
     flight's status is marked.
 
@@ -318,23 +319,22 @@ def comparison_markdown_html(cmp: Comparison) -> str:
     >>> comparison_markdown_html(compare(s, ["pfc"])).startswith("<table")
     True
     """
-    import html
-
     lines = [ln for ln in comparison_markdown(cmp).splitlines() if ln.startswith("|")]
     head = [c.strip() for c in lines[0].strip("|").split("|")]
-    out = ["<table><thead><tr>", *(f"<th>{html.escape(h)}</th>" for h in head), "</tr></thead>"]
-    out.append("<tbody>")
+    rows = []
     for ln in lines[2:]:
         cells = [c.strip() for c in ln.strip("|").split("|")]
-        tds = []
-        for i, c in enumerate(cells):
-            bad = cells[0] == "status" and i > 0 and c != "ok"
-            cls = ' class="status-bad"' if bad else ""
-            align = ' style="text-align:right"' if i else ""
-            tds.append(f"<td{cls}{align}>{html.escape(c)}</td>")
-        out.append("<tr>" + "".join(tds) + "</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
+        rows.append(
+            [
+                {
+                    "text": c,
+                    "cls": "status-bad" if cells[0] == "status" and i > 0 and c != "ok" else "",
+                    "right": i > 0,
+                }
+                for i, c in enumerate(cells)
+            ]
+        )
+    return render("table.html.j2", cls="", head=head, rows=rows)
 
 
 def _cell(v: float, entry: dict[str, Any], group: str, key: str) -> str:

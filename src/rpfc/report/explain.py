@@ -23,7 +23,6 @@ flight's record (:meth:`RunVariant.ise`). See docs/fidelity.md.
 
 from __future__ import annotations
 
-import html
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -33,6 +32,7 @@ import numpy as np
 
 from rpfc.errors import ScenarioError
 from rpfc.report.paper import PAPER_ISE, SMALL_CELL
+from rpfc.report.templating import Markup, render
 from rpfc.sim.loops import LoopSettings
 from rpfc.sim.metrics import ISE_KEYS
 from rpfc.sim.result import FlightResult
@@ -445,26 +445,21 @@ def explain_markdown(g: GapExplanation) -> str:
     return "\n".join(out)
 
 
-def explain_html(g: GapExplanation) -> str:
-    """The decomposition as an HTML fragment for the report (every text escaped)."""
-    e = html.escape
-    parts = [f"<p>{e(INTRO.format(T=AS_RUN_TRANSLATIONAL_T))}</p>"]
+def explain_html(g: GapExplanation) -> Markup:
+    """The decomposition as an HTML fragment for the report (the template escapes every
+    text)."""
+    tables = []
     for title, head, rows, foot in _tables(g):
-        ths = "".join(f"<th>{e(h)}</th>" for h in head)
         labels = _label_columns(head)
-        right = ' style="text-align:right"'
-        body = "".join(
-            "<tr>"
-            + "".join(f"<td{'' if i < labels else right}>{e(v)}</td>" for i, v in enumerate(r))
-            + "</tr>"
-            for r in rows
+        cells = [[{"text": v, "right": i >= labels} for i, v in enumerate(r)] for r in rows]
+        tables.append(
+            {
+                "title": title,
+                "table": render("table.html.j2", cls="explain", head=head, rows=cells),
+                "foot": foot,
+            }
         )
-        parts.append(
-            f'<figure class="table"><figcaption>{e(title)}</figcaption><div class="scroll">'
-            f'<table class="explain"><thead><tr>{ths}</tr></thead><tbody>{body}</tbody>'
-            f"</table></div></figure><p>{e(foot)}</p>"
-        )
-    return "\n".join(parts)
+    return render("explain.html.j2", intro=INTRO.format(T=AS_RUN_TRANSLATIONAL_T), tables=tables)
 
 
 def explain_rich(g: GapExplanation) -> list[RenderableType]:

@@ -32,7 +32,7 @@ from typing import Any
 
 from rpfc.io import atomic_write_text
 from rpfc.report.settings import settings_groups
-from rpfc.report.templating import Markup, environment, render
+from rpfc.report.templating import Markup, macros, render
 
 __all__ = ["STYLESHEET", "render_report", "render_tables", "write_report"]
 
@@ -92,11 +92,6 @@ def _fragment(markup: str) -> Markup:
     return markup if isinstance(markup, Markup) else Markup(markup)
 
 
-def _sections() -> Any:
-    """The macros of ``templates/sections.html.j2``."""
-    return environment().get_template("sections.html.j2").module
-
-
 def _data_uri(path: str | os.PathLike[str]) -> str:
     p = Path(path)
     mime = mimetypes.guess_type(p.name)[0] or "image/png"
@@ -118,7 +113,7 @@ def render_tables(tables: Sequence[tuple[str, str]]) -> Markup:
         (_numbered("Table", i, caption), _fragment(table))
         for i, (caption, table) in enumerate(tables, start=1)
     ]
-    return Markup(_sections().tables(items))  # Markup: rendered by the engine
+    return macros("sections.html.j2").tables(items)  # type: ignore[no-any-return]
 
 
 #: Marks the page ready (``<html data-rpfc-ready="1">``, ``window.rpfcReady``) once every
@@ -232,7 +227,7 @@ def render_report(
 
     sections: list[dict[str, Any]] = []
     used: set[str] = set()
-    macros = _sections()
+    parts = macros("sections.html.j2")
 
     def section(name: str, content: str, anchor: str = "") -> None:
         anchor = anchor or re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-") or "section"
@@ -242,7 +237,7 @@ def render_report(
         sections.append({"anchor": anchor, "name": name, "content": _fragment(content)})
 
     if notes:
-        section("Notes", macros.notes(notes), "notes")
+        section("Notes", parts.notes(notes), "notes")
     for name, fragment in sections_first:
         section(name, fragment)
     if tables:
@@ -252,15 +247,15 @@ def render_report(
             (_numbered("Figure", i, caption), caption, _data_uri(path))
             for i, (caption, path) in enumerate(figures, start=1)
         ]
-        section("Figures", macros.figures(items), "figures")
+        section("Figures", parts.figures(items), "figures")
     if errata:
-        section("Errata and readings chosen", macros.errata(errata), "errata")
+        section("Errata and readings chosen", parts.errata(errata), "errata")
     for name, fragment in extra_sections:
         section(name, fragment)
     if data_files:
-        section("Data files", macros.files(data_files))
+        section("Data files", parts.files(data_files))
     if settings is not None:
-        section("Settings used", macros.settings(settings_groups(settings)), "settings")
+        section("Settings used", parts.settings(settings_groups(settings)), "settings")
 
     return str(
         render(

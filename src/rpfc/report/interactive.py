@@ -36,6 +36,7 @@ from rpfc.report.figstyle import (
     stop_label,
     stop_time,
 )
+from rpfc.report.templating import Markup
 from rpfc.sim.result import FlightResult
 
 __all__ = ["MAX_POINTS", "plotly_div", "plotly_head", "thin", "time_series_html"]
@@ -51,19 +52,20 @@ _DASH = ("solid", "dash", "dashdot", "dot")
 #: button, the slider) interrupts it, and its own buttons leave that rejection unhandled:
 #: an "Uncaught (in promise) undefined" in the console at every pause. Only that rejection
 #: is marked handled; any other still reaches the console.
-_INTERRUPTED_ANIMATION = (
+# Markup: a constant script of this package
+_INTERRUPTED_ANIMATION = Markup(
     "<script>window.addEventListener('unhandledrejection',function(e){"
     "if(e.reason===undefined){e.preventDefault();}});</script>"
 )
 
 
-def plotly_head() -> str:
+def plotly_head() -> Markup:
     """The ``<head>`` of an interactive page: the Plotly library (about 4.5 MB), written
     once per folder beside the page by :func:`rpfc.report.html.write_report` and loaded by
     a ``<script src>``."""
     from rpfc.report.html import PLOTLY_MARKER
 
-    return PLOTLY_MARKER + _INTERRUPTED_ANIMATION
+    return Markup(PLOTLY_MARKER) + _INTERRUPTED_ANIMATION  # Markup: constants
 
 
 def thin(n: int, max_points: int = MAX_POINTS) -> NDArray[np.int64]:
@@ -81,7 +83,7 @@ def plotly_div(
     height: int,
     top: int = 50,
     frames: list[dict[str, Any]] | None = None,
-) -> str:
+) -> Markup:
     """A Plotly figure as an HTML fragment (no library: :func:`plotly_head` has it);
     ``top`` is the top margin, px (room for the title). ``frames``: animation frames as
     plain dicts, serialised as given (not validated; the figure itself is)."""
@@ -92,7 +94,8 @@ def plotly_div(
     if frames is not None:
         spec = fig.to_dict()
         spec["frames"] = frames
-    return str(
+    # Markup: Plotly's own output (its JSON escapes "<", so no text in it closes the script)
+    return Markup(
         pio.to_html(
             spec,
             full_html=False,
@@ -146,7 +149,7 @@ def _cursor() -> dict[str, Any]:
 
 def time_series_html(
     flights: Mapping[str, FlightResult], div_id: str = "series-1", max_points: int = MAX_POINTS
-) -> str:
+) -> Markup:
     """Zoomable time series of one flight, or of several flights overlaid (a comparison).
 
     Parameters
@@ -160,7 +163,7 @@ def time_series_html(
 
     Returns
     -------
-    str
+    markupsafe.Markup
         An HTML fragment (a ``<div>`` and its script; needs :func:`plotly_head`).
 
     Examples

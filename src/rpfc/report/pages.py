@@ -10,7 +10,6 @@ static PNG figures stay for papers (``--plot``, ``rpfc reproduce``).
 
 from __future__ import annotations
 
-import html
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ from rpfc.report.html import write_report
 from rpfc.report.interactive import plotly_head, time_series_html
 from rpfc.report.replay_view import replay_html, sync_script
 from rpfc.report.settings import scenario_settings
+from rpfc.report.templating import Markup, macros
 from rpfc.sim.activity import activity_lines
 from rpfc.sim.result import FlightResult
 
@@ -60,61 +60,48 @@ def save_flight_files(
     ]
 
 
-def _e(text: object) -> str:
-    return html.escape(str(text), quote=True)
+def _fragments() -> Any:
+    """The macros of ``templates/pages.html.j2``."""
+    return macros("pages.html.j2")
 
 
-def _matrix(name: str, M: Any) -> str:
+def _matrix(name: str, M: Any) -> Markup:
     A = np.atleast_2d(np.asarray(M, dtype=float))
-    rows = "".join(
-        "<tr>" + "".join(f'<td style="text-align:right">{v:.6g}</td>' for v in row) + "</tr>"
-        for row in A
-    )
-    return (
-        f'<figure class="table"><figcaption>{_e(name)} ({A.shape[0]} x {A.shape[1]})'
-        f'</figcaption><div class="scroll"><table class="matrix"><tbody>{rows}'
-        "</tbody></table></div></figure>"
-    )
+    rows = [[f"{v:.6g}" for v in row] for row in A]
+    return _fragments().matrix(name, A.shape, rows)
 
 
-def _loop_design_html(loop: str, design: Any) -> str:
+def _loop_design_html(loop: str, design: Any) -> Markup:
     from rpfc.control.pfc import PFCDesign
     from rpfc.control.rpfc import RPFCDesign
     from rpfc.control.stability import closed_loop
 
     if not isinstance(design, (PFCDesign, RPFCDesign)):
-        return (
-            f"<h3>{_e(loop)} loop: {_e(type(design).__name__)}</h3><p>A baseline "
-            "controller: its law is not a PFC/RPFC gain, so no gains or closed-loop "
-            "eigenvalues are shown.</p>"
-        )
+        return _fragments().baseline_loop(loop, type(design).__name__)
     rep = closed_loop(design)
-    parts = [
-        f"<h3>{_e(loop)} loop: {rep.kind.upper()}, {_e(rep.verdict)} "
-        f"(spectral radius {rep.spectral_radius:.6f}, dt = {rep.dt:g} s)</h3>",
-        _matrix("Kx, u0 = Kx x + Kc y_c", rep.Kx),
-        _matrix("Kc", rep.Kc),
-    ]
+    matrices = [_matrix("Kx, u0 = Kx x + Kc y_c", rep.Kx), _matrix("Kc", rep.Kc)]
     if isinstance(design, RPFCDesign):
-        parts.append(_matrix("Ksigma, u1 = Ksigma sigma", design.Ksigma))
-    rows = "".join(
-        f'<tr><td style="text-align:right">{abs(z):.6f}</td>'
-        f'<td style="text-align:right">{z.real:+.6f} {z.imag:+.6f}j</td>'
-        f'<td style="text-align:right">'
-        + (f"{s.real:+.4f} {s.imag:+.4f}j" if np.isfinite(s.real) else "-inf")
-        + "</td></tr>"
+        matrices.append(_matrix("Ksigma, u1 = Ksigma sigma", design.Ksigma))
+    eigenvalues = [
+        (
+            f"{abs(z):.6f}",
+            f"{z.real:+.6f} {z.imag:+.6f}j",
+            f"{s.real:+.4f} {s.imag:+.4f}j" if np.isfinite(s.real) else "-inf",
+        )
         for z, s in zip(rep.eigenvalues, rep.continuous_poles, strict=True)
+    ]
+    return _fragments().loop_design(
+        loop,
+        rep.kind.upper(),
+        rep.verdict,
+        f"{rep.spectral_radius:.6f}",
+        f"{rep.dt:g}",
+        matrices,
+        eigenvalues,
     )
-    parts.append(
-        '<figure class="table"><figcaption>closed-loop eigenvalues (paper eqs. 50-53), '
-        'by decreasing magnitude</figcaption><div class="scroll"><table><thead><tr>'
-        "<th>|z|</th><th>z</th><th>s = log(z)/dt, 1/s</th></tr></thead><tbody>"
-        f"{rows}</tbody></table></div></figure>"
-    )
-    return "".join(parts)
 
 
-def design_html(scenario: Any) -> str:
+def design_html(scenario: Any) -> Markup:
     """The designed gains, closed-loop eigenvalues and spectral radius of both loops.
 
     Examples
@@ -127,13 +114,13 @@ def design_html(scenario: Any) -> str:
     try:
         fc = scenario.flight_controller()
     except Exception as exc:  # a baseline needing an extra, a design error: say so
-        return f"<p>The design could not be shown: {_e(exc)}</p>"
+        return _fragments().design_error(str(exc))
     return _loop_design_html("translational", fc.translational) + _loop_design_html(
         "rotational", fc.rotational
     )
 
 
-def flight_summary_html(result: FlightResult) -> str:
+def flight_summary_html(result: FlightResult) -> Markup:
     """The outcome of one flight: status (with the stop time), ISE, MSV, engine.
 
     Examples
@@ -145,29 +132,27 @@ def flight_summary_html(result: FlightResult) -> str:
     >>> "<td>status</td><td>ok</td>" in flight_summary_html(r)
     True
     """
-    status = result.status.value
-    if result.flown and not result.ok:
-        status = f'<span class="status-bad">{_e(status)}</span>: {_e(result.message)}'
-    elif not result.ok:
-        status = (
-            f'<span class="status-bad">{_e(status)}</span> at step {result.status_step} '
-            f"({_e(stop_time_text(result))}): {_e(result.message)}"
-        )
+    status = {
+        "text": result.status.value,
+        "bad": not result.ok,
+        "stopped": not result.ok and not result.flown,
+        "step": result.status_step,
+        "stop": "" if result.ok or result.flown else stop_time_text(result),
+        "message": result.message,
+    }
     rows = [
-        ("status", status),
-        ("controller", _e(result.scenario.controller.kind.upper())),
+        ("controller", result.scenario.controller.kind.upper()),
         ("samples", f"{result.t.size} of {result.scenario.simulation.samples}"),
-        ("ISE", _e(", ".join(f"{k} {v:.4g}" for k, v in result.ise.items()))),
-        ("MSV, (rad/s)^2", _e(", ".join(f"{k} {v:,.0f}" for k, v in result.msv.items()))),
-        ("engine", _e(f"{result.engine}, {1e3 * result.elapsed:.1f} ms")),
+        ("ISE", ", ".join(f"{k} {v:.4g}" for k, v in result.ise.items())),
+        ("MSV, (rad/s)^2", ", ".join(f"{k} {v:,.0f}" for k, v in result.msv.items())),
+        ("engine", f"{result.engine}, {1e3 * result.elapsed:.1f} ms"),
     ]
     if result.rotor_saturated:
         share = ", ".join(f"{100 * v:.1f} %" for v in result.rotor_saturation)
-        rows.append(("plant clipped the rotor commands (share of time per rotor)", _e(share)))
-    rows += [("limits acted", _e(line)) for line in activity_lines(result.limit_activity)]
-    rows += [("note", _e(n)) for n in result.notes]
-    body = "".join(f"<tr><td>{_e(k)}</td><td>{v}</td></tr>" for k, v in rows)
-    return f'<table class="summary"><tbody>{body}</tbody></table>'
+        rows.append(("plant clipped the rotor commands (share of time per rotor)", share))
+    rows += [("limits acted", line) for line in activity_lines(result.limit_activity)]
+    rows += [("note", n) for n in result.notes]
+    return _fragments().summary(status, rows)
 
 
 #: Replay frames and points per curve of each flight on a page of several flights (the
@@ -275,13 +260,7 @@ def write_flights_page(
     sections: list[tuple[str, str]] = [("Tables", render_tables(tables))] if tables else []
     for j, (label, r) in enumerate(flights.items(), start=1):
         inner = interactive_sections({r.scenario.controller.kind: r}, str(j), light=True)
-        body = (
-            flight_summary_html(r)
-            + "".join(f"<h3>{_e(t)}</h3>{frag}" for t, frag in inner)
-            + "<details><summary>gains and closed-loop eigenvalues</summary>"
-            + design_html(r.scenario)
-            + "</details>"
-        )
+        body = _fragments().flight_block(flight_summary_html(r), inner, design_html(r.scenario))
         sections.append((label, body))
     return write_report(
         page,
@@ -306,8 +285,8 @@ def write_comparison_page(
     """Write the interactive page of a :class:`~rpfc.report.compare.Comparison`: every
     controller's vehicle in one replay, the signals overlaid, each controller's outcome."""
     page = Path(path)
-    outcomes = "".join(
-        f"<h3>{_e(k.upper())}</h3>{flight_summary_html(r)}" for k, r in cmp.results.items()
+    outcomes = _fragments().outcomes(
+        [(k.upper(), flight_summary_html(r)) for k, r in cmp.results.items()]
     )
     sections = [
         ("Metrics (value, and the ratio to RPFC)", table_html),

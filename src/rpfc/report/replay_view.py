@@ -9,7 +9,6 @@ cursor of the page's time series (:func:`sync_script`). The replay's ``<div>`` i
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -19,6 +18,7 @@ from numpy.typing import NDArray
 from rpfc.report.figstyle import AXIS_HEX, CONTROLLER_HEX, stop_label
 from rpfc.report.interactive import MAX_POINTS, plotly_div, thin
 from rpfc.report.replay import round_frame_indices, vehicle_scale, vehicle_segments
+from rpfc.report.templating import Markup, render
 from rpfc.sim.result import FlightResult
 
 __all__ = ["replay_html", "sync_script"]
@@ -62,7 +62,7 @@ def replay_html(
     div_id: str = "replay-1",
     max_frames: int = 201,
     max_points: int = MAX_POINTS,
-) -> str:
+) -> Markup:
     """The 3-D replay: paths, the vehicle at its attitude, the command, slider and play.
 
     Parameters
@@ -318,16 +318,13 @@ def _scene_ranges(items: Sequence[tuple[str, FlightResult]], scale: float) -> li
     return [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)]
 
 
-def sync_script(replay_id: str, series_id: str) -> str:
-    """A script that moves the time series' cursor (shape 0) with the replay's frame."""
-    return (
-        "<script>(function(){"
-        f"var rp=document.getElementById({json.dumps(replay_id)}),"
-        f"ts=document.getElementById({json.dumps(series_id)});"
-        "if(!rp||!ts||!rp.on)return;"
-        "function move(t){if(isFinite(t)){"
-        "Plotly.relayout(ts,{'shapes[0].x0':t,'shapes[0].x1':t});}}"
-        "rp.on('plotly_animatingframe',function(e){move(parseFloat(e.name));});"
-        "rp.on('plotly_sliderchange',function(e){move(parseFloat(e.step.args[0][0]));});"
-        "})();</script>"
-    )
+def sync_script(replay_id: str, series_id: str) -> Markup:
+    """A script that moves the time series' cursor (shape 0) with the replay's frame
+    (``templates/sync.html.j2``; the ids reach the script through ``tojson``).
+
+    Examples
+    --------
+    >>> '"replay-1"' in sync_script("replay-1", "series-1")
+    True
+    """
+    return render("sync.html.j2", replay_id=replay_id, series_id=series_id)

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import csv
-import html
 import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from rpfc.report.paper import PAPER_ISE, PAPER_MSV, Tolerance, ise_tolerance, msv_tolerance
+from rpfc.report.templating import Markup, render
 from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS
 
 if TYPE_CHECKING:
@@ -201,29 +201,23 @@ def table_csv(cells: Sequence[Cell]) -> str:
     return buf.getvalue()
 
 
-def table_html(cells: Sequence[Cell], table: int) -> str:
-    """HTML table for the report; cells that miss their target are marked.
+def table_html(cells: Sequence[Cell], table: int) -> Markup:
+    """HTML table for the report (the template escapes every text); cells that miss
+    their target are marked.
 
     Examples
     --------
     >>> table_html([], 5).startswith("<table")
     True
     """
-    rows = _rows(cells, table)
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in HEADER)
-    body = []
-    for r in rows:
-        tds = []
-        for i, v in enumerate(r):
-            cls = ' class="miss"' if v.endswith("✗") else ""
-            align = "" if i < 2 else ' style="text-align:right"'
-            tds.append(f"<td{cls}{align}>{html.escape(v)}</td>")
-        body.append("<tr>" + "".join(tds) + "</tr>")
-    return (
-        f'<table class="paper-table"><thead><tr>{head}</tr></thead><tbody>'
-        + "".join(body)
-        + "</tbody></table>"
-    )
+    rows = [
+        [
+            {"text": v, "cls": "miss" if v.endswith("✗") else "", "right": i >= 2}
+            for i, v in enumerate(r)
+        ]
+        for r in _rows(cells, table)
+    ]
+    return render("table.html.j2", cls="paper-table", head=HEADER, rows=rows)
 
 
 def rich_table(cells: Sequence[Cell], table: int, title: str) -> Table:

@@ -15,7 +15,7 @@ from typing import Any
 
 from markupsafe import Markup
 
-__all__ = ["Markup", "environment", "render"]
+__all__ = ["Markup", "environment", "macros", "render"]
 
 
 @lru_cache(maxsize=1)
@@ -37,8 +37,21 @@ def render(template: str, /, **context: Any) -> Markup:
 
     Examples
     --------
-    >>> str(render("table.html.j2", cls="", head=["<a>"], rows=[[{"text": "1 & 2"}]]))
-    '<table><thead><tr><th>&lt;a&gt;</th></tr></thead><tbody><tr><td>1 &amp; 2</td></tr></tbody></table>'
+    >>> page = render("table.html.j2", cls="", head=["<a>"], rows=[[{"text": "1 & 2"}]])
+    >>> "<th>&lt;a&gt;</th>" in page, "<td>1 &amp; 2</td>" in page
+    (True, True)
     """
     # Markup: the engine escaped every value of the context while rendering
     return Markup(environment().get_template(template).render(**context))
+
+
+def macros(template: str) -> Any:
+    """The macros of ``templates/TEMPLATE``, callable from Python; each returns markup
+    (autoescape on: the engine escapes their arguments).
+
+    Examples
+    --------
+    >>> str(macros("sections.html.j2").notes(["a < b"]))
+    '<p>a &lt; b</p>'
+    """
+    return environment().get_template(template).module
