@@ -9,7 +9,6 @@ static PNGs, and links to the data files.
 
 from __future__ import annotations
 
-import html
 import json
 import os
 from collections.abc import Sequence
@@ -21,6 +20,7 @@ import numpy as np
 from rpfc.report.figstyle import CONTROLLER_HEX, categorical_positions
 from rpfc.report.html import write_report
 from rpfc.report.interactive import plotly_head
+from rpfc.report.templating import Markup, macros
 
 __all__ = ["grid_point_table_html", "metric_chart_html", "write_campaign_page"]
 
@@ -34,22 +34,11 @@ _SYMBOLS = {
 }
 
 
-def _e(text: object) -> str:
-    return html.escape(str(text), quote=True)
-
-
 def _v(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
-def _header(key: str) -> str:
-    """A column header that wraps at the dots of a dotted key, the whole key on hover:
-    ``controller.translational.anti_windup`` takes three short lines, not one long one."""
-    parts = [_e(p) for p in key.split(".")]
-    return f'<th title="{_e(key)}">' + ".<br>".join(parts) + "</th>"
-
-
-def grid_point_table_html(summary: dict[str, Any]) -> str:
+def grid_point_table_html(summary: dict[str, Any]) -> Markup:
     """Per grid point and controller: runs, ok, failed share, statuses, median metrics.
 
     The parameter headers wrap at their dots and the statuses at their commas, so the
@@ -68,36 +57,26 @@ def grid_point_table_html(summary: dict[str, Any]) -> str:
         {"parameters": {}, "runs": summary["runs"], "controllers": summary["controllers"]}
     ]
     keys = summary.get("grid_parameters", [])
-    head = [
-        *(_header(k) for k in keys),
-        *(f"<th>{h}</th>" for h in ("controller", "runs", "ok", "failed", "statuses")),
-        *(f"<th>median<br>{_e(m)}</th>" for m in _METRICS),
-    ]
-    out = ['<table class="grid"><thead><tr>', *head, "</tr></thead><tbody>"]
+    table = []
     for point in points:
         for kind, e in point["controllers"].items():
             failed = 1.0 - e["ok"] / e["runs"] if e["runs"] else 0.0
-            statuses = "<br>".join(
-                f"{_e(k)} {n}" for k, n in e.get("statuses", {}).items() if k != "ok"
+            table.append(
+                {
+                    "params": [_v(point["parameters"][k]) for k in keys],
+                    "kind": kind.upper(),
+                    "runs": e["runs"],
+                    "ok": e["ok"],
+                    "failed": f"{100 * failed:.0f} %",
+                    "bad": bool(failed),
+                    "statuses": [f"{k} {n}" for k, n in e.get("statuses", {}).items() if k != "ok"],
+                    "medians": [
+                        f"{e['metrics'][m]['median']:.4g}" if m in e["metrics"] else ""
+                        for m in _METRICS
+                    ],
+                }
             )
-            cells = [
-                *(f"<td>{_e(_v(point['parameters'][k]))}</td>" for k in keys),
-                f"<td>{_e(kind.upper())}</td>",
-                f'<td style="text-align:right">{e["runs"]}</td>',
-                f'<td style="text-align:right">{e["ok"]}</td>',
-                f'<td style="text-align:right"{" class=status-bad" if failed else ""}>'
-                f"{100 * failed:.0f} %</td>",
-                f"<td>{statuses or '—'}</td>",
-                *(
-                    f'<td style="text-align:right">{e["metrics"][m]["median"]:.4g}</td>'
-                    if m in e["metrics"]
-                    else "<td>—</td>"
-                    for m in _METRICS
-                ),
-            ]
-            out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</tbody></table>")
-    return "".join(out)
+    return macros("campaign.html.j2").grid(keys, _METRICS, table)  # type: ignore[no-any-return]
 
 
 def metric_chart_html(
@@ -186,7 +165,10 @@ def metric_chart_html(
         fig.update_xaxes(tickvals=list(range(len(ticks))), ticktext=[str(t) for t in ticks])
     fig.update_xaxes(title_text=parameter)
     fig.update_layout(height=360 * nrows, margin={"t": 60}, legend={"orientation": "h", "y": -0.08})
-    return str(fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, auto_play=False))
+    # Markup: Plotly's own output (its JSON escapes "<", so no text in it closes the script)
+    return Markup(
+        fig.to_html(full_html=False, include_plotlyjs=False, div_id=div_id, auto_play=False)
+    )
 
 
 def write_campaign_page(
@@ -212,7 +194,7 @@ def write_campaign_page(
     ]
     extra = [k for k in _varied(rows) if k not in keys]
     table = grid_point_table_html(summary)
-    sections = [("Per grid point", f'<div class="scroll wide">{table}</div>')]
+    sections = [("Per grid point", macros("campaign.html.j2").wide(table))]
     for i, key in enumerate([*keys, *extra], start=1):
         sections.append((f"Metrics against {key}", metric_chart_html(rows, key, f"campaign-{i}")))
     figures = [(p.stem.replace("_", " "), p) for p in sorted(folder.glob("*.png"))]
