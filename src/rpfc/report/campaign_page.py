@@ -76,7 +76,7 @@ def grid_point_table_html(summary: dict[str, Any]) -> Markup:
                     ],
                 }
             )
-    return macros("campaign.html.j2").grid(keys, _METRICS, table)  # type: ignore[no-any-return]
+    return macros("campaign.html.j2").grid(keys, _METRICS, table)
 
 
 def metric_chart_html(

@@ -113,7 +113,7 @@ def render_tables(tables: Sequence[tuple[str, str]]) -> Markup:
         (_numbered("Table", i, caption), _fragment(table))
         for i, (caption, table) in enumerate(tables, start=1)
     ]
-    return macros("sections.html.j2").tables(items)  # type: ignore[no-any-return]
+    return macros("sections.html.j2").tables(items)
 
 
 #: Marks the page ready (``<html data-rpfc-ready="1">``, ``window.rpfcReady``) once every
