@@ -6,7 +6,8 @@ sections of :mod:`rpfc.report.pages` — the Plotly library, written once per fo
 ``plotly-VERSION.min.js`` beside the pages that load it (``head``). No fonts, no scripts
 or links to other sites, so the folder can be archived or opened offline; the only links
 are the relative ones to the data files and the library beside the page. Each page marks
-itself ready (``data-rpfc-ready``) once its figures are drawn.
+itself ready (``data-rpfc-ready``) once the figures in view are drawn (a 3-D replay is
+drawn when scrolled into view).
 
 The page is the template ``templates/page.html.j2`` (:mod:`rpfc.report.templating`,
 autoescape on): all text given (title, captions, settings, errata, notes, link labels) is
@@ -70,6 +71,7 @@ table.settings td:last-child { font-family: ui-monospace, SFMono-Regular, Menlo,
 table.settings th.group { background: #e8ecf4; }
 table.settings td.unit { font-family: inherit; color: #555; white-space: nowrap; }
 .plot { width: 100%; min-height: 420px; }
+.rpfc-draw { font: inherit; font-size: 0.85rem; margin: 0.25rem 0; }
 ul.files li { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; }
 .miss { color: #b00020; font-weight: 600; }
 .status-bad { color: #b00020; font-weight: 600; }
@@ -116,16 +118,12 @@ def render_tables(tables: Sequence[tuple[str, str]]) -> Markup:
     return macros("sections.html.j2").tables(items)
 
 
-#: Marks the page ready (``<html data-rpfc-ready="1">``, ``window.rpfcReady``) once every
-#: Plotly figure on it has been drawn: what a browser test (or a person's script) waits on.
-READY_SCRIPT = (
-    "<script>(function(){function check(){"
-    "var all=document.querySelectorAll('.plotly-graph-div');"
-    "for(var i=0;i<all.length;i++){if(!all[i]._fullLayout){return setTimeout(check,100);}}"
-    "document.documentElement.setAttribute('data-rpfc-ready','1');window.rpfcReady=true;}"
-    "if(document.readyState==='complete'){check();}"
-    "else{window.addEventListener('load',check);}})();</script>"
-)
+#: The script at the end of an interactive page (``templates/ready.html.j2``): it draws
+#: each lazy figure (a 3-D replay) when it is scrolled into view or its button pressed,
+#: and marks the page ready (``<html data-rpfc-ready="1">``, ``window.rpfcReady``) once
+#: the visible content is drawn — every other Plotly figure, and each lazy one in view:
+#: what a browser test (or a person's script) waits on.
+READY_TEMPLATE = "ready.html.j2"
 #: Put in ``head`` by :func:`rpfc.report.interactive.plotly_head`: :func:`write_report`
 #: replaces it by a ``<script src>`` of the Plotly library, written once beside the page.
 PLOTLY_MARKER = "<!--rpfc:plotly-library-->"
@@ -266,7 +264,7 @@ def render_report(
             sections=sections,
             version=__version__,
             # a static page has no script
-            ready=Markup(READY_SCRIPT) if PLOTLY_MARKER in head else "",  # Markup: constant
+            ready=render(READY_TEMPLATE) if PLOTLY_MARKER in head else "",
         )
     )
 

@@ -36,7 +36,7 @@ from rpfc.report.figstyle import (
     stop_label,
     stop_time,
 )
-from rpfc.report.templating import Markup
+from rpfc.report.templating import Markup, render
 from rpfc.sim.result import FlightResult
 
 __all__ = ["MAX_POINTS", "plotly_div", "plotly_head", "thin", "time_series_html"]
@@ -83,13 +83,27 @@ def plotly_div(
     height: int,
     top: int = 50,
     frames: list[dict[str, Any]] | None = None,
+    *,
+    lazy: bool = False,
 ) -> Markup:
     """A Plotly figure as an HTML fragment (no library: :func:`plotly_head` has it);
     ``top`` is the top margin, px (room for the title). ``frames``: animation frames as
-    plain dicts, serialised as given (not validated; the figure itself is)."""
+    plain dicts, serialised as given (not validated; the figure itself is). ``lazy``: the
+    figure is drawn only when scrolled into view, or when its button is pressed (the
+    page's script, ``templates/ready.html.j2``): a WebGL 3-D view costs seconds to draw.
+    """
     import plotly.io as pio
 
     fig.update_layout(height=height, margin={"l": 60, "r": 20, "t": top, "b": 40})
+    if lazy:
+        from plotly.io.json import to_json_plotly
+
+        spec = fig.to_dict()
+        if frames is not None:
+            spec["frames"] = frames
+        # Markup: Plotly's own JSON of the figure (it escapes "<" and "/")
+        figure = Markup(to_json_plotly(spec))
+        return render("lazy_plot.html.j2", div_id=div_id, height=height, spec=figure)
     spec: Any = fig
     if frames is not None:
         spec = fig.to_dict()

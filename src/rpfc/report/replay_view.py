@@ -3,7 +3,9 @@
 The 3-D path (altitude ``-z`` up) with the vehicle drawn with its arms and rotors at its
 attitude (:mod:`rpfc.report.replay`), the commanded position beside it, a time slider and
 play / pause buttons (Plotly frames). Moving the slider or playing also moves the time
-cursor of the page's time series (:func:`sync_script`). The replay's ``<div>`` is
+cursor of the page's time series (:func:`sync_script`). A replay is drawn when it is
+scrolled into view (or its button pressed): a WebGL view costs seconds, and a page of six
+flights drew all six before it was shown. The replay's ``<div>`` is
 ``replay-N``; the vehicle trace is named ``vehicle`` (``KIND vehicle`` in a comparison).
 """
 
@@ -291,7 +293,8 @@ def replay_html(
     lines = 1 + -(-len(items) // per_line)
     # the frames are plain dicts of the shapes above, attached unvalidated: plotly's
     # validation of ~200 frames (and its copy of them) took most of a page's time
-    return plotly_div(fig, div_id, 700 + 18 * (lines - 2), top=18 * lines + 30, frames=frames)
+    height, top = 700 + 18 * (lines - 2), 18 * lines + 30
+    return plotly_div(fig, div_id, height, top=top, frames=frames, lazy=True)
 
 
 def _decimals(step: float) -> int:
