@@ -163,6 +163,8 @@ VEHICLE_X = """(id) => { const gd = document.getElementById(id);
   const k = gd.data.findIndex(t => t.name === 'vehicle' || t.name.endsWith(' vehicle'));
   return Array.from(gd.data[k].x).filter(v => v !== null); }"""
 SLIDER_ACTIVE = "(id) => document.getElementById(id)._fullLayout.sliders[0].active"
+#: How many Plotly figures are drawn.
+DRAWN = "() => document.querySelectorAll('.js-plotly-plot').length"
 
 
 @pytest.mark.parametrize("name", ["flight", "failed", "compare", "campaign"])
@@ -247,8 +249,9 @@ def test_reproduce_writes_the_interactive_page_and_view_rewrites_it(
 ):
     """The reproduction's page holds the six flights, the tables and each condition's own
     disturbance; it is at most 3 MB (the Plotly library shared beside it, the replay
-    frames and curves thinned), renders offline without an error; `rpfc view` rebuilds it
-    from flights/."""
+    frames and curves thinned), renders offline without an error, is ready once the
+    figures in view are drawn (the others are drawn when scrolled to, or on demand, and
+    the cursor sync holds for them); `rpfc view` rebuilds it from flights/."""
     import time
 
     from rpfc.cli import main
@@ -265,8 +268,32 @@ def test_reproduce_writes_the_interactive_page_and_view_rewrites_it(
             print(f"\ninteractive.html: {size / 1e6:.2f} MB, ready in {seconds:.1f} s (here)")
         assert errors == []
         assert outside == []
-        assert shown.evaluate("() => document.querySelectorAll('.js-plotly-plot').length") == 12
+        # ready means the content in view is drawn: the figures below wait to be scrolled to
+        drawn = shown.evaluate(DRAWN)
+        assert 1 <= drawn < 12, drawn
         shown.screenshot(path=str(out_dir / "reproduction.png"), full_page=False)
+        # on demand: the last replay's button draws it without scrolling to it
+        assert shown.evaluate("() => document.getElementById('replay-6')._rpfcDrawn") is None
+        shown.evaluate("() => document.getElementById('replay-6-draw').click()")
+        shown.wait_for_function("() => document.getElementById('replay-6')._rpfcDrawn === true")
+        assert shown.locator("#replay-6-draw").count() == 0  # the button is gone
+        # scrolled into view: every figure is drawn, each replay with its WebGL canvas
+        for j in range(1, 7):
+            shown.locator(f"#replay-{j}").scroll_into_view_if_needed()
+            shown.locator(f"#series-{j}").scroll_into_view_if_needed()
+        shown.wait_for_function(f"() => ({DRAWN})() === 12")
+        canvases = "() => [1,2,3,4,5,6].filter(j => document.querySelector(`#replay-${j} canvas`))"
+        assert shown.evaluate(canvases) == [1, 2, 3, 4, 5, 6]
+        # the cursor of a flight's time series follows its replay drawn late
+        rail = shown.locator("#replay-5 .slider-rail-rect")
+        rail.scroll_into_view_if_needed()
+        box = rail.bounding_box()
+        shown.mouse.click(box["x"] + 0.8 * box["width"], box["y"] + box["height"] / 2)
+        shown.wait_for_timeout(1200)
+        assert shown.evaluate(SLIDER_ACTIVE, "replay-5") > 0
+        cursor = "() => document.getElementById('series-5').layout.shapes[0].x0"
+        assert shown.evaluate(cursor) > 50.0  # s, of a 100 s flight
+        assert errors == []
     finally:
         shown.context.close()
     page = (tmp_path / "interactive.html").read_text(encoding="utf-8")

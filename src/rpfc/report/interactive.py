@@ -85,12 +85,14 @@ def plotly_div(
     frames: list[dict[str, Any]] | None = None,
     *,
     lazy: bool = False,
+    what: str = "3-D view",
 ) -> Markup:
     """A Plotly figure as an HTML fragment (no library: :func:`plotly_head` has it);
     ``top`` is the top margin, px (room for the title). ``frames``: animation frames as
     plain dicts, serialised as given (not validated; the figure itself is). ``lazy``: the
     figure is drawn only when scrolled into view, or when its button is pressed (the
-    page's script, ``templates/ready.html.j2``): a WebGL 3-D view costs seconds to draw.
+    page's script, ``templates/ready.html.j2``): a WebGL 3-D view costs seconds to draw;
+    ``what`` names the figure on that button.
     """
     import plotly.io as pio
 
@@ -103,7 +105,7 @@ def plotly_div(
             spec["frames"] = frames
         # Markup: Plotly's own JSON of the figure (it escapes "<" and "/")
         figure = Markup(to_json_plotly(spec))
-        return render("lazy_plot.html.j2", div_id=div_id, height=height, spec=figure)
+        return render("lazy_plot.html.j2", div_id=div_id, height=height, spec=figure, what=what)
     spec: Any = fig
     if frames is not None:
         spec = fig.to_dict()
@@ -162,7 +164,11 @@ def _cursor() -> dict[str, Any]:
 
 
 def time_series_html(
-    flights: Mapping[str, FlightResult], div_id: str = "series-1", max_points: int = MAX_POINTS
+    flights: Mapping[str, FlightResult],
+    div_id: str = "series-1",
+    max_points: int = MAX_POINTS,
+    *,
+    lazy: bool = False,
 ) -> Markup:
     """Zoomable time series of one flight, or of several flights overlaid (a comparison).
 
@@ -174,6 +180,8 @@ def time_series_html(
         Id of the plot's ``<div>``.
     max_points : int
         At most this many points per curve (evenly thinned; shown as 32-bit floats).
+    lazy : bool
+        Drawn only when scrolled into view (:func:`plotly_div`): for a page of many flights.
 
     Returns
     -------
@@ -250,7 +258,7 @@ def time_series_html(
                 xanchor="right",
                 font={"size": 11, "color": "#b00020"},
             )
-    return plotly_div(fig, div_id, 820 if single else 1900)
+    return plotly_div(fig, div_id, 820 if single else 1900, lazy=lazy, what="time series")
 
 
 def _f32(values: Any) -> NDArray[np.float32]:

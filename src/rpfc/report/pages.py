@@ -169,7 +169,8 @@ def interactive_sections(
     light: bool = False,
 ) -> list[tuple[str, str]]:
     """``[("Replay", ...), ("Time series", ...)]`` of some flights, linked by the cursor;
-    ``light``: fewer replay frames and points (:data:`LIGHT_FRAMES`, :data:`LIGHT_POINTS`)."""
+    ``light``: fewer replay frames and points (:data:`LIGHT_FRAMES`, :data:`LIGHT_POINTS`),
+    and the time series, too, drawn only when scrolled into view (the replay always is)."""
     rid, sid = f"replay-{prefix}", f"series-{prefix}"
     frames = {"max_frames": LIGHT_FRAMES} if light else {}
     points = {"max_points": LIGHT_POINTS} if light else {}
@@ -180,7 +181,7 @@ def interactive_sections(
         ),
         (
             "Time series (drag to zoom, double-click to reset)",
-            time_series_html(flights, sid, **points) + sync_script(rid, sid),
+            time_series_html(flights, sid, **points, lazy=light) + sync_script(rid, sid),
         ),
     ]
 
