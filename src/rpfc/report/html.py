@@ -144,7 +144,7 @@ def _shared_plotly(page: Path) -> str:
         same = False
     if not same:
         atomic_write_text(bundle, text)
-    return f'<script src="{name}"></script>'
+    return Markup('<script src="{}"></script>').format(name)  # Markup.format escapes name
 
 
 def render_report(

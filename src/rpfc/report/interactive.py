@@ -100,11 +100,11 @@ def plotly_div(
     if lazy:
         from plotly.io.json import to_json_plotly
 
-        spec = fig.to_dict()
+        whole = fig.to_dict()
         if frames is not None:
-            spec["frames"] = frames
+            whole["frames"] = frames
         # Markup: Plotly's own JSON of the figure (it escapes "<" and "/")
-        figure = Markup(to_json_plotly(spec))
+        figure = Markup(to_json_plotly(whole))
         return render("lazy_plot.html.j2", div_id=div_id, height=height, spec=figure, what=what)
     spec: Any = fig
     if frames is not None:
