@@ -15,7 +15,7 @@ from typing import Any
 
 from markupsafe import Markup
 
-__all__ = ["Markup", "environment", "macros", "render"]
+__all__ = ["environment", "macros", "render"]
 
 
 @lru_cache(maxsize=1)
