@@ -36,6 +36,7 @@ from rpfc.report.figstyle import (
     stop_label,
     stop_time,
 )
+from rpfc.report.templating import Markup, render
 from rpfc.sim.result import FlightResult
 
 __all__ = ["MAX_POINTS", "plotly_div", "plotly_head", "thin", "time_series_html"]
@@ -51,19 +52,20 @@ _DASH = ("solid", "dash", "dashdot", "dot")
 #: button, the slider) interrupts it, and its own buttons leave that rejection unhandled:
 #: an "Uncaught (in promise) undefined" in the console at every pause. Only that rejection
 #: is marked handled; any other still reaches the console.
-_INTERRUPTED_ANIMATION = (
+# Markup: a constant script of this package
+_INTERRUPTED_ANIMATION = Markup(
     "<script>window.addEventListener('unhandledrejection',function(e){"
     "if(e.reason===undefined){e.preventDefault();}});</script>"
 )
 
 
-def plotly_head() -> str:
+def plotly_head() -> Markup:
     """The ``<head>`` of an interactive page: the Plotly library (about 4.5 MB), written
     once per folder beside the page by :func:`rpfc.report.html.write_report` and loaded by
     a ``<script src>``."""
     from rpfc.report.html import PLOTLY_MARKER
 
-    return PLOTLY_MARKER + _INTERRUPTED_ANIMATION
+    return Markup(PLOTLY_MARKER) + _INTERRUPTED_ANIMATION  # Markup: constants
 
 
 def thin(n: int, max_points: int = MAX_POINTS) -> NDArray[np.int64]:
@@ -81,18 +83,35 @@ def plotly_div(
     height: int,
     top: int = 50,
     frames: list[dict[str, Any]] | None = None,
-) -> str:
+    *,
+    lazy: bool = False,
+    what: str = "3-D view",
+) -> Markup:
     """A Plotly figure as an HTML fragment (no library: :func:`plotly_head` has it);
     ``top`` is the top margin, px (room for the title). ``frames``: animation frames as
-    plain dicts, serialised as given (not validated; the figure itself is)."""
+    plain dicts, serialised as given (not validated; the figure itself is). ``lazy``: the
+    figure is drawn only when scrolled into view, or when its button is pressed (the
+    page's script, ``templates/ready.html.j2``): a WebGL 3-D view costs seconds to draw;
+    ``what`` names the figure on that button.
+    """
     import plotly.io as pio
 
     fig.update_layout(height=height, margin={"l": 60, "r": 20, "t": top, "b": 40})
+    if lazy:
+        from plotly.io.json import to_json_plotly
+
+        whole = fig.to_dict()
+        if frames is not None:
+            whole["frames"] = frames
+        # Markup: Plotly's own JSON of the figure (it escapes "<" and "/")
+        figure = Markup(to_json_plotly(whole))
+        return render("lazy_plot.html.j2", div_id=div_id, height=height, spec=figure, what=what)
     spec: Any = fig
     if frames is not None:
         spec = fig.to_dict()
         spec["frames"] = frames
-    return str(
+    # Markup: Plotly's own output (its JSON escapes "<", so no text in it closes the script)
+    return Markup(
         pio.to_html(
             spec,
             full_html=False,
@@ -145,8 +164,12 @@ def _cursor() -> dict[str, Any]:
 
 
 def time_series_html(
-    flights: Mapping[str, FlightResult], div_id: str = "series-1", max_points: int = MAX_POINTS
-) -> str:
+    flights: Mapping[str, FlightResult],
+    div_id: str = "series-1",
+    max_points: int = MAX_POINTS,
+    *,
+    lazy: bool = False,
+) -> Markup:
     """Zoomable time series of one flight, or of several flights overlaid (a comparison).
 
     Parameters
@@ -157,10 +180,12 @@ def time_series_html(
         Id of the plot's ``<div>``.
     max_points : int
         At most this many points per curve (evenly thinned; shown as 32-bit floats).
+    lazy : bool
+        Drawn only when scrolled into view (:func:`plotly_div`): for a page of many flights.
 
     Returns
     -------
-    str
+    markupsafe.Markup
         An HTML fragment (a ``<div>`` and its script; needs :func:`plotly_head`).
 
     Examples
@@ -233,7 +258,7 @@ def time_series_html(
                 xanchor="right",
                 font={"size": 11, "color": "#b00020"},
             )
-    return plotly_div(fig, div_id, 820 if single else 1900)
+    return plotly_div(fig, div_id, 820 if single else 1900, lazy=lazy, what="time series")
 
 
 def _f32(values: Any) -> NDArray[np.float32]:
