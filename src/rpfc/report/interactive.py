@@ -1,9 +1,10 @@
-"""Interactive views of flights for the HTML page (Plotly, the library inlined).
+"""Interactive views of flights for the HTML page (Plotly, the library beside the page).
 
 Plotly was chosen over Bokeh because the replay needs a rotatable 3-D scene (WebGL) and
 an animation with a time slider and a play button, which Plotly has built in (frames,
-``sliders``, ``updatemenus``) and Bokeh has not (no 3-D). Its JavaScript is inlined once
-per page (:func:`plotly_head`), so a page works without a network.
+``sliders``, ``updatemenus``) and Bokeh has not (no 3-D). Its JavaScript is written once
+per folder beside the pages and loaded by a ``<script src>`` (:func:`plotly_head`), so a page
+works without a network.
 
 * :func:`time_series_html` — zoomable time series (drag to zoom, double-click to reset,
   a "first 3 s" button): one flight as position / attitude / rotor speeds with one colour
