@@ -155,3 +155,21 @@ def test_fuzz_two_thousand_mutants_keep_the_contract(tmp_path, capsys, compiled_
     pytest.importorskip("optuna")
     counts = {"design": 500, "export-c": 350, "simulate": 500, "tune": 400, "campaign": 250}
     _fuzz_and_report(counts, tmp_path, capsys, seed=26)
+
+
+@pytest.mark.filterwarnings("ignore::rpfc.errors.UnstableDesignWarning")  # documented
+def test_a_huge_output_matrix_entry_is_no_internal_error(tmp_path):
+    """Found by the fuzzer: C[0][0] = 1e308 overflowed the output time constant's mode
+    amplitudes (a RuntimeWarning, an internal error under warnings-as-errors)."""
+    data = shipped("design")
+    data["plant"]["C"][0][0] = 1e308
+    src = tmp_path / "huge.toml"
+    src.write_text(tomli_w.dumps(data))
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(["design", str(src)])
+    assert code in (0, 2, 3, 4), err.getvalue()
+    assert "internal error" not in err.getvalue()

@@ -221,7 +221,7 @@ def _output_time_constant(F: FloatArray, G: FloatArray, H: FloatArray, dt: float
         W = np.linalg.inv(V)
     except np.linalg.LinAlgError:
         return None
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # inf: kept below
         amp = np.linalg.norm(H @ V, axis=0) * np.linalg.norm(W @ G, axis=1) / np.abs(1.0 - z)
     amp = np.where(np.isfinite(amp), amp, np.inf)
     if amp.size == 0 or not np.any(amp > 0):
