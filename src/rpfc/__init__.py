@@ -7,10 +7,10 @@ neither numba, scipy nor pydantic; ``from rpfc import simulate`` loads what it n
 
 from __future__ import annotations
 
-import importlib
 from importlib.metadata import version as _metadata_version
 from typing import TYPE_CHECKING
 
+from rpfc._lazy import lazy_names
 from rpfc.errors import (
     CampaignError,
     ControllerStateError,
@@ -147,15 +147,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use (then cached here)."""
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rpfc' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, __all__)

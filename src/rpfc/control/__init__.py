@@ -6,8 +6,9 @@ this package (e.g. ``ANTI_WINDUP_MODES``) does not load the designs and scipy.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from rpfc._lazy import lazy_names
 
 if TYPE_CHECKING:
     from rpfc.control.constraints import ANTI_WINDUP_MODES, InputLimits
@@ -86,15 +87,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use (then cached here)."""
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rpfc.control' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, __all__)

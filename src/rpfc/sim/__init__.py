@@ -6,8 +6,9 @@ The names are imported on first use (PEP 562): the declarations
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from rpfc._lazy import lazy_names
 
 if TYPE_CHECKING:
     from rpfc.sim.commands import (
@@ -97,15 +98,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use (then cached here)."""
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'rpfc.sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, __all__)

@@ -159,27 +159,14 @@ class Command(Protocol):
 
 
 @dataclass(frozen=True)
-class PaperCommand:
-    """The paper's command (eq. 90, fitted reading):
-    ``[c_x sin(w t); c_y (1 - cos(w t)); -c_z]``.
-
-    Attributes
-    ----------
-    amplitude : tuple of 3 float
-        (c_x, c_y, c_z), m.
-    angular_frequency : float
-        w_c, rad/s.
-
-    Examples
-    --------
-    >>> PaperCommand()(np.array([0.0])).tolist()
-    [[0.0, 0.0, -2.0]]
-    """
+class _Sinusoid:
+    """The fields and the parameter vector of the two sinusoidal commands (eq. 90 as read
+    and as printed), which differ only in their kind."""
 
     amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
     angular_frequency: float = PAPER_COMMAND_FREQUENCY
-    code: ClassVar[int] = PAPER
-    kind: ClassVar[str] = "paper"
+    code: ClassVar[int]
+    kind: ClassVar[str]
     keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
 
     def parameters(self) -> FloatArray:
@@ -198,7 +185,29 @@ class PaperCommand:
 
 
 @dataclass(frozen=True)
-class AsPrintedCommand:
+class PaperCommand(_Sinusoid):
+    """The paper's command (eq. 90, fitted reading):
+    ``[c_x sin(w t); c_y (1 - cos(w t)); -c_z]``.
+
+    Attributes
+    ----------
+    amplitude : tuple of 3 float
+        (c_x, c_y, c_z), m.
+    angular_frequency : float
+        w_c, rad/s.
+
+    Examples
+    --------
+    >>> PaperCommand()(np.array([0.0])).tolist()
+    [[0.0, 0.0, -2.0]]
+    """
+
+    code: ClassVar[int] = PAPER
+    kind: ClassVar[str] = "paper"
+
+
+@dataclass(frozen=True)
+class AsPrintedCommand(_Sinusoid):
     """Eq. 90 exactly as printed: ``[c_x sin(w t); c_y cos(w t); +c_z]`` (an erratum).
 
     From y(0) = 0 the ``c_y cos`` term is a 2.5 m step, and ``+c_z`` in NED asks for a
@@ -217,25 +226,8 @@ class AsPrintedCommand:
     [[0.0, 2.5, 2.0]]
     """
 
-    amplitude: tuple[float, float, float] = PAPER_AMPLITUDE
-    angular_frequency: float = PAPER_COMMAND_FREQUENCY
     code: ClassVar[int] = AS_PRINTED
     kind: ClassVar[str] = "as-printed"
-    keys: ClassVar[tuple[str, ...]] = ("amplitude", "angular_frequency")
-
-    def parameters(self) -> FloatArray:
-        """Parameter vector (layout :data:`COMMAND_PARAMETERS`).
-
-        Returns
-        -------
-        ndarray, shape (6,)
-            The kind's code (:data:`~rpfc.sim.kinds.COMMAND_KINDS` index), then its
-            values in the layout of :data:`COMMAND_PARAMETERS` (m, rad/s, s).
-        """
-        return np.array([self.code, *self.amplitude, self.angular_frequency, 0.0])
-
-    def __call__(self, t: FloatArray) -> FloatArray:
-        return _evaluate(self.parameters(), t)
 
 
 @dataclass(frozen=True)
