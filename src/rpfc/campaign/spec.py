@@ -67,6 +67,7 @@ __all__ = [
     "RunSpec",
     "apply_parameters",
     "check_flyable",
+    "draw_value",
     "load_campaign",
 ]
 
@@ -232,7 +233,7 @@ class CampaignSpec:
                 rng = np.random.default_rng(child)
                 params: dict[str, Any] = dict(zip(keys, point, strict=True))
                 for key, dist in self.random.items():
-                    params[key] = _draw(rng, dist)
+                    params[key] = draw_value(rng, dist)
                 seed = int(child.generate_state(1, np.uint64)[0]) & _SEED_MASK
                 out.append(RunSpec(index=i, parameters=params, seed=seed))
                 i += 1
@@ -254,7 +255,28 @@ class CampaignSpec:
         return apply_parameters(self.base, run.parameters)
 
 
-def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
+def draw_value(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
+    """One draw of a declared distribution ``{kind = args}`` (``uniform = [lo, hi]``,
+    ``loguniform = [lo, hi]``, ``normal = [mean, sd]`` or ``choice = [values...]``), the
+    one sampler of campaign and tune files.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The run's generator.
+    dist : dict
+        One entry: the distribution's name and its arguments.
+
+    Returns
+    -------
+    float or object
+        A float for the continuous kinds; one of the values for ``choice``.
+
+    Examples
+    --------
+    >>> draw_value(np.random.default_rng(0), {"choice": [3.0]})
+    3.0
+    """
     ((kind, args),) = dist.items()
     if kind == "uniform":
         return float(rng.uniform(args[0], args[1]))

@@ -258,7 +258,19 @@ def build_replay_firmware(
     d = Path(out_dir or tempfile.mkdtemp(prefix="rpfc-fw-"))
     main = d / f"replay_{export.name}.c"
     main.write_text(_replay_main(export, X, C))
-    elf = d / f"replay_{export.name}.elf"
+    return _link_firmware(export, main, cpu_flags, "firmware build")
+
+
+def _link_firmware(
+    export: ExportResult,
+    main: Path,
+    cpu_flags: Sequence[str],
+    what: str,
+    timeout: float = 120.0,
+) -> Path:
+    """Cross-compile ``main`` with the export and its bare-metal start-up and linker
+    script into ``main.with_suffix(".elf")`` (the MPS2-AN386 board QEMU emulates)."""
+    elf = main.with_suffix(".elf")
     bm = export.out_dir / "baremetal"
     _run(
         [
@@ -267,7 +279,8 @@ def build_replay_firmware(
             "-T", str(bm / "mps2_an386.ld"), "-o", str(elf), str(bm / "startup.c"), str(main),
             str(export.out_dir / f"{export.name}.c"), "-lm",
         ],
-        "firmware build",
+        what,
+        timeout=timeout,
     )  # fmt: skip
     return elf
 

@@ -18,12 +18,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpfc.codegen.export import ExportResult
 from rpfc.codegen.firmware import (
-    ACCURACY_FLAGS,
-    CROSS,
     M4F_FLAGS,
-    STRICT_FLAGS,
     _c_array,
-    _run,
+    _link_firmware,
     run_semihosted,
 )
 from rpfc.errors import DesignError
@@ -168,19 +165,7 @@ def build_closed_loop_firmware(
     )
     main = d / f"loop_{export.name}.c"
     main.write_text(src)
-    elf = d / f"loop_{export.name}.elf"
-    bm = export.out_dir / "baremetal"
-    _run(
-        [
-            f"{CROSS}gcc", *cpu_flags, *STRICT_FLAGS, "-O2", *ACCURACY_FLAGS,
-            f"-I{export.out_dir}", f"-I{bm}", "-nostartfiles", "--specs=nano.specs",
-            "-T", str(bm / "mps2_an386.ld"), "-o", str(elf), str(bm / "startup.c"), str(main),
-            str(export.out_dir / f"{export.name}.c"), "-lm",
-        ],
-        "closed-loop firmware build",
-        timeout=600.0,
-    )  # fmt: skip
-    return elf
+    return _link_firmware(export, main, cpu_flags, "closed-loop firmware build", timeout=600.0)
 
 
 def run_closed_loop(

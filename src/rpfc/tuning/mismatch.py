@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from rpfc.campaign.spec import draw_value
 from rpfc.errors import DesignError
 from rpfc.linear import DiscreteModel
 from rpfc.schema.tune import LINEAR_OBJECTIVES, MAXIMIZED
@@ -27,17 +28,6 @@ from rpfc.schema.tune import LINEAR_OBJECTIVES, MAXIMIZED
 __all__ = ["draw_plants", "robust_goals"]
 
 _ENTRY = re.compile(r"([ABC])(?:\[(\d+)\]\[(\d+)\])?")
-
-
-def _draw(rng: np.random.Generator, dist: dict[str, Any]) -> float:
-    ((kind, args),) = dist.items()
-    if kind == "uniform":
-        return float(rng.uniform(args[0], args[1]))
-    if kind == "loguniform":
-        return float(np.exp(rng.uniform(np.log(args[0]), np.log(args[1]))))
-    if kind == "normal":
-        return float(rng.normal(args[0], args[1]))
-    return float(args[int(rng.integers(len(args)))])
 
 
 def _model(plant: dict[str, Any]) -> DiscreteModel:
@@ -91,7 +81,7 @@ def draw_plants(
         table = copy.deepcopy(plant)
         mats = {k: np.asarray(table[k], dtype=float) for k in ("A", "B", "C")}
         for name, dist in factors.items():
-            f = _draw(rng, dist)
+            f = float(draw_value(rng, dist))
             m = _ENTRY.fullmatch(name)
             if m is None:  # pragma: no cover - refused by the schema
                 raise DesignError(f"mismatch.factors: {name!r} is not A, B, C or A[i][j]")
