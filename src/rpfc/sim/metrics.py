@@ -7,10 +7,13 @@ actual rotor speeds, (rad/s)^2.
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import ArrayLike
+import math
+from dataclasses import dataclass
 
-__all__ = ["ISE_KEYS", "MSV_KEYS", "ise", "msv"]
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["ISE_KEYS", "MSV_KEYS", "FlightMetrics", "ise", "msv"]
 
 #: Keys of the ISE dictionary, in the order of e = [zeta_c - zeta; eta_c - eta].
 ISE_KEYS = ("x", "y", "z", "phi", "theta", "psi")
@@ -66,3 +69,98 @@ def msv(speeds: ArrayLike, keys: tuple[str, ...] = MSV_KEYS) -> dict[str, float]
     """
     s = np.asarray(speeds, dtype=float)
     return {k: float(v) for k, v in zip(keys, np.mean(s * s, axis=0), strict=True)}
+
+
+def _column_sums(e: NDArray[np.float64]) -> NDArray[np.float64]:
+    # along axis 0 of a C-ordered (K, n) array NumPy adds the rows in order (no pairwise
+    # blocking): the sums of a kernel that accumulates sample by sample, bit for bit
+    return np.asarray(np.sum(e * e, axis=0), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class FlightMetrics:
+    """The metrics of one flight: ISE per output, MSV per rotor, largest tilt.
+
+    Attributes
+    ----------
+    ise : dict
+        Output (:data:`ISE_KEYS`) -> sum of squared error, m^2 or rad^2 (no dt).
+    msv : dict
+        Rotor (:data:`MSV_KEYS`) -> mean squared rotor speed, (rad/s)^2.
+    max_tilt_deg : float
+        Largest tilt arccos(cos Phi cos Theta) over the samples, deg (0 without samples,
+        when the MSV values are NaN).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> state = np.zeros((2, 16)); state[:, 12:16] = 100.0; state[1, 6] = np.pi / 3
+    >>> m = FlightMetrics.of_record(np.ones((2, 3)), np.zeros((2, 3)), state)
+    >>> m.ise["x"], m.ise["phi"], m.msv["omega1"], round(m.max_tilt_deg, 9)
+    (2.0, 1.0966227112321507, 10000.0, 60.0)
+    """
+
+    ise: dict[str, float]
+    msv: dict[str, float]
+    max_tilt_deg: float
+
+    @classmethod
+    def of_record(
+        cls,
+        position_command: NDArray[np.float64],
+        attitude_command: NDArray[np.float64],
+        state: NDArray[np.float64],
+    ) -> FlightMetrics:
+        """The metrics of a recorded flight (the definitions above, in NumPy).
+
+        Parameters
+        ----------
+        position_command : ndarray, shape (K, 3)
+            zeta_c per sample, m.
+        attitude_command : ndarray, shape (K, 3)
+            eta_c per sample, rad.
+        state : ndarray, shape (K, 16)
+            The vehicle state per sample (position in columns 0-2, m; attitude in 6-8,
+            rad; rotor speeds in 12-15, rad/s).
+
+        Returns
+        -------
+        FlightMetrics
+        """
+        e_pos = _column_sums(position_command - state[:, 0:3])
+        e_att = _column_sums(attitude_command - state[:, 6:9])
+        values = [float(v) for v in e_pos] + [float(v) for v in e_att]
+        if not state.shape[0]:  # no sample: no mean (NaN, JSON null), no tilt
+            return cls(
+                dict(zip(ISE_KEYS, values, strict=True)), dict.fromkeys(MSV_KEYS, math.nan), 0.0
+            )
+        c = np.cos(state[:, 6]) * np.cos(state[:, 7])
+        return cls(
+            ise=dict(zip(ISE_KEYS, values, strict=True)),
+            msv=msv(state[:, 12:16]),
+            max_tilt_deg=float(np.degrees(np.arccos(np.clip(np.min(c), -1.0, 1.0)))),
+        )
+
+    @classmethod
+    def of_row(cls, row: NDArray[np.float64]) -> FlightMetrics:
+        """The metrics of a finished kernel metric row.
+
+        Parameters
+        ----------
+        row : ndarray, shape (12,)
+            The row in the layout of :data:`rpfc.sim.layout.METRIC_NAMES` after
+            :func:`~rpfc.sim.layout.finish_metrics` (MSV in (rad/s)^2, tilt in deg).
+
+        Returns
+        -------
+        FlightMetrics
+        """
+        from rpfc.sim.layout import MET_ISE, MET_MAX_TILT, MET_MSV
+
+        ise_ = row[MET_ISE : MET_ISE + len(ISE_KEYS)].tolist()
+        msv_ = row[MET_MSV : MET_MSV + len(MSV_KEYS)].tolist()
+        return cls(
+            ise=dict(zip(ISE_KEYS, ise_, strict=True)),
+            msv=dict(zip(MSV_KEYS, msv_, strict=True)),
+            max_tilt_deg=float(row[MET_MAX_TILT]),
+        )

@@ -19,7 +19,7 @@ from rpfc.io import atomic_path, atomic_write_text
 from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.criteria import CRITERIA_STATUSES, verdict
 from rpfc.sim.layout import LOOP_SIGNALS
-from rpfc.sim.metrics import ise, msv
+from rpfc.sim.metrics import FlightMetrics
 from rpfc.sim.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -216,6 +216,13 @@ class FlightResult:
     step_time : dict
         Per-loop controller compute time of each step, s (Python engine only, when
         ``simulate(..., time_steps=True)``).
+    metrics : FlightMetrics, optional
+        ISE, MSV and largest tilt (:attr:`ise`, :attr:`msv`, :attr:`max_tilt_deg`);
+        computed from the record when not given. The compiled engine gives its
+        kernel's, accumulated sample by sample: the same values bit for bit.
+    compile_s : float
+        Time spent compiling the engine's kernels before this flight, s (0 when they
+        were compiled or cached already; not part of :attr:`elapsed`).
 
     Examples
     --------
@@ -250,14 +257,16 @@ class FlightResult:
     notes: list[str] = field(default_factory=list)
     rotor_saturation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     step_time: dict[str, FloatArray] = field(default_factory=dict)
+    metrics: FlightMetrics | None = field(default=None, repr=False)
+    compile_s: float = 0.0
 
     def __post_init__(self) -> None:
         self.status = FlightStatus(self.status)
         if self.status is FlightStatus.OK and self.t.size:
             self.status, self.message = judge(
                 self.scenario,
-                ise=self.ise,
-                max_tilt_deg=self.max_tilt_deg,
+                ise=self._metrics.ise,
+                max_tilt_deg=self._metrics.max_tilt_deg,
                 saturation=self.rotor_saturation,
                 clipped_steps=self.clipped_steps,
                 samples=int(self.t.size),
@@ -322,23 +331,25 @@ class FlightResult:
     def max_tilt_deg(self) -> float:
         """Largest tilt arccos(cos Phi cos Theta) over the recorded samples, deg (the
         ``max_tilt_deg`` metric of the kernels)."""
-        if not self.t.size:
-            return 0.0
-        c = np.cos(self.attitude[:, 0]) * np.cos(self.attitude[:, 1])
-        return float(np.degrees(np.arccos(np.clip(np.min(c), -1.0, 1.0))))
+        return self._metrics.max_tilt_deg
 
     @property
     def ise(self) -> dict[str, float]:
         """ISE per output (x, y, z, phi, theta, psi) over the recorded samples."""
-        return ise(
-            np.hstack([self.position_command, self.attitude_command]),
-            np.hstack([self.position, self.attitude]),
-        )
+        return dict(self._metrics.ise)
 
     @property
     def msv(self) -> dict[str, float]:
         """MSV per rotor (omega1..omega4) over the recorded samples, (rad/s)^2."""
-        return msv(self.rotor_speed)
+        return dict(self._metrics.msv)
+
+    @property
+    def _metrics(self) -> FlightMetrics:
+        if self.metrics is None:  # not given: from the record
+            self.metrics = FlightMetrics.of_record(
+                self.position_command, self.attitude_command, self.state
+            )
+        return self.metrics
 
     # ------------------------------------------------------------------ exports
     def to_dict(self) -> dict[str, Any]:

@@ -18,8 +18,16 @@ from rpfc.quadrotor.dynamics import STATE_SIZE
 from rpfc.sim import compiled, lockstep, sample
 from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.kinds import ENGINE_NAMES
-from rpfc.sim.layout import LOOP_NAMES, LOOP_START, RECORD_WIDTH, WORK_START, record_views
+from rpfc.sim.layout import (
+    LOOP_NAMES,
+    LOOP_START,
+    RECORD_WIDTH,
+    WORK_START,
+    finish_metrics,
+    record_views,
+)
 from rpfc.sim.lockstep import python_block
+from rpfc.sim.metrics import FlightMetrics
 from rpfc.sim.packing import FlightExtras, no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.scenario import Scenario, load_scenario
@@ -211,6 +219,7 @@ def _result(
     saturated: np.ndarray,
     samples: int,
     step_time: dict[str, np.ndarray],
+    metrics: FlightMetrics | None = None,
 ) -> FlightResult:
     """The :class:`FlightResult` of either engine's record (named blocks)."""
     return FlightResult(
@@ -232,12 +241,19 @@ def _result(
         notes=notes,
         rotor_saturation=tuple(float(v) / samples for v in saturated),  # type: ignore[arg-type]
         step_time=step_time,
+        metrics=metrics,
     )
 
 
 def _from_compiled(
     scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec
 ) -> FlightResult:
+    metrics = None
+    n = out.t.size
+    if out.status is FlightStatus.OK and n:  # flown whole: the kernel's metric row
+        row = out.metrics.copy()
+        finish_metrics(row[None, :], np.array([float(n)]))
+        metrics = FlightMetrics.of_row(row)
     return _result(
         scenario,
         out.t,
@@ -252,6 +268,7 @@ def _from_compiled(
         elapsed=out.elapsed,
         notes=[],
         saturated=out.saturated,
-        samples=max(1, out.t.size),
+        samples=max(1, n),
         step_time={},
+        metrics=metrics,
     )

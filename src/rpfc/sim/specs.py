@@ -321,7 +321,7 @@ class MismatchSpec:
     @property
     def is_identity(self) -> bool:
         """True when every factor is 1."""
-        return all(v == 1.0 for v in asdict(self).values())
+        return all(getattr(self, name) == 1.0 for name in type(self).__dataclass_fields__)
 
 
 @declared("", ScenarioError)
