@@ -49,16 +49,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if (args.engine or scenario.simulation.engine) != "python":
         _note_compiling(con, "rpfc.sim.compiled")
-    from rpfc._jit import compile_timer
-
-    with compile_timer() as compiled:
-        result = simulate(scenario, engine=args.engine)
-    first = result.elapsed
-    if result.engine == "compiled":  # the first call also compiles or loads the kernel
+    result = simulate(scenario, engine=args.engine)
+    compile_s, first = result.compile_s, result.elapsed  # the flight without compiling
+    if result.engine == "compiled":  # the first call may also load the cached kernels
         result = simulate(scenario, engine=args.engine)  # warm: the flight alone
     setup = max(0.0, first - result.elapsed)
-    if compiled.seconds >= 0.05:
-        extra = f" (the first call also compiled the kernels: {setup:.1f} s, first run only)"
+    if compile_s >= 0.05:
+        extra = f"; compiled the kernels in {compile_s:.1f} s (first run; cached after)"
     elif setup >= 0.01:
         extra = f" (the first call also loaded the compiled kernels: {1e3 * setup:.0f} ms)"
     else:
@@ -135,20 +132,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     from rpfc._jit import compile_timer
 
-    seen = {"compile": 0.0, "in_flights": 0.0}
-
     def progress(ctrl: str, cond: int, r: Any) -> None:
         count["n"] += 1
-        spent = compiled.seconds - seen["compile"]  # compiled during this flight
-        seen["compile"] = compiled.seconds
-        flight = r.elapsed
-        if r.engine == "compiled":  # its kernel compiles within its timed first call
-            flight -= spent
-            seen["in_flights"] += spent
+        spent = r.compile_s  # compiled within its first call, not in r.elapsed
         extra = f" and {spent:.1f} s compiling the kernels" if spent >= 0.05 else ""
         con.print(
             f"  [{count['n']}/{total}] {run_label(ctrl, cond, r)}: "
-            f"{r.status.value}, {1e3 * max(0.0, flight):.1f} ms ({r.engine}){extra}"
+            f"{r.status.value}, {1e3 * r.elapsed:.1f} ms ({r.engine}){extra}"
         )
 
     engine = args.engine or "auto"
@@ -170,7 +160,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     con.print(rich_table(rep.cells, 6, "Table 6: MSV, (rad/s)^2 (paper vs rpfc)"))
     con.print(
         f"{rep.passed}/{len(rep.cells)} cells within their fidelity target; the six "
-        f"flights took {max(0.0, rep.flight_seconds - seen['in_flights']):.3f} s"
+        f"flights took {rep.flight_seconds:.3f} s"
         + (f" (and {compiled.seconds:.1f} s compiling)" if compiled.seconds >= 0.05 else "")
         + f", everything {time.perf_counter() - t0:.2f} s"
     )

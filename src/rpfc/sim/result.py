@@ -204,7 +204,7 @@ class FlightResult:
     engine : str
         Which simulator produced it.
     elapsed : float
-        Wall time of the flight loop, s.
+        Wall time of the flight loop, s (without compiling the kernels: :attr:`compile_s`).
     notes : list of str
         Remarks, e.g. why the compiled engine was not used.
     rotor_saturation : tuple of 4 float
@@ -515,6 +515,7 @@ class FlightResult:
             "clipped_steps": self.clipped_steps,
             "engine": self.engine,
             "elapsed": self.elapsed,
+            "compile_s": self.compile_s,
             "rotor_saturation": list(self.rotor_saturation),
             "notes": self.notes,
         }
@@ -564,6 +565,7 @@ class FlightResult:
             clipped_steps=meta["clipped_steps"],
             engine=meta["engine"],
             elapsed=meta["elapsed"],
+            compile_s=meta.get("compile_s", 0.0),
             rotor_saturation=tuple(meta.get("rotor_saturation", (0.0,) * 4)),
             notes=meta.get("notes", []),
             **data,

@@ -73,6 +73,9 @@ def simulate(
     -------
     FlightResult
         ``status`` is "ok" or why the flight stopped; the record is kept up to there.
+        ``elapsed`` is the flight alone: the first compiled flight of a process with an
+        empty numba cache compiles the kernels first, reported apart in ``compile_s``
+        (and a note).
 
     Examples
     --------
@@ -95,7 +98,11 @@ def simulate(
     if engine in ("auto", "compiled") and not time_steps:
         reason = compiled.unsupported_reason(scenario)
         if reason is None:
-            return _from_compiled(scenario, compiled.fly_compiled(scenario, lim), lim)
+            from rpfc._jit import compile_timer
+
+            with compile_timer() as compiling:  # the first flight of a process compiles
+                out = compiled.fly_compiled(scenario, lim)
+            return _from_compiled(scenario, out, lim, compiling.seconds)
         if engine == "compiled":
             raise SimulationError(f"the compiled engine cannot fly this scenario: {reason}")
         notes.append(f"fell back to the Python engine: {reason}")
@@ -220,6 +227,7 @@ def _result(
     samples: int,
     step_time: dict[str, np.ndarray],
     metrics: FlightMetrics | None = None,
+    compile_s: float = 0.0,
 ) -> FlightResult:
     """The :class:`FlightResult` of either engine's record (named blocks)."""
     return FlightResult(
@@ -242,12 +250,18 @@ def _result(
         rotor_saturation=tuple(float(v) / samples for v in saturated),  # type: ignore[arg-type]
         step_time=step_time,
         metrics=metrics,
+        compile_s=compile_s,
     )
 
 
 def _from_compiled(
-    scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec
+    scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec, compile_s: float = 0.0
 ) -> FlightResult:
+    """The result of a compiled flight; ``compile_s`` seconds of numba compilation within
+    the kernel's first call are reported apart from the flight time (and in a note)."""
+    notes: list[str] = []
+    if compile_s >= 0.05:
+        notes.append(f"compiled the kernels in {compile_s:.1f} s (first run; cached after)")
     metrics = None
     n = out.t.size
     if out.status is FlightStatus.OK and n:  # flown whole: the kernel's metric row
@@ -265,10 +279,11 @@ def _from_compiled(
         lim,
         clipped=out.clipped,
         engine="compiled",
-        elapsed=out.elapsed,
-        notes=[],
+        elapsed=max(0.0, out.elapsed - compile_s),  # compiling happens inside the call
+        notes=notes,
         saturated=out.saturated,
         samples=max(1, n),
         step_time={},
         metrics=metrics,
+        compile_s=compile_s,
     )
