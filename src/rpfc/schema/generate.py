@@ -72,6 +72,43 @@ def _loops(schema: dict[str, Any]) -> None:
         ctl[loop] = {"$ref": f"#/$defs/{title}"}
 
 
+def _kinds(schema: dict[str, Any]) -> None:
+    """Per-kind keys of ``[command]`` and ``[disturbance]``: the keys each kind reads
+    (``x-keys-by-kind``, and a sentence in the description) and, per kind, every other
+    key held at its default (``allOf`` of ``if kind = ... then key = default``), as the
+    declaration refuses it otherwise."""
+    from rpfc.sim.commands import COMMAND_KEYS
+    from rpfc.sim.disturbances import DISTURBANCE_KEYS
+
+    for name, reads in (("CommandSpec", COMMAND_KEYS), ("DisturbanceSpec", DISTURBANCE_KEYS)):
+        d = schema["$defs"][name]
+        props = d["properties"]
+        default_kind = props["kind"]["default"]
+        rules = []
+        for kind, keys in reads.items():
+            this: dict[str, Any] = {"properties": {"kind": {"const": kind}}, "required": ["kind"]}
+            when = (
+                {"anyOf": [this, {"not": {"required": ["kind"]}}]} if kind == default_kind else this
+            )
+            held = {
+                k: {"const": p["default"]}
+                for k, p in props.items()
+                if k != "kind" and k not in keys
+            }
+            if held:
+                rules.append({"if": when, "then": {"properties": held}})
+        d["allOf"] = rules
+        d["x-keys-by-kind"] = {kind: list(keys) for kind, keys in reads.items()}
+        each = "; ".join(
+            f"`{kind}`: {', '.join(f'`{k}`' for k in keys) or 'no other key'}"
+            for kind, keys in reads.items()
+        )
+        d["description"] = (
+            f"{d['description']} The keys each kind reads: {each}. A key its kind does not read "
+            "is refused unless left at its default."
+        )
+
+
 def _campaign(schema: dict[str, Any]) -> None:
     keys = list(parameter_keys())
     schema["properties"]["grid"]["propertyNames"] = {"enum": keys}
@@ -89,6 +126,7 @@ def schema_of(root: Any, kind: str) -> dict[str, Any]:
             definition["description"] = " ".join(definition["description"].split("\n\n")[0].split())
     if kind == "scenario":
         _loops(schema)
+        _kinds(schema)
     elif kind == "campaign":
         _campaign(schema)
     title = {

@@ -111,7 +111,12 @@ def paper_scenario(controller: str, condition: int, variant: str = "paper") -> S
     else:
         force, moment, wd = (f, -f, f), (mo, mo, -mo), PAPER_DISTURBANCE_FREQUENCY
     kind = {1: "none", 2: "constant", 3: "periodic"}[condition]
-    disturbance = DisturbanceSpec() if condition == 1 else DisturbanceSpec(kind, force, moment, wd)
+    if condition == 1:
+        disturbance = DisturbanceSpec()
+    elif condition == 2:  # a constant disturbance reads no frequency
+        disturbance = DisturbanceSpec(kind, force, moment)
+    else:
+        disturbance = DisturbanceSpec(kind, force, moment, wd)
     titles = {1: "nominal", 2: "constant disturbance", 3: "periodic disturbance"}
     suffix = "" if variant == "paper" else f"-{variant}"
     return Scenario(

@@ -74,6 +74,26 @@ NOT_FLOWN: dict[str, str] = {
 }
 
 
+def _refuse_unread(section: Any, reads: dict[str, tuple[str, ...]], where: str) -> None:
+    """Refuse a key that ``section``'s kind does not read, given other than its default
+    (one set of defaults: the declaration's; an unread key at its default is the same
+    flight as the key left out)."""
+    keys = reads[section.kind]
+    for name, info in type(section).__pydantic_fields__.items():
+        if name == "kind" or name in keys or getattr(section, name) == info.default:
+            continue
+        takers = [k for k, ks in reads.items() if name in ks]
+        raise ValueError(
+            f"@.{name} = {_shown(getattr(section, name))} is not read by {where} kind "
+            f"{section.kind!r} (it reads {', '.join(keys) or 'no other key'}); leave it out, "
+            f"or choose a kind that reads it ({', '.join(takers)})"
+        )
+
+
+def _shown(value: Any) -> str:
+    return str(list(value)) if isinstance(value, tuple) else repr(value)
+
+
 @declared("simulation", ScenarioError)
 class SimulationSettings:
     """Time grid and integrator.
@@ -158,6 +178,10 @@ class CommandSpec:
     Traceback (most recent call last):
     ...
     rpfc.errors.ScenarioError: command.kind must be one of 'paper', 'as-printed', 'hover', ...
+    >>> CommandSpec(kind="paper", start=5.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: command.start = 5.0 is not read by command kind 'paper' (it ...
     """
 
     kind: Annotated[str, OneOf(COMMAND_KINDS)] = key(
@@ -171,6 +195,11 @@ class CommandSpec:
         "w_c", "rad/s", default=PAPER_COMMAND_FREQUENCY, allow_inf_nan=False
     )
     start: Number = key("step time (step only)", "s", default=0.0, allow_inf_nan=False)
+
+    @pydantic.model_validator(mode="after")
+    def _kind_reads(self) -> Self:
+        _refuse_unread(self, COMMAND_KEYS, "command")
+        return self
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -235,6 +264,11 @@ class DisturbanceSpec:
     frame: Annotated[str, OneOf(FRAMES)] = key(
         "frame of the force: body (the paper) or inertial (e.g. a wind force)", default="body"
     )
+
+    @pydantic.model_validator(mode="after")
+    def _kind_reads(self) -> Self:
+        _refuse_unread(self, DISTURBANCE_KEYS, "disturbance")
+        return self
 
     @property
     def keys(self) -> tuple[str, ...]:
