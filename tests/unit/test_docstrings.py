@@ -41,26 +41,7 @@ CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
 
 #: Public objects that still miss sections (owned by other parts of the package): the
 #: codes they miss. Fix one and remove it here.
-NOT_YET: dict[str, set[str]] = {
-    "rpfc.campaign.batch.fly_batch": {"RT01"},
-    "rpfc.campaign.runner.CampaignResult": {"PR01"},
-    "rpfc.campaign.runner.compute_chunk": {"PR01", "RT01"},
-    "rpfc.campaign.runner.run_campaign": {"RT01"},
-    "rpfc.quadrotor.cascade.FlightController": {"PR01"},
-    "rpfc.quadrotor.cascade.FlightController.reset": {"PR01"},
-    "rpfc.quadrotor.cascade.FlightController.step": {"PR01", "RT01"},
-    "rpfc.quadrotor.cascade.rotor_forces": {"PR01", "RT01"},
-    "rpfc.quadrotor.dynamics.euler_rates": {"PR01", "RT01"},
-    "rpfc.quadrotor.dynamics.hover_state": {"PR01", "RT01"},
-    "rpfc.quadrotor.dynamics.rotation_body_to_inertial": {"PR01", "RT01"},
-    "rpfc.quadrotor.integrators.euler_step": {"PR01", "RT01"},
-    "rpfc.quadrotor.integrators.rk4_step": {"PR01", "RT01"},
-    "rpfc.quadrotor.models.rotational_model": {"PR01", "RT01"},
-    "rpfc.quadrotor.models.translational_model": {"PR01", "RT01"},
-    "rpfc.quadrotor.params.QuadrotorParams.as_vector": {"RT01"},
-    "rpfc.quadrotor.params.QuadrotorParams.scaled": {"PR01", "RT01"},
-    "rpfc.quadrotor.params.QuadrotorParams.to_dict": {"RT01"},
-}
+NOT_YET: dict[str, set[str]] = {}
 
 
 def public_objects() -> dict[str, Any]:

@@ -120,6 +120,13 @@ def fly_batch(
         :mod:`rpfc._vecmath` (at most 1 ulp from the library; a campaign's default).
         Runs with wind or sensor noise fly through the single flight (IEEE).
 
+    Returns
+    -------
+    BatchOutput
+        Per run: the metric row (ISE m^2 / rad^2, MSV (rad/s)^2, largest tilt deg,
+        largest rotor speed rad/s), the rotors' saturated shares, status, stop step,
+        clipped samples and message; and the kernel's wall time, s.
+
     Examples
     --------
     Two 0.5 s flights and a run whose scenario could not be built:

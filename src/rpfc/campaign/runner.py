@@ -52,6 +52,27 @@ DEFAULT_CHUNK = 250
 class CampaignResult:
     """What :func:`run_campaign` produced.
 
+    Attributes
+    ----------
+    out_dir : Path
+        The campaign's folder.
+    rows : list of dict
+        One row per run (parameters, status, metrics: the columns of ``runs.csv``).
+    summary : dict
+        The summary written to ``summary.json`` (:func:`rpfc.campaign.summarize`).
+    files : dict
+        Output name -> path of the files written.
+    computed_chunks, reused_chunks, repaired_chunks : int
+        Chunks flown now, reused from an earlier run (``resume``), and flown again because
+        their file was damaged.
+    flown : int
+        Flights computed by this invocation.
+    seconds : float
+        Wall time of this invocation, s.
+    mode : str
+        Where the chunks ran: "serial", ``"pool[N]"`` (N worker processes) or the Dask
+        cluster's description.
+
     Examples
     --------
     >>> r = CampaignResult(out_dir=Path("out"), rows=[], summary={}, flown=100, seconds=2.0)
@@ -92,6 +113,24 @@ def compute_chunk(
     ``maths`` chooses the kernel's special functions (:func:`~rpfc.campaign.fly_batch`):
     the vector ones (default: faster, each within 1 ulp of the library, every metric
     within 1e-9 of the IEEE kernel's) or the IEEE library ("ieee", the reference).
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its base scenario and parameters).
+    runs : list of RunSpec
+        The runs of the chunk (index, seed, parameters).
+    threads : int, optional
+        numba threads of the batch kernel (default: numba's setting).
+    maths : {"vector", "ieee"}, optional
+        The kernel's special functions.
+
+    Returns
+    -------
+    list of dict
+        One row per run, in the order of ``runs``: run, seed, parameters, status,
+        ``status_step`` (-1 if flown whole) and the metrics (ISE m^2 / rad^2, MSV
+        (rad/s)^2, largest tilt deg, saturation shares).
 
     Examples
     --------
@@ -262,6 +301,11 @@ def run_campaign(
         The kernel's special functions (:func:`~rpfc.campaign.fly_batch`): the vector
         ones (default) or the IEEE library; recorded in the manifest (a resumed campaign
         must use the same).
+
+    Returns
+    -------
+    CampaignResult
+        The rows, the summary, the files written and what this invocation did.
 
     Raises
     ------

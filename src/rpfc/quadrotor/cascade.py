@@ -173,6 +173,21 @@ def mixer(Fz: float, moment: FloatArray, p: FloatArray) -> tuple[FloatArray, boo
 def rotor_forces(omega: ArrayLike, p: FloatArray) -> tuple[float, FloatArray]:
     """Total thrust and body moment of the rotors at speeds ``omega`` (eqs. 61-62).
 
+    Parameters
+    ----------
+    omega : array_like, shape (4,)
+        Rotor speeds O_1..O_4, rad/s.
+    p : ndarray
+        The vehicle's parameter vector (:meth:`QuadrotorParams.as_vector
+        <rpfc.quadrotor.params.QuadrotorParams.as_vector>`).
+
+    Returns
+    -------
+    thrust : float
+        Total thrust T = C_L sum O_i^2, N.
+    moment : ndarray, shape (3,)
+        Body moment of the rotors, N m.
+
     Examples
     --------
     >>> from rpfc.quadrotor.params import QuadrotorParams
@@ -356,6 +371,11 @@ def flight_control_step(
 class FlightController:
     """Stateful wrapper of :func:`flight_control_step`.
 
+    Parameters
+    ----------
+    design : FlightControllerDesign
+        The two loop designs and the nominal vehicle.
+
     Examples
     --------
     >>> from rpfc.quadrotor.params import QuadrotorParams
@@ -377,7 +397,13 @@ class FlightController:
         self._state: FlightControllerState | None = None
 
     def reset(self, x: ArrayLike) -> None:
-        """Reset both loops at the vehicle state ``x``."""
+        """Reset both loops at the vehicle state ``x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (16,)
+            The vehicle state (:mod:`rpfc.quadrotor.dynamics`; m, m/s, rad, rad/s).
+        """
         self._state = flight_control_initial_state(self.design, x)
 
     @property
@@ -390,7 +416,21 @@ class FlightController:
         return self._state
 
     def step(self, x: ArrayLike, zeta_c: ArrayLike) -> FlightControlOutput:
-        """Rotor commands (and intermediate signals) for state ``x`` and command ``zeta_c``."""
+        """Rotor commands (and intermediate signals) for state ``x`` and command ``zeta_c``.
+
+        Parameters
+        ----------
+        x : array_like, shape (16,)
+            The measured vehicle state (m, m/s, rad, rad/s).
+        zeta_c : array_like, shape (3,)
+            The position command, m (NED).
+
+        Returns
+        -------
+        FlightControlOutput
+            The rotor commands (rad/s), the attitude command (rad), the force f_u (N)
+            and the moment M_c (N m) of this step.
+        """
         xv = check_vector(x, STATE_SIZE, "x")
         zc = check_vector(zeta_c, 3, "zeta_c")
         out, self._state = flight_control_step(self.design, self.state, xv, zc)

@@ -63,6 +63,16 @@ INPUT_SIZE = 13
 def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArray:
     """``R_t(eta)``, body -> inertial (eq. 63).
 
+    Parameters
+    ----------
+    phi, theta, psi : float
+        Roll, pitch and yaw (Z-Y-X Euler angles), rad.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The rotation matrix (orthonormal).
+
     Examples
     --------
     >>> R = rotation_body_to_inertial(0.1, 0.2, 0.3)
@@ -111,6 +121,18 @@ def euler_rates_into(
 
 def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
     """``eta_dot = R_r(eta) Om`` (eq. 64); singular at ``Theta = +-90 deg``.
+
+    Parameters
+    ----------
+    phi, theta : float
+        Roll and pitch, rad.
+    omega : ndarray, shape (3,)
+        Body rates (p, q, r), rad/s.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The Euler-angle rates (Phi_dot, Theta_dot, Psi_dot), rad/s.
 
     Examples
     --------
@@ -267,6 +289,18 @@ def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatAr
 
 def hover_state(params: QuadrotorParams, position: FloatArray | None = None) -> FloatArray:
     """Hover at rest: zero velocity, attitude and rates, every rotor at the hover speed.
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle (its hover speed sqrt(M g / (4 C_L)), rad/s).
+    position : ndarray, shape (3,), optional
+        The position held, m (NED); default the origin.
+
+    Returns
+    -------
+    ndarray, shape (16,)
+        The state (layout of :mod:`rpfc.quadrotor.dynamics`).
 
     Examples
     --------

@@ -108,6 +108,24 @@ def euler_step_into(
 def rk4_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: float) -> FloatArray:
     """Classical fourth-order Runge-Kutta step with ``w`` held constant.
 
+    Parameters
+    ----------
+    f : callable
+        The derivative ``f(x, w, p) -> x_dot`` (units of ``x`` per s).
+    x : ndarray
+        The state at the start of the step (left unchanged).
+    w : ndarray
+        The input, held over the step.
+    p : ndarray
+        The parameters passed to ``f``.
+    dt : float
+        The step, s.
+
+    Returns
+    -------
+    ndarray
+        The state after ``dt``.
+
     Examples
     --------
     >>> f = lambda x, w, p: -x
@@ -126,6 +144,24 @@ def rk4_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: flo
 
 def euler_step(f: Derivative, x: FloatArray, w: FloatArray, p: FloatArray, dt: float) -> FloatArray:
     """Explicit Euler step with ``w`` held constant.
+
+    Parameters
+    ----------
+    f : callable
+        The derivative ``f(x, w, p) -> x_dot`` (units of ``x`` per s).
+    x : ndarray
+        The state at the start of the step (left unchanged).
+    w : ndarray
+        The input, held over the step.
+    p : ndarray
+        The parameters passed to ``f``.
+    dt : float
+        The step, s.
+
+    Returns
+    -------
+    ndarray
+        The state after ``dt``.
 
     Examples
     --------

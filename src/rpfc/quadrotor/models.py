@@ -27,6 +27,18 @@ def _double_integrator(gain: np.ndarray, dt: float) -> DiscreteModel:
 def translational_model(params: QuadrotorParams, dt: float) -> DiscreteModel:
     """ZOH model of ``zeta_dd = f_u / M`` (input: the desired inertial force f_u, N).
 
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle (its mass M, kg).
+    dt : float
+        The sample time, s.
+
+    Returns
+    -------
+    DiscreteModel
+        States [zeta; zeta_dot] (m, m/s), input f_u (N), output zeta.
+
     Examples
     --------
     >>> m = translational_model(QuadrotorParams(), 0.01)
@@ -38,6 +50,18 @@ def translational_model(params: QuadrotorParams, dt: float) -> DiscreteModel:
 
 def rotational_model(params: QuadrotorParams, dt: float) -> DiscreteModel:
     """ZOH model of ``eta_dd = J^-1 M`` (input: the body moment M, N m).
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle (its inertia J, kg m^2).
+    dt : float
+        The sample time, s.
+
+    Returns
+    -------
+    DiscreteModel
+        States [eta; eta_dot] (rad, rad/s), input M (N m), output eta.
 
     Examples
     --------

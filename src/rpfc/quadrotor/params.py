@@ -104,7 +104,14 @@ class QuadrotorParams:
         return math.sqrt(self.mass * self.gravity / (4.0 * self.lift_coefficient))
 
     def as_vector(self) -> NDArray[np.float64]:
-        """Pack into the float vector the pure dynamics take (indices ``P_*``)."""
+        """Pack into the float vector the pure dynamics take (indices ``P_*``).
+
+        Returns
+        -------
+        ndarray, shape (9,)
+            M (kg), l (m), J_xx, J_yy, J_zz (kg m^2), C_L (N s^2), C_D (N m s^2),
+            T_Omega (s), g (m/s^2).
+        """
         jxx, jyy, jzz = self.inertia
         return np.array(
             [
@@ -122,7 +129,18 @@ class QuadrotorParams:
         )
 
     def scaled(self, **factors: float) -> QuadrotorParams:
-        """A copy with fields multiplied by factors (e.g. ``mass=1.2``), for mismatch studies."""
+        """A copy with fields multiplied by factors (e.g. ``mass=1.2``), for mismatch studies.
+
+        Parameters
+        ----------
+        **factors : float
+            Field name -> dimensionless factor (``inertia`` scales all three moments).
+
+        Returns
+        -------
+        QuadrotorParams
+            The scaled, validated copy.
+        """
         values = asdict(self)
         for name, f in factors.items():
             if name not in values:
@@ -134,7 +152,13 @@ class QuadrotorParams:
         return QuadrotorParams(**values)
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain dictionary (TOML/JSON ready)."""
+        """Plain dictionary (TOML/JSON ready).
+
+        Returns
+        -------
+        dict
+            Field name -> value (``inertia`` as a list), in the units of the fields.
+        """
         d = asdict(self)
         d["inertia"] = list(d["inertia"])
         return d
