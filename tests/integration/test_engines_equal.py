@@ -12,6 +12,7 @@ import pytest
 
 from rpfc import load_scenario, paper_scenario, simulate
 from rpfc.sim import compiled
+from rpfc.sim.specs import read_keys_only
 
 pytestmark = [
     pytest.mark.integration,
@@ -60,7 +61,7 @@ def test_paper_flights_equal(ctrl, cond):
 
 
 def _random_scenario(seed: int):
-    return load_scenario(_random_table(seed))
+    return load_scenario(read_keys_only(_random_table(seed)))
 
 
 def _random_table(seed: int):
@@ -150,7 +151,7 @@ def _random_limited_scenario(seed: int):
     )
     table["controller"]["rotational"]["anti_windup"] = modes[rng.integers(3)]
     table["disturbance"]["force"] = rng.uniform(-2, 2, 3).tolist()
-    return load_scenario(table), bound
+    return load_scenario(read_keys_only(table)), bound
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -20,6 +20,7 @@ from rpfc import load_scenario, paper_scenario
 from rpfc.campaign.batch import fly_batch
 from rpfc.control.constraints import ANTI_WINDUP_MODES
 from rpfc.sim import compiled
+from rpfc.sim.specs import read_keys_only
 
 pytestmark = [
     pytest.mark.integration,
@@ -88,7 +89,7 @@ def _table(seed: int, limited: bool) -> dict:
         )
         table["controller"]["rotational"]["anti_windup"] = pick(MODES)
         table["disturbance"]["force"] = rng.uniform(-2, 2, 3).tolist()
-    return table
+    return read_keys_only(table)  # the keys each kind reads
 
 
 def _scenarios(seeds: range, limited: bool) -> list:

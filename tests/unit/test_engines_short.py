@@ -20,6 +20,7 @@ from rpfc import load_scenario, simulate
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.sim import compiled, engines
 from rpfc.sim.layout import finish_metrics
+from rpfc.sim.specs import read_keys_only
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba not available")
 
@@ -57,7 +58,7 @@ def _table(seed: int) -> dict:
         }
     if seed == 5:  # a tilt limit the flight breaks: an early end, at the same step
         table["limits"] = {"tilt": 1.0, "tilt_time": 0.05}
-    return table
+    return read_keys_only(table)  # the keys each kind reads
 
 
 SCENARIOS = [load_scenario(_table(seed)) for seed in range(8)]

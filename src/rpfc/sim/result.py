@@ -7,6 +7,7 @@ import enum
 import io
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -137,7 +138,7 @@ def judge(
     *,
     ise: dict[str, float],
     max_tilt_deg: float,
-    saturation: Any,
+    saturation: Iterable[float],
     clipped_steps: int,
     samples: int,
 ) -> tuple[FlightStatus, str]:

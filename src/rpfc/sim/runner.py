@@ -8,12 +8,17 @@ from k to k+1 with the rotor commands and the disturbance held (RK4 by default).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from rpfc.errors import SimulationError
-from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
+from rpfc.quadrotor.cascade import (
+    FlightControllerState,
+    flight_control_initial_state,
+    flight_control_step,
+)
 from rpfc.quadrotor.dynamics import STATE_SIZE
 from rpfc.sim import compiled, lockstep, sample
 from rpfc.sim.conditions import LimitsSpec
@@ -48,7 +53,7 @@ FlightLimits = LimitsSpec
 
 
 def simulate(
-    scenario: Scenario | dict[str, Any] | str,
+    scenario: Scenario | dict[str, Any] | str | Path,
     engine: str | None = None,
     *,
     limits: LimitsSpec | None = None,
@@ -137,7 +142,7 @@ class _PythonFlight:
             for name in LOOP_NAMES  # RPFC and ISMC loops
             if getattr(self.design, name).records_sliding
         )
-        self.state: Any = None
+        self.state: FlightControllerState  # set by _start, at the first sample
 
     def _start(self, lo: int, N: int, ins: Any, outs: Any, ext: Any, work: Any, *rest: Any) -> int:
         kmax = sample.plain_parts()["start"](lo, N, ins, outs, ext, work, *rest)

@@ -11,6 +11,7 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, field, replace
 from typing import TYPE_CHECKING, Annotated, Any, Self
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
 
 import pydantic
 from pydantic import Field
+from pydantic.fields import FieldInfo
 
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
@@ -74,13 +76,17 @@ NOT_FLOWN: dict[str, str] = {
 }
 
 
-def _refuse_unread(section: Any, reads: dict[str, tuple[str, ...]], where: str) -> None:
+def _refuse_unread(
+    section: CommandSpec | DisturbanceSpec, reads: dict[str, tuple[str, ...]], where: str
+) -> None:
     """Refuse a key that ``section``'s kind does not read, given other than its default
     (one set of defaults: the declaration's; an unread key at its default is the same
     flight as the key left out)."""
     keys = reads[section.kind]
-    for name, info in type(section).__pydantic_fields__.items():
-        if name == "kind" or name in keys or getattr(section, name) == info.default:
+    for f in dataclasses.fields(section):
+        name = f.name
+        default = f.default.default if isinstance(f.default, FieldInfo) else f.default
+        if name == "kind" or name in keys or getattr(section, name) == default:
             continue
         takers = [k for k, ks in reads.items() if name in ks]
         raise ValueError(
@@ -88,6 +94,39 @@ def _refuse_unread(section: Any, reads: dict[str, tuple[str, ...]], where: str) 
             f"{section.kind!r} (it reads {', '.join(keys) or 'no other key'}); leave it out, "
             f"or choose a kind that reads it ({', '.join(takers)})"
         )
+
+
+def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
+    """A scenario table whose ``[command]`` and ``[disturbance]`` keep only the keys their
+    kinds read (e.g. a generated table that draws every key whatever the kind).
+
+    Parameters
+    ----------
+    table : dict
+        A scenario table (file layout); it is not changed.
+
+    Returns
+    -------
+    dict
+        A shallow copy with the two sections reduced (a section without ``kind`` is the
+        default kind's).
+
+    Examples
+    --------
+    >>> read_keys_only({"command": {"kind": "hover", "amplitude": [1, 2, 3]}})
+    {'command': {'kind': 'hover'}}
+    """
+    out = dict(table)
+    for section, cls, reads in (
+        ("command", CommandSpec, COMMAND_KEYS),
+        ("disturbance", DisturbanceSpec, DISTURBANCE_KEYS),
+    ):
+        t = out.get(section)
+        if isinstance(t, dict):
+            kind = t.get("kind", cls.__pydantic_fields__["kind"].default)
+            keep = reads.get(kind, tuple(t))  # an unknown kind: left to the validation
+            out[section] = {k: v for k, v in t.items() if k == "kind" or k in keep}
+    return out
 
 
 def _shown(value: Any) -> str:
