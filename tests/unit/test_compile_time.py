@@ -49,7 +49,8 @@ def _short():
 
 def test_a_compiling_first_flight_reports_the_compile_time_apart(monkeypatch):
     s = _short()
-    warm = rpfc.simulate(s, engine="compiled")  # the kernel is cached: nothing compiles
+    rpfc.simulate(s, engine="compiled")  # compiles (or loads) the kernel if not yet done
+    warm = rpfc.simulate(s, engine="compiled")  # nothing compiles now
     assert warm.compile_s == 0.0
     assert not warm.notes
     _compiling_first_call(monkeypatch)

@@ -95,7 +95,9 @@ def test_commands_equal_the_closed_forms(t, a, w, start):
     }
     assert set(expected) == set(COMMAND_KINDS)
     for kind, ref in expected.items():
-        comp = CommandSpec(kind=kind, amplitude=a, angular_frequency=w, start=start).build()
+        values = {"amplitude": a, "angular_frequency": w, "start": start}
+        reads = commands.COMMAND_KEYS[kind]  # the other keys are refused
+        comp = CommandSpec(kind=kind, **{k: v for k, v in values.items() if k in reads}).build()
         got = comp(t)
         np.testing.assert_allclose(got, ref, rtol=1e-15, atol=1e-15, err_msg=kind)
         # the batch kernel's per-sample call gives the very same numbers
@@ -128,9 +130,9 @@ def test_disturbances_equal_the_closed_forms(t, f, m, w, frame):
     }
     assert set(expected) == set(DISTURBANCE_KINDS)
     for kind, (fr, mr) in expected.items():
-        comp = DisturbanceSpec(
-            kind=kind, force=f, moment=m, angular_frequency=w, frame=frame
-        ).build()
+        values = {"force": f, "moment": m, "angular_frequency": w, "frame": frame}
+        reads = disturbances.DISTURBANCE_KEYS[kind]  # the other keys are refused
+        comp = DisturbanceSpec(kind=kind, **{k: v for k, v in values.items() if k in reads}).build()
         got_f, got_m = comp(t)
         np.testing.assert_allclose(got_f, fr, rtol=1e-15, atol=1e-15, err_msg=kind)
         np.testing.assert_allclose(got_m, mr, rtol=1e-15, atol=1e-15, err_msg=kind)

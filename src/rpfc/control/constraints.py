@@ -66,7 +66,6 @@ from rpfc.errors import DesignError
 
 if TYPE_CHECKING:
     from rpfc.control.law import LoopLaw
-    from rpfc.control.rpfc import RPFCDesign, RPFCState
 
 __all__ = [
     "ANTI_WINDUP_MODES",
@@ -339,8 +338,8 @@ def law_applied(design: LoopLaw[StateT], state: StateT, u_applied: ArrayLike) ->
     active = extra if limited.active is None else limited.active | extra
     changes: dict[str, Any] = {"u": ua.copy(), "active": active}
     mode = getattr(design, "anti_windup", "none")
-    st = cast("RPFCState", state)  # an RPFC state and design below (z and S B)
-    rpfc = cast("RPFCDesign", design)
+    st: Any = state  # an RPFC state and design below (z and S B)
+    rpfc: Any = design
     if mode == "applied":  # an RPFC state: correct z
         changes["z"] = st.z + rpfc.SB @ (ua - limited.u)
     elif mode == "backcalc":

@@ -140,27 +140,3 @@ class FlightMetrics:
             msv=msv(state[:, 12:16]),
             max_tilt_deg=float(np.degrees(np.arccos(np.clip(np.min(c), -1.0, 1.0)))),
         )
-
-    @classmethod
-    def of_row(cls, row: NDArray[np.float64]) -> FlightMetrics:
-        """The metrics of a finished kernel metric row.
-
-        Parameters
-        ----------
-        row : ndarray, shape (12,)
-            The row in the layout of :data:`rpfc.sim.layout.METRIC_NAMES` after
-            :func:`~rpfc.sim.layout.finish_metrics` (MSV in (rad/s)^2, tilt in deg).
-
-        Returns
-        -------
-        FlightMetrics
-        """
-        from rpfc.sim.layout import MET_ISE, MET_MAX_TILT, MET_MSV
-
-        ise_ = row[MET_ISE : MET_ISE + len(ISE_KEYS)].tolist()
-        msv_ = row[MET_MSV : MET_MSV + len(MSV_KEYS)].tolist()
-        return cls(
-            ise=dict(zip(ISE_KEYS, ise_, strict=True)),
-            msv=dict(zip(MSV_KEYS, msv_, strict=True)),
-            max_tilt_deg=float(row[MET_MAX_TILT]),
-        )

@@ -222,8 +222,10 @@ class FlightResult:
         computed from the record when not given. The compiled engine gives its
         kernel's, accumulated sample by sample: the same values bit for bit.
     compile_s : float
-        Time spent compiling the engine's kernels before this flight, s (0 when they
-        were compiled or cached already; not part of :attr:`elapsed`).
+        Time numba spent compiling the engine's kernels within this flight's call, s (0
+        when they were compiled already; not part of :attr:`elapsed`). The first call of
+        a process also loads the cached kernels from disk, which stays in :attr:`elapsed`
+        (a few hundred ms).
 
     Examples
     --------

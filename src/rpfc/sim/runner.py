@@ -26,13 +26,16 @@ from rpfc.sim.kinds import ENGINE_NAMES
 from rpfc.sim.layout import (
     LOOP_NAMES,
     LOOP_START,
+    MET_ISE,
+    MET_MAX_TILT,
+    MET_MSV,
     RECORD_WIDTH,
     WORK_START,
     finish_metrics,
     record_views,
 )
 from rpfc.sim.lockstep import python_block
-from rpfc.sim.metrics import FlightMetrics
+from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, FlightMetrics
 from rpfc.sim.packing import FlightExtras, no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.scenario import Scenario, load_scenario
@@ -272,7 +275,11 @@ def _from_compiled(
     if out.status is FlightStatus.OK and n:  # flown whole: the kernel's metric row
         row = out.metrics.copy()
         finish_metrics(row[None, :], np.array([float(n)]))
-        metrics = FlightMetrics.of_row(row)
+        metrics = FlightMetrics(
+            ise=dict(zip(ISE_KEYS, row[MET_ISE : MET_ISE + len(ISE_KEYS)].tolist(), strict=True)),
+            msv=dict(zip(MSV_KEYS, row[MET_MSV : MET_MSV + len(MSV_KEYS)].tolist(), strict=True)),
+            max_tilt_deg=float(row[MET_MAX_TILT]),
+        )
     return _result(
         scenario,
         out.t,

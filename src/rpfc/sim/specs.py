@@ -123,7 +123,7 @@ def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
     ):
         t = out.get(section)
         if isinstance(t, dict):
-            kind = t.get("kind", cls.__pydantic_fields__["kind"].default)
+            kind = str(t.get("kind", cls().kind))
             keep = reads.get(kind, tuple(t))  # an unknown kind: left to the validation
             out[section] = {k: v for k, v in t.items() if k == "kind" or k in keep}
     return out
