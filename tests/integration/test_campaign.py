@@ -228,7 +228,7 @@ def test_parameters_apply_as_a_scenario_file_would():
 
     from rpfc.sim.scenario import load_scenario, scenario_to_toml
 
-    base = paper_scenario("rpfc", 2)
+    base = paper_scenario("rpfc", 3)  # periodic: its kind reads angular_frequency
     rng = np.random.default_rng(5)
     for _ in range(20):
         params = {

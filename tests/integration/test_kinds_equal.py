@@ -21,6 +21,8 @@ from hypothesis import strategies as st
 from rpfc import paper_scenario, simulate
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.sim import compiled
+from rpfc.sim.commands import COMMAND_KEYS
+from rpfc.sim.disturbances import DISTURBANCE_KEYS
 from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, FRAMES
 from rpfc.sim.scenario import CommandSpec, ControllerSpec, DisturbanceSpec, SimulationSettings
 
@@ -56,6 +58,10 @@ def assert_rows_equal(a: np.ndarray, b: np.ndarray, rtol: float, what: str) -> N
 vec3 = st.tuples(*[st.floats(-1.0, 1.0)] * 3)
 
 
+def _reads(keys, **values):
+    return {k: v for k, v in values.items() if k in keys}
+
+
 @settings(
     max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
@@ -76,15 +82,24 @@ def test_every_kind_equal_in_batch_and_single_flights(
     scenarios = [
         base.replace(
             controller=ControllerSpec(kind=controller),
-            command=CommandSpec(
-                kind=c, amplitude=amplitude, angular_frequency=command_frequency, start=start
+            command=CommandSpec(  # the keys the kind reads (the others are refused)
+                kind=c,
+                **_reads(
+                    COMMAND_KEYS[c],
+                    amplitude=amplitude,
+                    angular_frequency=command_frequency,
+                    start=start,
+                ),
             ),
             disturbance=DisturbanceSpec(
                 kind=d,
-                force=force,
-                moment=moment,
-                angular_frequency=disturbance_frequency,
-                frame=frame,
+                **_reads(
+                    DISTURBANCE_KEYS[d],
+                    force=force,
+                    moment=moment,
+                    angular_frequency=disturbance_frequency,
+                    frame=frame,
+                ),
             ),
             simulation=SimulationSettings(duration=duration, integrator=integ),
         )
