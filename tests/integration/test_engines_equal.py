@@ -12,7 +12,7 @@ import pytest
 
 from rpfc import load_scenario, paper_scenario, simulate
 from rpfc.sim import compiled
-from rpfc.sim.specs import read_keys_only
+from rpfc.sim.scenario import read_keys_only
 
 pytestmark = [
     pytest.mark.integration,

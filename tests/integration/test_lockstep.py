@@ -20,7 +20,7 @@ from rpfc import load_scenario, paper_scenario
 from rpfc.campaign.batch import fly_batch
 from rpfc.control.constraints import ANTI_WINDUP_MODES
 from rpfc.sim import compiled
-from rpfc.sim.specs import read_keys_only
+from rpfc.sim.scenario import read_keys_only
 
 pytestmark = [
     pytest.mark.integration,

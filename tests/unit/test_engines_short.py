@@ -20,7 +20,7 @@ from rpfc import load_scenario, simulate
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.sim import compiled, engines
 from rpfc.sim.layout import finish_metrics
-from rpfc.sim.specs import read_keys_only
+from rpfc.sim.scenario import read_keys_only
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba not available")
 

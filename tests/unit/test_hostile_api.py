@@ -162,7 +162,7 @@ def test_json_record_replaces_non_finite_by_null():
     """Strict JSON has no NaN: a non-finite metric of a run record becomes null."""
     import json
 
-    from rpfc.sim.result import _json_safe
+    from rpfc.io import json_safe as _json_safe
 
     assert json.dumps(_json_safe({"a": [float("nan"), 1.0]}), allow_nan=False) == (
         '{"a": [null, 1.0]}'

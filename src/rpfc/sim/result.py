@@ -6,7 +6,6 @@ import csv
 import enum
 import io
 import json
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
-from rpfc.io import atomic_path, atomic_write_text
+from rpfc.io import atomic_path, atomic_write_text, json_safe
 from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.criteria import CRITERIA_STATUSES, verdict
 from rpfc.sim.layout import LOOP_SIGNALS
@@ -364,7 +363,7 @@ class FlightResult:
         dict
             JSON-ready values (``rpfc simulate --json`` writes a list of them).
         """
-        return _json_safe(
+        return json_safe(
             {
                 "name": self.scenario.name,
                 "controller": self.scenario.controller.kind,
@@ -597,20 +596,3 @@ class FlightResult:
         for line in activity_lines(self.limit_activity):
             head += f"\n  {line}"
         return f"{head}\n  ISE {ise}\n  MSV {msv}"
-
-
-def _json_safe(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by ``None`` (strict JSON has no NaN).
-
-    Examples
-    --------
-    >>> _json_safe({"msv": {"omega1": float("inf"), "omega2": 1.5}, "n": [float("nan")]})
-    {'msv': {'omega1': None, 'omega2': 1.5}, 'n': [None]}
-    """
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

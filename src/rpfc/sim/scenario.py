@@ -48,7 +48,12 @@ from rpfc.sim.presets import (
     paper_scenario,
     parse_preset_name,
 )
-from rpfc.sim.scenario_file import load_scenario, scenario_to_toml, validate_scenario
+from rpfc.sim.scenario_file import (
+    load_scenario,
+    read_keys_only,
+    scenario_to_toml,
+    validate_scenario,
+)
 from rpfc.sim.specs import (
     CommandSpec,
     DisturbanceSpec,
@@ -88,6 +93,7 @@ __all__ = [
     "load_scenario",
     "paper_scenario",
     "parse_preset_name",
+    "read_keys_only",
     "scenario_to_toml",
     "validate_scenario",
 ]

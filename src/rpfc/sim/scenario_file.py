@@ -13,10 +13,18 @@ import tomli_w
 from rpfc.errors import ScenarioError
 from rpfc.fields import error_message
 from rpfc.io import read_toml
+from rpfc.sim.commands import COMMAND_KEYS
+from rpfc.sim.disturbances import DISTURBANCE_KEYS
 from rpfc.sim.presets import paper_scenario, parse_preset_name
-from rpfc.sim.specs import Scenario
+from rpfc.sim.specs import CommandSpec, DisturbanceSpec, Scenario
 
-__all__ = ["is_preset_name", "load_scenario", "scenario_to_toml", "validate_scenario"]
+__all__ = [
+    "is_preset_name",
+    "load_scenario",
+    "read_keys_only",
+    "scenario_to_toml",
+    "validate_scenario",
+]
 
 _ADAPTER = pydantic.TypeAdapter(Scenario)
 
@@ -108,3 +116,36 @@ def scenario_to_toml(scenario: Scenario) -> str:
     True
     """
     return tomli_w.dumps(scenario.to_dict())
+
+
+def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
+    """A scenario table whose ``[command]`` and ``[disturbance]`` keep only the keys their
+    kinds read (e.g. a generated table that draws every key whatever the kind).
+
+    Parameters
+    ----------
+    table : dict
+        A scenario table (file layout); it is not changed.
+
+    Returns
+    -------
+    dict
+        A shallow copy with the two sections reduced (a section without ``kind`` is the
+        default kind's).
+
+    Examples
+    --------
+    >>> read_keys_only({"command": {"kind": "hover", "amplitude": [1, 2, 3]}})
+    {'command': {'kind': 'hover'}}
+    """
+    out = dict(table)
+    for section, cls, reads in (
+        ("command", CommandSpec, COMMAND_KEYS),
+        ("disturbance", DisturbanceSpec, DISTURBANCE_KEYS),
+    ):
+        t = out.get(section)
+        if isinstance(t, dict):
+            kind = str(t.get("kind", cls().kind))
+            keep = reads.get(kind, tuple(t))  # an unknown kind: left to the validation
+            out[section] = {k: v for k, v in t.items() if k == "kind" or k in keep}
+    return out

@@ -96,39 +96,6 @@ def _refuse_unread(
         )
 
 
-def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
-    """A scenario table whose ``[command]`` and ``[disturbance]`` keep only the keys their
-    kinds read (e.g. a generated table that draws every key whatever the kind).
-
-    Parameters
-    ----------
-    table : dict
-        A scenario table (file layout); it is not changed.
-
-    Returns
-    -------
-    dict
-        A shallow copy with the two sections reduced (a section without ``kind`` is the
-        default kind's).
-
-    Examples
-    --------
-    >>> read_keys_only({"command": {"kind": "hover", "amplitude": [1, 2, 3]}})
-    {'command': {'kind': 'hover'}}
-    """
-    out = dict(table)
-    for section, cls, reads in (
-        ("command", CommandSpec, COMMAND_KEYS),
-        ("disturbance", DisturbanceSpec, DISTURBANCE_KEYS),
-    ):
-        t = out.get(section)
-        if isinstance(t, dict):
-            kind = str(t.get("kind", cls().kind))
-            keep = reads.get(kind, tuple(t))  # an unknown kind: left to the validation
-            out[section] = {k: v for k, v in t.items() if k == "kind" or k in keep}
-    return out
-
-
 def _shown(value: Any) -> str:
     return str(list(value)) if isinstance(value, tuple) else repr(value)
 
