@@ -48,7 +48,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         f"{scenario.simulation.duration:g} s at dt = {scenario.simulation.dt:g} s) ..."
     )
     if (args.engine or scenario.simulation.engine) != "python":
-        _note_compiling(con, "rpfc.sim.compiled")
+        _note_compiling(con, _flight_kernel_module())
     result = simulate(scenario, engine=args.engine)
     compile_s, first = result.compile_s, result.elapsed  # the flight without compiling
     if result.engine == "compiled":  # the first call may also load the cached kernels
@@ -149,7 +149,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         f"{escape(str(args.out))}/"
     )
     if engine != "python":
-        _note_compiling(con, "rpfc.sim.compiled")
+        _note_compiling(con, _flight_kernel_module())
     with compile_timer() as compiled:
         rep = reproduce(
             args.out, engine=engine, on_flight=progress, variant=args.variant, explain=args.explain
@@ -300,6 +300,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         write_json(args.json, cmp.to_json())
         con.print(f"  wrote {escape(str(args.json))}")
     return 0
+
+
+def _flight_kernel_module() -> str:
+    """The module whose numba cache holds the flight kernel (a compiled flight is a block
+    of one of the lockstep kernel): the cache the compile note looks for."""
+    from rpfc.sim.compiled import fly_block_of_one
+
+    return str(fly_block_of_one.__module__)
 
 
 def _note_compiling(con: Console, module: str, label: str = "flight kernels") -> bool:

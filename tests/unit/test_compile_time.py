@@ -71,6 +71,8 @@ def test_the_cli_prints_the_compile_time_beside_the_flight_time(monkeypatch, tmp
     _compiling_first_call(monkeypatch)
     assert main(["simulate", str(path), "--engine", "compiled"]) == 0
     out = capsys.readouterr().out
+    # the kernel flown above is in numba's cache: the note ahead of the flight stays quiet
+    assert "compiling the flight kernels" not in out
     line = next(ln for ln in out.splitlines() if ln.strip().startswith("engine compiled"))
     m = re.fullmatch(
         r"\s*engine compiled, ([\d.]+) ms; compiled the kernels in ([\d.]+) s "
