@@ -6,7 +6,7 @@ import csv
 import enum
 import io
 import json
-import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,11 +15,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
-from rpfc.io import atomic_path, atomic_write_text
+from rpfc.io import atomic_path, atomic_write_text, json_safe
 from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.criteria import CRITERIA_STATUSES, verdict
 from rpfc.sim.layout import LOOP_SIGNALS
-from rpfc.sim.metrics import ise, msv
+from rpfc.sim.metrics import FlightMetrics
 from rpfc.sim.scenario import Scenario, load_scenario
 
 __all__ = [
@@ -137,7 +137,7 @@ def judge(
     *,
     ise: dict[str, float],
     max_tilt_deg: float,
-    saturation: Any,
+    saturation: Iterable[float],
     clipped_steps: int,
     samples: int,
 ) -> tuple[FlightStatus, str]:
@@ -204,7 +204,7 @@ class FlightResult:
     engine : str
         Which simulator produced it.
     elapsed : float
-        Wall time of the flight loop, s.
+        Wall time of the flight loop, s (without compiling the kernels: :attr:`compile_s`).
     notes : list of str
         Remarks, e.g. why the compiled engine was not used.
     rotor_saturation : tuple of 4 float
@@ -216,6 +216,15 @@ class FlightResult:
     step_time : dict
         Per-loop controller compute time of each step, s (Python engine only, when
         ``simulate(..., time_steps=True)``).
+    metrics : FlightMetrics, optional
+        ISE, MSV and largest tilt (:attr:`ise`, :attr:`msv`, :attr:`max_tilt_deg`);
+        computed from the record when not given. The compiled engine gives its
+        kernel's, accumulated sample by sample: the same values bit for bit.
+    compile_s : float
+        Time numba spent compiling the engine's kernels within this flight's call, s (0
+        when they were compiled already; not part of :attr:`elapsed`). The first call of
+        a process also loads the cached kernels from disk, which stays in :attr:`elapsed`
+        (a few hundred ms).
 
     Examples
     --------
@@ -250,14 +259,16 @@ class FlightResult:
     notes: list[str] = field(default_factory=list)
     rotor_saturation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     step_time: dict[str, FloatArray] = field(default_factory=dict)
+    metrics: FlightMetrics | None = field(default=None, repr=False)
+    compile_s: float = 0.0
 
     def __post_init__(self) -> None:
         self.status = FlightStatus(self.status)
         if self.status is FlightStatus.OK and self.t.size:
             self.status, self.message = judge(
                 self.scenario,
-                ise=self.ise,
-                max_tilt_deg=self.max_tilt_deg,
+                ise=self._metrics.ise,
+                max_tilt_deg=self._metrics.max_tilt_deg,
                 saturation=self.rotor_saturation,
                 clipped_steps=self.clipped_steps,
                 samples=int(self.t.size),
@@ -322,23 +333,25 @@ class FlightResult:
     def max_tilt_deg(self) -> float:
         """Largest tilt arccos(cos Phi cos Theta) over the recorded samples, deg (the
         ``max_tilt_deg`` metric of the kernels)."""
-        if not self.t.size:
-            return 0.0
-        c = np.cos(self.attitude[:, 0]) * np.cos(self.attitude[:, 1])
-        return float(np.degrees(np.arccos(np.clip(np.min(c), -1.0, 1.0))))
+        return self._metrics.max_tilt_deg
 
     @property
     def ise(self) -> dict[str, float]:
         """ISE per output (x, y, z, phi, theta, psi) over the recorded samples."""
-        return ise(
-            np.hstack([self.position_command, self.attitude_command]),
-            np.hstack([self.position, self.attitude]),
-        )
+        return dict(self._metrics.ise)
 
     @property
     def msv(self) -> dict[str, float]:
         """MSV per rotor (omega1..omega4) over the recorded samples, (rad/s)^2."""
-        return msv(self.rotor_speed)
+        return dict(self._metrics.msv)
+
+    @property
+    def _metrics(self) -> FlightMetrics:
+        if self.metrics is None:  # not given: from the record
+            self.metrics = FlightMetrics.of_record(
+                self.position_command, self.attitude_command, self.state
+            )
+        return self.metrics
 
     # ------------------------------------------------------------------ exports
     def to_dict(self) -> dict[str, Any]:
@@ -350,7 +363,7 @@ class FlightResult:
         dict
             JSON-ready values (``rpfc simulate --json`` writes a list of them).
         """
-        return _json_safe(
+        return json_safe(
             {
                 "name": self.scenario.name,
                 "controller": self.scenario.controller.kind,
@@ -504,6 +517,7 @@ class FlightResult:
             "clipped_steps": self.clipped_steps,
             "engine": self.engine,
             "elapsed": self.elapsed,
+            "compile_s": self.compile_s,
             "rotor_saturation": list(self.rotor_saturation),
             "notes": self.notes,
         }
@@ -553,6 +567,7 @@ class FlightResult:
             clipped_steps=meta["clipped_steps"],
             engine=meta["engine"],
             elapsed=meta["elapsed"],
+            compile_s=meta.get("compile_s", 0.0),
             rotor_saturation=tuple(meta.get("rotor_saturation", (0.0,) * 4)),
             notes=meta.get("notes", []),
             **data,
@@ -581,20 +596,3 @@ class FlightResult:
         for line in activity_lines(self.limit_activity):
             head += f"\n  {line}"
         return f"{head}\n  ISE {ise}\n  MSV {msv}"
-
-
-def _json_safe(value: Any) -> Any:
-    """``value`` with every non-finite float replaced by ``None`` (strict JSON has no NaN).
-
-    Examples
-    --------
-    >>> _json_safe({"msv": {"omega1": float("inf"), "omega2": 1.5}, "n": [float("nan")]})
-    {'msv': {'omega1': None, 'omega2': 1.5}, 'n': [None]}
-    """
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

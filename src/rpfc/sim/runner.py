@@ -8,18 +8,34 @@ from k to k+1 with the rotor commands and the disturbance held (RK4 by default).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from rpfc.errors import SimulationError
-from rpfc.quadrotor.cascade import flight_control_initial_state, flight_control_step
+from rpfc.quadrotor.cascade import (
+    FlightControllerState,
+    flight_control_initial_state,
+    flight_control_step,
+)
 from rpfc.quadrotor.dynamics import STATE_SIZE
 from rpfc.sim import compiled, lockstep, sample
 from rpfc.sim.conditions import LimitsSpec
 from rpfc.sim.kinds import ENGINE_NAMES
-from rpfc.sim.layout import LOOP_NAMES, LOOP_START, RECORD_WIDTH, WORK_START, record_views
+from rpfc.sim.layout import (
+    LOOP_NAMES,
+    LOOP_START,
+    MET_ISE,
+    MET_MAX_TILT,
+    MET_MSV,
+    RECORD_WIDTH,
+    WORK_START,
+    finish_metrics,
+    record_views,
+)
 from rpfc.sim.lockstep import python_block
+from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, FlightMetrics
 from rpfc.sim.packing import FlightExtras, no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.scenario import Scenario, load_scenario
@@ -40,7 +56,7 @@ FlightLimits = LimitsSpec
 
 
 def simulate(
-    scenario: Scenario | dict[str, Any] | str,
+    scenario: Scenario | dict[str, Any] | str | Path,
     engine: str | None = None,
     *,
     limits: LimitsSpec | None = None,
@@ -65,6 +81,9 @@ def simulate(
     -------
     FlightResult
         ``status`` is "ok" or why the flight stopped; the record is kept up to there.
+        ``elapsed`` is the flight alone: the first compiled flight of a process with an
+        empty numba cache compiles the kernels first, reported apart in ``compile_s``
+        (and a note).
 
     Examples
     --------
@@ -87,7 +106,11 @@ def simulate(
     if engine in ("auto", "compiled") and not time_steps:
         reason = compiled.unsupported_reason(scenario)
         if reason is None:
-            return _from_compiled(scenario, compiled.fly_compiled(scenario, lim), lim)
+            from rpfc._jit import compile_timer
+
+            with compile_timer() as compiling:  # the first flight of a process compiles
+                out = compiled.fly_compiled(scenario, lim)
+            return _from_compiled(scenario, out, lim, compiling.seconds)
         if engine == "compiled":
             raise SimulationError(f"the compiled engine cannot fly this scenario: {reason}")
         notes.append(f"fell back to the Python engine: {reason}")
@@ -122,7 +145,7 @@ class _PythonFlight:
             for name in LOOP_NAMES  # RPFC and ISMC loops
             if getattr(self.design, name).records_sliding
         )
-        self.state: Any = None
+        self.state: FlightControllerState  # set by _start, at the first sample
 
     def _start(self, lo: int, N: int, ins: Any, outs: Any, ext: Any, work: Any, *rest: Any) -> int:
         kmax = sample.plain_parts()["start"](lo, N, ins, outs, ext, work, *rest)
@@ -211,6 +234,8 @@ def _result(
     saturated: np.ndarray,
     samples: int,
     step_time: dict[str, np.ndarray],
+    metrics: FlightMetrics | None = None,
+    compile_s: float = 0.0,
 ) -> FlightResult:
     """The :class:`FlightResult` of either engine's record (named blocks)."""
     return FlightResult(
@@ -232,12 +257,29 @@ def _result(
         notes=notes,
         rotor_saturation=tuple(float(v) / samples for v in saturated),  # type: ignore[arg-type]
         step_time=step_time,
+        metrics=metrics,
+        compile_s=compile_s,
     )
 
 
 def _from_compiled(
-    scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec
+    scenario: Scenario, out: compiled.CompiledFlight, lim: LimitsSpec, compile_s: float = 0.0
 ) -> FlightResult:
+    """The result of a compiled flight; ``compile_s`` seconds of numba compilation within
+    the kernel's first call are reported apart from the flight time (and in a note)."""
+    notes: list[str] = []
+    if compile_s >= 0.05:
+        notes.append(f"compiled the kernels in {compile_s:.1f} s (first run; cached after)")
+    metrics = None
+    n = out.t.size
+    if out.status is FlightStatus.OK and n:  # flown whole: the kernel's metric row
+        row = out.metrics.copy()
+        finish_metrics(row[None, :], np.array([float(n)]))
+        metrics = FlightMetrics(
+            ise=dict(zip(ISE_KEYS, row[MET_ISE : MET_ISE + len(ISE_KEYS)].tolist(), strict=True)),
+            msv=dict(zip(MSV_KEYS, row[MET_MSV : MET_MSV + len(MSV_KEYS)].tolist(), strict=True)),
+            max_tilt_deg=float(row[MET_MAX_TILT]),
+        )
     return _result(
         scenario,
         out.t,
@@ -249,9 +291,11 @@ def _from_compiled(
         lim,
         clipped=out.clipped,
         engine="compiled",
-        elapsed=out.elapsed,
-        notes=[],
+        elapsed=max(0.0, out.elapsed - compile_s),  # compiling happens inside the call
+        notes=notes,
         saturated=out.saturated,
-        samples=max(1, out.t.size),
+        samples=max(1, n),
         step_time={},
+        metrics=metrics,
+        compile_s=compile_s,
     )

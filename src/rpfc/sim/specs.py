@@ -11,6 +11,7 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, field, replace
 from typing import TYPE_CHECKING, Annotated, Any, Self
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
 
 import pydantic
 from pydantic import Field
+from pydantic.fields import FieldInfo
 
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
@@ -72,6 +74,30 @@ NOT_FLOWN: dict[str, str] = {
     "controller.rotational.input_weight_fraction": "the rotational loop's input_bound is a "
     "moment (N m), never a fraction of the weight",
 }
+
+
+def _refuse_unread(
+    section: CommandSpec | DisturbanceSpec, reads: dict[str, tuple[str, ...]], where: str
+) -> None:
+    """Refuse a key that ``section``'s kind does not read, given other than its default
+    (one set of defaults: the declaration's; an unread key at its default is the same
+    flight as the key left out)."""
+    keys = reads[section.kind]
+    for f in dataclasses.fields(section):
+        name = f.name
+        default = f.default.default if isinstance(f.default, FieldInfo) else f.default
+        if name == "kind" or name in keys or getattr(section, name) == default:
+            continue
+        takers = [k for k, ks in reads.items() if name in ks]
+        raise ValueError(
+            f"@.{name} = {_shown(getattr(section, name))} is not read by {where} kind "
+            f"{section.kind!r} (it reads {', '.join(keys) or 'no other key'}); leave it out, "
+            f"or choose a kind that reads it ({', '.join(takers)})"
+        )
+
+
+def _shown(value: Any) -> str:
+    return str(list(value)) if isinstance(value, tuple) else repr(value)
 
 
 @declared("simulation", ScenarioError)
@@ -158,6 +184,10 @@ class CommandSpec:
     Traceback (most recent call last):
     ...
     rpfc.errors.ScenarioError: command.kind must be one of 'paper', 'as-printed', 'hover', ...
+    >>> CommandSpec(kind="paper", start=5.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: command.start = 5.0 is not read by command kind 'paper' (it ...
     """
 
     kind: Annotated[str, OneOf(COMMAND_KINDS)] = key(
@@ -171,6 +201,11 @@ class CommandSpec:
         "w_c", "rad/s", default=PAPER_COMMAND_FREQUENCY, allow_inf_nan=False
     )
     start: Number = key("step time (step only)", "s", default=0.0, allow_inf_nan=False)
+
+    @pydantic.model_validator(mode="after")
+    def _kind_reads(self) -> Self:
+        _refuse_unread(self, COMMAND_KEYS, "command")
+        return self
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -235,6 +270,11 @@ class DisturbanceSpec:
     frame: Annotated[str, OneOf(FRAMES)] = key(
         "frame of the force: body (the paper) or inertial (e.g. a wind force)", default="body"
     )
+
+    @pydantic.model_validator(mode="after")
+    def _kind_reads(self) -> Self:
+        _refuse_unread(self, DISTURBANCE_KEYS, "disturbance")
+        return self
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -321,7 +361,7 @@ class MismatchSpec:
     @property
     def is_identity(self) -> bool:
         """True when every factor is 1."""
-        return all(v == 1.0 for v in asdict(self).values())
+        return all(getattr(self, name) == 1.0 for name in type(self).__dataclass_fields__)
 
 
 @declared("", ScenarioError)
