@@ -221,9 +221,10 @@ def test_metrics_equal_control_step_info_on_random_first_order_loops(a, b, point
     sys = to_statespace(c)[0, 0] * r
     y = control.forced_response(sys, T=res.t, U=np.ones_like(res.t)).outputs
     np.testing.assert_allclose(res.column("y[0]"), y, atol=1e-9 * r)
-    info = control.step_info(y, T=res.t, yfinal=r, SettlingTimeThreshold=0.02)
+    assume(abs(y[-1] - r) < 1e-3 * r)  # settled within the run
+    # rpfc's metrics take the output's own final value (not the command): so does the oracle
+    info = control.step_info(y, T=res.t, yfinal=y[-1], SettlingTimeThreshold=0.02)
     s = res.metrics[0]
-    assume(abs(y[-1] - r) < 1e-3 * r)  # settled within the run (step_info's yfinal = r)
     assert s.rise_time == pytest.approx(info["RiseTime"], abs=1e-9)
     assert s.settling_time == pytest.approx(info["SettlingTime"], abs=1e-9)
     assert s.overshoot == pytest.approx(info["Overshoot"], abs=1e-6)
