@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 
@@ -30,3 +32,18 @@ def compiled_kernels():
     rpfc.simulate(s, engine="compiled")
     fly_batch([s], threads=1)
     return True
+
+
+INTEGRATION = Path(__file__).parent / "integration"
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """The quick run (``-m "not integration"``) does not import the modules of
+    tests/integration/: every one of them is marked integration as a whole (checked by
+    tests/unit/test_test_suite.py), so none of their tests would run, and importing them
+    (compilers, firmware helpers, module-level designs) costs seconds of collection."""
+    if (config.option.markexpr or "").strip() != "not integration":
+        return None
+    if collection_path == INTEGRATION or INTEGRATION in collection_path.parents:
+        return True
+    return None

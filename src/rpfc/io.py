@@ -43,6 +43,7 @@ __all__ = [
     "output_transaction",
     "read_input",
     "read_toml",
+    "remove_stale_staging",
     "remove_stale_temporaries",
     "write_json",
     "write_with",
@@ -72,6 +73,9 @@ def check_replaceable(path: str | os.PathLike[str], replace_special: bool = Fals
     rpfc.errors.ScenarioError: refusing to write ...: it is a directory, not a regular file
     """
     target = Path(path)
+    real = _real_target(target)
+    if real is not None:  # a staged file: what it will replace is checked too
+        check_replaceable(real, replace_special)
     try:
         mode = os.lstat(target).st_mode
     except FileNotFoundError:
@@ -128,12 +132,19 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
     return removed
 
 
+_STAGING_TAG = ".rpfc-staging-"
+_STAGING_PID = re.compile(r"\A\.rpfc-staging-(\d+)-[^/]+\Z")
+
+
 class _Journal:
-    """What the running command has written: undone whole if the command fails."""
+    """What the running command has written: its staging folders (one per output
+    folder, moved into place at the end) and, outside every output folder, the files it
+    replaced or created (undone whole if the command fails)."""
 
     def __init__(self, roots: list[Path]) -> None:
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()
         self.roots: list[tuple[str, Path]] = []
+        self.staging: dict[Path, Path] = {}  # resolved root -> its staging folder
         self.new_files: list[Path] = []
         self.backups: list[tuple[Path, Path]] = []  # (backup, target)
         self.new_dirs: list[Path] = []
@@ -156,6 +167,19 @@ class _Journal:
                     rel = os.path.relpath(absolute, base)
                     return real, () if rel == "." else tuple(Path(rel).parts)
         return None
+
+    def staged(self, root: Path) -> Path:
+        """The staging folder of ``root``, made (with ``root`` itself) on first use;
+        staging folders of killed runs found there are removed first."""
+        with self.lock:
+            folder = self.staging.get(root)
+            if folder is not None:
+                return folder
+            _make_dirs(root, self)
+            remove_stale_staging(root)
+            folder = Path(tempfile.mkdtemp(prefix=f"{_STAGING_TAG}{os.getpid()}-", dir=root))
+            self.staging[root] = folder
+            return folder
 
 
 _journal: _Journal | None = None
@@ -198,57 +222,145 @@ def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder:
     return root.joinpath(*parts)
 
 
-def output_path(path: str | os.PathLike[str], *, folder: bool = False) -> Path:
-    """Where a write to ``path`` lands: inside an output folder of the running command
-    (:func:`output_transaction`), the path below the folder resolved once, after refusing
-    every link, FIFO or device on the way (``path`` itself too if it is a ``folder``);
-    elsewhere ``path`` itself."""
-    target = Path(path)
-    journal = _active()
-    found = journal.locate(target) if journal is not None else None
-    if found is None:
-        return target
-    root, parts = found
-    return _refuse_link_below(root, parts, target, folder) if parts else root
-
-
-def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
-    """Create the folder ``path`` (and its parents) if missing; return it.
-
-    A folder made by a command that then fails is removed again (unless ``durable``:
-    a campaign's resumable state). An existing link or file on the way is refused
-    inside an output folder (:func:`output_path`).
-    """
-    folder = output_path(path, folder=True)
+def _make_dirs(folder: Path, journal: _Journal | None, durable: bool = False) -> None:
+    """Create ``folder`` and its missing parents, recording them in ``journal`` (removed
+    again if the command fails) unless ``durable``."""
     missing = []
     here = folder
     while True:
         try:
-            mode = os.stat(here).st_mode  # links below an output folder were refused above
+            mode = os.stat(here).st_mode  # links below an output folder were refused before
         except FileNotFoundError:
             missing.append(here)
             here = here.parent
             continue
         if not stat.S_ISDIR(mode):
-            raise ScenarioError(f"refusing to write into {path}: {here} is {kind_of(mode)}")
+            raise ScenarioError(f"refusing to write into {folder}: {here} is {kind_of(mode)}")
         break
     for d in reversed(missing):
         try:
             os.mkdir(d)
         except FileExistsError:
             continue
-        journal = _active()
         if journal is not None and not durable:
             with journal.lock:
                 journal.new_dirs.append(d)
+
+
+def remove_stale_staging(folder: str | os.PathLike[str]) -> list[Path]:
+    """Remove the staging folders (``.rpfc-staging-PID-XXXXXXXX``) that runs killed
+    before their end left in the output folder ``folder``; return them. The staging
+    folder of a process that still runs is left alone.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> (d / ".rpfc-staging-999999999-abc").mkdir()  # no such pid
+    >>> [p.name for p in remove_stale_staging(d)]
+    ['.rpfc-staging-999999999-abc']
+    """
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except (FileNotFoundError, NotADirectoryError):
+        return removed
+    for name in names:
+        m = _STAGING_PID.match(name)
+        if m is None or _pid_alive(int(m.group(1))):
+            continue
+        p = Path(folder, name)
+        with contextlib.suppress(FileNotFoundError):
+            if stat.S_ISDIR(os.lstat(p).st_mode):  # never a link's target
+                shutil.rmtree(p, ignore_errors=True)
+                removed.append(p)
+    return removed
+
+
+def _staged_parts(journal: _Journal, root: Path, parts: tuple[str, ...]) -> bool:
+    """Whether ``root / parts`` is already inside the command's staging folder of ``root``."""
+    folder = journal.staging.get(root)
+    return bool(parts) and folder is not None and parts[0] == folder.name
+
+
+def output_path(
+    path: str | os.PathLike[str], *, folder: bool = False, durable: bool = False
+) -> Path:
+    """Where a write to ``path`` lands: inside an output folder of the running command
+    (:func:`output_transaction`), its place in the command's staging folder, after
+    refusing every link, FIFO or device on the way in the output folder itself (``path``
+    too if it is a ``folder``); with ``durable`` (resumable state) the path below the
+    output folder resolved once, written in place; elsewhere ``path`` itself."""
+    target = Path(path)
+    journal = _active()
+    found = journal.locate(target) if journal is not None else None
+    if journal is None or found is None:
+        return target
+    root, parts = found
+    if _staged_parts(journal, root, parts):
+        return root.joinpath(*parts)
+    real = _refuse_link_below(root, parts, target, folder) if parts else root
+    if durable:
+        return real
+    return journal.staged(root).joinpath(*parts)
+
+
+def _real_target(path: Path) -> Path | None:
+    """The place in its output folder of a path inside the running command's staging
+    folder (None for any other path)."""
+    journal = _active()
+    found = journal.locate(path) if journal is not None else None
+    if journal is None or found is None:
+        return None
+    root, parts = found
+    return root.joinpath(*parts[1:]) if _staged_parts(journal, root, parts) else None
+
+
+def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
+    """Create the folder ``path`` (and its parents) if missing; return where it is.
+
+    Inside an output folder of a running command that is the folder's place in the
+    command's staging folder (moved into place when the command succeeds) unless
+    ``durable`` (a campaign's resumable state: made in place and kept). Elsewhere a
+    folder made by a command that then fails is removed again. An existing link or file
+    on the way is refused inside an output folder (:func:`output_path`).
+    """
+    folder = output_path(path, folder=True, durable=durable)
+    _make_dirs(folder, _active(), durable)
     return folder
+
+
+def _commit(journal: _Journal) -> None:
+    """Move every staged file into place (creating its folders), after checking every
+    target first: no link below an output folder, no non-regular file replaced. If a
+    move fails, those already made are taken back (by the caller's rollback)."""
+    moves: list[tuple[Path, Path]] = []
+    folders: list[Path] = []
+    for root, staging in journal.staging.items():
+        for here, dirs, files in os.walk(staging):
+            dirs.sort()
+            rel = Path(here).relative_to(staging).parts
+            for name in dirs:
+                folders.append(_refuse_link_below(root, (*rel, name), root / name, True))
+            for name in sorted(files):
+                target = _refuse_link_below(root, (*rel, name), root.joinpath(*rel, name), False)
+                check_replaceable(target)
+                moves.append((Path(here, name), target))
+    for d in folders:
+        _make_dirs(d, journal)
+    for src, target in moves:
+        move_into_place(src, target)
 
 
 @contextmanager
 def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator[None]:
-    """Run a command's writes as one: if the block fails, every file it wrote is removed,
-    every file it replaced is restored and every folder it made is removed (files
-    written with ``durable=True``, a campaign's resumable state, stay).
+    """Run a command's writes as one. Every file it writes into an output folder goes
+    to a hidden staging folder there (``.rpfc-staging-PID-XXXXXXXX``), moved into place
+    (renames) when the block succeeds; if the block fails, the staging folders are
+    removed, so nothing new appears. Files written with ``durable=True`` (a campaign's
+    resumable state) are written in place and stay. Outside the output folders, a file
+    the block wrote is removed, a file it replaced is restored and a folder it made is
+    removed if it fails.
 
     ``roots`` are the command's output folders (``--out``) and the folders of its output
     files: each is resolved once, and below it no link is followed.
@@ -265,12 +377,21 @@ def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator
     ...     pass
     >>> list(d.iterdir())
     []
+    >>> with output_transaction([d]):
+    ...     _ = atomic_write_text(d / "sub" / "a.txt", "all of the outputs")
+    >>> [p.name for p in d.iterdir()], (d / "sub" / "a.txt").read_text()
+    (['sub'], 'all of the outputs')
     """
     state = _state()
     saved = state.get("_journal")
     journal = state["_journal"] = _Journal([Path(r) for r in roots])
     try:
-        yield
+        try:
+            yield
+            _commit(journal)
+        finally:
+            for folder in journal.staging.values():
+                shutil.rmtree(folder, ignore_errors=True)
     except BaseException:
         for f in reversed(journal.new_files):
             with contextlib.suppress(OSError):
@@ -313,7 +434,7 @@ def move_into_place(
     running command's journal so that a failure later in the command takes it back."""
     check_replaceable(target, replace_special)  # may have appeared meanwhile
     journal = None if durable else _active()
-    if journal is None:
+    if journal is None or _real_target(target) is not None:  # durable, or into staging
         os.replace(src, target)
         return
     backup = None
@@ -360,7 +481,7 @@ def atomic_path(
     >>> (d / "a.txt").read_text()
     'hello'
     """
-    target = output_path(path)
+    target = output_path(path, durable=durable)
     check_replaceable(target, replace_special)
     ensure_dir(target.parent, durable=durable)
     remove_stale_temporaries(target)

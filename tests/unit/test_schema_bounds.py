@@ -146,12 +146,18 @@ def _design_library(doc: dict) -> bool:
     return True
 
 
-def _valid(schema: dict, doc: dict) -> bool:
-    try:
-        jsonschema.validate(doc, schema)
-    except jsonschema.ValidationError:
-        return False
-    return True
+@functools.cache
+def _validator(kind: str) -> Any:
+    """The schema's validator, the schema itself checked once (``jsonschema.validate``
+    would check it again on every call: most of this module's time)."""
+    schema = json_schema(kind)
+    cls = jsonschema.validators.validator_for(schema)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
+def _valid(kind: str, doc: dict) -> bool:
+    return bool(_validator(kind).is_valid(doc))
 
 
 def _cases(schema: dict, bases: list[dict]) -> list[tuple]:
@@ -183,8 +189,7 @@ def test_every_bounded_design_key_is_tried():
 def test_design_schema_bounds_equal_the_library(case):
     path, value, ok, base = case
     doc = _set(base, path, value)
-    schema = json_schema("design")
-    assert _valid(schema, doc) is ok
+    assert _valid("design", doc) is ok
     assert _design_library(doc) is ok
 
 
@@ -277,5 +282,5 @@ def _tune_cases():
 def test_tune_schema_bounds_equal_the_library(case, tune_folder):
     path, value, ok, base = case
     doc = _set(base, path, value)
-    assert _valid(json_schema("tune"), doc) is ok
+    assert _valid("tune", doc) is ok
     assert _tune_library(doc, tune_folder) is ok

@@ -39,6 +39,16 @@ def printed(kind: str) -> dict:
     return json.loads(_printed(kind))
 
 
+@functools.cache
+def _validator(kind: str) -> jsonschema.protocols.Validator:
+    """The printed schema's validator, the schema checked once (``jsonschema.validate``
+    checks it again on every call)."""
+    schema = printed(kind)
+    cls = jsonschema.validators.validator_for(schema)
+    cls.check_schema(schema)
+    return cls(schema)
+
+
 def shape(node: dict, path: tuple = ()) -> dict[tuple, object]:
     """Every bound and enum below ``node`` by its relative path (items as ``[]``); the
     ``null`` branch of an optional key and a ``$ref`` (a design file's S methods) left out."""
@@ -122,12 +132,6 @@ def _scenario_cases() -> list[tuple[str, str, object, bool]]:
 def test_scenario_loop_bounds_equal_the_library(case):
     loop, name, value, ok = case
     doc = {"controller": {"kind": "rpfc", loop: {name: value}}}
-    schema = printed("scenario")
     if value != float("inf"):  # JSON Schema cannot say "finite" (TOML has inf): library only
-        valid = True
-        try:
-            jsonschema.validate(copy.deepcopy(doc), schema)
-        except jsonschema.ValidationError:
-            valid = False
-        assert valid is ok
+        assert _validator("scenario").is_valid(copy.deepcopy(doc)) is ok
     assert _scenario_library(doc) is ok

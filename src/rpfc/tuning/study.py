@@ -198,7 +198,8 @@ def tune(
         return trial.user_attrs.get("constraints", [1e30] * len(limits))
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = f"sqlite:///{(out_dir / 'study.sqlite3').resolve()}"
+    # the study is the tune's resumable state: written in place, not staged with the outputs
+    storage = f"sqlite:///{(ensure_dir(out, durable=True) / 'study.sqlite3').resolve()}"
     directions = ["maximize" if g in MAXIMIZED else "minimize" for g in declared.objectives]
     study = optuna.create_study(
         study_name=name,
@@ -209,7 +210,7 @@ def tune(
     )
     if study.directions != [optuna.study.StudyDirection[d.upper()] for d in directions]:
         raise ScenarioError(
-            f"{out_dir / 'study.sqlite3'} holds study {name!r} with other objectives; "
+            f"{Path(out) / 'study.sqlite3'} holds study {name!r} with other objectives; "
             "use another --out or name"
         )
     running = optuna.trial.TrialState.RUNNING
