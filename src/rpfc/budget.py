@@ -136,8 +136,11 @@ def require(
 #: Bytes per flight sample: the record row (rpfc.sim.layout) and the command, disturbance,
 #: wind and noise series around it (an upper estimate).
 SAMPLE_BYTES = 8 * 160
-#: Bytes per campaign run: its parameters, seed and result row (an upper estimate).
-RUN_BYTES = 4096
+#: Bytes per campaign run: its expanded run (parameters, seed, scenario overrides), its
+#: result row in the chunks and the assembled table, and the summary's columns (an upper
+#: estimate: ``rpfc campaign`` measured 24 KiB of peak resident memory per run above the
+#: one-run baseline, at 2,000 and 4,000 runs; tests/unit/test_hostile_budgets.py).
+RUN_BYTES = 32 * 1024
 
 
 def check_flight(samples: float, key: str = "simulation.duration") -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from hostile import DESIGN, ROOT, assert_one_line, run_cli
-from rpfc.budget import SAMPLE_BYTES, TRIAL_BYTES, require
+from rpfc.budget import RUN_BYTES, SAMPLE_BYTES, TRIAL_BYTES, require
 
 TUNING = ROOT / "examples" / "tuning"
 
@@ -134,6 +134,47 @@ def test_peak_memory_of_an_accepted_flight_stays_within_budget_plus_baseline(tmp
         timeout=300,
     )
     assert r.returncode == 7, r.stderr
+
+
+def _campaign_file(tmp_path: Path, runs: int) -> Path:
+    """A campaign of ``runs`` drawn masses on 0.05 s flights."""
+    scenario = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
+    (tmp_path / "short.toml").write_text(scenario.replace("duration = 100.0", "duration = 0.05"))
+    path = tmp_path / f"c{runs}.toml"
+    path.write_text(
+        f'name = "mem"\nbase = "short.toml"\nseed = 1\n[random]\ndraws = {runs}\n'
+        '"mismatch.mass" = {uniform = [0.8, 1.2]}\n'
+    )
+    return path
+
+
+@pytest.mark.integration
+def test_peak_memory_of_an_accepted_campaign_stays_within_budget_plus_baseline(tmp_path):
+    """The largest campaign a 64 MiB budget accepts (budget // RUN_BYTES runs) peaks at most
+    64 MiB above the same campaign of one run (the baseline: the interpreter, the compiled
+    kernels, PyArrow, Matplotlib); one run more is refused before any flight."""
+    budget = 64 * 1024**2
+    runs = budget // RUN_BYTES
+    flags = ["--memory-budget", str(budget), "campaign"]
+    one = _campaign_file(tmp_path, 1)
+    many = _campaign_file(tmp_path, runs)
+    base = _peak_rss_kib([*flags, one.name, "--out", "one"], tmp_path)
+    peak = _peak_rss_kib([*flags, many.name, "--out", "many"], tmp_path)
+    print(f"peak RSS: baseline {base / 1024:.0f} MiB, {runs} runs {peak / 1024:.0f} MiB")
+    assert peak <= base + budget // 1024
+    over = _campaign_file(tmp_path, runs + 1)
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    r = subprocess.run(
+        [sys.executable, "-m", "rpfc.cli", *flags, over.name, "--out", "over"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=300,
+    )
+    assert r.returncode == 7, r.stderr
+    assert "campaign size" in r.stderr
+    assert not (tmp_path / "over").exists()
 
 
 # --- overflows and non-finite values ------------------------------------------------------

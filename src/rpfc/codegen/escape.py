@@ -8,6 +8,7 @@ file paths) can only reach a generated file through one of the two filters.
 
 from __future__ import annotations
 
+import functools
 import re
 from typing import Any
 
@@ -257,8 +258,10 @@ def _finalize(value: Any) -> Any:
     return value
 
 
+@functools.lru_cache(maxsize=1)
 def environment() -> Any:
-    """The Jinja2 environment of the C templates, with the C filters registered."""
+    """The Jinja2 environment of the C templates, with the C filters registered (one per
+    process: its templates are compiled once, not on every export)."""
     try:
         import jinja2
     except ImportError as exc:  # pragma: no cover - jinja2 is a dependency
