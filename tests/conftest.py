@@ -31,6 +31,7 @@ def compiled_kernels():
     s = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.05))
     rpfc.simulate(s, engine="compiled")
     fly_batch([s], threads=1)
+    fly_batch([s], threads=1, kernel="per-flight")
     return True
 
 

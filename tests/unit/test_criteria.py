@@ -20,6 +20,8 @@ from rpfc.errors import ScenarioError
 from rpfc.sim.criteria import CRITERIA_STATUSES, CriteriaSpec, verdict
 from rpfc.sim.scenario import SimulationSettings, load_scenario, scenario_to_toml
 
+pytestmark = pytest.mark.usefixtures("compiled_kernels")  # compiled once per test run
+
 ZERO = {"x": 0.0, "y": 0.0, "z": 0.0, "psi": 0.0}
 
 

@@ -21,7 +21,10 @@ from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.sim import compiled, engines
 from rpfc.sim.layout import finish_metrics
 
-pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba not available")
+pytestmark = [
+    pytest.mark.skipif(not compiled.available(), reason="numba not available"),
+    pytest.mark.usefixtures("compiled_kernels"),  # compiled once per test run
+]
 
 RTOL = 1e-9
 

@@ -26,6 +26,8 @@ from rpfc.sim.specs import (
     UserDisturbance,
 )
 
+pytestmark = pytest.mark.usefixtures("compiled_kernels")  # compiled once per test run
+
 SHORT = SimulationSettings(duration=1.0)
 
 

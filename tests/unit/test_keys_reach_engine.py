@@ -32,6 +32,8 @@ from rpfc.sim.runner import simulate
 from rpfc.sim.scenario import load_scenario, paper_scenario
 from rpfc.sim.specs import NOT_FLOWN
 
+pytestmark = pytest.mark.usefixtures("compiled_kernels")  # compiled once per test run
+
 DURATION = 0.5
 
 #: Contexts (dotted overrides) in which a key applies, and its perturbed value; keys not

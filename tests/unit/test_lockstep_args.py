@@ -11,6 +11,8 @@ from rpfc.errors import SimulationError
 from rpfc.sim.layout import OPT_MAX_TILT, OPTION_NAMES
 from rpfc.sim.lockstep import needs_limits
 
+pytestmark = pytest.mark.usefixtures("compiled_kernels")  # compiled once per test run
+
 
 def test_kernel_names():
     assert BATCH_KERNELS == ("lockstep", "per-flight")

@@ -35,7 +35,8 @@ def test_outputs_are_staged_until_the_command_ends(tmp_path):
         (sub / "raw.bin").write_bytes(b"by a writer of its own")  # into the staged folder
         assert not (out / "a.txt").exists()  # nothing visible before the end
         staged = [p.name for p in out.iterdir()]
-        assert len(staged) == 1 and staged[0].startswith(f".rpfc-staging-{os.getpid()}-")
+        assert len(staged) == 1
+        assert staged[0].startswith(f".rpfc-staging-{os.getpid()}-")
     assert _visible(out) == ["a.txt", "flights", "flights/raw.bin"]
     assert (out / "flights" / "raw.bin").read_bytes() == b"by a writer of its own"
     assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []
@@ -43,10 +44,15 @@ def test_outputs_are_staged_until_the_command_ends(tmp_path):
 
 def test_a_replaced_file_keeps_its_old_bytes_until_the_end_and_after_a_failure(tmp_path):
     (tmp_path / "r.json").write_text("old")
-    with pytest.raises(RuntimeError), output_transaction([tmp_path]):
-        write_json(tmp_path / "r.json", {"new": 1})
-        assert (tmp_path / "r.json").read_text() == "old"
-        raise RuntimeError("the command fails")
+
+    def failing() -> None:
+        with output_transaction([tmp_path]):
+            write_json(tmp_path / "r.json", {"new": 1})
+            assert (tmp_path / "r.json").read_text() == "old"
+            raise RuntimeError("the command fails")
+
+    with pytest.raises(RuntimeError):
+        failing()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
     assert (tmp_path / "r.json").read_text() == "old"
     with output_transaction([tmp_path]):
@@ -59,21 +65,30 @@ def test_a_link_that_appears_meanwhile_is_refused_at_commit_and_nothing_moves(tm
     outside.write_text("keep")
     out = tmp_path / "out"
     out.mkdir()
-    with pytest.raises(ScenarioError, match="symbolic link"), output_transaction([out]):
-        atomic_write_text(out / "a.txt", "a")
-        atomic_write_text(out / "b.txt", "b")
-        (out / "b.txt").symlink_to(outside)  # planted while the command runs
+
+    def planted() -> None:
+        with output_transaction([out]):
+            atomic_write_text(out / "a.txt", "a")
+            atomic_write_text(out / "b.txt", "b")
+            (out / "b.txt").symlink_to(outside)  # planted while the command runs
+
+    with pytest.raises(ScenarioError, match="symbolic link"):
+        planted()
     assert sorted(p.name for p in out.iterdir()) == ["b.txt"]  # a.txt not moved either
     assert outside.read_text() == "keep"
 
 
 def test_durable_state_is_written_in_place_and_kept_after_a_failure(tmp_path):
-    with pytest.raises(RuntimeError), output_transaction([tmp_path]):
-        ensure_dir(tmp_path / "chunks", durable=True)
-        write_json(tmp_path / "manifest.json", {"chunks": {}}, durable=True)
-        assert (tmp_path / "manifest.json").exists()  # in place at once
-        atomic_write_text(tmp_path / "report.html", "<p>")
-        raise RuntimeError("the campaign fails")
+    def failing() -> None:
+        with output_transaction([tmp_path]):
+            ensure_dir(tmp_path / "chunks", durable=True)
+            write_json(tmp_path / "manifest.json", {"chunks": {}}, durable=True)
+            assert (tmp_path / "manifest.json").exists()  # in place at once
+            atomic_write_text(tmp_path / "report.html", "<p>")
+            raise RuntimeError("the campaign fails")
+
+    with pytest.raises(RuntimeError):
+        failing()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["chunks", "manifest.json"]
 
 
@@ -106,7 +121,8 @@ def test_a_run_killed_mid_write_leaves_no_visible_output_and_its_staging_is_remo
     pid = int(proc.stdout.split()[0])
     assert _visible(out) == ["kept.txt"]  # neither the whole file nor the half one
     stale = [p.name for p in out.iterdir() if p.name != "kept.txt"]
-    assert len(stale) == 1 and stale[0].startswith(f".rpfc-staging-{pid}-")
+    assert len(stale) == 1
+    assert stale[0].startswith(f".rpfc-staging-{pid}-")
     with output_transaction([out]):  # the next command writing there removes it
         atomic_write_text(out / "next.txt", "n")
     assert sorted(p.name for p in out.iterdir()) == ["kept.txt", "next.txt"]
