@@ -26,6 +26,8 @@ from rpfc.inputs import kind_of
 __all__ = [
     "add_output_root",
     "check_replaceable",
+    "current_glob",
+    "current_path",
     "ensure_dir",
     "move_into_place",
     "output_path",
@@ -301,18 +303,66 @@ def _real_target(path: Path) -> Path | None:
     return root.joinpath(*parts[1:]) if _staged_parts(journal, root, parts) else None
 
 
-def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
-    """Create the folder ``path`` (and its parents) if missing; return where it is.
+def current_path(path: str | os.PathLike[str]) -> Path:
+    """Where an output of the running command is now: its staged copy if the command has
+    written it (it is moved into place when the command ends), else ``path`` itself. For
+    a command that reads back what it wrote (a figure embedded in its report).
 
-    Inside an output folder of a running command that is the folder's place in the
-    command's staging folder (moved into place when the command succeeds) unless
-    ``durable`` (a campaign's resumable state: made in place and kept). Elsewhere a
-    folder made by a command that then fails is removed again. An existing link or file
-    on the way is refused inside an output folder (:func:`output_path`).
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from rpfc.io import atomic_write_text
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with output_transaction([d]):
+    ...     _ = atomic_write_text(d / "fig.txt", "new")
+    ...     current_path(d / "fig.txt").read_text(), (d / "fig.txt").exists()
+    ('new', False)
+    """
+    target = Path(path)
+    staged = _staged_place(target)
+    return staged if staged is not None and os.path.lexists(staged) else target
+
+
+def _staged_place(target: Path) -> Path | None:
+    """The place of ``target`` in the running command's staging folder, if it has one."""
+    journal = _active()
+    found = journal.locate(target) if journal is not None else None
+    if journal is None or found is None:
+        return None
+    root, parts = found
+    staging = journal.staging.get(root)
+    if staging is None or _staged_parts(journal, root, parts):
+        return None
+    return staging.joinpath(*parts)
+
+
+def current_glob(folder: str | os.PathLike[str], pattern: str) -> list[Path]:
+    """The entries of ``folder`` matching ``pattern``, as they will be when the running
+    command ends: those already there and those it has staged, by their real path
+    (sorted; read them through :func:`current_path`)."""
+    base = Path(folder)
+    names = {p.name for p in base.glob(pattern)}
+    staged = _staged_place(base)
+    if staged is not None:
+        names |= {p.name for p in staged.glob(pattern)}
+    return [base / n for n in sorted(names)]
+
+
+def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
+    """Create the folder ``path`` (and its parents) if missing; return it.
+
+    Inside an output folder of a running command the folder is made in the command's
+    staging folder (moved into place when the command succeeds) unless ``durable`` (a
+    campaign's resumable state: made in place and kept); the path returned is still the
+    folder's place in the output folder, so paths built on it name the real outputs (the
+    writers stage them). Elsewhere a folder made by a command that then fails is removed
+    again. An existing link or file on the way is refused inside an output folder
+    (:func:`output_path`).
     """
     folder = output_path(path, folder=True, durable=durable)
     _make_dirs(folder, _active(), durable)
-    return folder
+    real = _real_target(folder)
+    return folder if real is None else real
 
 
 def _commit(journal: _Journal) -> None:

@@ -17,6 +17,7 @@ from rpfc.errors import ScenarioError
 from rpfc.io import (
     atomic_write_text,
     ensure_dir,
+    output_path,
     output_transaction,
     remove_stale_staging,
     write_json,
@@ -31,8 +32,9 @@ def test_outputs_are_staged_until_the_command_ends(tmp_path):
     out = tmp_path / "out"
     with output_transaction([out]):
         atomic_write_text(out / "a.txt", "a")
-        sub = ensure_dir(out / "flights")
-        (sub / "raw.bin").write_bytes(b"by a writer of its own")  # into the staged folder
+        assert ensure_dir(out / "flights") == out / "flights"  # the real place, staged
+        own = output_path(out / "flights" / "raw.bin")  # where a writer of its own writes
+        own.write_bytes(b"by a writer of its own")
         assert not (out / "a.txt").exists()  # nothing visible before the end
         staged = [p.name for p in out.iterdir()]
         assert len(staged) == 1

@@ -197,13 +197,16 @@ def write_campaign_page(
     sections = [("Per grid point", macros("campaign.html.j2").wide(table))]
     for i, key in enumerate([*keys, *extra], start=1):
         sections.append((f"Metrics against {key}", metric_chart_html(rows, key, f"campaign-{i}")))
-    figures = [(p.stem.replace("_", " "), p) for p in sorted(folder.glob("*.png"))]
+    from rpfc.io import current_glob, current_path
+
+    # this run's figures and tables are still staged (moved into place at its end)
+    figures = [(p.stem.replace("_", " "), p) for p in current_glob(folder, "*.png")]
     data = [
         (p.name, os.path.relpath(p.resolve(), page.resolve().parent))
         for p in (
             folder / n for n in ("results.parquet", "results.csv", "summary.json", "summary.md")
         )
-        if p.exists()
+        if current_path(p).exists()
     ]
     failed = sum(r["status"] != "ok" for r in rows)
     return write_report(

@@ -99,7 +99,9 @@ def _data_uri(path: str | os.PathLike[str]) -> str:
     mime = mimetypes.guess_type(p.name)[0] or "image/png"
     if not mime.startswith("image/"):
         raise ValueError(f"figure {p} is not an image (guessed type {mime!r}); give a PNG file")
-    data = base64.b64encode(p.read_bytes()).decode("ascii")
+    from rpfc.io import current_path
+
+    data = base64.b64encode(current_path(p).read_bytes()).decode("ascii")  # staged: this run's
     return f"data:{mime};base64,{data}"
 
 

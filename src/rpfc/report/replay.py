@@ -261,7 +261,8 @@ def write_animation(
     anim = FuncAnimation(fig, draw, frames=int(idx.size), blit=False)
     from rpfc.io import check_replaceable, ensure_dir, move_into_place, output_path
 
-    target = output_path(target)  # no link inside an output folder is followed
+    shown = target
+    target = output_path(target)  # staged; no link inside an output folder is followed
     check_replaceable(target)  # a FIFO or link named like the video is refused, not replaced
     ensure_dir(target.parent)
     # the writers pick the format from the suffix: render under the real name in a
@@ -272,4 +273,4 @@ def write_animation(
         move_into_place(work / f"replay{suffix}", target)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return target
+    return shown
