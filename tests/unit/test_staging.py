@@ -150,3 +150,34 @@ def test_a_stale_staging_link_is_not_followed(tmp_path):
     (out / ".rpfc-staging-999999999-x").symlink_to(target)
     assert remove_stale_staging(out) == []
     assert (target / "keep.txt").read_text() == "keep"
+
+
+def test_a_command_reads_back_what_it_staged_by_the_real_path(tmp_path):
+    from rpfc.io import current_glob, current_path
+
+    (tmp_path / "old.png").write_bytes(b"old")
+    with output_transaction([tmp_path]):
+        folder = ensure_dir(tmp_path)
+        assert folder == tmp_path  # the real place: paths built on it name real outputs
+        assert write_json(folder / "new.png", [1]) == tmp_path / "new.png"
+        assert current_glob(tmp_path, "*.png") == [tmp_path / "new.png", tmp_path / "old.png"]
+        assert current_path(tmp_path / "new.png").read_text() == "[\n  1\n]\n"
+        assert current_path(tmp_path / "old.png") == tmp_path / "old.png"
+
+
+def test_no_output_names_the_staging_folder(tmp_path, capsys):
+    from hostile import ROOT, run_cli
+
+    scenario = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
+    (tmp_path / "s.toml").write_text(scenario.replace("duration = 100.0", "duration = 0.05"))
+    out = tmp_path / "out"
+    argv = ["simulate", str(tmp_path / "s.toml"), "--engine", "python"]
+    code, err = run_cli(
+        [*argv, "--html", str(out / "f.html"), "--json", str(out / "f.json")], capsys
+    )
+    assert code == 0, err
+    printed = capsys.readouterr().out + err
+    files = sorted(p for p in out.rglob("*") if p.is_file())
+    assert {"f.html", "f.json", "f.npz"} <= {p.name for p in files}
+    for text in [printed, *(p.read_bytes().decode("latin-1") for p in files)]:
+        assert "rpfc-staging" not in text
