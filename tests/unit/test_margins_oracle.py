@@ -135,7 +135,8 @@ def _random_case(L):
     _check(L, siso_margins(L, default_omega(L.dt)))
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# 3 random loops in the quick run: the property is checked on 300 in the integration run
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(stable_loops())
 def test_margins_equal_the_eigenvalue_scan_on_random_stable_loops(L):
     _random_case(L)
