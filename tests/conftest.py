@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 
@@ -29,4 +31,20 @@ def compiled_kernels():
     s = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.05))
     rpfc.simulate(s, engine="compiled")
     fly_batch([s], threads=1)
+    fly_batch([s], threads=1, kernel="per-flight")
     return True
+
+
+INTEGRATION = Path(__file__).parent / "integration"
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """The quick run (``-m "not integration"``) does not import the modules of
+    tests/integration/: every one of them is marked integration as a whole (checked by
+    tests/unit/test_test_suite.py), so none of their tests would run, and importing them
+    (compilers, firmware helpers, module-level designs) costs seconds of collection."""
+    if (config.option.markexpr or "").strip() != "not integration":
+        return None
+    if collection_path == INTEGRATION or INTEGRATION in collection_path.parents:
+        return True
+    return None

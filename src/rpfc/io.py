@@ -5,29 +5,38 @@ A temporary file is written beside its target under a recognisable name
 before the rename leaves that temporary behind; the next write to the same target removes
 every such file whose writing process is gone. Only regular files are ever replaced: a
 symlink, directory, FIFO or device node at the target is refused unless the caller passes
-``replace_special=True``. What each error path leaves on disk is described in docs/disk.md.
+``replace_special=True``. Inside a command (:func:`output_transaction`, from
+:mod:`rpfc._outputs`) a write into an output folder lands in the command's hidden staging
+folder there and is moved into place when the command ends. What each error path leaves
+on disk is described in docs/disk.md.
 """
 
 from __future__ import annotations
 
-import contextlib
-import glob
 import json
 import math
 import os
-import re
-import shutil
-import stat
-import sys
 import tempfile
-import threading
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-from rpfc.errors import ScenarioError
-from rpfc.inputs import MAX_TEXT_BYTES, kind_of, open_input, read_input, read_toml
+from rpfc._outputs import (
+    _TMP_TAG,
+    _tmp_prefix,
+    add_output_root,
+    check_replaceable,
+    current_glob,
+    current_path,
+    ensure_dir,
+    move_into_place,
+    output_path,
+    output_transaction,
+    remove_stale_staging,
+    remove_stale_temporaries,
+)
+from rpfc.inputs import MAX_TEXT_BYTES, open_input, read_input, read_toml
 
 __all__ = [
     "MAX_TEXT_BYTES",
@@ -35,6 +44,8 @@ __all__ = [
     "atomic_path",
     "atomic_write_text",
     "check_replaceable",
+    "current_glob",
+    "current_path",
     "ensure_dir",
     "json_safe",
     "move_into_place",
@@ -43,299 +54,11 @@ __all__ = [
     "output_transaction",
     "read_input",
     "read_toml",
+    "remove_stale_staging",
     "remove_stale_temporaries",
     "write_json",
     "write_with",
 ]
-
-_TMP_TAG = ".rpfc-"
-_TMP_PID = re.compile(r"\.rpfc-(\d+)-[^/]*\.tmp\Z")
-
-
-def check_replaceable(path: str | os.PathLike[str], replace_special: bool = False) -> None:
-    """Refuse a target that exists and is not a regular file (symlink, directory, FIFO, device).
-
-    Raises
-    ------
-    ScenarioError
-        Naming the path and what it is, unless ``replace_special`` (a directory is always
-        refused: it cannot be replaced by a file).
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> check_replaceable(d / "new.txt")  # missing: fine
-    >>> check_replaceable(d)
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: refusing to write ...: it is a directory, not a regular file
-    """
-    target = Path(path)
-    try:
-        mode = os.lstat(target).st_mode
-    except FileNotFoundError:
-        return
-    if stat.S_ISREG(mode):
-        return
-    kind = kind_of(mode)
-    if stat.S_ISDIR(mode):
-        raise ScenarioError(f"refusing to write {target}: it is {kind}, not a regular file")
-    if not replace_special:
-        raise ScenarioError(
-            f"refusing to write {target}: it is {kind}, not a regular file "
-            "(only regular files are replaced; remove it or choose another path)"
-        )
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, owned by someone else
-        return True
-    return True
-
-
-def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
-    """Remove the temporaries of ``path`` left by writers that no longer run; return them.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> _ = (d / ".r.csv.rpfc-999999999-abc.tmp").write_text("half")  # no such pid
-    >>> [p.name for p in remove_stale_temporaries(d / "r.csv")]
-    ['.r.csv.rpfc-999999999-abc.tmp']
-    """
-    target = Path(path)
-    removed = []
-    pattern = str(target.parent / f"{glob.escape(_tmp_prefix(target.name))}{_TMP_TAG}*.tmp")
-    for name in glob.glob(pattern, include_hidden=True):
-        m = _TMP_PID.search(name)
-        if m is None or _pid_alive(int(m.group(1))):
-            continue
-        p = Path(name)
-        try:
-            if stat.S_ISREG(os.lstat(p).st_mode):
-                p.unlink()
-                removed.append(p)
-        except FileNotFoundError:  # another process cleaned it first
-            pass
-    return removed
-
-
-class _Journal:
-    """What the running command has written: undone whole if the command fails."""
-
-    def __init__(self, roots: list[Path]) -> None:
-        self.lock = threading.Lock()
-        self.roots: list[tuple[str, Path]] = []
-        self.new_files: list[Path] = []
-        self.backups: list[tuple[Path, Path]] = []  # (backup, target)
-        self.new_dirs: list[Path] = []
-        for root in roots:
-            self.add_root(root)
-
-    def add_root(self, root: Path) -> None:
-        given = os.path.abspath(root)
-        real = Path(os.path.realpath(given))  # resolved once: a link AT the root is the user's
-        with self.lock:
-            self.roots.append((given, real))
-            self.roots.sort(key=lambda r: -len(r[0]))  # the deepest root first
-
-    def locate(self, target: Path) -> tuple[Path, tuple[str, ...]] | None:
-        """(resolved root, parts below it) of ``target``, or None outside every root."""
-        absolute = os.path.abspath(target)
-        for given, real in self.roots:
-            for base in (given, str(real)):
-                if absolute == base or absolute.startswith(base.rstrip(os.sep) + os.sep):
-                    rel = os.path.relpath(absolute, base)
-                    return real, () if rel == "." else tuple(Path(rel).parts)
-        return None
-
-
-_journal: _Journal | None = None
-
-
-def _state() -> dict[str, Any]:
-    """The namespace holding the running command's journal: that of the module registered
-    as ``rpfc.io`` (one journal even if this file was imported twice, as a test runner's
-    doctest collection does)."""
-    module = sys.modules.get(__name__)
-    return vars(module) if module is not None else globals()
-
-
-def _active() -> _Journal | None:
-    journal: _Journal | None = _state().get("_journal")
-    return journal
-
-
-def _refuse_link_below(root: Path, parts: tuple[str, ...], target: Path, folder: bool) -> Path:
-    """``root / parts`` after checking that no existing folder below ``root`` is a link or
-    not a folder (a link inside an output folder is never followed)."""
-    here = root
-    try:
-        mode = os.stat(root).st_mode
-    except FileNotFoundError:
-        return root.joinpath(*parts)
-    if not stat.S_ISDIR(mode):
-        raise ScenarioError(f"refusing to write {target}: {root} is not a folder")
-    for part in parts if folder else parts[:-1]:
-        here = here / part
-        try:
-            mode = os.lstat(here).st_mode
-        except FileNotFoundError:
-            return root.joinpath(*parts)
-        if not stat.S_ISDIR(mode):
-            raise ScenarioError(
-                f"refusing to write {target}: {here} is {kind_of(mode)}, not a folder "
-                "(links inside an output folder are never followed; remove it)"
-            )
-    return root.joinpath(*parts)
-
-
-def output_path(path: str | os.PathLike[str], *, folder: bool = False) -> Path:
-    """Where a write to ``path`` lands: inside an output folder of the running command
-    (:func:`output_transaction`), the path below the folder resolved once, after refusing
-    every link, FIFO or device on the way (``path`` itself too if it is a ``folder``);
-    elsewhere ``path`` itself."""
-    target = Path(path)
-    journal = _active()
-    found = journal.locate(target) if journal is not None else None
-    if found is None:
-        return target
-    root, parts = found
-    return _refuse_link_below(root, parts, target, folder) if parts else root
-
-
-def ensure_dir(path: str | os.PathLike[str], *, durable: bool = False) -> Path:
-    """Create the folder ``path`` (and its parents) if missing; return it.
-
-    A folder made by a command that then fails is removed again (unless ``durable``:
-    a campaign's resumable state). An existing link or file on the way is refused
-    inside an output folder (:func:`output_path`).
-    """
-    folder = output_path(path, folder=True)
-    missing = []
-    here = folder
-    while True:
-        try:
-            mode = os.stat(here).st_mode  # links below an output folder were refused above
-        except FileNotFoundError:
-            missing.append(here)
-            here = here.parent
-            continue
-        if not stat.S_ISDIR(mode):
-            raise ScenarioError(f"refusing to write into {path}: {here} is {kind_of(mode)}")
-        break
-    for d in reversed(missing):
-        try:
-            os.mkdir(d)
-        except FileExistsError:
-            continue
-        journal = _active()
-        if journal is not None and not durable:
-            with journal.lock:
-                journal.new_dirs.append(d)
-    return folder
-
-
-@contextmanager
-def output_transaction(roots: Iterable[str | os.PathLike[str]] = ()) -> Iterator[None]:
-    """Run a command's writes as one: if the block fails, every file it wrote is removed,
-    every file it replaced is restored and every folder it made is removed (files
-    written with ``durable=True``, a campaign's resumable state, stay).
-
-    ``roots`` are the command's output folders (``--out``) and the folders of its output
-    files: each is resolved once, and below it no link is followed.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> try:
-    ...     with output_transaction([d]):
-    ...         _ = atomic_write_text(d / "sub" / "a.txt", "half of the outputs")
-    ...         raise RuntimeError("the command fails")
-    ... except RuntimeError:
-    ...     pass
-    >>> list(d.iterdir())
-    []
-    """
-    state = _state()
-    saved = state.get("_journal")
-    journal = state["_journal"] = _Journal([Path(r) for r in roots])
-    try:
-        yield
-    except BaseException:
-        for f in reversed(journal.new_files):
-            with contextlib.suppress(OSError):
-                f.unlink()
-        for bak, target in reversed(journal.backups):
-            with contextlib.suppress(OSError):
-                os.replace(bak, target)
-        for d in reversed(journal.new_dirs):
-            with contextlib.suppress(OSError):
-                d.rmdir()
-        raise
-    else:
-        for bak, _ in journal.backups:
-            with contextlib.suppress(OSError):
-                bak.unlink()
-    finally:
-        state["_journal"] = saved
-
-
-def add_output_root(path: str | os.PathLike[str]) -> None:
-    """Declare ``path`` an output folder of the running command (no-op outside one)."""
-    journal = _active()
-    if journal is not None:
-        journal.add_root(Path(path))
-
-
-def _tmp_prefix(name: str) -> str:
-    """The temporaries' prefix of a file ``name``; a name too long to carry the suffix
-    (file names are at most 255 bytes) is shortened, by whole characters."""
-    prefix = f".{name}"
-    while len(f"{prefix}{_TMP_TAG}{os.getpid()}-XXXXXXXX.bak.tmp".encode()) > 255:
-        prefix = prefix[:-1]
-    return prefix if prefix == f".{name}" else f"{prefix}~"
-
-
-def move_into_place(
-    src: Path, target: Path, *, durable: bool = False, replace_special: bool = False
-) -> None:
-    """Rename the finished file ``src`` onto ``target`` (same folder), recording it in the
-    running command's journal so that a failure later in the command takes it back."""
-    check_replaceable(target, replace_special)  # may have appeared meanwhile
-    journal = None if durable else _active()
-    if journal is None:
-        os.replace(src, target)
-        return
-    backup = None
-    if os.path.lexists(target) and stat.S_ISREG(os.lstat(target).st_mode):
-        fd, name = tempfile.mkstemp(
-            prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
-            suffix=".bak.tmp",
-            dir=target.parent,
-        )
-        os.close(fd)
-        backup = Path(name)
-        os.unlink(backup)
-        try:
-            os.link(target, backup)
-        except OSError:
-            shutil.copy2(target, backup)
-    os.replace(src, target)
-    with journal.lock:
-        if backup is not None:
-            journal.backups.append((backup, target))
-        else:
-            journal.new_files.append(target)
 
 
 @contextmanager
@@ -360,7 +83,7 @@ def atomic_path(
     >>> (d / "a.txt").read_text()
     'hello'
     """
-    target = output_path(path)
+    target = output_path(path, durable=durable)
     check_replaceable(target, replace_special)
     ensure_dir(target.parent, durable=durable)
     remove_stale_temporaries(target)

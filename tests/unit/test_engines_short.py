@@ -22,7 +22,10 @@ from rpfc.sim import compiled, engines
 from rpfc.sim.layout import finish_metrics
 from rpfc.sim.scenario import read_keys_only
 
-pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba not available")
+pytestmark = [
+    pytest.mark.skipif(not compiled.available(), reason="numba not available"),
+    pytest.mark.usefixtures("compiled_kernels"),  # compiled once per test run
+]
 
 RTOL = 1e-9
 
