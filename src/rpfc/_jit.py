@@ -29,6 +29,7 @@ __all__ = [
     "jitable",
     "jitted",
     "njit",
+    "vector_alternative",
     "vector_function",
     "with_globals",
 ]
@@ -115,6 +116,21 @@ def jitable(fn: F) -> F:
     return fn
 
 
+_VECTOR_ALTERNATIVE: dict[int, str] = {}  # id of a helper -> its rpfc._vecmath stand-in
+
+
+def vector_alternative(name: str) -> Callable[[F], F]:
+    """Mark a :func:`jitable` helper whose compiled ``maths="vector"`` version is the
+    function ``name`` of :mod:`rpfc._vecmath` (same results within its stated ulp, e.g.
+    sin and cos from one reduction); the IEEE version and plain Python run ``fn``."""
+
+    def mark(fn: F) -> F:
+        _VECTOR_ALTERNATIVE[id(fn)] = name
+        return jitable(fn)
+
+    return mark
+
+
 def _rebound(fn: Callable[..., Any], maths: str = "ieee") -> Callable[..., Any]:
     """A copy of ``fn`` whose global names of :func:`jitable` helpers refer to their
     compiled, inlined versions (the plain module keeps the plain functions); with
@@ -130,7 +146,14 @@ def _rebound(fn: Callable[..., Any], maths: str = "ieee") -> Callable[..., Any]:
         return fn
     g = dict(fn.__globals__)
     for n in names:
-        g[n] = jitted(g[n], maths)
+        alternative = _VECTOR_ALTERNATIVE.get(id(g[n])) if maths == "vector" else None
+        if alternative is None:
+            g[n] = jitted(g[n], maths)
+        else:
+            _vector_math()  # its helpers are jitable
+            from rpfc import _vecmath
+
+            g[n] = jitted(getattr(_vecmath, alternative))
     if swap:
         g["math"] = _vector_math()
     copy = types.FunctionType(code, g, fn.__name__, fn.__defaults__, fn.__closure__)
@@ -206,6 +229,7 @@ def njit(
     constants: dict[str, Any] | None = None,
     refcounts: bool | None = None,
     maths: str = "ieee",
+    noalias: bool = False,
 ) -> Any:
     """``numba.njit`` with the package's options (cached on disk), or ``fn`` itself
     without numba. Only module-level functions are passed here, never closures built by
@@ -222,7 +246,10 @@ def njit(
     function called from such a kernel inherits the caller's setting; ``True`` keeps the
     counting (and allocation) in a function called from one. ``maths="vector"`` compiles
     ``fn`` and the helpers it inlines with the special functions of :mod:`rpfc._vecmath`
-    (a variant: it needs a variant name).
+    (a variant: it needs a variant name). ``noalias=True`` tells LLVM that no two array
+    arguments of ``fn`` overlap (C's ``restrict``; numba's own parallel loops do the same):
+    without it LLVM cannot vectorise a loop that writes one array and reads another. Only
+    for kernels whose callers never pass views of one buffer that is written.
     """
     if bool(variant) != bool(constants or maths != "ieee"):
         raise ValueError("a variant needs its constants or maths, and those a variant name")
@@ -240,9 +267,28 @@ def njit(
         options["parallel"] = True
     if refcounts is not None:
         options["_nrt"] = refcounts
+    if noalias:
+        options["pipeline_class"] = _noalias_compiler()
     import numba
 
     return _stamp_helpers(numba.njit(**options)(target), target)
+
+
+_NOALIAS: list[Any] = []
+
+
+def _noalias_compiler() -> Any:
+    """numba's compiler with its ``noalias`` flag set (every array argument ``restrict``)."""
+    if not _NOALIAS:
+        from numba.core.compiler import Compiler
+
+        class NoAliasCompiler(Compiler):  # type: ignore[misc]
+            def define_pipelines(self) -> Any:
+                self.state.flags.noalias = True
+                return super().define_pipelines()
+
+        _NOALIAS.append(NoAliasCompiler)
+    return _NOALIAS[0]
 
 
 def _with_constants(

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math as _m
 
-__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin"]
+__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin", "sincos"]
 
 # Cody-Waite pieces of pi/2 (33 bits each, so n * piece is exact for |n| < 2^20)
 _INVPIO2 = 6.36619772367581382433e-01
@@ -158,6 +158,16 @@ def cos(x: float) -> float:
     return -a if (n + 1) & 2 else a
 
 
+def sincos(x: float) -> tuple[float, float]:
+    """``(sin x, cos x)`` from one reduction, branch-free (LLVM vectorises a loop of it),
+    equal to :func:`sin` and :func:`cos` for ``|x| < 1e5``; beyond, the caller uses those."""
+    y0, y1, n = _reduce(x)  # n = 0, y0 = x, y1 = 0 for |x| <= pi/4: their kernels' input
+    ks, kc = _ksin(y0, y1), _kcos(y0, y1)
+    s = kc if n & 1 else ks
+    c = ks if n & 1 else kc
+    return -s if n & 2 else s, -c if (n + 1) & 2 else c
+
+
 def atan(x: float) -> float:
     """atan(x), at most 1 ulp from the IEEE library's (fdlibm s_atan, the argument
     ranges chosen by selects)."""
@@ -195,6 +205,6 @@ def asin(x: float) -> float:
 
 
 #: The helpers the four functions call (inlined into them when compiled).
-HELPERS = (_reduce, _ksin, _kcos)
+HELPERS = (_reduce, _ksin, _kcos, sincos)
 #: The functions that replace the library's in a kernel compiled with ``maths="vector"``.
 FUNCTIONS = (sin, cos, atan, asin)

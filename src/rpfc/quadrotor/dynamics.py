@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import jitable
+from rpfc._jit import jitable, vector_alternative
 from rpfc.quadrotor.params import (
     P_CD,
     P_CL,
@@ -45,13 +45,18 @@ from rpfc.quadrotor.params import (
 __all__ = [
     "INPUT_SIZE",
     "STATE_SIZE",
+    "attitude_trig_lanes",
     "controller_states_into",
+    "derivative_column",
+    "derivative_lanes",
     "euler_rates",
     "euler_rates_into",
+    "euler_rates_of",
     "hover_state",
     "quadrotor_derivative",
     "quadrotor_derivative_into",
     "rotation_body_to_inertial",
+    "sin_cos",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -100,13 +105,19 @@ def euler_rates_into(
     """``eta_dot = R_r(eta) Om`` (eq. 64) into ``out[i0:i0 + 3]``, from cos/sin of Phi and
     cos/tan of Theta; singular at ``Theta = +-90 deg``.
 
-    The one implementation of eq. 64: the dynamics, the controller states of both
-    engines and the batch kernel call it (the generated C of :mod:`rpfc.codegen` mirrors
-    it in ``flight.c``).
+    The controller states of the engines call it (the generated C of :mod:`rpfc.codegen`
+    mirrors it in ``flight.c``); eq. 64 itself is :func:`euler_rates_of`.
     """
-    out[i0] = P + sph * tth * Q + cph * tth * R
-    out[i0 + 1] = cph * Q - sph * R
-    out[i0 + 2] = (sph * Q + cph * R) / cth
+    out[i0], out[i0 + 1], out[i0 + 2] = euler_rates_of(cph, sph, cth, tth, P, Q, R)
+
+
+@jitable
+def euler_rates_of(
+    cph: float, sph: float, cth: float, tth: float, P: float, Q: float, R: float
+) -> tuple[float, float, float]:
+    """``eta_dot = R_r(eta) Om`` (eq. 64) from cos/sin of Phi and cos/tan of Theta; the
+    one implementation of eq. 64 (the dynamics and :func:`euler_rates_into` call it)."""
+    return P + sph * tth * Q + cph * tth * R, cph * Q - sph * R, (sph * Q + cph * R) / cth
 
 
 def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
@@ -158,12 +169,102 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     return cph * cth
 
 
-@jitable
-def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
-    """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69).
+@vector_alternative("sincos")
+def sin_cos(a: float) -> tuple[float, float]:
+    """``(sin a, cos a)``; the vector maths (:mod:`rpfc._vecmath`) compute both from one
+    argument reduction, for ``|a| < 1e5`` (:func:`attitude_trig_lanes` fixes up the rest)."""
+    return math.sin(a), math.cos(a)
 
-    This is the one implementation of the physics: :func:`quadrotor_derivative` and the
-    compiled engine both call it.
+
+@jitable
+def attitude_trig_lanes(x: FloatArray, trig: FloatArray, N: int) -> None:
+    """cos and sin of the Euler angles of flights ``0 .. N - 1`` (the columns of ``x``,
+    shape (16, N)): ``trig[2 i, f], trig[2 i + 1, f] = cos, sin of x[6 + i, f]``."""
+    for f in range(N):  # vectorised across the flights with the vector maths
+        for i in range(3):
+            s, c = sin_cos(x[6 + i, f])
+            trig[2 * i, f] = c
+            trig[2 * i + 1, f] = s
+    for f in range(N):  # large, inf or NaN angles: the library (never in a sane flight)
+        for i in range(3):
+            a = x[6 + i, f]
+            if not abs(a) < 1e5:
+                trig[2 * i, f] = math.cos(a)
+                trig[2 * i + 1, f] = math.sin(a)
+
+
+@jitable
+def derivative_column(
+    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, f: int
+) -> None:
+    """The time derivative of flight ``f`` (column ``f`` of each array) from its state,
+    input, parameters and the cos/sin of its Euler angles (:func:`attitude_trig_lanes`):
+    eqs. 56-69, the one implementation of the physics."""
+    mass, arm, cl, cd, tau, g = p[P_M, f], p[P_L, f], p[P_CL, f], p[P_CD, f], p[P_TAU, f], p[P_G, f]
+    jxx, jyy, jzz = p[P_JXX, f], p[P_JYY, f], p[P_JZZ, f]
+    P, Q, R = x[9, f], x[10, f], x[11, f]
+    o1s, o2s = x[12, f] * x[12, f], x[13, f] * x[13, f]
+    o3s, o4s = x[14, f] * x[14, f], x[15, f] * x[15, f]
+
+    # Body force: propellers (61) + disturbance; thrust along -z_body.
+    fx = w[4, f]
+    fy = w[5, f]
+    fz = -cl * (o1s + o2s + o3s + o4s) + w[6, f]
+    # Body moment (62) + disturbance.
+    mx = arm * cl * (o4s - o2s) + w[7, f]
+    my = arm * cl * (o1s - o3s) + w[8, f]
+    mz = cd * (o1s - o2s + o3s - o4s) + w[9, f]
+
+    cph, sph = trig[0, f], trig[1, f]
+    cth, sth = trig[2, f], trig[3, f]
+    cps, sps = trig[4, f], trig[5, f]
+
+    dx[0, f] = x[3, f]
+    dx[1, f] = x[4, f]
+    dx[2, f] = x[5, f]
+    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
+    dx[3, f] = (
+        cps * cth * fx
+        + (cps * sth * sph - sps * cph) * fy
+        + (cps * sth * cph + sps * sph) * fz
+        + w[10, f]
+    ) / mass
+    dx[4, f] = (
+        sps * cth * fx
+        + (sps * sth * sph + cps * cph) * fy
+        + (sps * sth * cph - cps * sph) * fz
+        + w[11, f]
+    ) / mass
+    dx[5, f] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12, f]) / mass
+    # eta_dot = R_r(eta) Om   (64)
+    dx[6, f], dx[7, f], dx[8, f] = euler_rates_of(cph, sph, cth, sth / cth, P, Q, R)
+    # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
+    dx[9, f] = ((jyy - jzz) * Q * R + mx) / jxx
+    dx[10, f] = ((jzz - jxx) * R * P + my) / jyy
+    dx[11, f] = ((jxx - jyy) * P * Q + mz) / jzz
+    # Rotor lag (69)
+    dx[12, f] = (w[0, f] - x[12, f]) / tau
+    dx[13, f] = (w[1, f] - x[13, f]) / tau
+    dx[14, f] = (w[2, f] - x[14, f]) / tau
+    dx[15, f] = (w[3, f] - x[15, f]) / tau
+
+
+@jitable
+def derivative_lanes(
+    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, N: int
+) -> None:
+    """The time derivatives of flights ``0 .. N - 1``, one per column (structure of
+    arrays: ``x``, ``dx`` (16, N), ``w`` (13, N), ``p`` (9, N), ``trig`` (6, N) work):
+    the flight index is innermost and contiguous, so the compiled loop is vectorised
+    across the flights."""
+    attitude_trig_lanes(x, trig, N)
+    for f in range(N):
+        derivative_column(x, w, p, trig, dx, f)
+
+
+def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
+    """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69):
+    :func:`derivative_lanes` on one flight.
 
     Parameters
     ----------
@@ -184,53 +285,8 @@ def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: F
     >>> float(dx[5])
     9.80665
     """
-    mass, arm, cl, cd, tau, g = p[P_M], p[P_L], p[P_CL], p[P_CD], p[P_TAU], p[P_G]
-    jxx, jyy, jzz = p[P_JXX], p[P_JYY], p[P_JZZ]
-    phi, theta, psi = x[6], x[7], x[8]
-    P, Q, R = x[9], x[10], x[11]
-    o1s, o2s, o3s, o4s = x[12] * x[12], x[13] * x[13], x[14] * x[14], x[15] * x[15]
-
-    # Body force: propellers (61) + disturbance; thrust along -z_body.
-    fx = w[4]
-    fy = w[5]
-    fz = -cl * (o1s + o2s + o3s + o4s) + w[6]
-    # Body moment (62) + disturbance.
-    mx = arm * cl * (o4s - o2s) + w[7]
-    my = arm * cl * (o1s - o3s) + w[8]
-    mz = cd * (o1s - o2s + o3s - o4s) + w[9]
-
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cps, sps = math.cos(psi), math.sin(psi)
-
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
-    dx[3] = (
-        cps * cth * fx
-        + (cps * sth * sph - sps * cph) * fy
-        + (cps * sth * cph + sps * sph) * fz
-        + w[10]
-    ) / mass
-    dx[4] = (
-        sps * cth * fx
-        + (sps * sth * sph + cps * cph) * fy
-        + (sps * sth * cph - cps * sph) * fz
-        + w[11]
-    ) / mass
-    dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12]) / mass
-    # eta_dot = R_r(eta) Om   (64)
-    euler_rates_into(cph, sph, cth, sth / cth, P, Q, R, dx, 6)
-    # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
-    dx[9] = ((jyy - jzz) * Q * R + mx) / jxx
-    dx[10] = ((jzz - jxx) * R * P + my) / jyy
-    dx[11] = ((jxx - jyy) * P * Q + mz) / jzz
-    # Rotor lag (69)
-    dx[12] = (w[0] - x[12]) / tau
-    dx[13] = (w[1] - x[13]) / tau
-    dx[14] = (w[2] - x[14]) / tau
-    dx[15] = (w[3] - x[15]) / tau
+    trig = np.empty((6, 1))
+    derivative_lanes(x[:, None], w[:, None], p[:, None], trig, dx[:, None], 1)
 
 
 def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable
-from rpfc.quadrotor.dynamics import quadrotor_derivative_into
+from rpfc.quadrotor.dynamics import derivative_lanes, quadrotor_derivative_into
 
 __all__ = [
     "INTEGRATORS",
@@ -27,7 +27,10 @@ __all__ = [
     "rk4_combine_into",
     "rk4_step",
     "rk4_step_into",
+    "rk4_value",
     "stage_into",
+    "stage_value",
+    "step_lanes",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -39,10 +42,22 @@ RK4_STAGES = (0.5, 0.5, 1.0)
 
 
 @jitable
+def stage_value(x: float, h: float, k: float) -> float:
+    """A stage's state ``x + h k`` (an explicit Euler step with ``h = dt``)."""
+    return x + h * k
+
+
+@jitable
+def rk4_value(x: float, dt: float, k1: float, k2: float, k3: float, k4: float) -> float:
+    """``x + dt/6 (k1 + 2 k2 + 2 k3 + k4)``."""
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@jitable
 def stage_into(x: FloatArray, h: float, k: FloatArray, out: FloatArray) -> None:
     """``out = x + h k`` (``out`` may be ``x``)."""
     for i in range(x.shape[0]):
-        out[i] = x[i] + h * k[i]
+        out[i] = stage_value(x[i], h, k[i])
 
 
 @jitable
@@ -51,7 +66,41 @@ def rk4_combine_into(
 ) -> None:
     """``x += dt/6 (k1 + 2 k2 + 2 k3 + k4)`` in place."""
     for i in range(x.shape[0]):
-        x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        x[i] = rk4_value(x[i], dt, k1[i], k2[i], k3[i], k4[i])
+
+
+@jitable
+def step_lanes(
+    x: FloatArray,
+    w: FloatArray,
+    p: FloatArray,
+    dt: FloatArray,
+    rk4: NDArray[np.bool_],
+    k: FloatArray,
+    tmp: FloatArray,
+    trig: FloatArray,
+    N: int,
+) -> None:
+    """Advance flights ``0 .. N - 1`` (the columns of ``x`` (16, N), inputs ``w`` (13, N)
+    held, parameters ``p`` (9, N)) by one step ``dt[f]``: RK4 where ``rk4[f]``, else
+    explicit Euler. ``k`` (4, 16, N), ``tmp`` (16, N) and ``trig`` (6, N) are work.
+    Stage by stage across the flights, branch-free (both results, then a select), so the
+    compiled loops are vectorised across the flights; each flight's arithmetic is that
+    of :func:`rk4_step_into` / :func:`euler_step_into`."""
+    derivative_lanes(x, w, p, trig, k[0], N)
+    for s in range(len(RK4_STAGES)):
+        h = RK4_STAGES[s]
+        ks = k[s]
+        for i in range(x.shape[0]):
+            for f in range(N):
+                tmp[i, f] = stage_value(x[i, f], h * dt[f], ks[i, f])
+        derivative_lanes(tmp, w, p, trig, k[s + 1], N)
+    k1, k2, k3, k4 = k[0], k[1], k[2], k[3]
+    for i in range(x.shape[0]):
+        for f in range(N):
+            xi = x[i, f]
+            four = rk4_value(xi, dt[f], k1[i, f], k2[i, f], k3[i, f], k4[i, f])
+            x[i, f] = four if rk4[f] else stage_value(xi, dt[f], k1[i, f])
 
 
 def rk4_step_into(

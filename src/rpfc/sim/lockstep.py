@@ -22,9 +22,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit, with_globals
+from rpfc.quadrotor.dynamics import INPUT_SIZE as W_TOTAL
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
-from rpfc.sim.packing import FlightExtras, RunInputs, RunOutputs
+from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, Lanes, RunInputs, RunOutputs
 from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
@@ -35,6 +36,7 @@ FloatArray = NDArray[np.float64]
 
 #: Flights per block (one thread flies a block in lockstep).
 BLOCK = 64
+RK4 = INTEGRATOR_CODES["rk4"]
 
 
 def _block_py(
@@ -48,6 +50,7 @@ def _block_py(
     depth: NDArray[np.int64],
     alive: NDArray[np.bool_],
     queue: FloatArray,
+    lanes: Lanes,
 ) -> None:
     """Fly runs ``lo .. hi - 1`` in lockstep with the work arrays of :func:`_work`
     (``queue`` already holds the initial commands). Allocates nothing, so it compiles
@@ -59,16 +62,21 @@ def _block_py(
         if n_alive == 0:
             break
         _controls(lo, N, k, ins, outs, ext, work, alive)
-        n_alive -= plant(lo, N, k, ins, outs, ext, work, alive, queue, depth, tilt_count)
+        n_alive -= plant(lo, N, k, ins, outs, ext, work, alive, queue, depth, tilt_count, lanes)
     finish(lo, N, outs, work)
 
 
-def _work_py(
-    lo: int, hi: int, ins: RunInputs
-) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
+WorkArrays = tuple[
+    FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray, Lanes
+]
+
+
+def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
     """The work arrays of a block of runs ``lo .. hi - 1`` (a row of work memory, the
-    tilt count, the actuator delay depth and the alive flag per flight) and its ring
-    buffers of commands in flight, filled by :func:`~rpfc.sim.harness.command_queue`."""
+    tilt count, the actuator delay depth and the alive flag per flight), its ring
+    buffers of commands in flight, filled by :func:`~rpfc.sim.harness.command_queue`,
+    and its plant across the flights (:class:`~rpfc.sim.packing.Lanes`, the vehicle,
+    period and integrator of each flight filled in)."""
     N = hi - lo
     depth = np.empty(N, dtype=np.int64)
     deepest = 1
@@ -82,12 +90,29 @@ def _work_py(
             for i in range(4):
                 queue[f, j, i] = q0[j, i]
     work = np.zeros((N, WORK_WIDTH))
-    return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue
+    p = np.empty((ins.pp.shape[1], N))
+    dt = np.empty(N)
+    rk4 = np.empty(N, dtype=np.bool_)
+    for f in range(N):
+        for i in range(ins.pp.shape[1]):
+            p[i, f] = ins.pp[lo + f, i]
+        dt[f] = ins.dt[lo + f]
+        rk4[f] = ins.integ[lo + f] == RK4
+    nx = ins.x0.shape[1]
+    lanes = Lanes(
+        np.zeros((nx, N)),
+        np.zeros((W_TOTAL, N)),
+        p,
+        dt,
+        rk4,
+        np.zeros((4, nx, N)),
+        np.zeros((nx, N)),
+        np.zeros((6, N)),
+    )
+    return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue, lanes
 
 
-def work_arrays(
-    lo: int, hi: int, ins: RunInputs
-) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], FloatArray]:
+def work_arrays(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
     """:func:`_work_py` as plain Python (the Python engine's block)."""
     return _work_py(lo, hi, ins)
 
@@ -98,8 +123,8 @@ def _runs_py(block: int, ins: RunInputs, outs: RunOutputs, ext: FlightExtras) ->
     for b in numba_prange(nb):
         lo = b * block
         hi = min(R, lo + block)
-        work, tilt_count, depth, alive, queue = _work(lo, hi, ins)
-        _block(lo, hi, ins, outs, ext, work, tilt_count, depth, alive, queue)
+        work, tilt_count, depth, alive, queue, lanes = _work(lo, hi, ins)
+        _block(lo, hi, ins, outs, ext, work, tilt_count, depth, alive, queue, lanes)
 
 
 numba_prange: type[range]

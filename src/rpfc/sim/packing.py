@@ -24,6 +24,7 @@ from rpfc.sim.signals import measurement_noise, plant_options
 __all__ = [
     "INTEGRATOR_CODES",
     "FlightExtras",
+    "Lanes",
     "RunInputs",
     "RunOutputs",
     "flight_extras",
@@ -87,6 +88,22 @@ class RunOutputs(NamedTuple):
     def rows(self, idx: NDArray[np.intp]) -> RunOutputs:
         """The outputs of the runs ``idx`` (copies)."""
         return type(self)._make(a[idx] for a in self)
+
+
+class Lanes(NamedTuple):
+    """A block's plant with the flight index innermost and contiguous (structure of
+    arrays, one column per flight of the block): the integrator's stages run across the
+    flights (:func:`~rpfc.quadrotor.integrators.step_lanes`). Parameters filled once per
+    block, the rest work."""
+
+    x: FloatArray  # (16, N) the state being integrated
+    w: FloatArray  # (13, N) the plant input held over the step
+    p: FloatArray  # (9, N) the plant vehicle vector (RunInputs.pp)
+    dt: FloatArray  # (N,) control period, s
+    rk4: BoolArray  # (N,) the flight integrates with RK4 (else explicit Euler)
+    k: FloatArray  # (4, 16, N) the stages' derivatives
+    tmp: FloatArray  # (16, N) a stage's state
+    trig: FloatArray  # (6, N) cos, sin of the Euler angles
 
 
 class FlightExtras(NamedTuple):

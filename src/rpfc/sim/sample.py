@@ -38,13 +38,8 @@ from rpfc.control.kernel import (
     gain_windup_into,
 )
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
-from rpfc.quadrotor.dynamics import (
-    INPUT_SIZE,
-    STATE_SIZE,
-    controller_states_into,
-    quadrotor_derivative_into,
-)
-from rpfc.quadrotor.integrators import RK4_STAGES, rk4_combine_into, stage_into
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
+from rpfc.quadrotor.integrators import step_lanes
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.commands import command_sample_into
 from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
@@ -69,7 +64,7 @@ from rpfc.sim.layout import (
     WORK_WIDTH,
     X_ANGLES,
 )
-from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, RunInputs, RunOutputs
+from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
 __all__ = [
     "VECTOR_PARTS",
@@ -99,12 +94,9 @@ for _helper in (
 ):
     jitable(_helper)  # inlined into the compiled parts
 
-RK4 = INTEGRATOR_CODES["rk4"]
-EULER = INTEGRATOR_CODES["euler"]
 NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
 # Offsets in a flight's row (module-level integers: numba reads them as constants).
 _X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
-_K1, _K2, _K3, _K4, _TMP = (WORK_START[n] for n in ("k1", "k2", "k3", "k4", "tmp"))
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
 _LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
@@ -112,9 +104,6 @@ _LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' b
 _LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
 _HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
 _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
-
-if (_K2, _K3, _K4) != (_K1 + NX, _K1 + 2 * NX, _K1 + 3 * NX):  # the stages index k1 + s NX
-    raise RuntimeError("the work row must hold k1..k4 one after the other")
 
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
@@ -342,13 +331,6 @@ def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
     )
 
 
-@jitable
-def _stages(v: FloatArray, p: FloatArray, h: float, k_in: int, k_out: int) -> None:
-    """One RK4 stage: tmp = x + h k_in, then k_out = f(tmp, w)."""
-    stage_into(v[_X : _X + NX], h, v[k_in : k_in + NX], v[_TMP : _TMP + NX])
-    quadrotor_derivative_into(v[_TMP : _TMP + NX], v[_W : _W + NW], p, v[k_out : k_out + NX])
-
-
 def _plant_py(
     lo: int,
     N: int,
@@ -361,10 +343,11 @@ def _plant_py(
     queue: FloatArray,
     depth: IntArray,
     tilt_count: IntArray,
+    lanes: Lanes,
 ) -> int:
     """The metrics and the record of sample ``k``, the actuators and the plant from
     ``k`` to ``k + 1`` for the block's flights, then the checks; returns how many
-    flights ended."""
+    flights ended. The plant is integrated across the flights, in ``lanes``."""
     if work.shape[1] != WORK_WIDTH or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     ended = 0
@@ -388,26 +371,18 @@ def _plant_py(
             else:
                 for i in range(ND):
                     v[_W + W_DISTURBANCE + i] = v[_DK + i]
-    # the plant from k to k + 1 (rpfc.quadrotor.integrators, stage by stage)
+    # the plant from k to k + 1, across the flights (rpfc.quadrotor.integrators)
+    x, w = lanes.x, lanes.w
+    for f in range(N):
+        for i in range(NX):
+            x[i, f] = work[f, _X + i]
+        for i in range(NW):
+            w[i, f] = work[f, _W + i]
+    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, N)
     for f in range(N):
         if alive[f]:
-            v = work[f]
-            x, w = v[_X : _X + NX], v[_W : _W + NW]
-            quadrotor_derivative_into(x, w, ins.pp[lo + f], v[_K1 : _K1 + NX])
-            if ins.integ[lo + f] == EULER:
-                stage_into(x, ins.dt[lo + f], v[_K1 : _K1 + NX], x)
-    for s in range(len(RK4_STAGES)):  # the stages of RK4 (rk4_step_into)
-        h = RK4_STAGES[s]
-        for f in range(N):
-            if alive[f] and ins.integ[lo + f] == RK4:
-                _stages(work[f], ins.pp[lo + f], h * ins.dt[lo + f], _K1 + s * NX, _K2 + s * NX)
-    for f in range(N):
-        if alive[f] and ins.integ[lo + f] == RK4:
-            v = work[f]
-            k1, k2 = v[_K1 : _K1 + NX], v[_K2 : _K2 + NX]
-            rk4_combine_into(
-                v[_X : _X + NX], ins.dt[lo + f], k1, k2, v[_K3 : _K3 + NX], v[_K4 : _K4 + NX]
-            )
+            for i in range(NX):
+                work[f, _X + i] = x[i, f]
     for f in range(N):  # the checks
         if alive[f]:
             r = lo + f
@@ -430,15 +405,16 @@ def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
 
 # Compiled without reference counting (numba counts the references to every array view
 # it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing.
+# The plant's arrays never overlap: noalias lets LLVM vectorise its loops across flights.
 start = njit(_start_py, refcounts=False)
-plant = njit(_plant_py, refcounts=False)
+plant = njit(_plant_py, refcounts=False, noalias=True)
 finish = njit(_finish_py, refcounts=False)
 controls = njit(_controls_py, refcounts=False)
 controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
 #: The parts with the vector special functions (rpfc._vecmath), by name.
 VECTOR_PARTS = {
     "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
-    "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False),
+    "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False, noalias=True),
     "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
     "controls_free": njit(
         _controls_py,
