@@ -282,7 +282,7 @@ def _noalias_compiler() -> Any:
     if not _NOALIAS:
         from numba.core.compiler import Compiler
 
-        class NoAliasCompiler(Compiler):  # type: ignore[misc]
+        class NoAliasCompiler(Compiler):
             def define_pipelines(self) -> Any:
                 self.state.flags.noalias = True
                 return super().define_pipelines()

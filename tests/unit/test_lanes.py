@@ -69,9 +69,7 @@ def test_compiled_step_lanes_is_each_flights_own_step_bit_for_bit():
 def test_vector_trig_is_the_vector_sin_and_cos():
     rng = np.random.default_rng(11)
     k = np.arange(-3000, 3001) * (math.pi / 4)  # the reduction's worst cases
-    a = np.concatenate(
-        [rng.uniform(-math.pi, math.pi, 20_000), rng.uniform(-9e4, 9e4, 5_000), k]
-    )
+    a = np.concatenate([rng.uniform(-math.pi, math.pi, 20_000), rng.uniform(-9e4, 9e4, 5_000), k])
     a = np.concatenate([a, np.nextafter(k, np.inf), np.nextafter(k, -np.inf), [0.0, -0.0]])
     a = np.concatenate([a, [1e5, -3e7, 1e300, np.inf, -np.inf, np.nan]])  # the library's
     a = a[: a.size // 3 * 3]

@@ -130,6 +130,30 @@ def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
 
 
 @jitable
+def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
+    """Sample ``k`` into the flight's record (when it has one)."""
+    if ext.record.shape[0] == 0:
+        return
+    t, r = _LT, _LR
+    record_sample_into(
+        ext.record,
+        K,
+        k,
+        v[_X : _X + NX],
+        v[_ETA : _ETA + 3],
+        v[_OC : _OC + 4],
+        v[t + _U : t + _U + 3],
+        v[r + _U : r + _U + 3],
+        v[t + _U0 : t + _U0 + 3],
+        v[t + _U1 : t + _U1 + 3],
+        v[t + _SIG : t + _SIG + 3],
+        v[r + _U0 : r + _U0 + 3],
+        v[r + _U1 : r + _U1 + 3],
+        v[r + _SIG : r + _SIG + 3],
+    )
+
+
+@jitable
 def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
     """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
     gain_law_reset(
@@ -305,30 +329,6 @@ def _controls_py(
                 _loop_applied(v, _LR, ins, r, 1)
             elif mixer_into(v[_FZ], ur, ins.pc[r], oc):
                 outs.clipped[r] += 1
-
-
-@jitable
-def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
-    """Sample ``k`` into the flight's record (when it has one)."""
-    if ext.record.shape[0] == 0:
-        return
-    t, r = _LT, _LR
-    record_sample_into(
-        ext.record,
-        K,
-        k,
-        v[_X : _X + NX],
-        v[_ETA : _ETA + 3],
-        v[_OC : _OC + 4],
-        v[t + _U : t + _U + 3],
-        v[r + _U : r + _U + 3],
-        v[t + _U0 : t + _U0 + 3],
-        v[t + _U1 : t + _U1 + 3],
-        v[t + _SIG : t + _SIG + 3],
-        v[r + _U0 : r + _U0 + 3],
-        v[r + _U1 : r + _U1 + 3],
-        v[r + _SIG : r + _SIG + 3],
-    )
 
 
 def _plant_py(
