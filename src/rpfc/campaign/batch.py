@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from rpfc._jit import HAVE_NUMBA, MATHS
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
-from rpfc.sim.engines import unsupported_reason
+from rpfc.sim.engines import SUPPORT, unsupported_reason
 from rpfc.sim.layout import METRIC_NAMES, finish_metrics
 from rpfc.sim.lockstep import BLOCK, fly_runs
 from rpfc.sim.packing import no_extras, pack_runs, run_outputs
@@ -77,6 +77,11 @@ class BatchOutput:
 #: (one flight per ``prange`` iteration, the reference the lockstep kernel is tested
 #: against).
 BATCH_KERNELS = ("lockstep", "per-flight")
+
+
+# What the batch engine flies, the compiled engine flies (fly_batch checks a run once).
+if any("batch" in row.engines and "compiled" not in row.engines for row in SUPPORT):
+    raise RuntimeError("engine table: the batch engine flies a feature the compiled one does not")
 
 
 def batchable(scenario: Scenario) -> bool:
@@ -154,10 +159,12 @@ def fly_batch(
         if isinstance(sc, BaseException):
             bad[r], messages[r] = True, str(sc)
             continue
+        if batchable(sc):  # then the compiled engine flies it too (checked at import)
+            continue
         reason = compiled.unsupported_reason(sc)
         if reason is not None:
             bad[r], messages[r] = True, reason
-        elif not batchable(sc):
+        else:
             single[r] = True
     skip = ValueError("not in the batch")
     inputs, errors = pack_runs(

@@ -174,6 +174,24 @@ def _empty_inputs(R: int) -> RunInputs:
     )
 
 
+_VEHICLE_ROWS: dict[tuple[Any, Any], tuple[FloatArray, FloatArray, FloatArray]] = {}
+
+
+def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The hover state and vehicle vector of the plant (the mismatch applied) and the
+    vehicle vector the controller knows, remembered by (vehicle, mismatch): the runs of a
+    campaign share them (a controller grid, paired draws)."""
+    key = (sc.vehicle, sc.mismatch)
+    rows = _VEHICLE_ROWS.get(key)
+    if rows is None:
+        plant = sc.plant_vehicle
+        rows = (hover_state(plant), plant.as_vector(), sc.vehicle.as_vector())
+        if len(_VEHICLE_ROWS) >= 4096:
+            _VEHICLE_ROWS.clear()
+        _VEHICLE_ROWS[key] = rows
+    return rows
+
+
 def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
     """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
     signal parameters unless ``controls``)."""
@@ -187,10 +205,7 @@ def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> N
             ins.lower[r, j], ins.upper[r, j], ins.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
         ins.cmd[r] = sc.command.build().parameters()
         ins.dist[r] = sc.disturbance.build().parameters()
-    plant = sc.plant_vehicle  # built once: the mismatch applied to the vehicle
-    ins.x0[r] = hover_state(plant)
-    ins.pp[r] = plant.as_vector()
-    ins.pc[r] = sc.vehicle.as_vector()
+    ins.x0[r], ins.pp[r], ins.pc[r] = _vehicle_rows(sc)
     ins.dt[r] = sc.simulation.dt
     ins.K[r] = sc.simulation.samples
     ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
