@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math as _m
 
-__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin", "sincos"]
+__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin", "sincos", "times_reciprocal"]
 
 # Cody-Waite pieces of pi/2 (33 bits each, so n * piece is exact for |n| < 2^20)
 _INVPIO2 = 6.36619772367581382433e-01
@@ -166,6 +166,11 @@ def sincos(x: float) -> tuple[float, float]:
     s = kc if n & 1 else ks
     c = ks if n & 1 else kc
     return -s if n & 2 else s, -c if (n + 1) & 2 else c
+
+
+def times_reciprocal(a: float, b: float, inv_b: float) -> float:
+    """``a / b`` as ``a * (1 / b)`` with the reciprocal computed once (within 1 ulp)."""
+    return a * inv_b
 
 
 def atan(x: float) -> float:

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from rpfc._jit import HAVE_NUMBA, jitted, vector_function
-from rpfc.quadrotor.dynamics import attitude_trig_lanes, hover_state, quadrotor_derivative
+from rpfc.quadrotor.dynamics import (
+    LANE_PARAMETERS,
+    attitude_trig_lanes,
+    hover_state,
+    lane_parameters_into,
+    quadrotor_derivative,
+)
 from rpfc.quadrotor.integrators import euler_step, rk4_step, step_lanes
 from rpfc.quadrotor.params import QuadrotorParams
 
@@ -39,8 +45,11 @@ def _flights(n: int, seed: int = 3):
 def _lanes_step(step, x, w, p, dt, rk4):
     n = x.shape[0]
     X = np.ascontiguousarray(x.T)
+    lane = np.empty((LANE_PARAMETERS, n))
+    for f in range(n):
+        lane_parameters_into(p[f], lane, f)
     k, tmp, trig = np.zeros((4, 16, n)), np.zeros((16, n)), np.zeros((6, n))
-    step(X, np.ascontiguousarray(w.T), np.ascontiguousarray(p.T), dt, rk4, k, tmp, trig, n)
+    step(X, np.ascontiguousarray(w.T), lane, dt, rk4, k, tmp, trig, n)
     return X.T
 
 

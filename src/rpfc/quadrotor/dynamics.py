@@ -44,6 +44,12 @@ from rpfc.quadrotor.params import (
 
 __all__ = [
     "INPUT_SIZE",
+    "I_JXX",
+    "I_JYY",
+    "I_JZZ",
+    "I_M",
+    "I_TAU",
+    "LANE_PARAMETERS",
     "STATE_SIZE",
     "attitude_trig_lanes",
     "controller_states_into",
@@ -53,8 +59,10 @@ __all__ = [
     "euler_rates_into",
     "euler_rates_of",
     "hover_state",
+    "lane_parameters_into",
     "quadrotor_derivative",
     "quadrotor_derivative_into",
+    "quotient",
     "rotation_body_to_inertial",
     "sin_cos",
 ]
@@ -169,6 +177,33 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     return cph * cth
 
 
+#: Rows of the parameters of a block's flights (``p`` of :func:`derivative_lanes`): the
+#: vehicle vector (``P_*``), then the reciprocals of the mass, the three moments of inertia
+#: and the rotor time constant, which the vector maths multiply by (:func:`quotient`).
+I_M, I_JXX, I_JYY, I_JZZ, I_TAU = 9, 10, 11, 12, 13
+LANE_PARAMETERS = 14
+
+
+@jitable
+def lane_parameters_into(pp: FloatArray, out: FloatArray, f: int) -> None:
+    """Column ``f`` of a block's parameters (:data:`LANE_PARAMETERS` rows) from the vehicle
+    vector ``pp`` (:meth:`QuadrotorParams.as_vector`)."""
+    for i in range(pp.shape[0]):
+        out[i, f] = pp[i]
+    out[I_M, f] = 1.0 / pp[P_M]
+    out[I_JXX, f] = 1.0 / pp[P_JXX]
+    out[I_JYY, f] = 1.0 / pp[P_JYY]
+    out[I_JZZ, f] = 1.0 / pp[P_JZZ]
+    out[I_TAU, f] = 1.0 / pp[P_TAU]
+
+
+@vector_alternative("times_reciprocal")
+def quotient(a: float, b: float, inv_b: float) -> float:
+    """``a / b``; the vector maths multiply by the reciprocal ``inv_b`` computed once per
+    block instead (within 1 ulp of the quotient; a division costs several products)."""
+    return a / b
+
+
 @vector_alternative("sincos")
 def sin_cos(a: float) -> tuple[float, float]:
     """``(sin a, cos a)``; the vector maths (:mod:`rpfc._vecmath`) compute both from one
@@ -223,30 +258,32 @@ def derivative_column(
     dx[1, f] = x[4, f]
     dx[2, f] = x[5, f]
     # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
-    dx[3, f] = (
+    dx[3, f] = quotient(
         cps * cth * fx
         + (cps * sth * sph - sps * cph) * fy
         + (cps * sth * cph + sps * sph) * fz
-        + w[10, f]
-    ) / mass
-    dx[4, f] = (
+        + w[10, f],
+        mass,
+        p[I_M, f],
+    )
+    dx[4, f] = quotient(
         sps * cth * fx
         + (sps * sth * sph + cps * cph) * fy
         + (sps * sth * cph - cps * sph) * fz
-        + w[11, f]
-    ) / mass
-    dx[5, f] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12, f]) / mass
+        + w[11, f],
+        mass,
+        p[I_M, f],
+    )
+    dx[5, f] = g + quotient(-sth * fx + cth * sph * fy + cth * cph * fz + w[12, f], mass, p[I_M, f])
     # eta_dot = R_r(eta) Om   (64)
     dx[6, f], dx[7, f], dx[8, f] = euler_rates_of(cph, sph, cth, sth / cth, P, Q, R)
     # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
-    dx[9, f] = ((jyy - jzz) * Q * R + mx) / jxx
-    dx[10, f] = ((jzz - jxx) * R * P + my) / jyy
-    dx[11, f] = ((jxx - jyy) * P * Q + mz) / jzz
+    dx[9, f] = quotient((jyy - jzz) * Q * R + mx, jxx, p[I_JXX, f])
+    dx[10, f] = quotient((jzz - jxx) * R * P + my, jyy, p[I_JYY, f])
+    dx[11, f] = quotient((jxx - jyy) * P * Q + mz, jzz, p[I_JZZ, f])
     # Rotor lag (69)
-    dx[12, f] = (w[0, f] - x[12, f]) / tau
-    dx[13, f] = (w[1, f] - x[13, f]) / tau
-    dx[14, f] = (w[2, f] - x[14, f]) / tau
-    dx[15, f] = (w[3, f] - x[15, f]) / tau
+    for i in range(4):
+        dx[12 + i, f] = quotient(w[i, f] - x[12 + i, f], tau, p[I_TAU, f])
 
 
 @jitable
@@ -254,7 +291,8 @@ def derivative_lanes(
     x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, N: int
 ) -> None:
     """The time derivatives of flights ``0 .. N - 1``, one per column (structure of
-    arrays: ``x``, ``dx`` (16, N), ``w`` (13, N), ``p`` (9, N), ``trig`` (6, N) work):
+    arrays: ``x``, ``dx`` (16, N), ``w`` (13, N), ``trig`` (6, N) work;
+    ``p`` (:data:`LANE_PARAMETERS`, N) from :func:`lane_parameters_into`;
     the flight index is innermost and contiguous, so the compiled loop is vectorised
     across the flights."""
     attitude_trig_lanes(x, trig, N)
@@ -285,8 +323,9 @@ def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: F
     >>> float(dx[5])
     9.80665
     """
-    trig = np.empty((6, 1))
-    derivative_lanes(x[:, None], w[:, None], p[:, None], trig, dx[:, None], 1)
+    lane = np.empty((LANE_PARAMETERS, 1))
+    lane_parameters_into(p, lane, 0)
+    derivative_lanes(x[:, None], w[:, None], lane, np.empty((6, 1)), dx[:, None], 1)
 
 
 def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit, with_globals
 from rpfc.quadrotor.dynamics import INPUT_SIZE as W_TOTAL
+from rpfc.quadrotor.dynamics import LANE_PARAMETERS, lane_parameters_into
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, Lanes, RunInputs, RunOutputs
@@ -90,12 +91,11 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
             for i in range(4):
                 queue[f, j, i] = q0[j, i]
     work = np.zeros((N, WORK_WIDTH))
-    p = np.empty((ins.pp.shape[1], N))
+    p = np.empty((LANE_PARAMETERS, N))
     dt = np.empty(N)
     rk4 = np.empty(N, dtype=np.bool_)
     for f in range(N):
-        for i in range(ins.pp.shape[1]):
-            p[i, f] = ins.pp[lo + f, i]
+        lane_parameters_into(ins.pp[lo + f], p, f)
         dt[f] = ins.dt[lo + f]
         rk4[f] = ins.integ[lo + f] == RK4
     nx = ins.x0.shape[1]

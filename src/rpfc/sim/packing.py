@@ -98,7 +98,7 @@ class Lanes(NamedTuple):
 
     x: FloatArray  # (16, N) the state being integrated
     w: FloatArray  # (13, N) the plant input held over the step
-    p: FloatArray  # (9, N) the plant vehicle vector (RunInputs.pp)
+    p: FloatArray  # (14, N) the plant vehicle vector (RunInputs.pp), reciprocals (dynamics)
     dt: FloatArray  # (N,) control period, s
     rk4: BoolArray  # (N,) the flight integrates with RK4 (else explicit Euler)
     k: FloatArray  # (4, 16, N) the stages' derivatives
