@@ -169,7 +169,7 @@ def sincos(x: float) -> tuple[float, float]:
 
 
 def times_reciprocal(a: float, b: float, inv_b: float) -> float:
-    """``a / b`` as ``a * (1 / b)`` with the reciprocal computed once (within 1 ulp)."""
+    """``a / b`` as ``a * (1 / b)`` with the reciprocal computed once (at most 2 ulp from a / b)."""
     return a * inv_b
 
 

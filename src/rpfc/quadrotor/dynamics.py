@@ -200,7 +200,8 @@ def lane_parameters_into(pp: FloatArray, out: FloatArray, f: int) -> None:
 @vector_alternative("times_reciprocal")
 def quotient(a: float, b: float, inv_b: float) -> float:
     """``a / b``; the vector maths multiply by the reciprocal ``inv_b`` computed once per
-    block instead (within 1 ulp of the quotient; a division costs several products)."""
+    block instead (a division costs several products): at most 1 ulp from the quotient
+    in 4e6 random pairs, 2 in theory."""
     return a / b
 
 
