@@ -33,7 +33,18 @@ from __future__ import annotations
 
 import math as _m
 
-__all__ = ["FUNCTIONS", "HELPERS", "asin", "atan", "cos", "sin", "sincos", "times_reciprocal"]
+__all__ = [
+    "FUNCTIONS",
+    "HELPERS",
+    "asin",
+    "atan",
+    "cos",
+    "sin",
+    "sincos",
+    "sincos_any",
+    "tan_of",
+    "times_reciprocal",
+]
 
 # Cody-Waite pieces of pi/2 (33 bits each, so n * piece is exact for |n| < 2^20)
 _INVPIO2 = 6.36619772367581382433e-01
@@ -166,6 +177,18 @@ def sincos(x: float) -> tuple[float, float]:
     s = kc if n & 1 else ks
     c = ks if n & 1 else kc
     return -s if n & 2 else s, -c if (n + 1) & 2 else c
+
+
+def sincos_any(x: float) -> tuple[float, float]:
+    """``(sin x, cos x)`` for any ``x``: :func:`sincos` below 1e5, else the library's."""
+    if abs(x) < _REDUCED_BELOW:
+        return sincos(x)
+    return _LIB_SIN(x), _LIB_COS(x)
+
+
+def tan_of(x: float, s: float, c: float) -> float:
+    """``tan x`` as ``s / c`` from ``s, c = sin x, cos x`` (no third evaluation)."""
+    return s / c
 
 
 def times_reciprocal(a: float, b: float, inv_b: float) -> float:

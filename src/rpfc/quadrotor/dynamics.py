@@ -65,6 +65,8 @@ __all__ = [
     "quotient",
     "rotation_body_to_inertial",
     "sin_cos",
+    "sin_cos_any",
+    "tangent",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -168,12 +170,12 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     for i in range(6):
         xt[i] = x[i]
     phi, th = x[6], x[7]
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth = math.cos(th)
+    sph, cph = sin_cos_any(phi)
+    sth, cth = sin_cos_any(th)
     xr[0] = x[6]
     xr[1] = x[7]
     xr[2] = x[8]
-    euler_rates_into(cph, sph, cth, math.tan(th), x[9], x[10], x[11], xr, 3)
+    euler_rates_into(cph, sph, cth, tangent(th, sth, cth), x[9], x[10], x[11], xr, 3)
     return cph * cth
 
 
@@ -203,6 +205,20 @@ def quotient(a: float, b: float, inv_b: float) -> float:
     block instead (a division costs several products): at most 1 ulp from the quotient
     in 4e6 random pairs, 2 in theory."""
     return a / b
+
+
+@vector_alternative("sincos_any")
+def sin_cos_any(a: float) -> tuple[float, float]:
+    """``(sin a, cos a)`` for any ``a``; the vector maths compute both from one reduction
+    (the library's beyond 1e5)."""
+    return math.sin(a), math.cos(a)
+
+
+@vector_alternative("tan_of")
+def tangent(a: float, s: float, c: float) -> float:
+    """``tan a`` from the library; the vector maths divide ``s = sin a`` by ``c = cos a``
+    instead (at most 2 ulp from the quotient of the two)."""
+    return math.tan(a)
 
 
 @vector_alternative("sincos")
