@@ -181,7 +181,10 @@ def sincos(x: float) -> tuple[float, float]:
 
 def sincos_any(x: float) -> tuple[float, float]:
     """``(sin x, cos x)`` for any ``x``: :func:`sincos` below 1e5, else the library's."""
-    if abs(x) < _REDUCED_BELOW:
+    ax = abs(x)
+    if ax <= _PIO4:  # no reduction (the kernels' input as it is)
+        return _ksin(x, 0.0), _kcos(x, 0.0)
+    if ax < _REDUCED_BELOW:
         return sincos(x)
     return _LIB_SIN(x), _LIB_COS(x)
 
