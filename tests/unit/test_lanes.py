@@ -98,3 +98,24 @@ def test_vector_trig_is_the_vector_sin_and_cos():
     assert big.sum() == 6  # those six: the library's values
     lib = [math.cos(v) if math.isfinite(v) else math.nan for v in x[6:9][big]]
     assert np.array_equal(trig[0::2][big], lib, equal_nan=True)
+
+
+@needs_numba
+@pytest.mark.parametrize("scale", [0.5, 3.0, 2e5])  # no reduction, reduced, the library's
+def test_vector_loop_states_within_a_few_ulp_of_the_library(scale):
+    from rpfc.quadrotor.dynamics import controller_states_into
+
+    rng = np.random.default_rng(5)
+    vec = jitted(controller_states_into, "vector")
+    for _ in range(200):
+        x = rng.uniform(-1, 1, 16)
+        x[6:8] = rng.uniform(-scale, scale, 2)
+        if abs(math.cos(x[7])) < 1e-3:  # tan(Theta) ill-conditioned near +-90 deg
+            continue
+        want_t, want_r = np.empty(6), np.empty(6)
+        got_t, got_r = np.empty(6), np.empty(6)
+        c_want = controller_states_into(x, want_t, want_r)
+        c_got = vec(x, got_t, got_r)
+        assert np.array_equal(got_t, want_t)
+        np.testing.assert_allclose(got_r, want_r, rtol=1e-14, atol=1e-15)
+        assert c_got == pytest.approx(c_want, rel=1e-15, abs=1e-16)
