@@ -239,16 +239,18 @@ def test_in_place_integrators_equal_the_functional_ones():
 
 
 # ------------------------------------------------------------------ the work row and packing
-def test_work_row_tiles_the_row_and_holds_the_stages_in_order():
+def test_work_row_tiles_the_row_without_the_stages():
     widths = dict(layout.WORK_ROW)
     assert widths["x"] == widths["x_measured"] == 16
     assert widths["w"] == 13  # 4 rotor speeds + 9 disturbance inputs
     assert widths["translational"] == widths["rotational"] == 6 + 10 * 3
     assert sum(dict(layout.LOOP_BLOCK).values()) == widths["translational"]
     starts = layout.WORK_START
-    assert [starts[k] for k in ("k1", "k2", "k3", "k4")] == [
-        starts["k1"] + 16 * i for i in range(4)
-    ]
+    assert not {"k1", "k2", "k3", "k4", "tmp"} & set(starts)  # in the plant's lanes
+    # x 16, x_measured 16, w 13, two loop blocks of 36, eta_c 3, zeta_c 3, omega_c 4,
+    # d 9, Fz, ctilt, min_ctilt: 139 floats, padded to 144 (a multiple of 8)
+    assert sum(widths.values()) == 16 + 16 + 13 + 2 * 36 + 3 + 3 + 4 + 9 + 3 == 139
+    assert layout.WORK_WIDTH == 144
     ends = sorted((starts[n], starts[n] + w) for n, w in layout.WORK_ROW)
     assert all(a[1] == b[0] for a, b in itertools.pairwise(ends))  # no gap, no overlap
     assert layout.WORK_WIDTH % 8 == 0

@@ -166,14 +166,14 @@ LOOP_BLOCK: tuple[tuple[str, int], ...] = (
 )
 #: One flight's work memory, one row of a block's ``work`` array (every address of a
 #: flight's sample is one base pointer plus a constant): the state, the state the
-#: controllers measure, the plant input, the integrator stages, each loop's block
+#: controllers measure, the plant input, each loop's block
 #: (:data:`LOOP_BLOCK`), the signals of the sample (eta_c, zeta_c, O_c, the disturbance
-#: inputs, F_z) and cos of the tilt with its least value over the flight.
+#: inputs, F_z) and cos of the tilt with its least value over the flight. The integrator's
+#: stages are not in it: the plant runs across the flights (:class:`rpfc.sim.packing.Lanes`).
 WORK_ROW: tuple[tuple[str, int], ...] = (
     ("x", STATE_SIZE),
     ("x_measured", STATE_SIZE),
     ("w", INPUT_SIZE),
-    *((stage, STATE_SIZE) for stage in ("k1", "k2", "k3", "k4", "tmp")),  # RK4 stages
     *((loop, sum(w for _, w in LOOP_BLOCK)) for loop in ("translational", "rotational")),
     ("eta_c", 3),
     ("zeta_c", 3),
