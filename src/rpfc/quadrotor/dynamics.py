@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import jitable
+from rpfc._jit import jitable, vector_alternative
 from rpfc.quadrotor.params import (
     P_CD,
     P_CL,
@@ -44,14 +44,29 @@ from rpfc.quadrotor.params import (
 
 __all__ = [
     "INPUT_SIZE",
+    "I_JXX",
+    "I_JYY",
+    "I_JZZ",
+    "I_M",
+    "I_TAU",
+    "LANE_PARAMETERS",
     "STATE_SIZE",
+    "attitude_trig_lanes",
     "controller_states_into",
+    "derivative_column",
+    "derivative_lanes",
     "euler_rates",
     "euler_rates_into",
+    "euler_rates_of",
     "hover_state",
+    "lane_parameters_into",
     "quadrotor_derivative",
     "quadrotor_derivative_into",
+    "quotient",
     "rotation_body_to_inertial",
+    "sin_cos",
+    "sin_cos_any",
+    "tangent",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -110,13 +125,19 @@ def euler_rates_into(
     """``eta_dot = R_r(eta) Om`` (eq. 64) into ``out[i0:i0 + 3]``, from cos/sin of Phi and
     cos/tan of Theta; singular at ``Theta = +-90 deg``.
 
-    The one implementation of eq. 64: the dynamics, the controller states of both
-    engines and the batch kernel call it (the generated C of :mod:`rpfc.codegen` mirrors
-    it in ``flight.c``).
+    The controller states of the engines call it (the generated C of :mod:`rpfc.codegen`
+    mirrors it in ``flight.c``); eq. 64 itself is :func:`euler_rates_of`.
     """
-    out[i0] = P + sph * tth * Q + cph * tth * R
-    out[i0 + 1] = cph * Q - sph * R
-    out[i0 + 2] = (sph * Q + cph * R) / cth
+    out[i0], out[i0 + 1], out[i0 + 2] = euler_rates_of(cph, sph, cth, tth, P, Q, R)
+
+
+@jitable
+def euler_rates_of(
+    cph: float, sph: float, cth: float, tth: float, P: float, Q: float, R: float
+) -> tuple[float, float, float]:
+    """``eta_dot = R_r(eta) Om`` (eq. 64) from cos/sin of Phi and cos/tan of Theta; the
+    one implementation of eq. 64 (the dynamics and :func:`euler_rates_into` call it)."""
+    return P + sph * tth * Q + cph * tth * R, cph * Q - sph * R, (sph * Q + cph * R) / cth
 
 
 def euler_rates(phi: float, theta: float, omega: FloatArray) -> FloatArray:
@@ -171,21 +192,156 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     for i in range(6):
         xt[i] = x[i]
     phi, th = x[6], x[7]
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth = math.cos(th)
+    sph, cph = sin_cos_any(phi)
+    sth, cth = sin_cos_any(th)
     xr[0] = x[6]
     xr[1] = x[7]
     xr[2] = x[8]
-    euler_rates_into(cph, sph, cth, math.tan(th), x[9], x[10], x[11], xr, 3)
+    euler_rates_into(cph, sph, cth, tangent(th, sth, cth), x[9], x[10], x[11], xr, 3)
     return cph * cth
 
 
-@jitable
-def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
-    """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69).
+#: Rows of the parameters of a block's flights (``p`` of :func:`derivative_lanes`): the
+#: vehicle vector (``P_*``), then the reciprocals of the mass, the three moments of inertia
+#: and the rotor time constant, which the vector maths multiply by (:func:`quotient`).
+I_M, I_JXX, I_JYY, I_JZZ, I_TAU = 9, 10, 11, 12, 13
+LANE_PARAMETERS = 14
 
-    This is the one implementation of the physics: :func:`quadrotor_derivative` and the
-    compiled engine both call it.
+
+@jitable
+def lane_parameters_into(pp: FloatArray, out: FloatArray, f: int) -> None:
+    """Column ``f`` of a block's parameters (:data:`LANE_PARAMETERS` rows) from the vehicle
+    vector ``pp`` (:meth:`QuadrotorParams.as_vector`)."""
+    for i in range(pp.shape[0]):
+        out[i, f] = pp[i]
+    out[I_M, f] = 1.0 / pp[P_M]
+    out[I_JXX, f] = 1.0 / pp[P_JXX]
+    out[I_JYY, f] = 1.0 / pp[P_JYY]
+    out[I_JZZ, f] = 1.0 / pp[P_JZZ]
+    out[I_TAU, f] = 1.0 / pp[P_TAU]
+
+
+@vector_alternative("times_reciprocal")
+def quotient(a: float, b: float, inv_b: float) -> float:
+    """``a / b``; the vector maths multiply by the reciprocal ``inv_b`` computed once per
+    block instead (a division costs several products): at most 1 ulp from the quotient
+    in 4e6 random pairs, 2 in theory."""
+    return a / b
+
+
+@vector_alternative("sincos_any")
+def sin_cos_any(a: float) -> tuple[float, float]:
+    """``(sin a, cos a)`` for any ``a``; the vector maths compute both from one reduction
+    (the library's beyond 1e5)."""
+    return math.sin(a), math.cos(a)
+
+
+@vector_alternative("tan_of")
+def tangent(a: float, s: float, c: float) -> float:
+    """``tan a`` from the library; the vector maths divide ``s = sin a`` by ``c = cos a``
+    instead (at most 2 ulp from the quotient of the two)."""
+    return math.tan(a)
+
+
+@vector_alternative("sincos")
+def sin_cos(a: float) -> tuple[float, float]:
+    """``(sin a, cos a)``; the vector maths (:mod:`rpfc._vecmath`) compute both from one
+    argument reduction, for ``|a| < 1e5`` (:func:`attitude_trig_lanes` fixes up the rest)."""
+    return math.sin(a), math.cos(a)
+
+
+@jitable
+def attitude_trig_lanes(x: FloatArray, trig: FloatArray, N: int) -> None:
+    """cos and sin of the Euler angles of flights ``0 .. N - 1`` (the columns of ``x``,
+    shape (16, N)): ``trig[2 i, f], trig[2 i + 1, f] = cos, sin of x[6 + i, f]``."""
+    for f in range(N):  # vectorised across the flights with the vector maths
+        for i in range(3):
+            s, c = sin_cos(x[6 + i, f])
+            trig[2 * i, f] = c
+            trig[2 * i + 1, f] = s
+    for f in range(N):  # large, inf or NaN angles: the library (never in a sane flight)
+        for i in range(3):
+            a = x[6 + i, f]
+            if not abs(a) < 1e5:
+                trig[2 * i, f] = math.cos(a)
+                trig[2 * i + 1, f] = math.sin(a)
+
+
+@jitable
+def derivative_column(
+    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, f: int
+) -> None:
+    """The time derivative of flight ``f`` (column ``f`` of each array) from its state,
+    input, parameters and the cos/sin of its Euler angles (:func:`attitude_trig_lanes`):
+    eqs. 56-69, the one implementation of the physics."""
+    mass, arm, cl, cd, tau, g = p[P_M, f], p[P_L, f], p[P_CL, f], p[P_CD, f], p[P_TAU, f], p[P_G, f]
+    jxx, jyy, jzz = p[P_JXX, f], p[P_JYY, f], p[P_JZZ, f]
+    P, Q, R = x[9, f], x[10, f], x[11, f]
+    o1s, o2s = x[12, f] * x[12, f], x[13, f] * x[13, f]
+    o3s, o4s = x[14, f] * x[14, f], x[15, f] * x[15, f]
+
+    # Body force: propellers (61) + disturbance; thrust along -z_body.
+    fx = w[4, f]
+    fy = w[5, f]
+    fz = -cl * (o1s + o2s + o3s + o4s) + w[6, f]
+    # Body moment (62) + disturbance.
+    mx = arm * cl * (o4s - o2s) + w[7, f]
+    my = arm * cl * (o1s - o3s) + w[8, f]
+    mz = cd * (o1s - o2s + o3s - o4s) + w[9, f]
+
+    cph, sph = trig[0, f], trig[1, f]
+    cth, sth = trig[2, f], trig[3, f]
+    cps, sps = trig[4, f], trig[5, f]
+
+    dx[0, f] = x[3, f]
+    dx[1, f] = x[4, f]
+    dx[2, f] = x[5, f]
+    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
+    dx[3, f] = quotient(
+        cps * cth * fx
+        + (cps * sth * sph - sps * cph) * fy
+        + (cps * sth * cph + sps * sph) * fz
+        + w[10, f],
+        mass,
+        p[I_M, f],
+    )
+    dx[4, f] = quotient(
+        sps * cth * fx
+        + (sps * sth * sph + cps * cph) * fy
+        + (sps * sth * cph - cps * sph) * fz
+        + w[11, f],
+        mass,
+        p[I_M, f],
+    )
+    dx[5, f] = g + quotient(-sth * fx + cth * sph * fy + cth * cph * fz + w[12, f], mass, p[I_M, f])
+    # eta_dot = R_r(eta) Om   (64)
+    dx[6, f], dx[7, f], dx[8, f] = euler_rates_of(cph, sph, cth, sth / cth, P, Q, R)
+    # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
+    dx[9, f] = quotient((jyy - jzz) * Q * R + mx, jxx, p[I_JXX, f])
+    dx[10, f] = quotient((jzz - jxx) * R * P + my, jyy, p[I_JYY, f])
+    dx[11, f] = quotient((jxx - jyy) * P * Q + mz, jzz, p[I_JZZ, f])
+    # Rotor lag (69)
+    for i in range(4):
+        dx[12 + i, f] = quotient(w[i, f] - x[12 + i, f], tau, p[I_TAU, f])
+
+
+@jitable
+def derivative_lanes(
+    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, N: int
+) -> None:
+    """The time derivatives of flights ``0 .. N - 1``, one per column (structure of
+    arrays: ``x``, ``dx`` (16, N), ``w`` (13, N), ``trig`` (6, N) work;
+    ``p`` (:data:`LANE_PARAMETERS`, N) from :func:`lane_parameters_into`;
+    the flight index is innermost and contiguous, so the compiled loop is vectorised
+    across the flights."""
+    attitude_trig_lanes(x, trig, N)
+    for f in range(N):
+        derivative_column(x, w, p, trig, dx, f)
+
+
+def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: FloatArray) -> None:
+    """Write the time derivative of the 16-state quadrotor into ``dx`` (eqs. 56-69):
+    :func:`derivative_lanes` on one flight.
 
     Parameters
     ----------
@@ -206,53 +362,9 @@ def quadrotor_derivative_into(x: FloatArray, w: FloatArray, p: FloatArray, dx: F
     >>> float(dx[5])
     9.80665
     """
-    mass, arm, cl, cd, tau, g = p[P_M], p[P_L], p[P_CL], p[P_CD], p[P_TAU], p[P_G]
-    jxx, jyy, jzz = p[P_JXX], p[P_JYY], p[P_JZZ]
-    phi, theta, psi = x[6], x[7], x[8]
-    P, Q, R = x[9], x[10], x[11]
-    o1s, o2s, o3s, o4s = x[12] * x[12], x[13] * x[13], x[14] * x[14], x[15] * x[15]
-
-    # Body force: propellers (61) + disturbance; thrust along -z_body.
-    fx = w[4]
-    fy = w[5]
-    fz = -cl * (o1s + o2s + o3s + o4s) + w[6]
-    # Body moment (62) + disturbance.
-    mx = arm * cl * (o4s - o2s) + w[7]
-    my = arm * cl * (o1s - o3s) + w[8]
-    mz = cd * (o1s - o2s + o3s - o4s) + w[9]
-
-    cph, sph = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cps, sps = math.cos(psi), math.sin(psi)
-
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    # zeta_dd = g e3 + R_t (F_p + F_d) / M   (67), plus an inertial-frame force
-    dx[3] = (
-        cps * cth * fx
-        + (cps * sth * sph - sps * cph) * fy
-        + (cps * sth * cph + sps * sph) * fz
-        + w[10]
-    ) / mass
-    dx[4] = (
-        sps * cth * fx
-        + (sps * sth * sph + cps * cph) * fy
-        + (sps * sth * cph - cps * sph) * fz
-        + w[11]
-    ) / mass
-    dx[5] = g + (-sth * fx + cth * sph * fy + cth * cph * fz + w[12]) / mass
-    # eta_dot = R_r(eta) Om   (64)
-    euler_rates_into(cph, sph, cth, sth / cth, P, Q, R, dx, 6)
-    # Om_dot = J^-1 ( -Om x (J Om) + M )   (56)
-    dx[9] = ((jyy - jzz) * Q * R + mx) / jxx
-    dx[10] = ((jzz - jxx) * R * P + my) / jyy
-    dx[11] = ((jxx - jyy) * P * Q + mz) / jzz
-    # Rotor lag (69)
-    dx[12] = (w[0] - x[12]) / tau
-    dx[13] = (w[1] - x[13]) / tau
-    dx[14] = (w[2] - x[14]) / tau
-    dx[15] = (w[3] - x[15]) / tau
+    lane = np.empty((LANE_PARAMETERS, 1))
+    lane_parameters_into(p, lane, 0)
+    derivative_lanes(x[:, None], w[:, None], lane, np.empty((6, 1)), dx[:, None], 1)
 
 
 def quadrotor_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:

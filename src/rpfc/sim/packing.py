@@ -24,6 +24,7 @@ from rpfc.sim.signals import measurement_noise, plant_options
 __all__ = [
     "INTEGRATOR_CODES",
     "FlightExtras",
+    "Lanes",
     "RunInputs",
     "RunOutputs",
     "flight_extras",
@@ -87,6 +88,22 @@ class RunOutputs(NamedTuple):
     def rows(self, idx: NDArray[np.intp]) -> RunOutputs:
         """The outputs of the runs ``idx`` (copies)."""
         return type(self)._make(a[idx] for a in self)
+
+
+class Lanes(NamedTuple):
+    """A block's plant with the flight index innermost and contiguous (structure of
+    arrays, one column per flight of the block): the integrator's stages run across the
+    flights (:func:`~rpfc.quadrotor.integrators.step_lanes`). Parameters filled once per
+    block, the rest work."""
+
+    x: FloatArray  # (16, N) the state being integrated
+    w: FloatArray  # (13, N) the plant input held over the step
+    p: FloatArray  # (14, N) the plant vehicle vector (RunInputs.pp), reciprocals (dynamics)
+    dt: FloatArray  # (N,) control period, s
+    rk4: BoolArray  # (N,) the flight integrates with RK4 (else explicit Euler)
+    k: FloatArray  # (4, 16, N) the stages' derivatives
+    tmp: FloatArray  # (16, N) a stage's state
+    trig: FloatArray  # (6, N) cos, sin of the Euler angles
 
 
 class FlightExtras(NamedTuple):
@@ -157,6 +174,24 @@ def _empty_inputs(R: int) -> RunInputs:
     )
 
 
+_VEHICLE_ROWS: dict[tuple[Any, Any], tuple[FloatArray, FloatArray, FloatArray]] = {}
+
+
+def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The hover state and vehicle vector of the plant (the mismatch applied) and the
+    vehicle vector the controller knows, remembered by (vehicle, mismatch): the runs of a
+    campaign share them (a controller grid, paired draws)."""
+    key = (sc.vehicle, sc.mismatch)
+    rows = _VEHICLE_ROWS.get(key)
+    if rows is None:
+        plant = sc.plant_vehicle
+        rows = (hover_state(plant), plant.as_vector(), sc.vehicle.as_vector())
+        if len(_VEHICLE_ROWS) >= 4096:
+            _VEHICLE_ROWS.clear()
+        _VEHICLE_ROWS[key] = rows
+    return rows
+
+
 def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
     """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
     signal parameters unless ``controls``)."""
@@ -170,10 +205,7 @@ def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> N
             ins.lower[r, j], ins.upper[r, j], ins.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
         ins.cmd[r] = sc.command.build().parameters()
         ins.dist[r] = sc.disturbance.build().parameters()
-    plant = sc.plant_vehicle  # built once: the mismatch applied to the vehicle
-    ins.x0[r] = hover_state(plant)
-    ins.pp[r] = plant.as_vector()
-    ins.pc[r] = sc.vehicle.as_vector()
+    ins.x0[r], ins.pp[r], ins.pc[r] = _vehicle_rows(sc)
     ins.dt[r] = sc.simulation.dt
     ins.K[r] = sc.simulation.samples
     ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
