@@ -59,6 +59,7 @@ from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
 from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
 from rpfc.sim.scenario_file import is_preset_name
+from rpfc.sim.sections import CommandSpec, DisturbanceSpec, rebuilt
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -310,6 +311,11 @@ def _nest(params: dict[str, Any]) -> dict[str, Any]:
 
 def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
     """``obj`` (a declared section) with ``changes`` applied, validated by its declaration."""
+    if isinstance(obj, (CommandSpec, DisturbanceSpec)):  # tagged by kind: a new kind rebuilds
+        try:
+            return rebuilt(obj, changes)
+        except ScenarioError as exc:
+            raise CampaignError(str(exc)) from None
     cls: Any = type(obj)
     values = {name: getattr(obj, name) for name in _field_names(cls)}
     for name, value in changes.items():

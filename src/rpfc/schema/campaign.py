@@ -16,7 +16,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from pydantic_core import PydanticCustomError
 
 from rpfc.errors import CampaignError
-from rpfc.fields import Finite, Integer, Text, error_message, key, length_check
+from rpfc.fields import Finite, Integer, Text, _bare, _members, error_message, key, length_check
 from rpfc.sim.specs import Scenario
 
 __all__ = [
@@ -53,9 +53,10 @@ def parameter_keys() -> tuple[str, ...]:
     def walk(cls: Any, prefix: str) -> list[str]:
         out: list[str] = []
         for name, info in cls.__pydantic_fields__.items():
-            sub = info.annotation
-            if isinstance(sub, type) and hasattr(sub, "__pydantic_fields__"):
-                out += walk(sub, f"{prefix}{name}.")
+            subs = [_bare(m) for m in _members(info.annotation)]  # a section tagged by kind: each
+            if all(isinstance(s, type) and hasattr(s, "__pydantic_fields__") for s in subs):
+                for sub in subs:
+                    out += walk(sub, f"{prefix}{name}.")
             else:
                 out.append(prefix + name)
         return out

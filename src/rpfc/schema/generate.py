@@ -73,40 +73,45 @@ def _loops(schema: dict[str, Any]) -> None:
 
 
 def _kinds(schema: dict[str, Any]) -> None:
-    """Per-kind keys of ``[command]`` and ``[disturbance]``: the keys each kind reads
-    (``x-keys-by-kind``, and a sentence in the description) and, per kind, every other
-    key held at its default (``allOf`` of ``if kind = ... then key = default``), as the
-    declaration refuses it otherwise."""
-    from rpfc.sim.commands import COMMAND_KEYS
-    from rpfc.sim.disturbances import DISTURBANCE_KEYS
+    """``[command]`` and ``[disturbance]``: a ``oneOf`` of one definition per kind with a
+    ``discriminator`` on ``kind`` (required but for the default kind), the keys each kind
+    reads (``x-keys-by-kind``, and a sentence in the description); another kind's key is
+    accepted at its default only (``const``, marked ``x-unread``), as the declaration
+    does."""
+    from rpfc.sim.sections import COMMAND_SPECS, DISTURBANCE_SPECS, KEY_DEFAULTS
 
-    for name, reads in (("CommandSpec", COMMAND_KEYS), ("DisturbanceSpec", DISTURBANCE_KEYS)):
-        d = schema["$defs"][name]
-        props = d["properties"]
-        default_kind = props["kind"]["default"]
-        rules = []
-        for kind, keys in reads.items():
-            this: dict[str, Any] = {"properties": {"kind": {"const": kind}}, "required": ["kind"]}
-            when = (
-                {"anyOf": [this, {"not": {"required": ["kind"]}}]} if kind == default_kind else this
-            )
-            held = {
-                k: {"const": p["default"]}
-                for k, p in props.items()
-                if k != "kind" and k not in keys
-            }
-            if held:
-                rules.append({"if": when, "then": {"properties": held}})
-        d["allOf"] = rules
-        d["x-keys-by-kind"] = {kind: list(keys) for kind, keys in reads.items()}
+    defs = schema["$defs"]
+    for section, specs in (("command", COMMAND_SPECS), ("disturbance", DISTURBANCE_SPECS)):
+        refs = {kind: f"#/$defs/{cls.__name__}" for kind, cls in specs.items()}
+        reads = {kind: list(cls.reads[kind]) for kind, cls in specs.items()}
+        default_kind = next(iter(specs))
+        for kind, cls in specs.items():
+            d = defs[cls.__name__]
+            if kind != default_kind:  # named in the table (without kind: the default kind)
+                d["required"] = ["kind"]
+                d["properties"]["kind"].pop("default", None)
+            for name, value in KEY_DEFAULTS[section].items():
+                if name not in d["properties"]:
+                    d["properties"][name] = {
+                        "const": _plain(value),
+                        "description": f"not read by kind {kind!r}: only its default",
+                        "x-unread": True,
+                    }
         each = "; ".join(
             f"`{kind}`: {', '.join(f'`{k}`' for k in keys) or 'no other key'}"
             for kind, keys in reads.items()
         )
-        d["description"] = (
-            f"{d['description']} The keys each kind reads: {each}. A key its kind does not read "
-            "is refused unless left at its default."
-        )
+        schema["properties"][section] = {
+            "title": section.capitalize(),
+            "description": (
+                f"[{section}]: one table per kind (`kind`, default `{default_kind}`). The keys "
+                f"each kind reads: {each}. A key its kind does not read is refused unless "
+                "left at its default."
+            ),
+            "oneOf": [{"$ref": ref} for ref in refs.values()],
+            "discriminator": {"propertyName": "kind", "mapping": refs},
+            "x-keys-by-kind": reads,
+        }
 
 
 def _campaign(schema: dict[str, Any]) -> None:

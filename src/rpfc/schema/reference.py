@@ -126,6 +126,8 @@ def _tables(
     rows: list[str] = []
     subs: list[tuple[str, dict[str, Any], str, bool]] = []
     for key, prop in node.get("properties", {}).items():
+        if prop.get("x-unread"):  # another kind's key, accepted at its default only
+            continue
         child = f"{path}.{key}" if path else key
         target = _strip_null(prop)
         if "$ref" in target and "properties" in _resolve(target, defs):

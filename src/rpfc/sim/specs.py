@@ -11,7 +11,6 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import asdict, field, replace
 from typing import TYPE_CHECKING, Annotated, Any, Self
@@ -21,32 +20,25 @@ if TYPE_CHECKING:
 
 import pydantic
 from pydantic import Field
-from pydantic.fields import FieldInfo
 
 from rpfc.budget import check_flight
 from rpfc.errors import ScenarioError
-from rpfc.fields import Integer, Number, OneOf, Text, Vec3, declared, key
+from rpfc.fields import Integer, Number, OneOf, Text, declared, key
 from rpfc.quadrotor.integrators import INTEGRATORS
 from rpfc.quadrotor.limits import CascadeLimits
 from rpfc.quadrotor.params import QuadrotorParams
-from rpfc.sim.commands import (
-    COMMAND_COMPONENTS,
-    COMMAND_KEYS,
-    PAPER_AMPLITUDE,
-    PAPER_COMMAND_FREQUENCY,
-    Command,
-)
 from rpfc.sim.conditions import ActuatorSpec, LimitsSpec, SensorSpec
 from rpfc.sim.criteria import CriteriaSpec
-from rpfc.sim.disturbances import (
-    DISTURBANCE_COMPONENTS,
-    DISTURBANCE_KEYS,
-    PAPER_DISTURBANCE_FREQUENCY,
-    Disturbance,
-)
-from rpfc.sim.kinds import COMMAND_KINDS, DISTURBANCE_KINDS, ENGINE_NAMES, FRAMES
+from rpfc.sim.disturbances import PAPER_DISTURBANCE_FREQUENCY
+from rpfc.sim.kinds import ENGINE_NAMES
 from rpfc.sim.loops import ControllerSpec, LoopSettings, UserLoop
-from rpfc.sim.user import UserCommand, UserDisturbance, table_or_object
+from rpfc.sim.sections import (
+    CommandField,
+    CommandSpec,
+    DisturbanceField,
+    DisturbanceSpec,
+)
+from rpfc.sim.user import UserCommand, UserDisturbance
 from rpfc.sim.wind import WindSpec
 
 __all__ = [
@@ -74,30 +66,6 @@ NOT_FLOWN: dict[str, str] = {
     "controller.rotational.input_weight_fraction": "the rotational loop's input_bound is a "
     "moment (N m), never a fraction of the weight",
 }
-
-
-def _refuse_unread(
-    section: CommandSpec | DisturbanceSpec, reads: dict[str, tuple[str, ...]], where: str
-) -> None:
-    """Refuse a key that ``section``'s kind does not read, given other than its default
-    (one set of defaults: the declaration's; an unread key at its default is the same
-    flight as the key left out)."""
-    keys = reads[section.kind]
-    for f in dataclasses.fields(section):
-        name = f.name
-        default = f.default.default if isinstance(f.default, FieldInfo) else f.default
-        if name == "kind" or name in keys or getattr(section, name) == default:
-            continue
-        takers = [k for k, ks in reads.items() if name in ks]
-        raise ValueError(
-            f"@.{name} = {_shown(getattr(section, name))} is not read by {where} kind "
-            f"{section.kind!r} (it reads {', '.join(keys) or 'no other key'}); leave it out, "
-            f"or choose a kind that reads it ({', '.join(takers)})"
-        )
-
-
-def _shown(value: Any) -> str:
-    return str(list(value)) if isinstance(value, tuple) else repr(value)
 
 
 @declared("simulation", ScenarioError)
@@ -156,176 +124,6 @@ class SimulationSettings:
     def samples(self) -> int:
         """Number of samples, ``duration / dt + 1``."""
         return round(self.duration / self.dt) + 1
-
-
-@declared("command", ScenarioError)
-class CommandSpec:
-    """Position command.
-
-    Attributes
-    ----------
-    kind : str
-        "paper" (eq. 90 fitted), "as-printed" (eq. 90 as printed), "hover", "step".
-    amplitude : tuple of 3 float
-        (c_x, c_y, c_z), m; for "step" the target position (NED); ignored by
-        "hover", which holds the start position (the origin).
-    angular_frequency : float
-        w_c, rad/s.
-    start : float
-        Step time, s ("step" only).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> c = CommandSpec(kind="step", amplitude=(1.0, 0.0, -1.0), start=0.5)
-    >>> type(c.build()).__name__, c.build()(np.array([0.0, 1.0])).tolist()
-    ('StepCommand', [[0.0, 0.0, 0.0], [1.0, 0.0, -1.0]])
-    >>> CommandSpec(kind="circle")
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: command.kind must be one of 'paper', 'as-printed', 'hover', ...
-    >>> CommandSpec(kind="paper", start=5.0)
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: command.start = 5.0 is not read by command kind 'paper' (it ...
-    """
-
-    kind: Annotated[str, OneOf(COMMAND_KINDS)] = key(
-        "position command: paper (eq. 90 fitted), as-printed (eq. 90 as printed), hover, step",
-        default="paper",
-    )
-    amplitude: Vec3 = key(
-        "(c_x, c_y, c_z); for step the target position (NED)", "m", default=PAPER_AMPLITUDE
-    )
-    angular_frequency: Number = key(
-        "w_c", "rad/s", default=PAPER_COMMAND_FREQUENCY, allow_inf_nan=False
-    )
-    start: Number = key("step time (step only)", "s", default=0.0, allow_inf_nan=False)
-
-    @pydantic.model_validator(mode="after")
-    def _kind_reads(self) -> Self:
-        _refuse_unread(self, COMMAND_KEYS, "command")
-        return self
-
-    @property
-    def keys(self) -> tuple[str, ...]:
-        """The keys this kind reads (besides ``kind``; :data:`~rpfc.sim.commands.COMMAND_KEYS`)."""
-        return COMMAND_KEYS[self.kind]
-
-    def build(self) -> Command:
-        """The command component of this kind, built from the keys it reads.
-
-        Returns
-        -------
-        Command
-            An instance of the kind's class in
-            :data:`~rpfc.sim.commands.COMMAND_COMPONENTS`.
-        """
-        component = COMMAND_COMPONENTS[self.kind]
-        return component(**{k: getattr(self, k) for k in component.keys})
-
-
-@declared("disturbance", ScenarioError)
-class DisturbanceSpec:
-    """Body-frame disturbance.
-
-    Attributes
-    ----------
-    kind : str
-        "none", "constant" (Condition 2) or "periodic" (Condition 3: force cos, moment sin).
-    force : tuple of 3 float
-        F_d amplitude, N, body frame.
-    moment : tuple of 3 float
-        M_d amplitude, N m, body frame.
-    angular_frequency : float
-        w_d, rad/s ("periodic" only).
-    frame : str
-        Frame of the force: "body" (the paper) or "inertial" (e.g. a wind force).
-        The moment is always in the body frame.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> d = DisturbanceSpec("constant", force=(0.5, -0.5, 0.5), moment=(0.07, 0.07, -0.07))
-    >>> d.scaled(force=2.0).force, d.scaled(force=2.0).moment
-    ((1.0, -1.0, 1.0), (0.07, 0.07, -0.07))
-    >>> f, m = d.build()(np.zeros(2))
-    >>> f.shape, m[0].tolist()
-    ((2, 3), [0.07, 0.07, -0.07])
-    >>> DisturbanceSpec(frame="earth")
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: disturbance.frame must be one of 'body', 'inertial', got 'earth'
-    """
-
-    kind: Annotated[str, OneOf(DISTURBANCE_KINDS)] = key(
-        "none, constant (Condition 2) or periodic (Condition 3: force cos, moment sin)",
-        default="none",
-    )
-    force: Vec3 = key("F_d amplitude (in the frame below)", "N", default=(0.0, 0.0, 0.0))
-    moment: Vec3 = key("M_d amplitude, body frame", "N m", default=(0.0, 0.0, 0.0))
-    angular_frequency: Number = key(
-        "w_d (periodic only)", "rad/s", default=PAPER_DISTURBANCE_FREQUENCY, allow_inf_nan=False
-    )
-    frame: Annotated[str, OneOf(FRAMES)] = key(
-        "frame of the force: body (the paper) or inertial (e.g. a wind force)", default="body"
-    )
-
-    @pydantic.model_validator(mode="after")
-    def _kind_reads(self) -> Self:
-        _refuse_unread(self, DISTURBANCE_KEYS, "disturbance")
-        return self
-
-    @property
-    def keys(self) -> tuple[str, ...]:
-        """The keys this kind reads (besides ``kind``;
-        :data:`~rpfc.sim.disturbances.DISTURBANCE_KEYS`)."""
-        return DISTURBANCE_KEYS[self.kind]
-
-    def build(self) -> Disturbance:
-        """The disturbance component of this kind, built from the keys it reads.
-
-        Returns
-        -------
-        Disturbance
-            An instance of the kind's class in
-            :data:`~rpfc.sim.disturbances.DISTURBANCE_COMPONENTS`.
-        """
-        component = DISTURBANCE_COMPONENTS[self.kind]
-        return component(**{k: getattr(self, k) for k in component.keys})
-
-    def scaled(self, force: float = 1.0, moment: float = 1.0) -> DisturbanceSpec:
-        """A copy with the force and moment amplitudes multiplied by factors.
-
-        Parameters
-        ----------
-        force, moment : float, optional
-            Dimensionless factors on the force and on the moment (default 1).
-
-        Returns
-        -------
-        DisturbanceSpec
-            The same kind, frame and frequency, the amplitudes scaled.
-        """
-        (fx, fy, fz), (mx, my, mz) = self.force, self.moment
-        return replace(
-            self,
-            force=(force * fx, force * fy, force * fz),
-            moment=(moment * mx, moment * my, moment * mz),
-        )
-
-
-if TYPE_CHECKING:
-    CommandField = CommandSpec | UserCommand
-    DisturbanceField = DisturbanceSpec | UserDisturbance
-else:
-    CommandField = Annotated[
-        CommandSpec, table_or_object(CommandSpec, UserCommand, COMMAND_COMPONENTS, "command")
-    ]
-    DisturbanceField = Annotated[
-        DisturbanceSpec,
-        table_or_object(DisturbanceSpec, UserDisturbance, DISTURBANCE_COMPONENTS, "disturbance"),
-    ]
 
 
 @declared("mismatch", ScenarioError)

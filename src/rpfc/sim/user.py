@@ -8,6 +8,7 @@ interface as a :class:`UserCommand` (and a :class:`~rpfc.sim.disturbances.Distur
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -70,11 +71,16 @@ class UserDisturbance:
 
 
 def table_or_object(
-    spec: type[Any], holder: type[Any], components: dict[str, Any], where: str
+    spec: type[Any],
+    holder: type[Any],
+    components: dict[str, Any],
+    where: str,
+    prepare: Callable[[dict[str, Any], ValidatorFunctionWrapHandler], Any] | None = None,
 ) -> WrapValidator:
     """The validator of a scenario section that takes, besides its table (``spec``), a
     user's object with the component interface (held in ``holder``); a built-in component
-    (one of ``components``) becomes its table when it round-trips."""
+    (one of ``components``) becomes its table when it round-trips. ``prepare`` (if given)
+    validates a table in place of ``handler`` (e.g. its kind filled in first)."""
 
     def validate(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
         if isinstance(value, (spec, holder)):
@@ -91,6 +97,6 @@ def table_or_object(
                 "(a method __call__(t)), got {got}",
                 {"where": where, "got": type(value).__name__},
             )
-        return handler(value)
+        return prepare(value, handler) if prepare is not None else handler(value)
 
     return WrapValidator(validate)
