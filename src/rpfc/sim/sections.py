@@ -400,10 +400,27 @@ def rebuilt(section: CommandSpec | DisturbanceSpec, changes: dict[str, Any]) -> 
     """``section`` with ``changes`` (key -> value) applied; a new ``kind`` rebuilds the
     section of that kind, keeping the keys of ``section`` that the new kind reads.
 
+    Parameters
+    ----------
+    section : CommandSpec or DisturbanceSpec
+        A section of some kind.
+    changes : dict
+        Key -> new value (``kind`` among them, to switch kind).
+
+    Returns
+    -------
+    CommandSpec or DisturbanceSpec
+        The validated section, of the kind ``changes`` names (else of ``section``'s).
+
     Raises
     ------
     ScenarioError
         Naming the key at fault (e.g. a key the kind does not read).
+
+    Examples
+    --------
+    >>> rebuilt(CommandSpec(amplitude=(1.0, 0.0, -1.0)), {"kind": "step", "start": 2.0})
+    StepCommandSpec(kind='step', amplitude=(1.0, 0.0, -1.0), start=2.0)
     """
     values = {k: getattr(section, k) for k in section.__pydantic_fields__}
     base = CommandSpec if isinstance(section, CommandSpec) else DisturbanceSpec
