@@ -77,7 +77,7 @@ def _units() -> dict[str, str]:
             key = prefix + name
             if prop.get("units"):
                 out[key] = str(prop["units"])
-            inner = [prop, *prop.get("anyOf", [])]
+            inner = [prop, *prop.get("anyOf", []), *prop.get("oneOf", [])]  # oneOf: per kind
             for option in inner:
                 if "$ref" in option or "properties" in option:
                     walk(option, key + ".")
