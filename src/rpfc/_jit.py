@@ -10,6 +10,7 @@ costs ~200 ns in reference counting, more than the arithmetic).
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import hashlib
 import importlib.util
@@ -316,7 +317,20 @@ def with_globals(fn: F, names: dict[str, Any]) -> F:
 
 def _helper_sources(fn: Callable[..., Any]) -> str:
     """SHA-256 of the source files of the :func:`jitable` helpers ``fn`` reaches (calls by
-    their global names, and those they call, ...): the same set in every process."""
+    their global names, and those they call, ...) and of the rpfc modules they import
+    from (:func:`helper_files`): the same set in every process."""
+    digest = hashlib.sha256()
+    for name in sorted(helper_files(fn)):
+        digest.update(name.encode())
+        with contextlib.suppress(OSError):  # a source that went away: stamp its name only
+            digest.update(Path(name).read_bytes())
+    return digest.hexdigest()
+
+
+def helper_files(fn: Callable[..., Any]) -> set[str]:
+    """The source files a compiled ``fn``'s machine code depends on: its helpers' (the
+    :func:`jitable` functions and kernels it reaches) and those of the rpfc modules they
+    import from (the homes of the constants numba freezes into it, e.g. a layout)."""
     files: set[str] = set()
     seen: set[int] = set()
     todo: list[Any] = [fn]
@@ -335,12 +349,31 @@ def _helper_sources(fn: Callable[..., Any]) -> str:
                 seen.add(id(h))
                 files.add(h.__code__.co_filename)
                 todo.append(h)
-    digest = hashlib.sha256()
-    for name in sorted(files):
-        digest.update(name.encode())
-        with contextlib.suppress(OSError):  # a source that went away: stamp its name only
-            digest.update(Path(name).read_bytes())
-    return digest.hexdigest()
+    return files | {f for name in list(files) for f in _rpfc_imports(name)}
+
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def _rpfc_imports(path: str) -> set[str]:
+    """The source files of the rpfc modules that the module at ``path`` imports from: the
+    homes of the constants (layouts, sizes, codes) numba freezes into a kernel, which the
+    helpers' own files do not show."""
+    try:
+        tree = ast.parse(Path(path).read_bytes())
+    except (OSError, SyntaxError, ValueError):
+        return set()
+    found: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            parts = node.module.split(".")
+            if parts[0] != "rpfc":
+                continue
+            base = _PACKAGE.joinpath(*parts[1:])  # resolved by path: no import, same set always
+            for origin in (base.with_suffix(".py"), base / "__init__.py"):
+                if origin.is_file():
+                    found.add(str(origin))
+    return found
 
 
 def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:
