@@ -31,10 +31,12 @@ def test_record_metrics_are_the_plain_sums_of_their_definitions(state, data):
     cmd = np.hstack([pc, ac])
     out = state[:, [0, 1, 2, 6, 7, 8]]
     for j, key in enumerate(("x", "y", "z", "phi", "theta", "psi")):
-        # a Python loop in sample order: the sum a kernel accumulates
+        # a Python loop in sample order: the sum a kernel accumulates (e * e, as the
+        # kernel squares: x ** 2 goes through pow, which may differ by an ulp)
         total = 0.0
         for i in range(k):
-            total += (cmd[i, j] - out[i, j]) ** 2
+            e = float(cmd[i, j] - out[i, j])
+            total += e * e
         assert m.ise[key] == total
     for j in range(4):
         assert m.msv[f"omega{j + 1}"] == pytest.approx(
