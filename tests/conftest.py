@@ -2,9 +2,19 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+
+if os.environ.get("CI") == "true":
+    # CI explores the same examples on every run (a red CI then means a change broke
+    # something, not that a new random example was drawn); a developer's run draws new
+    # examples and keeps the failing ones in .hypothesis/ (hypothesis's default).
+    from hypothesis import settings
+
+    settings.register_profile("ci", derandomize=True, print_blob=True)
+    settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session")
