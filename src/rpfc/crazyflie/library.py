@@ -1,0 +1,309 @@
+"""RPFC and PFC for a Crazyflie, designed by the library from the preset, flown behind the
+same interface as the firmware's controllers.
+
+**Loop models** (:mod:`rpfc.quadrotor.models`, the paper's linearisation) from the preset:
+the translational double integrator with the preset's mass at the firmware's position
+rate (100 Hz, ``dt = 0.01 s``), the rotational one with its inertia (the hover inertia: the
+preset's diagonal) at the attitude rate (500 Hz, ``dt = 0.002 s``).
+
+**Design** (:func:`rpfc.control.pfc.design_pfc`, :func:`rpfc.control.rpfc.design_rpfc`):
+the paper's tuning kept in *time* (:data:`TRANSLATIONAL`, :data:`ROTATIONAL`: coincidence
+points 0.8, 0.9, 1.5 s and T = 0.2 s for position; 0.15, 0.2, 1.0 s and T = 0.05 s for
+attitude, converted to samples of each loop's own period by ``coincidence_times``), the
+paper's switching matrix S and sigma tuning, ``sigma_reference = "zero"`` as rpfc's
+scenarios. The double-integrator closed loop of PFC depends on the coincidence times and T
+only, not on the mass or inertia that scale B, so the paper's times carry over.
+
+**Limits and anti-windup** (:func:`rpfc.control.kernel.gain_limit_into`, ``"applied"``
+for RPFC: z is told the input really applied): horizontal force ``|f_x|, |f_y| <= 0.5 M g``
+(tilt below 26.6 deg at hover thrust), vertical ``f_z`` such that the thrust stays between
+0.3 M g and 80 % of the four motors' ``thrust_max``; roll and pitch torque at most
+``l thrust_max / 2`` (a quarter of a motor's thrust in differential), yaw torque at most a
+tenth of ``4 thrust_max THRUST2TORQUE`` (yaw has the least authority and the firmware's
+power distribution does not prioritise it).
+
+**Cascade**: f_u -> (Phi_c, Theta_c) and F_z by rpfc's attitude-command generator
+(:func:`rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76, 82-85; yaw command 0) ->
+attitude law -> body moment M (FRD). Output: ``control_t`` in force/torque mode,
+``thrustSi = F_z`` and the torque in FLU ``(M_x, -M_y, -M_z)``, then the firmware's
+power distribution, as for the firmware's own Lee and Brescianini controllers.
+
+**Rates**: the position law runs on the ticks where ``RATE_DO_EXECUTE(100, tick)``
+(tick a multiple of 10), the attitude law where ``RATE_DO_EXECUTE(500, tick)`` (even
+ticks); ``control_t`` is held between. Each law's carried state is reset at the state of
+its first run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.control.hypersurface import paper_switching_matrix
+from rpfc.control.kernel import (
+    GainPack,
+    LimitPack,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_pack,
+    limit_pack,
+)
+from rpfc.control.pfc import design_pfc
+from rpfc.control.rpfc import design_rpfc
+from rpfc.crazyflie.adapters import DEFAULT_BATTERY_VOLTAGE, FirmwareController, FirmwareOutput
+from rpfc.crazyflie.vehicles import CrazyflieVehicle
+from rpfc.errors import ControllerStateError, ScenarioError
+from rpfc.quadrotor.cascade import attitude_command_into
+from rpfc.quadrotor.dynamics import controller_states_into
+from rpfc.quadrotor.models import rotational_model, translational_model
+from rpfc.quadrotor.params import P_G, P_M, QuadrotorParams
+
+__all__ = [
+    "ATTITUDE_RATE",
+    "POSITION_RATE",
+    "ROTATIONAL",
+    "TRANSLATIONAL",
+    "CrazyflieDesign",
+    "LoopTuning",
+    "RpfcController",
+    "crazyflie_design",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Hz: the firmware's position and attitude rates (``RATE_100_HZ``, ``RATE_500_HZ``).
+POSITION_RATE, ATTITUDE_RATE = 100, 500
+#: Hz: the stabilizer's rate (``RATE_MAIN_LOOP``).
+MAIN_RATE = 1000
+
+
+@dataclass(frozen=True)
+class LoopTuning:
+    """One loop's tuning in seconds (the paper's Tables 2-3 in time).
+
+    Attributes
+    ----------
+    coincidence_times : tuple of 3 float
+        s.
+    time_constant : float
+        T, s.
+    sigma_coincidence_times : tuple of 3 float
+        s (RPFC).
+    sigma_time_constant : float
+        T_sigma, s (RPFC).
+    """
+
+    coincidence_times: tuple[float, float, float]
+    time_constant: float
+    sigma_coincidence_times: tuple[float, float, float]
+    sigma_time_constant: float
+
+
+#: The paper's translational tuning (Table 2 at its 0.01 s period) in seconds.
+TRANSLATIONAL = LoopTuning((0.8, 0.9, 1.5), 0.2, (1.0, 1.1, 2.0), 0.5)
+#: The paper's rotational tuning (Table 3 at its 0.01 s period) in seconds.
+ROTATIONAL = LoopTuning((0.15, 0.2, 1.0), 0.05, (0.15, 0.2, 1.0), 0.2)
+
+
+@dataclass(frozen=True)
+class CrazyflieDesign:
+    """The two loops' designs for one Crazyflie, as the gain form takes them.
+
+    Attributes
+    ----------
+    kind : str
+        ``"rpfc"`` or ``"pfc"``.
+    translational, rotational : (GainPack, LimitPack)
+    translational_dt, rotational_dt : float
+        s.
+    mass, gravity : float
+        kg, m/s^2 (the attitude-command generator's weight).
+    """
+
+    kind: str
+    translational: tuple[GainPack, LimitPack]
+    rotational: tuple[GainPack, LimitPack]
+    translational_dt: float
+    rotational_dt: float
+    mass: float
+    gravity: float
+
+
+def _limits(vehicle: CrazyflieVehicle) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+    w = vehicle.mass * vehicle.gravity
+    top = 4.0 * vehicle.thrust_max
+    horizontal = 0.5 * w
+    # f_z = f_u,z - M g (NED, thrust up is negative): 0.3 M g <= -f_z <= 0.8 top
+    trans = ((-horizontal, -horizontal, w - 0.8 * top), (horizontal, horizontal, 0.7 * w))
+    roll = 0.5 * vehicle.moment_arm * vehicle.thrust_max
+    yaw = 0.1 * top * vehicle.thrust_to_torque
+    rot = ((-roll, -roll, -yaw), (roll, roll, yaw))
+    return trans, rot
+
+
+def crazyflie_design(
+    vehicle: CrazyflieVehicle,
+    kind: str = "rpfc",
+    translational: LoopTuning = TRANSLATIONAL,
+    rotational: LoopTuning = ROTATIONAL,
+) -> CrazyflieDesign:
+    """Design ``kind`` (``"rpfc"`` or ``"pfc"``) for ``vehicle`` (module docstring).
+
+    Raises
+    ------
+    ScenarioError
+        Unknown ``kind``.
+
+    Examples
+    --------
+    >>> from rpfc.crazyflie.vehicles import vehicle
+    >>> d = crazyflie_design(vehicle("cf21B_500"))
+    >>> d.translational_dt, d.rotational_dt, d.translational[0].is_rpfc
+    (0.01, 0.002, True)
+    """
+    if kind not in ("rpfc", "pfc"):
+        raise ScenarioError(f"kind must be 'rpfc' or 'pfc', got {kind!r}")
+    params = QuadrotorParams(mass=vehicle.mass, inertia=vehicle.inertia, gravity=vehicle.gravity)
+    dts = (1.0 / POSITION_RATE, 1.0 / ATTITUDE_RATE)
+    models = (translational_model(params, dts[0]), rotational_model(params, dts[1]))
+    limits = _limits(vehicle)
+    packs = []
+    for model, tuning, lim in zip(models, (translational, rotational), limits, strict=True):
+        if kind == "rpfc":
+            d: Any = design_rpfc(
+                model,
+                time_constant=tuning.time_constant,
+                switching_matrix=paper_switching_matrix(),
+                sigma_time_constant=tuning.sigma_time_constant,
+                sigma_reference="zero",
+                coincidence_times=tuning.coincidence_times,
+                sigma_coincidence_times=tuning.sigma_coincidence_times,
+                input_limits=lim,
+                anti_windup="applied",
+            )
+        else:
+            d = design_pfc(
+                model,
+                time_constant=tuning.time_constant,
+                coincidence_times=tuning.coincidence_times,
+                input_limits=lim,
+            )
+        packs.append((gain_pack(d), limit_pack(d)))
+    return CrazyflieDesign(
+        kind, packs[0], packs[1], dts[0], dts[1], vehicle.mass, vehicle.gravity
+    )
+
+
+class _Loop:
+    """The carried state of one loop's gain law."""
+
+    def __init__(self, packs: tuple[GainPack, LimitPack]) -> None:
+        self.g, self.lim = packs
+        m = self.g.Kx.shape[0]
+        self.sigma, self.sx, self.q, self.comp = (np.zeros(m) for _ in range(4))
+        self.hold, self.u_prev = np.zeros(m), np.zeros(m)
+        self.u0, self.u1, self.u = (np.zeros(m) for _ in range(3))
+        self.started = False
+
+    def step(self, x: FloatArray, yc: FloatArray) -> FloatArray:
+        g, lim = self.g, self.lim
+        if not self.started:
+            gain_law_reset(g.S, x, self.sigma, self.sx, self.q, self.comp)
+            self.hold[:] = 0.0
+        gain_law_into(
+            g.is_rpfc, g.Kx, g.Kc, g.S, g.Ksigma, g.SAmI, g.SB,
+            self.sigma, self.sx, self.q, self.comp, self.hold,
+            x, yc, self.u0, self.u1, self.u,
+        )  # fmt: skip
+        gain_limit_into(
+            lim.mode, lim.lower, lim.upper, lim.rate_dt, self.started,
+            self.u_prev, g.SB, self.u, self.q, self.hold,
+        )  # fmt: skip
+        self.started = True
+        return self.u
+
+
+class RpfcController(FirmwareController):
+    """rpfc's RPFC or PFC cascade as a Crazyflie controller (module docstring): the
+    firmware's power distribution and motors after it, as for the firmware's controllers.
+
+    Parameters
+    ----------
+    module : module
+        The ``cffirmware`` extension (its power distribution).
+    vehicle : CrazyflieVehicle
+    kind : str
+        ``"rpfc"`` or ``"pfc"``.
+    design : CrazyflieDesign, optional
+        Default :func:`crazyflie_design` of ``vehicle`` and ``kind``.
+    battery_voltage : float
+        V.
+    """
+
+    def __init__(
+        self,
+        module: ModuleType,
+        vehicle: CrazyflieVehicle,
+        kind: str = "rpfc",
+        design: CrazyflieDesign | None = None,
+        battery_voltage: float = DEFAULT_BATTERY_VOLTAGE,
+    ) -> None:
+        super().__init__(module, vehicle, battery_voltage)
+        self.design = crazyflie_design(vehicle, kind) if design is None else design
+        self.name = self.design.kind  # type: ignore[misc]
+        self._p = np.zeros(9)
+        self._p[P_M], self._p[P_G] = self.design.mass, self.design.gravity
+
+    def _init(self) -> None:
+        self._trans = _Loop(self.design.translational)
+        self._rot = _Loop(self.design.rotational)
+        self._xt, self._xr = np.zeros(6), np.zeros(6)
+        self._eta_c = np.zeros(6)  # [eta_c; 0]: the rotational law's command
+        self._yc = np.zeros(3)
+        self._fz = self.design.mass * self.design.gravity
+        c = self._control
+        c.controlMode = self.cf.controlModeForceTorque
+
+    def step(
+        self,
+        x: ArrayLike,
+        position_command: ArrayLike,
+        *,
+        yaw: float = 0.0,
+        velocity: ArrayLike | None = None,
+        acceleration: ArrayLike | None = None,
+        vehicle_acceleration: ArrayLike | None = None,
+    ) -> FirmwareOutput:
+        """One stabilizer tick (the signature of
+        :meth:`~rpfc.crazyflie.adapters.FirmwareController.step`; the feedforward and the
+        accelerometer are not used by this cascade, the yaw command must be 0)."""
+        if self._tick == 0:
+            raise ControllerStateError(
+                f"{type(self).__name__}.step called before reset(); call reset() first"
+            )
+        if yaw != 0.0:
+            raise ScenarioError(f"rpfc's Crazyflie cascade flies yaw 0 only, got yaw {yaw!r}")
+        s = np.asarray(x, dtype=float)
+        tick = self._tick
+        self._tick += 1
+        if tick % (MAIN_RATE // ATTITUDE_RATE) == 0:
+            controller_states_into(s, self._xt, self._xr)
+            if tick % (MAIN_RATE // POSITION_RATE) == 0:
+                self._yc[:] = np.asarray(position_command, dtype=float)
+                f_u = self._trans.step(self._xt, self._yc)
+                self._fz = attitude_command_into(f_u, self._p, self._eta_c)
+            moment = self._rot.step(self._xr, self._eta_c[0:3])
+            c = self._control
+            c.controlMode = self.cf.controlModeForceTorque
+            c.thrustSi = self._fz
+            c.torqueX, c.torqueY, c.torqueZ = (moment[0], -moment[1], -moment[2])
+        return self._power()
+
+    def _call(self, tick: int) -> None:  # pragma: no cover - step() is overridden
+        raise NotImplementedError
+
