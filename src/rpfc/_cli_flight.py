@@ -287,8 +287,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     con = CleanConsole(
         highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns)
     )
+    if args.vehicle is not None:
+        return _compare_crazyflie(args, con)
+    if args.scenario is None:
+        from rpfc.errors import ScenarioError
+
+        raise ScenarioError("compare: name a scenario TOML file, or a Crazyflie --vehicle")
     scenario = load_scenario(args.scenario)
-    kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
+    controllers = args.controllers or "pfc,rpfc,mpc,pid,ismc"
+    kinds = [k.strip() for k in controllers.split(",") if k.strip()]
     check_controller_kinds(kinds)  # before the banner
     con.print(
         f"comparing {escape(', '.join(kinds))} on {escape(scenario.name)} "
@@ -309,6 +316,24 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if args.json:
         write_json(args.json, cmp.to_json())
         con.print(f"  wrote {escape(str(args.json))}")
+    return 0
+
+
+def _compare_crazyflie(args: argparse.Namespace, con: Console) -> int:
+    """``rpfc compare --vehicle``: rpfc, PFC and the firmware's controllers on a Crazyflie."""
+    from rpfc.crazyflie.compare import CONTROLLERS, compare_crazyflie
+
+    names = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
+    con.print(
+        f"flying {escape(', '.join(n.strip() for n in names))} on {escape(args.vehicle)} "
+        f"(Monte Carlo of {args.monte_carlo} vehicles) ..."
+    )
+    cmp = compare_crazyflie(
+        args.vehicle, names, args.firmware, monte_carlo=args.monte_carlo, seed=args.seed
+    )
+    con.print(escape(cmp.markdown()))
+    for path in cmp.write(args.out or Path("compare-crazyflie")).values():
+        con.print(f"  wrote {escape(str(path))}")
     return 0
 
 
@@ -445,17 +470,36 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("compare", help="fly one scenario with several controllers, side by side")
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("scenario", type=Path, nargs="?", help="scenario TOML file")
     p.add_argument(
         "--controllers",
-        default="pfc,rpfc,mpc,pid,ismc",
-        help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)} (default: %(default)s)",
+        default=None,
+        help=f"comma-separated kinds: {', '.join(CONTROLLER_KINDS)} (default: pfc,rpfc,mpc,"
+        "pid,ismc; with --vehicle: rpfc,pfc,cf-pid,cf-mellinger,cf-brescianini,cf-lee)",
     )
+    p.add_argument(
+        "--vehicle",
+        help="a Crazyflie preset (cf2x_L250, cf2x_P250, cf2x_T350, cf21B_500): fly rpfc, "
+        "PFC and the firmware's controllers on it (docs/guide/crazyflie.md)",
+    )
+    p.add_argument(
+        "--firmware",
+        type=Path,
+        help="with --vehicle: Crazyflie firmware checkout (default: $RPFC_CRAZYFLIE_FIRMWARE)",
+    )
+    p.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=500,
+        help="with --vehicle: perturbed vehicles per controller (default: %(default)s)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="with --vehicle: Monte Carlo seed")
     p.add_argument("--json", type=Path, help="write the comparison as JSON")
     p.add_argument(
         "--out",
         type=Path,
-        help="folder for compare.json, compare.md, compare.png, compare.html and flights/",
+        help="folder for compare.json, compare.md, compare.png, compare.html and flights/ "
+        "(with --vehicle: crazyflie.md and crazyflie.csv; default compare-crazyflie)",
     )
     p.set_defaults(func=_cmd_compare)
 
