@@ -52,6 +52,7 @@ __all__ = [
     "FirmwareOutput",
     "LeeController",
     "MellingerController",
+    "OutOfTreeController",
     "PidController",
     "firmware_for",
 ]
@@ -349,6 +350,26 @@ class LeeController(FirmwareController):
     def _call(self, tick: int) -> None:
         self.cf.controllerLee(
             self._self, self._control, self._setpoint, self._sensors, self._state, tick
+        )
+
+
+class OutOfTreeController(FirmwareController):
+    """An out-of-tree controller app built into the extension (``controllerOutOfTree``;
+    :func:`~rpfc.crazyflie.firmware.build_extension` with ``app=``): rpfc's exported app
+    in the loop (its own rates from ``stabilizerStep``)."""
+
+    name = "cf-oot"
+
+    def _init(self) -> None:
+        if not hasattr(self.cf, "controllerOutOfTree"):
+            raise ControllerStateError(
+                "this extension has no out-of-tree controller: build it with app=[...]"
+            )
+        self.cf.controllerOutOfTreeInit()
+
+    def _call(self, tick: int) -> None:
+        self.cf.controllerOutOfTree(
+            self._control, self._setpoint, self._sensors, self._state, tick
         )
 
 

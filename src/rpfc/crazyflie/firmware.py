@@ -103,6 +103,18 @@ KBUILD_INPUTS = ("Makefile", "configs/cf2_defconfig", "configs/all.config")
 CFLAGS = ("-O2", "-fPIC", "-fno-strict-aliasing", "-Wno-address-of-packed-member",
           "-DUNIT_TEST_MODE")  # fmt: skip
 INTERFACE = Path(__file__).with_name("cffirmware.i")
+#: Added to the SWIG interface when an out-of-tree controller app is built in (the
+#: declarations of the firmware's controller.h that such an app defines).
+APP_INTERFACE = """
+%{
+#include "controller.h"
+%}
+void controllerOutOfTreeInit(void);
+bool controllerOutOfTreeTest(void);
+void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,
+                         const sensorData_t *sensors, const state_t *state,
+                         const stabilizerStep_t stabilizerStep);
+"""
 #: The file of a build folder that records what it was built from (written last).
 MANIFEST = "build.json"
 
@@ -194,20 +206,23 @@ def source_digest(
     firmware: str | os.PathLike[str],
     defconfig: str = DEFCONFIG,
     options: Sequence[str] = (),
+    app: Sequence[Path] = (),
 ) -> str:
     """SHA-256 (hex) of everything a build of ``firmware`` reads and of how it is built.
 
     It covers the C sources, every header of the include folders, the kbuild inputs
     (``Kconfig*`` files, ``configs/``, ``scripts/``, ``tools/kbuild``), the configuration
     asked for (``defconfig`` and ``options``), rpfc's SWIG interface, the compiler flags, the
-    Python ABI and the versions of swig and gcc.
+    Python ABI and the versions of swig and gcc; and the out-of-tree controller ``app``'s
+    sources if any (:func:`build_extension`).
     """
     root = Path(firmware).resolve()
     h = hashlib.sha256()
     for part in (
         defconfig,
         *options,
-        INTERFACE.read_text(encoding="utf-8"),
+        *(f"{Path(a).name}\0{Path(a).read_text(encoding='utf-8')}" for a in app),
+        INTERFACE.read_text(encoding="utf-8") + (APP_INTERFACE if app else ""),
         " ".join(CFLAGS),
         sysconfig.get_config_var("EXT_SUFFIX") or "",
         str(python_include()),
@@ -231,16 +246,19 @@ def _cache_root(cache_dir: str | os.PathLike[str] | None) -> Path:
     return Path(base) / "rpfc" / "crazyflie"
 
 
-def _compile(root: Path, stage: Path) -> None:
+def _compile(root: Path, stage: Path, app: Sequence[Path] = ()) -> None:
     generated = stage / "include" / "generated"
     includes = [f"-I{root / d}" for d in INCLUDE_DIRS] + [f"-I{generated}"]
+    includes += sorted({f"-I{Path(a).parent}" for a in app})
     interface = stage / INTERFACE.name
-    shutil.copy2(INTERFACE, interface)
+    interface.write_text(
+        INTERFACE.read_text(encoding="utf-8") + (APP_INTERFACE if app else ""), encoding="utf-8"
+    )
     wrap = stage / f"{MODULE}_wrap.c"
     run(["swig", "-python", *includes, "-outdir", str(stage), "-o", str(wrap), str(interface)],
          stage, "swig")  # fmt: skip
     objects = []
-    for src in [*(root / s for s in SOURCES), wrap]:
+    for src in [*(root / s for s in SOURCES), *(Path(a) for a in app), wrap]:
         obj = stage / "obj" / (src.stem + ".o")
         obj.parent.mkdir(exist_ok=True)
         run(["gcc", *CFLAGS, *includes, f"-I{python_include()}", "-c", str(src), "-o", str(obj)],
@@ -266,6 +284,7 @@ def build_extension(
     *,
     defconfig: str = DEFCONFIG,
     options: Sequence[str] = (),
+    app: Sequence[str | os.PathLike[str]] = (),
     force: bool = False,
 ) -> FirmwareBuild:
     """Build the extension from ``firmware`` (or load it from the cache).
@@ -284,6 +303,10 @@ def build_extension(
     options : sequence of str
         kbuild lines written into the configuration (``"CONFIG_CRAZYFLIE_LEGACY_PROPELLERS=y"``;
         the preset's ``firmware_options``); each ``=y`` line is checked to reach ``autoconf.h``.
+    app : sequence of path
+        C sources of an out-of-tree controller (``controllerOutOfTree*``;
+        :func:`rpfc.codegen.crazyflie.export_crazyflie_app`) compiled in, their folders on
+        the include path, the three functions exposed (software in the loop).
     force : bool
         Rebuild even if the cache holds this digest.
 
@@ -302,9 +325,13 @@ def build_extension(
     """
     root = resolve_firmware(firmware)
     options = tuple(options)
+    sources = tuple(Path(a).expanduser().resolve() for a in app)
+    for a in sources:
+        if not a.is_file():
+            raise FirmwareCheckoutError(f"app source {a} is not a file")
     check_config(root, defconfig, options)
     require_tools()
-    digest = source_digest(root, defconfig, options)
+    digest = source_digest(root, defconfig, options, sources)
     cache = _cache_root(cache_dir)
     final = cache / digest[:16]
     if not force and _is_build(final, digest):
@@ -316,9 +343,10 @@ def build_extension(
             stage = scratch / "stage"
             stage.mkdir()
             generate_autoconf(root, scratch, stage / "include" / "generated", defconfig, options)
-            _compile(root, stage)
+            _compile(root, stage, sources)
             record = {"digest": digest, "firmware": str(root), "defconfig": defconfig,
                       "options": list(options), "sources": list(SOURCES),
+                      "app": [str(a) for a in sources],
                       "cflags": list(CFLAGS)}  # fmt: skip
             write_json(stage / MANIFEST, record)
             if final.exists():
@@ -343,6 +371,7 @@ def load_extension(
     *,
     defconfig: str = DEFCONFIG,
     options: Sequence[str] = (),
+    app: Sequence[str | os.PathLike[str]] = (),
 ) -> ModuleType:
     """Build (or find in the cache) and import the extension; returns the ``cffirmware``
     module.
@@ -356,7 +385,7 @@ def load_extension(
     FirmwareCheckoutError, FirmwareToolError
         As :func:`build_extension`; also if another ``cffirmware`` is already imported.
     """
-    build = build_extension(firmware, cache_dir, defconfig=defconfig, options=options)
+    build = build_extension(firmware, cache_dir, defconfig=defconfig, options=options, app=app)
     loaded = sys.modules.get(MODULE)
     if loaded is not None:
         where = Path(getattr(loaded, "__file__", "") or "").parent

@@ -53,6 +53,7 @@ from rpfc.control.kernel import (
     gain_pack,
     limit_pack,
 )
+from rpfc.control.law import LoopLaw
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import design_rpfc
 from rpfc.crazyflie.adapters import DEFAULT_BATTERY_VOLTAGE, FirmwareController, FirmwareOutput
@@ -72,6 +73,7 @@ __all__ = [
     "LoopTuning",
     "RpfcController",
     "crazyflie_design",
+    "loop_designs",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -146,13 +148,60 @@ def _limits(vehicle: CrazyflieVehicle) -> tuple[tuple[Any, Any], tuple[Any, Any]
     return trans, rot
 
 
+def loop_designs(
+    vehicle: CrazyflieVehicle,
+    kind: str = "rpfc",
+    translational: LoopTuning = TRANSLATIONAL,
+    rotational: LoopTuning = ROTATIONAL,
+) -> tuple[LoopLaw[Any], LoopLaw[Any]]:
+    """The translational and rotational designs of ``kind`` (``"rpfc"`` or ``"pfc"``) for
+    ``vehicle`` (module docstring); the C export of the Crazyflie app exports these.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown ``kind``.
+    """
+    if kind not in ("rpfc", "pfc"):
+        raise ScenarioError(f"kind must be 'rpfc' or 'pfc', got {kind!r}")
+    params = QuadrotorParams(mass=vehicle.mass, inertia=vehicle.inertia, gravity=vehicle.gravity)
+    dts = (1.0 / POSITION_RATE, 1.0 / ATTITUDE_RATE)
+    models = (translational_model(params, dts[0]), rotational_model(params, dts[1]))
+    designs: list[LoopLaw[Any]] = []
+    for model, tuning, lim in zip(models, (translational, rotational), _limits(vehicle), strict=True):
+        if kind == "rpfc":
+            designs.append(
+                design_rpfc(
+                    model,
+                    time_constant=tuning.time_constant,
+                    switching_matrix=paper_switching_matrix(),
+                    sigma_time_constant=tuning.sigma_time_constant,
+                    sigma_reference="zero",
+                    coincidence_times=tuning.coincidence_times,
+                    sigma_coincidence_times=tuning.sigma_coincidence_times,
+                    input_limits=lim,
+                    anti_windup="applied",
+                )
+            )
+        else:
+            designs.append(
+                design_pfc(
+                    model,
+                    time_constant=tuning.time_constant,
+                    coincidence_times=tuning.coincidence_times,
+                    input_limits=lim,
+                )
+            )
+    return designs[0], designs[1]
+
+
 def crazyflie_design(
     vehicle: CrazyflieVehicle,
     kind: str = "rpfc",
     translational: LoopTuning = TRANSLATIONAL,
     rotational: LoopTuning = ROTATIONAL,
 ) -> CrazyflieDesign:
-    """Design ``kind`` (``"rpfc"`` or ``"pfc"``) for ``vehicle`` (module docstring).
+    """The gain form of :func:`loop_designs` (module docstring).
 
     Raises
     ------
@@ -166,36 +215,15 @@ def crazyflie_design(
     >>> d.translational_dt, d.rotational_dt, d.translational[0].is_rpfc
     (0.01, 0.002, True)
     """
-    if kind not in ("rpfc", "pfc"):
-        raise ScenarioError(f"kind must be 'rpfc' or 'pfc', got {kind!r}")
-    params = QuadrotorParams(mass=vehicle.mass, inertia=vehicle.inertia, gravity=vehicle.gravity)
-    dts = (1.0 / POSITION_RATE, 1.0 / ATTITUDE_RATE)
-    models = (translational_model(params, dts[0]), rotational_model(params, dts[1]))
-    limits = _limits(vehicle)
-    packs = []
-    for model, tuning, lim in zip(models, (translational, rotational), limits, strict=True):
-        if kind == "rpfc":
-            d: Any = design_rpfc(
-                model,
-                time_constant=tuning.time_constant,
-                switching_matrix=paper_switching_matrix(),
-                sigma_time_constant=tuning.sigma_time_constant,
-                sigma_reference="zero",
-                coincidence_times=tuning.coincidence_times,
-                sigma_coincidence_times=tuning.sigma_coincidence_times,
-                input_limits=lim,
-                anti_windup="applied",
-            )
-        else:
-            d = design_pfc(
-                model,
-                time_constant=tuning.time_constant,
-                coincidence_times=tuning.coincidence_times,
-                input_limits=lim,
-            )
-        packs.append((gain_pack(d), limit_pack(d)))
+    t, r = loop_designs(vehicle, kind, translational, rotational)
     return CrazyflieDesign(
-        kind, packs[0], packs[1], dts[0], dts[1], vehicle.mass, vehicle.gravity
+        kind,
+        (gain_pack(t), limit_pack(t)),
+        (gain_pack(r), limit_pack(r)),
+        t.model.dt,
+        r.model.dt,
+        vehicle.mass,
+        vehicle.gravity,
     )
 
 
