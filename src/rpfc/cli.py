@@ -105,6 +105,13 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     from rpfc.io import read_toml
 
     con = _console()
+    if args.target == "crazyflie":
+        return _export_crazyflie(args, con)
+    if args.file is None:
+        raise DesignError("export-c needs a DESIGN.toml or SCENARIO.toml file")
+    if args.vehicle is not None:
+        raise DesignError("--vehicle is for --target crazyflie")
+    args.precision = args.precision or "double"
     options = {"runtime_gains": args.runtime_gains, "eliminate_zeros": args.eliminate_zeros}
     data = read_toml(args.file, DesignError, "design or scenario")
     is_design = "plant" in data
@@ -152,6 +159,33 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
         con.print(f"  {escape(str(fname))}")
     con.print(f"build: make -C {out_dir} example && {out_dir}/example")
     con.print(f"bare metal (Cortex-M4F): make -C {out_dir} firmware")
+    return 0
+
+
+def _export_crazyflie(args: argparse.Namespace, con: Console) -> int:
+    """``rpfc export-c --target crazyflie``: the out-of-tree controller app."""
+    from rpfc.codegen.crazyflie import export_crazyflie_app
+    from rpfc.errors import DesignError
+
+    if args.file is not None or args.vehicle is None:
+        raise DesignError(
+            "--target crazyflie exports the library's design for a preset: give --vehicle "
+            "NAME (cf2x_L250, cf2x_P250, cf2x_T350, cf21B_500) and no file"
+        )
+    other = [f"--{k.replace('_', '-')}" for k in ("flight_controller", "loop", "runtime_gains",
+             "eliminate_zeros") if getattr(args, k)]  # fmt: skip
+    if other or args.precision == "double":
+        raise DesignError(
+            f"--target crazyflie is single precision, both loops: "
+            f"{', '.join(other) or '--precision double'} does not apply"
+        )
+    app = export_crazyflie_app(args.vehicle, args.out, name=args.name or "rpfc_cf",
+                               kind=args.kind)  # fmt: skip
+    con.print(f"exported {escape(app.name)} ({escape(args.kind)}, {escape(args.vehicle)}) "
+              f"to {escape(str(app.out_dir))}/:")  # fmt: skip
+    for rel in sorted(app.files):
+        con.print(f"  {escape(rel)}")
+    con.print(f"build: make -C {escape(str(app.out_dir))} CRAZYFLIE_BASE=/path/to/crazyflie-firmware")
     return 0
 
 
@@ -203,10 +237,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("export-c", help="export a controller (or the flight controller) as C99")
-    p.add_argument("file", type=Path, help="DESIGN.toml (a [plant]) or SCENARIO.toml")
+    p.add_argument(
+        "file", type=Path, nargs="?", help="DESIGN.toml (a [plant]) or SCENARIO.toml"
+    )
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--name", help="C identifier prefixing every symbol")
-    p.add_argument("--precision", choices=("double", "float"), default="double")
+    p.add_argument(
+        "--precision", choices=("double", "float"), help="C arithmetic (default: double)"
+    )
+    p.add_argument(
+        "--target",
+        choices=("portable", "crazyflie"),
+        default="portable",
+        help="portable C99 (default), or a Crazyflie firmware out-of-tree controller app "
+        "(with --vehicle; docs/guide/crazyflie.md)",
+    )
+    p.add_argument("--vehicle", help="--target crazyflie: the Crazyflie preset")
+    p.add_argument(
+        "--kind",
+        choices=("rpfc", "pfc"),
+        default="rpfc",
+        help="--target crazyflie: the controller (default: %(default)s)",
+    )
     p.add_argument(
         "--flight-controller",
         action="store_true",
