@@ -8,7 +8,10 @@ rpfc campaign CAMPAIGN.toml [--out DIR] [--workers N | --scheduler ADDR | --dask
 rpfc export-c (DESIGN.toml | SCENARIO.toml) --out DIR [--name NAME] [--precision P]
               [--flight-controller | --loop translational|rotational]
               [--runtime-gains] [--eliminate-zeros]
+rpfc export-c --target crazyflie --vehicle NAME --out DIR [--kind rpfc|pfc] [--name NAME]
 rpfc compare SCENARIO.toml --controllers pfc,rpfc,...
+rpfc compare --vehicle NAME [--controllers rpfc,pfc,cf-pid,...] [--firmware DIR]
+             [--monte-carlo N] [--seed S] [--out DIR]
 rpfc view (FLIGHT.npz | RESULT_DIR) [--out PAGE.html] [--open] [--animation FILE]
 rpfc schema scenario|design|campaign|tune [--markdown]
 rpfc tune TUNE.toml [--out DIR] [--trials N] [--workers N | --scheduler ADDR]
@@ -185,7 +188,8 @@ def _export_crazyflie(args: argparse.Namespace, con: Console) -> int:
               f"to {escape(str(app.out_dir))}/:")  # fmt: skip
     for rel in sorted(app.files):
         con.print(f"  {escape(rel)}")
-    con.print(f"build: make -C {escape(str(app.out_dir))} CRAZYFLIE_BASE=/path/to/crazyflie-firmware")
+    base = "CRAZYFLIE_BASE=/path/to/crazyflie-firmware"
+    con.print(f"build: make -C {escape(str(app.out_dir))} {base}")
     return 0
 
 
@@ -237,9 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("export-c", help="export a controller (or the flight controller) as C99")
-    p.add_argument(
-        "file", type=Path, nargs="?", help="DESIGN.toml (a [plant]) or SCENARIO.toml"
-    )
+    p.add_argument("file", type=Path, nargs="?", help="DESIGN.toml (a [plant]) or SCENARIO.toml")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--name", help="C identifier prefixing every symbol")
     p.add_argument(

@@ -72,7 +72,9 @@ def test_app_compiles_for_the_stm32f405_without_double_helpers(tmp_path, name, k
     size = subprocess.run(["arm-none-eabi-size", str(obj)], capture_output=True, text=True)
     text, data, bss = (int(c) for c in size.stdout.splitlines()[1].split()[:3])
     # two 3x6 loops: gains in flash, the state in RAM (docs: about 4 kB and 264 B)
-    assert text < 8192 and data == 0 and bss < 512
+    assert text < 8192
+    assert data == 0
+    assert bss < 512
 
 
 SIL = r"""

@@ -66,8 +66,10 @@ def test_rpfc_runs_position_at_100_hz_and_attitude_at_500_hz(cf):
     m_changes = ticks[1:][np.any(np.diff(np.array(torque), axis=0) != 0.0, axis=1)]
     # tick 1 runs no loop (control_t still zero, as for the firmware's Lee); tick 2, the
     # first attitude tick, sends the hover thrust; the position law then at 10, 20, ...
-    assert thrust[0] == 0.0 and thrust[1] == float(np.float32(V.mass * V.gravity))
-    assert set(t_changes[1:]) <= set(range(10, 41, 10)) and len(t_changes) >= 4
+    assert thrust[0] == 0.0
+    assert thrust[1] == float(np.float32(V.mass * V.gravity))
+    assert set(t_changes[1:]) <= set(range(10, 41, 10))
+    assert len(t_changes) >= 4
     assert set(m_changes) == set(range(2, 41, 2))
 
 
@@ -111,5 +113,6 @@ def test_compare_cli_writes_the_table_and_a_monte_carlo_count(cf, tmp_path):
     assert len(rows) == 8
     bres = {r["setpoint"]: r for r in rows if r["controller"] == "cf-brescianini"}
     assert bres["hover"]["status"] == "nonfinite_output"
-    assert bres["hover"]["mc_failures"] == "2" and rows[0]["mc_failures"] == "0"
+    assert bres["hover"]["mc_failures"] == "2"
+    assert rows[0]["mc_failures"] == "0"
     assert "| rpfc | step | ok |" in (out / "crazyflie.md").read_text()

@@ -22,11 +22,15 @@ def test_app_has_the_out_of_tree_layout(tmp_path):
     assert (tmp_path / "Kbuild").read_text() == "obj-y += src/\n"
     assert set((tmp_path / "src" / "Kbuild").read_text().split()) >= {"cfapp.o", "cfapp_main.o"}
     config = dict(line.split("=") for line in (tmp_path / "app-config").read_text().split())
-    assert config["CONFIG_APP_ENABLE"] == "y" and config["CONFIG_CONTROLLER_OOT"] == "y"
+    assert config["CONFIG_APP_ENABLE"] == "y"
+    assert config["CONFIG_CONTROLLER_OOT"] == "y"
     assert "tools/make/oot.mk" in (tmp_path / "Makefile").read_text()
     c = app.files["src/cfapp.c"].read_text()
-    for sig in ("void controllerOutOfTreeInit(void)", "bool controllerOutOfTreeTest(void)",
-                "void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,"):
+    for sig in (
+        "void controllerOutOfTreeInit(void)",
+        "bool controllerOutOfTreeTest(void)",
+        "void controllerOutOfTree(control_t *control, const setpoint_t *setpoint,",
+    ):
         assert sig in c
     assert "RATE_DO_EXECUTE(500, stabilizerStep)" in c
     assert "RATE_DO_EXECUTE(100, stabilizerStep)" in c
@@ -58,13 +62,19 @@ def test_export_errors_are_typed(tmp_path):
     ("args", "message"),
     [
         (["--target", "crazyflie"], "give --vehicle NAME"),
-        (["--target", "crazyflie", "--vehicle", "cf21B_500", "--precision", "double"],
-         "--precision double does not apply"),
-        (["--target", "crazyflie", "--vehicle", "cf21B_500", "--loop", "rotational"],
-         "--loop does not apply"),
+        (
+            ["--target", "crazyflie", "--vehicle", "cf21B_500", "--precision", "double"],
+            "--precision double does not apply",
+        ),
+        (
+            ["--target", "crazyflie", "--vehicle", "cf21B_500", "--loop", "rotational"],
+            "--loop does not apply",
+        ),
     ],
 )
 def test_cli_refuses_what_the_crazyflie_target_cannot_do(tmp_path, args, message):
     run = subprocess.run([sys.executable, "-m", "rpfc.cli", "export-c", *args, "--out",
                           str(tmp_path / "o")], capture_output=True, text=True)  # fmt: skip
-    assert run.returncode == 2 and message in run.stderr and "Traceback" not in run.stderr
+    assert run.returncode == 2
+    assert message in run.stderr
+    assert "Traceback" not in run.stderr

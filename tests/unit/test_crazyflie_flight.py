@@ -46,7 +46,7 @@ def test_figure8_feedforward_is_the_derivative_of_its_path():
     ref = SETPOINTS["figure8"].reference
     h = 1e-5
     for t in (0.0, 0.7, 2.9, 4.4):
-        p0, v, a = ref(t)
+        _p0, v, a = ref(t)
         pp, vp, _ = ref(t + h)
         pm, vm, _ = ref(t - h)
         assert_allclose(v, (pp - pm) / (2 * h), atol=1e-8)
@@ -61,8 +61,11 @@ def test_figure8_feedforward_is_the_derivative_of_its_path():
 
 def test_hover_thrust_holds_the_hover_point_exactly():
     res = fly(Constant(V.hover_speed), V, "hover", record=True)
-    assert res.status == "ok" and res.ticks == 2000
-    assert res.ise < 1e-20 and res.max_tilt == 0.0 and res.saturation == 0.0
+    assert res.status == "ok"
+    assert res.ticks == 2000
+    assert res.ise < 1e-20
+    assert res.max_tilt == 0.0
+    assert res.saturation == 0.0
     assert_allclose(res.states[-1, 0:3], [0.0, 0.0, -flight.HOVER_ALTITUDE], atol=1e-12)
 
 
@@ -114,8 +117,10 @@ def test_monte_carlo_draws_are_seeded_and_within_twenty_percent():
     a, b = perturbed_vehicles(V, 200, seed=3), perturbed_vehicles(V, 200, seed=3)
     assert [v.mass for v in a] == [v.mass for v in b]
     r = np.array([[v.mass / V.mass, *np.divide(v.inertia, V.inertia)] for v in a])
-    assert r.min() >= 0.8 and r.max() <= 1.2
-    assert r.min() < 0.82 and r.max() > 1.18  # uniform over the whole band
+    assert r.min() >= 0.8
+    assert r.max() <= 1.2
+    assert r.min() < 0.82
+    assert r.max() > 1.18
     assert all(v.rpm_to_thrust == V.rpm_to_thrust for v in a)
 
 
@@ -146,4 +151,7 @@ def test_library_design_limits_are_the_documented_fractions():
     assert_allclose(lt.lower, [-0.5 * w, -0.5 * w, w - 0.8 * top])
     roll = 0.5 * V.moment_arm * V.thrust_max
     assert_allclose(lr.upper, [roll, roll, 0.1 * top * V.thrust_to_torque])
-    assert gt.is_rpfc and gr.is_rpfc and lt.limited and lr.limited
+    assert gt.is_rpfc
+    assert gr.is_rpfc
+    assert lt.limited
+    assert lr.limited

@@ -46,9 +46,7 @@ class CrazyflieApp:
     design_hash : str
     """
 
-    def __init__(
-        self, name: str, out_dir: Path, files: dict[str, Path], design_hash: str
-    ) -> None:
+    def __init__(self, name: str, out_dir: Path, files: dict[str, Path], design_hash: str) -> None:
         self.name, self.out_dir, self.files, self.design_hash = name, out_dir, files, design_hash
         self.sources = [files[f"src/{name}.c"]]
 
@@ -83,8 +81,9 @@ def export_crazyflie_app(
     --------
     >>> import tempfile
     >>> app = export_crazyflie_app("cf21B_500", tempfile.mkdtemp())
-    >>> sorted(app.files)
-    ['Kbuild', 'Makefile', 'app-config', 'src/Kbuild', 'src/rpfc_cf.c', 'src/rpfc_cf.h', 'src/rpfc_cf_main.c']
+    >>> sorted(app.files)  # doctest: +NORMALIZE_WHITESPACE
+    ['Kbuild', 'Makefile', 'app-config', 'src/Kbuild', 'src/rpfc_cf.c', 'src/rpfc_cf.h',
+     'src/rpfc_cf_main.c']
     """
     veh = vehicle(source) if isinstance(source, str) else source
     if not isinstance(veh, CrazyflieVehicle):

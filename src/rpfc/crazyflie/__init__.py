@@ -8,6 +8,12 @@ checkout the user names and stepped from rpfc's state through one conventions mo
   (:mod:`rpfc.crazyflie.toolchain`: its tools and the firmware's kbuild step).
 - :mod:`rpfc.crazyflie.conventions`: rpfc's state in the firmware's frames and units.
 - :mod:`rpfc.crazyflie.adapters`: one ``reset()``/``step()`` adapter per firmware controller.
+- :mod:`rpfc.crazyflie.library`: rpfc's RPFC and PFC designed for a preset, behind the
+  same interface.
+- :mod:`rpfc.crazyflie.flight`: the flight loop (1 kHz tick, RK4 plant, the standard
+  setpoints, metrics and status).
+- :mod:`rpfc.crazyflie.compare`: the comparison table and Monte Carlo of
+  ``rpfc compare --vehicle``.
 """
 
 from rpfc.crazyflie.adapters import (

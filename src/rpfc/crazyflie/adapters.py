@@ -368,9 +368,7 @@ class OutOfTreeController(FirmwareController):
         self.cf.controllerOutOfTreeInit()
 
     def _call(self, tick: int) -> None:
-        self.cf.controllerOutOfTree(
-            self._control, self._setpoint, self._sensors, self._state, tick
-        )
+        self.cf.controllerOutOfTree(self._control, self._setpoint, self._sensors, self._state, tick)
 
 
 #: The adapters by controller name.

@@ -119,7 +119,9 @@ class CrazyflieComparison:
 
     def markdown(self) -> str:
         """The table as Markdown (one row per controller and setpoint)."""
-        head = "| controller | setpoint | status | position ISE (m² s) | max tilt (deg) | saturation |"
+        head = (
+            "| controller | setpoint | status | position ISE (m² s) | max tilt (deg) | saturation |"
+        )
         lines = [head, "|---|---|---|---:|---:|---:|"]
         for r in self.rows:
             lines.append(
@@ -202,8 +204,14 @@ def compare_crazyflie(
         for s in setpoints:
             f = fly(ctrl, v, s)
             res.rows.append(
-                {"controller": name, "setpoint": s, "status": f.status, "ise": f.ise,
-                 "max_tilt": f.max_tilt, "saturation": f.saturation}  # fmt: skip
+                {
+                    "controller": name,
+                    "setpoint": s,
+                    "status": f.status,
+                    "ise": f.ise,
+                    "max_tilt": f.max_tilt,
+                    "saturation": f.saturation,
+                }
             )
         if monte_carlo:
             res.failures[name] = sum(

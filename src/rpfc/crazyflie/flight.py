@@ -76,7 +76,8 @@ CRITERIA = CriteriaSpec(averaging_time=0.0)
 class Controller(Protocol):
     """What :func:`fly` flies: the firmware adapters and rpfc's Crazyflie controller."""
 
-    name: str
+    @property
+    def name(self) -> str: ...
 
     def reset(self) -> None: ...
 
@@ -172,8 +173,7 @@ SETPOINTS: dict[str, Setpoint] = {
             EIGHT_PERIOD,
             _eight,
             _no_gust,
-            "one 6 s lap of a 1 m x 0.5 m lemniscate, with velocity and acceleration "
-            "feedforward",
+            "one 6 s lap of a 1 m x 0.5 m lemniscate, with velocity and acceleration feedforward",
         ),
         Setpoint(
             "gust",
@@ -317,7 +317,7 @@ def fly(
     w = np.zeros(13)
     work = [np.empty(16) for _ in range(5)]
     step = _plant_step()
-    n = int(round(sp.duration / TICK))
+    n = round(sp.duration / TICK)
     times, states, commands = [], [], []
     ise = sq = 0.0
     sq_xyz = np.zeros(3)
@@ -331,9 +331,7 @@ def fly(
         t = k * TICK
         dp, vel, accel = sp.reference(t)
         cmd = home + dp
-        out = controller.step(
-            x, cmd, velocity=vel, acceleration=accel, vehicle_acceleration=acc
-        )
+        out = controller.step(x, cmd, velocity=vel, acceleration=accel, vehicle_acceleration=acc)
         if not out.finite:
             status = "nonfinite_output"
             reason = f"{controller.name}'s control_t is not finite at t = {t:.3f} s"

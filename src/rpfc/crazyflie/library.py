@@ -168,7 +168,8 @@ def loop_designs(
     dts = (1.0 / POSITION_RATE, 1.0 / ATTITUDE_RATE)
     models = (translational_model(params, dts[0]), rotational_model(params, dts[1]))
     designs: list[LoopLaw[Any]] = []
-    for model, tuning, lim in zip(models, (translational, rotational), _limits(vehicle), strict=True):
+    tunings = (translational, rotational)
+    for model, tuning, lim in zip(models, tunings, _limits(vehicle), strict=True):
         if kind == "rpfc":
             designs.append(
                 design_rpfc(
@@ -334,4 +335,3 @@ class RpfcController(FirmwareController):
 
     def _call(self, tick: int) -> None:  # pragma: no cover - step() is overridden
         raise NotImplementedError
-
