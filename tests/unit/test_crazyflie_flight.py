@@ -138,8 +138,8 @@ def test_library_design_closed_loops_are_stable_with_unit_dc_gain(name):
         assert np.abs(np.linalg.eigvals(acl)).max() < 1.0
         dc = model.C @ np.linalg.solve(np.eye(6) - acl, model.B @ g.Kc)
         assert_allclose(dc, np.eye(3), atol=1e-9)
-    # the paper's coincidence times in samples of each loop's period
-    want = design_pfc(rotational_model(par, 0.002), (75, 100, 500), 0.05)
+    # the coincidence times (the paper's, slowed by 2) in samples of each loop's period
+    want = design_pfc(rotational_model(par, 0.002), (150, 200, 1000), 0.1)
     assert_allclose(d.rotational[0].Kx, want.Kx, rtol=1e-12)
 
 
