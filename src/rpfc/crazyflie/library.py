@@ -7,12 +7,14 @@ rate (100 Hz, ``dt = 0.01 s``), the rotational one with its inertia (the hover i
 preset's diagonal) at the attitude rate (500 Hz, ``dt = 0.002 s``).
 
 **Design** (:func:`rpfc.control.pfc.design_pfc`, :func:`rpfc.control.rpfc.design_rpfc`):
-the paper's tuning kept in *time* (:data:`TRANSLATIONAL`, :data:`ROTATIONAL`: coincidence
-points 0.8, 0.9, 1.5 s and T = 0.2 s for position; for attitude the paper's 0.15, 0.2,
-1.0 s and T = 0.05 s slowed by 2 for the rotors' lag, which the loop model lacks),
-converted to samples of each loop's own period by ``coincidence_times``; the paper's
-switching matrix S and sigma tuning (slowed alike for attitude), ``sigma_reference =
-"zero"`` as rpfc's scenarios. The double-integrator closed loop of PFC depends on the coincidence times and T
+the paper's tuning in *time*, slowed by 2 (:data:`TRANSLATIONAL`, :data:`ROTATIONAL`:
+the paper's coincidence points 0.8, 0.9, 1.5 s and T = 0.2 s for position, 0.15, 0.2,
+1.0 s and T = 0.05 s for attitude, sigma points and T_sigma alike, all times 2): the loop
+model lacks the rotors' lag (0.065-0.145 s), and the paper's attitude T tilts the 2.x
+variants past 60 deg in a 0.5 m step; the position loop is slowed with it to keep the
+paper's ratio 4 between the loops' T. The times become samples of each loop's own period
+by ``coincidence_times``; the paper's switching matrix S, ``sigma_reference = "zero"`` as
+rpfc's scenarios. The double-integrator closed loop of PFC depends on the coincidence times and T
 only, not on the mass or inertia that scale B, so the paper's times carry over.
 
 **Limits and anti-windup** (:func:`rpfc.control.kernel.gain_limit_into`, ``"applied"``
@@ -107,8 +109,9 @@ class LoopTuning:
     sigma_time_constant: float
 
 
-#: The paper's translational tuning (Table 2 at its 0.01 s period) in seconds.
-TRANSLATIONAL = LoopTuning((0.8, 0.9, 1.5), 0.2, (1.0, 1.1, 2.0), 0.5)
+#: The paper's translational tuning (Table 2 at its 0.01 s period) in seconds, slowed by 2
+#: as :data:`ROTATIONAL` (T = 0.4 s): the paper's ratio 4 of the loops' T kept.
+TRANSLATIONAL = LoopTuning((1.6, 1.8, 3.0), 0.4, (2.0, 2.2, 4.0), 1.0)
 #: The paper's rotational tuning (Table 3 at its 0.01 s period) in seconds, slowed by 2
 #: (T = 0.1 s): the loop model has no rotor lag, and these rotors lag by 0.065-0.145 s
 #: (``rotor_time_constant``); with the paper's T = 0.05 s the Crazyflie 2.x variants
