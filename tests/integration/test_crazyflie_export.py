@@ -119,7 +119,7 @@ print(json.dumps(out))
 """
 
 
-@pytest.mark.parametrize("kind", ["rpfc"])
+@pytest.mark.parametrize("kind", ["rpfc", "pfc"])
 def test_sil_app_flies_as_rpfc_own_flight(tmp_path, kind):
     root = firmware_checkout()
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))

@@ -74,13 +74,16 @@ def test_rpfc_runs_position_at_100_hz_and_attitude_at_500_hz(cf):
 
 
 @pytest.mark.parametrize("kind", ["rpfc", "pfc"])
-def test_rpfc_step_settles_on_the_target(cf, kind):
+def test_rpfc_step_approaches_the_target_without_overshoot(cf, kind):
     res = fly(RpfcController(cf, V, kind), V, "step", record=True)
     assert res.status == "ok"
-    final = res.states[-1]
-    assert final[0] == pytest.approx(STEP_SIZE, abs=0.02)
-    assert final[2] == pytest.approx(-HOVER_ALTITUDE, abs=0.01)
-    # a 0.5 m step of a 2x-damped loop costs between the ideal jump and a slow ramp
+    x = res.states[:, 0]
+    # the slowed paper tuning (T = 0.4 s, coincidence at 1.6-3.0 s): 90 % of the step in
+    # the 2.5 s after it, no overshoot, the altitude held
+    assert x[-1] > 0.9 * STEP_SIZE
+    assert x.max() < 1.02 * STEP_SIZE
+    assert np.abs(res.states[:, 2] + HOVER_ALTITUDE).max() < 0.01
+    # a 0.5 m step costs more than the ideal jump and less than a 2.5 s hold of the error
     assert 0.25 * 0.5 * 0.1 < res.ise < 0.25 * 2.5
 
 
