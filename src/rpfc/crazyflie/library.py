@@ -1,0 +1,344 @@
+"""RPFC and PFC for a Crazyflie, designed by the library from the preset, flown behind the
+same interface as the firmware's controllers.
+
+**Loop models** (:mod:`rpfc.quadrotor.models`, the paper's linearisation) from the preset:
+the translational double integrator with the preset's mass at the firmware's position
+rate (100 Hz, ``dt = 0.01 s``), the rotational one with its inertia (the hover inertia: the
+preset's diagonal) at the attitude rate (500 Hz, ``dt = 0.002 s``).
+
+**Design** (:func:`rpfc.control.pfc.design_pfc`, :func:`rpfc.control.rpfc.design_rpfc`):
+the paper's tuning in *time*, slowed by 2 (:data:`TRANSLATIONAL`, :data:`ROTATIONAL`:
+the paper's coincidence points 0.8, 0.9, 1.5 s and T = 0.2 s for position, 0.15, 0.2,
+1.0 s and T = 0.05 s for attitude, sigma points and T_sigma alike, all times 2): the loop
+model lacks the rotors' lag (0.065-0.145 s), and the paper's attitude T tilts the 2.x
+variants past 60 deg in a 0.5 m step; the position loop is slowed with it to keep the
+paper's ratio 4 between the loops' T. The times become samples of each loop's own period
+by ``coincidence_times``; the paper's switching matrix S, ``sigma_reference = "zero"`` as
+rpfc's scenarios. The double-integrator closed loop of PFC depends on the coincidence times and T
+only, not on the mass or inertia that scale B, so the paper's times carry over.
+
+**Limits and anti-windup** (:func:`rpfc.control.kernel.gain_limit_into`, ``"applied"``
+for RPFC: z is told the input really applied): horizontal force ``|f_x|, |f_y| <= 0.5 M g``
+(tilt below 26.6 deg at hover thrust), vertical ``f_z`` such that the thrust stays between
+0.3 M g and 80 % of the four motors' ``thrust_max``; roll and pitch torque at most
+``l thrust_max / 2`` (a quarter of a motor's thrust in differential), yaw torque at most a
+tenth of ``4 thrust_max THRUST2TORQUE`` (yaw has the least authority and the firmware's
+power distribution does not prioritise it).
+
+**Cascade**: f_u -> (Phi_c, Theta_c) and F_z by rpfc's attitude-command generator
+(:func:`rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76, 82-85; yaw command 0) ->
+attitude law -> body moment M (FRD). Output: ``control_t`` in force/torque mode,
+``thrustSi = F_z`` and the torque in FLU ``(M_x, -M_y, -M_z)``, then the firmware's
+power distribution, as for the firmware's own Lee and Brescianini controllers.
+
+**Rates**: the position law runs on the ticks where ``RATE_DO_EXECUTE(100, tick)``
+(tick a multiple of 10), the attitude law where ``RATE_DO_EXECUTE(500, tick)`` (even
+ticks); ``control_t`` is held between. Each law's carried state is reset at the state of
+its first run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rpfc.control.hypersurface import paper_switching_matrix
+from rpfc.control.kernel import (
+    GainPack,
+    LimitPack,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_pack,
+    limit_pack,
+)
+from rpfc.control.law import LoopLaw
+from rpfc.control.pfc import design_pfc
+from rpfc.control.rpfc import design_rpfc
+from rpfc.crazyflie.adapters import DEFAULT_BATTERY_VOLTAGE, FirmwareController, FirmwareOutput
+from rpfc.crazyflie.vehicles import CrazyflieVehicle
+from rpfc.errors import ControllerStateError, ScenarioError
+from rpfc.quadrotor.cascade import attitude_command_into
+from rpfc.quadrotor.dynamics import controller_states_into
+from rpfc.quadrotor.models import rotational_model, translational_model
+from rpfc.quadrotor.params import P_G, P_M, QuadrotorParams
+
+__all__ = [
+    "ATTITUDE_RATE",
+    "POSITION_RATE",
+    "ROTATIONAL",
+    "TRANSLATIONAL",
+    "CrazyflieDesign",
+    "LoopTuning",
+    "RpfcController",
+    "crazyflie_design",
+    "loop_designs",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Hz: the firmware's position and attitude rates (``RATE_100_HZ``, ``RATE_500_HZ``).
+POSITION_RATE, ATTITUDE_RATE = 100, 500
+#: Hz: the stabilizer's rate (``RATE_MAIN_LOOP``).
+MAIN_RATE = 1000
+
+
+@dataclass(frozen=True)
+class LoopTuning:
+    """One loop's tuning in seconds (the paper's Tables 2-3 in time).
+
+    Attributes
+    ----------
+    coincidence_times : tuple of 3 float
+        s.
+    time_constant : float
+        T, s.
+    sigma_coincidence_times : tuple of 3 float
+        s (RPFC).
+    sigma_time_constant : float
+        T_sigma, s (RPFC).
+    """
+
+    coincidence_times: tuple[float, float, float]
+    time_constant: float
+    sigma_coincidence_times: tuple[float, float, float]
+    sigma_time_constant: float
+
+
+#: The paper's translational tuning (Table 2 at its 0.01 s period) in seconds, slowed by 2
+#: as :data:`ROTATIONAL` (T = 0.4 s): the paper's ratio 4 of the loops' T kept.
+TRANSLATIONAL = LoopTuning((1.6, 1.8, 3.0), 0.4, (2.0, 2.2, 4.0), 1.0)
+#: The paper's rotational tuning (Table 3 at its 0.01 s period) in seconds, slowed by 2
+#: (T = 0.1 s): the loop model has no rotor lag, and these rotors lag by 0.065-0.145 s
+#: (``rotor_time_constant``); with the paper's T = 0.05 s the Crazyflie 2.x variants
+#: (0.13-0.145 s) tilt past 60 deg in the 0.5 m step.
+ROTATIONAL = LoopTuning((0.3, 0.4, 2.0), 0.1, (0.3, 0.4, 2.0), 0.4)
+
+
+@dataclass(frozen=True)
+class CrazyflieDesign:
+    """The two loops' designs for one Crazyflie, as the gain form takes them.
+
+    Attributes
+    ----------
+    kind : str
+        ``"rpfc"`` or ``"pfc"``.
+    translational, rotational : (GainPack, LimitPack)
+    translational_dt, rotational_dt : float
+        s.
+    mass, gravity : float
+        kg, m/s^2 (the attitude-command generator's weight).
+    """
+
+    kind: str
+    translational: tuple[GainPack, LimitPack]
+    rotational: tuple[GainPack, LimitPack]
+    translational_dt: float
+    rotational_dt: float
+    mass: float
+    gravity: float
+
+
+def _limits(vehicle: CrazyflieVehicle) -> tuple[tuple[Any, Any], tuple[Any, Any]]:
+    w = vehicle.mass * vehicle.gravity
+    top = 4.0 * vehicle.thrust_max
+    horizontal = 0.5 * w
+    # f_z = f_u,z - M g (NED, thrust up is negative): 0.3 M g <= -f_z <= 0.8 top
+    trans = ((-horizontal, -horizontal, w - 0.8 * top), (horizontal, horizontal, 0.7 * w))
+    roll = 0.5 * vehicle.moment_arm * vehicle.thrust_max
+    yaw = 0.1 * top * vehicle.thrust_to_torque
+    rot = ((-roll, -roll, -yaw), (roll, roll, yaw))
+    return trans, rot
+
+
+def loop_designs(
+    vehicle: CrazyflieVehicle,
+    kind: str = "rpfc",
+    translational: LoopTuning = TRANSLATIONAL,
+    rotational: LoopTuning = ROTATIONAL,
+) -> tuple[LoopLaw[Any], LoopLaw[Any]]:
+    """The translational and rotational designs of ``kind`` (``"rpfc"`` or ``"pfc"``) for
+    ``vehicle`` (module docstring); the C export of the Crazyflie app exports these.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown ``kind``.
+    """
+    if kind not in ("rpfc", "pfc"):
+        raise ScenarioError(f"kind must be 'rpfc' or 'pfc', got {kind!r}")
+    params = QuadrotorParams(mass=vehicle.mass, inertia=vehicle.inertia, gravity=vehicle.gravity)
+    dts = (1.0 / POSITION_RATE, 1.0 / ATTITUDE_RATE)
+    models = (translational_model(params, dts[0]), rotational_model(params, dts[1]))
+    designs: list[LoopLaw[Any]] = []
+    tunings = (translational, rotational)
+    for model, tuning, lim in zip(models, tunings, _limits(vehicle), strict=True):
+        if kind == "rpfc":
+            designs.append(
+                design_rpfc(
+                    model,
+                    time_constant=tuning.time_constant,
+                    switching_matrix=paper_switching_matrix(),
+                    sigma_time_constant=tuning.sigma_time_constant,
+                    sigma_reference="zero",
+                    coincidence_times=tuning.coincidence_times,
+                    sigma_coincidence_times=tuning.sigma_coincidence_times,
+                    input_limits=lim,
+                    anti_windup="applied",
+                )
+            )
+        else:
+            designs.append(
+                design_pfc(
+                    model,
+                    time_constant=tuning.time_constant,
+                    coincidence_times=tuning.coincidence_times,
+                    input_limits=lim,
+                )
+            )
+    return designs[0], designs[1]
+
+
+def crazyflie_design(
+    vehicle: CrazyflieVehicle,
+    kind: str = "rpfc",
+    translational: LoopTuning = TRANSLATIONAL,
+    rotational: LoopTuning = ROTATIONAL,
+) -> CrazyflieDesign:
+    """The gain form of :func:`loop_designs` (module docstring).
+
+    Raises
+    ------
+    ScenarioError
+        Unknown ``kind``.
+
+    Examples
+    --------
+    >>> from rpfc.crazyflie.vehicles import vehicle
+    >>> d = crazyflie_design(vehicle("cf21B_500"))
+    >>> d.translational_dt, d.rotational_dt, d.translational[0].is_rpfc
+    (0.01, 0.002, True)
+    """
+    t, r = loop_designs(vehicle, kind, translational, rotational)
+    return CrazyflieDesign(
+        kind,
+        (gain_pack(t), limit_pack(t)),
+        (gain_pack(r), limit_pack(r)),
+        t.model.dt,
+        r.model.dt,
+        vehicle.mass,
+        vehicle.gravity,
+    )
+
+
+class _Loop:
+    """The carried state of one loop's gain law."""
+
+    def __init__(self, packs: tuple[GainPack, LimitPack]) -> None:
+        self.g, self.lim = packs
+        m = self.g.Kx.shape[0]
+        self.sigma, self.sx, self.q, self.comp = (np.zeros(m) for _ in range(4))
+        self.hold, self.u_prev = np.zeros(m), np.zeros(m)
+        self.u0, self.u1, self.u = (np.zeros(m) for _ in range(3))
+        self.started = False
+
+    def step(self, x: FloatArray, yc: FloatArray) -> FloatArray:
+        g, lim = self.g, self.lim
+        if not self.started:
+            gain_law_reset(g.S, x, self.sigma, self.sx, self.q, self.comp)
+            self.hold[:] = 0.0
+        gain_law_into(
+            g.is_rpfc, g.Kx, g.Kc, g.S, g.Ksigma, g.SAmI, g.SB,
+            self.sigma, self.sx, self.q, self.comp, self.hold,
+            x, yc, self.u0, self.u1, self.u,
+        )  # fmt: skip
+        gain_limit_into(
+            lim.mode, lim.lower, lim.upper, lim.rate_dt, self.started,
+            self.u_prev, g.SB, self.u, self.q, self.hold,
+        )  # fmt: skip
+        self.started = True
+        return self.u
+
+
+class RpfcController(FirmwareController):
+    """rpfc's RPFC or PFC cascade as a Crazyflie controller (module docstring): the
+    firmware's power distribution and motors after it, as for the firmware's controllers.
+
+    Parameters
+    ----------
+    module : module
+        The ``cffirmware`` extension (its power distribution).
+    vehicle : CrazyflieVehicle
+    kind : str
+        ``"rpfc"`` or ``"pfc"``.
+    design : CrazyflieDesign, optional
+        Default :func:`crazyflie_design` of ``vehicle`` and ``kind``.
+    battery_voltage : float
+        V.
+    """
+
+    def __init__(
+        self,
+        module: ModuleType,
+        vehicle: CrazyflieVehicle,
+        kind: str = "rpfc",
+        design: CrazyflieDesign | None = None,
+        battery_voltage: float = DEFAULT_BATTERY_VOLTAGE,
+    ) -> None:
+        super().__init__(module, vehicle, battery_voltage)
+        self.design = crazyflie_design(vehicle, kind) if design is None else design
+        self.name = self.design.kind  # type: ignore[misc]
+        self._p = np.zeros(9)
+        self._p[P_M], self._p[P_G] = self.design.mass, self.design.gravity
+
+    def _init(self) -> None:
+        self._trans = _Loop(self.design.translational)
+        self._rot = _Loop(self.design.rotational)
+        self._xt, self._xr = np.zeros(6), np.zeros(6)
+        self._eta_c = np.zeros(6)  # [eta_c; 0]: the rotational law's command
+        self._yc = np.zeros(3)
+        self._fz = self.design.mass * self.design.gravity
+        c = self._control
+        c.controlMode = self.cf.controlModeForceTorque
+
+    def step(
+        self,
+        x: ArrayLike,
+        position_command: ArrayLike,
+        *,
+        yaw: float = 0.0,
+        velocity: ArrayLike | None = None,
+        acceleration: ArrayLike | None = None,
+        vehicle_acceleration: ArrayLike | None = None,
+    ) -> FirmwareOutput:
+        """One stabilizer tick (the signature of
+        :meth:`~rpfc.crazyflie.adapters.FirmwareController.step`; the feedforward and the
+        accelerometer are not used by this cascade, the yaw command must be 0)."""
+        if self._tick == 0:
+            raise ControllerStateError(
+                f"{type(self).__name__}.step called before reset(); call reset() first"
+            )
+        if yaw != 0.0:
+            raise ScenarioError(f"rpfc's Crazyflie cascade flies yaw 0 only, got yaw {yaw!r}")
+        s = np.asarray(x, dtype=float)
+        tick = self._tick
+        self._tick += 1
+        if tick % (MAIN_RATE // ATTITUDE_RATE) == 0:
+            controller_states_into(s, self._xt, self._xr)
+            if tick % (MAIN_RATE // POSITION_RATE) == 0:
+                self._yc[:] = np.asarray(position_command, dtype=float)
+                f_u = self._trans.step(self._xt, self._yc)
+                self._fz = attitude_command_into(f_u, self._p, self._eta_c)
+            moment = self._rot.step(self._xr, self._eta_c[0:3])
+            c = self._control
+            c.controlMode = self.cf.controlModeForceTorque
+            c.thrustSi = self._fz
+            c.torqueX, c.torqueY, c.torqueZ = (moment[0], -moment[1], -moment[2])
+        return self._power()
+
+    def _call(self, tick: int) -> None:  # pragma: no cover - step() is overridden
+        raise NotImplementedError
