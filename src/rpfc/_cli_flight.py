@@ -172,7 +172,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     for name, path in rep.files.items():
         shown = escape(str(path))
         con.print(f"  wrote {shown}" if name != "report" else f"  [bold]report: {shown}[/]")
-    page = _reproduction_page(rep, Path(args.out))
+    from rpfc.report.reproduction_page import write_reproduction_page
+
+    page = write_reproduction_page(rep, Path(args.out))
     con.print(f"  [bold]interactive report: {escape(str(page))}[/] (flights in flights/)")
     if args.json:
         write_json(args.json, rep.runs_json())
@@ -347,50 +349,6 @@ def _note_compiling(con: Console, module: str, label: str = "flight kernels") ->
     if note is not None:
         con.print(f"  {escape(note)}")
     return note is not None
-
-
-def _reproduction_page(rep: Any, out: Path) -> Path:
-    """Save the six flights under ``out/flights/`` and write ``out/interactive.html``."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    from rpfc.report.pages import FLIGHTS_DIR, save_flight_files, write_flights_page
-    from rpfc.report.paper import ERRATA
-    from rpfc.report.reproduce import PAPER_RUNS
-    from rpfc.report.settings import paper_settings
-    from rpfc.report.tables import table_html
-
-    links: list[tuple[str, Any]] = [(f"{k}: {p.name}", p) for k, p in rep.files.items()]
-    runs = [key for key in PAPER_RUNS if key in rep.results]
-    flights = {f"{c.upper()}, Condition {n}": rep.results[(c, n)] for c, n in runs}
-    # two threads: one compresses (zlib lets go of the GIL) while the other formats text
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        saved = pool.map(
-            lambda run: save_flight_files(
-                rep.results[run], out / FLIGHTS_DIR, f"{run[0]}-condition{run[1]}", ".csv.gz"
-            ),
-            runs,
-        )
-        for files in saved:  # in the runs' order
-            links += files
-    return write_flights_page(
-        flights,
-        out / "interactive.html",
-        title="rpfc — the paper's six flights, interactive (Masuda & Uchiyama 2025)",
-        notes=[
-            f"{rep.passed} of {len(rep.cells)} cells meet their fidelity target; the static "
-            "report with Figures 5-8 is report.html beside this page."
-        ],
-        tables=[
-            ("Table 5: ISE, paper vs rpfc", table_html(rep.cells, 5)),
-            (
-                "Table 6: MSV of the rotor speeds, (rad/s)^2, paper vs rpfc",
-                table_html(rep.cells, 6),
-            ),
-        ],
-        errata=ERRATA,
-        data_files=links,
-        settings=paper_settings(", ".join(sorted({r.engine for r in rep.results.values()}))),
-    )
 
 
 class _RunVariantNames:
