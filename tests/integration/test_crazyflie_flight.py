@@ -26,7 +26,10 @@ from rpfc.crazyflie.vehicles import vehicle
 
 pytestmark = pytest.mark.integration
 
-V = vehicle("cf21B_500")
+# The vehicle of the firmware's default configuration, as in test_crazyflie_adapters: a
+# process holds one firmware build (its C state is global), and the test run's modules
+# share the one of that configuration; cf21B_500 flies in a process of its own below.
+V = vehicle("cf2x_P250")
 HOME = [0.0, 0.0, -HOVER_ALTITUDE]
 
 
