@@ -45,7 +45,7 @@ from rpfc.crazyflie.dynamics import (
 )
 from rpfc.crazyflie.vehicles import CrazyflieVehicle
 from rpfc.errors import ScenarioError
-from rpfc.quadrotor.integrators import RK4_STAGES, rk4_combine_into, stage_into
+from rpfc.quadrotor.integrators import rk4_step_into
 from rpfc.sim.criteria import CriteriaSpec, verdict
 
 __all__ = [
@@ -186,35 +186,21 @@ SETPOINTS: dict[str, Setpoint] = {
 }
 
 
-def _rk4_tick(
-    x: FloatArray,
-    w: FloatArray,
-    p: FloatArray,
-    dt: float,
-    k1: FloatArray,
-    k2: FloatArray,
-    k3: FloatArray,
-    k4: FloatArray,
-    tmp: FloatArray,
-) -> None:
-    """One RK4 step of the Crazyflie plant in place (the stages of
-    :data:`~rpfc.quadrotor.integrators.RK4_STAGES`), ``w`` held."""
-    crazyflie_derivative_into(x, w, p, k1)
-    stage_into(x, RK4_STAGES[0] * dt, k1, tmp)
-    crazyflie_derivative_into(tmp, w, p, k2)
-    stage_into(x, RK4_STAGES[1] * dt, k2, tmp)
-    crazyflie_derivative_into(tmp, w, p, k3)
-    stage_into(x, RK4_STAGES[2] * dt, k3, tmp)
-    crazyflie_derivative_into(tmp, w, p, k4)
-    rk4_combine_into(x, dt, k1, k2, k3, k4)
-
-
 _COMPILED: list[Any] = []
 
 
 def _plant_step() -> Any:
+    """One RK4 step of the Crazyflie plant in place: the one RK4 step of the package
+    (:func:`~rpfc.quadrotor.integrators.rk4_step_into`, its stage order) with the
+    Crazyflie's derivative in place of the paper plant's."""
     if not _COMPILED:
-        _COMPILED.append(_jit.njit(_rk4_tick) if _jit.available() else _rk4_tick)
+        if _jit.available():  # the constant is the compiled helper, inlined as any other
+            swap = {"quadrotor_derivative_into": _jit.jitted(crazyflie_derivative_into)}
+            step = _jit.njit(rk4_step_into, variant="crazyflie", constants=swap)
+        else:  # pragma: no cover - without numba
+            swap = {"quadrotor_derivative_into": crazyflie_derivative_into}
+            step = _jit.with_globals(rk4_step_into, swap)
+        _COMPILED.append(step)
     return _COMPILED[0]
 
 
