@@ -166,8 +166,8 @@ def _cases() -> list[tuple[str, str, dict[str, Any], Any]]:
                 ctx = {f"{section}.kind": kind, **ctx}
                 out.append((f"{dotted}[{kind}]", dotted, ctx, value))
     for loop, tight in (("translational", TIGHT_T), ("rotational", TIGHT_R)):
-        settings = getattr(base.controller, loop)
         for kind, keys in LOOP_KEYS_BY_KIND.items():
+            settings = getattr(base.controller, loop).as_kind(kind, loop)  # the kind's preset
             for name in keys:
                 dotted = f"controller.{loop}.{name}"
                 if dotted in NOT_FLOWN:

@@ -97,13 +97,16 @@ def test_mp4_replay_is_an_mp4_of_the_frames(tmp_path, flight):
 # ----------------------------------------------------------------------------- settings
 
 
-def test_every_loop_key_is_classified_by_some_kind():
-    from rpfc.sim.loops import LoopSettings
+def test_the_report_shows_the_keys_of_each_kinds_class():
+    from rpfc.sim.loops import LOOP_SPECS
 
-    fields = {f for f in LoopSettings.__dataclass_fields__ if f != "kind"}
-    classified = set().union(*LOOP_KEYS_BY_KIND.values())
-    assert fields - classified == set()
     assert set(LOOP_KEYS_BY_KIND) == set(rpfc.sim.scenario.CONTROLLER_KINDS)
+    for kind, cls in LOOP_SPECS.items():
+        fields = {f for f in cls.__dataclass_fields__ if f != "kind"}
+        assert set(LOOP_KEYS_BY_KIND[kind]) == fields, kind
+        s = rpfc.paper_scenario("rpfc", 1).replace(controller=rpfc.sim.ControllerSpec(kind=kind))
+        shown = applicable_settings(s.to_dict())["controller"]["translational"]
+        assert set(shown) == {"kind", *fields} - {"input_limits", "input_bound"}, kind
 
 
 def test_rpfc_settings_leave_out_baseline_keys_and_name_the_loop_kind():

@@ -265,13 +265,15 @@ def test_preset_names():
 
 def test_translational_bound_is_half_the_weight_of_the_vehicle():
     g = 9.80665
-    loop = LoopSettings.paper_translational()
+    loop = LoopSettings.paper_translational("pid")
     assert loop.input_bound is None
     assert loop.bound(0.5 * g) == 0.5 * 0.5 * g  # the former constant, bit for bit
-    assert LoopSettings.paper_rotational().bound(None) == math.inf
+    assert LoopSettings.paper_rotational("mpc").bound(None) == math.inf
     model = translational_model(QuadrotorParams(), 0.01)
     with pytest.raises(ScenarioError, match="weight"):
-        dataclasses.replace(loop, kind="pid").design(model, "pid", "translational")
+        LoopSettings.paper_translational().as_kind("pid", "translational").design(
+            model, "pid", "translational"
+        )
 
 
 def test_varying_the_mass_scales_the_bound():

@@ -1,13 +1,13 @@
 """The settings a report shows: only the keys that apply to the flight, each with its unit.
 
-A scenario holds every key of every controller kind (an RPFC scenario still carries the
-MPC horizon and the ISMC switching gain) and every optional section (wind, sensors,
-limits). The report lists what was *used*: per loop, the keys its controller kind reads
-(:data:`rpfc.sim.loops.LOOP_KEYS_BY_KIND`, the keys :meth:`rpfc.sim.loops.LoopSettings.design`
-passes on), the loop's kind resolved (never blank), the command and disturbance keys of
-their kinds (the components' ``keys``, :mod:`rpfc.sim.commands`,
-:mod:`rpfc.sim.disturbances`), and the optional sections only where they differ from their
-defaults. Which keys belong to which kind is declared there, once. Units come from the
+A scenario holds every optional section (wind, sensors, limits), and a settings mapping
+given by hand may hold keys of other kinds. The report lists what was *used*: per loop,
+the keys its controller kind reads (:data:`rpfc.sim.loops.LOOP_KEYS_BY_KIND`, the fields
+of the kind's class in :mod:`rpfc.sim.loop_kinds`), the loop's kind resolved (never
+blank), the command and disturbance keys of their kinds (the components' ``keys``,
+:mod:`rpfc.sim.commands`, :mod:`rpfc.sim.disturbances`), and the optional sections only
+where they differ from their defaults. Which keys belong to which kind is declared there,
+once. Units come from the
 scenario's JSON Schema (the declarations), never from a second table.
 """
 

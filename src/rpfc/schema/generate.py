@@ -1,15 +1,17 @@
 """JSON Schema (draft 2020-12) of each file kind, generated from its declaration.
 
 Two touches on pydantic's output: a non-finite default (``inf``, which JSON cannot hold)
-becomes ``"x-default": "inf"``, and the scenario's two controller loops get their own
-definitions whose defaults are the loop's preset (Tables 2 and 3) and whose keys are all
-optional (a loop table overrides its preset key by key).
+becomes ``"x-default": "inf"``, and the scenario's two controller loops get one
+definition per (loop, controller kind) whose defaults are the loop's preset (Tables 2 and
+3) and whose keys are all optional (a loop table overrides its preset key by key), chosen
+by a rule per ``[controller] kind``.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import sys
 from dataclasses import asdict
 from typing import Any
 
@@ -17,7 +19,13 @@ import pydantic
 from pydantic.json_schema import GenerateJsonSchema
 
 from rpfc.schema.campaign import parameter_keys
-from rpfc.sim.loops import LoopSettings
+from rpfc.sim.loop_kinds import (
+    ALL_LOOP_KEYS,
+    LOOP_KEYS_BY_KIND,
+    LOOP_PRESETS,
+    LOOP_SPECS,
+    preset_table,
+)
 
 __all__ = ["schema_of"]
 
@@ -43,33 +51,96 @@ def _plain(v: Any) -> Any:
     return v
 
 
+_TABLES = {"translational": "Table 2", "rotational": "Table 3"}
+
+
+def _loop_definition(
+    defs: dict[str, Any], loop: str, kind: str, cls: Any, reads: tuple[str, ...]
+) -> dict[str, Any]:
+    """``[controller.<loop>]`` of one kind: its keys with the loop's preset as defaults
+    (all optional: a loop table overrides its preset key by key); another kind's key is
+    accepted at the preset's value only (``const``, marked ``x-unread``)."""
+    d = copy.deepcopy(defs[cls.__name__])
+    d.pop("required", None)
+    d["title"] = f"{loop.capitalize()}{cls.__name__}"
+    d["x-kind"] = kind
+    d["description"] = (
+        f"[controller.{loop}] of kind {kind} (the loop's own kind, else the [controller] "
+        f"kind): keys omitted keep the preset ({_TABLES[loop]} and the baselines' settings)"
+    )
+    for name, value in preset_table(kind, loop).items():
+        prop = d["properties"][name]
+        prop.pop("default", None)
+        prop.pop("x-default", None)
+        if value is None and name == "input_bound":
+            prop["x-default"] = "input_weight_fraction * M g"
+        elif isinstance(value, float) and not math.isfinite(value):
+            prop["x-default"] = repr(value)
+        else:
+            prop["default"] = _plain(value)
+    for name in ALL_LOOP_KEYS:
+        if name not in reads:
+            value = LOOP_PRESETS[loop][name]
+            only: dict[str, Any] = {"const": _plain(value)}
+            if isinstance(value, float) and math.isinf(value):  # JSON has no inf: above max
+                only = {"type": "number", "exclusiveMinimum": sys.float_info.max}
+                only["x-const"] = repr(value)
+            d["properties"][name] = {
+                **only,
+                "description": f"not read by kind {kind!r}: only the preset's value",
+                "x-unread": True,
+            }
+    return d
+
+
 def _loops(schema: dict[str, Any]) -> None:
+    """The two loops: one definition per (loop, kind), and on ``[controller]`` one rule
+    per controller kind: a loop table without its own ``kind`` is that kind's table."""
     defs = schema["$defs"]
-    generic = defs.pop("LoopSettings")
-    ctl = defs["ControllerSpec"]["properties"]
-    for loop, preset, title in (
-        ("translational", LoopSettings.paper_translational(), "TranslationalLoop"),
-        ("rotational", LoopSettings.paper_rotational(), "RotationalLoop"),
-    ):
-        d = copy.deepcopy(generic)
-        d.pop("required", None)
-        d["title"] = title
-        d["description"] = (
-            f"[controller.{loop}]: the {loop} loop; keys omitted keep the "
-            f"preset ({'Table 2' if loop == 'translational' else 'Table 3'})"
+    ctl = defs["ControllerSpec"]
+    refs: dict[str, dict[str, str]] = {}
+    for loop in _TABLES:
+        refs[loop] = {}
+        for kind, cls in LOOP_SPECS.items():
+            d = _loop_definition(defs, loop, kind, cls, LOOP_KEYS_BY_KIND[kind])
+            defs[d["title"]] = d
+            refs[loop][kind] = f"#/$defs/{d['title']}"
+        each = "; ".join(
+            f"`{kind}`: {', '.join(f'`{k}`' for k in keys)}"
+            for kind, keys in LOOP_KEYS_BY_KIND.items()
         )
-        for name, value in asdict(preset).items():
-            prop = d["properties"][name]
-            prop.pop("default", None)
-            prop.pop("x-default", None)
-            if value is None and name == "input_bound":
-                prop["x-default"] = "input_weight_fraction * M g"
-            elif isinstance(value, float) and not math.isfinite(value):
-                prop["x-default"] = repr(value)
-            else:
-                prop["default"] = _plain(value)
-        defs[title] = d
-        ctl[loop] = {"$ref": f"#/$defs/{title}"}
+        ctl["properties"][loop] = {
+            "title": loop.capitalize(),
+            "description": (
+                f"[controller.{loop}]: one table per kind (the loop's `kind`, else the "
+                f"[controller] `kind`), over the loop's preset ({_TABLES[loop]}). The keys "
+                f"each kind reads: {each}. A key its kind does not read is refused unless "
+                "left at the preset's value."
+            ),
+            "anyOf": [{"$ref": ref} for ref in refs[loop].values()],
+            "x-keys-by-kind": {k: list(v) for k, v in LOOP_KEYS_BY_KIND.items()},
+        }
+    for cls in LOOP_SPECS.values():
+        defs.pop(cls.__name__)
+    rules = []
+    default = ctl["properties"]["kind"].get("default")
+    for kind in LOOP_SPECS:
+        condition: dict[str, Any] = {"properties": {"kind": {"const": kind}}}
+        if kind != default:  # without kind: the default kind
+            condition["required"] = ["kind"]
+        others = [k for k in LOOP_SPECS if k != kind]
+        named = {"required": ["kind"], "properties": {"kind": {"enum": others}}}
+        rules.append(
+            {
+                "if": condition,
+                "then": {
+                    "properties": {
+                        loop: {"anyOf": [{"$ref": refs[loop][kind]}, named]} for loop in _TABLES
+                    }
+                },
+            }
+        )
+    ctl["allOf"] = rules
 
 
 def _kinds(schema: dict[str, Any]) -> None:

@@ -107,6 +107,8 @@ def _meaning(node: dict[str, Any]) -> str:
 
 
 def _label(variant: dict[str, Any]) -> str:
+    if "x-kind" in variant:
+        return f"kind = {json.dumps(variant['x-kind'])}"
     for key, prop in variant.get("properties", {}).items():
         if "const" in prop:
             return f"{key} = {json.dumps(prop['const'])}"
@@ -136,7 +138,10 @@ def _tables(
         items = target.get("items", {})
         if target.get("type") == "array" and "$ref" in items:
             subs.append((child, items, "", True))
-        for option in target.get("oneOf", []):
+        variants = target.get("oneOf", [])
+        if "x-keys-by-kind" in target:  # a loop: one table per kind (anyOf)
+            variants = variants or target.get("anyOf", [])
+        for option in variants:
             if "$ref" in option:
                 variant = _resolve(option, defs)
                 subs.append((child, variant, _label(variant), False))

@@ -1,335 +1,71 @@
 """Declarations of the controller sections: ``[controller]`` and its two loops'
-``[controller.translational]`` / ``[controller.rotational]`` (Tables 2-3)."""
+``[controller.translational]`` / ``[controller.rotational]`` (Tables 2-3).
+
+Each loop is declared per controller kind (:mod:`rpfc.sim.loop_kinds`): a loop table is
+validated as the class of its kind (the loop's own ``kind``, else the ``[controller]
+kind``) over the loop's preset, and a key that kind does not read is refused, naming the
+key and the kind, unless it is at the preset's value (the same flight as the key left
+out: a file written when every loop held every key still reads). A loop object of another
+kind (``dataclasses.replace(controller, kind=...)``, a campaign's ``controller.kind``)
+becomes the new kind's loop, keeping the keys both kinds read
+(:meth:`~rpfc.sim.loop_kinds.LoopSettings.as_kind`).
+"""
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Annotated, Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Annotated, Any, Union
 
-import numpy as np
-from pydantic import BeforeValidator, ValidatorFunctionWrapHandler, WrapValidator
+from pydantic import (
+    Discriminator,
+    Field,
+    Tag,
+    ValidationInfo,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+)
+from pydantic_core import PydanticCustomError
 
-from rpfc.control import keys
-from rpfc.control.keys import AntiWindup, SamplePoints, SigmaReference, TimeConstant
 from rpfc.control.law import LoopDesign, LoopLaw
-from rpfc.control.pfc import PFCDesign, design_pfc
-from rpfc.control.rpfc import RPFCDesign, design_rpfc
-from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
-from rpfc.fields import Integer, Matrix3x6, Number, OneOf, declared, key, length_check
+from rpfc.control.pfc import PFCDesign
+from rpfc.control.rpfc import RPFCDesign
+from rpfc.errors import ScenarioError
+from rpfc.fields import OneOf, declared, key
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
-
-__all__ = ["LOOP_KEYS_BY_KIND", "ControllerSpec", "LoopSettings", "UserLoop"]
-
-#: The paper's baselines bound each translational input to this fraction of the weight.
-WEIGHT_FRACTION = 0.5
-
-_PFC_KEYS = ("coincidence_points", "time_constant", "input_limits")
-_ISMC_KEYS = (
-    "coincidence_points",
-    "time_constant",
-    "switching_matrix",
-    "sigma_time_constant",
-    "reaching_rate",
-    "switching_gain",
+from rpfc.sim.loop_kinds import (
+    ALL_LOOP_KEYS,
+    LOOP_KEYS_BY_KIND,
+    LOOP_PRESETS,
+    LOOP_SPECS,
+    WEIGHT_FRACTION,
+    ISMCBLLoop,
+    ISMCLoop,
+    LoopSettings,
+    MPCLoop,
+    PFCLoop,
+    PIDLoop,
+    RPFCLoop,
+    not_read,
+    preset_table,
 )
-#: The ``[controller.<loop>]`` keys each controller kind reads (besides ``kind``): the
-#: keys :meth:`LoopSettings.design` passes on for that kind (the one home of this list;
-#: reports show these keys only).
-LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {
-    "pfc": _PFC_KEYS,
-    "rpfc": (
-        *_PFC_KEYS,
-        "switching_matrix",
-        "sigma_coincidence_points",
-        "sigma_time_constant",
-        "sigma_reference",
-        "anti_windup",
-    ),
-    "mpc": (
-        "coincidence_points",
-        "time_constant",
-        "horizon",
-        "input_weight",
-        "input_bound",
-        "input_weight_fraction",
-    ),
-    "pid": ("coincidence_points", "time_constant", "input_bound", "input_weight_fraction"),
-    "ismc": _ISMC_KEYS,
-    "ismc-bl": (*_ISMC_KEYS, "boundary_layer"),
-}
-if set(LOOP_KEYS_BY_KIND) != set(CONTROLLER_KINDS):  # pragma: no cover - a declaration error
-    raise ImportError("LOOP_KEYS_BY_KIND must list every controller kind")
+from rpfc.sim.sections import _same
 
-
-#: Three numbers, +-inf allowed (one bound per input channel).
-Bounds3 = Annotated[
-    tuple[Number, Number, Number],
-    BeforeValidator(length_check(3, "a list of 3 numbers")),
+__all__ = [
+    "LOOP_KEYS_BY_KIND",
+    "LOOP_PRESETS",
+    "LOOP_SPECS",
+    "WEIGHT_FRACTION",
+    "ControllerSpec",
+    "ISMCBLLoop",
+    "ISMCLoop",
+    "LoopSettings",
+    "MPCLoop",
+    "PFCLoop",
+    "PIDLoop",
+    "RPFCLoop",
+    "UserLoop",
 ]
-
-
-def _paper_s() -> tuple[tuple[float, ...], ...]:
-    from rpfc.control.hypersurface import paper_switching_matrix
-
-    return tuple(map(tuple, paper_switching_matrix().tolist()))
-
-
-@declared("loop", ScenarioError)
-class LoopSettings:
-    """Parameters of one loop's PFC/RPFC (Tables 2-3) and of the baselines.
-
-    Attributes
-    ----------
-    coincidence_points : tuple of int
-        Samples.
-    time_constant : float
-        T, s.
-    switching_matrix : tuple of tuples
-        S (3 x 6), RPFC only.
-    sigma_coincidence_points : tuple of int
-        RPFC only.
-    sigma_time_constant : float
-        T_sigma, s, RPFC only.
-    sigma_reference : str
-        "decay", "printed" or "zero" (fitted paper preset).
-    kind : str
-        This loop's controller ("" = the ``[controller] kind``).
-    horizon : int
-        MPC horizon N, steps.
-    input_bound : float or None
-        MPC and PID symmetric input bound |u_i| <= bound (inf: none), in the loop's input
-        units (N translational, N m rotational). None (translational loop only): the
-        weight fraction ``input_weight_fraction`` M g of the scenario's vehicle.
-    input_weight_fraction : float
-        The fraction of M g that ``input_bound = None`` means, 1.
-    input_weight : float
-        MPC R = input_weight I (0: tuned to the PFC speed, see :mod:`rpfc.baselines.mpc`).
-    switching_gain : float
-        ISMC eps, sigma units per s.
-    boundary_layer : float
-        ISMC "ismc-bl" phi, sigma units.
-    reaching_rate : float
-        ISMC q, 1/s (0: 1 / sigma_time_constant).
-    input_limits : tuple or None
-        PFC/RPFC ``[lower, upper]`` bounds of the loop's input per channel (N or N m;
-        docs/guide/saturation.md); None: unbounded (the paper).
-    anti_windup : str
-        RPFC anti-windup mode, one of ``ANTI_WINDUP_MODES`` ("none": the paper).
-
-    Examples
-    --------
-    The scenario's controller kind designs the loop unless the loop names its own:
-
-    >>> from dataclasses import replace
-    >>> from rpfc.quadrotor.models import translational_model
-    >>> from rpfc.quadrotor.params import QuadrotorParams
-    >>> loop = LoopSettings.paper_translational()
-    >>> model = translational_model(QuadrotorParams(), 0.01)
-    >>> d = loop.design(model, "rpfc", "translational")
-    >>> type(d).__name__, d.Ksigma.shape, d.pfc.coincidence_points
-    ('RPFCDesign', (3, 3), (80, 90, 150))
-    >>> weight = 0.5 * 9.80665  # M g, N
-    >>> type(replace(loop, kind="pid").design(model, "rpfc", "translational", weight)).__name__
-    'PIDDesign'
-    >>> LoopSettings((90, 80, 150), 0.2).design(model, "pfc", "translational")
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: controller.translational: coincidence_points must be strictly ...
-    >>> LoopSettings((80, 90, 150), -1.0)
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: loop.time_constant must be positive (s), got -1.0
-    >>> LoopSettings((80, 90, 150), True)
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.ScenarioError: loop.time_constant must be a number (s), got True
-    """
-
-    coincidence_points: SamplePoints = key(*keys.COINCIDENCE_POINTS)
-    time_constant: TimeConstant = key(*keys.TIME_CONSTANT)
-    switching_matrix: Matrix3x6 = key(*keys.SWITCHING_MATRIX, factory=_paper_s)
-    sigma_coincidence_points: SamplePoints = key(
-        *keys.SIGMA_COINCIDENCE_POINTS, default=(100, 110, 200)
-    )
-    sigma_time_constant: TimeConstant = key(*keys.SIGMA_TIME_CONSTANT, default=0.5)
-    sigma_reference: SigmaReference = key(*keys.SIGMA_REFERENCE, default="zero")
-    kind: Annotated[str, OneOf(("", *CONTROLLER_KINDS))] = key(
-        "this loop's controller; empty: the [controller] kind", default=""
-    )
-    horizon: Integer = key("MPC horizon N", "steps", default=20, ge=1)
-    input_bound: Number | None = key(
-        "MPC and PID bound |u_i| <= input_bound "
-        "(inf: none; translational loop: omitted means "
-        "input_weight_fraction M g)",
-        "N or N m",
-        default=math.inf,
-        ge=0,
-    )
-    input_weight_fraction: Number = key(
-        "the fraction of the weight M g that an omitted input_bound means",
-        "1",
-        default=WEIGHT_FRACTION,
-        gt=0,
-    )
-    input_weight: Number = key(
-        "MPC R = input_weight I (0: tuned to the PFC speed)", default=0.0, ge=0, allow_inf_nan=False
-    )
-    switching_gain: Number = key("ISMC switching gain eps", "sigma units per s", default=20.0, ge=0)
-    boundary_layer: Number = key(
-        "ISMC boundary layer phi (ismc-bl)", "sigma units", default=0.05, ge=0
-    )
-    reaching_rate: Number = key(
-        "ISMC reaching rate q (0: 1 / sigma_time_constant)", "1/s", default=0.0, ge=0
-    )
-
-    input_limits: tuple[Bounds3, Bounds3] | None = key(*keys.INPUT_LIMITS, default=None)
-    anti_windup: AntiWindup = key(*keys.ANTI_WINDUP, default="none")
-
-    @classmethod
-    def paper_translational(cls) -> LoopSettings:
-        """Table 2 (and the baselines' settings for this loop: |f_u,i| <= 0.5 M g of the
-        scenario's vehicle, which keeps the thrust pointing up, and eps = 2 for ISMC)."""
-        return cls(
-            (80, 90, 150),
-            0.2,
-            sigma_coincidence_points=(100, 110, 200),
-            sigma_time_constant=0.5,
-            input_bound=None,
-            switching_gain=2.0,
-        )
-
-    @classmethod
-    def paper_rotational(cls) -> LoopSettings:
-        """Table 3 (and the baselines' settings for this loop: ISMC eps = 100, so that
-        eps dt exceeds the paper's matched moment disturbance |S B d| = 0.875, and a
-        boundary layer of twice eps dt)."""
-        return cls(
-            (15, 20, 100),
-            0.05,
-            sigma_coincidence_points=(15, 20, 100),
-            sigma_time_constant=0.2,
-            switching_gain=100.0,
-            boundary_layer=2.0,
-        )
-
-    def bound(self, weight: float | None) -> float:
-        """The input bound of the MPC and PID baselines.
-
-        Parameters
-        ----------
-        weight : float or None
-            The vehicle's weight M g, N (for ``input_bound = None``).
-
-        Returns
-        -------
-        float
-            ``input_bound``, or (None) ``input_weight_fraction * weight``; N or N m.
-
-        Examples
-        --------
-        >>> LoopSettings.paper_translational().bound(0.5 * 9.80665) == 0.5 * 0.5 * 9.80665
-        True
-        """
-        if self.input_bound is None:
-            if weight is None:
-                raise ScenarioError(
-                    "input_bound is omitted (a fraction of the weight M g): "
-                    "design the loop with the vehicle's weight"
-                )
-            return self.input_weight_fraction * weight
-        return self.input_bound
-
-    def design(
-        self,
-        model: DiscreteModel,
-        kind: str,
-        loop: str,
-        weight: float | None = None,
-        limited: bool = False,
-    ) -> LoopDesign:
-        """Design this loop's controller on ``model``; errors name the loop.
-
-        Parameters
-        ----------
-        model : DiscreteModel
-            The loop's linear model (6 states, 3 inputs, the control period).
-        kind : str
-            The scenario's controller kind; this loop's own ``kind`` wins.
-        loop : str
-            "translational" or "rotational" (for the messages).
-        weight : float or None, optional
-            The vehicle's M g, N (for ``input_bound = None``).
-        limited : bool, optional
-            The cascade limits act (``[limits] max_tilt``), so a PFC/RPFC loop gets input
-            limits (unbounded ones if none are set) through which it sees the input the
-            cascade really applied.
-
-        Returns
-        -------
-        LoopDesign
-            A PFC, RPFC or baseline design.
-
-        Raises
-        ------
-        ScenarioError
-            The design fails, naming ``controller.<loop>``.
-        """
-        kind = self.kind or kind
-        bounds: tuple[tuple[float, float, float], tuple[float, float, float]] | None
-        bounds = self.input_limits
-        if bounds is None and limited:
-            bounds = ((-math.inf,) * 3, (math.inf,) * 3)
-        try:
-            if kind == "rpfc":
-                return design_rpfc(
-                    model,
-                    self.coincidence_points,
-                    self.time_constant,
-                    np.asarray(self.switching_matrix, dtype=float),
-                    self.sigma_coincidence_points,
-                    self.sigma_time_constant,
-                    self.sigma_reference,
-                    input_limits=bounds,
-                    anti_windup=self.anti_windup,
-                )
-            if kind == "pfc":
-                return design_pfc(
-                    model, self.coincidence_points, self.time_constant, input_limits=bounds
-                )
-            if self.input_limits is not None:
-                raise DesignError(
-                    f"input_limits is for PFC and RPFC loops; the {kind} baseline "
-                    "has its own input_bound"
-                )
-            pfc = design_pfc(model, self.coincidence_points, self.time_constant)
-            from rpfc import baselines
-
-            bound = self.bound(weight)
-            if kind == "mpc":
-                return baselines.design_mpc(
-                    model,
-                    self.horizon,
-                    R=self.input_weight if self.input_weight > 0 else None,
-                    u_min=-bound,
-                    u_max=bound,
-                    like=pfc,
-                )
-            if kind == "pid":
-                return baselines.design_pid(model, like=pfc, u_min=-bound, u_max=bound)
-            rate = self.reaching_rate if self.reaching_rate > 0 else 1 / self.sigma_time_constant
-            return baselines.design_ismc(
-                pfc,
-                np.asarray(self.switching_matrix, dtype=float),
-                rate,
-                self.switching_gain,
-                self.boundary_layer if kind == "ismc-bl" else None,
-            )
-        except DesignError as exc:
-            raise ScenarioError(f"controller.{loop}: {exc}") from exc
-        except ResourceBudgetError as exc:
-            raise ResourceBudgetError(f"controller.{loop}.{exc}") from exc
 
 
 @dataclass(frozen=True, eq=False)
@@ -407,28 +143,77 @@ class UserLoop:
         return self.law
 
 
-def _onto(preset: Any) -> Any:
-    """A loop table in a file overrides the loop's preset key by key; a user's
-    :class:`~rpfc.LoopLaw` object is held as a :class:`UserLoop`."""
+def _read(
+    table: dict[str, Any], kind: str, loop: str, handler: ValidatorFunctionWrapHandler
+) -> dict[str, Any]:
+    """``table`` without the keys ``kind`` does not read that are at the loop's preset;
+    another kind's key at another value is refused naming the key and the kind (after
+    its value has been validated by a kind that reads it: a wrong value is reported as
+    such first). Unknown keys are left to the validation."""
+    out: dict[str, Any] = {}
+    for name, value in table.items():
+        if name in LOOP_KEYS_BY_KIND[kind] or name not in ALL_LOOP_KEYS:
+            out[name] = value
+        elif not _same(value, LOOP_PRESETS[loop][name]):
+            taker = next(k for k, names in LOOP_KEYS_BY_KIND.items() if name in names)
+            handler({**preset_table(taker, loop), name: value, "kind": taker})
+            raise PydanticCustomError(
+                "kind_keys", "{message}", {"message": not_read(f"@.{name}", value, kind)}
+            )
+    return out
 
-    def merge(value: Any, handler: ValidatorFunctionWrapHandler) -> Any:
+
+def _loop_field(loop: str) -> Any:
+    """The validation of ``[controller.<loop>]``: the class of the loop's kind over the
+    loop's preset; a user's :class:`~rpfc.LoopLaw` object is held as a :class:`UserLoop`."""
+
+    def choose(value: Any, handler: ValidatorFunctionWrapHandler, info: ValidationInfo) -> Any:
         if isinstance(value, UserLoop):
             return value
-        if isinstance(value, dict):
-            return handler({**asdict(preset()), **value})
         if not isinstance(value, LoopSettings) and isinstance(value, LoopLaw):
             return UserLoop(value)
-        return handler(value)
+        controller = info.data.get("kind", "rpfc")  # absent if wrong: reported already
+        if isinstance(value, LoopSettings):
+            kind = value.kind or controller
+            if type(value) is LOOP_SPECS.get(kind):
+                return value
+            own = value.kind
+            table = {n: getattr(value, n) for n in value.keys if n in LOOP_KEYS_BY_KIND[kind]}
+        elif isinstance(value, dict):
+            own = value.get("kind", "")
+            kind = own or controller
+            if not isinstance(kind, str) or kind not in LOOP_SPECS:
+                kinds = ", ".join(map(repr, ("", *LOOP_SPECS)))
+                raise PydanticCustomError(
+                    "loop_kind",
+                    "{message}",
+                    {"message": f"@.kind must be one of {kinds}, got {kind!r}"},
+                )
+            table = _read(value, kind, loop, handler)
+        else:
+            raise PydanticCustomError(
+                "not_a_table", "{message}", {"message": f"[@] must be a table, got {value!r}"}
+            )
+        out = handler({**preset_table(kind, loop), **table, "kind": kind})
+        if not own:  # the loop follows the [controller] kind (validated with it as its tag)
+            object.__setattr__(out, "kind", "")
+        return out
 
-    return WrapValidator(merge)
+    return WrapValidator(choose)
 
+
+def _tag(value: Any) -> str:
+    return str(value.get("kind", "?")) if isinstance(value, dict) else str(value.kind)
+
+
+_UNION = Union[tuple(Annotated[c, Tag(k)] for k, c in LOOP_SPECS.items())]  # noqa: UP007
 
 if TYPE_CHECKING:
     TranslationalField = LoopSettings | UserLoop
     RotationalField = LoopSettings | UserLoop
 else:
-    TranslationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_translational)]
-    RotationalField = Annotated[LoopSettings, _onto(LoopSettings.paper_rotational)]
+    TranslationalField = Annotated[_UNION, Discriminator(_tag), _loop_field("translational")]
+    RotationalField = Annotated[_UNION, Discriminator(_tag), _loop_field("rotational")]
 
 
 @declared("controller", ScenarioError)
@@ -440,15 +225,24 @@ class ControllerSpec:
     kind : str
         The controller of both loops (a loop's own ``kind`` wins).
     translational, rotational : LoopSettings or UserLoop
-        Each loop's settings (default the paper's Tables 2 and 3), or a user's law.
+        Each loop's settings, of its kind's class (default the loop's preset: the paper's
+        Tables 2 and 3, the baselines' settings), or a user's law.
 
     Examples
     --------
-    The loops default to the paper's Tables 2 and 3:
+    The loops default to the paper's Tables 2 and 3, in the class of the kind:
 
     >>> c = ControllerSpec(kind="pfc")
     >>> c.translational.coincidence_points, c.rotational.time_constant
     ((80, 90, 150), 0.05)
+    >>> type(c.translational).__name__, c.translational.keys
+    ('PFCLoop', ('coincidence_points', 'time_constant', 'input_limits'))
+    >>> type(ControllerSpec(kind="pfc", rotational={"kind": "ismc"}).rotational).__name__
+    'ISMCLoop'
+    >>> ControllerSpec(kind="pfc", translational={"sigma_time_constant": 0.7})
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: controller.translational.sigma_time_constant = 0.7 is not read ...
     >>> ControllerSpec(kind="lqr")
     Traceback (most recent call last):
     ...
@@ -458,5 +252,5 @@ class ControllerSpec:
     kind: Annotated[str, OneOf(CONTROLLER_KINDS)] = key(
         "the controller of both loops (a loop's own kind wins)", default="rpfc"
     )
-    translational: TranslationalField = field(default_factory=LoopSettings.paper_translational)
-    rotational: RotationalField = field(default_factory=LoopSettings.paper_rotational)
+    translational: TranslationalField = Field(default_factory=dict, validate_default=True)
+    rotational: RotationalField = Field(default_factory=dict, validate_default=True)
