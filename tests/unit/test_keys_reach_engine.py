@@ -174,6 +174,8 @@ def _cases() -> list[tuple[str, str, dict[str, Any], Any]]:
                     continue
                 ctx: dict[str, Any] = {"controller.kind": kind}
                 for cname, cvalue in LOOP_CONTEXT.get(name, {}).items():
+                    if cname not in keys:  # a refinement of a key this kind does not read
+                        continue
                     ctx[f"controller.{loop}.{cname}"] = tight if cvalue == "tight" else cvalue
                 if name == "input_limits":
                     value: Any = tight

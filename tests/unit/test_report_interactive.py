@@ -102,7 +102,7 @@ def test_the_report_shows_the_keys_of_each_kinds_class():
 
     assert set(LOOP_KEYS_BY_KIND) == set(rpfc.sim.scenario.CONTROLLER_KINDS)
     for kind, cls in LOOP_SPECS.items():
-        fields = {f for f in cls.__dataclass_fields__ if f != "kind"}
+        fields = {f for f in cls.__pydantic_fields__ if f != "kind"}
         assert set(LOOP_KEYS_BY_KIND[kind]) == fields, kind
         s = rpfc.paper_scenario("rpfc", 1).replace(controller=rpfc.sim.ControllerSpec(kind=kind))
         shown = applicable_settings(s.to_dict())["controller"]["translational"]

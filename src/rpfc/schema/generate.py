@@ -64,6 +64,7 @@ def _loop_definition(
     d.pop("required", None)
     d["title"] = f"{loop.capitalize()}{cls.__name__}"
     d["x-kind"] = kind
+    d["properties"]["kind"]["enum"] = ["", kind]  # another kind: another table
     d["description"] = (
         f"[controller.{loop}] of kind {kind} (the loop's own kind, else the [controller] "
         f"kind): keys omitted keep the preset ({_TABLES[loop]} and the baselines' settings)"

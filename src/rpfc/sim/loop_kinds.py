@@ -12,7 +12,7 @@ builds the class of the kind named (``isinstance(x, LoopSettings)`` holds for ev
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar
 
 import numpy as np
 from pydantic import BeforeValidator
@@ -23,7 +23,7 @@ from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import design_rpfc
 from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
-from rpfc.fields import Integer, Matrix3x6, Number, declared, key, length_check
+from rpfc.fields import Integer, Matrix3x6, Number, OneOf, declared, key, length_check
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
@@ -55,6 +55,12 @@ def _paper_s() -> tuple[tuple[float, ...], ...]:
     from rpfc.control.hypersurface import paper_switching_matrix
 
     return tuple(map(tuple, paper_switching_matrix().tolist()))
+
+
+#: A loop's own kind: "" (the ``[controller] kind``) or a controller kind; a kind other
+#: than its class's asks :class:`~rpfc.sim.loops.ControllerSpec` for that kind's loop
+#: (``dataclasses.replace(loop, kind="pid")``, a campaign's ``controller.<loop>.kind``).
+LoopKind = Annotated[str, OneOf(("", *CONTROLLER_KINDS))]
 
 
 def _kind(kind: str) -> Any:
@@ -233,7 +239,7 @@ class LoopSettings(metaclass=_Dispatch):
             return self
         own = {n: getattr(self, n) for n in self.keys if n in LOOP_KEYS_BY_KIND.get(kind, ())}
         table = {**preset_table(kind, loop), **own}
-        return LoopSettings(**table, kind=kind if self.kind else "")
+        return LOOP_SPECS[kind](**table, kind=kind if self.kind else "")
 
     def design(
         self,
@@ -342,7 +348,7 @@ class PFCLoop(LoopSettings):
     coincidence_points: SamplePoints = _cp()
     time_constant: TimeConstant = _t()
     input_limits: InputLimits = _input_limits()
-    kind: Literal["", "pfc"] = _kind("pfc")
+    kind: LoopKind = _kind("pfc")
 
     def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
         return design_pfc(
@@ -366,7 +372,7 @@ class RPFCLoop(LoopSettings):
     sigma_reference: SigmaReference = key(*keys.SIGMA_REFERENCE, default="zero")
     input_limits: InputLimits = _input_limits()
     anti_windup: AntiWindup = key(*keys.ANTI_WINDUP, default="none")
-    kind: Literal["", "rpfc"] = _kind("rpfc")
+    kind: LoopKind = _kind("rpfc")
 
     def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
         return design_rpfc(
@@ -395,7 +401,7 @@ class MPCLoop(_Baseline):
     )
     input_bound: Number | None = _input_bound()
     input_weight_fraction: Number = _fraction()
-    kind: Literal["", "mpc"] = _kind("mpc")
+    kind: LoopKind = _kind("mpc")
 
     def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
         from rpfc import baselines
@@ -421,7 +427,7 @@ class PIDLoop(_Baseline):
     time_constant: TimeConstant = _t()
     input_bound: Number | None = _input_bound()
     input_weight_fraction: Number = _fraction()
-    kind: Literal["", "pid"] = _kind("pid")
+    kind: LoopKind = _kind("pid")
 
     def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
         from rpfc import baselines
@@ -465,7 +471,7 @@ class ISMCLoop(_Sliding):
     sigma_time_constant: TimeConstant = _sigma_t()
     reaching_rate: Number = _rate()
     switching_gain: Number = _gain()
-    kind: Literal["", "ismc"] = _kind("ismc")
+    kind: LoopKind = _kind("ismc")
 
 
 @declared("loop", ScenarioError)
@@ -482,7 +488,7 @@ class ISMCBLLoop(_Sliding):
     boundary_layer: Number = key(
         "ISMC boundary layer phi (ismc-bl)", "sigma units", default=0.05, ge=0
     )
-    kind: Literal["", "ismc-bl"] = _kind("ismc-bl")
+    kind: LoopKind = _kind("ismc-bl")
 
 
 #: The declaration of each controller kind's loop (CONTROLLER_KINDS order).

@@ -49,7 +49,6 @@ from rpfc.sim.loop_kinds import (
     not_read,
     preset_table,
 )
-from rpfc.sim.sections import _same
 
 __all__ = [
     "LOOP_KEYS_BY_KIND",
@@ -143,6 +142,20 @@ class UserLoop:
         return self.law
 
 
+def _tupled(value: Any) -> Any:
+    return tuple(map(_tupled, value)) if isinstance(value, (list, tuple)) else value
+
+
+def _same(value: Any, preset: Any) -> bool:
+    """``value`` (a file's, lists for tuples) is the preset's value (never a bool)."""
+    if isinstance(value, bool):
+        return False
+    try:
+        return bool(_tupled(value) == preset)
+    except Exception:  # an odd object: not the preset
+        return False
+
+
 def _read(
     table: dict[str, Any], kind: str, loop: str, handler: ValidatorFunctionWrapHandler
 ) -> dict[str, Any]:
@@ -177,11 +190,11 @@ def _loop_field(loop: str) -> Any:
             kind = value.kind or controller
             if type(value) is LOOP_SPECS.get(kind):
                 return value
-            own = value.kind
+            own = value.kind  # another kind's settings: the keys both kinds read kept
             table = {n: getattr(value, n) for n in value.keys if n in LOOP_KEYS_BY_KIND[kind]}
         elif isinstance(value, dict):
             own = value.get("kind", "")
-            kind = own or controller
+            kind = own or controller if isinstance(own, str) else own
             if not isinstance(kind, str) or kind not in LOOP_SPECS:
                 kinds = ", ".join(map(repr, ("", *LOOP_SPECS)))
                 raise PydanticCustomError(
