@@ -3,7 +3,7 @@
 A scenario holds every optional section (wind, sensors, limits), and a settings mapping
 given by hand may hold keys of other kinds. The report lists what was *used*: per loop,
 the keys its controller kind reads (:data:`rpfc.sim.loops.LOOP_KEYS_BY_KIND`, the fields
-of the kind's class in :mod:`rpfc.sim.loop_kinds`), the loop's kind resolved (never
+of the kind's class, :data:`rpfc.sim.loops.LOOP_SPECS`), the loop's kind resolved (never
 blank), the command and disturbance keys of their kinds (the components' ``keys``,
 :mod:`rpfc.sim.commands`, :mod:`rpfc.sim.disturbances`), and the optional sections only
 where they differ from their defaults. Which keys belong to which kind is declared there,

@@ -12,14 +12,13 @@ from __future__ import annotations
 import copy
 import math
 import sys
-from dataclasses import asdict
 from typing import Any
 
 import pydantic
 from pydantic.json_schema import GenerateJsonSchema
 
 from rpfc.schema.campaign import parameter_keys
-from rpfc.sim.loop_kinds import (
+from rpfc.sim.loops import (
     ALL_LOOP_KEYS,
     LOOP_KEYS_BY_KIND,
     LOOP_PRESETS,

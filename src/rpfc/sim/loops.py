@@ -1,14 +1,16 @@
 """Declarations of the controller sections: ``[controller]`` and its two loops'
 ``[controller.translational]`` / ``[controller.rotational]`` (Tables 2-3).
 
-Each loop is declared per controller kind (:mod:`rpfc.sim.loop_kinds`): a loop table is
+Each loop is declared per controller kind (:data:`LOOP_SPECS`: :class:`PFCLoop`,
+:class:`RPFCLoop`, :class:`MPCLoop`, :class:`PIDLoop`, :class:`ISMCLoop`,
+:class:`ISMCBLLoop`, on the base :class:`LoopSettings`): a loop table is
 validated as the class of its kind (the loop's own ``kind``, else the ``[controller]
 kind``) over the loop's preset, and a key that kind does not read is refused, naming the
 key and the kind, unless it is at the preset's value (the same flight as the key left
 out: a file written when every loop held every key still reads). A loop object of another
 kind (``dataclasses.replace(controller, kind=...)``, a campaign's ``controller.kind``)
 becomes the new kind's loop, keeping the keys both kinds read
-(:meth:`~rpfc.sim.loop_kinds.LoopSettings.as_kind`).
+(``LoopSettings.as_kind``).
 """
 
 from __future__ import annotations
@@ -32,25 +34,23 @@ from rpfc.control.rpfc import RPFCDesign
 from rpfc.errors import ScenarioError
 from rpfc.fields import OneOf, declared, key
 from rpfc.linear import DiscreteModel
-from rpfc.sim.kinds import CONTROLLER_KINDS
-from rpfc.sim.loop_kinds import (
+from rpfc.sim._loop_baselines import ISMCBLLoop, ISMCLoop, MPCLoop, PIDLoop
+from rpfc.sim._loop_kinds import (
     ALL_LOOP_KEYS,
     LOOP_KEYS_BY_KIND,
     LOOP_PRESETS,
     LOOP_SPECS,
     WEIGHT_FRACTION,
-    ISMCBLLoop,
-    ISMCLoop,
     LoopSettings,
-    MPCLoop,
     PFCLoop,
-    PIDLoop,
     RPFCLoop,
     not_read,
     preset_table,
 )
+from rpfc.sim.kinds import CONTROLLER_KINDS
 
 __all__ = [
+    "ALL_LOOP_KEYS",
     "LOOP_KEYS_BY_KIND",
     "LOOP_PRESETS",
     "LOOP_SPECS",
@@ -65,6 +65,51 @@ __all__ = [
     "RPFCLoop",
     "UserLoop",
 ]
+
+
+# ------------------------------------------------------------------- the registry
+
+LOOP_SPECS.update({c.KIND: c for c in (PFCLoop, RPFCLoop, MPCLoop, PIDLoop, ISMCLoop, ISMCBLLoop)})
+
+
+def _own(cls: Any) -> tuple[str, ...]:
+    return tuple(f for f in cls.__pydantic_fields__ if f != "kind")
+
+
+def _default(cls: Any, name: str) -> Any:
+    info = cls.__pydantic_fields__[name]
+    return info.default_factory() if info.default_factory is not None else info.default
+
+
+LOOP_KEYS_BY_KIND.update({k: _own(c) for k, c in LOOP_SPECS.items()})
+ALL_LOOP_KEYS.extend(dict.fromkeys(k for v in LOOP_KEYS_BY_KIND.values() for k in v))
+if tuple(LOOP_SPECS) != CONTROLLER_KINDS:  # pragma: no cover - a declaration error
+    raise ImportError("LOOP_SPECS must list every controller kind, in CONTROLLER_KINDS order")
+_DEFAULTS = {n: _default(c, n) for c in LOOP_SPECS.values() for n in _own(c)}
+if any(_default(c, n) != _DEFAULTS[n] for c in LOOP_SPECS.values() for n in _own(c)):
+    raise ImportError("a loop key must have one default in every kind")  # pragma: no cover
+LOOP_PRESETS.update(
+    {
+        "translational": {  # Table 2; |f_u,i| <= 0.5 M g, ISMC eps = 2
+            **_DEFAULTS,
+            "coincidence_points": (80, 90, 150),
+            "time_constant": 0.2,
+            "sigma_coincidence_points": (100, 110, 200),
+            "sigma_time_constant": 0.5,
+            "input_bound": None,
+            "switching_gain": 2.0,
+        },
+        "rotational": {  # Table 3; ISMC eps = 100 > |S B d| / dt, a layer of 2 eps dt
+            **_DEFAULTS,
+            "coincidence_points": (15, 20, 100),
+            "time_constant": 0.05,
+            "sigma_coincidence_points": (15, 20, 100),
+            "sigma_time_constant": 0.2,
+            "switching_gain": 100.0,
+            "boundary_layer": 2.0,
+        },
+    }
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -219,12 +264,11 @@ def _tag(value: Any) -> str:
     return str(value.get("kind", "?")) if isinstance(value, dict) else str(value.kind)
 
 
-_UNION = Union[tuple(Annotated[c, Tag(k)] for k, c in LOOP_SPECS.items())]  # noqa: UP007
-
 if TYPE_CHECKING:
     TranslationalField = LoopSettings | UserLoop
     RotationalField = LoopSettings | UserLoop
 else:
+    _UNION = Union[tuple(Annotated[c, Tag(k)] for k, c in LOOP_SPECS.items())]  # noqa: UP007
     TranslationalField = Annotated[_UNION, Discriminator(_tag), _loop_field("translational")]
     RotationalField = Annotated[_UNION, Discriminator(_tag), _loop_field("rotational")]
 

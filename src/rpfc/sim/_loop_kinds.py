@@ -7,6 +7,10 @@ every kind that reads it. A loop's kind is its own ``kind`` or, when that is emp
 as the class of that kind, over the loop's preset (:data:`LOOP_PRESETS`, the paper's
 Tables 2 and 3 and the baselines' settings for that loop). ``LoopSettings(kind=..., ...)``
 builds the class of the kind named (``isinstance(x, LoopSettings)`` holds for every kind).
+
+The baselines' classes are in :mod:`rpfc.sim._loop_baselines`; :mod:`rpfc.sim.loops` fills
+the registry (:data:`LOOP_SPECS` and the tables derived from it) once every class is
+declared, and is the public home of these names.
 """
 
 from __future__ import annotations
@@ -23,21 +27,22 @@ from rpfc.control.law import LoopDesign
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import design_rpfc
 from rpfc.errors import DesignError, ResourceBudgetError, ScenarioError
-from rpfc.fields import Integer, Matrix3x6, Number, OneOf, declared, key, length_check
+from rpfc.fields import Matrix3x6, Number, OneOf, declared, key, length_check
 from rpfc.linear import DiscreteModel
 from rpfc.sim.kinds import CONTROLLER_KINDS
 
 __all__ = [
+    "ALL_LOOP_KEYS",
     "LOOP_KEYS_BY_KIND",
     "LOOP_PRESETS",
     "LOOP_SPECS",
-    "ISMCBLLoop",
-    "ISMCLoop",
+    "LoopKind",
     "LoopSettings",
-    "MPCLoop",
     "PFCLoop",
-    "PIDLoop",
     "RPFCLoop",
+    "not_read",
+    "preset",
+    "preset_table",
 ]
 
 #: The paper's baselines bound each translational input to this fraction of the weight.
@@ -165,6 +170,7 @@ class LoopSettings(metaclass=_Dispatch):
 
     Examples
     --------
+    >>> import rpfc.sim.loops  # the public home: fills the registry of the kinds
     >>> from rpfc.quadrotor.models import translational_model
     >>> from rpfc.quadrotor.params import QuadrotorParams
     >>> loop = LoopSettings.paper_translational()
@@ -196,6 +202,8 @@ class LoopSettings(metaclass=_Dispatch):
     time_constant: float
 
     if TYPE_CHECKING:  # set by pydantic on each kind's class
+        __dataclass_fields__: ClassVar[dict[str, Any]]
+        __pydantic_fields__: ClassVar[dict[str, Any]]
 
         def __init__(self, *args: Any, **kwargs: Any) -> None: ...
 
@@ -208,15 +216,36 @@ class LoopSettings(metaclass=_Dispatch):
     def paper_translational(cls, kind: str | None = None) -> LoopSettings:
         """The translational loop's preset (Table 2, and the baselines' settings: |f_u,i|
         <= 0.5 M g of the scenario's vehicle, which keeps the thrust pointing up, and
-        eps = 2 for ISMC), of ``kind`` (default this class's kind; on the base, RPFC)."""
+        eps = 2 for ISMC).
+
+        Parameters
+        ----------
+        kind : str or None, optional
+            The controller kind; None: this class's kind (on the base, RPFC).
+
+        Returns
+        -------
+        LoopSettings
+            The preset, of the kind's class (its ``kind`` field empty).
+        """
         return preset(kind or getattr(cls, "KIND", "rpfc"), "translational")
 
     @classmethod
     def paper_rotational(cls, kind: str | None = None) -> LoopSettings:
         """The rotational loop's preset (Table 3, and the baselines' settings: ISMC eps =
         100, so that eps dt exceeds the paper's matched moment disturbance |S B d| =
-        0.875, and a boundary layer of twice eps dt), of ``kind`` (as
-        :meth:`paper_translational`)."""
+        0.875, and a boundary layer of twice eps dt).
+
+        Parameters
+        ----------
+        kind : str or None, optional
+            The controller kind; None: this class's kind (on the base, RPFC).
+
+        Returns
+        -------
+        LoopSettings
+            The preset, of the kind's class (its ``kind`` field empty).
+        """
         return preset(kind or getattr(cls, "KIND", "rpfc"), "rotational")
 
     def as_kind(self, kind: str, loop: str) -> LoopSettings:
@@ -299,45 +328,7 @@ def _bounds(
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
     if limits is None and limited:
         return ((-math.inf,) * 3, (math.inf,) * 3)
-    return limits  # type: ignore[no-any-return]
-
-
-class _Baseline(LoopSettings):
-    """The baselines: designed like the PFC of the same points and time constant."""
-
-    #: No PFC/RPFC input limits (the baselines have their own bound).
-    input_limits: ClassVar[None] = None
-
-    def _like(self, model: DiscreteModel) -> Any:
-        return design_pfc(model, self.coincidence_points, self.time_constant)
-
-    def bound(self, weight: float | None) -> float:
-        """The input bound of the MPC and PID baselines.
-
-        Parameters
-        ----------
-        weight : float or None
-            The vehicle's weight M g, N (for ``input_bound = None``).
-
-        Returns
-        -------
-        float
-            ``input_bound``, or (None) ``input_weight_fraction * weight``; N or N m.
-
-        Examples
-        --------
-        >>> LoopSettings.paper_translational("pid").bound(0.5 * 9.80665) == 0.5 * 0.5 * 9.80665
-        True
-        """
-        bound: float | None = getattr(self, "input_bound")  # noqa: B009 - MPC and PID
-        if bound is None:
-            if weight is None:
-                raise ScenarioError(
-                    "input_bound is omitted (a fraction of the weight M g): "
-                    "design the loop with the vehicle's weight"
-                )
-            return float(getattr(self, "input_weight_fraction")) * weight  # noqa: B009
-        return bound
+    return limits
 
 
 @declared("loop", ScenarioError)
@@ -388,161 +379,19 @@ class RPFCLoop(LoopSettings):
         )
 
 
-@declared("loop", ScenarioError)
-class MPCLoop(_Baseline):
-    """``kind = "mpc"``: the MPC baseline (:mod:`rpfc.baselines.mpc`)."""
-
-    KIND: ClassVar[str] = "mpc"
-    coincidence_points: SamplePoints = _cp()
-    time_constant: TimeConstant = _t()
-    horizon: Integer = key("MPC horizon N", "steps", default=20, ge=1)
-    input_weight: Number = key(
-        "MPC R = input_weight I (0: tuned to the PFC speed)", default=0.0, ge=0, allow_inf_nan=False
-    )
-    input_bound: Number | None = _input_bound()
-    input_weight_fraction: Number = _fraction()
-    kind: LoopKind = _kind("mpc")
-
-    def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
-        from rpfc import baselines
-
-        pfc = self._like(model)
-        bound = self.bound(weight)
-        return baselines.design_mpc(
-            model,
-            self.horizon,
-            R=self.input_weight if self.input_weight > 0 else None,
-            u_min=-bound,
-            u_max=bound,
-            like=pfc,
-        )
-
-
-@declared("loop", ScenarioError)
-class PIDLoop(_Baseline):
-    """``kind = "pid"``: the PID baseline (:mod:`rpfc.baselines.pid`)."""
-
-    KIND: ClassVar[str] = "pid"
-    coincidence_points: SamplePoints = _cp()
-    time_constant: TimeConstant = _t()
-    input_bound: Number | None = _input_bound()
-    input_weight_fraction: Number = _fraction()
-    kind: LoopKind = _kind("pid")
-
-    def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
-        from rpfc import baselines
-
-        pfc = self._like(model)
-        bound = self.bound(weight)
-        return baselines.design_pid(model, like=pfc, u_min=-bound, u_max=bound)
-
-
-class _Sliding(_Baseline):
-    """The two ISMC baselines: the sliding surface S x of the PFC of the same points."""
-
-    if TYPE_CHECKING:
-        switching_matrix: tuple[tuple[float, ...], ...]
-        sigma_time_constant: float
-        reaching_rate: float
-        switching_gain: float
-
-    def _design(self, model: DiscreteModel, weight: float | None, limited: bool) -> LoopDesign:
-        from rpfc import baselines
-
-        rate = self.reaching_rate if self.reaching_rate > 0 else 1 / self.sigma_time_constant
-        layer: float | None = getattr(self, "boundary_layer", None)  # ismc-bl only
-        return baselines.design_ismc(
-            self._like(model),
-            np.asarray(self.switching_matrix, dtype=float),
-            rate,
-            self.switching_gain,
-            layer,
-        )
-
-
-@declared("loop", ScenarioError)
-class ISMCLoop(_Sliding):
-    """``kind = "ismc"``: the integral sliding-mode baseline (:mod:`rpfc.baselines.ismc`)."""
-
-    KIND: ClassVar[str] = "ismc"
-    coincidence_points: SamplePoints = _cp()
-    time_constant: TimeConstant = _t()
-    switching_matrix: Matrix3x6 = _s()
-    sigma_time_constant: TimeConstant = _sigma_t()
-    reaching_rate: Number = _rate()
-    switching_gain: Number = _gain()
-    kind: LoopKind = _kind("ismc")
-
-
-@declared("loop", ScenarioError)
-class ISMCBLLoop(_Sliding):
-    """``kind = "ismc-bl"``: the ISMC baseline with a boundary layer."""
-
-    KIND: ClassVar[str] = "ismc-bl"
-    coincidence_points: SamplePoints = _cp()
-    time_constant: TimeConstant = _t()
-    switching_matrix: Matrix3x6 = _s()
-    sigma_time_constant: TimeConstant = _sigma_t()
-    reaching_rate: Number = _rate()
-    switching_gain: Number = _gain()
-    boundary_layer: Number = key(
-        "ISMC boundary layer phi (ismc-bl)", "sigma units", default=0.05, ge=0
-    )
-    kind: LoopKind = _kind("ismc-bl")
-
+# The registry, filled by :mod:`rpfc.sim.loops` once every kind's class is declared
+# (the baselines' in :mod:`rpfc.sim._loop_baselines`).
 
 #: The declaration of each controller kind's loop (CONTROLLER_KINDS order).
-LOOP_SPECS: dict[str, type[LoopSettings]] = {
-    c.KIND: c for c in (PFCLoop, RPFCLoop, MPCLoop, PIDLoop, ISMCLoop, ISMCBLLoop)
-}
-
-
-def _own(cls: Any) -> tuple[str, ...]:
-    return tuple(f for f in cls.__pydantic_fields__ if f != "kind")
-
-
+LOOP_SPECS: dict[str, type[LoopSettings]] = {}
 #: The ``[controller.<loop>]`` keys each controller kind reads (besides ``kind``): the
 #: fields of its class (reports show these keys only).
-LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {k: _own(c) for k, c in LOOP_SPECS.items()}
-#: Every loop key, of some kind.
-ALL_LOOP_KEYS: tuple[str, ...] = tuple(
-    dict.fromkeys(k for v in LOOP_KEYS_BY_KIND.values() for k in v)
-)
-
-
-def _default(cls: Any, name: str) -> Any:
-    info = cls.__pydantic_fields__[name]
-    return info.default_factory() if info.default_factory is not None else info.default
-
-
-if tuple(LOOP_SPECS) != CONTROLLER_KINDS:  # pragma: no cover - a declaration error
-    raise ImportError("LOOP_SPECS must list every controller kind, in CONTROLLER_KINDS order")
-_DEFAULTS = {n: _default(c, n) for c in LOOP_SPECS.values() for n in _own(c)}
-if any(_default(c, n) != _DEFAULTS[n] for c in LOOP_SPECS.values() for n in _own(c)):
-    raise ImportError("a loop key must have one default in every kind")  # pragma: no cover
-
+LOOP_KEYS_BY_KIND: dict[str, tuple[str, ...]] = {}
 #: Each loop's preset, every key (the paper's Tables 2 and 3; the baselines' settings
 #: of that loop); the other keys keep their declared default.
-LOOP_PRESETS: dict[str, dict[str, Any]] = {
-    "translational": {
-        **_DEFAULTS,
-        "coincidence_points": (80, 90, 150),
-        "time_constant": 0.2,
-        "sigma_coincidence_points": (100, 110, 200),
-        "sigma_time_constant": 0.5,
-        "input_bound": None,
-        "switching_gain": 2.0,
-    },
-    "rotational": {
-        **_DEFAULTS,
-        "coincidence_points": (15, 20, 100),
-        "time_constant": 0.05,
-        "sigma_coincidence_points": (15, 20, 100),
-        "sigma_time_constant": 0.2,
-        "switching_gain": 100.0,
-        "boundary_layer": 2.0,
-    },
-}
+LOOP_PRESETS: dict[str, dict[str, Any]] = {}
+#: Every loop key, of some kind.
+ALL_LOOP_KEYS: list[str] = []
 
 
 def preset_table(kind: str, loop: str) -> dict[str, Any]:
