@@ -15,6 +15,7 @@ from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.sim.commands import COMMAND_KEYS
 from rpfc.sim.disturbances import DISTURBANCE_KEYS
+from rpfc.sim.loops import LOOP_KEYS_BY_KIND
 from rpfc.sim.presets import paper_scenario, parse_preset_name
 from rpfc.sim.specs import CommandSpec, DisturbanceSpec, Scenario
 
@@ -119,8 +120,9 @@ def scenario_to_toml(scenario: Scenario) -> str:
 
 
 def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
-    """A scenario table whose ``[command]`` and ``[disturbance]`` keep only the keys their
-    kinds read (e.g. a generated table that draws every key whatever the kind).
+    """A scenario table whose ``[command]``, ``[disturbance]`` and ``[controller.<loop>]``
+    keep only the keys their kinds read (e.g. a generated table that draws every key
+    whatever the kind).
 
     Parameters
     ----------
@@ -130,8 +132,8 @@ def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        A shallow copy with the two sections reduced (a section without ``kind`` is the
-        default kind's).
+        A copy with the sections reduced (a section without ``kind`` is the default
+        kind's; a loop without ``kind`` is the ``[controller] kind``'s).
 
     Examples
     --------
@@ -148,4 +150,14 @@ def read_keys_only(table: dict[str, Any]) -> dict[str, Any]:
             kind = str(t.get("kind", cls().kind))
             keep = reads.get(kind, tuple(t))  # an unknown kind: left to the validation
             out[section] = {k: v for k, v in t.items() if k == "kind" or k in keep}
+    ctl = out.get("controller")
+    if isinstance(ctl, dict):
+        ctl = out["controller"] = dict(ctl)
+        for loop in ("translational", "rotational"):
+            t = ctl.get(loop)
+            if isinstance(t, dict):
+                keep = LOOP_KEYS_BY_KIND.get(
+                    str(t.get("kind") or ctl.get("kind", "rpfc")), tuple(t)
+                )
+                ctl[loop] = {k: v for k, v in t.items() if k == "kind" or k in keep}
     return out
