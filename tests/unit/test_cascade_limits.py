@@ -105,8 +105,10 @@ def test_scenario_keys_are_validated_and_named():
     with pytest.raises(ScenarioError, match="input_limits"):
         rpfc.load_scenario(d)
     d = _table(kind="pid", translational={"input_limits": [[-1.0] * 3, [1.0] * 3]})
-    with pytest.raises(ScenarioError, match=r"controller\.translational: input_limits"):
-        rpfc.load_scenario(d).flight_controller()
+    with pytest.raises(  # a PFC/RPFC key: the pid loop does not read it
+        ScenarioError, match=r"controller\.translational\.input_limits = .* kind 'pid'"
+    ):
+        rpfc.load_scenario(d)
 
 
 def test_limits_are_off_in_the_paper_presets_and_on_in_the_realistic_one():

@@ -20,7 +20,7 @@ from rpfc.errors import ScenarioError
 from rpfc.sim.scenario_file import validate_scenario
 
 BOUNDS = ("minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum")
-LOOPS = ("TranslationalLoop", "RotationalLoop")
+LOOPS = ("TranslationalRPFCLoop", "RotationalRPFCLoop")  # RPFC reads every shared key
 TABLES = ("PFCTable", "RPFCTable")
 
 
@@ -69,10 +69,15 @@ def shape(node: dict, path: tuple = ()) -> dict[tuple, object]:
 
 def test_the_shared_keys_are_the_keys_both_files_have():
     scenario, design = printed("scenario")["$defs"], printed("design")["$defs"]
-    loop_keys = set(scenario["TranslationalLoop"]["properties"])
+
+    def read(title):  # the keys the kind reads (not another kind's, x-unread)
+        props = scenario[title]["properties"]
+        return {k for k, p in props.items() if not p.get("x-unread")}
+
+    loop_keys = read(LOOPS[0])
     design_keys = set(design["RPFCTable"]["properties"])
     assert (loop_keys & design_keys) - {"kind"} == set(SHARED_KEYS)
-    assert set(scenario["RotationalLoop"]["properties"]) == loop_keys
+    assert read(LOOPS[1]) == loop_keys
 
 
 @pytest.mark.parametrize("name", sorted(SHARED_KEYS))
@@ -92,7 +97,7 @@ def test_a_shared_key_reads_the_same_in_both_schemas(name):
 
 def test_the_shared_bounds_are_the_expected_ones():
     """The bounds themselves (a change of one changes both schemas: this pins them)."""
-    scenario = printed("scenario")["$defs"]["TranslationalLoop"]["properties"]
+    scenario = printed("scenario")["$defs"][LOOPS[0]]["properties"]
     design = printed("design")["$defs"]["RPFCTable"]["properties"]
     for props in (scenario, design):
         assert shape(props["time_constant"]) == {("exclusiveMinimum",): 0}
