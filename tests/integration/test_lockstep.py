@@ -122,7 +122,8 @@ def test_limited_scenarios_same_rows():
     cascade = [s.cascade_limits() is not None for s in scenarios]
     assert any(cascade)
     assert not all(cascade)
-    modes = {s.controller.translational.anti_windup for s in scenarios}
+    rpfc = [s.controller for s in scenarios if s.controller.kind == "rpfc"]  # PFC has none
+    modes = {c.translational.anti_windup for c in rpfc} | {c.rotational.anti_windup for c in rpfc}
     assert modes == set(MODES)
     assert_same_rows(scenarios, block=7)
 
