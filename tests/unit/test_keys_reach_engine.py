@@ -166,14 +166,16 @@ def _cases() -> list[tuple[str, str, dict[str, Any], Any]]:
                 ctx = {f"{section}.kind": kind, **ctx}
                 out.append((f"{dotted}[{kind}]", dotted, ctx, value))
     for loop, tight in (("translational", TIGHT_T), ("rotational", TIGHT_R)):
-        settings = getattr(base.controller, loop)
         for kind, keys in LOOP_KEYS_BY_KIND.items():
+            settings = getattr(base.controller, loop).as_kind(kind, loop)  # the kind's preset
             for name in keys:
                 dotted = f"controller.{loop}.{name}"
                 if dotted in NOT_FLOWN:
                     continue
                 ctx: dict[str, Any] = {"controller.kind": kind}
                 for cname, cvalue in LOOP_CONTEXT.get(name, {}).items():
+                    if cname not in keys:  # a refinement of a key this kind does not read
+                        continue
                     ctx[f"controller.{loop}.{cname}"] = tight if cvalue == "tight" else cvalue
                 if name == "input_limits":
                     value: Any = tight
