@@ -355,10 +355,28 @@ def helper_files(fn: Callable[..., Any]) -> set[str]:
 _PACKAGE = Path(__file__).resolve().parent
 
 
+# (path, mtime_ns, size) -> _rpfc_imports(path): every kernel decorated at import walks
+# the same few modules, and parsing them again for each one cost ~0.5 s per process
+_IMPORTS_SEEN: dict[tuple[str, int, int], frozenset[str]] = {}
+
+
 def _rpfc_imports(path: str) -> set[str]:
     """The source files of the rpfc modules that the module at ``path`` imports from: the
     homes of the constants (layouts, sizes, codes) numba freezes into a kernel, which the
-    helpers' own files do not show."""
+    helpers' own files do not show. Parsed once per version of the file (its time stamp
+    and size) in a process."""
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return set()
+    key = (path, stat.st_mtime_ns, stat.st_size)
+    if key not in _IMPORTS_SEEN:
+        _IMPORTS_SEEN[key] = frozenset(_parse_rpfc_imports(path))
+    return set(_IMPORTS_SEEN[key])
+
+
+def _parse_rpfc_imports(path: str) -> set[str]:
+    """:func:`_rpfc_imports` read from the source at ``path`` (empty if unreadable)."""
     try:
         tree = ast.parse(Path(path).read_bytes())
     except (OSError, SyntaxError, ValueError):
