@@ -5,12 +5,11 @@ precision, and the command line's typed errors."""
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from rpfc.cli import main
 from rpfc.codegen.crazyflie import export_crazyflie_app
 from rpfc.crazyflie.library import loop_designs
 from rpfc.crazyflie.vehicles import vehicle
@@ -72,9 +71,14 @@ def test_export_errors_are_typed(tmp_path):
         ),
     ],
 )
-def test_cli_refuses_what_the_crazyflie_target_cannot_do(tmp_path, args, message):
-    run = subprocess.run([sys.executable, "-m", "rpfc.cli", "export-c", *args, "--out",
-                          str(tmp_path / "o")], capture_output=True, text=True)  # fmt: skip
-    assert run.returncode == 2
-    assert message in run.stderr
-    assert "Traceback" not in run.stderr
+def test_cli_refuses_what_the_crazyflie_target_cannot_do(tmp_path, capsys, args, message):
+    # in-process: a fresh ``python -m rpfc.cli`` is run by tests/unit/test_version.py
+    try:
+        code = main(["export-c", *args, "--out", str(tmp_path / "o")])
+    except SystemExit as exc:  # a usage error: argparse exits 2
+        code = int(exc.code or 0)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()
