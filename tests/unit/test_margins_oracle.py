@@ -26,23 +26,36 @@ def _rho(A, B, C, f):
     return float(np.max(np.abs(np.linalg.eigvals(A - f * (B @ C)))))
 
 
-def _first_boundary(fun, lo, hi, points=1500, geometric=True):
-    """The first x in (lo, hi] (scanning from lo) where fun(x) >= 0, refined by Brent."""
+def _rhos(A, B, C, fs):
+    """``_rho`` at every factor of ``fs`` (one batched eigenvalue call)."""
+    M = A[None] - np.asarray(fs)[:, None, None] * (B @ C)[None]
+    return np.max(np.abs(np.linalg.eigvals(M)), axis=1)
+
+
+def _first_boundary(fun, many, lo, hi, points=1500, geometric=True):
+    """The first x in (lo, hi] (scanning from lo) where fun(x) >= 0, refined by Brent
+    (``many`` is ``fun`` at an array of x: the scan in one batched call)."""
     xs = np.geomspace(lo, hi, points) if geometric else np.linspace(lo, hi, points)
-    prev = xs[0]
-    for x in xs[1:]:
-        if fun(x) >= 0.0:
-            return float(scipy.optimize.brentq(fun, prev, x, xtol=1e-15, rtol=1e-14))
-        prev = x
-    return None
+    hits = np.flatnonzero(many(xs[1:]) >= 0.0)
+    if hits.size == 0:
+        return None
+    prev, x = xs[hits[0]], xs[hits[0] + 1]
+    return float(scipy.optimize.brentq(fun, prev, x, xtol=1e-15, rtol=1e-14))
 
 
 def oracle_upper_gain(L):
-    return _first_boundary(lambda k: _rho(L.A, L.B, L.C, k) - 1.0, 1.0, 1e6)
+    return _first_boundary(
+        lambda k: _rho(L.A, L.B, L.C, k) - 1.0, lambda k: _rhos(L.A, L.B, L.C, k) - 1.0, 1.0, 1e6
+    )
 
 
 def oracle_lower_gain(L):
-    return _first_boundary(lambda k: _rho(L.A, L.B, L.C, 1.0 / k) - 1.0, 1.0, 1e6)
+    return _first_boundary(
+        lambda k: _rho(L.A, L.B, L.C, 1.0 / k) - 1.0,
+        lambda k: _rhos(L.A, L.B, L.C, 1.0 / k) - 1.0,
+        1.0,
+        1e6,
+    )
 
 
 def oracle_phase(L):
@@ -51,6 +64,7 @@ def oracle_phase(L):
     for sign in (1.0, -1.0):
         th = _first_boundary(
             lambda t, s=sign: _rho(L.A, L.B, L.C, np.exp(-1j * s * t)) - 1.0,
+            lambda t, s=sign: _rhos(L.A, L.B, L.C, np.exp(-1j * s * t)) - 1.0,
             0.0,
             np.pi,
             points=2000,
@@ -124,7 +138,8 @@ def _check(L, m):
         assert tol >= min(int(np.floor(m.delay_margin_samples - 1e-9)), DELAY_SCAN_LIMIT)
     # the stability margin is the distance to -1, no larger than any sample of it
     z = np.exp(1j * np.linspace(1e-7, np.pi, 20001))  # z = 1 may be a pole
-    Lz = np.array([(L.C @ np.linalg.solve(zz * np.eye(L.A.shape[0]) - L.A, L.B))[0, 0] for zz in z])
+    n = L.A.shape[0]
+    Lz = (L.C @ np.linalg.solve(z[:, None, None] * np.eye(n) - L.A, L.B))[:, 0, 0]  # batched
     assert m.stability_margin <= float(np.min(np.abs(1 + Lz))) + 1e-12
     assert m.stability_margin >= float(np.min(np.abs(1 + Lz))) - 1e-3
 
