@@ -20,7 +20,7 @@ from rpfc.designfile import load_design_file
 from rpfc.errors import DesignError, ScenarioError
 from rpfc.schema import json_schema
 from rpfc.tuning import tune
-from rpfc.tuning.setup import validate_tune
+from rpfc.tuning.setup import build_problem, knobs_for, validate_tune
 from rpfc.tuning.space import evenly_spread
 
 pytest.importorskip("optuna")
@@ -86,6 +86,20 @@ def test_same_seed_same_trials_serial(tmp_path):
 
 
 def test_point_bounds_in_seconds_become_samples(tmp_path):
+    """The knobs a tune asks Optuna for (the whole tune: the integration test below)."""
+    data = small_tune(tmp_path, trials=4)
+    data["space"] = {"first_point": {"low": 0.05, "high": 0.05, "unit": "s"}}
+    declared = validate_tune(data)
+    (knob,) = knobs_for(declared, build_problem(declared, tmp_path))
+    assert (knob.name, knob.low, knob.high, knob.integer) == ("first_point", 5, 5, True)
+    data["space"] = {"first_point": {"low": 0.051, "high": 0.059, "unit": "s"}}
+    declared = validate_tune(data)
+    with pytest.raises(DesignError, match="holds no sample"):
+        knobs_for(declared, build_problem(declared, tmp_path))
+
+
+@pytest.mark.integration  # two tunes (~2 s): the knobs alone are checked in the quick run
+def test_a_tune_samples_point_bounds_in_seconds_as_samples(tmp_path):
     data = small_tune(tmp_path, trials=4)
     data["space"] = {"first_point": {"low": 0.05, "high": 0.05, "unit": "s"}}
     res = tune(data, tmp_path / "out", folder=tmp_path)
