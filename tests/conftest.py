@@ -25,24 +25,13 @@ def paper_flights():
     return run_paper_flights()
 
 
-@pytest.fixture(scope="session")
-def compiled_kernels():
-    """The compiled flight and campaign kernels, compiled (or loaded from numba's cache)
-    once per test run: a test that flies compiled asks for this fixture, so the first
-    compilation is paid here, once, and not inside a test's own time. False without numba."""
-    from rpfc import _jit
+def pytest_configure(config: pytest.Config) -> None:
+    """The compiled kernels' fixtures (tests/kernels_plugin.py) as a plugin: they reach
+    the doctests of src/rpfc too, which this file's fixtures do not."""
+    import kernels_plugin
 
-    if not _jit.available():
-        return False
-    import rpfc
-    from rpfc.campaign.batch import fly_batch
-    from rpfc.sim.scenario import SimulationSettings
-
-    s = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.05))
-    rpfc.simulate(s, engine="compiled")
-    fly_batch([s], threads=1)
-    fly_batch([s], threads=1, kernel="per-flight")
-    return True
+    if not config.pluginmanager.is_registered(kernels_plugin):
+        config.pluginmanager.register(kernels_plugin, "rpfc-compiled-kernels")
 
 
 INTEGRATION = Path(__file__).parent / "integration"
