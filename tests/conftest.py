@@ -47,3 +47,44 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
     if collection_path == INTEGRATION or INTEGRATION in collection_path.parents:
         return True
     return None
+
+
+#: The quick run's share of each property's examples (1 / QUICK_SHARE, at least 10).
+QUICK_SHARE = 4
+
+
+def _light_examples(config: pytest.Config) -> bool:
+    """A developer's quick run (``-m "not integration"``, not CI, RPFC_ALL_EXAMPLES unset)
+    draws fewer hypothesis examples; CI and every other run draw them all."""
+    return (
+        (config.option.markexpr or "").strip() == "not integration"
+        and os.environ.get("CI") != "true"
+        and not os.environ.get("RPFC_ALL_EXAMPLES")
+    )
+
+
+def pytest_report_header(config: pytest.Config) -> str | None:
+    if _light_examples(config):
+        return (
+            f"hypothesis: quick run, 1/{QUICK_SHARE} of each property's examples "
+            "(RPFC_ALL_EXAMPLES=1 or CI=true: all of them)"
+        )
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """In a developer's quick run, each hypothesis test draws 1/QUICK_SHARE of its
+    examples (at least 10, never more than it asks for); CI's counts are untouched."""
+    if not _light_examples(config):
+        return
+    from hypothesis import settings
+
+    done: set[int] = set()
+    for item in items:
+        test = getattr(item, "obj", None)
+        own = getattr(test, "_hypothesis_internal_use_settings", None)
+        if own is None or not hasattr(test, "hypothesis") or id(test) in done:
+            continue
+        done.add(id(test))
+        fewer = min(own.max_examples, max(10, own.max_examples // QUICK_SHARE))
+        test._hypothesis_internal_use_settings = settings(own, max_examples=fewer)  # type: ignore[union-attr]
