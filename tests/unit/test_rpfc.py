@@ -141,15 +141,23 @@ def test_rpfc_equals_pfc_on_the_nominal_plant(reading):
     x0 = np.array([0.1, -0.2, 0.3, 0.0, 0.05, -0.1])
     xr, xp = x0.copy(), x0.copy()
     r.reset(x0)
+    worst = np.zeros(4)  # the largest |sigma|, |u1|, |ur - up|, |xr - xp| over the steps
     for k in range(1000):
         yc = _command(k)
         ur, up = r.step(xr, yc), p.step(xp, yc)
-        assert np.max(np.abs(r.sigma)) <= 1e-12
-        assert np.max(np.abs(r.u1)) <= 1e-12
-        np.testing.assert_allclose(ur, up, rtol=0, atol=1e-10)
         xr = model.A @ xr + model.B @ ur
         xp = model.A @ xp + model.B @ up
-        np.testing.assert_allclose(xr, xp, rtol=0, atol=1e-10)
+        step = (
+            np.abs(r.sigma).max(),
+            np.abs(r.u1).max(),
+            np.abs(ur - up).max(),
+            np.abs(xr - xp).max(),
+        )
+        np.maximum(worst, step, out=worst)
+    assert worst[0] <= 1e-12
+    assert worst[1] <= 1e-12
+    assert worst[2] <= 1e-10
+    assert worst[3] <= 1e-10
 
 
 @pytest.mark.parametrize("reading", SIGMA_REFERENCES)
