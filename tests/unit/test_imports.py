@@ -82,12 +82,14 @@ def _loaded_after(code: str) -> set[str]:
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("argv", [["--version"], ["--help"]])
-def test_version_and_help_load_no_engine_nor_validator(argv: list[str]) -> None:
+def test_version_and_help_load_no_engine_nor_validator() -> None:
+    # both in one fresh interpreter: what neither loads, the two together do not load
     code = (
         "import contextlib, io\nfrom rpfc.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        f"    try:\n        main({argv!r})\n    except SystemExit:\n        pass"
+        "for argv in (['--version'], ['--help']):\n"
+        "    with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "        try:\n            main(argv)\n        except SystemExit:\n            pass\n"
+        "    assert out.getvalue().strip(), argv  # the command printed its answer"
     )
     loaded = _loaded_after(code)
     assert "rpfc.cli" in loaded  # the probe ran the command line
