@@ -4,6 +4,7 @@ reduced range."""
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -21,6 +22,7 @@ RANGES = {
 }
 
 
+@functools.cache  # one compilation per function for the two tests below
 def _apply(name: str):
     import numba
 
