@@ -179,9 +179,12 @@ def test_design_json_schema_needs_points_or_times():
     schema = json_schema("design")
     plant = {"A": [[1.0]], "B": [[1.0]], "C": [[1.0]], "dt": 0.01}
     ok = {"kind": "pfc", "coincidence_times": [0.08], "time_constant": 0.2}
-    jsonschema.validate({"plant": plant, "controller": ok}, schema)
+    checker = jsonschema.validators.validator_for(schema)
+    checker.check_schema(schema)  # once, not for every instance
+    validator = checker(schema)
+    validator.validate({"plant": plant, "controller": ok})
     for bad in ({"kind": "pfc", "time_constant": 0.2},
                 {"kind": "rpfc", "coincidence_points": [8], "time_constant": 0.2,
                  "switching_matrix": [[1.0]], "sigma_time_constant": 0.2}):  # fmt: skip
         with pytest.raises(jsonschema.ValidationError):
-            jsonschema.validate({"plant": plant, "controller": bad}, schema)
+            validator.validate({"plant": plant, "controller": bad})

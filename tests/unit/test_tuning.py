@@ -37,10 +37,13 @@ def small_tune(tmp_path: Path, trials: int = 8, **changes) -> dict:
 
 def test_example_tune_files_follow_the_json_schema():
     schema = json_schema("tune")
+    checker = jsonschema.validators.validator_for(schema)
+    checker.check_schema(schema)  # once, not for every file
+    validator = checker(schema)
     for path in sorted(EXAMPLES.glob("*-*.toml")):
         data = tomllib.loads(path.read_text())
         if "objectives" in data:
-            jsonschema.validate(data, schema)
+            validator.validate(data)
             validate_tune(data)
 
 
