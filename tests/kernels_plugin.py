@@ -15,7 +15,7 @@ import pytest
 
 #: Calls that fly (the default engine is "auto": compiled wherever it can be).
 FLIES = re.compile(
-    r"\b(simulate|fly_batch|fly_compiled|compute_chunk|run_campaign|run_paper_flights"
+    r"\b(simulate|fly|fly_batch|fly_compiled|compute_chunk|run_campaign|run_paper_flights"
     r"|reproduce|tune|main)\("
 )
 _FLIES_IN: dict[str, bool] = {}
@@ -36,8 +36,9 @@ def _may_fly(path: str | None) -> bool:
 @pytest.fixture(scope="session")
 def compiled_kernels():
     """Every variant of the flight kernels (:data:`rpfc.sim.lockstep._KERNELS`: with and
-    without the limits' code, a single flight and a batch, IEEE and vector maths),
-    compiled or loaded once per test run. False without numba."""
+    without the limits' code, a single flight and a batch, IEEE and vector maths) and the
+    Crazyflie loop's plant step, compiled or loaded once per test run. False without
+    numba."""
     from rpfc import _jit
 
     if not _jit.available():
@@ -54,7 +55,36 @@ def compiled_kernels():
         rpfc.simulate(s, engine="compiled")
         fly_batch([s], threads=1)
         fly_batch([s], threads=1, maths="vector")
+    _crazyflie_flight()
     return True
+
+
+class _HoverSpeed:
+    """A controller that commands the vehicle's hover speed on every rotor."""
+
+    name = "hover-speed"
+
+    def __init__(self, speed: float) -> None:
+        self.speed = speed
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, x, position_command, **kw):
+        from rpfc.crazyflie.adapters import FirmwareOutput
+
+        s = (self.speed,) * 4
+        return FirmwareOutput("force_torque", 1.0, (0.0, 0.0, 0.0), (0,) * 4, (1,) * 4,
+                              False, (0.0,) * 4, s, True)  # fmt: skip
+
+
+def _crazyflie_flight() -> None:
+    """The Crazyflie flight loop's compiled RK4 step (:mod:`rpfc.crazyflie.flight`)."""
+    from rpfc.crazyflie.flight import fly
+    from rpfc.crazyflie.vehicles import vehicle
+
+    v = vehicle("cf21B_500")
+    fly(_HoverSpeed(v.hover_speed), v, "hover")
 
 
 @pytest.fixture(autouse=True)
