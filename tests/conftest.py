@@ -49,8 +49,9 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
     return None
 
 
-#: The quick run's share of each property's examples (1 / QUICK_SHARE, at least 10).
-QUICK_SHARE = 4
+#: The quick run's share of each property's examples: 1 / QUICK_SHARE of them, at least
+#: QUICK_FLOOR and at most QUICK_CAP (never more than the test asks for).
+QUICK_SHARE, QUICK_FLOOR, QUICK_CAP = 4, 10, 25
 
 
 def _light_examples(config: pytest.Config) -> bool:
@@ -67,14 +68,15 @@ def pytest_report_header(config: pytest.Config) -> str | None:
     if _light_examples(config):
         return (
             f"hypothesis: quick run, 1/{QUICK_SHARE} of each property's examples "
-            "(RPFC_ALL_EXAMPLES=1 or CI=true: all of them)"
+            f"({QUICK_FLOOR} to {QUICK_CAP}; RPFC_ALL_EXAMPLES=1 or CI=true: all of them)"
         )
     return None
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """In a developer's quick run, each hypothesis test draws 1/QUICK_SHARE of its
-    examples (at least 10, never more than it asks for); CI's counts are untouched."""
+    examples (QUICK_FLOOR to QUICK_CAP, never more than it asks for); CI's counts are
+    untouched."""
     if not _light_examples(config):
         return
     from hypothesis import settings
@@ -86,5 +88,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if own is None or not hasattr(test, "hypothesis") or id(test) in done:
             continue
         done.add(id(test))
-        fewer = min(own.max_examples, max(10, own.max_examples // QUICK_SHARE))
+        share = min(QUICK_CAP, max(QUICK_FLOOR, own.max_examples // QUICK_SHARE))
+        fewer = min(own.max_examples, share)
         test._hypothesis_internal_use_settings = settings(own, max_examples=fewer)  # type: ignore[union-attr]
