@@ -25,24 +25,13 @@ def paper_flights():
     return run_paper_flights()
 
 
-@pytest.fixture(scope="session")
-def compiled_kernels():
-    """The compiled flight and campaign kernels, compiled (or loaded from numba's cache)
-    once per test run: a test that flies compiled asks for this fixture, so the first
-    compilation is paid here, once, and not inside a test's own time. False without numba."""
-    from rpfc import _jit
+def pytest_configure(config: pytest.Config) -> None:
+    """The compiled kernels' fixtures (tests/kernels_plugin.py) as a plugin: they reach
+    the doctests of src/rpfc too, which this file's fixtures do not."""
+    import kernels_plugin
 
-    if not _jit.available():
-        return False
-    import rpfc
-    from rpfc.campaign.batch import fly_batch
-    from rpfc.sim.scenario import SimulationSettings
-
-    s = rpfc.paper_scenario("pfc", 1).replace(simulation=SimulationSettings(duration=0.05))
-    rpfc.simulate(s, engine="compiled")
-    fly_batch([s], threads=1)
-    fly_batch([s], threads=1, kernel="per-flight")
-    return True
+    if not config.pluginmanager.is_registered(kernels_plugin):
+        config.pluginmanager.register(kernels_plugin, "rpfc-compiled-kernels")
 
 
 INTEGRATION = Path(__file__).parent / "integration"
@@ -58,3 +47,47 @@ def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool 
     if collection_path == INTEGRATION or INTEGRATION in collection_path.parents:
         return True
     return None
+
+
+#: The quick run's share of each property's examples: 1 / QUICK_SHARE of them, at least
+#: QUICK_FLOOR and at most QUICK_CAP (never more than the test asks for).
+QUICK_SHARE, QUICK_FLOOR, QUICK_CAP = 4, 10, 25
+
+
+def _light_examples(config: pytest.Config) -> bool:
+    """A developer's quick run (``-m "not integration"``, not CI, RPFC_ALL_EXAMPLES unset)
+    draws fewer hypothesis examples; CI and every other run draw them all."""
+    return (
+        (config.option.markexpr or "").strip() == "not integration"
+        and os.environ.get("CI") != "true"
+        and not os.environ.get("RPFC_ALL_EXAMPLES")
+    )
+
+
+def pytest_report_header(config: pytest.Config) -> str | None:
+    if _light_examples(config):
+        return (
+            f"hypothesis: quick run, 1/{QUICK_SHARE} of each property's examples "
+            f"({QUICK_FLOOR} to {QUICK_CAP}; RPFC_ALL_EXAMPLES=1 or CI=true: all of them)"
+        )
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """In a developer's quick run, each hypothesis test draws 1/QUICK_SHARE of its
+    examples (QUICK_FLOOR to QUICK_CAP, never more than it asks for); CI's counts are
+    untouched."""
+    if not _light_examples(config):
+        return
+    from hypothesis import settings
+
+    done: set[int] = set()
+    for item in items:
+        test = getattr(item, "obj", None)
+        own = getattr(test, "_hypothesis_internal_use_settings", None)
+        if own is None or not hasattr(test, "hypothesis") or id(test) in done:
+            continue
+        done.add(id(test))
+        share = min(QUICK_CAP, max(QUICK_FLOOR, own.max_examples // QUICK_SHARE))
+        fewer = min(own.max_examples, share)
+        test._hypothesis_internal_use_settings = settings(own, max_examples=fewer)  # type: ignore[union-attr]
