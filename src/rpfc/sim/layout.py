@@ -190,6 +190,8 @@ def _starts(columns: tuple[tuple[str, int], ...]) -> dict[str, int]:
 
 
 LOOP_START: dict[str, int] = _starts(LOOP_BLOCK)
+#: Width of a loop's block (rows of :attr:`rpfc.sim.packing.Lanes.loops`).
+LOOP_WIDTH: int = sum(w for _, w in LOOP_BLOCK)
 WORK_START: dict[str, int] = _starts(WORK_ROW)
 #: Width of a flight's row, rounded up to 8 doubles (rows start on cache lines).
 WORK_WIDTH: int = -(-sum(w for _, w in WORK_ROW) // 8) * 8

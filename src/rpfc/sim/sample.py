@@ -32,10 +32,11 @@ from numpy.typing import NDArray
 from rpfc._jit import jitable, njit
 from rpfc.control.kernel import (
     gain_applied_into,
-    gain_law_into,
+    gain_law_column,
     gain_law_reset,
     gain_limit_into,
     gain_windup_into,
+    sigma_step,
 )
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
@@ -81,7 +82,8 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
 for _helper in (
-    gain_law_into,
+    gain_law_column,
+    sigma_step,
     gain_law_reset,
     gain_limit_into,
     gain_applied_into,
@@ -105,27 +107,30 @@ _LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "
 _HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
 _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
+_M, _N = 3, 6  # the loops' inputs and states (checked against the gains' shapes)
+
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
 
 
 @jitable
-def _loop_states(v: FloatArray, x: FloatArray) -> float:
-    """The loops' states x_t, x_r from ``x``; returns cos(Phi) cos(Theta)."""
-    return controller_states_into(x, v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6])
+def _loop_states(lanes: Lanes, f: int, x: FloatArray) -> float:
+    """The loops' states x_t, x_r of flight ``f`` from ``x``; returns cos(Phi) cos(Theta)."""
+    lp = lanes.loops
+    return controller_states_into(x, lp[0, _LX : _LX + 6, f], lp[1, _LX : _LX + 6, f])
 
 
 @jitable
-def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
-    """The loops' states at sample ``k`` and cos of the true tilt: from the state the
-    controllers measure (with noise) or the state itself."""
+def _measure(v: FloatArray, lanes: Lanes, f: int, ext: FlightExtras, k: int) -> float:
+    """The loops' states of flight ``f`` (row ``v``) at sample ``k`` and cos of the true
+    tilt: from the state the controllers measure (with noise) or the state itself."""
     x = v[_X : _X + NX]
     if ext.noise.shape[0] == 0:
-        return _loop_states(v, x)
+        return _loop_states(lanes, f, x)
     xm = v[_XM : _XM + NX]
     for i in range(NX):
         xm[i] = x[i] + ext.noise[k, i]
-    _loop_states(v, xm)
+    _loop_states(lanes, f, xm)
     return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
 
 
@@ -154,73 +159,81 @@ def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
 
 
 @jitable
-def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
-    """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
+def _reset_loop(lanes: Lanes, j: int, f: int, S: FloatArray) -> None:
+    """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for loop ``j`` of flight ``f``."""
+    b = lanes.loops[j]
     gain_law_reset(
         S,
-        v[b + _LX : b + _LX + 6],
-        v[b + _SIG : b + _SIG + 3],
-        v[b + _SXP : b + _SXP + 3],
-        v[b + _Q : b + _Q + 3],
-        v[b + _COMP : b + _COMP + 3],
+        b[_LX : _LX + 6, f],
+        b[_SIG : _SIG + 3, f],
+        b[_SXP : _SXP + 3, f],
+        b[_Q : _Q + 3, f],
+        b[_COMP : _COMP + 3, f],
     )
 
 
 @jitable
-def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) -> None:
-    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
-    gain_law_into(
-        ins.rp[r, j],
-        ins.Kx[r, j],
-        ins.Kc[r, j],
-        ins.S[r, j],
-        ins.Ks[r, j],
-        ins.AmI[r, j],
-        ins.Bm[r, j],
-        v[b + _SIG : b + _SIG + 3],
-        v[b + _SXP : b + _SXP + 3],
-        v[b + _Q : b + _Q + 3],
-        v[b + _COMP : b + _COMP + 3],
-        v[b + _HOLD : b + _HOLD + 3],
-        v[b + _LX : b + _LX + 6],
-        v[yc : yc + 3],
-        v[b + _U0 : b + _U0 + 3],
-        v[b + _U1 : b + _U1 + 3],
-        v[b + _U : b + _U + 3],
-    )
+def _loop_laws(lanes: Lanes, j: int, N: int) -> None:
+    """The law of loop ``j`` for flights ``0 .. N - 1`` on its reference ``lanes.ref[j]``,
+    across the flights (:func:`~rpfc.control.kernel.gain_law_column`)."""
+    b = lanes.loops[j]
+    rp, Kx, Kc, S = lanes.rp[j], lanes.Kx[j], lanes.Kc[j], lanes.S[j]
+    Ks, AmI, Bm, ref = lanes.Ks[j], lanes.AmI[j], lanes.Bm[j], lanes.ref[j]
+    sig, sxp, q, comp = b[_SIG : _SIG + 3], b[_SXP : _SXP + 3], b[_Q : _Q + 3], b[_COMP : _COMP + 3]
+    hold, x, u0, u1 = b[_HOLD : _HOLD + 3], b[_LX : _LX + 6], b[_U0 : _U0 + 3], b[_U1 : _U1 + 3]
+    u = b[_U : _U + 3]
+    for f in range(N):
+        gain_law_column(
+            _M, _N, rp, Kx, Kc, S, Ks, AmI, Bm, sig, sxp, q, comp, hold, x, ref, u0, u1, u, f
+        )
 
 
 @jitable
-def _loop_limit(v: FloatArray, b: int, ins: RunInputs, r: int, j: int, k: int) -> None:
-    """Input limits and anti-windup of loop ``j`` (block at ``b``), if it has them."""
+def _loop_limit(lanes: Lanes, j: int, f: int, ins: RunInputs, r: int, k: int) -> None:
+    """Input limits and anti-windup of loop ``j`` of flight ``f``, if it has them."""
     if ins.lim[r, j]:
+        b = lanes.loops[j]
         gain_limit_into(
             ins.mode[r, j],
             ins.lower[r, j],
             ins.upper[r, j],
             ins.rate_dt[r, j],
             k > 0,
-            v[b + _UPREV : b + _UPREV + 3],
+            b[_UPREV : _UPREV + 3, f],
             ins.Bm[r, j],
-            v[b + _U : b + _U + 3],
-            v[b + _Q : b + _Q + 3],
-            v[b + _HOLD : b + _HOLD + 3],
+            b[_U : _U + 3, f],
+            b[_Q : _Q + 3, f],
+            b[_HOLD : _HOLD + 3, f],
         )
 
 
 @jitable
-def _loop_applied(v: FloatArray, b: int, ins: RunInputs, r: int, j: int) -> None:
-    """Tell limited loop ``j`` the input the cascade really applied (in its block)."""
+def _loop_applied(lanes: Lanes, j: int, f: int, ins: RunInputs, r: int) -> None:
+    """Tell limited loop ``j`` of flight ``f`` the input the cascade really applied."""
     if ins.lim[r, j]:
+        b = lanes.loops[j]
         gain_applied_into(
             ins.mode[r, j],
             ins.Bm[r, j],
-            v[b + _U : b + _U + 3],
-            v[b + _APPL : b + _APPL + 3],
-            v[b + _UPREV : b + _UPREV + 3],
-            v[b + _Q : b + _Q + 3],
-            v[b + _HOLD : b + _HOLD + 3],
+            b[_U : _U + 3, f],
+            b[_APPL : _APPL + 3, f],
+            b[_UPREV : _UPREV + 3, f],
+            b[_Q : _Q + 3, f],
+            b[_HOLD : _HOLD + 3, f],
         )
+
+
+@jitable
+def _stage_record(v: FloatArray, lanes: Lanes, f: int) -> None:
+    """Copy the loops' recorded signals (u, u0, u1, sigma) of flight ``f`` into its row."""
+    for j in range(2):
+        base = _LT if j == 0 else _LR
+        b = lanes.loops[j]
+        for i in range(3):
+            v[base + _U + i] = b[_U + i, f]
+            v[base + _U0 + i] = b[_U0 + i, f]
+            v[base + _U1 + i] = b[_U1 + i, f]
+            v[base + _SIG + i] = b[_SIG + i, f]
 
 
 def _start_py(
@@ -232,9 +245,10 @@ def _start_py(
     work: FloatArray,
     alive: BoolArray,
     tilt_count: IntArray,
+    lanes: Lanes,
 ) -> int:
-    """Reset the outputs and the rows of flights ``lo .. lo + N - 1`` at their initial
-    state; returns the most samples of the block."""
+    """Reset the outputs, the rows and the loops of flights ``lo .. lo + N - 1`` at their
+    initial state; returns the most samples of the block."""
     if work.shape[1] != WORK_WIDTH or ins.Kx.shape[3] != 6 or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     kmax = 0
@@ -254,9 +268,9 @@ def _start_py(
         outs.status[r] = 0
         outs.step[r] = -1
         outs.clipped[r] = 0
-        v[_CTILT] = _measure(v, ext, 0)
-        _reset_loop(v, _LT, ins.S[r, 0])
-        _reset_loop(v, _LR, ins.S[r, 1])
+        v[_CTILT] = _measure(v, lanes, f, ext, 0)
+        _reset_loop(lanes, 0, f, ins.S[r, 0])
+        _reset_loop(lanes, 1, f, ins.S[r, 1])
     return kmax
 
 
@@ -269,14 +283,18 @@ def _controls_py(
     ext: FlightExtras,
     work: FloatArray,
     alive: BoolArray,
+    lanes: Lanes,
 ) -> None:
-    """Sample ``k`` of the block's flights up to the rotor commands."""
-    if work.shape[1] != WORK_WIDTH or ins.Kx.shape[2] != 3 or ins.Kx.shape[3] != 6:
+    """Sample ``k`` of the block's flights up to the rotor commands. The laws run across
+    the flights, in ``lanes`` (every flight, alive or not: the ended ones' values are
+    never read); the rest per live flight."""
+    if work.shape[1] != WORK_WIDTH or ins.Kx.shape[2] != _M or ins.Kx.shape[3] != _N:
         raise ValueError("compiled block: unexpected array shapes")  # sizes known past here
+    ref = lanes.ref
     if k > 0:
         for f in range(N):
             if alive[f]:
-                work[f, _CTILT] = _measure(work[f], ext, k)
+                work[f, _CTILT] = _measure(work[f], lanes, f, ext, k)
     for f in range(N):
         if alive[f]:
             r = lo + f
@@ -287,48 +305,57 @@ def _controls_py(
             if ext.wind.shape[0] > 0:
                 for i in range(3):
                     v[_DK + IN_INERTIAL_FORCE + i] += ext.wind[k, i]
+            for i in range(3):
+                ref[0, i, f] = v[_YC + i]
             if ext.zeta_c.shape[0] > 0:
                 for i in range(3):
                     ext.zeta_c[k, i] = v[_YC + i]
-    for f in range(N):  # translational loop
-        if alive[f]:
-            _loop_law(work[f], _LT, _YC, ins, lo + f, 0)
+    _loop_laws(lanes, 0, N)  # translational loop
+    ut = lanes.loops[0, _U : _U + 3]
     for f in range(N):  # its limits and the attitude command
         if alive[f]:
             r = lo + f
             v = work[f]
-            ut, eta_c = v[_LT + _U : _LT + _U + 3], v[_ETA : _ETA + 3]
+            eta_c = v[_ETA : _ETA + 3]
             if _LIMITS:
-                _loop_limit(v, _LT, ins, r, 0, k)
+                _loop_limit(lanes, 0, f, ins, r, k)
             if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
-                fa = v[_LT + _APPL : _LT + _APPL + 3]
+                fa = lanes.loops[0, _APPL : _APPL + 3, f]
                 opt = ins.opts[r]
                 limit_force_into(
-                    ut, ins.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
+                    ut[:, f],
+                    ins.pc[r],
+                    opt[OPT_MAX_TILT],
+                    opt[OPT_MIN_THRUST],
+                    opt[OPT_MAX_THRUST],
+                    fa,
                 )
-                _loop_applied(v, _LT, ins, r, 0)
+                _loop_applied(lanes, 0, f, ins, r)
                 v[_FZ] = attitude_command_into(fa, ins.pc[r], eta_c)
             else:
-                v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
-    for f in range(N):  # rotational loop
-        if alive[f]:
-            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1)
+                v[_FZ] = attitude_command_into(ut[:, f], ins.pc[r], eta_c)
+            for i in range(3):
+                ref[1, i, f] = eta_c[i]
+    _loop_laws(lanes, 1, N)  # rotational loop
+    ur = lanes.loops[1, _U : _U + 3]
     for f in range(N):  # its limits and the mixer
         if alive[f]:
             r = lo + f
             v = work[f]
-            ur, oc = v[_LR + _U : _LR + _U + 3], v[_OC : _OC + 4]
+            oc = v[_OC : _OC + 4]
             if _LIMITS:
-                _loop_limit(v, _LR, ins, r, 1, k)
+                _loop_limit(lanes, 1, f, ins, r, k)
             if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # mixer priority
-                ma = v[_LR + _APPL : _LR + _APPL + 3]
+                ma = lanes.loops[1, _APPL : _APPL + 3, f]
                 omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
-                priority_mixer_into(v[_FZ], ur, ins.pc[r], omin, omax, oc, ma)
-                if gave_up(ur, ma):
+                priority_mixer_into(v[_FZ], ur[:, f], ins.pc[r], omin, omax, oc, ma)
+                if gave_up(ur[:, f], ma):
                     outs.clipped[r] += 1
-                _loop_applied(v, _LR, ins, r, 1)
-            elif mixer_into(v[_FZ], ur, ins.pc[r], oc):
+                _loop_applied(lanes, 1, f, ins, r)
+            elif mixer_into(v[_FZ], ur[:, f], ins.pc[r], oc):
                 outs.clipped[r] += 1
+    if ext.record.shape[0] > 0:  # a single flight with its record
+        _stage_record(work[0], lanes, 0)
 
 
 def _plant_py(
@@ -405,23 +432,29 @@ def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
 
 # Compiled without reference counting (numba counts the references to every array view
 # it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing.
-# The plant's arrays never overlap: noalias lets LLVM vectorise its loops across flights.
+# The lanes' arrays never overlap: noalias lets LLVM vectorise the loops across flights
+# (the plant's, the laws').
 start = njit(_start_py, refcounts=False)
 plant = njit(_plant_py, refcounts=False, noalias=True)
 finish = njit(_finish_py, refcounts=False)
-controls = njit(_controls_py, refcounts=False)
-controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
+controls = njit(_controls_py, refcounts=False, noalias=True)
+controls_free = njit(
+    _controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False, noalias=True
+)
 #: The parts with the vector special functions (rpfc._vecmath), by name.
 VECTOR_PARTS = {
     "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
     "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False, noalias=True),
-    "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
+    "controls": njit(
+        _controls_py, variant="vector", maths="vector", refcounts=False, noalias=True
+    ),
     "controls_free": njit(
         _controls_py,
         variant="free_vector",
         constants={"_LIMITS": False},
         maths="vector",
         refcounts=False,
+        noalias=True,
     ),
 }
 
