@@ -103,7 +103,10 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
     gains = (ins.Kx, ins.Kc, ins.S, ins.Ks, ins.AmI, ins.Bm)
     cols = [np.empty((2, m, a.shape[3], N)) for a in gains]
     rp = np.empty((2, N), dtype=np.bool_)
+    pc = np.empty((ins.pc.shape[1], N))
     for f in range(N):
+        for i in range(ins.pc.shape[1]):
+            pc[i, f] = ins.pc[lo + f, i]
         for j in range(2):
             rp[j, f] = ins.rp[lo + f, j]
     for g in range(len(gains)):
@@ -131,6 +134,10 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         cols[3],
         cols[4],
         cols[5],
+        pc,
+        np.zeros(N),
+        np.zeros((4, N)),
+        np.zeros(N, dtype=np.bool_),
     )
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue, lanes
 

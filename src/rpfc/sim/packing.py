@@ -116,6 +116,10 @@ class Lanes(NamedTuple):
     Ks: FloatArray  # (2, 3, 3, N)
     AmI: FloatArray  # (2, 3, 6, N)
     Bm: FloatArray  # (2, 3, 3, N)
+    pc: FloatArray  # (9, N) the vehicle vector the controller knows (RunInputs.pc)
+    thrust: FloatArray  # (N,) F_z, N
+    omega_c: FloatArray  # (4, N) the mixer's rotor commands, rad/s
+    clipped: BoolArray  # (N,) the mixer clipped a negative squared speed
 
 
 class FlightExtras(NamedTuple):

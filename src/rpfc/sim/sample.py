@@ -33,12 +33,22 @@ from rpfc._jit import jitable, njit
 from rpfc.control.kernel import (
     gain_applied_into,
     gain_law_column,
+    gain_law_into,
     gain_law_reset,
     gain_limit_into,
     gain_windup_into,
     sigma_step,
 )
-from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+from rpfc.quadrotor.cascade import (
+    attitude_angles,
+    attitude_command_into,
+    attitude_command_lanes,
+    attitude_terms,
+    mixer_into,
+    mixer_lanes,
+    rotor_speed,
+    rotor_squares,
+)
 from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
 from rpfc.quadrotor.integrators import step_lanes
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
@@ -82,14 +92,21 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
 for _helper in (
+    gain_law_into,
+    attitude_command_into,
+    mixer_into,
     gain_law_column,
     sigma_step,
     gain_law_reset,
     gain_limit_into,
     gain_applied_into,
     gain_windup_into,
-    attitude_command_into,
-    mixer_into,
+    attitude_angles,
+    attitude_command_lanes,
+    attitude_terms,
+    mixer_lanes,
+    rotor_speed,
+    rotor_squares,
     limit_force_into,
     priority_mixer_into,
     gave_up,
@@ -311,49 +328,56 @@ def _controls_py(
                 for i in range(3):
                     ext.zeta_c[k, i] = v[_YC + i]
     _loop_laws(lanes, 0, N)  # translational loop
-    ut = lanes.loops[0, _U : _U + 3]
-    for f in range(N):  # its limits and the attitude command
-        if alive[f]:
-            r = lo + f
-            v = work[f]
-            eta_c = v[_ETA : _ETA + 3]
-            if _LIMITS:
+    force = lanes.loops[0, _U : _U + 3]  # the attitude command's force: u or the applied
+    if _LIMITS:
+        force = lanes.loops[0, _APPL : _APPL + 3]
+        for f in range(N):  # the loop's limits, the tilt limit and thrust cap
+            if alive[f]:
+                r = lo + f
                 _loop_limit(lanes, 0, f, ins, r, k)
-            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
-                fa = lanes.loops[0, _APPL : _APPL + 3, f]
-                opt = ins.opts[r]
-                limit_force_into(
-                    ut[:, f],
-                    ins.pc[r],
-                    opt[OPT_MAX_TILT],
-                    opt[OPT_MIN_THRUST],
-                    opt[OPT_MAX_THRUST],
-                    fa,
-                )
-                _loop_applied(lanes, 0, f, ins, r)
-                v[_FZ] = attitude_command_into(fa, ins.pc[r], eta_c)
-            else:
-                v[_FZ] = attitude_command_into(ut[:, f], ins.pc[r], eta_c)
+                if math.isfinite(ins.opts[r, OPT_MAX_TILT]):
+                    opt = ins.opts[r]
+                    limit_force_into(
+                        lanes.loops[0, _U : _U + 3, f],
+                        ins.pc[r],
+                        opt[OPT_MAX_TILT],
+                        opt[OPT_MIN_THRUST],
+                        opt[OPT_MAX_THRUST],
+                        force[:, f],
+                    )
+                    _loop_applied(lanes, 0, f, ins, r)
+                else:
+                    for i in range(3):
+                        force[i, f] = lanes.loops[0, _U + i, f]
+    eta = ref[1]  # the rotational loop's reference
+    attitude_command_lanes(force, lanes.pc, eta, lanes.thrust, lanes.tmp, N)
+    for f in range(N):
+        if alive[f]:
             for i in range(3):
-                ref[1, i, f] = eta_c[i]
+                work[f, _ETA + i] = eta[i, f]
     _loop_laws(lanes, 1, N)  # rotational loop
     ur = lanes.loops[1, _U : _U + 3]
-    for f in range(N):  # its limits and the mixer
+    if _LIMITS:
+        for f in range(N):  # the loop's limits
+            if alive[f]:
+                _loop_limit(lanes, 1, f, ins, lo + f, k)
+    mixer_lanes(lanes.thrust, ur, lanes.pc, lanes.omega_c, lanes.clipped, N)
+    for f in range(N):  # the mixer's priority (cascade limits), the rotor commands
         if alive[f]:
             r = lo + f
-            v = work[f]
-            oc = v[_OC : _OC + 4]
-            if _LIMITS:
-                _loop_limit(lanes, 1, f, ins, r, k)
-            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # mixer priority
+            oc = work[f, _OC : _OC + 4]
+            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):
                 ma = lanes.loops[1, _APPL : _APPL + 3, f]
                 omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
-                priority_mixer_into(v[_FZ], ur[:, f], ins.pc[r], omin, omax, oc, ma)
+                priority_mixer_into(lanes.thrust[f], ur[:, f], ins.pc[r], omin, omax, oc, ma)
                 if gave_up(ur[:, f], ma):
                     outs.clipped[r] += 1
                 _loop_applied(lanes, 1, f, ins, r)
-            elif mixer_into(v[_FZ], ur[:, f], ins.pc[r], oc):
-                outs.clipped[r] += 1
+            else:
+                for i in range(4):
+                    oc[i] = lanes.omega_c[i, f]
+                if lanes.clipped[f]:
+                    outs.clipped[r] += 1
     if ext.record.shape[0] > 0:  # a single flight with its record
         _stage_record(work[0], lanes, 0)
 
