@@ -125,6 +125,7 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         np.zeros((4, nx, N)),
         np.zeros((nx, N)),
         np.zeros((6, N)),
+        np.zeros((6, N)),
         np.zeros((2, LOOP_WIDTH, N)),
         np.zeros((2, m, N)),
         rp,

@@ -105,7 +105,8 @@ class Lanes(NamedTuple):
     rk4: BoolArray  # (N,) the flight integrates with RK4 (else explicit Euler)
     k: FloatArray  # (4, 16, N) the stages' derivatives
     tmp: FloatArray  # (16, N) a stage's state
-    trig: FloatArray  # (6, N) cos, sin of the Euler angles
+    trig: FloatArray  # (6, N) cos, sin of the Euler angles (a stage's)
+    xtrig: FloatArray  # (6, N) cos, sin of the Euler angles of x(k): the loops' states, stage 1
     # the loops across the flights (0 translational, 1 rotational; the laws run in columns)
     loops: FloatArray  # (2, LOOP_WIDTH, N) each loop's block (rpfc.sim.layout.LOOP_BLOCK)
     ref: FloatArray  # (2, 3, N) each loop's reference: zeta_c, eta_c

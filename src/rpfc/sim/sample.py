@@ -49,8 +49,14 @@ from rpfc.quadrotor.cascade import (
     rotor_speed,
     rotor_squares,
 )
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
-from rpfc.quadrotor.integrators import step_lanes
+from rpfc.quadrotor.dynamics import (
+    INPUT_SIZE,
+    STATE_SIZE,
+    attitude_trig_lanes,
+    controller_states_into,
+    controller_states_trig_into,
+)
+from rpfc.quadrotor.integrators import step_lanes_trig
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.commands import command_sample_into
 from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
@@ -140,10 +146,14 @@ def _loop_states(lanes: Lanes, f: int, x: FloatArray) -> float:
 @jitable
 def _measure(v: FloatArray, lanes: Lanes, f: int, ext: FlightExtras, k: int) -> float:
     """The loops' states of flight ``f`` (row ``v``) at sample ``k`` and cos of the true
-    tilt: from the state the controllers measure (with noise) or the state itself."""
+    tilt: from the state the controllers measure (with noise) or the state itself (with
+    the cos and sin of its angles that the plant's first stage uses, ``lanes.xtrig``)."""
     x = v[_X : _X + NX]
     if ext.noise.shape[0] == 0:
-        return _loop_states(lanes, f, x)
+        lp, tr = lanes.loops, lanes.xtrig
+        return controller_states_trig_into(
+            x, tr[0, f], tr[1, f], tr[2, f], tr[3, f], lp[0, _LX : _LX + 6, f], lp[1, _LX : _LX + 6, f]
+        )
     xm = v[_XM : _XM + NX]
     for i in range(NX):
         xm[i] = x[i] + ext.noise[k, i]
@@ -285,6 +295,12 @@ def _start_py(
         outs.status[r] = 0
         outs.step[r] = -1
         outs.clipped[r] = 0
+        for i in range(NX):
+            lanes.x[i, f] = ins.x0[r, i]
+    attitude_trig_lanes(lanes.x, lanes.xtrig, N)
+    for f in range(N):
+        r = lo + f
+        v = work[f]
         v[_CTILT] = _measure(v, lanes, f, ext, 0)
         _reset_loop(lanes, 0, f, ins.S[r, 0])
         _reset_loop(lanes, 1, f, ins.S[r, 1])
@@ -429,7 +445,10 @@ def _plant_py(
             x[i, f] = work[f, _X + i]
         for i in range(NW):
             w[i, f] = work[f, _W + i]
-    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, N)
+    step_lanes_trig(
+        x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, lanes.xtrig, N
+    )
+    attitude_trig_lanes(x, lanes.xtrig, N)  # those of x(k + 1), for the next sample
     for f in range(N):
         if alive[f]:
             for i in range(NX):
