@@ -38,19 +38,17 @@ __all__ = [
     "FlightController",
     "FlightControllerDesign",
     "FlightControllerState",
-    "attitude_command",
     "attitude_angles",
+    "attitude_command",
     "attitude_command_into",
-    "attitude_command_lanes",
     "attitude_terms",
     "flight_control_initial_state",
     "flight_control_step",
     "mixer",
     "mixer_into",
-    "mixer_lanes",
+    "rotor_forces",
     "rotor_speed",
     "rotor_squares",
-    "rotor_forces",
     "split_state",
 ]
 
@@ -86,31 +84,14 @@ def attitude_command_into(f_u: FloatArray, p: FloatArray, eta_c: FloatArray) -> 
 
     The one implementation of the attitude-command generator (:func:`attitude_terms`,
     :func:`attitude_angles`; the compiled engine runs them across flights,
-    :func:`attitude_command_lanes`); :func:`attitude_command` allocates and calls it.
+    :func:`rpfc.sim.sample_controls.attitude_command_lanes`); :func:`attitude_command`
+    allocates and calls it.
     """
     fx = f_u[0]
     fz, Fz, s, ratio = attitude_terms(fx, f_u[1], f_u[2], p[P_M], p[P_G])
     eta_c[0], eta_c[1] = attitude_angles(fx, fz, Fz, s, ratio)
     eta_c[2] = 0.0  # Psi_c = 0 (85)
     return Fz
-
-
-def attitude_command_lanes(
-    f_u: FloatArray, p: FloatArray, eta_c: FloatArray, thrust: FloatArray, work: FloatArray, N: int
-) -> None:
-    """:func:`attitude_command_into` for flights ``0 .. N - 1`` (the columns of ``f_u``
-    (3, N), ``p`` (9+, N), ``eta_c`` (3, N), ``thrust`` (N,); ``work`` (3, N)): the
-    terms in one loop across the flights (vector code), the angles in another (the
-    library's asin and atan are calls)."""
-    for f in range(N):
-        fz, Fz, s, ratio = attitude_terms(f_u[0, f], f_u[1, f], f_u[2, f], p[P_M, f], p[P_G, f])
-        work[0, f], work[1, f], work[2, f] = fz, s, ratio
-        thrust[f] = Fz
-    for f in range(N):
-        eta_c[0, f], eta_c[1, f] = attitude_angles(
-            f_u[0, f], work[0, f], thrust[f], work[1, f], work[2, f]
-        )
-        eta_c[2, f] = 0.0  # Psi_c = 0 (85)
 
 
 def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]:
@@ -166,8 +147,8 @@ def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray
     """Write the rotor speed commands into ``omega_c`` (eqs. 86-89); return True if clipped.
 
     The one implementation of the mixer (:func:`rotor_squares`, :func:`rotor_speed`; the
-    compiled engine runs them across flights, :func:`mixer_lanes`); :func:`mixer`
-    allocates and calls it.
+    compiled engine runs them across flights,
+    :func:`rpfc.sim.sample_controls.mixer_lanes`); :func:`mixer` allocates and calls it.
     """
     sq = rotor_squares(Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L])
     clipped = False
@@ -175,24 +156,6 @@ def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray
         clipped = clipped or sq[i] < 0.0
         omega_c[i] = rotor_speed(sq[i])
     return clipped
-
-
-def mixer_lanes(
-    Fz: FloatArray, moment: FloatArray, p: FloatArray, omega_c: FloatArray,
-    clipped: NDArray[np.bool_], N: int,
-) -> None:
-    """:func:`mixer_into` for flights ``0 .. N - 1`` (the columns of ``Fz`` (N,),
-    ``moment`` (3, N), ``p`` (9+, N), ``omega_c`` (4, N); ``clipped`` (N,)), in one
-    loop across the flights (vector code)."""
-    for f in range(N):
-        s0, s1, s2, s3 = rotor_squares(
-            Fz[f], moment[0, f], moment[1, f], moment[2, f], p[P_CL, f], p[P_CD, f], p[P_L, f]
-        )
-        omega_c[0, f] = rotor_speed(s0)
-        omega_c[1, f] = rotor_speed(s1)
-        omega_c[2, f] = rotor_speed(s2)
-        omega_c[3, f] = rotor_speed(s3)
-        clipped[f] = (s0 < 0.0) | (s1 < 0.0) | (s2 < 0.0) | (s3 < 0.0)
 
 
 def mixer(Fz: float, moment: FloatArray, p: FloatArray) -> tuple[FloatArray, bool]:

@@ -155,10 +155,13 @@ W_ROTORS, W_DISTURBANCE = 0, 4
 
 
 # ---------------------------------------------------------------- a flight's work row
-#: One loop's block of a flight's work row: the loop's state (x_t or x_r, 6), then the
-#: arrays its law and limits carry from sample to sample (3 values each): sigma, S x(k-1),
-#: q(k-1), the Kahan compensation, the "conditional" hold flags, the input applied at the
-#: last step, the input applied downstream (cascade limits), u, u0 and u1.
+#: One loop's block: the loop's state (x_t or x_r, 6), then the arrays its law and limits
+#: carry from sample to sample (3 values each): sigma, S x(k-1), q(k-1), the Kahan
+#: compensation, the "conditional" hold flags, the input applied at the last step, the
+#: input applied downstream (cascade limits), u, u0 and u1. The compiled controls keep it
+#: in the columns of :attr:`rpfc.sim.packing.Lanes.loops` (one per flight: the laws run
+#: across the flights); a flight's work row holds the recorded signals (u, u0, u1, sigma)
+#: in its copy of the block.
 LOOP_BLOCK: tuple[tuple[str, int], ...] = (
     ("x", 6),
     *((name, 3) for name in ("sigma", "Sx_prev", "q", "comp", "hold", "u_prev", "applied")),

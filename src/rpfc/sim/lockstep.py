@@ -99,7 +99,7 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         dt[f] = ins.dt[lo + f]
         rk4[f] = ins.integ[lo + f] == RK4
     nx = ins.x0.shape[1]
-    m, n = ins.Kx.shape[2], ins.Kx.shape[3]
+    m = ins.Kx.shape[2]
     gains = (ins.Kx, ins.Kc, ins.S, ins.Ks, ins.AmI, ins.Bm)
     cols = [np.empty((2, m, a.shape[3], N)) for a in gains]
     rp = np.empty((2, N), dtype=np.bool_)
