@@ -206,7 +206,9 @@ def jitted(fn: Callable[..., Any], maths: str = "ieee") -> Any:
     """The compiled version of a helper, inlined into its callers (``fn`` without numba),
     with the special functions ``maths`` (:data:`MATHS`).
 
-    One dispatcher per function and maths, so cache entries cannot collide.
+    One dispatcher per function and maths, and a rebound copy is cached under
+    ``<qualname>__<maths>``, so the IEEE and vector builds of a helper never share an
+    on-disk cache entry (numba names its cache files by qualname and line).
     """
     if not HAVE_NUMBA:
         return fn
@@ -215,8 +217,11 @@ def jitted(fn: Callable[..., Any], maths: str = "ieee") -> Any:
         _JITABLE.setdefault(id(fn), fn)
         import numba
 
+        target = _rebound(fn, maths)
+        if target is not fn:  # its own on-disk cache entry (numba names it by qualname)
+            target.__qualname__ = f"{fn.__qualname__}__{maths}"
         _INLINED[key] = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
-            _rebound(fn, maths)
+            target
         )
     return _INLINED[key]
 

@@ -72,3 +72,42 @@ def test_a_changed_helper_recompiles_the_kernel_that_inlines_it(tmp_path):
     value, hits, misses = _run(tmp_path)
     assert value == 21.0  # 10 * 2 + 1: recompiled, not the cached 7.0
     assert (hits, misses) == (0, 1)
+
+
+TRIG = textwrap.dedent(
+    """
+    import math
+
+    def f(x):
+        return math.sin(x)
+    """
+)
+# math.sin(X) = 0.7323522997164839; rpfc._vecmath.sin(X) = 0.7323522997164837 (1 ulp apart)
+X = 0.8217701239287258
+RUN_MATHS = (
+    "import json, sys, trig_mod; from rpfc._jit import jitted; "
+    "print(json.dumps(jitted(trig_mod.f, sys.argv[1])(%r)))" % X
+)
+
+
+def _run_maths(tmp_path, maths: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+    out = subprocess.run(
+        [sys.executable, "-c", RUN_MATHS, maths], env=env, cwd=tmp_path, capture_output=True,
+        text=True, check=True, timeout=300,
+    )  # fmt: skip
+    return float(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+def test_the_ieee_and_vector_builds_of_a_helper_never_share_a_cache_entry(tmp_path):
+    import math
+
+    from rpfc import _vecmath
+
+    assert math.sin(X) != _vecmath.sin(X)  # the two builds differ at X
+    (tmp_path / "trig_mod.py").write_text(TRIG)
+    assert _run_maths(tmp_path, "ieee") == math.sin(X)  # compiled and cached first
+    assert _run_maths(tmp_path, "vector") == _vecmath.sin(X)  # not the cached IEEE code
+    assert _run_maths(tmp_path, "ieee") == math.sin(X)
+    assert _run_maths(tmp_path, "vector") == _vecmath.sin(X)
