@@ -86,7 +86,7 @@ TRIG = textwrap.dedent(
 X = 0.8217701239287258
 RUN_MATHS = (
     "import json, sys, trig_mod; from rpfc._jit import jitted; "
-    "print(json.dumps(jitted(trig_mod.f, sys.argv[1])(%r)))" % X
+    f"print(json.dumps(jitted(trig_mod.f, sys.argv[1])({X!r})))"
 )
 
 
