@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import functools
 import hashlib
 import importlib.util
 import math
@@ -355,14 +356,15 @@ def helper_files(fn: Callable[..., Any]) -> set[str]:
 _PACKAGE = Path(__file__).resolve().parent
 
 
-def _rpfc_imports(path: str) -> set[str]:
+@functools.cache  # parsed once per process: every kernel of a module asks again
+def _rpfc_imports(path: str) -> frozenset[str]:
     """The source files of the rpfc modules that the module at ``path`` imports from: the
     homes of the constants (layouts, sizes, codes) numba freezes into a kernel, which the
     helpers' own files do not show."""
     try:
         tree = ast.parse(Path(path).read_bytes())
     except (OSError, SyntaxError, ValueError):
-        return set()
+        return frozenset()
     found: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -373,7 +375,7 @@ def _rpfc_imports(path: str) -> set[str]:
             for origin in (base.with_suffix(".py"), base / "__init__.py"):
                 if origin.is_file():
                     found.add(str(origin))
-    return found
+    return frozenset(found)
 
 
 def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:

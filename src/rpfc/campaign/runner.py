@@ -42,6 +42,7 @@ from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
 from rpfc.io import atomic_path, ensure_dir, write_json
+from rpfc.sim.designs import PackKey, adopt_packs, designed_packs
 
 __all__ = ["CampaignResult", "compute_chunk", "run_campaign"]
 
@@ -106,7 +107,11 @@ def _jsonable(v: Any) -> Any:
 
 
 def compute_chunk(
-    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None, maths: str = "vector"
+    spec: CampaignSpec,
+    runs: list[RunSpec],
+    threads: int | None = None,
+    maths: str = "vector",
+    packs: dict[PackKey, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
 
@@ -124,6 +129,10 @@ def compute_chunk(
         numba threads of the batch kernel (default: numba's setting).
     maths : {"vector", "ieee"}, optional
         The kernel's special functions.
+    packs : dict, optional
+        Loop designs made by the calling process
+        (:func:`~rpfc.sim.designs.designed_packs`): a worker uses them instead of
+        designing those loops again.
 
     Returns
     -------
@@ -151,6 +160,8 @@ def compute_chunk(
     >>> rows[0]["status_step"], "ise_z" in rows[0], "saturation_omega4" in rows[0]
     (-1, True, True)
     """
+    if packs:
+        adopt_packs(packs)
     scenarios: list[Any] = []
     for run in runs:
         try:
@@ -405,6 +416,7 @@ def _run_locked(
         if on_chunk is not None:
             on_chunk(len(rows), len(runs))
 
+    packs = _shared_packs(spec, runs) if pending and (workers or client) else None
     if workers is not None:
         mode = f"pool[{workers}]"
         with ProcessPoolExecutor(
@@ -413,7 +425,9 @@ def _run_locked(
             initializer=die_with_parent,
             initargs=(os.getpid(),),
         ) as pool:
-            futs = {pool.submit(compute_chunk, spec, chunks[i], 1, maths): i for i in pending}
+            futs = {
+                pool.submit(compute_chunk, spec, chunks[i], 1, maths, packs): i for i in pending
+            }
             try:
                 for fut in as_completed(futs):
                     done(futs[fut], fut.result())
@@ -436,6 +450,7 @@ def _run_locked(
                 chunks[i],
                 1,
                 maths,
+                packs,
                 pure=False,
                 key=f"rpfc-chunk-{spec.digest()}-{i}",
             )
@@ -460,6 +475,18 @@ def _run_locked(
     )
     result.files.update(write_outputs(out, rows, summary, spec, plots))
     return result
+
+
+def _shared_packs(spec: CampaignSpec, runs: list[RunSpec]) -> dict[PackKey, Any]:
+    """The loop designs of the first draw of each grid point, made here once for every
+    worker (a worker that meets another design, e.g. a drawn loop setting, makes it)."""
+    scenarios = []
+    for run in runs[:: spec.draws]:
+        try:
+            scenarios.append(spec.scenario(run))
+        except RpfcError:  # the run reports it where it flies
+            continue
+    return designed_packs(scenarios)
 
 
 def _close_dask(client: Any, cluster: Any) -> None:

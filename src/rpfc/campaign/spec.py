@@ -37,29 +37,24 @@ comparison.
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import hashlib
 import itertools
 import json
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pydantic
 
 from rpfc.budget import check_campaign
+from rpfc.campaign.parameters import apply_parameters
 from rpfc.errors import CampaignError, ScenarioError
-from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS
-from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario
+from rpfc.sim.scenario import Scenario, load_scenario, paper_scenario  # noqa: F401 (examples)
 from rpfc.sim.scenario_file import is_preset_name
-from rpfc.sim.sections import CommandSpec, DisturbanceSpec, rebuilt
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -222,6 +217,17 @@ class CampaignSpec:
         list of RunSpec
             :attr:`size` runs.
         """
+        cached = self.__dict__.get("_runs")
+        if cached is None:
+            cached = self._expand()
+            self.__dict__["_runs"] = cached  # frozen: the expansion is remembered aside
+        return list(cached)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields without the remembered expansion (a worker's task stays small)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_runs"}
+
+    def _expand(self) -> list[RunSpec]:
         root = np.random.SeedSequence(self.seed)
         children = root.spawn(self.draws if self.paired else self.size)
         keys = list(self.grid)
@@ -286,115 +292,6 @@ def draw_value(rng: np.random.Generator, dist: dict[str, Any]) -> Any:
     if kind == "normal":
         return float(rng.normal(args[0], args[1]))
     return args[int(rng.integers(len(args)))]
-
-
-@functools.cache
-def _field_names(cls: Any) -> tuple[str, ...]:
-    return tuple(f.name for f in dataclasses.fields(cls))
-
-
-def _nest(params: dict[str, Any]) -> dict[str, Any]:
-    """``{"a.b": 1, "a.c": 2}`` -> ``{"a": {"b": 1, "c": 2}}`` (special keys left out)."""
-    tree: dict[str, Any] = {}
-    for dotted, value in params.items():
-        if dotted in SPECIAL_KEYS:
-            continue
-        *parents, last = dotted.split(".")
-        node = tree
-        for part in parents:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise CampaignError(f"campaign parameter {dotted!r}: {part} is not a table")
-        node[last] = value
-    return tree
-
-
-def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
-    """``obj`` (a declared section) with ``changes`` applied, validated by its declaration."""
-    if isinstance(obj, (CommandSpec, DisturbanceSpec)):  # tagged by kind: a new kind rebuilds
-        try:
-            return rebuilt(obj, changes)
-        except ScenarioError as exc:
-            raise CampaignError(str(exc)) from None
-    cls: Any = type(obj)
-    values = {name: getattr(obj, name) for name in _field_names(cls)}
-    for name, value in changes.items():
-        current = values.get(name)
-        if isinstance(value, dict) and dataclasses.is_dataclass(current):
-            value = _with(current, value, f"{where}{name}.")
-        values[name] = value  # an unknown name is refused by the validation below
-    try:
-        return cls.__pydantic_validator__.validate_python(values)
-    except pydantic.ValidationError as exc:
-        raise CampaignError(error_message(exc, cls, where.rstrip("."))) from None
-
-
-@functools.lru_cache(maxsize=8)
-def _condition_disturbance(condition: int) -> dict[str, Any]:
-    """The disturbance table of the paper's condition (Table 4, fitted reading)."""
-    return dataclasses.asdict(paper_scenario("rpfc", condition).disturbance)
-
-
-def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
-    """The scenario ``base`` with the campaign parameters applied, each section validated
-    by its declaration (the same validation as a scenario file).
-
-    ``condition`` sets the paper condition's disturbance (for the run's controller kind)
-    before the other keys apply; ``disturbance.scale`` (and ``force_scale``,
-    ``moment_scale``) multiply the disturbance afterwards.
-
-    Parameters
-    ----------
-    base : Scenario
-        The scenario every run starts from.
-    params : dict
-        Dotted scenario key (or a campaign key of :data:`SPECIAL_KEYS`) -> value.
-
-    Returns
-    -------
-    Scenario
-        The validated scenario of the run.
-
-    Raises
-    ------
-    CampaignError
-        Naming the key at fault.
-
-    Examples
-    --------
-    >>> s = apply_parameters(paper_scenario("rpfc", 1), {"condition": 2, "disturbance.scale": 2.0})
-    >>> s.disturbance.force, s.condition
-    ((1.0, -1.0, 1.0), 2)
-    >>> apply_parameters(s, {"mismatch.mass": True})
-    Traceback (most recent call last):
-    ...
-    rpfc.errors.CampaignError: mismatch.mass must be a number, got True
-    """
-    changes = _nest(params)
-    if "condition" in params:
-        cond = params["condition"]
-        if isinstance(cond, bool) or not isinstance(cond, int):
-            raise CampaignError(f"condition must be 1, 2 or 3, got {cond!r}")
-        changes["disturbance"] = {**_condition_disturbance(cond), **changes.get("disturbance", {})}
-        changes["condition"] = cond
-    scenario = _with(base, changes, "") if changes else base
-    return _scale(scenario, params)
-
-
-def _factor(params: dict[str, Any], key: str) -> float:
-    value = params.get(key, 1.0)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise CampaignError(f"{key} must be a finite number (a factor), got {value!r}")
-    return float(value)
-
-
-def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
-    fs = _factor(params, "disturbance.scale")
-    f = fs * _factor(params, "disturbance.force_scale")
-    m = fs * _factor(params, "disturbance.moment_scale")
-    if f != 1.0 or m != 1.0:
-        scenario = scenario.replace(disturbance=scenario.disturbance.scaled(f, m))
-    return scenario
 
 
 def check_flyable(scenario: Scenario, where: str) -> None:
@@ -509,7 +406,7 @@ def load_campaign(source: str | Path | dict[str, Any], folder: Path | None = Non
                 raise CampaignError(f"campaign random.{name}.choice[{i}]: {exc}") from exc
     grid = spec.grid
     # validate every grid point with a first draw (catches bad keys before flying)
-    runs = spec.runs()
+    runs = spec.runs()[:: spec.draws]  # the first draw of each grid point
     seen: set[str] = set()
     for run in runs:
         sig = json.dumps({k: v for k, v in run.parameters.items() if k in grid}, default=str)

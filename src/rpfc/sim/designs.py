@@ -12,7 +12,7 @@ pole placement and the LMI-free RPFC algebra (about 2.5 ms per flight) each time
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rpfc.control.kernel import GainPack, LimitPack, gain_pack, limit_pack
 from rpfc.control.law import LoopDesign
@@ -24,7 +24,15 @@ from rpfc.sim.loops import LoopSettings, UserLoop
 if TYPE_CHECKING:
     from rpfc.sim.specs import Scenario
 
-__all__ = ["clear_design_cache", "flight_packs", "loop_design", "loop_packs"]
+__all__ = [
+    "adopt_packs",
+    "clear_design_cache",
+    "designed_packs",
+    "flight_packs",
+    "loop_design",
+    "loop_packs",
+    "pack_keys",
+]
 
 #: Designs kept (least recently used dropped first): a campaign grid rarely has more.
 CACHE_SIZE = 256
@@ -75,25 +83,71 @@ def loop_packs(
     return gain_pack(design), limit_pack(design)
 
 
-def flight_packs(scenario: Scenario) -> tuple[GainPack, GainPack, LimitPack, LimitPack]:
-    """The packs of both loops of a validated scenario: translational and rotational
-    gains, then their limits. The designs are those of
-    :meth:`~rpfc.sim.specs.Scenario.flight_controller` (the same calls, cached)."""
+#: The key of one loop's packs: :func:`loop_packs`'s arguments.
+PackKey = tuple[Any, ...]
+
+#: Packs handed over by another process (:func:`adopt_packs`), looked up first.
+_ADOPTED: dict[PackKey, tuple[GainPack, LimitPack]] = {}
+
+
+def pack_keys(scenario: Scenario) -> tuple[PackKey, PackKey]:
+    """The :func:`loop_packs` arguments of both loops of a validated scenario
+    (translational, rotational): the designs of
+    :meth:`~rpfc.sim.specs.Scenario.flight_controller`, which depend on the vehicle the
+    controller knows, not on the plant's mismatch."""
     dt = scenario.simulation.dt
     kind = scenario.controller.kind
     vehicle = scenario.vehicle
     on = scenario.cascade_limits() is not None
     weight = vehicle.mass * vehicle.gravity
-    gt, mt = loop_packs(
-        getattr(scenario.controller, LOOP_NAMES[0]), kind, LOOP_NAMES[0], vehicle, dt, weight, on
+    c = scenario.controller
+    return (
+        (getattr(c, LOOP_NAMES[0]), kind, LOOP_NAMES[0], vehicle, dt, weight, on),
+        (getattr(c, LOOP_NAMES[1]), kind, LOOP_NAMES[1], vehicle, dt, None, on),
     )
-    gr, mr = loop_packs(
-        getattr(scenario.controller, LOOP_NAMES[1]), kind, LOOP_NAMES[1], vehicle, dt, None, on
-    )
+
+
+def _packs(key: PackKey) -> tuple[GainPack, LimitPack]:
+    adopted = _ADOPTED.get(key)
+    return adopted if adopted is not None else loop_packs(*key)
+
+
+def flight_packs(scenario: Scenario) -> tuple[GainPack, GainPack, LimitPack, LimitPack]:
+    """The packs of both loops of a validated scenario: translational and rotational
+    gains, then their limits. The designs are those of
+    :meth:`~rpfc.sim.specs.Scenario.flight_controller` (the same calls, cached)."""
+    kt, kr = pack_keys(scenario)
+    gt, mt = _packs(kt)
+    gr, mr = _packs(kr)
     return gt, gr, mt, mr
+
+
+def designed_packs(scenarios: list[Scenario]) -> dict[PackKey, tuple[GainPack, LimitPack]]:
+    """The packs of every loop of ``scenarios`` (designed here, cached), by key: what a
+    campaign hands to its worker processes (:func:`adopt_packs`), so that a worker flies
+    without designing (and without loading the design's libraries). A scenario whose
+    loops cannot be designed is left out (its run reports the error where it flies)."""
+    out: dict[PackKey, tuple[GainPack, LimitPack]] = {}
+    for sc in scenarios:
+        try:
+            for key in pack_keys(sc):
+                if key not in out:
+                    out[key] = _packs(key)
+        except Exception:  # reported by the run itself
+            continue
+    return out
+
+
+def adopt_packs(packs: dict[PackKey, tuple[GainPack, LimitPack]]) -> None:
+    """Use ``packs`` (from :func:`designed_packs` in another process, the same designs
+    bit for bit) instead of designing those loops again in this process."""
+    if len(_ADOPTED) + len(packs) > CACHE_SIZE:
+        _ADOPTED.clear()
+    _ADOPTED.update(packs)
 
 
 def clear_design_cache() -> None:
     """Forget every cached design (e.g. to time the design step)."""
     loop_packs.cache_clear()
     loop_design.cache_clear()
+    _ADOPTED.clear()
