@@ -15,7 +15,13 @@ sides alike; CPU times per core where a single thread works):
    the ceiling set by the IEEE library functions: the special-function calls of a
    sample alone (:mod:`_special_functions`);
 3. the 10,000-flight paper-length campaign with 1 and 2 worker processes: wall time
-   and CPU time (target on 2 cores: <= 12 CPU s per core);
+   and CPU time (target on 2 cores: <= 12 CPU s per core; the CPU time of this process
+   and of every worker it reaped, start-up and outputs included); and the harness's
+   share: the same campaign serial on one thread, its CPU time minus the CPU time spent
+   inside the kernel calls (:func:`~rpfc.sim.lockstep.fly_runs`, timed around each call
+   in the same run), per flight, over the kernel's CPU time per flight (target < 5 %:
+   loading the campaign, expanding and building the runs, packing, judging, the rows and
+   the output files, all counted against the flights);
 4. the compile time from an empty numba cache (fresh process, CPU seconds) of
    ``simulate`` plus the campaign kernel, lockstep vs per-flight; with ``--before REV``
    also that of the package at git revision REV (target: <= 1.25x).
@@ -42,7 +48,7 @@ import numpy as np
 from _special_functions import special_functions_ns
 
 import rpfc
-from rpfc.campaign import load_campaign, run_campaign
+from rpfc.campaign import batch, load_campaign, run_campaign
 from rpfc.campaign.batch import fly_batch
 from rpfc.sim import compiled
 from rpfc.sim.lockstep import fly_block_of_one
@@ -53,6 +59,7 @@ TARGET_SIMULATE = 1.15
 TARGET_LOCKSTEP = 2.5  # IEEE library functions
 TARGET_VECTOR = 3.5  # the vector special functions (rpfc._vecmath)
 TARGET_CAMPAIGN_S = 12.0
+TARGET_HARNESS = 0.05  # the harness's CPU per flight / the kernel's
 TARGET_COMPILE = 1.25
 
 
@@ -138,10 +145,33 @@ def campaign_wall(
         shutil.rmtree(out, ignore_errors=True)
 
 
+def harness_share(flights: int) -> tuple[float, float]:
+    """(CPU s of a serial one-thread campaign, CPU s inside its kernel calls), measured
+    in the same run: :func:`~rpfc.sim.lockstep.fly_runs` (what ``fly_batch`` calls) is
+    timed around each call; everything else the campaign does is the harness."""
+    inside = [0.0]
+    kernel = batch.fly_runs
+
+    def timed(*args: object, **kwargs: object) -> None:
+        t0 = time.process_time()
+        try:
+            kernel(*args, **kwargs)
+        finally:
+            inside[0] += time.process_time() - t0
+
+    batch.fly_runs = timed
+    try:
+        _, cpu = campaign_wall(flights, None, threads=1)
+    finally:
+        batch.fly_runs = kernel
+    return cpu, inside[0]
+
+
 COLD = """
 import resource, sys, time
 t0 = time.perf_counter()
 import rpfc
+from rpfc.campaign import batch
 from rpfc.campaign.batch import fly_batch
 s = rpfc.paper_scenario("rpfc", 2)
 rpfc.simulate(s, engine="compiled")
@@ -274,11 +304,19 @@ def main() -> None:
                 f"   {workers} worker(s)  {walls[workers]:6.1f} s  ({rate:5.0f} flights/s); "
                 f"{cpu:6.1f} CPU s, i.e. {cpu / workers:5.1f} s on {workers} idle core(s)"
             )
-        serial, cpu = campaign_wall(n, None, threads=2)
+        serial_cpu, kernel_cpu = harness_share(n)
+        share = (serial_cpu - kernel_cpu) / kernel_cpu
         print(
-            f"   serial, 2 numba threads (no worker processes to start)  {serial:6.1f} s; "
-            f"{cpu:6.1f} CPU s"
+            f"   serial, 1 thread (no worker processes to start)  {serial_cpu:6.1f} CPU s, "
+            f"{kernel_cpu:6.1f} of them in the kernel calls"
         )
+        line = (
+            f"campaign harness: {(serial_cpu - kernel_cpu) / n * 1e6:.0f} us per flight = "
+            f"{share * 100:.1f} % of the kernel's {kernel_cpu / n * 1e3:.2f} ms per flight "
+            f"(target < {TARGET_HARNESS * 100:g} %)"
+        )
+        print(f"   {line}  {verdict(share < TARGET_HARNESS)}")
+        harness_line = f"{line}  {verdict(share < TARGET_HARNESS)}"
         target = TARGET_CAMPAIGN_S * n / 10_000
         ok = cpu2 / 2 <= target
         line = (
@@ -287,6 +325,7 @@ def main() -> None:
         )
         print(f"   {line}  {verdict(ok)}")
         results.append(f"{line}  {verdict(ok)}")
+        results.append(harness_line)
 
     # 4. compile time from an empty cache
     if not args.skip_compile:

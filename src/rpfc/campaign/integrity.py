@@ -21,10 +21,14 @@ from rpfc.errors import ScenarioError
 
 __all__ = [
     "LOCK_NAME",
+    "assemble_rows",
     "chunk_ok",
+    "chunk_path",
     "file_sha256",
     "lock_output",
     "read_manifest",
+    "trusted_chunks",
+    "write_rows",
 ]
 
 #: The lock file in the output folder (held by the running campaign, free otherwise).
@@ -138,3 +142,46 @@ def chunk_ok(path: Path, record: Any, expected_rows: int) -> bool:
         return bool(pq.ParquetFile(path).metadata.num_rows == expected_rows)
     except Exception:  # missing, unreadable or not parquet: recompute
         return False
+
+
+def chunk_path(out: Path, i: int) -> Path:
+    """The file of chunk ``i`` in the output folder ``out``."""
+    return out / "chunks" / f"chunk-{i:06d}.parquet"
+
+
+def write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Write a chunk's rows as Parquet at ``path`` (a temporary file: see
+    :func:`rpfc.io.atomic_path`)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.Table.from_pylist(rows), path)
+
+
+def _read_rows(path: Path) -> list[dict[str, Any]]:
+    import pyarrow.parquet as pq
+
+    return pq.read_table(path).to_pylist()
+
+
+def trusted_chunks(out: Path, manifest: dict[str, Any], sizes: list[int]) -> set[int]:
+    """The chunks (of ``sizes[i]`` runs each) whose file matches its manifest record;
+    the others' files and records are removed."""
+    good = set()
+    for i, n in enumerate(sizes):
+        path = chunk_path(out, i)
+        if chunk_ok(path, manifest["chunks"].get(str(i)), n):
+            good.add(i)
+        else:
+            manifest["chunks"].pop(str(i), None)
+            path.unlink(missing_ok=True)
+    return good
+
+
+def assemble_rows(out: Path, n_chunks: int) -> list[dict[str, Any]]:
+    """Every chunk's rows, sorted by run."""
+    rows: list[dict[str, Any]] = []
+    for i in range(n_chunks):
+        rows.extend(_read_rows(chunk_path(out, i)))
+    rows.sort(key=lambda r: r["run"])
+    return rows

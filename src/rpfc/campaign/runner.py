@@ -37,7 +37,15 @@ from rpfc.campaign.executors import (
     run_on_dask,
     spawn_context,
 )
-from rpfc.campaign.integrity import chunk_ok, file_sha256, lock_output, read_manifest
+from rpfc.campaign.integrity import (
+    assemble_rows,
+    chunk_path,
+    file_sha256,
+    lock_output,
+    read_manifest,
+    trusted_chunks,
+    write_rows,
+)
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
@@ -192,23 +200,6 @@ def _chunks(runs: list[RunSpec], size: int) -> list[list[RunSpec]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
 
 
-def _chunk_path(out: Path, i: int) -> Path:
-    return out / "chunks" / f"chunk-{i:06d}.parquet"
-
-
-def _write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    pq.write_table(pa.Table.from_pylist(rows), path)
-
-
-def _read_rows(path: Path) -> list[dict[str, Any]]:
-    import pyarrow.parquet as pq
-
-    return pq.read_table(path).to_pylist()
-
-
 def _manifest(spec: CampaignSpec, chunk_size: int, maths: str) -> dict[str, Any]:
     return {
         "maths": maths,
@@ -251,19 +242,6 @@ def _prepare(
     for stale in (out / "chunks").glob(".chunk-*.tmp"):  # left by a killed writer
         stale.unlink(missing_ok=True)
     return new
-
-
-def _trusted_chunks(out: Path, manifest: dict[str, Any], chunks: list[list[RunSpec]]) -> set[int]:
-    """The chunks whose file matches its manifest record; the others are removed."""
-    good = set()
-    for i, runs in enumerate(chunks):
-        path = _chunk_path(out, i)
-        if chunk_ok(path, manifest["chunks"].get(str(i)), len(runs)):
-            good.add(i)
-        else:
-            manifest["chunks"].pop(str(i), None)
-            path.unlink(missing_ok=True)
-    return good
 
 
 def run_campaign(
@@ -399,7 +377,7 @@ def _run_locked(
     runs = spec.runs()
     chunks = _chunks(runs, chunk_size)
     recorded = len(manifest["chunks"])
-    trusted = _trusted_chunks(out, manifest, chunks)
+    trusted = trusted_chunks(out, manifest, [len(c) for c in chunks])
     pending = [i for i in range(len(chunks)) if i not in trusted]
     if on_chunk is not None and trusted:
         on_chunk(sum(len(chunks[i]) for i in trusted), len(runs))
@@ -409,8 +387,8 @@ def _run_locked(
     def done(i: int, rows: list[dict[str, Any]]) -> None:
         # the record first, then the file's rename: a kill in between leaves a record
         # without a file (recomputed), never a file without a record
-        with atomic_path(_chunk_path(out, i), durable=True) as tmp:
-            _write_rows(tmp, rows)
+        with atomic_path(chunk_path(out, i), durable=True) as tmp:
+            write_rows(tmp, rows)
             manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(tmp)}
             write_json(out / "manifest.json", manifest, durable=True)
         if on_chunk is not None:
@@ -460,7 +438,7 @@ def _run_locked(
         for i in pending:
             done(i, compute_chunk(spec, chunks[i], threads, maths))
     seconds = time.perf_counter() - start
-    rows = _assemble(out, len(chunks))
+    rows = assemble_rows(out, len(chunks))
     summary = summarize(rows, spec)
     result = CampaignResult(
         out_dir=out,
@@ -501,11 +479,3 @@ def _close_dask(client: Any, cluster: Any) -> None:
             cluster.close()
     finally:
         quiet.setLevel(level)
-
-
-def _assemble(out: Path, n_chunks: int) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
-    for i in range(n_chunks):
-        rows.extend(_read_rows(_chunk_path(out, i)))
-    rows.sort(key=lambda r: r["run"])
-    return rows
