@@ -19,6 +19,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -85,8 +86,15 @@ def memory_budget() -> int:
     else :data:`DEFAULT_MEMORY_BUDGET`."""
     if _override is not None:
         return _override
-    env = os.environ.get(BUDGET_ENV, "").strip()
-    return parse_size(env) if env else DEFAULT_MEMORY_BUDGET
+    env = os.environ.get(BUDGET_ENV, "")
+    return _env_budget(env) if env else DEFAULT_MEMORY_BUDGET
+
+
+@functools.lru_cache(maxsize=8)
+def _env_budget(text: str) -> int:
+    """:func:`parse_size` of the variable's text, remembered (a campaign asks per run)."""
+    text = text.strip()
+    return parse_size(text) if text else DEFAULT_MEMORY_BUDGET
 
 
 def _human(size: float) -> str:

@@ -16,6 +16,7 @@ import numbers
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -215,16 +216,21 @@ def fly_batch(
     sat /= n_rec[:, None]
     names: list[str] = []
     steps: list[int | None] = []
+    said: dict[tuple[int, int], tuple[Any, FlightStatus, str]] = {}  # (code, limits) -> reason
     for r in range(R):
         if bad[r]:
             names.append("error")
             steps.append(None)
             metrics[r] = np.nan
             continue
-        s = FlightStatus.from_code(int(status[r]))
         sc = scenarios[r]
         assert not isinstance(sc, BaseException)
-        messages[r] = s.message(sc.limits)
+        code = int(status[r])
+        known = said.get((code, id(sc.limits)))
+        if known is None or known[0] is not sc.limits:  # the runs share their limits
+            first = FlightStatus.from_code(code)
+            known = said[code, id(sc.limits)] = (sc.limits, first, first.message(sc.limits))
+        _, s, messages[r] = known
         if s is FlightStatus.OK:  # flown whole: judged against [criteria]
             m = dict(zip(METRIC_NAMES, metrics[r].tolist(), strict=True))
             s, messages[r] = judge(

@@ -8,7 +8,6 @@ others are the base's, already validated, and are shared, not validated again.
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import functools
 import math
@@ -46,14 +45,67 @@ def _nest(params: dict[str, Any]) -> dict[str, Any]:
     return tree
 
 
+#: The sections the scenario's own check (its budgets) reads: a run that changes one of
+#: them, or a top-level key, validates the whole scenario again.
+_CHECKED_WITH_SCENARIO = frozenset({"simulation", "actuators", "wind"})
+#: False: every run validates the whole scenario and every section it changes, nothing
+#: remembered (the reference the tests compare with).
+_FAST = [True]
+
+
+def _clone(scenario: Scenario) -> Scenario:
+    """A shallow copy (what :func:`copy.copy` makes, without its generic machinery)."""
+    new: Scenario = object.__new__(Scenario)
+    new.__dict__.update(scenario.__dict__)
+    return new
+
+
+def _sections_only(scenario: Scenario, changes: dict[str, Any]) -> bool:
+    """True if ``changes`` only changes keys inside sections that the scenario's own
+    check does not read: each changed section is validated by its declaration, and the
+    validation of the scenario around them would keep every section as it is."""
+    return all(
+        isinstance(value, dict)
+        and name not in _CHECKED_WITH_SCENARIO
+        and dataclasses.is_dataclass(getattr(scenario, name, None))
+        for name, value in changes.items()
+    )
+
+
+#: Sections already made from (a section, its changes): the runs of a grid point share
+#: their grid values' sections (a drawn value is new each run and simply not found).
+_MADE: dict[tuple[int, str], tuple[Any, Any]] = {}
+
+
 def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
-    """``obj`` (a declared section) with ``changes`` applied, validated by its declaration."""
+    """``obj`` (a declared section) with ``changes`` applied, validated by its declaration
+    (a section made from the same object with the same changes before is reused: the
+    sections are immutable)."""
+    if type(obj) is Scenario or not _FAST[0]:
+        return _make(obj, changes, where)
+    key = (id(obj), repr(changes))  # repr: -0.0 and 0.0 are equal, yet differ
+    hit = _MADE.get(key)
+    if hit is not None and hit[0] is obj:
+        return hit[1]
+    made = _make(obj, changes, where)
+    if len(_MADE) >= 4096:
+        _MADE.clear()
+    _MADE[key] = (obj, made)  # holds obj: its id is not reused meanwhile
+    return made
+
+
+def _make(obj: Any, changes: dict[str, Any], where: str) -> Any:
     if isinstance(obj, (CommandSpec, DisturbanceSpec)):  # tagged by kind: a new kind rebuilds
         try:
             return rebuilt(obj, changes)
         except ScenarioError as exc:
             raise CampaignError(str(exc)) from None
     cls: Any = type(obj)
+    if cls is Scenario and _FAST[0] and _sections_only(obj, changes):
+        new = _clone(obj)  # the other sections shared, as the validation would keep them
+        for name, value in changes.items():
+            object.__setattr__(new, name, _with(getattr(obj, name), value, f"{where}{name}."))
+        return new
     values = {name: getattr(obj, name) for name in _field_names(cls)}
     for name, value in changes.items():
         current = values.get(name)
@@ -139,8 +191,8 @@ def _with_disturbance(scenario: Scenario, disturbance: DisturbanceSpec) -> Scena
     valid already: ``disturbance`` is a validated section (:meth:`DisturbanceSpec.scaled`
     validates it) of the type the scenario holds, and the scenario's own check (its
     budgets) reads only ``simulation``, ``actuators`` and ``wind``."""
-    if type(disturbance) is not type(scenario.disturbance):  # pragma: no cover - scaled keeps it
+    if not _FAST[0] or type(disturbance) is not type(scenario.disturbance):
         return scenario.replace(disturbance=disturbance)
-    new = copy.copy(scenario)  # the same field values, shared (they are immutable)
+    new = _clone(scenario)  # the same field values, shared (they are immutable)
     object.__setattr__(new, "disturbance", disturbance)
     return new

@@ -108,6 +108,9 @@ class CampaignResult:
         return self.flown / self.seconds if self.seconds > 0 else math.nan
 
 
+_SATURATION_NAMES = tuple(f"saturation_omega{i + 1}" for i in range(4))
+
+
 def _jsonable(v: Any) -> Any:
     if isinstance(v, (list, tuple, dict)):
         return json.dumps(v)
@@ -177,6 +180,7 @@ def compute_chunk(
         except RpfcError as exc:
             scenarios.append(exc)
     out = fly_batch(scenarios, threads=threads, maths=maths)
+    metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
     rows = []
     for j, run in enumerate(runs):
         sc = scenarios[j]
@@ -187,11 +191,9 @@ def compute_chunk(
         row["status"] = out.status[j]
         row["status_step"] = -1 if out.status_step[j] is None else out.status_step[j]
         row["message"] = out.messages[j]
-        for name, value in zip(METRIC_NAMES, out.metrics[j], strict=True):
-            row[name] = float(value)
+        row.update(zip(METRIC_NAMES, metrics[j], strict=True))
         row["clipped_steps"] = int(out.clipped[j])
-        for i in range(4):
-            row[f"saturation_omega{i + 1}"] = float(out.saturation[j, i])
+        row.update(zip(_SATURATION_NAMES, saturation[j], strict=True))
         rows.append(row)
     return rows
 

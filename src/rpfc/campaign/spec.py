@@ -233,15 +233,21 @@ class CampaignSpec:
         keys = list(self.grid)
         points = list(itertools.product(*(self.grid[k] for k in keys))) or [()]
         out: list[RunSpec] = []
+        paired: list[tuple[dict[str, Any], int]] = []  # draw j's values and seed (paired)
         i = 0
         for point in points:
-            for _ in range(self.draws):
-                child = children[i % self.draws if self.paired else i]
-                rng = np.random.default_rng(child)
+            for j in range(self.draws):
+                if self.paired and j < len(paired):  # the same child: the same draws
+                    drawn, seed = paired[j]
+                else:
+                    child = children[j if self.paired else i]
+                    rng = np.random.default_rng(child)
+                    drawn = {key: draw_value(rng, dist) for key, dist in self.random.items()}
+                    seed = int(child.generate_state(1, np.uint64)[0]) & _SEED_MASK
+                    if self.paired:
+                        paired.append((drawn, seed))
                 params: dict[str, Any] = dict(zip(keys, point, strict=True))
-                for key, dist in self.random.items():
-                    params[key] = draw_value(rng, dist)
-                seed = int(child.generate_state(1, np.uint64)[0]) & _SEED_MASK
+                params.update(drawn)
                 out.append(RunSpec(index=i, parameters=params, seed=seed))
                 i += 1
         return out

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from typing import Any
 
 import numpy as np
@@ -141,7 +141,7 @@ class QuadrotorParams:
         QuadrotorParams
             The scaled, validated copy.
         """
-        values = asdict(self)
+        values = {f.name: getattr(self, f.name) for f in fields(self)}  # floats, a tuple
         for name, f in factors.items():
             if name not in values:
                 raise ScenarioError(f"unknown vehicle parameter {name!r}")

@@ -47,9 +47,17 @@ def _integrator(scenario: Any) -> str | None:
 
 
 def _component(what: str) -> Callable[[Any], str | None]:
+    seen: list[tuple[Any, str | None]] = [(None, None)]  # the last section and its answer
+
     def present(scenario: Any) -> str | None:
-        built = getattr(scenario, what).build()
-        return None if hasattr(built, "parameters") else f"a {what} without parameters()"
+        section = getattr(scenario, what)
+        last = seen[0]
+        if section is last[0]:  # the same object (a campaign's runs share the base's)
+            return last[1]
+        built = section.build()
+        answer = None if hasattr(built, "parameters") else f"a {what} without parameters()"
+        seen[0] = (section, answer)
+        return answer
 
     return present
 

@@ -9,7 +9,8 @@ and measurement noise). :func:`pack_runs` builds the inputs from validated scena
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -192,24 +193,71 @@ def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
     return rows
 
 
-def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
+def _pack_row(
+    ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool, groups: dict[Any, Any]
+) -> None:
     """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
-    signal parameters unless ``controls``)."""
+    signal parameters unless ``controls``). The loops' packs are gathered in ``groups``
+    (packs -> rows) and written by :func:`_fill_packs`, once per distinct design."""
     if controls:
-        gt, gr, mt, mr = flight_packs(sc)
-        for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
-            ins.rp[r, j] = pk.is_rpfc
-            ins.Kx[r, j], ins.Kc[r, j], ins.S[r, j] = pk.Kx, pk.Kc, pk.S
-            ins.Ks[r, j], ins.AmI[r, j], ins.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
-            ins.lim[r, j], ins.mode[r, j] = lp.limited, lp.mode
-            ins.lower[r, j], ins.upper[r, j], ins.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
-        ins.cmd[r] = sc.command.build().parameters()
-        ins.dist[r] = sc.disturbance.build().parameters()
+        packs = _remembered(
+            (sc.controller, sc.vehicle, sc.simulation, sc.limits, sc.actuators),
+            lambda: flight_packs(sc),
+        )
+        key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
+        group = groups.get(key)
+        if group is None:
+            groups[key] = group = (packs, [])
+        group[1].append(r)
+        ins.cmd[r] = _remembered((sc.command,), lambda: _parameters(sc.command))
+        ins.dist[r] = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
     ins.x0[r], ins.pp[r], ins.pc[r] = _vehicle_rows(sc)
     ins.dt[r] = sc.simulation.dt
     ins.K[r] = sc.simulation.samples
     ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
-    ins.opts[r] = plant_options(sc, sc.limits if limits is None else limits)
+    lim = sc.limits if limits is None else limits
+    parts = (sc.actuators, sc.simulation, sc.limits, lim, sc.vehicle)
+    ins.opts[r] = _remembered(parts, lambda: plant_options(sc, lim))
+
+
+def _fill_packs(ins: RunInputs, groups: dict[Any, Any]) -> None:
+    """The gains and limits of both loops into the rows of each group of runs that share
+    their designs (one assignment per field and group, broadcast over its rows)."""
+    for (gt, gr, mt, mr), rows in groups.values():
+        idx = np.asarray(rows, dtype=np.intp)
+        for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
+            ins.rp[idx, j] = pk.is_rpfc
+            ins.Kx[idx, j], ins.Kc[idx, j], ins.S[idx, j] = pk.Kx, pk.Kc, pk.S
+            ins.Ks[idx, j], ins.AmI[idx, j], ins.Bm[idx, j] = pk.Ksigma, pk.SAmI, pk.SB
+            ins.lim[idx, j], ins.mode[idx, j] = lp.limited, lp.mode
+            ins.lower[idx, j], ins.upper[idx, j] = lp.lower, lp.upper
+            ins.rate_dt[idx, j] = lp.rate_dt
+
+
+#: Rows the runs of a campaign share, remembered by the very section objects they are
+#: made from (the base's sections, which every run that does not vary them holds): a
+#: section's signal parameters, and the plant options of (actuators, simulation, limits,
+#: the limits used, vehicle). By identity, not by value: -0.0 and 0.0 are equal values.
+_SHARED: dict[tuple[int, ...], tuple[tuple[Any, ...], Any]] = {}
+_T = TypeVar("_T")
+
+
+def _parameters(section: Any) -> FloatArray:
+    return np.asarray(section.build().parameters(), dtype=np.float64)
+
+
+def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
+    """``make()``, remembered while ``parts`` are the same objects (the row is copied
+    into the inputs by the caller, never changed)."""
+    key = tuple(map(id, parts))
+    hit = _SHARED.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], parts, strict=True)):
+        return hit[1]  # type: ignore[no-any-return]
+    row = make()
+    if len(_SHARED) >= 4096:
+        _SHARED.clear()
+    _SHARED[key] = (parts, row)  # holds the parts: their ids are not reused meanwhile
+    return row
 
 
 def pack_runs(
@@ -230,17 +278,22 @@ def pack_runs(
     """
     inputs = _empty_inputs(len(scenarios))
     errors: list[str | None] = []
+    groups: dict[Any, Any] = {}
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             errors.append(str(sc))
             continue
         try:
-            _pack_row(inputs, r, sc, limits, controls)
+            _pack_row(inputs, r, sc, limits, controls, groups)
         except Exception as exc:  # recorded as the run's status
             if strict:
                 raise
+            for _, rows in groups.values():  # its gains, if gathered, stay zero
+                if rows and rows[-1] == r:
+                    rows.pop()
             inputs.K[r] = 1
             errors.append(str(exc))
         else:
             errors.append(None)
+    _fill_packs(inputs, groups)
     return inputs, errors

@@ -12,7 +12,7 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, field, replace
+from dataclasses import asdict, field, fields, replace
 from typing import TYPE_CHECKING, Annotated, Any, Self
 
 if TYPE_CHECKING:
@@ -229,7 +229,8 @@ class Scenario:
         """The simulated vehicle: ``vehicle`` with the mismatch factors applied."""
         if self.mismatch.is_identity:
             return self.vehicle
-        return self.vehicle.scaled(**asdict(self.mismatch))
+        m = self.mismatch
+        return self.vehicle.scaled(**{f.name: getattr(m, f.name) for f in fields(m)})
 
     @property
     def limited(self) -> bool:
