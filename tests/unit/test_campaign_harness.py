@@ -116,7 +116,7 @@ def test_packed_inputs_equal_each_run_packed_alone():
         alone, err = pack_runs([sc])
         assert errors[r] == err[0]
         for name, a, b in zip(together._fields, together, alone, strict=True):
-            assert np.array_equal(a[r], b[0]) and a[r].tobytes() == b[0].tobytes(), name
+            assert a[r].tobytes() == b[0].tobytes(), name  # bit for bit
 
 
 def test_paired_runs_draw_as_the_documented_seed_sequence():
@@ -141,9 +141,10 @@ def test_paired_runs_draw_as_the_documented_seed_sequence():
         child = children[run.index % 3]
         rng = np.random.default_rng(child)
         assert run.parameters["mismatch.mass"] == rng.uniform(0.9, 1.1)
-        assert run.parameters["controller.rotational.time_constant"] == [0.04, 0.05][
-            int(rng.integers(2))
-        ]
+        assert (
+            run.parameters["controller.rotational.time_constant"]
+            == [0.04, 0.05][int(rng.integers(2))]
+        )
         assert run.seed == int(child.generate_state(1, np.uint64)[0]) & ((1 << 63) - 1)
     assert list(runs[5].parameters) == [
         "controller.kind",
@@ -151,7 +152,8 @@ def test_paired_runs_draw_as_the_documented_seed_sequence():
         "mismatch.mass",
         "controller.rotational.time_constant",
     ]
-    assert spec.runs() == runs and spec.runs() is not spec.runs()  # remembered, copied out
+    assert spec.runs() == runs  # remembered,
+    assert spec.runs() is not spec.runs()  # and handed out as a new list
     assert "_runs" not in pickle.loads(pickle.dumps(spec)).__dict__  # not sent to workers
 
 
