@@ -74,6 +74,10 @@ class BatchOutput:
     elapsed: float
 
 
+#: Where the criteria's metrics are in a metric row.
+_ISE = tuple((k, METRIC_NAMES.index(f"ise_{k}")) for k in ("x", "y", "z", "psi"))
+_TILT = METRIC_NAMES.index("max_tilt_deg")
+
 #: The batch kernels: "lockstep" (default; :mod:`rpfc.sim.lockstep`) and "per-flight"
 #: (one flight per ``prange`` iteration, the reference the lockstep kernel is tested
 #: against).
@@ -217,6 +221,9 @@ def fly_batch(
     names: list[str] = []
     steps: list[int | None] = []
     said: dict[tuple[int, int], tuple[Any, FlightStatus, str]] = {}  # (code, limits) -> reason
+    # Python numbers, converted once (the same values as the arrays' elements)
+    rows, sats, codes, stops = metrics.tolist(), sat.tolist(), status.tolist(), step.tolist()
+    clips, recorded = clipped.tolist(), n_rec.tolist()
     for r in range(R):
         if bad[r]:
             names.append("error")
@@ -225,24 +232,24 @@ def fly_batch(
             continue
         sc = scenarios[r]
         assert not isinstance(sc, BaseException)
-        code = int(status[r])
+        code = codes[r]
         known = said.get((code, id(sc.limits)))
         if known is None or known[0] is not sc.limits:  # the runs share their limits
             first = FlightStatus.from_code(code)
             known = said[code, id(sc.limits)] = (sc.limits, first, first.message(sc.limits))
         _, s, messages[r] = known
         if s is FlightStatus.OK:  # flown whole: judged against [criteria]
-            m = dict(zip(METRIC_NAMES, metrics[r].tolist(), strict=True))
+            m = rows[r]
             s, messages[r] = judge(
                 sc,
-                ise={k: m[f"ise_{k}"] for k in ("x", "y", "z", "psi")},
-                max_tilt_deg=m["max_tilt_deg"],
-                saturation=sat[r],
-                clipped_steps=int(clipped[r]),
-                samples=int(n_rec[r]),
+                ise={k: m[i] for k, i in _ISE},
+                max_tilt_deg=m[_TILT],
+                saturation=sats[r],
+                clipped_steps=clips[r],
+                samples=int(recorded[r]),
             )
         names.append(s.value)
-        steps.append(None if step[r] < 0 else int(step[r]))
+        steps.append(None if stops[r] < 0 else stops[r])
     return BatchOutput(
         metrics=metrics,
         saturation=sat,

@@ -186,7 +186,7 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     return scenario
 
 
-def _with_disturbance(scenario: Scenario, disturbance: DisturbanceSpec) -> Scenario:
+def _with_disturbance(scenario: Scenario, disturbance: Any) -> Scenario:
     """``scenario.replace(disturbance=disturbance)`` without validating again what is
     valid already: ``disturbance`` is a validated section (:meth:`DisturbanceSpec.scaled`
     validates it) of the type the scenario holds, and the scenario's own check (its

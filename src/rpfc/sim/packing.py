@@ -207,7 +207,8 @@ def _pack_row(
         key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
         group = groups.get(key)
         if group is None:
-            groups[key] = group = (packs, [])
+            rows: list[int] = []
+            groups[key] = group = (packs, rows)
         group[1].append(r)
         ins.cmd[r] = _remembered((sc.command,), lambda: _parameters(sc.command))
         ins.dist[r] = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
@@ -252,7 +253,7 @@ def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
     key = tuple(map(id, parts))
     hit = _SHARED.get(key)
     if hit is not None and all(a is b for a, b in zip(hit[0], parts, strict=True)):
-        return hit[1]  # type: ignore[no-any-return]
+        return hit[1]
     row = make()
     if len(_SHARED) >= 4096:
         _SHARED.clear()
