@@ -171,7 +171,9 @@ def apply_parameters(base: Scenario, params: dict[str, Any]) -> Scenario:
 
 
 def _factor(params: dict[str, Any], key: str) -> float:
-    value = params.get(key, 1.0)
+    if key not in params:
+        return 1.0
+    value = params[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise CampaignError(f"{key} must be a finite number (a factor), got {value!r}")
     return float(value)

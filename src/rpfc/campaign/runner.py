@@ -181,11 +181,12 @@ def compute_chunk(
             scenarios.append(exc)
     out = fly_batch(scenarios, threads=threads, maths=maths)
     metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
+    names = spec.parameter_names
     rows = []
     for j, run in enumerate(runs):
         sc = scenarios[j]
         row: dict[str, Any] = {"run": run.index, "seed": run.seed}
-        for key in spec.parameter_names:
+        for key in names:
             row[key] = _jsonable(run.parameters.get(key))
         row["controller"] = sc.controller.kind if not isinstance(sc, BaseException) else None
         row["status"] = out.status[j]

@@ -141,7 +141,7 @@ class QuadrotorParams:
         QuadrotorParams
             The scaled, validated copy.
         """
-        values = {f.name: getattr(self, f.name) for f in fields(self)}  # floats, a tuple
+        values = {name: getattr(self, name) for name in _field_names(self)}
         for name, f in factors.items():
             if name not in values:
                 raise ScenarioError(f"unknown vehicle parameter {name!r}")
@@ -162,3 +162,13 @@ class QuadrotorParams:
         d = asdict(self)
         d["inertia"] = list(d["inertia"])
         return d
+
+
+def _field_names(obj: Any) -> tuple[str, ...]:
+    """The field names of a dataclass instance (those of QuadrotorParams computed once)."""
+    if type(obj) is QuadrotorParams:
+        return _PARAM_FIELDS
+    return tuple(f.name for f in fields(obj))
+
+
+_PARAM_FIELDS = tuple(f.name for f in fields(QuadrotorParams))

@@ -47,17 +47,14 @@ def _integrator(scenario: Any) -> str | None:
 
 
 def _component(what: str) -> Callable[[Any], str | None]:
-    seen: list[tuple[Any, str | None]] = [(None, None)]  # the last section and its answer
-
     def present(scenario: Any) -> str | None:
         section = getattr(scenario, what)
-        last = seen[0]
-        if section is last[0]:  # the same object (a campaign's runs share the base's)
-            return last[1]
-        built = section.build()
-        answer = None if hasattr(built, "parameters") else f"a {what} without parameters()"
-        seen[0] = (section, answer)
-        return answer
+        components = getattr(type(section), "components", None)
+        if components is not None:  # a declared kind: its component's class answers
+            built: Any = components[section.kind]
+        else:  # a user's object
+            built = section.build()
+        return None if hasattr(built, "parameters") else f"a {what} without parameters()"
 
     return present
 

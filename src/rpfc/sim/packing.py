@@ -9,6 +9,7 @@ and measurement noise). :func:`pack_runs` builds the inputs from validated scena
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable
 from typing import Any, NamedTuple, TypeVar
 
@@ -252,7 +253,7 @@ def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
     into the inputs by the caller, never changed)."""
     key = tuple(map(id, parts))
     hit = _SHARED.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], parts, strict=True)):
+    if hit is not None and all(map(operator.is_, hit[0], parts)):  # the same length: ids
         return hit[1]
     row = make()
     if len(_SHARED) >= 4096:

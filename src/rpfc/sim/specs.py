@@ -230,7 +230,7 @@ class Scenario:
         if self.mismatch.is_identity:
             return self.vehicle
         m = self.mismatch
-        return self.vehicle.scaled(**{f.name: getattr(m, f.name) for f in fields(m)})
+        return self.vehicle.scaled(**{name: getattr(m, name) for name in _field_names(m)})
 
     @property
     def limited(self) -> bool:
@@ -380,3 +380,13 @@ def _plain(v: Any) -> Any:
     if isinstance(v, (tuple, list)):
         return [_plain(e) for e in v]
     return v
+
+
+def _field_names(obj: Any) -> tuple[str, ...]:
+    """The field names of a dataclass instance (those of MismatchSpec computed once)."""
+    if type(obj) is MismatchSpec:
+        return _MISMATCH_FIELDS
+    return tuple(f.name for f in fields(obj))
+
+
+_MISMATCH_FIELDS = tuple(f.name for f in fields(MismatchSpec))
