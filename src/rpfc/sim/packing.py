@@ -195,31 +195,48 @@ def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def _pack_row(
-    ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool, groups: dict[Any, Any]
-) -> None:
-    """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
-    signal parameters unless ``controls``). The loops' packs are gathered in ``groups``
-    (packs -> rows) and written by :func:`_fill_packs`, once per distinct design."""
+    sc: Any, r: int, limits: Any, controls: bool, groups: dict[Any, Any]
+) -> tuple[Any, ...]:
+    """Row ``r``'s values from the validated scenario ``sc``, in :data:`_ROW_FIELDS` order
+    (the signal parameters None unless ``controls``). The loops' packs are gathered in
+    ``groups`` (packs -> rows) and written by :func:`_fill_packs`, once per distinct
+    design."""
+    cmd = dist = None
     if controls:
         packs = _remembered(
             (sc.controller, sc.vehicle, sc.simulation, sc.limits, sc.actuators),
             lambda: flight_packs(sc),
         )
+        cmd = _remembered((sc.command,), lambda: _parameters(sc.command))
+        dist = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
+    x0, pp, pc = _vehicle_rows(sc)
+    sim = sc.simulation
+    lim = sc.limits if limits is None else limits
+    parts = (sc.actuators, sim, sc.limits, lim, sc.vehicle)
+    opts = _remembered(parts, lambda: plant_options(sc, lim))
+    values = (cmd, dist, x0, pp, pc, sim.dt, sim.samples, INTEGRATOR_CODES[sim.integrator], opts)
+    if controls:  # last: a row that raised above is in no group
         key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
         group = groups.get(key)
         if group is None:
             rows: list[int] = []
             groups[key] = group = (packs, rows)
         group[1].append(r)
-        ins.cmd[r] = _remembered((sc.command,), lambda: _parameters(sc.command))
-        ins.dist[r] = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
-    ins.x0[r], ins.pp[r], ins.pc[r] = _vehicle_rows(sc)
-    ins.dt[r] = sc.simulation.dt
-    ins.K[r] = sc.simulation.samples
-    ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
-    lim = sc.limits if limits is None else limits
-    parts = (sc.actuators, sc.simulation, sc.limits, lim, sc.vehicle)
-    ins.opts[r] = _remembered(parts, lambda: plant_options(sc, lim))
+    return values
+
+
+#: The fields :func:`_pack_row` gives, in its order.
+_ROW_FIELDS = ("cmd", "dist", "x0", "pp", "pc", "dt", "K", "integ", "opts")
+
+
+def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -> None:
+    """The packed rows' values into ``ins`` (one assignment per field)."""
+    if not rows:
+        return
+    idx = np.asarray(rows, dtype=np.intp)
+    for name, column in zip(_ROW_FIELDS, zip(*values, strict=True), strict=True):
+        if column[0] is not None:
+            getattr(ins, name)[idx] = np.array(column)
 
 
 def _fill_packs(ins: RunInputs, groups: dict[Any, Any]) -> None:
@@ -281,21 +298,22 @@ def pack_runs(
     inputs = _empty_inputs(len(scenarios))
     errors: list[str | None] = []
     groups: dict[Any, Any] = {}
+    packed: list[int] = []
+    values: list[tuple[Any, ...]] = []
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             errors.append(str(sc))
             continue
         try:
-            _pack_row(inputs, r, sc, limits, controls, groups)
+            values.append(_pack_row(sc, r, limits, controls, groups))
         except Exception as exc:  # recorded as the run's status
             if strict:
                 raise
-            for _, rows in groups.values():  # its gains, if gathered, stay zero
-                if rows and rows[-1] == r:
-                    rows.pop()
             inputs.K[r] = 1
             errors.append(str(exc))
         else:
+            packed.append(r)
             errors.append(None)
+    _fill_rows(inputs, packed, values)
     _fill_packs(inputs, groups)
     return inputs, errors
