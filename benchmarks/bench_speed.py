@@ -15,7 +15,15 @@ sides alike; CPU times per core where a single thread works):
    the ceiling set by the IEEE library functions: the special-function calls of a
    sample alone (:mod:`_special_functions`);
 3. the 10,000-flight paper-length campaign with 1 and 2 worker processes: wall time
-   and CPU time (target on 2 cores: <= 12 CPU s per core);
+   and CPU time (target on 2 cores: <= 12 CPU s per core; the CPU time of this process
+   and of every worker it reaped, start-up and outputs included); and the harness's
+   per-flight work, measured on the same campaign flown serially on one thread: the CPU
+   time inside the chunks' computation (``compute_chunk``: each run's scenario, the
+   packing, the judging, the rows) minus the CPU time inside its kernel calls
+   (:func:`~rpfc.sim.lockstep.fly_runs`), plus the expansion of the runs, each timed
+   around its calls in the same run, over the kernel's CPU time (target < 5 %); the
+   rest of the serial campaign (loading it, the chunk files and manifest, the results
+   and summary files) is printed beside it;
 4. the compile time from an empty numba cache (fresh process, CPU seconds) of
    ``simulate`` plus the campaign kernel, lockstep vs per-flight; with ``--before REV``
    also that of the package at git revision REV (target: <= 1.25x).
@@ -26,6 +34,7 @@ Every line with a target ends in PASS or FAIL.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import resource
@@ -35,6 +44,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -42,7 +52,7 @@ import numpy as np
 from _special_functions import special_functions_ns
 
 import rpfc
-from rpfc.campaign import load_campaign, run_campaign
+from rpfc.campaign import batch, load_campaign, run_campaign, runner
 from rpfc.campaign.batch import fly_batch
 from rpfc.sim import compiled
 from rpfc.sim.lockstep import fly_block_of_one
@@ -53,6 +63,7 @@ TARGET_SIMULATE = 1.15
 TARGET_LOCKSTEP = 2.5  # IEEE library functions
 TARGET_VECTOR = 3.5  # the vector special functions (rpfc._vecmath)
 TARGET_CAMPAIGN_S = 12.0
+TARGET_HARNESS = 0.05  # the harness's CPU per flight / the kernel's
 TARGET_COMPILE = 1.25
 
 
@@ -138,10 +149,41 @@ def campaign_wall(
         shutil.rmtree(out, ignore_errors=True)
 
 
+def harness_share(flights: int) -> tuple[float, float, float, float]:
+    """CPU s of a serial one-thread campaign: (all of it, inside the kernel calls, inside
+    the chunks' computation, the expansion of its runs), measured in the same run.
+    :func:`~rpfc.sim.lockstep.fly_runs` (what ``fly_batch`` calls) and
+    :func:`~rpfc.campaign.runner.compute_chunk` are timed around each call; the expansion
+    (:meth:`~rpfc.campaign.spec.CampaignSpec.runs`) on a fresh copy of the campaign."""
+    inside = {"kernel": 0.0, "chunks": 0.0}
+
+    def timed(fn: Any, what: str) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                inside[what] += time.process_time() - t0
+
+        return call
+
+    kernel, chunk = batch.fly_runs, runner.compute_chunk
+    batch.fly_runs, runner.compute_chunk = timed(kernel, "kernel"), timed(chunk, "chunks")
+    try:
+        _, cpu = campaign_wall(flights, None, threads=1)
+    finally:
+        batch.fly_runs, runner.compute_chunk = kernel, chunk
+    fresh = dataclasses.replace(campaign_spec(flights))  # nothing expanded yet
+    t0 = time.process_time()
+    fresh.runs()
+    return cpu, inside["kernel"], inside["chunks"], time.process_time() - t0
+
+
 COLD = """
 import resource, sys, time
 t0 = time.perf_counter()
 import rpfc
+from rpfc.campaign import batch
 from rpfc.campaign.batch import fly_batch
 s = rpfc.paper_scenario("rpfc", 2)
 rpfc.simulate(s, engine="compiled")
@@ -274,11 +316,23 @@ def main() -> None:
                 f"   {workers} worker(s)  {walls[workers]:6.1f} s  ({rate:5.0f} flights/s); "
                 f"{cpu:6.1f} CPU s, i.e. {cpu / workers:5.1f} s on {workers} idle core(s)"
             )
-        serial, cpu = campaign_wall(n, None, threads=2)
+        serial_cpu, kernel_cpu, chunks_cpu, expand_cpu = harness_share(n)
+        per_run = chunks_cpu - kernel_cpu + expand_cpu  # building, packing, judging, rows
+        rest = serial_cpu - chunks_cpu - expand_cpu  # loading, chunk files, outputs
         print(
-            f"   serial, 2 numba threads (no worker processes to start)  {serial:6.1f} s; "
-            f"{cpu:6.1f} CPU s"
+            f"   serial, 1 thread (no worker processes to start)  {serial_cpu:6.1f} CPU s, "
+            f"{kernel_cpu:6.1f} of them in the kernel calls ({kernel_cpu / n * 1e3:.2f} ms "
+            f"per flight);\n   the runs' expansion, scenarios, packing, judging and rows "
+            f"{per_run:.2f} s; loading, chunk files and outputs {rest:.2f} s "
+            f"({rest / kernel_cpu * 100:.1f} % of the kernel's time)"
         )
+        share = per_run / kernel_cpu
+        line = (
+            f"campaign harness per flight: {per_run / n * 1e6:.0f} us = {share * 100:.1f} % "
+            f"of the kernel's time per flight (target < {TARGET_HARNESS * 100:g} %)"
+        )
+        print(f"   {line}  {verdict(share < TARGET_HARNESS)}")
+        harness_line = f"{line}  {verdict(share < TARGET_HARNESS)}"
         target = TARGET_CAMPAIGN_S * n / 10_000
         ok = cpu2 / 2 <= target
         line = (
@@ -287,6 +341,7 @@ def main() -> None:
         )
         print(f"   {line}  {verdict(ok)}")
         results.append(f"{line}  {verdict(ok)}")
+        results.append(harness_line)
 
     # 4. compile time from an empty cache
     if not args.skip_compile:

@@ -37,11 +37,20 @@ from rpfc.campaign.executors import (
     run_on_dask,
     spawn_context,
 )
-from rpfc.campaign.integrity import chunk_ok, file_sha256, lock_output, read_manifest
+from rpfc.campaign.integrity import (
+    assemble_rows,
+    chunk_path,
+    file_sha256,
+    lock_output,
+    read_manifest,
+    trusted_chunks,
+    write_rows,
+)
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
 from rpfc.io import atomic_path, ensure_dir, write_json
+from rpfc.sim.designs import PackKey, adopt_packs, designed_packs
 
 __all__ = ["CampaignResult", "compute_chunk", "run_campaign"]
 
@@ -99,6 +108,9 @@ class CampaignResult:
         return self.flown / self.seconds if self.seconds > 0 else math.nan
 
 
+_SATURATION_NAMES = tuple(f"saturation_omega{i + 1}" for i in range(4))
+
+
 def _jsonable(v: Any) -> Any:
     if isinstance(v, (list, tuple, dict)):
         return json.dumps(v)
@@ -106,7 +118,11 @@ def _jsonable(v: Any) -> Any:
 
 
 def compute_chunk(
-    spec: CampaignSpec, runs: list[RunSpec], threads: int | None = None, maths: str = "vector"
+    spec: CampaignSpec,
+    runs: list[RunSpec],
+    threads: int | None = None,
+    maths: str = "vector",
+    packs: dict[PackKey, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
 
@@ -124,6 +140,10 @@ def compute_chunk(
         numba threads of the batch kernel (default: numba's setting).
     maths : {"vector", "ieee"}, optional
         The kernel's special functions.
+    packs : dict, optional
+        Loop designs made by the calling process
+        (:func:`~rpfc.sim.designs.designed_packs`): a worker uses them instead of
+        designing those loops again.
 
     Returns
     -------
@@ -151,6 +171,8 @@ def compute_chunk(
     >>> rows[0]["status_step"], "ise_z" in rows[0], "saturation_omega4" in rows[0]
     (-1, True, True)
     """
+    if packs:
+        adopt_packs(packs)
     scenarios: list[Any] = []
     for run in runs:
         try:
@@ -158,44 +180,27 @@ def compute_chunk(
         except RpfcError as exc:
             scenarios.append(exc)
     out = fly_batch(scenarios, threads=threads, maths=maths)
+    metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
+    names = spec.parameter_names
     rows = []
     for j, run in enumerate(runs):
         sc = scenarios[j]
         row: dict[str, Any] = {"run": run.index, "seed": run.seed}
-        for key in spec.parameter_names:
+        for key in names:
             row[key] = _jsonable(run.parameters.get(key))
         row["controller"] = sc.controller.kind if not isinstance(sc, BaseException) else None
         row["status"] = out.status[j]
         row["status_step"] = -1 if out.status_step[j] is None else out.status_step[j]
         row["message"] = out.messages[j]
-        for name, value in zip(METRIC_NAMES, out.metrics[j], strict=True):
-            row[name] = float(value)
+        row.update(zip(METRIC_NAMES, metrics[j], strict=True))
         row["clipped_steps"] = int(out.clipped[j])
-        for i in range(4):
-            row[f"saturation_omega{i + 1}"] = float(out.saturation[j, i])
+        row.update(zip(_SATURATION_NAMES, saturation[j], strict=True))
         rows.append(row)
     return rows
 
 
 def _chunks(runs: list[RunSpec], size: int) -> list[list[RunSpec]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
-
-
-def _chunk_path(out: Path, i: int) -> Path:
-    return out / "chunks" / f"chunk-{i:06d}.parquet"
-
-
-def _write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    pq.write_table(pa.Table.from_pylist(rows), path)
-
-
-def _read_rows(path: Path) -> list[dict[str, Any]]:
-    import pyarrow.parquet as pq
-
-    return pq.read_table(path).to_pylist()
 
 
 def _manifest(spec: CampaignSpec, chunk_size: int, maths: str) -> dict[str, Any]:
@@ -240,19 +245,6 @@ def _prepare(
     for stale in (out / "chunks").glob(".chunk-*.tmp"):  # left by a killed writer
         stale.unlink(missing_ok=True)
     return new
-
-
-def _trusted_chunks(out: Path, manifest: dict[str, Any], chunks: list[list[RunSpec]]) -> set[int]:
-    """The chunks whose file matches its manifest record; the others are removed."""
-    good = set()
-    for i, runs in enumerate(chunks):
-        path = _chunk_path(out, i)
-        if chunk_ok(path, manifest["chunks"].get(str(i)), len(runs)):
-            good.add(i)
-        else:
-            manifest["chunks"].pop(str(i), None)
-            path.unlink(missing_ok=True)
-    return good
 
 
 def run_campaign(
@@ -388,7 +380,7 @@ def _run_locked(
     runs = spec.runs()
     chunks = _chunks(runs, chunk_size)
     recorded = len(manifest["chunks"])
-    trusted = _trusted_chunks(out, manifest, chunks)
+    trusted = trusted_chunks(out, manifest, [len(c) for c in chunks])
     pending = [i for i in range(len(chunks)) if i not in trusted]
     if on_chunk is not None and trusted:
         on_chunk(sum(len(chunks[i]) for i in trusted), len(runs))
@@ -398,13 +390,14 @@ def _run_locked(
     def done(i: int, rows: list[dict[str, Any]]) -> None:
         # the record first, then the file's rename: a kill in between leaves a record
         # without a file (recomputed), never a file without a record
-        with atomic_path(_chunk_path(out, i), durable=True) as tmp:
-            _write_rows(tmp, rows)
+        with atomic_path(chunk_path(out, i), durable=True) as tmp:
+            write_rows(tmp, rows)
             manifest["chunks"][str(i)] = {"rows": len(rows), "sha256": file_sha256(tmp)}
             write_json(out / "manifest.json", manifest, durable=True)
         if on_chunk is not None:
             on_chunk(len(rows), len(runs))
 
+    packs = _shared_packs(spec, runs) if pending and (workers or client) else None
     if workers is not None:
         mode = f"pool[{workers}]"
         with ProcessPoolExecutor(
@@ -413,7 +406,9 @@ def _run_locked(
             initializer=die_with_parent,
             initargs=(os.getpid(),),
         ) as pool:
-            futs = {pool.submit(compute_chunk, spec, chunks[i], 1, maths): i for i in pending}
+            futs = {
+                pool.submit(compute_chunk, spec, chunks[i], 1, maths, packs): i for i in pending
+            }
             try:
                 for fut in as_completed(futs):
                     done(futs[fut], fut.result())
@@ -436,6 +431,7 @@ def _run_locked(
                 chunks[i],
                 1,
                 maths,
+                packs,
                 pure=False,
                 key=f"rpfc-chunk-{spec.digest()}-{i}",
             )
@@ -445,7 +441,7 @@ def _run_locked(
         for i in pending:
             done(i, compute_chunk(spec, chunks[i], threads, maths))
     seconds = time.perf_counter() - start
-    rows = _assemble(out, len(chunks))
+    rows = assemble_rows(out, len(chunks))
     summary = summarize(rows, spec)
     result = CampaignResult(
         out_dir=out,
@@ -462,6 +458,18 @@ def _run_locked(
     return result
 
 
+def _shared_packs(spec: CampaignSpec, runs: list[RunSpec]) -> dict[PackKey, Any]:
+    """The loop designs of the first draw of each grid point, made here once for every
+    worker (a worker that meets another design, e.g. a drawn loop setting, makes it)."""
+    scenarios = []
+    for run in runs[:: spec.draws]:
+        try:
+            scenarios.append(spec.scenario(run))
+        except RpfcError:  # the run reports it where it flies
+            continue
+    return designed_packs(scenarios)
+
+
 def _close_dask(client: Any, cluster: Any) -> None:
     import logging
 
@@ -474,11 +482,3 @@ def _close_dask(client: Any, cluster: Any) -> None:
             cluster.close()
     finally:
         quiet.setLevel(level)
-
-
-def _assemble(out: Path, n_chunks: int) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
-    for i in range(n_chunks):
-        rows.extend(_read_rows(_chunk_path(out, i)))
-    rows.sort(key=lambda r: r["run"])
-    return rows

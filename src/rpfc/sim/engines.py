@@ -48,7 +48,12 @@ def _integrator(scenario: Any) -> str | None:
 
 def _component(what: str) -> Callable[[Any], str | None]:
     def present(scenario: Any) -> str | None:
-        built = getattr(scenario, what).build()
+        section = getattr(scenario, what)
+        components = getattr(type(section), "components", None)
+        if components is not None:  # a declared kind: its component's class answers
+            built: Any = components[section.kind]
+        else:  # a user's object
+            built = section.build()
         return None if hasattr(built, "parameters") else f"a {what} without parameters()"
 
     return present

@@ -9,7 +9,9 @@ and measurement noise). :func:`pack_runs` builds the inputs from validated scena
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+import operator
+from collections.abc import Callable
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -209,24 +211,89 @@ def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
     return rows
 
 
-def _pack_row(ins: RunInputs, r: int, sc: Any, limits: Any, controls: bool) -> None:
-    """Row ``r`` of ``ins`` from the validated scenario ``sc`` (without the gains and the
-    signal parameters unless ``controls``)."""
+def _pack_row(
+    sc: Any, r: int, limits: Any, controls: bool, groups: dict[Any, Any]
+) -> tuple[Any, ...]:
+    """Row ``r``'s values from the validated scenario ``sc``, in :data:`_ROW_FIELDS` order
+    (the signal parameters None unless ``controls``). The loops' packs are gathered in
+    ``groups`` (packs -> rows) and written by :func:`_fill_packs`, once per distinct
+    design."""
+    cmd = dist = None
     if controls:
-        gt, gr, mt, mr = flight_packs(sc)
+        packs = _remembered(
+            (sc.controller, sc.vehicle, sc.simulation, sc.limits, sc.actuators),
+            lambda: flight_packs(sc),
+        )
+        cmd = _remembered((sc.command,), lambda: _parameters(sc.command))
+        dist = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
+    x0, pp, pc = _vehicle_rows(sc)
+    sim = sc.simulation
+    lim = sc.limits if limits is None else limits
+    parts = (sc.actuators, sim, sc.limits, lim, sc.vehicle)
+    opts = _remembered(parts, lambda: plant_options(sc, lim))
+    values = (cmd, dist, x0, pp, pc, sim.dt, sim.samples, INTEGRATOR_CODES[sim.integrator], opts)
+    if controls:  # last: a row that raised above is in no group
+        key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
+        group = groups.get(key)
+        if group is None:
+            rows: list[int] = []
+            groups[key] = group = (packs, rows)
+        group[1].append(r)
+    return values
+
+
+#: The fields :func:`_pack_row` gives, in its order.
+_ROW_FIELDS = ("cmd", "dist", "x0", "pp", "pc", "dt", "K", "integ", "opts")
+
+
+def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -> None:
+    """The packed rows' values into ``ins`` (one assignment per field)."""
+    if not rows:
+        return
+    idx = np.asarray(rows, dtype=np.intp)
+    for name, column in zip(_ROW_FIELDS, zip(*values, strict=True), strict=True):
+        if column[0] is not None:
+            getattr(ins, name)[idx] = np.array(column)
+
+
+def _fill_packs(ins: RunInputs, groups: dict[Any, Any]) -> None:
+    """The gains and limits of both loops into the rows of each group of runs that share
+    their designs (one assignment per field and group, broadcast over its rows)."""
+    for (gt, gr, mt, mr), rows in groups.values():
+        idx = np.asarray(rows, dtype=np.intp)
         for j, (pk, lp) in enumerate(((gt, mt), (gr, mr))):
-            ins.rp[r, j] = pk.is_rpfc
-            ins.Kx[r, j], ins.Kc[r, j], ins.S[r, j] = pk.Kx, pk.Kc, pk.S
-            ins.Ks[r, j], ins.AmI[r, j], ins.Bm[r, j] = pk.Ksigma, pk.SAmI, pk.SB
-            ins.lim[r, j], ins.mode[r, j] = lp.limited, lp.mode
-            ins.lower[r, j], ins.upper[r, j], ins.rate_dt[r, j] = lp.lower, lp.upper, lp.rate_dt
-        ins.cmd[r] = sc.command.build().parameters()
-        ins.dist[r] = sc.disturbance.build().parameters()
-    ins.x0[r], ins.pp[r], ins.pc[r] = _vehicle_rows(sc)
-    ins.dt[r] = sc.simulation.dt
-    ins.K[r] = sc.simulation.samples
-    ins.integ[r] = INTEGRATOR_CODES[sc.simulation.integrator]
-    ins.opts[r] = plant_options(sc, sc.limits if limits is None else limits)
+            ins.rp[idx, j] = pk.is_rpfc
+            ins.Kx[idx, j], ins.Kc[idx, j], ins.S[idx, j] = pk.Kx, pk.Kc, pk.S
+            ins.Ks[idx, j], ins.AmI[idx, j], ins.Bm[idx, j] = pk.Ksigma, pk.SAmI, pk.SB
+            ins.lim[idx, j], ins.mode[idx, j] = lp.limited, lp.mode
+            ins.lower[idx, j], ins.upper[idx, j] = lp.lower, lp.upper
+            ins.rate_dt[idx, j] = lp.rate_dt
+
+
+#: Rows the runs of a campaign share, remembered by the very section objects they are
+#: made from (the base's sections, which every run that does not vary them holds): a
+#: section's signal parameters, and the plant options of (actuators, simulation, limits,
+#: the limits used, vehicle). By identity, not by value: -0.0 and 0.0 are equal values.
+_SHARED: dict[tuple[int, ...], tuple[tuple[Any, ...], Any]] = {}
+_T = TypeVar("_T")
+
+
+def _parameters(section: Any) -> FloatArray:
+    return np.asarray(section.build().parameters(), dtype=np.float64)
+
+
+def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
+    """``make()``, remembered while ``parts`` are the same objects (the row is copied
+    into the inputs by the caller, never changed)."""
+    key = tuple(map(id, parts))
+    hit = _SHARED.get(key)
+    if hit is not None and all(map(operator.is_, hit[0], parts)):  # the same length: ids
+        return hit[1]
+    row = make()
+    if len(_SHARED) >= 4096:
+        _SHARED.clear()
+    _SHARED[key] = (parts, row)  # holds the parts: their ids are not reused meanwhile
+    return row
 
 
 def pack_runs(
@@ -247,17 +314,23 @@ def pack_runs(
     """
     inputs = _empty_inputs(len(scenarios))
     errors: list[str | None] = []
+    groups: dict[Any, Any] = {}
+    packed: list[int] = []
+    values: list[tuple[Any, ...]] = []
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             errors.append(str(sc))
             continue
         try:
-            _pack_row(inputs, r, sc, limits, controls)
+            values.append(_pack_row(sc, r, limits, controls, groups))
         except Exception as exc:  # recorded as the run's status
             if strict:
                 raise
             inputs.K[r] = 1
             errors.append(str(exc))
         else:
+            packed.append(r)
             errors.append(None)
+    _fill_rows(inputs, packed, values)
+    _fill_packs(inputs, groups)
     return inputs, errors

@@ -12,7 +12,7 @@ error is a :class:`~rpfc.ScenarioError` naming the dotted key. The sections
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, field, replace
+from dataclasses import asdict, field, fields, replace
 from typing import TYPE_CHECKING, Annotated, Any, Self
 
 if TYPE_CHECKING:
@@ -229,7 +229,8 @@ class Scenario:
         """The simulated vehicle: ``vehicle`` with the mismatch factors applied."""
         if self.mismatch.is_identity:
             return self.vehicle
-        return self.vehicle.scaled(**asdict(self.mismatch))
+        m = self.mismatch
+        return self.vehicle.scaled(**{name: getattr(m, name) for name in _field_names(m)})
 
     @property
     def limited(self) -> bool:
@@ -379,3 +380,13 @@ def _plain(v: Any) -> Any:
     if isinstance(v, (tuple, list)):
         return [_plain(e) for e in v]
     return v
+
+
+def _field_names(obj: Any) -> tuple[str, ...]:
+    """The field names of a dataclass instance (those of MismatchSpec computed once)."""
+    if type(obj) is MismatchSpec:
+        return _MISMATCH_FIELDS
+    return tuple(f.name for f in fields(obj))
+
+
+_MISMATCH_FIELDS = tuple(f.name for f in fields(MismatchSpec))
