@@ -385,7 +385,7 @@ def _parse_rpfc_imports(path: str) -> set[str]:
     try:
         tree = ast.parse(Path(path).read_bytes())
     except (OSError, SyntaxError, ValueError):
-        return frozenset()
+        return set()
     found: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -396,7 +396,7 @@ def _parse_rpfc_imports(path: str) -> set[str]:
             for origin in (base.with_suffix(".py"), base / "__init__.py"):
                 if origin.is_file():
                     found.add(str(origin))
-    return frozenset(found)
+    return found
 
 
 def _stamp_helpers(dispatcher: Any, fn: Callable[..., Any]) -> Any:
