@@ -34,6 +34,7 @@ __all__ = [
     "output_transaction",
     "remove_stale_staging",
     "remove_stale_temporaries",
+    "temporary_beside",
 ]
 
 _TMP_TAG = ".rpfc-"
@@ -463,6 +464,28 @@ def _tmp_prefix(name: str) -> str:
     return prefix if prefix == f".{name}" else f"{prefix}~"
 
 
+def temporary_beside(target: Path, suffix: str = ".tmp") -> Path:
+    """A new empty file ``.TARGET.rpfc-PID-XXXXXXXX{suffix}`` in ``target``'s folder (the
+    one place rpfc names its temporaries: :func:`remove_stale_temporaries` finds those of
+    killed writers by this name); made with mode 0600 (``mkstemp``), closed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, os
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> tmp = temporary_beside(d / "r.csv")
+    >>> tmp.name.startswith(".r.csv.rpfc-%d-" % os.getpid()), tmp.name.endswith(".tmp")
+    (True, True)
+    """
+    fd, name = tempfile.mkstemp(
+        prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
+        suffix=suffix,
+        dir=target.parent,
+    )
+    os.close(fd)
+    return Path(name)
+
+
 def move_into_place(
     src: Path, target: Path, *, durable: bool = False, replace_special: bool = False
 ) -> None:
@@ -475,13 +498,7 @@ def move_into_place(
         return
     backup = None
     if os.path.lexists(target) and stat.S_ISREG(os.lstat(target).st_mode):
-        fd, name = tempfile.mkstemp(
-            prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
-            suffix=".bak.tmp",
-            dir=target.parent,
-        )
-        os.close(fd)
-        backup = Path(name)
+        backup = temporary_beside(target, ".bak.tmp")
         os.unlink(backup)
         try:
             os.link(target, backup)

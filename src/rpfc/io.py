@@ -16,15 +16,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
 from rpfc._outputs import (
-    _TMP_TAG,
-    _tmp_prefix,
     add_output_root,
     check_replaceable,
     current_glob,
@@ -35,6 +32,7 @@ from rpfc._outputs import (
     output_transaction,
     remove_stale_staging,
     remove_stale_temporaries,
+    temporary_beside,
 )
 from rpfc.inputs import MAX_TEXT_BYTES, open_input, read_input, read_toml
 
@@ -87,13 +85,7 @@ def atomic_path(
     check_replaceable(target, replace_special)
     ensure_dir(target.parent, durable=durable)
     remove_stale_temporaries(target)
-    fd, tmp_name = tempfile.mkstemp(
-        prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
-        suffix=".tmp",
-        dir=target.parent,
-    )
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp = temporary_beside(target)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode

@@ -53,7 +53,10 @@ def lock_output(out: Path) -> Iterator[Path]:
     """
     import filelock
 
-    path = out / LOCK_NAME
+    from rpfc.io import check_replaceable, output_path
+
+    path = output_path(out / LOCK_NAME, durable=True)  # no link on the way followed
+    check_replaceable(path)  # a link, FIFO or device there is refused, never opened
     lock = filelock.FileLock(str(path), timeout=0)
     try:
         lock.acquire()

@@ -344,8 +344,11 @@ def run_campaign(
         raise ScenarioError("choose one of workers, scheduler, dask_local")
     out = Path(out_dir)
     client = cluster = None
+    chunks = max(1, -(-spec.size // chunk_size))
     if scheduler is not None or dask_local is not None:  # before any file: fail fast
-        client, cluster = dask_client(scheduler, dask_local, connect_timeout)
+        # never more local workers than chunks: the rest would idle (and 1e6 never start)
+        local = None if dask_local is None else min(dask_local, chunks)
+        client, cluster = dask_client(scheduler, local, connect_timeout)
     try:
         if out.exists() and not out.is_dir():
             raise ScenarioError(f"--out {out} exists and is not a folder")
@@ -406,6 +409,7 @@ def _run_locked(
             on_chunk(len(rows), len(runs))
 
     if workers is not None:
+        workers = min(workers, max(1, len(pending)))  # more would idle (and 1e6 never start)
         mode = f"pool[{workers}]"
         with ProcessPoolExecutor(
             max_workers=workers,

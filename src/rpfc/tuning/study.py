@@ -220,7 +220,9 @@ def tune(
     done = _done(optuna, study)
     evaluated = 0
     deadline = None if declared.timeout is None else start + declared.timeout
-    with _executor(workers, scheduler) as submit:
+    # a pool of more processes than trials asked together would only idle (and 1e7 would
+    # never start): at most one worker a trial of a batch
+    with _executor(min(workers, declared.batch, total), scheduler) as submit:
         while done < total and (deadline is None or time.perf_counter() < deadline):
             study.sampler = _sampler(optuna, declared, constraints, done)
             asked = [study.ask() for _ in range(min(declared.batch, total - done))]
