@@ -38,6 +38,7 @@ from rpfc._cli_boundary import (
     OPTIONAL_EXTRAS,
     CleanConsole,
     OneLineParser,
+    _line,
     check_paths,
     failure,
     input_path,
@@ -337,7 +338,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if args.debug or isinstance(exc, (SystemExit, GeneratorExit)):
                     raise
                 code, message = failure(exc, input_path(args))
-                print(f"rpfc {args.command}: error: {message}", file=sys.stderr)
+                # the one place every error line is printed: cleaned whole (a path or a
+                # value in it may hold terminal controls)
+                print(f"rpfc {args.command}: error: {_line(message)}", file=sys.stderr)
                 return code
     finally:
         budget.set_memory_budget(None)

@@ -10,6 +10,7 @@ asked again).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -188,41 +189,43 @@ def tune(
 
     for fname in ("study.sqlite3", *OUTPUT_FILES):  # a link or FIFO is refused before the work
         check_replaceable(output_path(out_dir / fname))
-    start = time.perf_counter()
-    baseline = safe_evaluate(problem, {})
-    if "error" in baseline:
-        raise DesignError(f"the base design cannot be evaluated: {baseline['error']}")
-    limits = _limits(declared, baseline)
+    # the workers (or the scheduler) before the study: a bad --scheduler is refused before
+    # anything is written; a pool of more processes than trials asked together would idle
+    pool = contextlib.ExitStack()
+    submit = pool.enter_context(_executor(min(workers, declared.batch, total), scheduler))
+    with pool:
+        start = time.perf_counter()
+        baseline = safe_evaluate(problem, {})
+        if "error" in baseline:
+            raise DesignError(f"the base design cannot be evaluated: {baseline['error']}")
+        limits = _limits(declared, baseline)
 
-    def constraints(trial: Any) -> Any:
-        return trial.user_attrs.get("constraints", [1e30] * len(limits))
+        def constraints(trial: Any) -> Any:
+            return trial.user_attrs.get("constraints", [1e30] * len(limits))
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    # the study is the tune's resumable state: written in place, not staged with the outputs
-    storage = f"sqlite:///{(ensure_dir(out, durable=True) / 'study.sqlite3').resolve()}"
-    directions = ["maximize" if g in MAXIMIZED else "minimize" for g in declared.objectives]
-    study = optuna.create_study(
-        study_name=name,
-        storage=storage,
-        load_if_exists=True,
-        directions=directions,
-        sampler=_sampler(optuna, declared, constraints, 0),
-    )
-    if study.directions != [optuna.study.StudyDirection[d.upper()] for d in directions]:
-        raise ScenarioError(
-            f"{Path(out) / 'study.sqlite3'} holds study {name!r} with other objectives; "
-            "use another --out or name"
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        # the study is the tune's resumable state: written in place, not staged with the outputs
+        storage = f"sqlite:///{(ensure_dir(out, durable=True) / 'study.sqlite3').resolve()}"
+        directions = ["maximize" if g in MAXIMIZED else "minimize" for g in declared.objectives]
+        study = optuna.create_study(
+            study_name=name,
+            storage=storage,
+            load_if_exists=True,
+            directions=directions,
+            sampler=_sampler(optuna, declared, constraints, 0),
         )
-    running = optuna.trial.TrialState.RUNNING
-    for t in study.get_trials(deepcopy=False, states=(running,)):
-        study.tell(t.number, state=optuna.trial.TrialState.FAIL)  # interrupted: asked again
-        study.enqueue_trial(t.params, skip_if_exists=True)
-    done = _done(optuna, study)
-    evaluated = 0
-    deadline = None if declared.timeout is None else start + declared.timeout
-    # a pool of more processes than trials asked together would only idle (and 1e7 would
-    # never start): at most one worker a trial of a batch
-    with _executor(min(workers, declared.batch, total), scheduler) as submit:
+        if study.directions != [optuna.study.StudyDirection[d.upper()] for d in directions]:
+            raise ScenarioError(
+                f"{Path(out) / 'study.sqlite3'} holds study {name!r} with other objectives; "
+                "use another --out or name"
+            )
+        running = optuna.trial.TrialState.RUNNING
+        for t in study.get_trials(deepcopy=False, states=(running,)):
+            study.tell(t.number, state=optuna.trial.TrialState.FAIL)  # interrupted: asked again
+            study.enqueue_trial(t.params, skip_if_exists=True)
+        done = _done(optuna, study)
+        evaluated = 0
+        deadline = None if declared.timeout is None else start + declared.timeout
         while done < total and (deadline is None or time.perf_counter() < deadline):
             study.sampler = _sampler(optuna, declared, constraints, done)
             asked = [study.ask() for _ in range(min(declared.batch, total - done))]
@@ -240,13 +243,13 @@ def tune(
                 elapsed = time.perf_counter() - start
                 eta = elapsed / max(evaluated, 1) * (total - done)
                 progress(done, total, _best(study, declared), eta)
-    path = None if isinstance(source, dict) else Path(source)
-    result = write_outputs(
-        study, declared, problem, baseline, limits, out_dir, validate, path, space_knobs=knobs
-    )
-    result.seconds = time.perf_counter() - start
-    result.evaluated = evaluated
-    return result
+        path = None if isinstance(source, dict) else Path(source)
+        result = write_outputs(
+            study, declared, problem, baseline, limits, out_dir, validate, path, space_knobs=knobs
+        )
+        result.seconds = time.perf_counter() - start
+        result.evaluated = evaluated
+        return result
 
 
 def _done(optuna: Any, study: Any) -> int:
