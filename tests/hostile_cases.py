@@ -28,7 +28,9 @@ LIMITED = (
 DESIGN = (ROOT / "examples" / "double_integrator.toml").read_text()
 DC = (ROOT / "examples" / "tuning" / "dc-motor.toml").read_text()
 TUNE = (
-    (ROOT / "examples" / "tuning" / "dc-motor-pfc.toml").read_text().replace("trials = 60", "trials = 2")
+    (ROOT / "examples" / "tuning" / "dc-motor-pfc.toml")
+    .read_text()
+    .replace("trials = 60", "trials = 2")
 )
 CAMPAIGN = (
     'base = "paper-pfc-condition1"\n[grid]\n"simulation.duration" = [0.05]\n'
@@ -170,7 +172,9 @@ def _campaign_folder(box: Path, rows: list[dict] | None = None, summary=None) ->
     if rows is not None:
         pq.write_table(pa.Table.from_pylist(rows), d / "results.parquet")
     if summary is not None:
-        (d / "summary.json").write_text(summary if isinstance(summary, str) else json.dumps(summary))
+        (d / "summary.json").write_text(
+            summary if isinstance(summary, str) else json.dumps(summary)
+        )
     return "camp"
 
 
@@ -206,7 +210,9 @@ for _beside in ("f.npz", "f.csv", "f.units.json", "plotly-7.2.0.min.js"):
             special(box, f"out/{beside}", what)
             return ["simulate", "s.toml", "--html", "out/f.html", "--json", "out/r.json"]
 
-        CASES.append(Case(f"simulate-html-beside-{_beside}-{_what}", "escape", _b, expect="refused"))
+        CASES.append(
+            Case(f"simulate-html-beside-{_beside}-{_what}", "escape", _b, expect="refused")
+        )
 
 
 @case("simulate-json-hardlink", "escape", expect="accepted", check=_unchanged_outside, quick=True)
@@ -229,7 +235,14 @@ def _(box: Path) -> list[str]:
     return ["simulate", "s.toml", "--animation", "out/a.gif"]
 
 
-for _file in ("compare.json", "compare.md", "compare.png", "compare.html", "flights", "flights/pfc.npz"):
+for _file in (
+    "compare.json",
+    "compare.md",
+    "compare.png",
+    "compare.html",
+    "flights",
+    "flights/pfc.npz",
+):
     for _what in ("link", "dangling", "fifo", "dirlink"):
         if _what == "dirlink" and "." in _file:
             continue
@@ -242,7 +255,13 @@ for _file in ("compare.json", "compare.md", "compare.png", "compare.html", "flig
         CASES.append(Case(f"compare-{_file}-{_what}", "escape", _b, expect="refused"))
 
 
-for _file in ("rpfc_controller.c", "rpfc_controller.h", "Makefile", "baremetal", "baremetal/main.c"):
+for _file in (
+    "rpfc_controller.c",
+    "rpfc_controller.h",
+    "Makefile",
+    "baremetal",
+    "baremetal/main.c",
+):
     for _what in ("link", "dangling", "socket", "dirlink"):
         if _what == "dirlink" and "." in _file:
             continue
@@ -343,7 +362,12 @@ for _cmd, _argv in {
         "--json",
         w(box, "outfile", "x") + "/r.json",
     ],
-    "design-under-proc": lambda box: ["design", w(box, "d.toml", DESIGN), "--json", "/proc/self/x/d.json"],
+    "design-under-proc": lambda box: [
+        "design",
+        w(box, "d.toml", DESIGN),
+        "--json",
+        "/proc/self/x/d.json",
+    ],
     "export-under-sys": lambda box: ["export-c", w(box, "d.toml", DESIGN), "--out", "/sys/rpfc-x"],
 }.items():
     CASES.append(Case(f"out-{_cmd}-is-a-file", "wrong", _argv, expect="refused", quick=True))
@@ -397,7 +421,12 @@ def _(box: Path) -> list[str]:
 
 @case("tune-name-dotdot", "escape", keep=TUNE_KEEP)
 def _(box: Path) -> list[str]:
-    return ["tune", tune_box(box, 'name = "../../../x"\n' + TUNE.replace('name = "dc-motor-pfc"\n', "")), "--out", "out"]
+    return [
+        "tune",
+        tune_box(box, 'name = "../../../x"\n' + TUNE.replace('name = "dc-motor-pfc"\n', "")),
+        "--out",
+        "out",
+    ]
 
 
 # ------------------------------------------------------------------------------ hangs
@@ -480,14 +509,27 @@ def _(box: Path) -> list[str]:
 _BIG = 10**12
 for _name, _build in {
     "tune-cli-trials": lambda box: ["tune", tune_box(box), "--out", "out", "--trials", str(_BIG)],
-    "tune-file-trials": lambda box: ["tune", tune_box(box, TUNE.replace("trials = 2", f"trials = {_BIG}")), "--out", "out"],
-    "tune-batch": lambda box: ["tune", tune_box(box, TUNE.replace("batch = 4", f"batch = {_BIG}")), "--out", "out"],
+    "tune-file-trials": lambda box: [
+        "tune",
+        tune_box(box, TUNE.replace("trials = 2", f"trials = {_BIG}")),
+        "--out",
+        "out",
+    ],
+    "tune-batch": lambda box: [
+        "tune",
+        tune_box(box, TUNE.replace("batch = 4", f"batch = {_BIG}")),
+        "--out",
+        "out",
+    ],
     "tune-workers": lambda box: ["tune", tune_box(box), "--out", "out", "--workers", str(10**7)],
     "tune-horizon-space": lambda box: [
         "tune",
         tune_box(
             box,
-            TUNE.replace('{low = 0.01, high = 0.5, unit = "s"}', f'{{low = 1, high = {_BIG}, unit = "samples"}}'),
+            TUNE.replace(
+                '{low = 0.01, high = 0.5, unit = "s"}',
+                f'{{low = 1, high = {_BIG}, unit = "samples"}}',
+            ),
         ),
         "--out",
         "out",
@@ -500,56 +542,177 @@ for _name, _build in {
     ],
     "campaign-draws": lambda box: [
         "campaign",
-        w(box, "c.toml", CAMPAIGN + f'[random]\ndraws = {_BIG}\n"vehicle.mass" = {{dist = "uniform", low = 0.4, high = 0.6}}\n'),
+        w(
+            box,
+            "c.toml",
+            CAMPAIGN
+            + f"[random]\ndraws = {_BIG}\n"
+            + '"vehicle.mass" = {dist = "uniform", low = 0.4, high = 0.6}\n',
+        ),
         "--out",
         "out",
     ],
     "campaign-grid-product": lambda box: [
         "campaign",
-        w(box, "c.toml", CAMPAIGN + "".join(f'"vehicle.mass{""}" = {list(range(1, 2))}\n' for _ in range(0)) + "condition = [1, 2, 3]\n" + '"disturbance.scale" = ' + str([i / 10 for i in range(2000)]) + "\n" + '"simulation.dt" = ' + str([0.01 + i * 1e-6 for i in range(2000)]) + "\n"),
+        w(
+            box,
+            "c.toml",
+            CAMPAIGN
+            + "".join(f'"vehicle.mass{""}" = {list(range(1, 2))}\n' for _ in range(0))
+            + "condition = [1, 2, 3]\n"
+            + '"disturbance.scale" = '
+            + str([i / 10 for i in range(2000)])
+            + "\n"
+            + '"simulation.dt" = '
+            + str([0.01 + i * 1e-6 for i in range(2000)])
+            + "\n",
+        ),
         "--out",
         "out",
     ],
-    "campaign-chunk-size": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--chunk-size", str(10**15)],
-    "campaign-workers": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--workers", str(10**6)],
-    "campaign-threads": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--threads", str(10**6)],
-    "campaign-dask-local": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--dask-local", str(10**6)],
+    "campaign-chunk-size": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--chunk-size",
+        str(10**15),
+    ],
+    "campaign-workers": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--workers",
+        str(10**6),
+    ],
+    "campaign-threads": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--threads",
+        str(10**6),
+    ],
+    "campaign-dask-local": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--dask-local",
+        str(10**6),
+    ],
     "campaign-duration-grid": lambda box: [
         "campaign",
         w(box, "c.toml", CAMPAIGN.replace("[0.05]", "[1e7]")),
         "--out",
         "out",
     ],
-    "simulate-dt-tiny": lambda box: ["simulate", w(box, "s.toml", SCEN.replace("dt = 0.01", "dt = 1e-12"))],
-    "simulate-duration-huge-int": lambda box: ["simulate", w(box, "s.toml", SCEN.replace("duration = 0.05", f"duration = {10**30}"))],
-    "simulate-points-huge": lambda box: ["simulate", w(box, "s.toml", SCEN.replace("coincidence_points = [80, 90, 150]", f"coincidence_points = [80, 90, {2**62}]"))],
+    "simulate-dt-tiny": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN.replace("dt = 0.01", "dt = 1e-12")),
+    ],
+    "simulate-duration-huge-int": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN.replace("duration = 0.05", f"duration = {10**30}")),
+    ],
+    "simulate-points-huge": lambda box: [
+        "simulate",
+        w(
+            box,
+            "s.toml",
+            SCEN.replace(
+                "coincidence_points = [80, 90, 150]", f"coincidence_points = [80, 90, {2**62}]"
+            ),
+        ),
+    ],
     "simulate-mpc-horizon": lambda box: [
         "simulate",
-        w(box, "s.toml", SCEN.replace('kind = "pfc"\n\n[controller.translational]', f'kind = "mpc"\n\n[controller.translational]\nhorizon = {10**9}')),
+        w(
+            box,
+            "s.toml",
+            SCEN.replace(
+                'kind = "pfc"\n\n[controller.translational]',
+                f'kind = "mpc"\n\n[controller.translational]\nhorizon = {10**9}',
+            ),
+        ),
     ],
     "simulate-turbulence-long": lambda box: [
         "simulate",
-        w(box, "s.toml", SCEN.replace("duration = 0.05", "duration = 1e8") + '[wind]\nturbulence = "moderate"\n'),
+        w(
+            box,
+            "s.toml",
+            SCEN.replace("duration = 0.05", "duration = 1e8") + '[wind]\nturbulence = "moderate"\n',
+        ),
     ],
     "simulate-gust-length": lambda box: [
         "simulate",
-        w(box, "s.toml", SCEN + "[[wind.gusts]]\nstart = 0.0\nlength = 1e300\namplitude = [1.0, 0.0, 0.0]\n"),
+        w(
+            box,
+            "s.toml",
+            SCEN + "[[wind.gusts]]\nstart = 0.0\nlength = 1e300\namplitude = [1.0, 0.0, 0.0]\n",
+        ),
     ],
-    "design-points-huge": lambda box: ["design", w(box, "d.toml", DESIGN.replace("[80, 90, 150]", "[80, 90, 1000000000]"))],
+    "design-points-huge": lambda box: [
+        "design",
+        w(box, "d.toml", DESIGN.replace("[80, 90, 150]", "[80, 90, 1000000000]")),
+    ],
     "design-times-huge": lambda box: [
         "design",
-        w(box, "d.toml", DESIGN.replace("coincidence_points = [80, 90, 150]", "coincidence_times = [0.8, 0.9, 1e9]")),
+        w(
+            box,
+            "d.toml",
+            DESIGN.replace(
+                "coincidence_points = [80, 90, 150]", "coincidence_times = [0.8, 0.9, 1e9]"
+            ),
+        ),
     ],
-    "design-sim-duration": lambda box: ["simulate", w(box, "d.toml", DESIGN.replace("duration = 6.0", "duration = 1e12"))],
-    "design-sim-duration-64M": lambda box: ["simulate", w(box, "d.toml", DESIGN.replace("duration = 6.0", "duration = 2e5"))],
-    "export-points-huge": lambda box: ["export-c", w(box, "d.toml", DESIGN.replace("[100, 110, 200]", f"[100, 110, {10**10}]")), "--out", "out"],
-    "compare-monte-carlo": lambda box: ["compare", w(box, "s.toml", SCEN), "--monte-carlo", str(_BIG), "--out", "out"],
+    "design-sim-duration": lambda box: [
+        "simulate",
+        w(box, "d.toml", DESIGN.replace("duration = 6.0", "duration = 1e12")),
+    ],
+    "design-sim-duration-64M": lambda box: [
+        "simulate",
+        w(box, "d.toml", DESIGN.replace("duration = 6.0", "duration = 2e5")),
+    ],
+    "export-points-huge": lambda box: [
+        "export-c",
+        w(box, "d.toml", DESIGN.replace("[100, 110, 200]", f"[100, 110, {10**10}]")),
+        "--out",
+        "out",
+    ],
+    "compare-monte-carlo": lambda box: [
+        "compare",
+        w(box, "s.toml", SCEN),
+        "--monte-carlo",
+        str(_BIG),
+        "--out",
+        "out",
+    ],
     "budget-huge": lambda box: ["--memory-budget", "1e400", "simulate", w(box, "s.toml", SCEN)],
     "budget-tiny": lambda box: ["--memory-budget", "1", "simulate", w(box, "s.toml", SCEN)],
     "connect-timeout-inf": lambda box: [
-        "campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "inf",
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+        "--connect-timeout",
+        "inf",
     ],
-    "worker-wait-huge": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", "out", "--worker-wait", "1e300", "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1"],
+    "worker-wait-huge": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        "out",
+        "--worker-wait",
+        "1e300",
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+        "--connect-timeout",
+        "1",
+    ],
 }.items():
     CASES.append(
         Case(
@@ -567,26 +730,87 @@ for _name, _build in {
 # ------------------------------------------------------------------------ injection
 for _label, _text in {"esc": ESC, "bidi": BIDI, "c1": C1}.items():
     for _name, _build in {
-        "simulate-name": lambda box, t=_text: ["simulate", w(box, "s.toml", SCEN.replace('"paper-pfc-condition1"', json.dumps(t)))],
-        "simulate-engine-value": lambda box, t=_text: ["simulate", w(box, "s.toml", SCEN.replace('engine = "python"', f"engine = {json.dumps(t)}"))],
-        "design-kind-value": lambda box, t=_text: ["design", w(box, "d.toml", DESIGN.replace('kind = "rpfc"', f"kind = {json.dumps(t)}"))],
-        "design-unknown-key": lambda box, t=_text: ["design", w(box, "d.toml", DESIGN + f"{json.dumps(t)} = 1\n")],
-        "campaign-grid-key": lambda box, t=_text: ["campaign", w(box, "c.toml", CAMPAIGN + f"{json.dumps(t)} = [1]\n"), "--out", "out"],
-        "campaign-cell": lambda box, t=_text: ["campaign", w(box, "c.toml", CAMPAIGN.replace('["pfc", "rpfc"]', json.dumps(["pfc", t]))), "--out", "out"],
-        "tune-objective": lambda box, t=_text: ["tune", tune_box(box, TUNE.replace('"effort"', json.dumps(t))), "--out", "out"],
-        "tune-space-key": lambda box, t=_text: ["tune", tune_box(box, TUNE.replace("point_spread =", f"{json.dumps(t)} =")), "--out", "out"],
+        "simulate-name": lambda box, t=_text: [
+            "simulate",
+            w(box, "s.toml", SCEN.replace('"paper-pfc-condition1"', json.dumps(t))),
+        ],
+        "simulate-engine-value": lambda box, t=_text: [
+            "simulate",
+            w(box, "s.toml", SCEN.replace('engine = "python"', f"engine = {json.dumps(t)}")),
+        ],
+        "design-kind-value": lambda box, t=_text: [
+            "design",
+            w(box, "d.toml", DESIGN.replace('kind = "rpfc"', f"kind = {json.dumps(t)}")),
+        ],
+        "design-unknown-key": lambda box, t=_text: [
+            "design",
+            w(box, "d.toml", DESIGN + f"{json.dumps(t)} = 1\n"),
+        ],
+        "campaign-grid-key": lambda box, t=_text: [
+            "campaign",
+            w(box, "c.toml", CAMPAIGN + f"{json.dumps(t)} = [1]\n"),
+            "--out",
+            "out",
+        ],
+        "campaign-cell": lambda box, t=_text: [
+            "campaign",
+            w(box, "c.toml", CAMPAIGN.replace('["pfc", "rpfc"]', json.dumps(["pfc", t]))),
+            "--out",
+            "out",
+        ],
+        "tune-objective": lambda box, t=_text: [
+            "tune",
+            tune_box(box, TUNE.replace('"effort"', json.dumps(t))),
+            "--out",
+            "out",
+        ],
+        "tune-space-key": lambda box, t=_text: [
+            "tune",
+            tune_box(box, TUNE.replace("point_spread =", f"{json.dumps(t)} =")),
+            "--out",
+            "out",
+        ],
         "file-name": lambda box, t=_text: ["design", f"missing{t}.toml"],
-        "folder-name": lambda box, t=_text: ["export-c", w(box, "d.toml", DESIGN), "--out", w(box, "x", "") + f"/{t}"],
-        "out-folder-name": lambda box, t=_text: ["simulate", w(box, "s.toml", SCEN), "--json", f"out{t}/r.json"],
-        "argparse-controllers": lambda box, t=_text: ["compare", w(box, "s.toml", SCEN), "--controllers", t],
-        "argparse-precision": lambda box, t=_text: ["export-c", w(box, "d.toml", DESIGN), "--out", "out", "--precision", t],
+        "folder-name": lambda box, t=_text: [
+            "export-c",
+            w(box, "d.toml", DESIGN),
+            "--out",
+            w(box, "x", "") + f"/{t}",
+        ],
+        "out-folder-name": lambda box, t=_text: [
+            "simulate",
+            w(box, "s.toml", SCEN),
+            "--json",
+            f"out{t}/r.json",
+        ],
+        "argparse-controllers": lambda box, t=_text: [
+            "compare",
+            w(box, "s.toml", SCEN),
+            "--controllers",
+            t,
+        ],
+        "argparse-precision": lambda box, t=_text: [
+            "export-c",
+            w(box, "d.toml", DESIGN),
+            "--out",
+            "out",
+            "--precision",
+            t,
+        ],
         "argparse-command": lambda box, t=_text: [t],
         "memory-budget": lambda box, t=_text: ["--memory-budget", t, "schema", "scenario"],
         "schema-kind": lambda box, t=_text: ["schema", t],
         "reproduce-variant": lambda box, t=_text: ["reproduce", "--variant", t, "--out", "out"],
         "scheduler": lambda box, t=_text: ["tune", tune_box(box), "--out", "out", "--scheduler", t],
         "view-npz-name": lambda box, t=_text: ["view", w(box, f"f{t}.npz", b"PK\x03\x04junk")],
-        "description": lambda box, t=_text: ["simulate", w(box, "s.toml", SCEN.replace('description = "', f"description = {json.dumps(t)[:-1]}"))],
+        "description": lambda box, t=_text: [
+            "simulate",
+            w(
+                box,
+                "s.toml",
+                SCEN.replace('description = "', f"description = {json.dumps(t)[:-1]}"),
+            ),
+        ],
     }.items():
         CASES.append(
             Case(
@@ -604,7 +828,13 @@ for _label, _text in {"html": HTML, "jinja": JINJA, "tex": TEX}.items():
 
     @case(f"markup-{_label}-simulate-html", "injection")
     def _(box: Path, q: str = _q) -> list[str]:
-        w(box, "s.toml", SCEN.replace('"paper-pfc-condition1"', q).replace('description = "', f"description = {q[:-1]}"))
+        w(
+            box,
+            "s.toml",
+            SCEN.replace('"paper-pfc-condition1"', q).replace(
+                'description = "', f"description = {q[:-1]}"
+            ),
+        )
         return ["simulate", "s.toml", "--html", "out/f.html", "--plot", "out/p.png"]
 
     @case(f"markup-{_label}-compare", "injection")
@@ -614,7 +844,17 @@ for _label, _text in {"html": HTML, "jinja": JINJA, "tex": TEX}.items():
 
     @case(f"markup-{_label}-tune", "injection", keep=TUNE_KEEP)
     def _(box: Path, q: str = _q) -> list[str]:
-        return ["tune", tune_box(box, TUNE.replace('"dc-motor-pfc"', q).replace('description = "', f"description = {q[:-1]}")), "--out", "out"]
+        return [
+            "tune",
+            tune_box(
+                box,
+                TUNE.replace('"dc-motor-pfc"', q).replace(
+                    'description = "', f"description = {q[:-1]}"
+                ),
+            ),
+            "--out",
+            "out",
+        ]
 
     @case(f"markup-{_label}-campaign", "injection", keep=CAMPAIGN_KEEP, deadline=240)
     def _(box: Path, q: str = _q) -> list[str]:
@@ -623,12 +863,20 @@ for _label, _text in {"html": HTML, "jinja": JINJA, "tex": TEX}.items():
 
     @case(f"markup-{_label}-design-plot", "injection", quick=True)
     def _(box: Path, t: str = _text) -> list[str]:
-        return ["simulate", w(box, "d" + t.replace("/", "_") + ".toml", DESIGN), "--plot", "out/p.png"]
+        return [
+            "simulate",
+            w(box, "d" + t.replace("/", "_") + ".toml", DESIGN),
+            "--plot",
+            "out/p.png",
+        ]
 
     @case(f"markup-{_label}-view-campaign-status", "injection", quick=True)
     def _(box: Path, t: str = _text) -> list[str]:
         rows = [{"run": 0, "controller": t, "status": t, "ise_x": 1.0}]
-        return ["view", _campaign_folder(box, rows, {"name": t, "description": t, "controllers": {}})]
+        return [
+            "view",
+            _campaign_folder(box, rows, {"name": t, "description": t, "controllers": {}}),
+        ]
 
 
 # ------------------------------------------------------------------- internal errors
@@ -650,7 +898,10 @@ _ODD_TOML = {
     "points-zero": ("coincidence_points = [80, 90, 150]", "coincidence_points = [0, 0, 0]"),
     "points-empty": ("coincidence_points = [80, 90, 150]", "coincidence_points = []"),
     "points-neg": ("coincidence_points = [80, 90, 150]", "coincidence_points = [-80, 90, 150]"),
-    "matrix-ragged": ("switching_matrix = [[1.0, 0.0, 0.0, 10.0, 0.0, 0.0], [", "switching_matrix = [[1.0], ["),
+    "matrix-ragged": (
+        "switching_matrix = [[1.0, 0.0, 0.0, 10.0, 0.0, 0.0], [",
+        "switching_matrix = [[1.0], [",
+    ),
     "matrix-inf": ("[[1.0, 0.0, 0.0, 10.0, 0.0, 0.0],", "[[1e999, 0.0, 0.0, 10.0, 0.0, 0.0],"),
     "table-for-number": ("time_constant = 0.2", "time_constant = {value = 0.2}"),
     "kind-int": ('kind = "pfc"', "kind = 3"),
@@ -664,7 +915,11 @@ _ODD_TOML = {
     "empty-key": ("mass = 0.5", 'mass = 0.5\n"" = 1'),
 }
 for _name, (_old, _new) in _ODD_TOML.items():
-    for _cmd in ("simulate", "export-c") if _name in ("matrix-inf", "points-zero", "gravity-tiny") else ("simulate",):
+    for _cmd in (
+        ("simulate", "export-c")
+        if _name in ("matrix-inf", "points-zero", "gravity-tiny")
+        else ("simulate",)
+    ):
 
         def _b(box: Path, old: str = _old, new: str = _new, cmd: str = _cmd) -> list[str]:
             assert old in SCEN, old
@@ -689,7 +944,11 @@ _RAW = {
 }
 for _name, _text in _RAW.items():
     # an empty scenario is the paper's 100 s flight: not a hostile input
-    commands = ("design", "campaign", "tune") if _name in ("empty", "only-comment") else ("simulate", "design", "campaign", "tune")
+    commands = (
+        ("design", "campaign", "tune")
+        if _name in ("empty", "only-comment")
+        else ("simulate", "design", "campaign", "tune")
+    )
     for _cmd in commands:
 
         def _b(box: Path, text: str | bytes = _text, cmd: str = _cmd) -> list[str]:
@@ -706,8 +965,13 @@ for _name, _text in _RAW.items():
             return ["simulate", w(box, "s.toml", text)]
 
         CASES.append(
-            Case(f"raw-{_name}-{_cmd}", "internal", _b, quick=_cmd != "campaign" or _name != "crlf",
-                 keep=CAMPAIGN_KEEP | TUNE_KEEP)
+            Case(
+                f"raw-{_name}-{_cmd}",
+                "internal",
+                _b,
+                quick=_cmd != "campaign" or _name != "crlf",
+                keep=CAMPAIGN_KEEP | TUNE_KEEP,
+            )
         )
 
 
@@ -732,16 +996,69 @@ _npz_case("non-npy-name", lambda m: {**m, "readme.txt": b"hello"})
 _npz_case("zero-bytes", lambda m: b"")
 _npz_case("gzip-not-zip", lambda m: b"\x1f\x8b\x08\x00" + b"\x00" * 100)
 _npz_case("truncated-half", lambda m: open_bytes(m)[: len(open_bytes(m)) // 2])
-_npz_case("pickled-object", lambda m: {**m, _first(m): _npy(__import__("numpy").array([{"a": 1}], dtype=object))})
-_npz_case("meta-object", lambda m: {**m, **{k: _npy(__import__("numpy").array([object()], dtype=object)) for k in m if "meta" in k}})
-_npz_case("meta-json-list", lambda m: {**m, **{k: _npy(__import__("numpy").array("[1, 2]")) for k in m if "meta" in k}})
-_npz_case("meta-json-deep", lambda m: {**m, **{k: _npy(__import__("numpy").array("[" * 100000 + "]" * 100000)) for k in m if "meta" in k}})
-_npz_case("meta-json-nan", lambda m: {**m, **{k: _npy(__import__("numpy").array('{"dt": NaN}')) for k in m if "meta" in k}})
+_npz_case(
+    "pickled-object",
+    lambda m: {**m, _first(m): _npy(__import__("numpy").array([{"a": 1}], dtype=object))},
+)
+_npz_case(
+    "meta-object",
+    lambda m: {
+        **m,
+        **{k: _npy(__import__("numpy").array([object()], dtype=object)) for k in m if "meta" in k},
+    },
+)
+_npz_case(
+    "meta-json-list",
+    lambda m: {**m, **{k: _npy(__import__("numpy").array("[1, 2]")) for k in m if "meta" in k}},
+)
+_npz_case(
+    "meta-json-deep",
+    lambda m: {
+        **m,
+        **{
+            k: _npy(__import__("numpy").array("[" * 100000 + "]" * 100000))
+            for k in m
+            if "meta" in k
+        },
+    },
+)
+_npz_case(
+    "meta-json-nan",
+    lambda m: {
+        **m,
+        **{k: _npy(__import__("numpy").array('{"dt": NaN}')) for k in m if "meta" in k},
+    },
+)
 _npz_case("array-2d-to-1d", lambda m: {**m, _first(m): _npy(__import__("numpy").zeros(3))})
-_npz_case("array-complex", lambda m: {k: _npy(__import__("numpy").zeros(5, dtype=complex)) if k != _first(m) else v for k, v in m.items()})
-_npz_case("arrays-empty", lambda m: {k: (_npy(__import__("numpy").zeros((0,))) if "meta" not in k else v) for k, v in m.items()})
-_npz_case("arrays-strings", lambda m: {k: (_npy(__import__("numpy").array(["a", "b"])) if "meta" not in k else v) for k, v in m.items()})
-_npz_case("fortran-huge-header", lambda m: {**m, _first(m): b"\x93NUMPY\x01\x00\xff\xff" + b"{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000000,), }" + b" " * 100})
+_npz_case(
+    "array-complex",
+    lambda m: {
+        k: _npy(__import__("numpy").zeros(5, dtype=complex)) if k != _first(m) else v
+        for k, v in m.items()
+    },
+)
+_npz_case(
+    "arrays-empty",
+    lambda m: {
+        k: (_npy(__import__("numpy").zeros((0,))) if "meta" not in k else v) for k, v in m.items()
+    },
+)
+_npz_case(
+    "arrays-strings",
+    lambda m: {
+        k: (_npy(__import__("numpy").array(["a", "b"])) if "meta" not in k else v)
+        for k, v in m.items()
+    },
+)
+_npz_case(
+    "fortran-huge-header",
+    lambda m: {
+        **m,
+        _first(m): b"\x93NUMPY\x01\x00\xff\xff"
+        + b"{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000000,), }"
+        + b" " * 100,
+    },
+)
 
 
 def open_bytes(m: dict[str, bytes]) -> bytes:
@@ -756,28 +1073,53 @@ def open_bytes(m: dict[str, bytes]) -> bytes:
 
 _GOOD_ROW = {"run": 0, "controller": "pfc", "status": "ok", "ise_x": 1.0}
 for _name, _folder in {
-    "parquet-garbage": lambda box: (w(box, "camp/results.parquet", b"PAR1garbagePAR1"), w(box, "camp/summary.json", "{}"))
-    and "camp",
-    "parquet-empty-file": lambda box: (w(box, "camp/results.parquet", b""), w(box, "camp/summary.json", "{}")) and "camp",
+    "parquet-garbage": lambda box: (
+        (w(box, "camp/results.parquet", b"PAR1garbagePAR1"), w(box, "camp/summary.json", "{}"))
+        and "camp"
+    ),
+    "parquet-empty-file": lambda box: (
+        (w(box, "camp/results.parquet", b""), w(box, "camp/summary.json", "{}")) and "camp"
+    ),
     "parquet-no-columns": lambda box: _campaign_folder(box, [{"x": 1}], {}),
     "parquet-status-int": lambda box: _campaign_folder(box, [{**_GOOD_ROW, "status": 7}], {}),
-    "parquet-status-bogus": lambda box: _campaign_folder(box, [{**_GOOD_ROW, "status": "bogus"}], {}),
+    "parquet-status-bogus": lambda box: _campaign_folder(
+        box, [{**_GOOD_ROW, "status": "bogus"}], {}
+    ),
     "parquet-ise-string": lambda box: _campaign_folder(box, [{**_GOOD_ROW, "ise_x": "big"}], {}),
-    "parquet-ise-inf": lambda box: _campaign_folder(box, [{**_GOOD_ROW, "ise_x": float("inf")}], {}),
+    "parquet-ise-inf": lambda box: _campaign_folder(
+        box, [{**_GOOD_ROW, "ise_x": float("inf")}], {}
+    ),
     "summary-list": lambda box: _campaign_folder(box, [_GOOD_ROW], "[1, 2, 3]"),
     "summary-deep": lambda box: _campaign_folder(box, [_GOOD_ROW], "[" * 100000 + "]" * 100000),
     "summary-nan": lambda box: _campaign_folder(box, [_GOOD_ROW], '{"name": NaN}'),
     "summary-bom": lambda box: _campaign_folder(box, [_GOOD_ROW], "\ufeff{}"),
     "summary-truncated": lambda box: _campaign_folder(box, [_GOOD_ROW], '{"name": "x", "contr'),
-    "summary-controllers-list": lambda box: _campaign_folder(box, [_GOOD_ROW], '{"controllers": [1, 2]}'),
-    "summary-huge-int": lambda box: _campaign_folder(box, [_GOOD_ROW], '{"runs": ' + "9" * 5000 + "}"),
+    "summary-controllers-list": lambda box: _campaign_folder(
+        box, [_GOOD_ROW], '{"controllers": [1, 2]}'
+    ),
+    "summary-huge-int": lambda box: _campaign_folder(
+        box, [_GOOD_ROW], '{"runs": ' + "9" * 5000 + "}"
+    ),
     "manifest-only": lambda box: w(box, "camp/manifest.json", '{"version": "x"}') and "camp",
     "compare-json-garbage": lambda box: w(box, "cmp/compare.json", "{not json") and "cmp",
     "compare-json-list": lambda box: w(box, "cmp/compare.json", "[]") and "cmp",
-    "compare-json-runs-wrong": lambda box: w(box, "cmp/compare.json", '{"runs": {"a": 1}, "scenario": 3}') and "cmp",
-    "compare-flights-missing": lambda box: w(box, "cmp/compare.json", json.dumps({"scenario": "s", "controllers": ["pfc"], "runs": [{"controller": "pfc"}]})) and "cmp",
-    "reproduce-runs-garbage": lambda box: (w(box, "rep/runs.json", '{"runs": 5}'), w(box, "rep/table5.md", "x")) and "rep",
-    "reproduce-runs-truncated": lambda box: (w(box, "rep/runs.json", '{"runs": [{"name": '), w(box, "rep/table5.md", "x")) and "rep",
+    "compare-json-runs-wrong": lambda box: (
+        w(box, "cmp/compare.json", '{"runs": {"a": 1}, "scenario": 3}') and "cmp"
+    ),
+    "compare-flights-missing": lambda box: (
+        w(
+            box,
+            "cmp/compare.json",
+            json.dumps({"scenario": "s", "controllers": ["pfc"], "runs": [{"controller": "pfc"}]}),
+        )
+        and "cmp"
+    ),
+    "reproduce-runs-garbage": lambda box: (
+        (w(box, "rep/runs.json", '{"runs": 5}'), w(box, "rep/table5.md", "x")) and "rep"
+    ),
+    "reproduce-runs-truncated": lambda box: (
+        (w(box, "rep/runs.json", '{"runs": [{"name": '), w(box, "rep/table5.md", "x")) and "rep"
+    ),
 }.items():
     CASES.append(Case(f"view-{_name}", "internal", _folder, quick=True))
 
@@ -794,29 +1136,147 @@ def _(box: Path) -> list[str]:
 
 # -------------------------------------------------------------- wrong results: partial
 for _name, _build in {
-    "simulate-json-then-fifo-plot": lambda box: ["simulate", w(box, "s.toml", SCEN), "--json", "out/r.json", "--plot", fifo(box, "out/p.png")],
-    "simulate-csv-dir": lambda box: ["simulate", w(box, "s.toml", SCEN), "--json", "out/r.json", "--csv", (box / "out" / "r.csv").mkdir(parents=True) or "out/r.csv"],
-    "simulate-html-then-bad-animation": lambda box: ["simulate", w(box, "s.toml", SCEN), "--html", "out/f.html", "--animation", "out/a.avi"],
-    "simulate-json-and-devnull": lambda box: ["simulate", w(box, "s.toml", SCEN), "--json", "out/r.json", "--csv", "/dev/null"],
-    "design-json-then-fail": lambda box: ["design", w(box, "d.toml", DESIGN.replace("dt = 0.01", "dt = -1")), "--json", "out/d.json"],
-    "export-float-overflow": lambda box: ["export-c", w(box, "d.toml", DESIGN.replace("time_constant = 0.2", "time_constant = 1e-300")), "--out", "out", "--precision", "float"],
-    "export-float-underflow": lambda box: ["export-c", w(box, "d.toml", DESIGN.replace("switching_matrix = [[1.0, 10.0]]", "switching_matrix = [[1e-60, 1e-59]]")), "--out", "out", "--precision", "float"],
-    "compare-bad-kind-after": lambda box: ["compare", w(box, "s.toml", SCEN), "--controllers", "pfc,nope", "--out", "out", "--json", "out/c.json"],
-    "compare-json-is-dir": lambda box: ["compare", w(box, "s.toml", SCEN), "--controllers", "pfc", "--out", "out", "--json", (box / "jd").mkdir() or "jd"],
-    "tune-png-dir": lambda box: ["tune", tune_box(box), "--out", (box / "out" / "pareto.png").mkdir(parents=True) or "out"],
-    "tune-bad-bound": lambda box: ["tune", tune_box(box, TUNE.replace("low = 1.0, high = 3.0", "low = 3.0, high = 1.0")), "--out", "out"],
-    "campaign-bad-cell": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN.replace('["pfc", "rpfc"]', '["pfc", "nope"]')), "--out", "out"],
-    "campaign-summary-dir": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN), "--out", (box / "out" / "summary.json").mkdir(parents=True) or "out", "--no-plots"],
-    "reproduce-json-dir": lambda box: ["reproduce", "--out", "out", "--json", (box / "jd").mkdir() or "jd"],
-    "view-out-dir": lambda box: ["view", str(_flight_npz(box).name), "--out", (box / "pd").mkdir() or "pd"],
-    "view-animation-bad": lambda box: ["view", str(_flight_npz(box).name), "--animation", "out/a.xyz"],
+    "simulate-json-then-fifo-plot": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN),
+        "--json",
+        "out/r.json",
+        "--plot",
+        fifo(box, "out/p.png"),
+    ],
+    "simulate-csv-dir": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN),
+        "--json",
+        "out/r.json",
+        "--csv",
+        (box / "out" / "r.csv").mkdir(parents=True) or "out/r.csv",
+    ],
+    "simulate-html-then-bad-animation": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN),
+        "--html",
+        "out/f.html",
+        "--animation",
+        "out/a.avi",
+    ],
+    "simulate-json-and-devnull": lambda box: [
+        "simulate",
+        w(box, "s.toml", SCEN),
+        "--json",
+        "out/r.json",
+        "--csv",
+        "/dev/null",
+    ],
+    "design-json-then-fail": lambda box: [
+        "design",
+        w(box, "d.toml", DESIGN.replace("dt = 0.01", "dt = -1")),
+        "--json",
+        "out/d.json",
+    ],
+    "export-float-overflow": lambda box: [
+        "export-c",
+        w(box, "d.toml", DESIGN.replace("time_constant = 0.2", "time_constant = 1e-300")),
+        "--out",
+        "out",
+        "--precision",
+        "float",
+    ],
+    "export-float-underflow": lambda box: [
+        "export-c",
+        w(
+            box,
+            "d.toml",
+            DESIGN.replace(
+                "switching_matrix = [[1.0, 10.0]]", "switching_matrix = [[1e-60, 1e-59]]"
+            ),
+        ),
+        "--out",
+        "out",
+        "--precision",
+        "float",
+    ],
+    "compare-bad-kind-after": lambda box: [
+        "compare",
+        w(box, "s.toml", SCEN),
+        "--controllers",
+        "pfc,nope",
+        "--out",
+        "out",
+        "--json",
+        "out/c.json",
+    ],
+    "compare-json-is-dir": lambda box: [
+        "compare",
+        w(box, "s.toml", SCEN),
+        "--controllers",
+        "pfc",
+        "--out",
+        "out",
+        "--json",
+        (box / "jd").mkdir() or "jd",
+    ],
+    "tune-png-dir": lambda box: [
+        "tune",
+        tune_box(box),
+        "--out",
+        (box / "out" / "pareto.png").mkdir(parents=True) or "out",
+    ],
+    "tune-bad-bound": lambda box: [
+        "tune",
+        tune_box(box, TUNE.replace("low = 1.0, high = 3.0", "low = 3.0, high = 1.0")),
+        "--out",
+        "out",
+    ],
+    "campaign-bad-cell": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN.replace('["pfc", "rpfc"]', '["pfc", "nope"]')),
+        "--out",
+        "out",
+    ],
+    "campaign-summary-dir": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN),
+        "--out",
+        (box / "out" / "summary.json").mkdir(parents=True) or "out",
+        "--no-plots",
+    ],
+    "reproduce-json-dir": lambda box: [
+        "reproduce",
+        "--out",
+        "out",
+        "--json",
+        (box / "jd").mkdir() or "jd",
+    ],
+    "view-out-dir": lambda box: [
+        "view",
+        str(_flight_npz(box).name),
+        "--out",
+        (box / "pd").mkdir() or "pd",
+    ],
+    "view-animation-bad": lambda box: [
+        "view",
+        str(_flight_npz(box).name),
+        "--animation",
+        "out/a.xyz",
+    ],
 }.items():
     CASES.append(
         Case(
             f"partial-{_name}",
             "wrong",
             _build,
-            quick=_name.startswith(("simulate-csv", "simulate-json-and", "design", "export", "compare-bad", "tune-bad", "view")),
+            quick=_name.startswith(
+                (
+                    "simulate-csv",
+                    "simulate-json-and",
+                    "design",
+                    "export",
+                    "compare-bad",
+                    "tune-bad",
+                    "view",
+                )
+            ),
             keep=CAMPAIGN_KEEP | TUNE_KEEP,
             deadline=240,
         )
@@ -832,7 +1292,21 @@ def _c_is_finite(box: Path, code: int, err: str) -> str | None:
 
 
 CASES.append(
-    Case("export-runtime-gains-overflow", "wrong", lambda box: ["export-c", w(box, "d.toml", DESIGN.replace("time_constant = 0.2", "time_constant = 1e-300")), "--out", "out", "--precision", "float", "--runtime-gains"], quick=True, check=_c_is_finite)
+    Case(
+        "export-runtime-gains-overflow",
+        "wrong",
+        lambda box: [
+            "export-c",
+            w(box, "d.toml", DESIGN.replace("time_constant = 0.2", "time_constant = 1e-300")),
+            "--out",
+            "out",
+            "--precision",
+            "float",
+            "--runtime-gains",
+        ],
+        quick=True,
+        check=_c_is_finite,
+    )
 )
 
 # exit codes of special inputs in the commands the earlier catalogue left out
@@ -842,9 +1316,38 @@ for _cmd, _build in {
     "view-devnull": lambda box: ["view", "/dev/null"],
     "simulate-proc": lambda box: ["simulate", "/proc/self/status"],
     "design-socket": lambda box: ["design", sock(box, "d.toml")],
-    "campaign-base-dir": lambda box: ["campaign", w(box, "c.toml", CAMPAIGN.replace('"paper-pfc-condition1"', '"bd"')) if not (box / "bd").mkdir() else "", "--out", "out"],
-    "tune-design-dir": lambda box: ["tune", w(box, "t.toml", TUNE) if not (box / "dc-motor.toml").mkdir() else "", "--out", "out"],
-    "tune-design-link-fifo": lambda box: ["tune", w(box, "t.toml", TUNE) and fifo(box, "real.fifo") and link(box, "dc-motor.toml", "real.fifo") and "t.toml", "--out", "out"],
+    "campaign-base-dir": lambda box: [
+        "campaign",
+        w(box, "c.toml", CAMPAIGN.replace('"paper-pfc-condition1"', '"bd"'))
+        if not (box / "bd").mkdir()
+        else "",
+        "--out",
+        "out",
+    ],
+    "tune-design-dir": lambda box: [
+        "tune",
+        w(box, "t.toml", TUNE) if not (box / "dc-motor.toml").mkdir() else "",
+        "--out",
+        "out",
+    ],
+    "tune-design-link-fifo": lambda box: [
+        "tune",
+        w(box, "t.toml", TUNE)
+        and fifo(box, "real.fifo")
+        and link(box, "dc-motor.toml", "real.fifo")
+        and "t.toml",
+        "--out",
+        "out",
+    ],
 }.items():
-    CASES.append(Case(f"input-{_cmd}", "wrong", _build, expect="refused", quick=True, deadline=30,
-                      check=lambda box, code, err: None if code == 2 else f"exit {code}, not 2"))
+    CASES.append(
+        Case(
+            f"input-{_cmd}",
+            "wrong",
+            _build,
+            expect="refused",
+            quick=True,
+            deadline=30,
+            check=lambda box, code, err: None if code == 2 else f"exit {code}, not 2",
+        )
+    )

@@ -71,7 +71,13 @@ def _snapshot(box: Path) -> dict[str, tuple]:
             if stat.S_ISDIR(st.st_mode):  # a folder changes with what is made in it
                 out[os.path.relpath(p, box)] = (st.st_mode, st.st_ino)
             else:
-                out[os.path.relpath(p, box)] = (st.st_mode, st.st_size, st.st_mtime_ns, st.st_ino, link)
+                out[os.path.relpath(p, box)] = (
+                    st.st_mode,
+                    st.st_size,
+                    st.st_mtime_ns,
+                    st.st_ino,
+                    link,
+                )
     return out
 
 
@@ -91,7 +97,7 @@ def _child(argv: list[str], box: Path, out: Path, err: Path) -> None:
             code = main(argv)
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-        except BaseException:  # noqa: BLE001 - what escapes main is the finding
+        except BaseException:
             traceback.print_exc()
             code = 101
         with contextlib.suppress(Exception):
