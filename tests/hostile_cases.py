@@ -490,14 +490,14 @@ for _cmd, _build in {
 
 @case("campaign-resume-fifo-chunk", "hang", expect="refused", keep=CAMPAIGN_KEEP, deadline=120)
 def _(box: Path) -> list[str]:
+    import subprocess
+    import sys
+
     w(box, "c.toml", CAMPAIGN)
-    from rpfc.cli import main
-
-    with open(os.devnull, "w") as null:
-        import contextlib
-
-        with contextlib.redirect_stdout(null), contextlib.redirect_stderr(null):
-            main(["campaign", str(box / "c.toml"), "--out", str(box / "out"), "--no-plots"])
+    # in a process of its own: the runner forks, and a process that ran the compiled
+    # kernels (GNU OpenMP) must not fork
+    code = "from rpfc.cli import main; main(['campaign', 'c.toml', '--out', 'out', '--no-plots'])"
+    subprocess.run([sys.executable, "-c", code], cwd=box, capture_output=True, check=True)
     chunk = box / "out" / "chunks" / "chunk-000000.parquet"
     chunk.unlink()
     os.mkfifo(chunk)
@@ -1284,10 +1284,14 @@ for _name, _build in {
 
 
 def _c_is_finite(box: Path, code: int, err: str) -> str | None:
-    for p in (box / "out").glob("*.c") if (box / "out").exists() else []:
-        text = p.read_text()
-        if "inf" in text.replace("#include", "").lower().split("/*")[0] or "nan" in text.lower():
-            return f"{p.name} holds inf/nan"
+    """No gain of the exported C is an infinity or a NaN (comments aside)."""
+    import re
+
+    for p in sorted((box / "out").glob("*.[ch]")) if (box / "out").exists() else []:
+        text = re.sub(r"/\*.*?\*/|//[^\n]*", "", p.read_text(), flags=re.S)
+        hit = re.search(r"\b(inf|nan|INFINITY|NAN|HUGE_VAL)\b|inf\.0f", text, flags=re.I)
+        if hit:
+            return f"{p.name} holds {hit.group()}"
     return None
 
 

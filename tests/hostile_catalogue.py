@@ -23,6 +23,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 #: The classes a case can fall in; all but the first two break the contract.
 CLASSES = (
@@ -107,6 +108,26 @@ def _child(argv: list[str], box: Path, out: Path, err: Path) -> None:
         os._exit(code & 0xFF)
 
 
+_CONTEXT: list[Any] = []
+
+
+def _context() -> Any:
+    """Where each case's child comes from: a fork of this process, or, once this process
+    has loaded GNU OpenMP (it ran the compiled kernels, and such a process must not
+    fork), of a fork server with rpfc imported."""
+    import multiprocessing
+
+    with open("/proc/self/maps") as maps:
+        gomp = "libgomp" in maps.read()
+    if not gomp:
+        return multiprocessing.get_context("fork")
+    if not _CONTEXT:
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["rpfc.cli", "rpfc.sim.runner", "rpfc.designfile"])
+        _CONTEXT.append(ctx)
+    return _CONTEXT[0]
+
+
 def run_case(case: Case, root: Path) -> tuple[str, str]:
     """Run ``case`` in ``root / case.name / "case"``; return (class, detail)."""
     box = root / case.name / "case"
@@ -119,25 +140,20 @@ def run_case(case: Case, root: Path) -> tuple[str, str]:
     out, err = box.parent / "stdout.txt", box.parent / "stderr.txt"
     sys.stdout.flush()
     sys.stderr.flush()
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child
-        _child(argv, box, out, err)
-    end = time.monotonic() + case.deadline
-    status = None
-    while time.monotonic() < end:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        time.sleep(0.02)
-    else:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+    child = _context().Process(target=_child, args=(argv, box, out, err))
+    child.start()
+    pid = child.pid
+    assert pid is not None
+    child.join(case.deadline)
+    hung = child.exitcode is None
+    for kill in (lambda: os.killpg(pid, signal.SIGKILL), child.kill):  # no orphaned workers
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            kill()
+    child.join()
+    if hung:
         return "hang", f"no answer in {case.deadline:.0f} s"
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(pid, signal.SIGKILL)  # no orphaned workers
-    assert status is not None
-    code = os.waitstatus_to_exitcode(status)
+    code = child.exitcode
+    assert code is not None
     text = err.read_text(errors="replace")
     shown = out.read_text(errors="replace") + text
     after = _snapshot(box)
