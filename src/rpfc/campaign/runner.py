@@ -41,7 +41,7 @@ from rpfc.campaign.integrity import chunk_ok, file_sha256, lock_output, read_man
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
-from rpfc.io import atomic_path, ensure_dir, write_json
+from rpfc.io import atomic_path, check_replaceable, ensure_dir, write_json
 
 __all__ = ["CampaignResult", "compute_chunk", "run_campaign"]
 
@@ -250,6 +250,7 @@ def _trusted_chunks(out: Path, manifest: dict[str, Any], chunks: list[list[RunSp
         if chunk_ok(path, manifest["chunks"].get(str(i)), len(runs)):
             good.add(i)
         else:
+            check_replaceable(path)  # a link, FIFO, device or folder there: refused, kept
             manifest["chunks"].pop(str(i), None)
             path.unlink(missing_ok=True)
     return good
