@@ -545,9 +545,7 @@ for _name, _build in {
         w(
             box,
             "c.toml",
-            CAMPAIGN
-            + f"[random]\ndraws = {_BIG}\n"
-            + '"vehicle.mass" = {dist = "uniform", low = 0.4, high = 0.6}\n',
+            CAMPAIGN + f"[random]\ndraws = {_BIG}\n" + '"vehicle.mass" = {uniform = [0.4, 0.6]}\n',
         ),
         "--out",
         "out",

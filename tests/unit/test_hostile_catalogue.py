@@ -61,6 +61,6 @@ def test_catalogue_quick_subset_keeps_the_contract(tmp_path, capsys, warm):
 @pytest.mark.integration
 @pytest.mark.filterwarnings("ignore")
 def test_catalogue_keeps_the_contract(tmp_path, capsys, compiled_kernels):
-    """Every case of the catalogue (some 390, over the nine subcommands)."""
+    """Every case of the catalogue (385, over the nine subcommands)."""
     pytest.importorskip("optuna")
     _run([c.name for c in CASES], tmp_path, capsys, "all")
