@@ -5,7 +5,8 @@ runner snapshots that folder before and after, so a refused command that leaves 
 new (beyond its resumable state) is a *partial output*, and anything changed in
 ``outside/`` (where the links point) or beside the case's folder is an *escape*.
 
-The cases themselves are in tests/hostile_cases.py; the tests in
+The cases are in tests/hostile_cases.py (escapes), hostile_cases_hangs.py (hangs,
+injection) and hostile_cases_inputs.py (internal errors, wrong results); the tests in
 tests/unit/test_hostile_catalogue.py."""
 
 from __future__ import annotations
