@@ -57,7 +57,10 @@ def lock_output(out: Path) -> Iterator[Path]:
     """
     import filelock
 
-    path = out / LOCK_NAME
+    from rpfc.io import check_replaceable, output_path
+
+    path = output_path(out / LOCK_NAME, durable=True)  # no link on the way followed
+    check_replaceable(path)  # a link, FIFO or device there is refused, never opened
     lock = filelock.FileLock(str(path), timeout=0)
     try:
         lock.acquire()
@@ -173,6 +176,9 @@ def trusted_chunks(out: Path, manifest: dict[str, Any], sizes: list[int]) -> set
         if chunk_ok(path, manifest["chunks"].get(str(i)), n):
             good.add(i)
         else:
+            from rpfc.io import check_replaceable
+
+            check_replaceable(path)  # a link, FIFO, device or folder there: refused, kept
             manifest["chunks"].pop(str(i), None)
             path.unlink(missing_ok=True)
     return good
