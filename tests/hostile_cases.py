@@ -9,6 +9,7 @@ import json
 import os
 import shutil
 import socket
+import tempfile
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -19,6 +20,13 @@ ROOT = Path(__file__).resolve().parents[1]
 _SCEN = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
 SCEN = _SCEN.replace("duration = 100.0", "duration = 0.05").replace(
     'engine = "auto"', 'engine = "python"'
+)
+# the RPFC flight, for cases on the keys only RPFC reads (switching_matrix, sigma_*)
+RSCEN = (
+    (ROOT / "scenarios" / "paper-rpfc-condition1.toml")
+    .read_text()
+    .replace("duration = 100.0", "duration = 0.05")
+    .replace('engine = "auto"', 'engine = "python"')
 )
 LIMITED = (
     (ROOT / "scenarios" / "realistic-limits.toml")
@@ -64,9 +72,12 @@ def fifo(box: Path, name: str) -> str:
 
 def sock(box: Path, name: str) -> str:
     (box / name).parent.mkdir(parents=True, exist_ok=True)
+    short = tempfile.mkdtemp(prefix="rpfc-s")  # AF_UNIX paths hold at most ~107 bytes
     s = socket.socket(socket.AF_UNIX)
-    s.bind(str(box / name))
+    s.bind(os.path.join(short, "s"))
     s.close()
+    os.replace(os.path.join(short, "s"), box / name)  # a socket file moves like any other
+    os.rmdir(short)
     return name
 
 

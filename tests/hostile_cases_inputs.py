@@ -21,6 +21,7 @@ from hostile_cases import (  # noqa: F401
     JINJA,
     LIMITED,
     ROOT,
+    RSCEN,
     SCEN,
     TEX,
     TUNE,
@@ -85,8 +86,9 @@ for _name, (_old, _new) in _ODD_TOML.items():
     ):
 
         def _b(box: Path, old: str = _old, new: str = _new, cmd: str = _cmd) -> list[str]:
-            assert old in SCEN, old
-            text = SCEN.replace(old, new, 1)
+            base = SCEN if old in SCEN else RSCEN
+            assert old in base, old
+            text = base.replace(old, new, 1)
             w(box, "s.toml", text)
             extra = ["--flight-controller", "--out", "out"] if cmd == "export-c" else []
             return [cmd, "s.toml", *extra]
