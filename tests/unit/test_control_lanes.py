@@ -31,9 +31,8 @@ def _maybe(fn, compiled):
 def _law_column_py(m, n, rp, Kx, Kc, S, Ks, AmI, Bm, sig, sxp, q, comp, hold, x, yc, u0, u1, u, N):
     for f in range(N):
         gain_law_column(
-            m, n, rp[f], (Kx, Kc, S, Ks, AmI, Bm), (sig, sxp, q, comp, hold), x, yc,
-            (u0, u1, u), f,
-        )  # fmt: skip
+            m, n, rp, Kx, Kc, S, Ks, AmI, Bm, sig, sxp, q, comp, hold, x, yc, u0, u1, u, f
+        )
 
 
 @pytest.mark.parametrize("compiled", COMPILED)

@@ -185,7 +185,7 @@ def gain_law_into(
     u: FloatArray,
 ) -> None:
     """One step of the law in gain form; writes u0, u1, u and updates sigma, Sx_prev, q
-    and the Kahan compensation ``comp``: :func:`gain_law_column` on a block of one.
+    and the Kahan compensation ``comp``.
 
     For PFC (``is_rpfc`` False) u1 and sigma are zero. On channels with ``hold[i]``
     nonzero (the "conditional" anti-windup, :func:`gain_limit_into`) sigma keeps its
@@ -202,18 +202,39 @@ def gain_law_into(
     [0.6321]
     """
     m, n = Kx.shape
-    gain_law_column(
-        m,
-        n,
-        is_rpfc,
-        (Kx[:, :, None], Kc[:, :, None], S[:, :, None], Ks[:, :, None], SAmI[:, :, None],
-         SB[:, :, None]),
-        (sigma[:, None], Sx_prev[:, None], q[:, None], comp[:, None], hold[:, None]),
-        x[:, None],
-        yc[:, None],
-        (u0[:, None], u1[:, None], u[:, None]),
-        0,
-    )  # fmt: skip
+    for i in range(m):
+        a = 0.0
+        for j in range(n):
+            a += Kx[i, j] * x[j]
+        for j in range(m):
+            a += Kc[i, j] * yc[j]
+        u0[i] = a
+    if is_rpfc:
+        for i in range(m):
+            sx = 0.0
+            for j in range(n):
+                sx += S[i, j] * x[j]
+            if hold[i] == 0.0:
+                sigma[i], comp[i] = sigma_step(sigma[i], comp[i], sx, Sx_prev[i], q[i])
+            Sx_prev[i] = sx
+        for i in range(m):
+            a = 0.0
+            for j in range(m):
+                a += Ks[i, j] * sigma[j]
+            u1[i] = a  # (48)-(49)
+        for i in range(m):
+            a = 0.0
+            for j in range(n):
+                a += SAmI[i, j] * x[j]
+            for j in range(m):
+                a += SB[i, j] * u0[j]
+            q[i] = a  # z(k+1) - z(k), eq. (37)
+    else:
+        for i in range(m):
+            u1[i] = 0.0
+            sigma[i] = 0.0
+    for i in range(m):
+        u[i] = u0[i] + u1[i]
 
 
 def sigma_step(
@@ -229,42 +250,32 @@ def sigma_step(
 def gain_law_column(
     m: int,
     n: int,
-    rp: bool,
-    gains: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
-    state: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    is_rpfc: NDArray[np.bool_],
+    Kx: FloatArray,
+    Kc: FloatArray,
+    S: FloatArray,
+    Ks: FloatArray,
+    SAmI: FloatArray,
+    SB: FloatArray,
+    sigma: FloatArray,
+    Sx_prev: FloatArray,
+    q: FloatArray,
+    comp: FloatArray,
+    hold: FloatArray,
     x: FloatArray,
     yc: FloatArray,
-    out: tuple[FloatArray, FloatArray, FloatArray],
+    u0: FloatArray,
+    u1: FloatArray,
+    u: FloatArray,
     f: int,
 ) -> None:
-    """The law in gain form for flight ``f`` of a block whose arrays carry the flight
-    index last (structure of arrays): the one home of its arithmetic, which
-    :func:`gain_law_into` runs on a block of one.
-
-    Branch-free (both laws' values, then a select), so a loop over the flights
-    compiles to vector code; a flight's values do not depend on its block.
-
-    Parameters
-    ----------
-    m, n : int
-        Inputs and states of the loop.
-    rp : bool
-        The flight's law is RPFC (False: PFC; u1 and sigma zero).
-    gains : tuple of ndarray
-        ``(Kx, Kc, S, Ks, SAmI, SB)``, shapes (m, n, F), (m, m, F), (m, n, F), (m, m, F),
-        (m, n, F), (m, m, F) (:func:`gain_pack`).
-    state : tuple of ndarray
-        ``(sigma, Sx_prev, q, comp, hold)``, each (m, F): updated in place.
-    x, yc : ndarray
-        The loop's state (n, F) and reference (m, F) at sample k.
-    out : tuple of ndarray
-        ``(u0, u1, u)``, each (m, F): written.
-    f : int
-        The flight's column.
-    """
-    Kx, Kc, S, Ks, SAmI, SB = gains
-    sigma, Sx_prev, q, comp, hold = state
-    u0, u1, u = out
+    """:func:`gain_law_into` for flight ``f`` of a block whose arrays carry the flight
+    index last (structure of arrays: ``Kx[i, j, f]``, ``x[j, f]``, ``is_rpfc[f]``; ``m``
+    inputs, ``n`` states): the same operations in the same order (:func:`sigma_step`),
+    so each flight's values are those of :func:`gain_law_into` bit for bit. Branch-free
+    (both laws' values, then a select), so a loop over the flights compiles to vector
+    code."""
+    rp = is_rpfc[f]
     for i in range(m):
         a = 0.0
         for j in range(n):

@@ -162,9 +162,8 @@ def _loop_laws(lanes: Lanes, j: int, N: int) -> None:
     u = b[_U : _U + 3]
     for f in range(N):
         gain_law_column(
-            _M, _N, rp[f], (Kx, Kc, S, Ks, AmI, Bm), (sig, sxp, q, comp, hold), x, ref,
-            (u0, u1, u), f,
-        )  # fmt: skip
+            _M, _N, rp, Kx, Kc, S, Ks, AmI, Bm, sig, sxp, q, comp, hold, x, ref, u0, u1, u, f
+        )
 
 
 @jitable
