@@ -2,10 +2,10 @@
 flights: a lower bound of any kernel that keeps the IEEE library functions.
 
 One RK4 sample of a paper flight calls, per flight: sin and cos of Phi, Theta and Psi in
-each of the four derivatives (12 ``sincos``; LLVM fuses each pair; the loops' states take
-those of the first stage), tan of Theta for the loops' states, sin and cos of ``w t`` for
-the command, ``sqrt``, ``asin`` and ``atan`` for the attitude command, four ``sqrt`` in
-the mixer and one in the position check. These are glibc calls (numba does not vectorise them), so a
+each of the four derivatives (12 ``sincos``; LLVM fuses each pair), sin and cos of Phi,
+cos and tan of Theta for the loops' states, sin and cos of ``w t`` for the command,
+``sqrt``, ``asin`` and ``atan`` for the attitude command, four ``sqrt`` in the mixer and
+one in the position check. These are glibc calls (numba does not vectorise them), so a
 kernel that does all its arithmetic for free still spends this time per flight-step.
 """
 
@@ -32,7 +32,7 @@ def _calls(angles: np.ndarray, steps: int, out: np.ndarray) -> None:
                 s += math.cos(a + h) + math.sin(a + h)
                 s += math.cos(b + h) + math.sin(b + h)
                 s += math.cos(c + h) + math.sin(c + h)
-            s += math.tan(b)  # the loops' states (their sin and cos: the first stage's)
+            s += math.cos(a) + math.sin(a) + math.cos(b) + math.tan(b)  # loops' states
             wt = 1e-3 * k
             s += math.sin(wt) + math.cos(wt)  # the command
             q = math.sqrt(96.0 + a * a)  # the attitude command

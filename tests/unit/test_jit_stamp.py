@@ -6,7 +6,6 @@ from pathlib import Path
 
 import rpfc.sim.layout
 import rpfc.sim.sample
-import rpfc.sim.sample_controls
 from rpfc._jit import helper_files
 
 
@@ -22,6 +21,6 @@ def test_kernel_cache_depends_on_the_layout_whose_constants_it_freezes():
 
 
 def test_stamp_is_the_same_set_in_every_call():
-    a = helper_files(rpfc.sim.sample_controls.controls_sample)
-    assert a == helper_files(rpfc.sim.sample_controls.controls_sample)
+    a = helper_files(rpfc.sim.sample._controls_py)
+    assert a == helper_files(rpfc.sim.sample._controls_py)
     assert all(Path(f).is_file() for f in a)

@@ -45,14 +45,12 @@ __all__ = [
     "GainPack",
     "LimitPack",
     "gain_applied_into",
-    "gain_law_column",
     "gain_law_into",
     "gain_law_reset",
     "gain_limit_into",
     "gain_pack",
     "gain_windup_into",
     "limit_pack",
-    "sigma_step",
 ]
 
 #: Integer code of each anti-windup mode in the kernels (rpfc.control.constraints).
@@ -215,7 +213,11 @@ def gain_law_into(
             for j in range(n):
                 sx += S[i, j] * x[j]
             if hold[i] == 0.0:
-                sigma[i], comp[i] = sigma_step(sigma[i], comp[i], sx, Sx_prev[i], q[i])
+                # sigma += (S x(k) - S x(k-1)) - q(k-1), compensated   (25) with (37)
+                y = ((sx - Sx_prev[i]) - q[i]) - comp[i]
+                t = sigma[i] + y
+                comp[i] = (t - sigma[i]) - y
+                sigma[i] = t
             Sx_prev[i] = sx
         for i in range(m):
             a = 0.0
@@ -235,80 +237,6 @@ def gain_law_into(
             sigma[i] = 0.0
     for i in range(m):
         u[i] = u0[i] + u1[i]
-
-
-def sigma_step(
-    sigma: float, comp: float, sx: float, sx_prev: float, q: float
-) -> tuple[float, float]:
-    """sigma += (S x(k) - S x(k-1)) - q(k-1), Kahan-compensated ((25) with (37)); returns
-    the new sigma and compensation: the one home of the recursion's arithmetic."""
-    y = ((sx - sx_prev) - q) - comp
-    t = sigma + y
-    return t, (t - sigma) - y
-
-
-def gain_law_column(
-    m: int,
-    n: int,
-    is_rpfc: NDArray[np.bool_],
-    Kx: FloatArray,
-    Kc: FloatArray,
-    S: FloatArray,
-    Ks: FloatArray,
-    SAmI: FloatArray,
-    SB: FloatArray,
-    sigma: FloatArray,
-    Sx_prev: FloatArray,
-    q: FloatArray,
-    comp: FloatArray,
-    hold: FloatArray,
-    x: FloatArray,
-    yc: FloatArray,
-    u0: FloatArray,
-    u1: FloatArray,
-    u: FloatArray,
-    f: int,
-) -> None:
-    """:func:`gain_law_into` for flight ``f`` of a block whose arrays carry the flight
-    index last (structure of arrays: ``Kx[i, j, f]``, ``x[j, f]``, ``is_rpfc[f]``; ``m``
-    inputs, ``n`` states): the same operations in the same order (:func:`sigma_step`),
-    so each flight's values are those of :func:`gain_law_into` bit for bit. Branch-free
-    (both laws' values, then a select), so a loop over the flights compiles to vector
-    code."""
-    rp = is_rpfc[f]
-    for i in range(m):
-        a = 0.0
-        for j in range(n):
-            a += Kx[i, j, f] * x[j, f]
-        for j in range(m):
-            a += Kc[i, j, f] * yc[j, f]
-        u0[i, f] = a
-    for i in range(m):
-        sx = 0.0
-        for j in range(n):
-            sx += S[i, j, f] * x[j, f]
-        s_old, c_old, p_old = sigma[i, f], comp[i, f], Sx_prev[i, f]
-        s_new, c_new = sigma_step(s_old, c_old, sx, p_old, q[i, f])
-        step = rp & (hold[i, f] == 0.0)
-        comp[i, f] = c_new if step else c_old
-        s_new = s_new if step else s_old
-        sigma[i, f] = s_new if rp else 0.0
-        Sx_prev[i, f] = sx if rp else p_old
-    for i in range(m):
-        a = 0.0
-        for j in range(m):
-            a += Ks[i, j, f] * sigma[j, f]
-        u1[i, f] = a if rp else 0.0  # (48)-(49)
-    for i in range(m):
-        a = 0.0
-        for j in range(n):
-            a += SAmI[i, j, f] * x[j, f]
-        for j in range(m):
-            a += SB[i, j, f] * u0[j, f]
-        q_old = q[i, f]
-        q[i, f] = a if rp else q_old  # z(k+1) - z(k), eq. (37)
-    for i in range(m):
-        u[i, f] = u0[i, f] + u1[i, f]
 
 
 class LimitPack(NamedTuple):

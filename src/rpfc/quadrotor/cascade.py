@@ -38,59 +38,39 @@ __all__ = [
     "FlightController",
     "FlightControllerDesign",
     "FlightControllerState",
-    "attitude_angles",
     "attitude_command",
     "attitude_command_into",
-    "attitude_terms",
     "flight_control_initial_state",
     "flight_control_step",
     "mixer",
     "mixer_into",
     "rotor_forces",
-    "rotor_speed",
-    "rotor_squares",
     "split_state",
 ]
 
 FloatArray = NDArray[np.float64]
 
 
-def attitude_terms(
-    fx: float, fy: float, fu_z: float, mass: float, g: float
-) -> tuple[float, float, float, float]:
-    """``f_z = f_u,z - M g`` (76), ``F_z = ||f||`` (82), the clamped sine of Phi_c and
-    ``f_x / f_z`` (their quotients are used only where :func:`attitude_angles` says)."""
-    fz = fu_z - mass * g  # (76)
-    Fz = math.sqrt(fx * fx + fy * fy + fz * fz)  # (82)
-    s = min(1.0, max(-1.0, fy / Fz)) if Fz > 0.0 else 0.0
-    return fz, Fz, s, fx / fz if fz != 0.0 else 0.0
-
-
-def attitude_angles(fx: float, fz: float, Fz: float, s: float, ratio: float) -> tuple[float, float]:
-    """(Phi_c, Theta_c) from the terms of :func:`attitude_terms` (eqs. 83-84)."""
-    phi = 0.0
-    theta = 0.0
-    if Fz > 0.0:
-        phi = math.asin(s)  # (83)
-    if fz != 0.0:
-        theta = math.atan(ratio)  # (84)
-    elif fx != 0.0:
-        theta = -math.copysign(0.5 * math.pi, fx)
-    return phi, theta
-
-
 def attitude_command_into(f_u: FloatArray, p: FloatArray, eta_c: FloatArray) -> float:
     """Write the Euler-angle command into ``eta_c``; return the thrust F_z (eqs. 76, 82-85).
 
-    The one implementation of the attitude-command generator (:func:`attitude_terms`,
-    :func:`attitude_angles`; the compiled engine runs them across flights,
-    :func:`rpfc.sim.sample_controls.attitude_command_lanes`); :func:`attitude_command`
-    allocates and calls it.
+    The one implementation of the attitude-command generator (the compiled engine runs
+    it too); :func:`attitude_command` allocates and calls it.
     """
     fx = f_u[0]
-    fz, Fz, s, ratio = attitude_terms(fx, f_u[1], f_u[2], p[P_M], p[P_G])
-    eta_c[0], eta_c[1] = attitude_angles(fx, fz, Fz, s, ratio)
+    fy = f_u[1]
+    fz = f_u[2] - p[P_M] * p[P_G]  # (76)
+    Fz = math.sqrt(fx * fx + fy * fy + fz * fz)  # (82)
+    eta_c[0] = 0.0
+    eta_c[1] = 0.0
     eta_c[2] = 0.0  # Psi_c = 0 (85)
+    if Fz > 0.0:
+        s = fy / Fz
+        eta_c[0] = math.asin(min(1.0, max(-1.0, s)))  # (83)
+    if fz != 0.0:
+        eta_c[1] = math.atan(fx / fz)  # (84)
+    elif fx != 0.0:
+        eta_c[1] = -math.copysign(0.5 * math.pi, fx)
     return Fz
 
 
@@ -127,35 +107,32 @@ def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]
     return eta_c, Fz
 
 
-def rotor_squares(
-    Fz: float, mx: float, my: float, mz: float, cl: float, cd: float, arm: float
-) -> tuple[float, float, float, float]:
-    """The squared rotor speeds of thrust ``Fz`` and moment ``(mx, my, mz)`` (eqs. 86-89)."""
-    t = Fz / (4.0 * cl)
-    ax = mx / (2.0 * arm * cl)
-    ay = my / (2.0 * arm * cl)
-    az = mz / (4.0 * cd)
-    return t + ay + az, t - ax - az, t - ay + az, t + ax - az  # (86)-(89)
-
-
-def rotor_speed(sq: float) -> float:
-    """The rotor speed of a squared speed, 0 for a negative one (the rotors cannot reverse)."""
-    return 0.0 if sq < 0.0 else math.sqrt(sq)
-
-
 def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray) -> bool:
     """Write the rotor speed commands into ``omega_c`` (eqs. 86-89); return True if clipped.
 
-    The one implementation of the mixer (:func:`rotor_squares`, :func:`rotor_speed`; the
-    compiled engine runs them across flights,
-    :func:`rpfc.sim.sample_controls.mixer_lanes`); :func:`mixer` allocates and calls it.
+    The one implementation of the mixer (the compiled engine runs it too);
+    :func:`mixer` allocates and calls it.
     """
-    sq = rotor_squares(Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L])
+    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
+    t = Fz / (4.0 * cl)
+    mx = moment[0] / (2.0 * arm * cl)
+    my = moment[1] / (2.0 * arm * cl)
+    mz = moment[2] / (4.0 * cd)
     clipped = False
     for i in range(4):
-        if sq[i] < 0.0:
+        if i == 0:
+            sq = t + my + mz  # (86)
+        elif i == 1:
+            sq = t - mx - mz  # (87)
+        elif i == 2:
+            sq = t - my + mz  # (88)
+        else:
+            sq = t + mx - mz  # (89)
+        if sq < 0.0:
             clipped = True
-        omega_c[i] = rotor_speed(sq[i])
+            omega_c[i] = 0.0
+        else:
+            omega_c[i] = math.sqrt(sq)
     return clipped
 
 

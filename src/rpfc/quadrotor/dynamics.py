@@ -53,9 +53,7 @@ __all__ = [
     "STATE_SIZE",
     "attitude_trig_lanes",
     "controller_states_into",
-    "controller_states_trig_into",
     "derivative_column",
-    "derivative_columns",
     "derivative_lanes",
     "euler_rates",
     "euler_rates_into",
@@ -191,23 +189,15 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     >>> controller_states_into(x, xt, xr), xr.tolist()
     (1.0, [0.0, 0.0, 0.0, 0.1, 0.2, 0.3])
     """
-    sph, cph = sin_cos_any(x[6])
-    sth, cth = sin_cos_any(x[7])
-    return controller_states_trig_into(x, cph, sph, cth, sth, xt, xr)
-
-
-@jitable
-def controller_states_trig_into(
-    x: FloatArray, cph: float, sph: float, cth: float, sth: float, xt: FloatArray, xr: FloatArray
-) -> float:
-    """:func:`controller_states_into` given cos and sin of Phi and Theta (e.g. those the
-    plant's first stage uses, :func:`attitude_trig_lanes`)."""
     for i in range(6):
         xt[i] = x[i]
+    phi, th = x[6], x[7]
+    sph, cph = sin_cos_any(phi)
+    sth, cth = sin_cos_any(th)
     xr[0] = x[6]
     xr[1] = x[7]
     xr[2] = x[8]
-    euler_rates_into(cph, sph, cth, tangent(x[7], sth, cth), x[9], x[10], x[11], xr, 3)
+    euler_rates_into(cph, sph, cth, tangent(th, sth, cth), x[9], x[10], x[11], xr, 3)
     return cph * cth
 
 
@@ -345,14 +335,6 @@ def derivative_lanes(
     the flight index is innermost and contiguous, so the compiled loop is vectorised
     across the flights."""
     attitude_trig_lanes(x, trig, N)
-    derivative_columns(x, w, p, trig, dx, N)
-
-
-@jitable
-def derivative_columns(
-    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, N: int
-) -> None:
-    """:func:`derivative_lanes` given the cos and sin of the Euler angles in ``trig``."""
     for f in range(N):
         derivative_column(x, w, p, trig, dx, f)
 

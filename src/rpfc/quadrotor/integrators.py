@@ -16,12 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable
-from rpfc.quadrotor.dynamics import (
-    attitude_trig_lanes,
-    derivative_columns,
-    derivative_lanes,
-    quadrotor_derivative_into,
-)
+from rpfc.quadrotor.dynamics import derivative_lanes, quadrotor_derivative_into
 
 __all__ = [
     "INTEGRATORS",
@@ -36,7 +31,6 @@ __all__ = [
     "stage_into",
     "stage_value",
     "step_lanes",
-    "step_lanes_trig",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -93,26 +87,7 @@ def step_lanes(
     Stage by stage across the flights, branch-free (both results, then a select), so the
     compiled loops are vectorised across the flights; each flight's arithmetic is that
     of :func:`rk4_step_into` / :func:`euler_step_into`."""
-    attitude_trig_lanes(x, trig, N)
-    step_lanes_trig(x, w, p, dt, rk4, k, tmp, trig, trig, N)
-
-
-@jitable
-def step_lanes_trig(
-    x: FloatArray,
-    w: FloatArray,
-    p: FloatArray,
-    dt: FloatArray,
-    rk4: NDArray[np.bool_],
-    k: FloatArray,
-    tmp: FloatArray,
-    trig: FloatArray,
-    x_trig: FloatArray,
-    N: int,
-) -> None:
-    """:func:`step_lanes` given the cos and sin of the Euler angles of ``x`` in ``x_trig``
-    (:func:`~rpfc.quadrotor.dynamics.attitude_trig_lanes`; may be ``trig``)."""
-    derivative_columns(x, w, p, x_trig, k[0], N)
+    derivative_lanes(x, w, p, trig, k[0], N)
     for s in range(len(RK4_STAGES)):
         h = RK4_STAGES[s]
         ks = k[s]

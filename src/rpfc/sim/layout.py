@@ -155,13 +155,10 @@ W_ROTORS, W_DISTURBANCE = 0, 4
 
 
 # ---------------------------------------------------------------- a flight's work row
-#: One loop's block: the loop's state (x_t or x_r, 6), then the arrays its law and limits
-#: carry from sample to sample (3 values each): sigma, S x(k-1), q(k-1), the Kahan
-#: compensation, the "conditional" hold flags, the input applied at the last step, the
-#: input applied downstream (cascade limits), u, u0 and u1. The compiled controls keep it
-#: in the columns of :attr:`rpfc.sim.packing.Lanes.loops` (one per flight: the laws run
-#: across the flights); a flight's work row holds the recorded signals (u, u0, u1, sigma)
-#: in its copy of the block.
+#: One loop's block of a flight's work row: the loop's state (x_t or x_r, 6), then the
+#: arrays its law and limits carry from sample to sample (3 values each): sigma, S x(k-1),
+#: q(k-1), the Kahan compensation, the "conditional" hold flags, the input applied at the
+#: last step, the input applied downstream (cascade limits), u, u0 and u1.
 LOOP_BLOCK: tuple[tuple[str, int], ...] = (
     ("x", 6),
     *((name, 3) for name in ("sigma", "Sx_prev", "q", "comp", "hold", "u_prev", "applied")),
@@ -193,8 +190,6 @@ def _starts(columns: tuple[tuple[str, int], ...]) -> dict[str, int]:
 
 
 LOOP_START: dict[str, int] = _starts(LOOP_BLOCK)
-#: Width of a loop's block (rows of :attr:`rpfc.sim.packing.Lanes.loops`).
-LOOP_WIDTH: int = sum(w for _, w in LOOP_BLOCK)
 WORK_START: dict[str, int] = _starts(WORK_ROW)
 #: Width of a flight's row, rounded up to 8 doubles (rows start on cache lines).
 WORK_WIDTH: int = -(-sum(w for _, w in WORK_ROW) // 8) * 8

@@ -25,7 +25,7 @@ from rpfc._jit import HAVE_NUMBA, njit, with_globals
 from rpfc.quadrotor.dynamics import INPUT_SIZE as W_TOTAL
 from rpfc.quadrotor.dynamics import LANE_PARAMETERS, lane_parameters_into
 from rpfc.sim.harness import command_queue
-from rpfc.sim.layout import LOOP_WIDTH, OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
+from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, Lanes, RunInputs, RunOutputs
 from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
 from rpfc.sim.sample import controls as _controls
@@ -57,12 +57,12 @@ def _block_py(
     (``queue`` already holds the initial commands). Allocates nothing, so it compiles
     without reference counting."""
     N = hi - lo
-    kmax = start(lo, N, ins, outs, ext, work, alive, tilt_count, lanes)
+    kmax = start(lo, N, ins, outs, ext, work, alive, tilt_count)
     n_alive = N
     for k in range(kmax):
         if n_alive == 0:
             break
-        _controls(lo, N, k, ins, outs, ext, work, alive, lanes)
+        _controls(lo, N, k, ins, outs, ext, work, alive)
         n_alive -= plant(lo, N, k, ins, outs, ext, work, alive, queue, depth, tilt_count, lanes)
     finish(lo, N, outs, work)
 
@@ -99,23 +99,6 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         dt[f] = ins.dt[lo + f]
         rk4[f] = ins.integ[lo + f] == RK4
     nx = ins.x0.shape[1]
-    m = ins.Kx.shape[2]
-    gains = (ins.Kx, ins.Kc, ins.S, ins.Ks, ins.AmI, ins.Bm)
-    cols = [np.empty((2, m, a.shape[3], N)) for a in gains]
-    rp = np.empty((2, N), dtype=np.bool_)
-    pc = np.empty((ins.pc.shape[1], N))
-    for f in range(N):
-        for i in range(ins.pc.shape[1]):
-            pc[i, f] = ins.pc[lo + f, i]
-        for j in range(2):
-            rp[j, f] = ins.rp[lo + f, j]
-    for g in range(len(gains)):
-        a, c = gains[g], cols[g]
-        for j in range(2):
-            for i in range(m):
-                for jj in range(a.shape[3]):
-                    for f in range(N):
-                        c[j, i, jj, f] = a[lo + f, j, i, jj]
     lanes = Lanes(
         np.zeros((nx, N)),
         np.zeros((W_TOTAL, N)),
@@ -125,20 +108,6 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         np.zeros((4, nx, N)),
         np.zeros((nx, N)),
         np.zeros((6, N)),
-        np.zeros((6, N)),
-        np.zeros((2, LOOP_WIDTH, N)),
-        np.zeros((2, m, N)),
-        rp,
-        cols[0],
-        cols[1],
-        cols[2],
-        cols[3],
-        cols[4],
-        cols[5],
-        pc,
-        np.zeros(N),
-        np.zeros((4, N)),
-        np.zeros(N, dtype=np.bool_),
     )
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue, lanes
 

@@ -95,10 +95,8 @@ class RunOutputs(NamedTuple):
 class Lanes(NamedTuple):
     """A block's plant with the flight index innermost and contiguous (structure of
     arrays, one column per flight of the block): the integrator's stages run across the
-    flights (:func:`~rpfc.quadrotor.integrators.step_lanes`), and so do the loops' laws
-    (:func:`~rpfc.control.kernel.gain_law_column`; the loops' state lives here, a
-    flight's work row keeps a copy of its recorded signals). Parameters and gains filled
-    once per block, the rest work."""
+    flights (:func:`~rpfc.quadrotor.integrators.step_lanes`). Parameters filled once per
+    block, the rest work."""
 
     x: FloatArray  # (16, N) the state being integrated
     w: FloatArray  # (13, N) the plant input held over the step
@@ -107,22 +105,7 @@ class Lanes(NamedTuple):
     rk4: BoolArray  # (N,) the flight integrates with RK4 (else explicit Euler)
     k: FloatArray  # (4, 16, N) the stages' derivatives
     tmp: FloatArray  # (16, N) a stage's state
-    trig: FloatArray  # (6, N) cos, sin of the Euler angles (a stage's)
-    xtrig: FloatArray  # (6, N) cos, sin of the Euler angles of x(k): the loops' states, stage 1
-    # the loops across the flights (0 translational, 1 rotational; the laws run in columns)
-    loops: FloatArray  # (2, LOOP_WIDTH, N) each loop's block (rpfc.sim.layout.LOOP_BLOCK)
-    ref: FloatArray  # (2, 3, N) each loop's reference: zeta_c, eta_c
-    rp: BoolArray  # (2, N) the loop is RPFC (RunInputs.rp)
-    Kx: FloatArray  # (2, 3, 6, N) the gains of RunInputs, flight index last
-    Kc: FloatArray  # (2, 3, 3, N)
-    S: FloatArray  # (2, 3, 6, N)
-    Ks: FloatArray  # (2, 3, 3, N)
-    AmI: FloatArray  # (2, 3, 6, N)
-    Bm: FloatArray  # (2, 3, 3, N)
-    pc: FloatArray  # (9, N) the vehicle vector the controller knows (RunInputs.pc)
-    thrust: FloatArray  # (N,) F_z, N
-    omega_c: FloatArray  # (4, N) the mixer's rotor commands, rad/s
-    clipped: BoolArray  # (N,) the mixer clipped a negative squared speed
+    trig: FloatArray  # (6, N) cos, sin of the Euler angles
 
 
 class FlightExtras(NamedTuple):

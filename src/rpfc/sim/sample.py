@@ -7,17 +7,12 @@ on the flight's row of work memory (:data:`~rpfc.sim.layout.WORK_ROW`: every add
 a flight's sample is one base pointer plus a constant). The order of a sample is:
 
 1. :func:`start`: at k = 0, the state, the loops' states and their laws' reset (eq. 26);
-2. :func:`controls` (:mod:`rpfc.sim.sample_controls`): the loops' states from the
-   (measured) state, the command zeta_c(k) and the disturbance inputs, the translational
-   law, its limits, the cascade's force limit and the attitude command (eqs. 76, 82-85),
-   the rotational law, its limits and the mixer (eqs. 86-89);
+2. :func:`controls`: the loops' states from the (measured) state, the command zeta_c(k)
+   and the disturbance inputs, the translational law, its limits, the cascade's force
+   limit and the attitude command (eqs. 76, 82-85), the rotational law, its limits and
+   the mixer (eqs. 86-89);
 3. :func:`plant`: the metrics and the record of sample k, the actuators (delay,
-   saturation), the integrator stages from k to k + 1, the checks, and the cos and sin
-   of the angles of x(k + 1) (the loops' states and the first stage share them).
-
-The plant, the loops' laws, the attitude command and the mixer run across the block's
-flights (:class:`~rpfc.sim.packing.Lanes`, flight index last: vector code); each flight's
-arithmetic is that of the one-flight functions, so its values do not depend on its block.
+   saturation), the integrator stages from k to k + 1, the checks.
 
 The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
 :mod:`rpfc.sim.harness`) are plain Python; compiled, they are inlined into the parts
@@ -27,6 +22,7 @@ The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -34,8 +30,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable, njit
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, attitude_trig_lanes
-from rpfc.quadrotor.integrators import step_lanes_trig
+from rpfc.control.kernel import (
+    gain_applied_into,
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_windup_into,
+)
+from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
+from rpfc.quadrotor.integrators import step_lanes
+from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
+from rpfc.sim.commands import command_sample_into
+from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
 from rpfc.sim.harness import (
     actuate_into,
     max_tilt_of,
@@ -47,14 +54,17 @@ from rpfc.sim.harness import (
 from rpfc.sim.layout import (
     LOOP_START,
     MET_MAX_TILT,
+    OPT_MAX_THRUST,
+    OPT_MAX_TILT,
+    OPT_MIN_THRUST,
     OPT_OMEGA_MAX,
     OPT_OMEGA_MIN,
     W_DISTURBANCE,
     WORK_START,
     WORK_WIDTH,
+    X_ANGLES,
 )
 from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
-from rpfc.sim.sample_controls import controls_sample, measure, reset_loop
 
 __all__ = [
     "VECTOR_PARTS",
@@ -70,14 +80,53 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
+for _helper in (
+    gain_law_into,
+    gain_law_reset,
+    gain_limit_into,
+    gain_applied_into,
+    gain_windup_into,
+    attitude_command_into,
+    mixer_into,
+    limit_force_into,
+    priority_mixer_into,
+    gave_up,
+):
+    jitable(_helper)  # inlined into the compiled parts
+
 NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
 # Offsets in a flight's row (module-level integers: numba reads them as constants).
 _X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
-_CTILT, _MINCT = WORK_START["ctilt"], WORK_START["min_ctilt"]
-_LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the recorded signals
+_FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
+_LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
 # Offsets in a loop's block (rpfc.sim.layout.LOOP_BLOCK).
-_SIG, _U, _U0, _U1 = (LOOP_START[n] for n in ("sigma", "u", "u0", "u1"))
+_LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
+_HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
+_U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
+
+#: Limits in the controls (a compile-time constant; False in their "free" variant).
+_LIMITS = True
+
+
+@jitable
+def _loop_states(v: FloatArray, x: FloatArray) -> float:
+    """The loops' states x_t, x_r from ``x``; returns cos(Phi) cos(Theta)."""
+    return controller_states_into(x, v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6])
+
+
+@jitable
+def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
+    """The loops' states at sample ``k`` and cos of the true tilt: from the state the
+    controllers measure (with noise) or the state itself."""
+    x = v[_X : _X + NX]
+    if ext.noise.shape[0] == 0:
+        return _loop_states(v, x)
+    xm = v[_XM : _XM + NX]
+    for i in range(NX):
+        xm[i] = x[i] + ext.noise[k, i]
+    _loop_states(v, xm)
+    return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
 
 
 @jitable
@@ -104,6 +153,76 @@ def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
     )
 
 
+@jitable
+def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
+    """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
+    gain_law_reset(
+        S,
+        v[b + _LX : b + _LX + 6],
+        v[b + _SIG : b + _SIG + 3],
+        v[b + _SXP : b + _SXP + 3],
+        v[b + _Q : b + _Q + 3],
+        v[b + _COMP : b + _COMP + 3],
+    )
+
+
+@jitable
+def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) -> None:
+    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
+    gain_law_into(
+        ins.rp[r, j],
+        ins.Kx[r, j],
+        ins.Kc[r, j],
+        ins.S[r, j],
+        ins.Ks[r, j],
+        ins.AmI[r, j],
+        ins.Bm[r, j],
+        v[b + _SIG : b + _SIG + 3],
+        v[b + _SXP : b + _SXP + 3],
+        v[b + _Q : b + _Q + 3],
+        v[b + _COMP : b + _COMP + 3],
+        v[b + _HOLD : b + _HOLD + 3],
+        v[b + _LX : b + _LX + 6],
+        v[yc : yc + 3],
+        v[b + _U0 : b + _U0 + 3],
+        v[b + _U1 : b + _U1 + 3],
+        v[b + _U : b + _U + 3],
+    )
+
+
+@jitable
+def _loop_limit(v: FloatArray, b: int, ins: RunInputs, r: int, j: int, k: int) -> None:
+    """Input limits and anti-windup of loop ``j`` (block at ``b``), if it has them."""
+    if ins.lim[r, j]:
+        gain_limit_into(
+            ins.mode[r, j],
+            ins.lower[r, j],
+            ins.upper[r, j],
+            ins.rate_dt[r, j],
+            k > 0,
+            v[b + _UPREV : b + _UPREV + 3],
+            ins.Bm[r, j],
+            v[b + _U : b + _U + 3],
+            v[b + _Q : b + _Q + 3],
+            v[b + _HOLD : b + _HOLD + 3],
+        )
+
+
+@jitable
+def _loop_applied(v: FloatArray, b: int, ins: RunInputs, r: int, j: int) -> None:
+    """Tell limited loop ``j`` the input the cascade really applied (in its block)."""
+    if ins.lim[r, j]:
+        gain_applied_into(
+            ins.mode[r, j],
+            ins.Bm[r, j],
+            v[b + _U : b + _U + 3],
+            v[b + _APPL : b + _APPL + 3],
+            v[b + _UPREV : b + _UPREV + 3],
+            v[b + _Q : b + _Q + 3],
+            v[b + _HOLD : b + _HOLD + 3],
+        )
+
+
 def _start_py(
     lo: int,
     N: int,
@@ -113,10 +232,9 @@ def _start_py(
     work: FloatArray,
     alive: BoolArray,
     tilt_count: IntArray,
-    lanes: Lanes,
 ) -> int:
-    """Reset the outputs, the rows and the loops of flights ``lo .. lo + N - 1`` at their
-    initial state; returns the most samples of the block."""
+    """Reset the outputs and the rows of flights ``lo .. lo + N - 1`` at their initial
+    state; returns the most samples of the block."""
     if work.shape[1] != WORK_WIDTH or ins.Kx.shape[3] != 6 or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     kmax = 0
@@ -136,16 +254,81 @@ def _start_py(
         outs.status[r] = 0
         outs.step[r] = -1
         outs.clipped[r] = 0
-        for i in range(NX):
-            lanes.x[i, f] = ins.x0[r, i]
-    attitude_trig_lanes(lanes.x, lanes.xtrig, N)
-    for f in range(N):
-        r = lo + f
-        v = work[f]
-        v[_CTILT] = measure(v, lanes, f, ext, 0)
-        reset_loop(lanes, 0, f, ins.S[r, 0])
-        reset_loop(lanes, 1, f, ins.S[r, 1])
+        v[_CTILT] = _measure(v, ext, 0)
+        _reset_loop(v, _LT, ins.S[r, 0])
+        _reset_loop(v, _LR, ins.S[r, 1])
     return kmax
+
+
+def _controls_py(
+    lo: int,
+    N: int,
+    k: int,
+    ins: RunInputs,
+    outs: RunOutputs,
+    ext: FlightExtras,
+    work: FloatArray,
+    alive: BoolArray,
+) -> None:
+    """Sample ``k`` of the block's flights up to the rotor commands."""
+    if work.shape[1] != WORK_WIDTH or ins.Kx.shape[2] != 3 or ins.Kx.shape[3] != 6:
+        raise ValueError("compiled block: unexpected array shapes")  # sizes known past here
+    if k > 0:
+        for f in range(N):
+            if alive[f]:
+                work[f, _CTILT] = _measure(work[f], ext, k)
+    for f in range(N):
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            t = k * ins.dt[r]
+            command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
+            disturbance_input_into(ins.dist[r], t, v[_DK : _DK + ND])
+            if ext.wind.shape[0] > 0:
+                for i in range(3):
+                    v[_DK + IN_INERTIAL_FORCE + i] += ext.wind[k, i]
+            if ext.zeta_c.shape[0] > 0:
+                for i in range(3):
+                    ext.zeta_c[k, i] = v[_YC + i]
+    for f in range(N):  # translational loop
+        if alive[f]:
+            _loop_law(work[f], _LT, _YC, ins, lo + f, 0)
+    for f in range(N):  # its limits and the attitude command
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            ut, eta_c = v[_LT + _U : _LT + _U + 3], v[_ETA : _ETA + 3]
+            if _LIMITS:
+                _loop_limit(v, _LT, ins, r, 0, k)
+            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
+                fa = v[_LT + _APPL : _LT + _APPL + 3]
+                opt = ins.opts[r]
+                limit_force_into(
+                    ut, ins.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
+                )
+                _loop_applied(v, _LT, ins, r, 0)
+                v[_FZ] = attitude_command_into(fa, ins.pc[r], eta_c)
+            else:
+                v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
+    for f in range(N):  # rotational loop
+        if alive[f]:
+            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1)
+    for f in range(N):  # its limits and the mixer
+        if alive[f]:
+            r = lo + f
+            v = work[f]
+            ur, oc = v[_LR + _U : _LR + _U + 3], v[_OC : _OC + 4]
+            if _LIMITS:
+                _loop_limit(v, _LR, ins, r, 1, k)
+            if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # mixer priority
+                ma = v[_LR + _APPL : _LR + _APPL + 3]
+                omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
+                priority_mixer_into(v[_FZ], ur, ins.pc[r], omin, omax, oc, ma)
+                if gave_up(ur, ma):
+                    outs.clipped[r] += 1
+                _loop_applied(v, _LR, ins, r, 1)
+            elif mixer_into(v[_FZ], ur, ins.pc[r], oc):
+                outs.clipped[r] += 1
 
 
 def _plant_py(
@@ -195,10 +378,7 @@ def _plant_py(
             x[i, f] = work[f, _X + i]
         for i in range(NW):
             w[i, f] = work[f, _W + i]
-    step_lanes_trig(
-        x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, lanes.xtrig, N
-    )
-    attitude_trig_lanes(x, lanes.xtrig, N)  # those of x(k + 1), for the next sample
+    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, N)
     for f in range(N):
         if alive[f]:
             for i in range(NX):
@@ -225,38 +405,27 @@ def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
 
 # Compiled without reference counting (numba counts the references to every array view
 # it creates, an atomic operation each): about 1.5x faster. The parts allocate nothing.
-# The lanes' arrays never overlap: noalias lets LLVM vectorise the loops across flights
-# (the plant's, the laws').
+# The plant's arrays never overlap: noalias lets LLVM vectorise its loops across flights.
 start = njit(_start_py, refcounts=False)
 plant = njit(_plant_py, refcounts=False, noalias=True)
 finish = njit(_finish_py, refcounts=False)
-controls = njit(controls_sample, refcounts=False, noalias=True)
-controls_free = njit(
-    controls_sample, variant="free", constants={"_LIMITS": False}, refcounts=False, noalias=True
-)
+controls = njit(_controls_py, refcounts=False)
+controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
 #: The parts with the vector special functions (rpfc._vecmath), by name.
 VECTOR_PARTS = {
     "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
     "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False, noalias=True),
-    "controls": njit(
-        controls_sample, variant="vector", maths="vector", refcounts=False, noalias=True
-    ),
+    "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
     "controls_free": njit(
-        controls_sample,
+        _controls_py,
         variant="free_vector",
         constants={"_LIMITS": False},
         maths="vector",
         refcounts=False,
-        noalias=True,
     ),
 }
 
 
 def plain_parts() -> dict[str, Callable[..., Any]]:
     """The parts as plain Python, under the names the block schedule calls them."""
-    return {
-        "start": _start_py,
-        "_controls": controls_sample,
-        "plant": _plant_py,
-        "finish": _finish_py,
-    }
+    return {"start": _start_py, "_controls": _controls_py, "plant": _plant_py, "finish": _finish_py}
