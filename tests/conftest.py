@@ -7,6 +7,15 @@ from pathlib import Path
 
 import pytest
 
+# Modules of the hostile catalogue hold no doctests: collected by --doctest-modules they
+# would be imported a second time under another name and register every case twice.
+collect_ignore = [
+    "hostile_catalogue.py",
+    "hostile_cases.py",
+    "hostile_cases_hangs.py",
+    "hostile_cases_inputs.py",
+]
+
 if os.environ.get("CI") == "true":
     # CI explores the same examples on every run (a red CI then means a change broke
     # something, not that a new random example was drawn); a developer's run draws new
