@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 import sys
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import pydantic
@@ -105,10 +106,7 @@ def _loops(schema: dict[str, Any]) -> None:
             d = _loop_definition(defs, loop, kind, cls, LOOP_KEYS_BY_KIND[kind])
             defs[d["title"]] = d
             refs[loop][kind] = f"#/$defs/{d['title']}"
-        each = "; ".join(
-            f"`{kind}`: {', '.join(f'`{k}`' for k in keys)}"
-            for kind, keys in LOOP_KEYS_BY_KIND.items()
-        )
+        each = _reads_text(LOOP_KEYS_BY_KIND)
         ctl["properties"][loop] = {
             "title": loop.capitalize(),
             "description": (
@@ -168,10 +166,7 @@ def _kinds(schema: dict[str, Any]) -> None:
                         "description": f"not read by kind {kind!r}: only its default",
                         "x-unread": True,
                     }
-        each = "; ".join(
-            f"`{kind}`: {', '.join(f'`{k}`' for k in keys) or 'no other key'}"
-            for kind, keys in reads.items()
-        )
+        each = _reads_text(reads)
         schema["properties"][section] = {
             "title": section.capitalize(),
             "description": (
@@ -217,3 +212,11 @@ def schema_of(root: Any, kind: str) -> dict[str, Any]:
         "description": f"{title} (TOML); every key is described in docs/files.md",
         **{k: v for k, v in schema.items() if k not in ("title", "description")},
     }
+
+
+def _reads_text(reads: Mapping[str, Iterable[str]]) -> str:
+    """ "`kind`: `key`, ...; ..." for a section's descriptions: the keys each kind reads."""
+    return "; ".join(
+        f"`{kind}`: {', '.join(f'`{k}`' for k in keys) or 'no other key'}"
+        for kind, keys in reads.items()
+    )
