@@ -26,7 +26,7 @@ from rpfc.crazyflie.adapters import (
     PidController,
     firmware_for,
 )
-from rpfc.crazyflie.dynamics import (
+from rpfc.quadrotor.cf_plant import (
     crazyflie_derivative,
     crazyflie_derivative_into,
     crazyflie_hover_state,
@@ -39,7 +39,7 @@ from rpfc.crazyflie.firmware import (
     build_extension,
     load_extension,
 )
-from rpfc.crazyflie.vehicles import VEHICLES, CrazyflieVehicle, vehicle
+from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle, vehicle
 
 __all__ = [
     "ADAPTERS",

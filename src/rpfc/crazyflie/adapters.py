@@ -40,7 +40,7 @@ from rpfc.crazyflie.conventions import (
     rotor_command,
 )
 from rpfc.crazyflie.firmware import load_extension
-from rpfc.crazyflie.vehicles import CrazyflieVehicle
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.errors import ControllerStateError, ScenarioError
 
 __all__ = [

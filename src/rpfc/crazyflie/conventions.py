@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.crazyflie.vehicles import CrazyflieVehicle
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.errors import ScenarioError
 from rpfc.quadrotor.dynamics import rotation_body_to_inertial
 
@@ -243,7 +243,7 @@ def battery_compensated_pwm(ratio: float, vehicle: CrazyflieVehicle, battery_vol
 
     Examples
     --------
-    >>> from rpfc.crazyflie.vehicles import vehicle
+    >>> from rpfc.quadrotor.cf_vehicles import vehicle
     >>> v = vehicle("cf2x_P250")
     >>> pwm = battery_compensated_pwm(32768, v, 3.8)
     >>> round(v.motor_thrust(pwm, 3.8), 4)
@@ -265,7 +265,7 @@ def rotor_command(pwm: float, vehicle: CrazyflieVehicle, battery_voltage: float)
 
     Examples
     --------
-    >>> from rpfc.crazyflie.vehicles import vehicle
+    >>> from rpfc.quadrotor.cf_vehicles import vehicle
     >>> v = vehicle("cf2x_L250")
     >>> round(v.rotor_thrust(rotor_command(40000, v, 3.8)) / v.motor_thrust(40000, 3.8), 12)
     1.0

@@ -38,12 +38,12 @@ from numpy.typing import NDArray
 
 from rpfc import _jit
 from rpfc.crazyflie.adapters import TICK, FirmwareOutput
-from rpfc.crazyflie.dynamics import (
+from rpfc.quadrotor.cf_plant import (
     crazyflie_derivative_into,
     crazyflie_hover_state,
     crazyflie_parameters,
 )
-from rpfc.crazyflie.vehicles import CrazyflieVehicle
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.errors import ScenarioError
 from rpfc.quadrotor.integrators import rk4_step_into
 from rpfc.sim.criteria import CriteriaSpec, verdict

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, fields
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import pydantic
 from numpy.typing import NDArray
+from pydantic_core import ArgsKwargs
 
 from rpfc.errors import ScenarioError
-from rpfc.fields import Number, PositiveVec3, declared, key
+from rpfc.fields import Number, OneOf, PositiveVec3, declared, key
+from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle
 
 __all__ = [
     "P_CD",
@@ -24,6 +26,7 @@ __all__ = [
     "P_M",
     "P_TAU",
     "QuadrotorParams",
+    "preset_values",
 ]
 
 # Indices into the packed parameter vector used by the pure (and compiled) dynamics.
@@ -50,6 +53,12 @@ class QuadrotorParams:
         T_Omega, s (first-order rotor lag, eq. 69).
     gravity : float
         g, m/s^2.
+    preset : str or None
+        A Crazyflie 2.x preset (:data:`~rpfc.quadrotor.cf_vehicles.VEHICLES`): the flight
+        engines then fly its plant (:mod:`rpfc.quadrotor.cf_plant`: "x" frame, quadratic
+        rotor curves, linear drag, its rotor dynamics and speed limits) and the keys above
+        are the preset's (:func:`preset_values`); giving one of them with another value is
+        an error naming it.
 
     Examples
     --------
@@ -79,6 +88,28 @@ class QuadrotorParams:
         "T_Omega, the first-order rotor lag (eq. 69)", "s", default=0.02, gt=0, allow_inf_nan=False
     )
     gravity: Number = key("g", "m/s^2", default=9.80665, gt=0, allow_inf_nan=False)
+    preset: Annotated[str, OneOf(tuple(VEHICLES))] | None = key(
+        "a Crazyflie 2.x preset: its plant is flown, and the keys above are its values",
+        default=None,
+    )
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _from_preset(cls, values: Any) -> Any:
+        """With ``preset``, the other keys are the preset's (a key given with another
+        value is refused, naming it)."""
+        given = (values.kwargs or {}) if isinstance(values, ArgsKwargs) else values
+        name = given.get("preset") if isinstance(given, dict) else None
+        if not isinstance(name, str) or name not in VEHICLES:
+            return values  # no preset, or a bad one (the field's check names it)
+        filled = preset_values(VEHICLES[name])
+        for k, v in filled.items():
+            if k in given and given[k] != v and (k != "inertia" or tuple(given[k]) != v):
+                raise ValueError(
+                    f"{k}: set by preset {name!r} ({v!r}); leave it out or give that value"
+                )
+        out = {**given, **filled}
+        return ArgsKwargs((), out) if isinstance(values, ArgsKwargs) else out
 
     @pydantic.model_validator(mode="after")
     def _finite_hover(self) -> Any:
@@ -128,6 +159,11 @@ class QuadrotorParams:
             dtype=np.float64,
         )
 
+    @property
+    def crazyflie(self) -> CrazyflieVehicle | None:
+        """The Crazyflie preset's vehicle, or None (the paper plant)."""
+        return None if self.preset is None else VEHICLES[self.preset]
+
     def scaled(self, **factors: float) -> QuadrotorParams:
         """A copy with fields multiplied by factors (e.g. ``mass=1.2``), for mismatch studies.
 
@@ -141,6 +177,11 @@ class QuadrotorParams:
         QuadrotorParams
             The scaled, validated copy.
         """
+        if self.preset is not None:
+            raise ScenarioError(
+                f"vehicle.preset {self.preset!r}: its plant is scaled by "
+                "rpfc.quadrotor.cf_vehicles.scaled_vehicle (mismatch), not as a paper vehicle"
+            )
         values = {name: getattr(self, name) for name in _field_names(self)}
         for name, f in factors.items():
             if name not in values:
@@ -161,7 +202,38 @@ class QuadrotorParams:
         """
         d = asdict(self)
         d["inertia"] = list(d["inertia"])
+        if d["preset"] is None:  # an omitted key
+            del d["preset"]
         return d
+
+
+def preset_values(vehicle: CrazyflieVehicle) -> dict[str, Any]:
+    """The ``[vehicle]`` keys of a Crazyflie preset: its mass, moment arm (the x and y
+    distance of a rotor axis, what the moments use), inertia, gravity and first-order
+    rotor time constant; ``lift_coefficient`` and ``drag_coefficient`` are the hover
+    secants of its thrust and torque polynomials (``f(O_h) / O_h^2``, ``tau(O_h) / O_h^2``),
+    so :attr:`QuadrotorParams.hover_speed` is the preset's.
+
+    Examples
+    --------
+    >>> v = VEHICLES["cf21B_500"]
+    >>> p = QuadrotorParams(preset="cf21B_500")
+    >>> p.mass, p.inertia, round(p.hover_speed / v.hover_speed, 12)
+    (0.04338, (2.5e-05, 2.8e-05, 4.9e-05), 1.0)
+    """
+    o = vehicle.hover_speed
+    rpm = 2.0 * math.pi / 60.0
+    m0, m1, m2 = vehicle.rpm_to_torque
+    n = o / rpm
+    return {
+        "mass": vehicle.mass,
+        "arm_length": vehicle.moment_arm,
+        "inertia": vehicle.inertia,
+        "lift_coefficient": vehicle.rotor_thrust(o) / (o * o),
+        "drag_coefficient": (m0 + m1 * n + m2 * n * n) / (o * o),
+        "rotor_time_constant": vehicle.rotor_time_constant,
+        "gravity": vehicle.gravity,
+    }
 
 
 def _field_names(obj: Any) -> tuple[str, ...]:

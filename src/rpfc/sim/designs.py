@@ -20,6 +20,7 @@ from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 from rpfc.sim.layout import LOOP_NAMES
 from rpfc.sim.loops import LoopSettings, UserLoop
+from rpfc.sim.xframe import clear_designs, xframe_packs
 
 if TYPE_CHECKING:
     from rpfc.sim.specs import Scenario
@@ -83,8 +84,10 @@ def loop_packs(
     return gain_pack(design), limit_pack(design)
 
 
-#: The key of one loop's packs: :func:`loop_packs`'s arguments.
+#: The key of one loop's packs: :func:`loop_packs`'s arguments, or for a Crazyflie
+#: preset ``(XFRAME, preset, kind, loop, dt)`` (:func:`~rpfc.sim.xframe.xframe_packs`).
 PackKey = tuple[Any, ...]
+XFRAME = "crazyflie"
 
 #: Packs handed over by another process (:func:`adopt_packs`), looked up first.
 _ADOPTED: dict[PackKey, tuple[GainPack, LimitPack]] = {}
@@ -98,6 +101,9 @@ def pack_keys(scenario: Scenario) -> tuple[PackKey, PackKey]:
     dt = scenario.simulation.dt
     kind = scenario.controller.kind
     vehicle = scenario.vehicle
+    if vehicle.preset is not None:  # the library's design for the preset (rpfc.sim.xframe)
+        name = vehicle.preset
+        return (XFRAME, name, kind, LOOP_NAMES[0], dt), (XFRAME, name, kind, LOOP_NAMES[1], dt)
     on = scenario.cascade_limits() is not None
     weight = vehicle.mass * vehicle.gravity
     c = scenario.controller
@@ -109,7 +115,11 @@ def pack_keys(scenario: Scenario) -> tuple[PackKey, PackKey]:
 
 def _packs(key: PackKey) -> tuple[GainPack, LimitPack]:
     adopted = _ADOPTED.get(key)
-    return adopted if adopted is not None else loop_packs(*key)
+    if adopted is not None:
+        return adopted
+    if key[0] == XFRAME:
+        return xframe_packs(*key[1:])
+    return loop_packs(*key)
 
 
 def flight_packs(scenario: Scenario) -> tuple[GainPack, GainPack, LimitPack, LimitPack]:
@@ -150,4 +160,5 @@ def clear_design_cache() -> None:
     """Forget every cached design (e.g. to time the design step)."""
     loop_packs.cache_clear()
     loop_design.cache_clear()
+    clear_designs()
     _ADOPTED.clear()

@@ -23,13 +23,20 @@ from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit, with_globals
 from rpfc.quadrotor.dynamics import INPUT_SIZE as W_TOTAL
-from rpfc.quadrotor.dynamics import LANE_PARAMETERS, lane_parameters_into
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
-from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, Lanes, RunInputs, RunOutputs
-from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
+from rpfc.sim.packing import (
+    INTEGRATOR_CODES,
+    PLANT_XFRAME,
+    FlightExtras,
+    Lanes,
+    RunInputs,
+    RunOutputs,
+)
+from rpfc.sim.sample import LANE_SIZE, VECTOR_PARTS, finish, lane_rows_into, plain_parts, plant, start
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
+from rpfc.sim.sample_xframe import XFRAME_LANES, XFRAME_PARTS
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
@@ -91,11 +98,11 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
             for i in range(4):
                 queue[f, j, i] = q0[j, i]
     work = np.zeros((N, WORK_WIDTH))
-    p = np.empty((LANE_PARAMETERS, N))
+    p = np.empty((LANE_SIZE, N))
     dt = np.empty(N)
     rk4 = np.empty(N, dtype=np.bool_)
     for f in range(N):
-        lane_parameters_into(ins.pp[lo + f], p, f)
+        lane_rows_into(ins, lo + f, p, f)
         dt[f] = ins.dt[lo + f]
         rk4[f] = ins.integ[lo + f] == RK4
     nx = ins.x0.shape[1]
@@ -135,11 +142,18 @@ if HAVE_NUMBA:
 else:  # pragma: no cover - without numba
     numba_prange = range
 _work = njit(_work_py)
+_work_xframe = njit(_work_py, variant="xframe", constants=XFRAME_LANES)
 _block = njit(_block_py, refcounts=False)  # with the limits, IEEE maths
 
 
-def _block_variant(limits: bool, maths: str) -> Callable[..., None]:
-    """The block kernel with or without the limits' code, with the ``maths`` parts."""
+def _block_variant(limits: bool, maths: str, plant: str = "paper") -> Callable[..., None]:
+    """The block kernel with or without the limits' code, with the ``maths`` parts (the
+    Crazyflie's parts, :mod:`rpfc.sim.sample_xframe`, with ``plant="xframe"``)."""
+    if plant == "xframe":
+        x = XFRAME_PARTS
+        parts = {"plant": x["plant"], "_controls": x["controls" if limits else "controls_free"]}
+        name = "xframe" if limits else "free_xframe"
+        return njit(_block_py, variant=name, constants=parts, refcounts=False)
     if maths == "ieee":
         if limits:
             return _block
@@ -153,12 +167,17 @@ def _block_variant(limits: bool, maths: str) -> Callable[..., None]:
     return njit(_block_py, variant=name, constants=parts, refcounts=False)
 
 
-def _runs_variant(limits: bool, parallel: bool, maths: str) -> Callable[..., None]:
+def _runs_variant(
+    limits: bool, parallel: bool, maths: str, plant: str = "paper"
+) -> Callable[..., None]:
     """The kernel over the blocks: a ``prange`` (a batch) or one block (a single flight)."""
     name = ("" if limits else "free_") + maths + ("" if parallel else "_one")
-    constants: dict[str, Any] = {"_block": _block_variant(limits, maths)}
+    constants: dict[str, Any] = {"_block": _block_variant(limits, maths, plant)}
     if not parallel:
         constants["numba_prange"] = range
+    if plant == "xframe":
+        name += "_xframe"
+        constants["_work"] = _work_xframe
     return njit(_runs_py, parallel=parallel, variant=name, constants=constants)
 
 
@@ -169,6 +188,12 @@ _KERNELS = {
     (limits, parallel, maths): _runs_variant(limits, parallel, maths)
     for limits in (True, False)
     for parallel, maths in ((True, "ieee"), (True, "vector"), (False, "ieee"))
+}
+#: The kernels of the Crazyflie's plant by (limits, parallel), IEEE maths.
+_XFRAME_KERNELS = {
+    (limits, parallel): _runs_variant(limits, parallel, "ieee", "xframe")
+    for limits in (True, False)
+    for parallel in (True, False)
 }
 
 
@@ -201,6 +226,9 @@ def fly_runs(
     limited = needs_limits(inputs.lim, inputs.opts)
     if inputs.K.shape[0] > 1 and any(a.shape[0] for a in extras):
         raise ValueError("a record, wind or noise needs a single run")
+    if inputs.plant.any():  # the Crazyflie's runs fly in their own kernels
+        _fly_by_plant(block, inputs, outputs, extras, maths, limited)
+        return
     if not limited.any() or limited.all():
         _KERNELS[bool(limited.any()), True, maths](int(block), inputs, outputs, extras)
         return
@@ -212,9 +240,37 @@ def fly_runs(
             a[idx] = b
 
 
+def _fly_by_plant(
+    block: int,
+    inputs: RunInputs,
+    outputs: RunOutputs,
+    extras: FlightExtras,
+    maths: str,
+    limited: NDArray[np.bool_],
+) -> None:
+    """:func:`fly_runs` of inputs that hold Crazyflie runs: the paper's runs as there, the
+    Crazyflie's in the kernels of its plant (IEEE maths), with and without limits."""
+    xframe = inputs.plant == PLANT_XFRAME
+    for rows, lim in ((~xframe, None), (xframe & ~limited, False), (xframe & limited, True)):
+        idx = np.flatnonzero(rows)
+        if idx.size == 0:
+            continue
+        part = outputs.rows(idx)
+        if lim is None:
+            fly_runs(block, inputs.rows(idx), part, extras, maths)
+        else:
+            _XFRAME_KERNELS[lim, True](int(block), inputs.rows(idx), part, extras)
+        for a, b in zip(outputs, part, strict=True):
+            a[idx] = b
+
+
 def fly_block_of_one(inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
     """Fly the single run of ``inputs`` (a block of one, on this thread), with its
     record, wind and noise in ``extras``."""
+    if inputs.plant[0] == PLANT_XFRAME:
+        limited = bool(needs_limits(inputs.lim, inputs.opts)[0])
+        _XFRAME_KERNELS[limited, False](1, inputs, outputs, extras)
+        return
     _KERNELS[bool(needs_limits(inputs.lim, inputs.opts)[0]), False, "ieee"](
         1, inputs, outputs, extras
     )

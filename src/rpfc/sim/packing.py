@@ -22,9 +22,12 @@ from rpfc.sim.designs import flight_packs
 from rpfc.sim.disturbances import DISTURBANCE_PARAMETERS
 from rpfc.sim.layout import METRICS_WIDTH, OPTION_NAMES, RECORD_WIDTH
 from rpfc.sim.signals import measurement_noise, plant_options
+from rpfc.sim.xframe import XFRAME_ROW, xframe_rows
 
 __all__ = [
     "INTEGRATOR_CODES",
+    "PLANT_CODES",
+    "PLANT_XFRAME",
     "FlightExtras",
     "Lanes",
     "RunInputs",
@@ -41,6 +44,10 @@ BoolArray = NDArray[np.bool_]
 
 #: Integrator codes of the compiled kernels (``[simulation] integrator``).
 INTEGRATOR_CODES = {"rk4": 0, "euler": 1}
+#: Plant codes (``RunInputs.plant``): the paper's, or a Crazyflie's (``[vehicle] preset``,
+#: :mod:`rpfc.sim.sample_xframe`).
+PLANT_CODES = {"paper": 0, "xframe": 1}
+PLANT_XFRAME = PLANT_CODES["xframe"]
 
 
 class RunInputs(NamedTuple):
@@ -72,6 +79,8 @@ class RunInputs(NamedTuple):
     upper: FloatArray  # (R, 2, 3)
     rate_dt: FloatArray  # (R, 2, 3) rate bound times dt
     opts: FloatArray  # (R, 10) plant-side options (rpfc.sim.layout.OPTION_NAMES)
+    plant: IntArray  # (R,) plant code (PLANT_CODES)
+    xf: FloatArray  # (R, 0), or (R, 2 PARAMETER_SIZE) with a Crazyflie run (rpfc.sim.xframe)
 
     def rows(self, idx: NDArray[np.intp]) -> RunInputs:
         """The inputs of the runs ``idx`` (copies)."""
@@ -173,10 +182,13 @@ def _empty_inputs(R: int) -> RunInputs:
         upper=np.full((R, 2, 3), np.inf),
         rate_dt=np.full((R, 2, 3), np.inf),
         opts=np.zeros((R, len(OPTION_NAMES))),
+        plant=np.zeros(R, dtype=np.int64),
+        xf=np.zeros((R, 0)),
     )
 
 
 _VEHICLE_ROWS: dict[tuple[Any, Any], tuple[FloatArray, FloatArray, FloatArray]] = {}
+_XFRAME_ROWS: dict[tuple[Any, Any], FloatArray] = {}  # the Crazyflie's RunInputs.xf rows
 
 
 def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -186,10 +198,16 @@ def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
     key = (sc.vehicle, sc.mismatch)
     rows = _VEHICLE_ROWS.get(key)
     if rows is None:
-        plant = sc.plant_vehicle
-        rows = (hover_state(plant), plant.as_vector(), sc.vehicle.as_vector())
+        if sc.vehicle.preset is not None:  # a Crazyflie: its own rows (rpfc.sim.xframe)
+            x0, xf = xframe_rows(sc)
+            _XFRAME_ROWS[key] = xf
+            rows = (x0, sc.vehicle.as_vector(), sc.vehicle.as_vector())
+        else:
+            plant = sc.plant_vehicle
+            rows = (hover_state(plant), plant.as_vector(), sc.vehicle.as_vector())
         if len(_VEHICLE_ROWS) >= 4096:
             _VEHICLE_ROWS.clear()
+            _XFRAME_ROWS.clear()
         _VEHICLE_ROWS[key] = rows
     return rows
 
@@ -214,7 +232,9 @@ def _pack_row(
     lim = sc.limits if limits is None else limits
     parts = (sc.actuators, sim, sc.limits, lim, sc.vehicle)
     opts = _remembered(parts, lambda: plant_options(sc, lim))
-    values = (cmd, dist, x0, pp, pc, sim.dt, sim.samples, INTEGRATOR_CODES[sim.integrator], opts)
+    code = PLANT_CODES["paper" if sc.vehicle.preset is None else "xframe"]
+    integ = INTEGRATOR_CODES[sim.integrator]
+    values = (cmd, dist, x0, pp, pc, sim.dt, sim.samples, integ, opts, code)
     if controls:  # last: a row that raised above is in no group
         key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
         group = groups.get(key)
@@ -226,7 +246,7 @@ def _pack_row(
 
 
 #: The fields :func:`_pack_row` gives, in its order.
-_ROW_FIELDS = ("cmd", "dist", "x0", "pp", "pc", "dt", "K", "integ", "opts")
+_ROW_FIELDS = ("cmd", "dist", "x0", "pp", "pc", "dt", "K", "integ", "opts", "plant")
 
 
 def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -> None:
@@ -316,4 +336,18 @@ def pack_runs(
             errors.append(None)
     _fill_rows(inputs, packed, values)
     _fill_packs(inputs, groups)
-    return inputs, errors
+    return _with_xframe_rows(inputs, scenarios, packed), errors
+
+
+def _with_xframe_rows(ins: RunInputs, scenarios: list[Any], packed: list[int]) -> RunInputs:
+    """``ins`` with the Crazyflie's parameter rows (``RunInputs.xf``) of its packed
+    Crazyflie runs; unchanged (``xf`` of width 0) without any."""
+    rows = [r for r in packed if ins.plant[r] == PLANT_XFRAME]
+    if not rows:
+        return ins
+    xf = np.zeros((ins.K.shape[0], XFRAME_ROW))
+    for r in rows:
+        sc = scenarios[r]
+        row = _XFRAME_ROWS.get((sc.vehicle, sc.mismatch))
+        xf[r] = xframe_rows(sc)[1] if row is None else row
+    return ins._replace(xf=xf)

@@ -18,6 +18,14 @@ The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
 :mod:`rpfc.sim.harness`) are plain Python; compiled, they are inlined into the parts
 (:func:`rpfc._jit.jitable`). The inputs are the named tuples of
 :mod:`rpfc.sim.packing`.
+
+The plant is the paper's (:mod:`rpfc.quadrotor.dynamics`, "+" frame) or, for a flight
+whose ``RunInputs.plant`` is :data:`~rpfc.sim.packing.PLANT_XFRAME` (a ``[vehicle]
+preset``), the Crazyflie's (:mod:`rpfc.quadrotor.cf_plant`: "x" frame, quadratic rotor
+curves, linear drag), in the compiled variants of :mod:`rpfc.sim.sample_xframe`: the
+same parts with the Crazyflie's mixer (:func:`_mixer`), the lanes' parameters
+(:func:`lane_rows_into`) and integrator stages in place of the paper's, as compile-time
+constants, so the paper's parts are unchanged.
 """
 
 from __future__ import annotations
@@ -38,7 +46,13 @@ from rpfc.control.kernel import (
     gain_windup_into,
 )
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
+from rpfc.quadrotor.dynamics import (
+    INPUT_SIZE,
+    LANE_PARAMETERS,
+    STATE_SIZE,
+    controller_states_into,
+    lane_parameters_into,
+)
 from rpfc.quadrotor.integrators import step_lanes
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.commands import command_sample_into
@@ -67,10 +81,12 @@ from rpfc.sim.layout import (
 from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
 __all__ = [
+    "LANE_SIZE",
     "VECTOR_PARTS",
     "controls",
     "controls_free",
     "finish",
+    "lane_rows_into",
     "plain_parts",
     "plant",
     "start",
@@ -91,6 +107,7 @@ for _helper in (
     limit_force_into,
     priority_mixer_into,
     gave_up,
+    lane_parameters_into,
 ):
     jitable(_helper)  # inlined into the compiled parts
 
@@ -107,6 +124,22 @@ _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
+#: Rows of the lanes' plant parameters (:class:`~rpfc.sim.packing.Lanes`; a constant,
+#: :data:`~rpfc.quadrotor.cf_plant.PARAMETER_SIZE` in the Crazyflie's variant).
+LANE_SIZE = LANE_PARAMETERS
+
+
+@jitable
+def lane_rows_into(ins: RunInputs, r: int, p: FloatArray, f: int) -> None:
+    """Column ``f`` of the lanes' plant parameters ``p``: run ``r``'s paper plant."""
+    lane_parameters_into(ins.pp[r], p, f)
+
+
+@jitable
+def _mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatArray) -> bool:
+    """The rotor commands of run ``r`` (eqs. 86-89, the paper's "+" frame); True if
+    clipped."""
+    return mixer_into(Fz, ur, ins.pc[r], oc)
 
 
 @jitable
@@ -327,7 +360,7 @@ def _controls_py(
                 if gave_up(ur, ma):
                     outs.clipped[r] += 1
                 _loop_applied(v, _LR, ins, r, 1)
-            elif mixer_into(v[_FZ], ur, ins.pc[r], oc):
+            elif _mixer(v[_FZ], ur, ins, r, oc):
                 outs.clipped[r] += 1
 
 

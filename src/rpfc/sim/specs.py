@@ -40,6 +40,7 @@ from rpfc.sim.sections import (
 )
 from rpfc.sim.user import UserCommand, UserDisturbance
 from rpfc.sim.wind import WindSpec
+from rpfc.sim.xframe import check_scenario
 
 __all__ = [
     "NOT_FLOWN",
@@ -222,11 +223,13 @@ class Scenario:
         dt = self.simulation.dt
         self.actuators.delay_steps(dt)
         self.wind.check_budget(self.simulation.samples, dt)
+        check_scenario(self)  # what a Crazyflie preset cannot fly (rpfc.sim.xframe)
         return self
 
     @property
     def plant_vehicle(self) -> QuadrotorParams:
-        """The simulated vehicle: ``vehicle`` with the mismatch factors applied."""
+        """The simulated vehicle: ``vehicle`` with the mismatch factors applied (a
+        Crazyflie preset's plant: :func:`rpfc.sim.xframe.plant_crazyflie`)."""
         if self.mismatch.is_identity:
             return self.vehicle
         m = self.mismatch
@@ -281,11 +284,18 @@ class Scenario:
         Raises
         ------
         ScenarioError
-            A loop's settings do not give a design (naming the loop).
+            A loop's settings do not give a design (naming the loop), or the vehicle is
+            a Crazyflie preset (:mod:`rpfc.sim.xframe`).
         """
         from rpfc.quadrotor.cascade import FlightControllerDesign
         from rpfc.quadrotor.models import rotational_model, translational_model
 
+        if self.vehicle.preset is not None:
+            raise ScenarioError(
+                f"vehicle.preset {self.vehicle.preset!r}: the cascade of loop-law objects "
+                "flies the paper's '+' frame; a Crazyflie scenario flies on the compiled "
+                "engines, with the library's design (rpfc.sim.xframe)"
+            )
         dt = self.simulation.dt
         kind = self.controller.kind
         weight = self.vehicle.mass * self.vehicle.gravity
