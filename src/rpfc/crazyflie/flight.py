@@ -12,8 +12,10 @@ The loop, once per stabilizer tick (:data:`~rpfc.crazyflie.adapters.TICK`):
    tick by RK4 with the command held (the stage functions of
    :mod:`rpfc.quadrotor.integrators`).
 
-This loop is the Crazyflie's own: the compiled flight engines of :mod:`rpfc.sim` fly the
-paper plant only.
+The compiled flight engines of :mod:`rpfc.sim` fly the same plant on a scenario with a
+``[vehicle] preset`` (:mod:`rpfc.sim.xframe`), with rpfc's cascade and "x"-frame mixer
+(:class:`~rpfc.crazyflie.library.MixerController` here); this loop flies the firmware's
+controllers and power distribution.
 
 Metrics (:class:`CrazyflieFlight`): position ISE ``sum |p_c - p|^2 dt`` (m^2 s), the largest
 tilt ``arccos(cos Phi cos Theta)`` (deg), the saturation share (ticks in which the
@@ -34,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rpfc import _jit
 from rpfc.crazyflie.adapters import TICK, FirmwareOutput
@@ -258,6 +260,7 @@ def fly(
     plant: CrazyflieVehicle | None = None,
     record: bool = False,
     criteria: CriteriaSpec = CRITERIA,
+    home: ArrayLike | None = None,
 ) -> CrazyflieFlight:
     """Fly ``controller`` on a Crazyflie through one standard flight.
 
@@ -277,6 +280,9 @@ def fly(
         Keep the time, states and commands of every tick.
     criteria : CriteriaSpec
         The criteria of the verdict.
+    home : array_like of 3 float, optional
+        m, NED: the hover point the flight starts at and the setpoints are offsets of
+        (default :data:`HOVER_ALTITUDE` up).
 
     Raises
     ------
@@ -298,7 +304,9 @@ def fly(
         raise ScenarioError(f"setpoint duration must be positive (s), got {sp.duration!r}")
     real = vehicle if plant is None else plant
     p = crazyflie_parameters(real)
-    home = np.array([0.0, 0.0, -HOVER_ALTITUDE])
+    home = np.array([0.0, 0.0, -HOVER_ALTITUDE]) if home is None else np.array(home, float)
+    if home.shape != (3,) or not np.all(np.isfinite(home)):
+        raise ScenarioError(f"home must be 3 finite numbers (m, NED), got {home!r}")
     x = crazyflie_hover_state(vehicle, home)
     w = np.zeros(13)
     work = [np.empty(16) for _ in range(5)]

@@ -42,6 +42,7 @@ from rpfc.quadrotor.cf_design import (
     crazyflie_design,
     loop_designs,
 )
+from rpfc.quadrotor.cf_plant import crazyflie_parameters, xframe_mixer_into
 from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.quadrotor.dynamics import controller_states_into
 from rpfc.quadrotor.params import P_G, P_M
@@ -53,6 +54,7 @@ __all__ = [
     "TRANSLATIONAL",
     "CrazyflieDesign",
     "LoopTuning",
+    "MixerController",
     "RpfcController",
     "crazyflie_design",
     "loop_designs",
@@ -171,3 +173,76 @@ class RpfcController(FirmwareController):
 
     def _call(self, tick: int) -> None:  # pragma: no cover - step() is overridden
         raise NotImplementedError
+
+
+class MixerController:
+    """rpfc's RPFC or PFC cascade with rpfc's "x"-frame mixer, no firmware: what
+    :func:`rpfc.simulate` flies on a ``[vehicle] preset`` scenario (:mod:`rpfc.sim.xframe`),
+    as a controller of :func:`rpfc.crazyflie.flight.fly` (a check that both loops fly the
+    same flight, and a flight without the firmware extension).
+
+    Both loops run at every call, at the period ``dt`` the design was made for
+    (:func:`crazyflie_design` with ``periods=(dt, dt)``): give ``dt`` = the flight's tick.
+    Per call, as the compiled sample's controls: the loops' states, the translational law
+    and its limits, the attitude command, the rotational law and its limits, then
+    :func:`~rpfc.quadrotor.cf_plant.xframe_mixer_into` on the preset.
+
+    Parameters
+    ----------
+    vehicle : CrazyflieVehicle
+    kind : str
+        ``"rpfc"`` or ``"pfc"``.
+    dt : float
+        s, the period of both loops.
+    """
+
+    def __init__(self, vehicle: CrazyflieVehicle, kind: str = "rpfc", dt: float = 0.001) -> None:
+        self.design = crazyflie_design(vehicle, kind, periods=(dt, dt))
+        self.name = f"{self.design.kind}-mixer"
+        self._p = np.zeros(9)
+        self._p[P_M], self._p[P_G] = vehicle.mass, vehicle.gravity
+        self._mix = crazyflie_parameters(vehicle)
+        self._ready = False
+
+    def reset(self) -> None:
+        """Start a flight (the laws reset at the state of their first call)."""
+        self._trans = _Loop(self.design.translational)
+        self._rot = _Loop(self.design.rotational)
+        self._xt, self._xr = np.zeros(6), np.zeros(6)
+        self._eta_c = np.zeros(6)
+        self._omega = np.zeros(4)
+        self._ready = True
+
+    def step(
+        self,
+        x: ArrayLike,
+        position_command: ArrayLike,
+        *,
+        yaw: float = 0.0,
+        velocity: ArrayLike | None = None,
+        acceleration: ArrayLike | None = None,
+        vehicle_acceleration: ArrayLike | None = None,
+    ) -> FirmwareOutput:
+        """One call of both loops and the mixer (the feedforward is not used; yaw 0)."""
+        if not self._ready:
+            raise ControllerStateError("MixerController.step called before reset()")
+        if yaw != 0.0:
+            raise ScenarioError(f"rpfc's Crazyflie cascade flies yaw 0 only, got yaw {yaw!r}")
+        controller_states_into(np.asarray(x, dtype=float), self._xt, self._xr)
+        f_u = self._trans.step(self._xt, np.asarray(position_command, dtype=float))
+        fz = attitude_command_into(f_u, self._p, self._eta_c)
+        moment = self._rot.step(self._xr, self._eta_c[0:3])
+        clipped = xframe_mixer_into(fz, moment, self._mix, self._omega)
+        o = self._omega
+        finite = bool(np.isfinite(fz) and np.all(np.isfinite(moment)))
+        return FirmwareOutput(
+            mode="force_torque",
+            thrust=float(fz),
+            moments=(float(moment[0]), float(-moment[1]), float(-moment[2])),
+            thrust_ratio=(0, 0, 0, 0),
+            pwm=(1, 1, 1, 1),  # no PWM stage: never reported as a stopped motor
+            capped=bool(clipped),
+            motor_thrust=(0.0, 0.0, 0.0, 0.0),
+            rotor_command=(float(o[0]), float(o[1]), float(o[2]), float(o[3])),
+            finite=finite,
+        )
