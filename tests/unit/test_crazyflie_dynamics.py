@@ -251,3 +251,32 @@ def test_angular_momentum_is_conserved_without_thrust_and_drag_torque(name):
         residual = J @ om_dot + h_dot + np.cross(om, L)
         scale = np.linalg.norm(J @ om_dot) + np.linalg.norm(h_dot) + np.linalg.norm(np.cross(om, L))
         assert np.linalg.norm(residual) <= 1e-13 * scale
+
+
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_engine_stages_derivative_equals_drone_models(drone_models_results, name):
+    """The derivative the flight engines' Crazyflie plant evaluates (the first stage of
+    crazyflie_lanes, all cases of a vehicle as the columns of one block) against
+    drone-models, as above (no propeller inertia: the engines' default keeps it; the
+    gyroscopic cases are covered by the test above on the same function)."""
+    from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_lanes
+
+    ours, theirs = drone_models_results
+    key = f"{name}:0"
+    cases = ours[key]
+    N = len(cases)
+    x = np.array([c[0] for c in cases]).T.copy()
+    w = np.array([c[1] for c in cases]).T.copy()
+    p = np.repeat(crazyflie_parameters(VEHICLES[name], prop_inertia=False)[:, None], N, axis=1)
+    assert p.shape == (PARAMETER_SIZE, N)
+    k = np.zeros((4, 16, N))
+    x_before = x.copy()
+    crazyflie_lanes(x, w, p, np.full(N, 1e-3), np.ones(N, bool), k, np.zeros((16, N)), None, N)
+    for i in range(N):
+        dx = k[0][:, i]
+        np.testing.assert_array_equal(dx, cases[i][2])  # one definition: the same numbers
+        t = {kk.split("/")[1]: v[i] for kk, v in theirs.items() if kk.startswith(f"{key}/")}
+        assert close(D * dx[3:6], t["vel_dot"]), i
+        assert close(D * dx[9:12], t["ang_vel_dot"]), i
+        assert close(dx[12:16] / RPM, t["rotor_dot"]), i
+    assert not np.array_equal(x, x_before)  # and the step was taken

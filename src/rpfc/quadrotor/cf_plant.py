@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable
+from rpfc.errors import ScenarioError
 from rpfc.quadrotor.cf_vehicles import RPM, CrazyflieVehicle
 from rpfc.quadrotor.dynamics import euler_rates_into
 from rpfc.quadrotor.integrators import RK4_STAGES, rk4_value, stage_value
@@ -90,9 +91,12 @@ def crazyflie_parameters(vehicle: CrazyflieVehicle, *, prop_inertia: bool = True
     p[V_DX], p[V_DY], p[V_DZ] = vehicle.drag
     p[V_JP] = vehicle.prop_inertia if prop_inertia else 0.0
     p[V_MIX : V_MIX + 12] = np.asarray(vehicle.mixing_matrix, dtype=float).reshape(12)
-    hover = vehicle.hover_speed
-    p[V_KAPPA] = _polynomial(p, V_T0, hover) / _polynomial(p, V_K0, hover)
-    p[V_OMIN], p[V_OMAX] = vehicle.speed_min, vehicle.speed_max
+    try:
+        hover = vehicle.hover_speed
+        p[V_KAPPA] = _polynomial(p, V_T0, hover) / _polynomial(p, V_K0, hover)
+        p[V_OMIN], p[V_OMAX] = vehicle.speed_min, vehicle.speed_max
+    except ScenarioError:  # a thrust curve without an inverse: no mixer, the plant flies
+        p[V_KAPPA] = p[V_OMIN] = p[V_OMAX] = math.nan
     return p
 
 
@@ -189,7 +193,8 @@ def xframe_mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: Flo
     two polynomials). The rows of the mixing matrix and the row of ones are orthogonal
     with entries +-1, so ``f_i = (F_z + M0_i M_x / l - M1_i M_y / l - M2_i M_z / kappa) / 4``.
     Each rotor's speed is the larger root of its thrust polynomial, clipped to
-    ``[V_OMIN, V_OMAX]`` (the speeds of the preset's thrust range).
+    ``[V_OMIN, V_OMAX]`` (the speeds of the preset's thrust range); a NaN command gives
+    NaN speeds (the flight's checks stop it as non-finite), as the paper's mixer.
 
     Parameters
     ----------
@@ -210,8 +215,10 @@ def xframe_mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: Flo
     for i in range(4):
         f = 0.25 * (Fz + p[V_MIX + i] * mx + p[V_MIX + 4 + i] * my + p[V_MIX + 8 + i] * mz)
         disc = k1 * k1 - 4.0 * k2 * (k0 - f)
-        o = (-k1 + math.sqrt(disc)) / (2.0 * k2) if disc > 0.0 else omin
-        if not o >= omin:  # also a NaN thrust
+        o = (-k1 + math.sqrt(disc)) / (2.0 * k2) if disc > 0.0 else -1.0
+        if f != f:  # a NaN command stays one: the flight's checks report it
+            o = f
+        elif o < omin:
             o = omin
             clipped = True
         elif o > omax:
