@@ -40,7 +40,7 @@ from rpfc.sim.sections import (
 )
 from rpfc.sim.user import UserCommand, UserDisturbance
 from rpfc.sim.wind import WindSpec
-from rpfc.sim.xframe import check_scenario
+from rpfc.sim.xframe import check_scenario, xframe_flight_controller
 
 __all__ = [
     "NOT_FLOWN",
@@ -284,18 +284,19 @@ class Scenario:
         Raises
         ------
         ScenarioError
-            A loop's settings do not give a design (naming the loop), or the vehicle is
-            a Crazyflie preset (:mod:`rpfc.sim.xframe`).
+            A loop's settings do not give a design (naming the loop).
+
+        Notes
+        -----
+        With a Crazyflie preset, the designs are the library's for the preset
+        (:func:`rpfc.sim.xframe.xframe_flight_controller`; its mixer is the "x" frame's,
+        flown by the compiled engines only).
         """
         from rpfc.quadrotor.cascade import FlightControllerDesign
         from rpfc.quadrotor.models import rotational_model, translational_model
 
-        if self.vehicle.preset is not None:
-            raise ScenarioError(
-                f"vehicle.preset {self.vehicle.preset!r}: the cascade of loop-law objects "
-                "flies the paper's '+' frame; a Crazyflie scenario flies on the compiled "
-                "engines, with the library's design (rpfc.sim.xframe)"
-            )
+        if self.vehicle.preset is not None:  # the library's design (rpfc.sim.xframe)
+            return xframe_flight_controller(self)
         dt = self.simulation.dt
         kind = self.controller.kind
         weight = self.vehicle.mass * self.vehicle.gravity

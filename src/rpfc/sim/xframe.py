@@ -28,12 +28,13 @@ from numpy.typing import NDArray
 
 from rpfc.control.kernel import GainPack, LimitPack
 from rpfc.errors import ScenarioError
-from rpfc.quadrotor.cf_design import crazyflie_design
+from rpfc.quadrotor.cf_design import crazyflie_design, loop_designs
 from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_hover_state, crazyflie_parameters
 from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle, scaled_vehicle
 from rpfc.sim.layout import LOOP_NAMES
 
 if TYPE_CHECKING:
+    from rpfc.quadrotor.cascade import FlightControllerDesign
     from rpfc.sim.specs import Scenario
 
 __all__ = [
@@ -42,6 +43,8 @@ __all__ = [
     "check_scenario",
     "clear_designs",
     "plant_crazyflie",
+    "refuse_python_engine",
+    "xframe_flight_controller",
     "xframe_packs",
     "xframe_rows",
 ]
@@ -88,6 +91,37 @@ def check_scenario(scenario: Scenario) -> None:
         raise ScenarioError(
             f"simulation.engine 'python': the Python engine flies the paper's plant only; "
             f"a Crazyflie preset ({name!r}) flies on 'auto' or 'compiled'"
+        )
+
+
+def xframe_flight_controller(scenario: Scenario) -> FlightControllerDesign:
+    """Both loops of the library's design for the scenario's preset (at its ``dt``), as
+    :meth:`~rpfc.sim.specs.Scenario.flight_controller` gives them (for the design's
+    report; the "+" frame's mixer of that object is not what flies: the compiled engines
+    fly the "x" frame's, :mod:`rpfc.sim.sample_xframe`)."""
+    from rpfc.quadrotor.cascade import FlightControllerDesign
+
+    dt = scenario.simulation.dt
+    t, r = loop_designs(
+        VEHICLES[str(scenario.vehicle.preset)], scenario.controller.kind, periods=(dt, dt)
+    )
+    return FlightControllerDesign(
+        translational=t, rotational=r, params=scenario.vehicle, limits=None
+    )
+
+
+def refuse_python_engine(scenario: Scenario) -> None:
+    """Raise for a Crazyflie scenario: the Python engine flies the paper's plant only.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``vehicle.preset``.
+    """
+    if scenario.vehicle.preset is not None:
+        raise ScenarioError(
+            f"vehicle.preset {scenario.vehicle.preset!r}: the Python engine flies the "
+            "paper's plant only; a Crazyflie flies on the compiled engines (numba)"
         )
 
 
