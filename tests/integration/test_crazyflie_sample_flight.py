@@ -39,9 +39,11 @@ def crazyflie_scenario(name, kind, duration=3.0, dt=TICK, **extra):
 def test_sample_flight_equals_the_crazyflie_loop(name, kind):
     v = vehicle(name)
     r = rpfc.simulate(crazyflie_scenario(name, kind))
-    assert r.engine == "compiled" and r.status.value == "ok"
+    assert r.engine == "compiled"
+    assert r.status.value == "ok"
     f = fly(MixerController(v, kind, TICK), v, "step", record=True, home=np.zeros(3))
-    assert f.status == "ok" and f.ticks == r.t.size - 1
+    assert f.status == "ok"
+    assert f.ticks == r.t.size - 1
     # the loop records the state after each tick, the sample the state at each sample
     np.testing.assert_array_equal(r.state[1:], f.states)
     np.testing.assert_array_equal(r.rotor_command[:-1], f.commands)

@@ -81,7 +81,8 @@ def test_pack_runs_marks_the_crazyflie_runs():
     np.testing.assert_array_equal(ins.xf[1, PARAMETER_SIZE:], crazyflie_parameters(v))
     np.testing.assert_array_equal(ins.x0[1], crazyflie_hover_state(plant))
     only_paper, _ = pack_runs([paper])
-    assert only_paper.xf.shape == (1, 0) and only_paper.plant.tolist() == [0]
+    assert only_paper.xf.shape == (1, 0)
+    assert only_paper.plant.tolist() == [0]
 
 
 @pytest.mark.parametrize("name", list(VEHICLES))

@@ -23,7 +23,7 @@ from rpfc.codegen.export import _check_name, _common, _env
 from rpfc.codegen.flight import HOLD_TIME, PITCH_MARGIN_DEG
 from rpfc.codegen.gains import c_literal, design_hash, loop_data
 from rpfc.crazyflie.library import ATTITUDE_RATE, POSITION_RATE, loop_designs
-from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle, vehicle
+from rpfc.crazyflie.vehicles import CrazyflieVehicle, vehicle
 from rpfc.errors import DesignError
 from rpfc.io import atomic_write_text, ensure_dir
 

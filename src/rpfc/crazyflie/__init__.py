@@ -26,18 +26,18 @@ from rpfc.crazyflie.adapters import (
     PidController,
     firmware_for,
 )
-from rpfc.quadrotor.cf_plant import (
-    crazyflie_derivative,
-    crazyflie_derivative_into,
-    crazyflie_hover_state,
-    crazyflie_parameters,
-)
 from rpfc.crazyflie.firmware import (
     FirmwareBuild,
     FirmwareCheckoutError,
     FirmwareToolError,
     build_extension,
     load_extension,
+)
+from rpfc.quadrotor.cf_plant import (
+    crazyflie_derivative,
+    crazyflie_derivative_into,
+    crazyflie_hover_state,
+    crazyflie_parameters,
 )
 from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle, vehicle
 

@@ -40,8 +40,8 @@ from rpfc.crazyflie.conventions import (
     rotor_command,
 )
 from rpfc.crazyflie.firmware import load_extension
-from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.errors import ControllerStateError, ScenarioError
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 
 __all__ = [
     "ADAPTERS",

@@ -24,9 +24,9 @@ import numpy as np
 from rpfc.crazyflie.adapters import ADAPTERS, FirmwareController, firmware_for
 from rpfc.crazyflie.flight import SETPOINTS, fly
 from rpfc.crazyflie.library import RpfcController
-from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle, vehicle
 from rpfc.errors import ScenarioError
 from rpfc.io import atomic_write_text
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle, vehicle
 
 __all__ = [
     "CONTROLLERS",

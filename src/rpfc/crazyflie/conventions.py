@@ -40,8 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.errors import ScenarioError
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.quadrotor.dynamics import rotation_body_to_inertial
 
 __all__ = [

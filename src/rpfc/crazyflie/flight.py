@@ -40,13 +40,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpfc import _jit
 from rpfc.crazyflie.adapters import TICK, FirmwareOutput
+from rpfc.errors import ScenarioError
 from rpfc.quadrotor.cf_plant import (
     crazyflie_derivative_into,
     crazyflie_hover_state,
     crazyflie_parameters,
 )
 from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
-from rpfc.errors import ScenarioError
 from rpfc.quadrotor.integrators import rk4_step_into
 from rpfc.sim.criteria import CriteriaSpec, verdict
 

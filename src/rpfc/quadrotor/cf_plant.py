@@ -41,12 +41,12 @@ from rpfc.quadrotor.integrators import RK4_STAGES, rk4_value, stage_value
 
 __all__ = [
     "PARAMETER_SIZE",
-    "crazyflie_lanes",
-    "xframe_mixer_into",
     "crazyflie_derivative",
     "crazyflie_derivative_into",
     "crazyflie_hover_state",
+    "crazyflie_lanes",
     "crazyflie_parameters",
+    "xframe_mixer_into",
 ]
 
 FloatArray = NDArray[np.float64]

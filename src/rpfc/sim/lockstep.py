@@ -33,7 +33,15 @@ from rpfc.sim.packing import (
     RunInputs,
     RunOutputs,
 )
-from rpfc.sim.sample import LANE_SIZE, VECTOR_PARTS, finish, lane_rows_into, plain_parts, plant, start
+from rpfc.sim.sample import (
+    LANE_SIZE,
+    VECTOR_PARTS,
+    finish,
+    lane_rows_into,
+    plain_parts,
+    plant,
+    start,
+)
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
 from rpfc.sim.sample_xframe import XFRAME_LANES, XFRAME_PARTS

@@ -15,27 +15,26 @@ preset (:func:`~rpfc.quadrotor.cf_design.crazyflie_design`, both loops at the sc
 - ``simulation.engine = "python"`` (the readable engine flies the paper's plant only).
 
 ``[mismatch]`` scales the flown plant (:func:`~rpfc.quadrotor.cf_vehicles.scaled_vehicle`),
-the controller keeps the preset.
+the controller keeps the preset. The functions take a validated
+:class:`~rpfc.sim.specs.Scenario` (typed ``Any``: :mod:`rpfc.sim.specs` imports this
+module).
 """
 
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.control.kernel import GainPack, LimitPack
 from rpfc.errors import ScenarioError
+from rpfc.quadrotor.cascade import FlightControllerDesign
 from rpfc.quadrotor.cf_design import crazyflie_design, loop_designs
 from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_hover_state, crazyflie_parameters
 from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle, scaled_vehicle
 from rpfc.sim.layout import LOOP_NAMES
-
-if TYPE_CHECKING:
-    from rpfc.quadrotor.cascade import FlightControllerDesign
-    from rpfc.sim.specs import Scenario
 
 __all__ = [
     "XFRAME_KINDS",
@@ -57,7 +56,7 @@ XFRAME_ROW = 2 * PARAMETER_SIZE
 XFRAME_KINDS = ("rpfc", "pfc")
 
 
-def check_scenario(scenario: Scenario) -> None:
+def check_scenario(scenario: Any) -> None:
     """Refuse what a Crazyflie scenario cannot fly (module docstring).
 
     Raises
@@ -94,13 +93,11 @@ def check_scenario(scenario: Scenario) -> None:
         )
 
 
-def xframe_flight_controller(scenario: Scenario) -> FlightControllerDesign:
+def xframe_flight_controller(scenario: Any) -> FlightControllerDesign:
     """Both loops of the library's design for the scenario's preset (at its ``dt``), as
     :meth:`~rpfc.sim.specs.Scenario.flight_controller` gives them (for the design's
     report; the "+" frame's mixer of that object is not what flies: the compiled engines
     fly the "x" frame's, :mod:`rpfc.sim.sample_xframe`)."""
-    from rpfc.quadrotor.cascade import FlightControllerDesign
-
     dt = scenario.simulation.dt
     t, r = loop_designs(
         VEHICLES[str(scenario.vehicle.preset)], scenario.controller.kind, periods=(dt, dt)
@@ -110,7 +107,7 @@ def xframe_flight_controller(scenario: Scenario) -> FlightControllerDesign:
     )
 
 
-def refuse_python_engine(scenario: Scenario) -> None:
+def refuse_python_engine(scenario: Any) -> None:
     """Raise for a Crazyflie scenario: the Python engine flies the paper's plant only.
 
     Raises
@@ -125,7 +122,7 @@ def refuse_python_engine(scenario: Scenario) -> None:
         )
 
 
-def plant_crazyflie(scenario: Scenario) -> CrazyflieVehicle:
+def plant_crazyflie(scenario: Any) -> CrazyflieVehicle:
     """The Crazyflie that flies: the preset with the scenario's ``[mismatch]``."""
     name = scenario.vehicle.preset
     if name is None:
@@ -141,7 +138,7 @@ def plant_crazyflie(scenario: Scenario) -> CrazyflieVehicle:
     )
 
 
-def xframe_rows(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
+def xframe_rows(scenario: Any) -> tuple[FloatArray, FloatArray]:
     """The initial state (hover at the origin, rotors at the plant's hover speed) and the
     row of ``RunInputs.xf`` (the plant's parameters, then the preset's) of a Crazyflie
     scenario."""
