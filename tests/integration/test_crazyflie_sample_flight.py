@@ -80,3 +80,13 @@ def test_campaign_vector_maths_flies_the_crazyflie_with_ieee():
     single = rpfc.simulate(s)
     for i in range(2):
         np.testing.assert_array_equal(out.metrics[i, 0:3], [single.ise[a] for a in "xyz"])
+
+
+def test_preset_changes_the_flight():
+    """vehicle.preset reaches the engine (tests/unit/test_keys_reach_engine.py sends it
+    here): each preset flies its own plant and design."""
+    a = rpfc.simulate(crazyflie_scenario("cf21B_500", "rpfc", 1.0, 0.002))
+    b = rpfc.simulate(crazyflie_scenario("cf2x_P250", "rpfc", 1.0, 0.002))
+    assert not np.array_equal(a.state, b.state)
+    np.testing.assert_array_equal(a.state[0, 12:16], vehicle("cf21B_500").hover_speed)
+    np.testing.assert_array_equal(b.state[0, 12:16], vehicle("cf2x_P250").hover_speed)

@@ -100,6 +100,15 @@ LOOP_CONTEXT: dict[str, dict[str, Any]] = {
 }
 
 
+#: Keys whose effect on the flight is tested elsewhere (a perturbation of this file's paper
+#: base cannot hold them), and where.
+ELSEWHERE: dict[str, str] = {
+    # a preset replaces the vehicle and flies on the compiled engines only; each preset's
+    # flight is checked against the Crazyflie's own loop there
+    "vehicle.preset": "tests/integration/test_crazyflie_sample_flight.py",
+}
+
+
 def _perturbed(value: Any) -> Any:
     """A clearly different value of the same type and shape."""
     if isinstance(value, bool):
@@ -150,7 +159,7 @@ def _cases() -> list[tuple[str, str, dict[str, Any], Any]]:
     out = [(k, k, ctx, v) for k, (ctx, v) in CASES.items()]
     for section in ("vehicle", "mismatch"):
         for name, value in vars(getattr(base, section)).items():
-            if f"{section}.{name}" not in CASES:
+            if f"{section}.{name}" not in CASES and f"{section}.{name}" not in ELSEWHERE:
                 out.append((f"{section}.{name}", f"{section}.{name}", {}, _perturbed(value)))
     for section, table, default_kind in (
         ("command", COMMAND_KEYS, "paper"),
@@ -198,7 +207,7 @@ CASE_LIST = _cases()
 def test_every_declared_key_is_flown_or_declared_not_flown() -> None:
     declared = {k for k in parameter_keys() if k not in SPECIAL_KEYS}
     declared |= {"name", "description", "condition"}  # "condition" is also a campaign key
-    flown = {dotted for _, dotted, _, _ in CASE_LIST}
+    flown = {dotted for _, dotted, _, _ in CASE_LIST} | set(ELSEWHERE)
     assert set(NOT_FLOWN) <= declared, "NOT_FLOWN names a key that is not declared"
     assert not flown & set(NOT_FLOWN)
     assert declared - set(NOT_FLOWN) == flown

@@ -89,7 +89,7 @@ class QuadrotorParams:
     )
     gravity: Number = key("g", "m/s^2", default=9.80665, gt=0, allow_inf_nan=False)
     preset: Annotated[str, OneOf(tuple(VEHICLES))] | None = key(
-        "a Crazyflie 2.x preset: its plant is flown, and the keys above are its values",
+        "a Crazyflie 2.x preset: its plant is flown, the other [vehicle] keys are its values",
         default=None,
     )
 
