@@ -68,7 +68,7 @@ CAMPAIGN_FILES = sorted((ROOT / "campaigns").glob("*.toml"))
 def test_every_shipped_file_is_valid_under_its_schema(capsys):
     assert len(SCENARIO_FILES) >= 13
     assert DESIGN_FILES
-    assert len(CAMPAIGN_FILES) == 6
+    assert len(CAMPAIGN_FILES) == 7
     for kind, files in (
         ("scenario", SCENARIO_FILES),
         ("design", DESIGN_FILES),
