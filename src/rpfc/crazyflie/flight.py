@@ -113,6 +113,8 @@ class Setpoint:
     gust : callable
         ``t -> force`` (N, NED) on the vehicle, per kg of its mass (so N/kg).
     description : str
+    yaw : callable, optional
+        ``t -> Psi_c``, the yaw command (rad, NED: nose right positive); default 0.
     """
 
     name: str
@@ -120,6 +122,7 @@ class Setpoint:
     reference: Reference
     gust: Callable[[float], FloatArray]
     description: str
+    yaw: Callable[[float], float] | None = None
 
 
 _ZERO3 = np.zeros(3)
@@ -164,6 +167,14 @@ def _gust(t: float) -> FloatArray:
     return np.array([0.0, GUST_ACCELERATION, 0.0]) if on else _ZERO3
 
 
+#: s, rad: the yaw step (a quarter turn to the right, nose north to east, at 0.5 s).
+YAW_STEP_TIME, YAW_STEP = 0.5, 0.5 * math.pi
+
+
+def _yaw_step(t: float) -> float:
+    return YAW_STEP if t >= YAW_STEP_TIME else 0.0
+
+
 #: The standard flights by name.
 SETPOINTS: dict[str, Setpoint] = {
     s.name: s
@@ -183,6 +194,14 @@ SETPOINTS: dict[str, Setpoint] = {
             _still,
             _gust,
             "hover; a force of 0.25 m g east for 0.3 s at 0.5 s",
+        ),
+        Setpoint(
+            "yaw",
+            4.0,
+            _still,
+            _no_gust,
+            "hover; a 90 deg yaw step to the right (nose east) at 0.5 s, 4 s",
+            _yaw_step,
         ),
     )
 }
@@ -325,7 +344,10 @@ def fly(
         t = k * TICK
         dp, vel, accel = sp.reference(t)
         cmd = home + dp
-        out = controller.step(x, cmd, velocity=vel, acceleration=accel, vehicle_acceleration=acc)
+        yaw = 0.0 if sp.yaw is None else sp.yaw(t)
+        out = controller.step(
+            x, cmd, yaw=yaw, velocity=vel, acceleration=accel, vehicle_acceleration=acc
+        )
         if not out.finite:
             status = "nonfinite_output"
             reason = f"{controller.name}'s control_t is not finite at t = {t:.3f} s"

@@ -4,8 +4,11 @@ The designs (loop models, tuning, limits) are :mod:`rpfc.quadrotor.cf_design`'s,
 here.
 
 **Cascade**: f_u -> (Phi_c, Theta_c) and F_z by rpfc's attitude-command generator
-(:func:`rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76, 82-85; yaw command 0) ->
-attitude law -> body moment M (FRD). Output: ``control_t`` in force/torque mode,
+(:func:`rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76, 82-85) turned into the
+commanded yaw (:func:`rpfc.quadrotor.cf_design.yaw_attitude_command_into`: the force in the
+frame of ``Psi_c``, then ``eta_c = (Phi_c, Theta_c, Psi_c)``) -> attitude law, its yaw
+error wrapped to (-pi, pi] (:func:`~rpfc.quadrotor.cf_design.wrap_yaw_command`) -> body
+moment M (FRD). Output: ``control_t`` in force/torque mode,
 ``thrustSi = F_z`` and the torque in FLU ``(M_x, -M_y, -M_z)``, then the firmware's
 power distribution, as for the firmware's own Lee and Brescianini controllers.
 
@@ -17,6 +20,7 @@ its first run.
 
 from __future__ import annotations
 
+import math
 from types import ModuleType
 
 import numpy as np
@@ -31,7 +35,6 @@ from rpfc.control.kernel import (
 )
 from rpfc.crazyflie.adapters import DEFAULT_BATTERY_VOLTAGE, FirmwareController, FirmwareOutput
 from rpfc.errors import ControllerStateError, ScenarioError
-from rpfc.quadrotor.cascade import attitude_command_into
 from rpfc.quadrotor.cf_design import (
     ATTITUDE_RATE,
     POSITION_RATE,
@@ -41,6 +44,8 @@ from rpfc.quadrotor.cf_design import (
     LoopTuning,
     crazyflie_design,
     loop_designs,
+    wrap_yaw_command,
+    yaw_attitude_command_into,
 )
 from rpfc.quadrotor.cf_plant import crazyflie_parameters, xframe_mixer_into
 from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
@@ -64,6 +69,15 @@ FloatArray = NDArray[np.float64]
 
 #: Hz: the stabilizer's rate (``RATE_MAIN_LOOP``).
 MAIN_RATE = 1000
+
+
+def _check_yaw(yaw: float) -> None:
+    try:
+        ok = math.isfinite(yaw)
+    except TypeError:
+        ok = False
+    if not ok:
+        raise ScenarioError(f"yaw command must be a finite angle in rad, got {yaw!r}")
 
 
 class _Loop:
@@ -130,8 +144,11 @@ class RpfcController(FirmwareController):
         self._trans = _Loop(self.design.translational)
         self._rot = _Loop(self.design.rotational)
         self._xt, self._xr = np.zeros(6), np.zeros(6)
-        self._eta_c = np.zeros(6)  # [eta_c; 0]: the rotational law's command
+        self._eta_c = np.zeros(6)  # [eta_c; 0]: the attitude command
+        self._rc = np.zeros(6)  # the rotational law's command: eta_c, its yaw wrapped
+        self._f_rot = np.zeros(3)
         self._yc = np.zeros(3)
+        self._psi_c = 0.0
         self._fz = self.design.mass * self.design.gravity
         c = self._control
         c.controlMode = self.cf.controlModeForceTorque
@@ -148,13 +165,13 @@ class RpfcController(FirmwareController):
     ) -> FirmwareOutput:
         """One stabilizer tick (the signature of
         :meth:`~rpfc.crazyflie.adapters.FirmwareController.step`; the feedforward and the
-        accelerometer are not used by this cascade, the yaw command must be 0)."""
+        accelerometer are not used by this cascade; the yaw command ``yaw`` (rad) is read
+        with the position command, on the position ticks)."""
         if self._tick == 0:
             raise ControllerStateError(
                 f"{type(self).__name__}.step called before reset(); call reset() first"
             )
-        if yaw != 0.0:
-            raise ScenarioError(f"rpfc's Crazyflie cascade flies yaw 0 only, got yaw {yaw!r}")
+        _check_yaw(yaw)
         s = np.asarray(x, dtype=float)
         tick = self._tick
         self._tick += 1
@@ -162,9 +179,15 @@ class RpfcController(FirmwareController):
             controller_states_into(s, self._xt, self._xr)
             if tick % (MAIN_RATE // POSITION_RATE) == 0:
                 self._yc[:] = np.asarray(position_command, dtype=float)
+                self._psi_c = float(yaw)
                 f_u = self._trans.step(self._xt, self._yc)
-                self._fz = attitude_command_into(f_u, self._p, self._eta_c)
-            moment = self._rot.step(self._xr, self._eta_c[0:3])
+                self._fz = yaw_attitude_command_into(
+                    f_u, self._psi_c, self._p, self._f_rot, self._eta_c
+                )
+            rc = self._rc
+            rc[0:3] = self._eta_c[0:3]
+            rc[2] = wrap_yaw_command(rc[2], self._xr[2])
+            moment = self._rot.step(self._xr, rc[0:3])
             c = self._control
             c.controlMode = self.cf.controlModeForceTorque
             c.thrustSi = self._fz
@@ -210,6 +233,7 @@ class MixerController:
         self._rot = _Loop(self.design.rotational)
         self._xt, self._xr = np.zeros(6), np.zeros(6)
         self._eta_c = np.zeros(6)
+        self._f_rot = np.zeros(3)
         self._omega = np.zeros(4)
         self._ready = True
 
@@ -223,14 +247,15 @@ class MixerController:
         acceleration: ArrayLike | None = None,
         vehicle_acceleration: ArrayLike | None = None,
     ) -> FirmwareOutput:
-        """One call of both loops and the mixer (the feedforward is not used; yaw 0)."""
+        """One call of both loops and the mixer (the feedforward is not used; ``yaw`` the
+        yaw command, rad)."""
         if not self._ready:
             raise ControllerStateError("MixerController.step called before reset()")
-        if yaw != 0.0:
-            raise ScenarioError(f"rpfc's Crazyflie cascade flies yaw 0 only, got yaw {yaw!r}")
+        _check_yaw(yaw)
         controller_states_into(np.asarray(x, dtype=float), self._xt, self._xr)
         f_u = self._trans.step(self._xt, np.asarray(position_command, dtype=float))
-        fz = attitude_command_into(f_u, self._p, self._eta_c)
+        fz = yaw_attitude_command_into(f_u, float(yaw), self._p, self._f_rot, self._eta_c)
+        self._eta_c[2] = wrap_yaw_command(self._eta_c[2], self._xr[2])
         moment = self._rot.step(self._xr, self._eta_c[0:3])
         clipped = xframe_mixer_into(fz, moment, self._mix, self._omega)
         o = self._omega

@@ -24,6 +24,10 @@ for RPFC: z is told the input really applied): horizontal force ``|f_x|, |f_y| <
 tenth of ``4 thrust_max THRUST2TORQUE`` (yaw has the least authority and the firmware's
 power distribution does not prioritise it).
 
+**Yaw**: :func:`yaw_attitude_command_into` generalises the paper's attitude-command
+generator (which fixes ``Psi_c = 0``) to a yaw command, and :func:`wrap_yaw_command` keeps
+the attitude law's yaw error in (-pi, pi].
+
 The cascade that flies these designs behind the firmware's interface is
 :class:`rpfc.crazyflie.library.RpfcController`; :func:`rpfc.simulate` flies them on a
 ``[vehicle] preset`` scenario (:mod:`rpfc.sim.xframe`).
@@ -31,6 +35,7 @@ The cascade that flies these designs behind the firmware's interface is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +46,7 @@ from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import design_rpfc
 from rpfc.errors import ScenarioError
 from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
+from rpfc.quadrotor.cascade import attitude_command_into
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 
@@ -54,6 +60,8 @@ __all__ = [
     "LoopTuning",
     "crazyflie_design",
     "loop_designs",
+    "wrap_yaw_command",
+    "yaw_attitude_command_into",
 ]
 
 #: Hz: the firmware's position and attitude rates (``RATE_100_HZ``, ``RATE_500_HZ``).
@@ -220,3 +228,68 @@ def crazyflie_design(
         vehicle.mass,
         vehicle.gravity,
     )
+
+
+def yaw_attitude_command_into(
+    f_u: Any, psi_c: float, p: Any, f_rot: Any, eta_c: Any
+) -> float:
+    """Write ``eta_c = (Phi_c, Theta_c, Psi_c)`` for a yaw command; return the thrust F_z.
+
+    The paper's generator (:func:`~rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76,
+    82-85) assumes ``Psi_c = 0``. For a yaw command the desired force is turned into the
+    commanded-yaw frame, ``f' = Rz(Psi_c)^T f``, the paper's generator gives ``(Phi_c,
+    Theta_c)`` and F_z from ``f'``, and ``Psi_c`` is the command: then ``-F_z R(eta_c) e3 =
+    Rz(Psi_c) (-F_z R(Phi_c, Theta_c, 0) e3) = Rz(Psi_c) f' = f``. ``Rz`` leaves the vertical
+    force, hence ``M g`` of eq. 76, unchanged, so ``f_u`` is turned. With ``Psi_c = 0`` it is
+    the paper's generator itself (bit for bit). Numba-ready (no allocation).
+
+    Parameters
+    ----------
+    f_u : ndarray, shape (3,)
+        The translational law's output, N (NED).
+    psi_c : float
+        Yaw command, rad (NED, nose right positive).
+    p : ndarray
+        Packed vehicle parameters (``P_M``, ``P_G`` used).
+    f_rot : ndarray, shape (3,)
+        Work array: ``Rz(Psi_c)^T f_u`` on return (unused when ``psi_c == 0``).
+    eta_c : ndarray, shape (>= 3,)
+        Written: the attitude command, rad.
+
+    Returns
+    -------
+    float
+        F_z, N.
+    """
+    if psi_c == 0.0:
+        return attitude_command_into(f_u, p, eta_c)  # (85): the paper's case
+    c = math.cos(psi_c)
+    s = math.sin(psi_c)
+    f_rot[0] = c * f_u[0] + s * f_u[1]  # Rz(Psi_c)^T f_u
+    f_rot[1] = c * f_u[1] - s * f_u[0]
+    f_rot[2] = f_u[2]
+    fz = attitude_command_into(f_rot, p, eta_c)
+    eta_c[2] = psi_c
+    return fz
+
+
+def wrap_yaw_command(psi_c: float, psi: float) -> float:
+    """The yaw command ``psi_c + 2 pi k`` nearest the yaw ``psi``: its error in (-pi, pi].
+
+    The attitude law is linear in Psi; this makes it turn the short way. ``psi_c`` itself
+    when the error ``psi_c - psi`` is already in (-pi, pi] (so yaw 0 near level is unchanged).
+
+    Parameters
+    ----------
+    psi_c, psi : float
+        Yaw command and measured yaw, rad.
+
+    Returns
+    -------
+    float
+        rad.
+    """
+    e = psi_c - psi
+    if -math.pi < e <= math.pi:
+        return psi_c
+    return psi_c - 2.0 * math.pi * math.ceil((e - math.pi) / (2.0 * math.pi))
