@@ -1,7 +1,8 @@
 """RPFC, PFC and the firmware's controllers side by side on one Crazyflie.
 
 :func:`compare_crazyflie` flies each controller (:data:`CONTROLLERS`) through each
-standard flight (:data:`rpfc.crazyflie.flight.SETPOINTS`) on the preset, then a Monte
+standard flight of :data:`COMPARE_SETPOINTS` (by default; any of
+:data:`rpfc.crazyflie.flight.SETPOINTS`) on the preset, then a Monte
 Carlo of ``n`` perturbed vehicles per controller: mass and each principal inertia drawn
 uniformly within +-20 % (seeded; the same draws for every controller), each flying the
 0.5 m step (:data:`MONTE_CARLO_SETPOINT`); a flight whose status is not ``"ok"`` counts as
@@ -29,6 +30,7 @@ from rpfc.io import atomic_write_text
 from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle, vehicle
 
 __all__ = [
+    "COMPARE_SETPOINTS",
     "CONTROLLERS",
     "MONTE_CARLO_SETPOINT",
     "PERTURBATION",
@@ -40,6 +42,8 @@ __all__ = [
 
 #: Every controller name ``rpfc compare --vehicle`` knows.
 CONTROLLERS = ("rpfc", "pfc", *ADAPTERS)
+#: The flights of the comparison table by default (the yaw flight is asked by name).
+COMPARE_SETPOINTS = ("hover", "step", "figure8", "gust")
 #: The flight of the Monte Carlo.
 MONTE_CARLO_SETPOINT = "step"
 #: The Monte Carlo's relative half-width on the mass and each inertia.
@@ -177,7 +181,7 @@ def compare_crazyflie(
     controllers: Sequence[str] = CONTROLLERS,
     firmware: str | os.PathLike[str] | None = None,
     *,
-    setpoints: Sequence[str] = tuple(SETPOINTS),
+    setpoints: Sequence[str] = COMPARE_SETPOINTS,
     monte_carlo: int = 0,
     seed: int = 0,
     cache_dir: str | os.PathLike[str] | None = None,

@@ -22,6 +22,11 @@ firmware's legacy attitude is ``(Phi, Theta, -Psi)`` in degrees. The quaternion 
 is rpfc's ``(w, x, y, z)`` with ``y`` and ``z`` negated. The firmware's controllers only need
 a right-handed z-up frame: the choice of north for x keeps rpfc's yaw 0 as the firmware's.
 
+**Yaw setpoint**: ``setpoint_t.attitude.yaw`` in degrees about z up (counter-clockwise seen
+from above), read when ``setpoint_t.mode.yaw`` is ``modeAbs``: ``yaw_fw = -degrees(Psi_c)``
+(:func:`firmware_setpoint`), ``Psi_c = -radians(yaw_fw)`` (:func:`yaw_from_setpoint`; the
+exported app's C does the same once per position update).
+
 **Output side**: a controller's ``control_t`` becomes per-motor thrust *ratios* (of
 ``THRUST_MAX``, 0..65535) in the firmware's ``powerDistribution``; the firmware's motor
 driver turns a ratio into a PWM ratio that gives that thrust at the present battery voltage
@@ -53,6 +58,7 @@ __all__ = [
     "firmware_setpoint",
     "firmware_state",
     "rotor_command",
+    "yaw_from_setpoint",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -272,3 +278,22 @@ def rotor_command(pwm: float, vehicle: CrazyflieVehicle, battery_voltage: float)
     """
     thrust = vehicle.motor_thrust(pwm, battery_voltage)
     return vehicle.speed_for_thrust(thrust) if thrust > 0.0 else 0.0
+
+
+def yaw_from_setpoint(yaw: float) -> float:
+    """rpfc's yaw command ``Psi_c`` (rad, NED, nose right positive) of the firmware's
+    ``setpoint_t.attitude.yaw`` (degrees, z up): the inverse of :func:`firmware_setpoint`'s.
+
+    Examples
+    --------
+    >>> yaw_from_setpoint(-90.0) == math.pi / 2
+    True
+
+    Raises
+    ------
+    ScenarioError
+        A yaw that is not a finite number.
+    """
+    if not math.isfinite(yaw):
+        raise ScenarioError(f"setpoint yaw must be a finite angle in degrees, got {yaw!r}")
+    return -math.radians(yaw)
