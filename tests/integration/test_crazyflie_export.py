@@ -15,6 +15,7 @@ CI=true.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -33,7 +34,7 @@ pytestmark = pytest.mark.integration
 ARM_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2",
              "-Wall", "-Wextra", "-Wdouble-promotion", "-Werror")  # fmt: skip
 #: What the app may leave to the C library: newlib's single-precision maths, memcpy/memset.
-ALLOWED = {"asinf", "atan2f", "atanf", "cosf", "sinf", "sqrtf", "tanf", "copysignf",
+ALLOWED = {"asinf", "atan2f", "atanf", "ceilf", "cosf", "sinf", "sqrtf", "tanf", "copysignf",
            "memcpy", "memset"}  # fmt: skip
 
 
@@ -93,12 +94,13 @@ app = export_crazyflie_app(v, work + "/app", kind=kind)
 cf = load_extension(firmware, work + "/cache", defconfig=v.firmware_defconfig,
                     options=v.firmware_options, app=app.sources)
 out = {}
-for s in ("step", "gust", "figure8"):
+for s in ("step", "gust", "figure8", "yaw"):
     a = fly(OutOfTreeController(cf, v), v, s, record=True)
     b = fly(RpfcController(cf, v, kind), v, s, record=True)
     d = np.abs(a.states - b.states).max(axis=0)
     out[s] = {"status": [a.status, b.status], "ise": [a.ise, b.ise],
-              "pos": float(d[0:3].max()), "angle": float(d[6:9].max())}
+              "pos": float(d[0:3].max()), "angle": float(d[6:9].max()),
+              "yaw_end": [float(a.states[-1, 8]), float(b.states[-1, 8])]}
 # the fail-safe: a state with a NaN is refused; the last command is held, then hover
 cf.controllerOutOfTreeInit()
 ctl, sp, se, st = cf.control_t(), cf.setpoint_t(), cf.sensorData_t(), cf.state_t()
@@ -115,6 +117,20 @@ for tick in range(41, 41 + 2 * 260):
     held.append(ctl.thrustSi)
 out["failsafe"] = {"valid": valid, "first": held[1], "last": held[-1],
                    "switch": next(i for i, t in enumerate(held) if t != held[1]) // 2}
+# the yaw error the short way across +-180 deg: yawed 170 deg right, asked -170 deg
+from rpfc.crazyflie.conventions import firmware_setpoint, firmware_state
+from rpfc.crazyflie.dynamics import crazyflie_hover_state
+x = crazyflie_hover_state(v, np.array([0.0, 0.0, -1.0]))
+x[8] = math.radians(170.0)
+fs, fsp = firmware_state(x), firmware_setpoint([0.0, 0.0, -1.0], yaw=math.radians(-170.0))
+cf.controllerOutOfTreeInit()
+st.position.x, st.position.y, st.position.z = fs.position
+st.attitudeQuaternion.x, st.attitudeQuaternion.y, st.attitudeQuaternion.z, \
+    st.attitudeQuaternion.w = fs.quaternion
+sp.position.x, sp.position.y, sp.position.z = fsp.position
+sp.attitude.yaw, sp.mode.yaw = fsp.yaw, cf.modeAbs
+cf.controllerOutOfTree(ctl, sp, se, st, 10)
+out["wrap"] = {"torque_z": ctl.torqueZ}
 print(json.dumps(out))
 """
 
@@ -128,14 +144,22 @@ def test_sil_app_flies_as_rpfc_own_flight(tmp_path, kind):
     assert run.returncode == 0, run.stderr
     res = json.loads(run.stdout.splitlines()[-1])
     v = vehicle("cf21B_500")
-    for s in ("step", "gust", "figure8"):
+    for s in ("step", "gust", "figure8", "yaw"):
         r = res[s]
         assert r["status"] == ["ok", "ok"]
         # float32 app vs float64 Python: the state differs by the rounding of the float
         # law, amplified by one count of the integer PWM now and then
         assert r["pos"] < 1e-5, (s, r)
         assert r["angle"] < 1e-4, (s, r)
-        assert r["ise"][0] == pytest.approx(r["ise"][1], rel=1e-5)
+        if s != "yaw":
+            assert r["ise"][0] == pytest.approx(r["ise"][1], rel=1e-5)
+    # The yaw flight holds the hover point to 2 mm: its ISE (3.5e-6 m^2 s) is the square of
+    # errors of 1e-3 m, so a relative check on it magnifies the position difference (held
+    # to the same 1e-5 m above) by 1e3; the positions and angles are its check.
+    # The app read the firmware's yaw setpoint (-90 deg, z up) as rpfc's Psi_c = pi / 2
+    assert res["yaw"]["yaw_end"][0] == pytest.approx(math.pi / 2, abs=math.radians(1.0))
+    # +20 deg the short way (Psi up, nose right): a positive rpfc M_z, torqueZ (FLU) < 0
+    assert res["wrap"]["torque_z"] < 0.0
     fs = res["failsafe"]
     assert fs["first"] == fs["valid"][0]  # the last valid thrust is held ...
     hover = float(np.float32(v.mass) * np.float32(v.gravity))  # M g in float

@@ -127,3 +127,18 @@ def test_the_yaw_flight_is_a_quarter_turn_at_its_time():
     assert sp.yaw(YAW_STEP_TIME - 1e-9) == 0.0
     assert sp.yaw(YAW_STEP_TIME) == YAW_STEP == 0.5 * math.pi
     assert all(np.array_equal(a, np.zeros(3)) for a in sp.reference(2.0))  # the hover point
+
+
+@pytest.mark.parametrize(("psi", "psi_c", "sign"), [(170.0, -170.0, 1.0), (-170.0, 170.0, -1.0)])
+def test_the_cascade_turns_the_short_way_across_180_degrees(psi, psi_c, sign):
+    """Yawed 170 deg right and asked -170 deg: the 20 deg to the right, not 340 to the left
+    (a positive rpfc yaw moment is a negative FLU torque z)."""
+    from rpfc.crazyflie.dynamics import crazyflie_hover_state
+
+    v = vehicle("cf21B_500")
+    c = MixerController(v, "rpfc")
+    c.reset()
+    x = crazyflie_hover_state(v, np.array([0.0, 0.0, -1.0]))
+    x[8] = math.radians(psi)
+    out = c.step(x, [0.0, 0.0, -1.0], yaw=math.radians(psi_c))
+    assert sign * out.moments[2] < 0.0

@@ -118,6 +118,8 @@ def export_crazyflie_app(
         "mass": lit(veh.mass, "vehicle.mass"),
         "gravity": lit(veh.gravity, "vehicle.gravity"),
         "deg_to_rad": lit(math.pi / 180.0, "pi / 180"),
+        "pi": lit(math.pi, "pi"),
+        "two_pi": lit(2.0 * math.pi, "2 pi"),
         "position_rate": POSITION_RATE,
         "attitude_rate": ATTITUDE_RATE,
         "hold_updates": max(1, round(HOLD_TIME * ATTITUDE_RATE)),
