@@ -45,8 +45,8 @@ from rpfc.control.law import LoopLaw
 from rpfc.control.pfc import design_pfc
 from rpfc.control.rpfc import design_rpfc
 from rpfc.errors import ScenarioError
-from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.quadrotor.cascade import attitude_command_into
+from rpfc.quadrotor.cf_vehicles import CrazyflieVehicle
 from rpfc.quadrotor.models import rotational_model, translational_model
 from rpfc.quadrotor.params import QuadrotorParams
 
@@ -230,9 +230,7 @@ def crazyflie_design(
     )
 
 
-def yaw_attitude_command_into(
-    f_u: Any, psi_c: float, p: Any, f_rot: Any, eta_c: Any
-) -> float:
+def yaw_attitude_command_into(f_u: Any, psi_c: float, p: Any, f_rot: Any, eta_c: Any) -> float:
     """Write ``eta_c = (Phi_c, Theta_c, Psi_c)`` for a yaw command; return the thrust F_z.
 
     The paper's generator (:func:`~rpfc.quadrotor.cascade.attitude_command_into`, eqs. 76,
