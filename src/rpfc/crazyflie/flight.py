@@ -3,7 +3,8 @@
 The loop, once per stabilizer tick (:data:`~rpfc.crazyflie.adapters.TICK`):
 
 1. the setpoint of the tick (:data:`SETPOINTS`: position, velocity and acceleration
-   feedforward, NED) and the disturbance force of the tick (the gust);
+   feedforward, NED, and the yaw command ``Psi_c``, rad) and the disturbance force of the
+   tick (the gust);
 2. ``controller.step(x, ...)``: a firmware controller (its own loop rates from the tick
    count it gets as ``stabilizerStep``) or rpfc's (:mod:`rpfc.crazyflie.library`), whose
    ``control_t`` goes through the firmware's power distribution, the battery compensation
