@@ -44,7 +44,7 @@ from rpfc.sim.sample import (
 )
 from rpfc.sim.sample import controls as _controls
 from rpfc.sim.sample import controls_free as _controls_free
-from rpfc.sim.sample_xframe import XFRAME_LANES, XFRAME_PARTS
+from rpfc.sim.sample_xframe import XFRAME_LANES, XFRAME_PARTS, XFRAME_PLAIN_LANES
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
@@ -128,7 +128,10 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
 
 
 def work_arrays(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
-    """:func:`_work_py` as plain Python (the Python engine's block)."""
+    """:func:`_work_py` as plain Python (the Python engine's block); a block of Crazyflie
+    runs with the Crazyflie's lanes (:data:`~rpfc.sim.sample_xframe.XFRAME_PLAIN_LANES`)."""
+    if ins.plant[lo] == PLANT_XFRAME:
+        return with_globals(_work_py, XFRAME_PLAIN_LANES)(lo, hi, ins)
     return _work_py(lo, hi, ins)
 
 

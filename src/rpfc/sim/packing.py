@@ -22,7 +22,7 @@ from rpfc.sim.designs import flight_packs
 from rpfc.sim.disturbances import DISTURBANCE_PARAMETERS
 from rpfc.sim.layout import METRICS_WIDTH, OPTION_NAMES, RECORD_WIDTH
 from rpfc.sim.signals import measurement_noise, plant_options
-from rpfc.sim.xframe import XFRAME_ROW, refuse_python_engine, xframe_rows
+from rpfc.sim.xframe import XFRAME_ROW, xframe_rows
 
 __all__ = [
     "INTEGRATOR_CODES",
@@ -220,8 +220,6 @@ def _pack_row(
     ``groups`` (packs -> rows) and written by :func:`_fill_packs`, once per distinct
     design."""
     cmd = dist = None
-    if not controls:  # the Python engine's
-        refuse_python_engine(sc)
     if controls:
         packs = _remembered(
             (sc.controller, sc.vehicle, sc.simulation, sc.limits, sc.actuators),

@@ -36,8 +36,10 @@ from rpfc.sim.layout import (
 )
 from rpfc.sim.lockstep import python_block
 from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, FlightMetrics
-from rpfc.sim.packing import FlightExtras, no_extras, pack_runs, run_outputs
+from rpfc.sim.packing import PLANT_XFRAME, FlightExtras, no_extras, pack_runs, run_outputs
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
+from rpfc.sim.sample_xframe import XFRAME_PLAIN
+from rpfc.sim.sample_xframe import plain_parts as xframe_parts
 from rpfc.sim.scenario import Scenario, load_scenario
 from rpfc.sim.signals import measurement_noise, signals_of
 
@@ -129,7 +131,9 @@ class _PythonFlight:
     and saturation, the integrator stages, the checks; :mod:`rpfc.sim.harness`); its
     controls are the cascade of loop-law objects
     (:func:`~rpfc.quadrotor.cascade.flight_control_step`: any controller kind), whose
-    outputs it writes into the flight's work row.
+    outputs it writes into the flight's work row. A Crazyflie's (``vehicle.preset``):
+    the parts of :mod:`rpfc.sim.sample_xframe` un-jitted, and its controls' thrust and
+    moment through the "x" frame's mixer in place of the cascade's rotor command.
     """
 
     def __init__(self, scenario: Scenario, lim: LimitsSpec, time_steps: bool) -> None:
@@ -138,6 +142,11 @@ class _PythonFlight:
         self.noise = measurement_noise(scenario)
         self.design = scenario.flight_controller()
         self.inputs, _ = pack_runs([scenario], lim, strict=True, controls=False)
+        # a Crazyflie (vehicle.preset): its plant and the "x" frame's mixer on the vehicle
+        # the controller knows, the parts of rpfc.sim.sample_xframe un-jitted
+        xframe = self.inputs.plant[0] == PLANT_XFRAME
+        self.parts = xframe_parts() if xframe else sample.plain_parts()
+        self.mixer = XFRAME_PLAIN["_mixer"] if xframe else None
         K = self.t.size
         self.times = np.empty(K) if time_steps else None
         self.loops = tuple(
@@ -148,7 +157,7 @@ class _PythonFlight:
         self.state: FlightControllerState  # set by _start, at the first sample
 
     def _start(self, lo: int, N: int, ins: Any, outs: Any, ext: Any, work: Any, *rest: Any) -> int:
-        kmax = sample.plain_parts()["start"](lo, N, ins, outs, ext, work, *rest)
+        kmax = self.parts["start"](lo, N, ins, outs, ext, work, *rest)
         x = work[0, _X : _X + STATE_SIZE]
         x_meas = x if self.noise is None else x + self.noise[0]
         self.state = flight_control_initial_state(self.design, x_meas)
@@ -167,8 +176,11 @@ class _PythonFlight:
         v[_YC : _YC + 3] = self.zeta_c[k]
         v[_DK : _DK + self.D.shape[1]] = self.D[k]
         v[_ETA : _ETA + 3] = out.attitude_command
-        v[_OC : _OC + 4] = out.rotor_command
-        outs.clipped[0] += out.clipped
+        if self.mixer is None:  # the cascade's mixer (the paper's "+" frame)
+            v[_OC : _OC + 4] = out.rotor_command
+            outs.clipped[0] += out.clipped
+        else:  # the same thrust and moment through the run's own mixer
+            outs.clipped[0] += self.mixer(out.thrust, out.moment, ins, 0, v[_OC : _OC + 4])
         for name, b, u in ((LOOP_NAMES[0], _LT, out.force), (LOOP_NAMES[1], _LR, out.moment)):
             v[b + _U : b + _U + 3] = u
             if name in self.loops:
@@ -176,12 +188,20 @@ class _PythonFlight:
                 v[b + _U0 : b + _U0 + 3], v[b + _U1 : b + _U1 + 3] = st.u0, st.u1
                 v[b + _SIG : b + _SIG + 3] = st.sigma
 
-    @staticmethod
     def _plant(
-        lo: int, N: int, k: int, ins: Any, outs: Any, ext: Any, work: Any, alive: Any, *rest: Any
+        self,
+        lo: int,
+        N: int,
+        k: int,
+        ins: Any,
+        outs: Any,
+        ext: Any,
+        work: Any,
+        alive: Any,
+        *rest: Any,
     ) -> int:
         try:
-            return int(sample.plain_parts()["plant"](lo, N, k, ins, outs, ext, work, alive, *rest))
+            return int(self.parts["plant"](lo, N, k, ins, outs, ext, work, alive, *rest))
         except (ValueError, OverflowError, ZeroDivisionError):  # math.cos(inf) and kin
             outs.status[0], outs.step[0], alive[0] = FlightStatus.NON_FINITE.code, k + 1, False
             return 1
@@ -191,7 +211,12 @@ class _PythonFlight:
         K, ins = self.t.size, self.inputs
         extras = FlightExtras(np.zeros(K * RECORD_WIDTH), *no_extras()[1:])
         outs = run_outputs(1)
-        block = python_block(start=self._start, _controls=self._controls, plant=self._plant)
+        block = python_block(
+            start=self._start,
+            _controls=self._controls,
+            plant=self._plant,
+            finish=self.parts["finish"],
+        )
         start = time.perf_counter()
         block(0, 1, ins, outs, extras, *lockstep.work_arrays(0, 1, ins))
         elapsed = time.perf_counter() - start

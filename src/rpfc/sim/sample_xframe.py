@@ -14,7 +14,9 @@ these compile-time constants in place of the paper's:
   :func:`~rpfc.quadrotor.cf_plant.crazyflie_parameters`.
 
 ``RunInputs.xf`` holds, per run, the plant's parameter vector then the controller's
-(each :data:`~rpfc.quadrotor.cf_plant.PARAMETER_SIZE` long). IEEE maths only.
+(each :data:`~rpfc.quadrotor.cf_plant.PARAMETER_SIZE` long). IEEE maths only. The
+Python engine runs the same parts with the same constants un-jitted
+(:func:`plain_parts`, :data:`XFRAME_PLAIN_LANES`).
 """
 
 from __future__ import annotations
@@ -24,12 +26,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import jitable, jitted, njit
+from collections.abc import Callable
+
+from rpfc._jit import jitable, jitted, njit, with_globals
 from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_lanes, xframe_mixer_into
 from rpfc.sim.packing import RunInputs
+from rpfc.sim import sample
 from rpfc.sim.sample import _controls_py, _plant_py
 
-__all__ = ["XFRAME_LANES", "XFRAME_PARTS"]
+__all__ = ["XFRAME_LANES", "XFRAME_PARTS", "XFRAME_PLAIN", "XFRAME_PLAIN_LANES", "plain_parts"]
 
 FloatArray = NDArray[np.float64]
 
@@ -52,9 +57,22 @@ def _xframe_mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatAr
     return xframe_mixer_into(Fz, ur, ins.xf[r, PARAMETER_SIZE:], oc)
 
 
+#: The constants of the Crazyflie's variant of the parts (module docstring) as plain
+#: Python, by name: compiled in :data:`XFRAME_PARTS`, run as they are by the Python engine.
+XFRAME_PLAIN: dict[str, Callable[..., Any]] = {
+    "_mixer": _xframe_mixer,
+    "step_lanes": crazyflie_lanes,
+}
+#: The lanes' parameters of the Crazyflie's variant as plain Python (the block's work).
+XFRAME_PLAIN_LANES: dict[str, Any] = {
+    "LANE_SIZE": PARAMETER_SIZE,
+    "lane_rows_into": _xframe_lane_rows_into,
+}
+
+
 def _xframe_constants(limits: bool) -> dict[str, Any]:
     """The constants of the Crazyflie's variant of the controls (``limits``) or plant."""
-    c: dict[str, Any] = {"_mixer": jitted(_xframe_mixer), "step_lanes": jitted(crazyflie_lanes)}
+    c: dict[str, Any] = {name: jitted(fn) for name, fn in XFRAME_PLAIN.items()}
     if not limits:
         c["_LIMITS"] = False
     return c
@@ -77,4 +95,10 @@ XFRAME_PARTS = {
     ),
 }
 #: The lanes' parameters of the Crazyflie's variant (constants of the block's work).
-XFRAME_LANES = {"LANE_SIZE": PARAMETER_SIZE, "lane_rows_into": jitted(_xframe_lane_rows_into)}
+XFRAME_LANES = {**XFRAME_PLAIN_LANES, "lane_rows_into": jitted(_xframe_lane_rows_into)}
+
+
+def plain_parts() -> dict[str, Callable[..., Any]]:
+    """The Crazyflie's parts as plain Python (:func:`rpfc.sim.sample.plain_parts` with the
+    constants of :data:`XFRAME_PLAIN`), under the names the block schedule calls them."""
+    return {name: with_globals(fn, XFRAME_PLAIN) for name, fn in sample.plain_parts().items()}

@@ -11,8 +11,10 @@ preset (:func:`~rpfc.quadrotor.cf_design.crazyflie_design`, both loops at the sc
   ``[controller.translational]`` / ``[controller.rotational]`` (the design is the
   library's, derived from the preset);
 - ``limits.max_tilt`` (the cascade limits and the priority mixer are the "+" frame's;
-  the library's design bounds the horizontal force instead);
-- ``simulation.engine = "python"`` (the readable engine flies the paper's plant only).
+  the library's design bounds the horizontal force instead).
+
+Every engine flies it, the Python engine included (the sample's parts un-jitted with the
+Crazyflie's constants, :func:`rpfc.sim.sample_xframe.plain_parts`).
 
 ``[mismatch]`` scales the flown plant (:func:`~rpfc.quadrotor.cf_vehicles.scaled_vehicle`),
 the controller keeps the preset. The functions take a validated
@@ -42,7 +44,6 @@ __all__ = [
     "check_scenario",
     "clear_designs",
     "plant_crazyflie",
-    "refuse_python_engine",
     "xframe_flight_controller",
     "xframe_packs",
     "xframe_rows",
@@ -86,18 +87,13 @@ def check_scenario(scenario: Any) -> None:
             f"limits.max_tilt: not flown with a Crazyflie preset ({name!r}): the cascade "
             "limits are the '+' frame's; the library's design bounds the horizontal force"
         )
-    if scenario.simulation.engine == "python":
-        raise ScenarioError(
-            f"simulation.engine 'python': the Python engine flies the paper's plant only; "
-            f"a Crazyflie preset ({name!r}) flies on 'auto' or 'compiled'"
-        )
 
 
 def xframe_flight_controller(scenario: Any) -> FlightControllerDesign:
     """Both loops of the library's design for the scenario's preset (at its ``dt``), as
     :meth:`~rpfc.sim.specs.Scenario.flight_controller` gives them (for the design's
-    report; the "+" frame's mixer of that object is not what flies: the compiled engines
-    fly the "x" frame's, :mod:`rpfc.sim.sample_xframe`)."""
+    report; the "+" frame's mixer of that object is not what flies: every engine flies
+    the "x" frame's, :mod:`rpfc.sim.sample_xframe`)."""
     dt = scenario.simulation.dt
     t, r = loop_designs(
         VEHICLES[str(scenario.vehicle.preset)], scenario.controller.kind, periods=(dt, dt)
@@ -105,21 +101,6 @@ def xframe_flight_controller(scenario: Any) -> FlightControllerDesign:
     return FlightControllerDesign(
         translational=t, rotational=r, params=scenario.vehicle, limits=None
     )
-
-
-def refuse_python_engine(scenario: Any) -> None:
-    """Raise for a Crazyflie scenario: the Python engine flies the paper's plant only.
-
-    Raises
-    ------
-    ScenarioError
-        Naming ``vehicle.preset``.
-    """
-    if scenario.vehicle.preset is not None:
-        raise ScenarioError(
-            f"vehicle.preset {scenario.vehicle.preset!r}: the Python engine flies the "
-            "paper's plant only; a Crazyflie flies on the compiled engines (numba)"
-        )
 
 
 def plant_crazyflie(scenario: Any) -> CrazyflieVehicle:
