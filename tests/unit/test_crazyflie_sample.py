@@ -1,7 +1,9 @@
 """A Crazyflie preset in the scenario and in the flight engines' sample: the declaration
 (typed errors naming the key), the packed inputs, the "x"-frame mixer against the plant's
 own moment equations, and the Crazyflie's integrator stages against the package's RK4 and
-Euler steps (compiled flights: tests/integration/test_crazyflie_sample_flight.py)."""
+Euler steps, a short flight of the Python engine (compiled flights:
+tests/integration/test_crazyflie_sample_flight.py; both engines:
+tests/integration/test_crazyflie_python_engine.py)."""
 
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from rpfc.quadrotor.cf_plant import (
 from rpfc.quadrotor.cf_vehicles import RPM, VEHICLES, scaled_vehicle
 from rpfc.quadrotor.integrators import euler_step, rk4_step
 from rpfc.quadrotor.params import QuadrotorParams
+from rpfc.sim import lockstep
 from rpfc.sim.packing import PLANT_CODES, pack_runs
 
 CF = {"vehicle": {"preset": "cf21B_500"}, "simulation": {"duration": 1.0, "dt": 0.002}}
@@ -45,7 +48,6 @@ def scenario(**sections):
         ({"controller": {"kind": "mpc"}}, "controller.kind"),
         ({"controller": {"translational": {"time_constant": 0.3}}}, "controller.translational"),
         ({"limits": {"max_tilt": 30.0}}, "limits.max_tilt"),
-        ({"simulation": {"engine": "python"}}, "simulation.engine"),
     ],
 )
 def test_bad_crazyflie_scenario_names_the_key(sections, named):
@@ -151,3 +153,25 @@ def test_lanes_equal_the_package_steps(integrator):
     crazyflie_lanes(x, w, p, dt, rk4, np.zeros((4, 16, N)), np.zeros((16, N)), None, N)
     for f in range(N):
         np.testing.assert_array_equal(x[:, f], expected[f])
+
+
+def test_python_engine_flies_the_crazyflie():
+    """The Python engine flies a Crazyflie scenario: the lanes hold the flown plant's
+    parameters (the mismatch applied), the controller commands the preset's hover speed
+    through the "x" frame's mixer (four thrusts f(O_h) carry the preset's weight, a
+    closed form), and the heavier plant sinks (NED: z down)."""
+    sc = scenario(
+        simulation={"engine": "python", "duration": 0.05},
+        command={"kind": "hover"},
+        mismatch={"mass": 1.2},
+    )
+    v = VEHICLES["cf21B_500"]
+    ins, _ = pack_runs([sc], controls=False)
+    lanes = lockstep.work_arrays(0, 1, ins)[-1]
+    np.testing.assert_array_equal(lanes.p[:, 0], crazyflie_parameters(scaled_vehicle(v, mass=1.2)))
+    r = rpfc.simulate(sc)
+    assert (r.engine, r.status.value) == ("python", "ok")
+    np.testing.assert_array_equal(r.state[0], crazyflie_hover_state(scaled_vehicle(v, mass=1.2)))
+    for o in r.rotor_command[0]:
+        assert 4.0 * v.rotor_thrust(float(o)) == pytest.approx(v.mass * v.gravity, rel=1e-9)
+    assert r.state[-1, 2] > 0.0

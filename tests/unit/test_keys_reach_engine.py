@@ -103,8 +103,8 @@ LOOP_CONTEXT: dict[str, dict[str, Any]] = {
 #: Keys whose effect on the flight is tested elsewhere (a perturbation of this file's paper
 #: base cannot hold them), and where.
 ELSEWHERE: dict[str, str] = {
-    # a preset replaces the vehicle and flies on the compiled engines only; each preset's
-    # flight is checked against the Crazyflie's own loop there
+    # a preset replaces the vehicle (every key of it); each preset's flight is checked
+    # against the Crazyflie's own loop there
     "vehicle.preset": "tests/integration/test_crazyflie_sample_flight.py",
 }
 
