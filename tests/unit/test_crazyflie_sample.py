@@ -12,6 +12,7 @@ import pytest
 
 import rpfc
 from rpfc.errors import ScenarioError
+from rpfc.quadrotor.cascade import attitude_command, mixer
 from rpfc.quadrotor.cf_plant import (
     PARAMETER_SIZE,
     V_KAPPA,
@@ -175,3 +176,23 @@ def test_python_engine_flies_the_crazyflie():
     for o in r.rotor_command[0]:
         assert 4.0 * v.rotor_thrust(float(o)) == pytest.approx(v.mass * v.gravity, rel=1e-9)
     assert r.state[-1, 2] > 0.0
+
+
+def test_python_engine_mixes_with_the_x_frame():
+    """Each of the Python engine's rotor commands is the "x" frame's mixer of the sample's
+    thrust (from the recorded force, eqs. 86-89's attitude command) and moment on the
+    preset, not the paper's "+" frame's mixer of the same."""
+    sc = scenario(
+        simulation={"engine": "python", "duration": 0.05},
+        command={"kind": "step", "amplitude": [0.3, -0.2, 0.0], "start": 0.0},
+    )
+    r = rpfc.simulate(sc)
+    p, pv = crazyflie_parameters(VEHICLES["cf21B_500"]), sc.vehicle.as_vector()
+    o = np.empty(4)
+    plus = 0
+    for k in range(r.t.size):
+        Fz = attitude_command(r.force[k], pv)[1]
+        xframe_mixer_into(Fz, r.moment[k], p, o)
+        np.testing.assert_array_equal(r.rotor_command[k], o)
+        plus += not np.allclose(mixer(Fz, r.moment[k], pv)[0], o, rtol=1e-9, atol=0.0)
+    assert plus > r.t.size // 2  # the moments are large enough to tell the frames apart
