@@ -54,4 +54,7 @@ def test_python_engine_flies_the_crazyflie_as_the_compiled_engine(kind):
     hover = b.rotor_command[: int(0.4 / s.simulation.dt)]
     assert 4.0 * v.rotor_thrust(float(hover.mean())) == pytest.approx(v.mass * v.gravity, 1e-9)
     # ... and the step moves it toward the command (NED: z down)
-    assert b.state[-1, 0] > 0.25 and b.state[-1, 1] > 0.15 and b.state[-1, 2] < -0.1
+    north, east, down = b.state[-1, :3]
+    assert north > 0.25
+    assert east > 0.15
+    assert down < -0.1

@@ -21,17 +21,16 @@ Python engine runs the same parts with the same constants un-jitted
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from collections.abc import Callable
-
 from rpfc._jit import jitable, jitted, njit, with_globals
 from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_lanes, xframe_mixer_into
-from rpfc.sim.packing import RunInputs
 from rpfc.sim import sample
+from rpfc.sim.packing import RunInputs
 from rpfc.sim.sample import _controls_py, _plant_py
 
 __all__ = ["XFRAME_LANES", "XFRAME_PARTS", "XFRAME_PLAIN", "XFRAME_PLAIN_LANES", "plain_parts"]
