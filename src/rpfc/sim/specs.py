@@ -289,8 +289,8 @@ class Scenario:
         Notes
         -----
         With a Crazyflie preset, the designs are the library's for the preset
-        (:func:`rpfc.sim.xframe.xframe_flight_controller`; its mixer is the "x" frame's,
-        flown by the compiled engines only).
+        (:func:`rpfc.sim.xframe.xframe_flight_controller`; every engine flies them with
+        the "x" frame's mixer, :mod:`rpfc.sim.sample_xframe`).
         """
         from rpfc.quadrotor.cascade import FlightControllerDesign
         from rpfc.quadrotor.models import rotational_model, translational_model

@@ -1,7 +1,7 @@
 """A scenario with a Crazyflie preset (``[vehicle] preset``): what it flies and packs.
 
 A scenario whose vehicle names a preset (:data:`~rpfc.quadrotor.cf_vehicles.VEHICLES`)
-flies the Crazyflie's plant (:mod:`rpfc.quadrotor.cf_plant`) in the compiled engines'
+flies the Crazyflie's plant (:mod:`rpfc.quadrotor.cf_plant`) in every engine's
 sample (:mod:`rpfc.sim.sample_xframe`), with the library's RPFC or PFC designed for the
 preset (:func:`~rpfc.quadrotor.cf_design.crazyflie_design`, both loops at the scenario's
 ``dt``) and the "x" frame's mixer. What such a scenario may not declare (each refused by
