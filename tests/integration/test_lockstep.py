@@ -205,3 +205,19 @@ def test_vector_maths_paper_flights():
     assert out.status == ref.status == ["ok"] * 6
     np.testing.assert_allclose(out.metrics, ref.metrics, rtol=VECTOR_RTOL)
     assert not np.array_equal(out.metrics, ref.metrics)  # other functions indeed
+
+
+@pytest.mark.parametrize("limited", [False, True])
+def test_axes_kernels_equal_the_general_kernels(monkeypatch, limited):
+    """The kernels that skip the zero products of loops coupling only the same axis give
+    the rows of the general kernels bit for bit (here every run's loops are decoupled;
+    the general kernels are made to fly them)."""
+    from rpfc.sim import lockstep
+
+    scenarios = _scenarios(range(400, 424), limited=limited)
+    axes = fly_batch(scenarios, threads=1, block=8)
+    monkeypatch.setattr(lockstep, "axes_decoupled", lambda *m: np.zeros(len(scenarios), bool))
+    general = fly_batch(scenarios, threads=1, block=8)
+    np.testing.assert_array_equal(axes.metrics, general.metrics)
+    np.testing.assert_array_equal(axes.clipped, general.clipped)
+    assert axes.status == general.status and axes.status_step == general.status_step

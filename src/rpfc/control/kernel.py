@@ -44,6 +44,7 @@ __all__ = [
     "ANTI_WINDUP_CODES",
     "GainPack",
     "LimitPack",
+    "axes_decoupled",
     "gain_applied_into",
     "gain_law_into",
     "gain_law_reset",
@@ -181,13 +182,18 @@ def gain_law_into(
     u0: FloatArray,
     u1: FloatArray,
     u: FloatArray,
+    axes: bool = False,
 ) -> None:
     """One step of the law in gain form; writes u0, u1, u and updates sigma, Sx_prev, q
     and the Kahan compensation ``comp``.
 
     For PFC (``is_rpfc`` False) u1 and sigma are zero. On channels with ``hold[i]``
     nonzero (the "conditional" anti-windup, :func:`gain_limit_into`) sigma keeps its
-    value.
+    value. ``axes`` True says that every matrix couples only the same axis (entry
+    ``(i, j)`` is zero unless ``j % m == i``, :func:`axes_decoupled`; the paper's loops):
+    the products of the zero entries are then skipped, with the same result bit for bit
+    while ``x``, ``yc``, ``sigma`` and ``u0`` are finite (such a product is a signed
+    zero, and a sum that starts at +0 is never -0, so adding it changes nothing).
 
     Examples
     --------
@@ -201,16 +207,18 @@ def gain_law_into(
     """
     m, n = Kx.shape
     for i in range(m):
+        j0, dj = (i, m) if axes else (0, 1)  # the columns that may be nonzero in row i
         a = 0.0
-        for j in range(n):
+        for j in range(j0, n, dj):
             a += Kx[i, j] * x[j]
-        for j in range(m):
+        for j in range(j0, m, dj):
             a += Kc[i, j] * yc[j]
         u0[i] = a
     if is_rpfc:
         for i in range(m):
+            j0, dj = (i, m) if axes else (0, 1)
             sx = 0.0
-            for j in range(n):
+            for j in range(j0, n, dj):
                 sx += S[i, j] * x[j]
             if hold[i] == 0.0:
                 # sigma += (S x(k) - S x(k-1)) - q(k-1), compensated   (25) with (37)
@@ -220,15 +228,17 @@ def gain_law_into(
                 sigma[i] = t
             Sx_prev[i] = sx
         for i in range(m):
+            j0, dj = (i, m) if axes else (0, 1)
             a = 0.0
-            for j in range(m):
+            for j in range(j0, m, dj):
                 a += Ks[i, j] * sigma[j]
             u1[i] = a  # (48)-(49)
         for i in range(m):
+            j0, dj = (i, m) if axes else (0, 1)
             a = 0.0
-            for j in range(n):
+            for j in range(j0, n, dj):
                 a += SAmI[i, j] * x[j]
-            for j in range(m):
+            for j in range(j0, m, dj):
                 a += SB[i, j] * u0[j]
             q[i] = a  # z(k+1) - z(k), eq. (37)
     else:
@@ -237,6 +247,27 @@ def gain_law_into(
             sigma[i] = 0.0
     for i in range(m):
         u[i] = u0[i] + u1[i]
+
+
+def axes_decoupled(*matrices: FloatArray) -> NDArray[np.bool_]:
+    """Which leading-index rows of ``matrices`` (each (..., m, n), the same m) couple
+    only the same axis: every entry ``(i, j)`` with ``j % m != i`` is zero, so that
+    :func:`gain_law_into` may take ``axes=True``.
+
+    Examples
+    --------
+    >>> diag = np.zeros((2, 3, 6)); diag[:, [0, 1, 2], [0, 1, 2]] = 1.0; diag[:, 0, 3] = 2.0
+    >>> coupled = diag.copy(); coupled[1, 0, 1] = 1e-300
+    >>> axes_decoupled(diag, coupled).tolist()
+    [True, False]
+    """
+    bad = np.zeros(matrices[0].shape[0], dtype=bool)
+    for a in matrices:
+        m, n = a.shape[-2:]
+        off = (np.arange(n)[None, :] % m) != np.arange(m)[:, None]  # (m, n)
+        nonzero = a[..., off] != 0.0  # (R, ..., entries off the axes)
+        bad |= nonzero.reshape(a.shape[0], -1).any(axis=1)
+    return ~bad
 
 
 class LimitPack(NamedTuple):

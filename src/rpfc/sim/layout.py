@@ -168,7 +168,9 @@ LOOP_BLOCK: tuple[tuple[str, int], ...] = (
 #: flight's sample is one base pointer plus a constant): the state, the state the
 #: controllers measure, the plant input, each loop's block
 #: (:data:`LOOP_BLOCK`), the signals of the sample (eta_c, zeta_c, O_c, the disturbance
-#: inputs, F_z) and cos of the tilt with its least value over the flight. The integrator's
+#: inputs, F_z), cos of the tilt with its least value over the flight, and the first
+#: flight of the block with the same command (its index; the command is computed once
+#: per sample for the flights that share it). The integrator's
 #: stages are not in it: the plant runs across the flights (:class:`rpfc.sim.packing.Lanes`).
 WORK_ROW: tuple[tuple[str, int], ...] = (
     ("x", STATE_SIZE),
@@ -182,6 +184,7 @@ WORK_ROW: tuple[tuple[str, int], ...] = (
     ("Fz", 1),
     ("ctilt", 1),
     ("min_ctilt", 1),
+    ("command_from", 1),  # the flight of the block whose command this one shares
 )
 
 

@@ -22,14 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import HAVE_NUMBA, njit, with_globals
+from rpfc.control.kernel import axes_decoupled
 from rpfc.quadrotor.dynamics import INPUT_SIZE as W_TOTAL
 from rpfc.quadrotor.dynamics import LANE_PARAMETERS, lane_parameters_into
 from rpfc.sim.harness import command_queue
 from rpfc.sim.layout import OPT_DELAY_STEPS, OPT_MAX_TILT, WORK_WIDTH
 from rpfc.sim.packing import INTEGRATOR_CODES, FlightExtras, Lanes, RunInputs, RunOutputs
-from rpfc.sim.sample import VECTOR_PARTS, finish, plain_parts, plant, start
+from rpfc.sim.sample import VECTOR_PARTS, controls_variant, finish, plain_parts, plant, start
 from rpfc.sim.sample import controls as _controls
-from rpfc.sim.sample import controls_free as _controls_free
 
 __all__ = ["BLOCK", "fly_block_of_one", "fly_runs", "needs_limits", "python_block"]
 
@@ -138,36 +138,38 @@ _work = njit(_work_py)
 _block = njit(_block_py, refcounts=False)  # with the limits, IEEE maths
 
 
-def _block_variant(limits: bool, maths: str) -> Callable[..., None]:
-    """The block kernel with or without the limits' code, with the ``maths`` parts."""
-    if maths == "ieee":
-        if limits:
-            return _block
-        return njit(
-            _block_py, variant="free", constants={"_controls": _controls_free}, refcounts=False
-        )
-    v = VECTOR_PARTS
-    parts = {"start": v["start"], "plant": v["plant"]}
-    parts["_controls"] = v["controls"] if limits else v["controls_free"]
-    name = "vector" if limits else "free_vector"
+def _block_variant(limits: bool, axes: bool, maths: str) -> Callable[..., None]:
+    """The block kernel with or without the limits' code, for runs whose loops couple
+    only the same axis (``axes``, :func:`~rpfc.control.kernel.axes_decoupled`) or any,
+    with the ``maths`` parts."""
+    parts: dict[str, Any] = {"_controls": controls_variant(limits, axes, maths)}
+    if maths != "ieee":
+        parts.update(start=VECTOR_PARTS["start"], plant=VECTOR_PARTS["plant"])
+    if limits and not axes and maths == "ieee":
+        return _block
+    name = ("" if limits else "free_") + ("axes_" if axes else "") + maths
+    name = {"ieee": "", "free_ieee": "free"}.get(name, name.removesuffix("_ieee"))
     return njit(_block_py, variant=name, constants=parts, refcounts=False)
 
 
-def _runs_variant(limits: bool, parallel: bool, maths: str) -> Callable[..., None]:
+def _runs_variant(limits: bool, axes: bool, parallel: bool, maths: str) -> Callable[..., None]:
     """The kernel over the blocks: a ``prange`` (a batch) or one block (a single flight)."""
-    name = ("" if limits else "free_") + maths + ("" if parallel else "_one")
-    constants: dict[str, Any] = {"_block": _block_variant(limits, maths)}
+    name = ("" if limits else "free_") + ("axes_" if axes else "") + maths
+    name += "" if parallel else "_one"
+    constants: dict[str, Any] = {"_block": _block_variant(limits, axes, maths)}
     if not parallel:
         constants["numba_prange"] = range
     return njit(_runs_py, parallel=parallel, variant=name, constants=constants)
 
 
-#: The kernels by (limits, parallel, maths): with or without the limits' code, a
-#: ``prange`` over blocks (a batch) or one block (a single flight, IEEE maths only), the
-#: special functions of the IEEE library or the vector ones (rpfc._vecmath).
+#: The kernels by (limits, axes, parallel, maths): with or without the limits' code,
+#: for runs whose loops couple only the same axis or any runs, a ``prange`` over blocks
+#: (a batch) or one block (a single flight, IEEE maths only), the special functions of
+#: the IEEE library or the vector ones (rpfc._vecmath). Each is compiled when first used.
 _KERNELS = {
-    (limits, parallel, maths): _runs_variant(limits, parallel, maths)
+    (limits, axes, parallel, maths): _runs_variant(limits, axes, parallel, maths)
     for limits in (True, False)
+    for axes in (True, False)
     for parallel, maths in ((True, "ieee"), (True, "vector"), (False, "ieee"))
 }
 
@@ -186,6 +188,13 @@ def needs_limits(lim: NDArray[np.bool_], opts: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(lim.any(axis=1) | np.isfinite(opts[:, OPT_MAX_TILT]))
 
 
+def _kernel_keys(inputs: RunInputs) -> NDArray[np.int64]:
+    """Each run's kernel as ``2 limits + axes``: with the limits' code if it needs it,
+    the axes variant if both loops' matrices couple only the same axis."""
+    axes = axes_decoupled(inputs.Kx, inputs.Kc, inputs.S, inputs.Ks, inputs.AmI, inputs.Bm)
+    return 2 * needs_limits(inputs.lim, inputs.opts).astype(np.int64) + axes
+
+
 def fly_runs(
     block: int,
     inputs: RunInputs,
@@ -196,18 +205,22 @@ def fly_runs(
     """Fly every run of ``inputs`` in blocks of ``block`` flights (``prange`` over the
     blocks), writing ``outputs``, with the special functions ``maths`` ("ieee" or
     "vector", :data:`rpfc._jit.MATHS`). Runs without limits fly in the kernel compiled
-    without them; the others in the kernel with them. ``extras`` must be empty
-    (:func:`~rpfc.sim.packing.no_extras`) unless there is a single run."""
-    limited = needs_limits(inputs.lim, inputs.opts)
+    without them, the others in the kernel with them; runs whose loops couple only the
+    same axis (the paper's) in the kernel that skips the zero products of their
+    matrices. ``extras`` must be empty (:func:`~rpfc.sim.packing.no_extras`) unless
+    there is a single run."""
+    keys = _kernel_keys(inputs)
     if inputs.K.shape[0] > 1 and any(a.shape[0] for a in extras):
         raise ValueError("a record, wind or noise needs a single run")
-    if not limited.any() or limited.all():
-        _KERNELS[bool(limited.any()), True, maths](int(block), inputs, outputs, extras)
+    kinds = np.unique(keys)
+    if kinds.size <= 1:
+        key = int(kinds[0]) if kinds.size else 0
+        _KERNELS[key >= 2, bool(key & 1), True, maths](int(block), inputs, outputs, extras)
         return
-    for rows in (~limited, limited):
-        idx = np.flatnonzero(rows)
+    for key in map(int, kinds):
+        idx = np.flatnonzero(keys == key)
         part = outputs.rows(idx)
-        _KERNELS[bool(limited[idx[0]]), True, maths](int(block), inputs.rows(idx), part, extras)
+        _KERNELS[key >= 2, bool(key & 1), True, maths](int(block), inputs.rows(idx), part, extras)
         for a, b in zip(outputs, part, strict=True):
             a[idx] = b
 
@@ -215,6 +228,5 @@ def fly_runs(
 def fly_block_of_one(inputs: RunInputs, outputs: RunOutputs, extras: FlightExtras) -> None:
     """Fly the single run of ``inputs`` (a block of one, on this thread), with its
     record, wind and noise in ``extras``."""
-    _KERNELS[bool(needs_limits(inputs.lim, inputs.opts)[0]), False, "ieee"](
-        1, inputs, outputs, extras
-    )
+    key = int(_kernel_keys(inputs)[0])
+    _KERNELS[key >= 2, bool(key & 1), False, "ieee"](1, inputs, outputs, extras)

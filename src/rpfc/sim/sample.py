@@ -70,6 +70,7 @@ __all__ = [
     "VECTOR_PARTS",
     "controls",
     "controls_free",
+    "controls_variant",
     "finish",
     "plain_parts",
     "plant",
@@ -99,6 +100,7 @@ NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
 _X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
+_CFROM = WORK_START["command_from"]
 _LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
 # Offsets in a loop's block (rpfc.sim.layout.LOOP_BLOCK).
 _LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
@@ -107,6 +109,9 @@ _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
+#: Every loop couples only the same axis (a compile-time constant; True in the "axes"
+#: variants, for runs whose matrices pass rpfc.control.kernel.axes_decoupled).
+_AXES = False
 
 
 @jitable
@@ -154,6 +159,26 @@ def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
 
 
 @jitable
+def _command_from(ins: RunInputs, work: FloatArray, lo: int, f: int) -> float:
+    """The first flight of the block (index) with the command of flight ``f``: that of
+    flight ``f - 1`` when their command parameters and periods are the same bit for bit
+    (so are their commands, computed once), else ``f`` itself."""
+    if f == 0 or not _same(ins.dt[lo + f], ins.dt[lo + f - 1]):
+        return float(f)
+    a, b = ins.cmd[lo + f], ins.cmd[lo + f - 1]
+    for i in range(a.shape[0]):
+        if not _same(a[i], b[i]):
+            return float(f)
+    return work[f - 1, _CFROM]
+
+
+@jitable
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same number, the sign of a zero included (NaN: never)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@jitable
 def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
     """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
     gain_law_reset(
@@ -167,8 +192,9 @@ def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
 
 
 @jitable
-def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) -> None:
-    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
+def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int, axes: bool) -> None:
+    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row
+    (``axes``: its matrices couple only the same axis)."""
     gain_law_into(
         ins.rp[r, j],
         ins.Kx[r, j],
@@ -187,6 +213,7 @@ def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) ->
         v[b + _U0 : b + _U0 + 3],
         v[b + _U1 : b + _U1 + 3],
         v[b + _U : b + _U + 3],
+        axes,
     )
 
 
@@ -254,6 +281,7 @@ def _start_py(
         outs.status[r] = 0
         outs.step[r] = -1
         outs.clipped[r] = 0
+        v[_CFROM] = _command_from(ins, work, lo, f)
         v[_CTILT] = _measure(v, ext, 0)
         _reset_loop(v, _LT, ins.S[r, 0])
         _reset_loop(v, _LR, ins.S[r, 1])
@@ -282,7 +310,12 @@ def _controls_py(
             r = lo + f
             v = work[f]
             t = k * ins.dt[r]
-            command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
+            g = int(v[_CFROM])
+            if g != f and alive[g]:  # the command of an earlier flight: computed already
+                for i in range(3):
+                    v[_YC + i] = work[g, _YC + i]
+            else:
+                command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
             disturbance_input_into(ins.dist[r], t, v[_DK : _DK + ND])
             if ext.wind.shape[0] > 0:
                 for i in range(3):
@@ -292,7 +325,7 @@ def _controls_py(
                     ext.zeta_c[k, i] = v[_YC + i]
     for f in range(N):  # translational loop
         if alive[f]:
-            _loop_law(work[f], _LT, _YC, ins, lo + f, 0)
+            _loop_law(work[f], _LT, _YC, ins, lo + f, 0, _AXES)
     for f in range(N):  # its limits and the attitude command
         if alive[f]:
             r = lo + f
@@ -312,7 +345,7 @@ def _controls_py(
                 v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
     for f in range(N):  # rotational loop
         if alive[f]:
-            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1)
+            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1, _AXES)
     for f in range(N):  # its limits and the mixer
         if alive[f]:
             r = lo + f
@@ -409,20 +442,35 @@ def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
 start = njit(_start_py, refcounts=False)
 plant = njit(_plant_py, refcounts=False, noalias=True)
 finish = njit(_finish_py, refcounts=False)
-controls = njit(_controls_py, refcounts=False)
-controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
+_CONTROLS: dict[tuple[bool, bool, str], Any] = {}
+
+
+def controls_variant(limits: bool, axes: bool, maths: str) -> Any:
+    """The compiled controls with or without the limits' code, for runs whose loops
+    couple only the same axis (``axes``) or any runs, with the ``maths`` special
+    functions (made once each)."""
+    key = (limits, axes, maths)
+    if key not in _CONTROLS:
+        name = ("" if limits else "free") + ("_axes" if axes else "")
+        name = (name + ("_" + maths if maths != "ieee" else "")).strip("_")
+        constants = {"_LIMITS": limits, "_AXES": axes}
+        if name:
+            _CONTROLS[key] = njit(
+                _controls_py, variant=name, constants=constants, maths=maths, refcounts=False
+            )
+        else:
+            _CONTROLS[key] = njit(_controls_py, refcounts=False)
+    return _CONTROLS[key]
+
+
+controls = controls_variant(True, False, "ieee")
+controls_free = controls_variant(False, False, "ieee")
 #: The parts with the vector special functions (rpfc._vecmath), by name.
 VECTOR_PARTS = {
     "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
     "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False, noalias=True),
-    "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
-    "controls_free": njit(
-        _controls_py,
-        variant="free_vector",
-        constants={"_LIMITS": False},
-        maths="vector",
-        refcounts=False,
-    ),
+    "controls": controls_variant(True, False, "vector"),
+    "controls_free": controls_variant(False, False, "vector"),
 }
 
 
