@@ -60,11 +60,13 @@ for line in sys.stdin:
 
 def start(src: Path, sizes: tuple[int, ...]) -> subprocess.Popen[str]:
     env = dict(os.environ, PYTHONPATH=str(src), OPENBLAS_NUM_THREADS="1")
-    code = CHILD.replace("BENCH", repr(str(Path(__file__).parent))).replace(
-        "SIZES", repr(sizes)
-    )
+    code = CHILD.replace("BENCH", repr(str(Path(__file__).parent))).replace("SIZES", repr(sizes))
     proc = subprocess.Popen(
-        [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env
+        [sys.executable, "-c", code],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
     )
     assert proc.stdout is not None
     ready = json.loads(proc.stdout.readline())
@@ -84,7 +86,8 @@ def main() -> None:
     keys: list[str] = []
     for r in range(args.rounds):
         for name, proc in procs.items():
-            assert proc.stdin is not None and proc.stdout is not None
+            assert proc.stdin is not None
+            assert proc.stdout is not None
             proc.stdin.write("run\n")
             proc.stdin.flush()
             res = json.loads(proc.stdout.readline())

@@ -220,4 +220,5 @@ def test_axes_kernels_equal_the_general_kernels(monkeypatch, limited):
     general = fly_batch(scenarios, threads=1, block=8)
     np.testing.assert_array_equal(axes.metrics, general.metrics)
     np.testing.assert_array_equal(axes.clipped, general.clipped)
-    assert axes.status == general.status and axes.status_step == general.status_step
+    assert axes.status == general.status
+    assert axes.status_step == general.status_step

@@ -49,7 +49,7 @@ def _lanes_step(step, x, w, p, dt, rk4):
     for f in range(n):
         lane_parameters_into(p[f], lane, f)
     k, tmp, trig = np.zeros((4, 16, n)), np.zeros((16, n)), np.zeros((6, n))
-    step(X, np.ascontiguousarray(w.T), lane, dt, rk4, k, tmp, trig, n)
+    step(X, np.ascontiguousarray(w.T), lane, dt, rk4, k, tmp, trig, n, False)
     return X.T
 
 

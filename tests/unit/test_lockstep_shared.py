@@ -42,11 +42,13 @@ def test_flights_sharing_a_command_fly_as_blocks_of_one():
         _scenario("paper", b, 100.0, 8),
     ]
     ref = fly_batch(runs, threads=1, kernel="per-flight")
-    assert ref.status[0] == "position_diverged" and ref.status[1:] == ["ok"] * 8
+    assert ref.status[0] == "position_diverged"
+    assert ref.status[1:] == ["ok"] * 8
     for block in (3, 9):
         out = fly_batch(runs, threads=1, block=block)
         np.testing.assert_array_equal(out.metrics, ref.metrics)
-        assert out.status == ref.status and out.status_step == ref.status_step
+        assert out.status == ref.status
+        assert out.status_step == ref.status_step
 
 
 def test_the_paper_loops_couple_only_the_same_axis():

@@ -51,9 +51,12 @@ __all__ = [
     "I_TAU",
     "LANE_PARAMETERS",
     "STATE_SIZE",
+    "attitude_trig_into",
     "attitude_trig_lanes",
     "controller_states_into",
+    "controller_states_of_trig",
     "derivative_column",
+    "derivative_columns",
     "derivative_lanes",
     "euler_rates",
     "euler_rates_into",
@@ -189,15 +192,23 @@ def controller_states_into(x: FloatArray, xt: FloatArray, xr: FloatArray) -> flo
     >>> controller_states_into(x, xt, xr), xr.tolist()
     (1.0, [0.0, 0.0, 0.0, 0.1, 0.2, 0.3])
     """
+    sph, cph = sin_cos_any(x[6])
+    sth, cth = sin_cos_any(x[7])
+    return controller_states_of_trig(x, cph, sph, cth, sth, xt, xr)
+
+
+@jitable
+def controller_states_of_trig(
+    x: FloatArray, cph: float, sph: float, cth: float, sth: float, xt: FloatArray, xr: FloatArray
+) -> float:
+    """:func:`controller_states_into` given cos and sin of Phi and Theta (the plant's,
+    :func:`attitude_trig_into`); returns cos(Phi) cos(Theta)."""
     for i in range(6):
         xt[i] = x[i]
-    phi, th = x[6], x[7]
-    sph, cph = sin_cos_any(phi)
-    sth, cth = sin_cos_any(th)
     xr[0] = x[6]
     xr[1] = x[7]
     xr[2] = x[8]
-    euler_rates_into(cph, sph, cth, tangent(th, sth, cth), x[9], x[10], x[11], xr, 3)
+    euler_rates_into(cph, sph, cth, tangent(x[7], sth, cth), x[9], x[10], x[11], xr, 3)
     return cph * cth
 
 
@@ -250,6 +261,9 @@ def sin_cos(a: float) -> tuple[float, float]:
     return math.sin(a), math.cos(a)
 
 
+_SINCOS_BELOW = 1e5  # sin_cos's vector maths reduce arguments below it
+
+
 @jitable
 def attitude_trig_lanes(x: FloatArray, trig: FloatArray, N: int) -> None:
     """cos and sin of the Euler angles of flights ``0 .. N - 1`` (the columns of ``x``,
@@ -262,9 +276,22 @@ def attitude_trig_lanes(x: FloatArray, trig: FloatArray, N: int) -> None:
     for f in range(N):  # large, inf or NaN angles: the library (never in a sane flight)
         for i in range(3):
             a = x[6 + i, f]
-            if not abs(a) < 1e5:
+            if not abs(a) < _SINCOS_BELOW:
                 trig[2 * i, f] = math.cos(a)
                 trig[2 * i + 1, f] = math.sin(a)
+
+
+@jitable
+def attitude_trig_into(x: FloatArray, trig: FloatArray) -> None:
+    """:func:`attitude_trig_lanes` for one state ``x`` (16,): ``trig`` (6,) the same
+    values."""
+    for i in range(3):
+        a = x[6 + i]
+        s, c = sin_cos(a)
+        if not abs(a) < _SINCOS_BELOW:
+            s, c = math.sin(a), math.cos(a)
+        trig[2 * i] = c
+        trig[2 * i + 1] = s
 
 
 @jitable
@@ -335,6 +362,15 @@ def derivative_lanes(
     the flight index is innermost and contiguous, so the compiled loop is vectorised
     across the flights."""
     attitude_trig_lanes(x, trig, N)
+    derivative_columns(x, w, p, trig, dx, N)
+
+
+@jitable
+def derivative_columns(
+    x: FloatArray, w: FloatArray, p: FloatArray, trig: FloatArray, dx: FloatArray, N: int
+) -> None:
+    """:func:`derivative_lanes` with ``trig`` given (cos and sin of the Euler angles of
+    ``x``, :func:`attitude_trig_lanes`)."""
     for f in range(N):
         derivative_column(x, w, p, trig, dx, f)
 

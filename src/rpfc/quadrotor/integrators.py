@@ -16,7 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable
-from rpfc.quadrotor.dynamics import derivative_lanes, quadrotor_derivative_into
+from rpfc.quadrotor.dynamics import (
+    attitude_trig_lanes,
+    derivative_columns,
+    derivative_lanes,
+    quadrotor_derivative_into,
+)
 
 __all__ = [
     "INTEGRATORS",
@@ -80,14 +85,20 @@ def step_lanes(
     tmp: FloatArray,
     trig: FloatArray,
     N: int,
+    trig_given: bool,
 ) -> None:
     """Advance flights ``0 .. N - 1`` (the columns of ``x`` (16, N), inputs ``w`` (13, N)
     held, parameters ``p`` (9, N)) by one step ``dt[f]``: RK4 where ``rk4[f]``, else
-    explicit Euler. ``k`` (4, 16, N), ``tmp`` (16, N) and ``trig`` (6, N) are work.
-    Stage by stage across the flights, branch-free (both results, then a select), so the
-    compiled loops are vectorised across the flights; each flight's arithmetic is that
-    of :func:`rk4_step_into` / :func:`euler_step_into`."""
-    derivative_lanes(x, w, p, trig, k[0], N)
+    explicit Euler. ``k`` (4, 16, N) and ``tmp`` (16, N) are work; ``trig`` (6, N) holds
+    on return the cos and sin of the new states' Euler angles
+    (:func:`~rpfc.quadrotor.dynamics.attitude_trig_lanes`), and on entry those of ``x``
+    if ``trig_given`` (the engines keep them from the step before: the loops' states
+    and the next step read them). Stage by stage across the flights, branch-free (both
+    results, then a select), so the compiled loops are vectorised across the flights;
+    each flight's arithmetic is that of :func:`rk4_step_into` / :func:`euler_step_into`."""
+    if not trig_given:
+        attitude_trig_lanes(x, trig, N)
+    derivative_columns(x, w, p, trig, k[0], N)
     for s in range(len(RK4_STAGES)):
         h = RK4_STAGES[s]
         ks = k[s]
@@ -101,6 +112,7 @@ def step_lanes(
             xi = x[i, f]
             four = rk4_value(xi, dt[f], k1[i, f], k2[i, f], k3[i, f], k4[i, f])
             x[i, f] = four if rk4[f] else stage_value(xi, dt[f], k1[i, f])
+    attitude_trig_lanes(x, trig, N)
 
 
 def rk4_step_into(

@@ -38,7 +38,13 @@ from rpfc.control.kernel import (
     gain_windup_into,
 )
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
-from rpfc.quadrotor.dynamics import INPUT_SIZE, STATE_SIZE, controller_states_into
+from rpfc.quadrotor.dynamics import (
+    INPUT_SIZE,
+    STATE_SIZE,
+    attitude_trig_into,
+    controller_states_into,
+    controller_states_of_trig,
+)
 from rpfc.quadrotor.integrators import step_lanes
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
 from rpfc.sim.commands import command_sample_into
@@ -62,7 +68,6 @@ from rpfc.sim.layout import (
     W_DISTURBANCE,
     WORK_START,
     WORK_WIDTH,
-    X_ANGLES,
 )
 from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
@@ -98,6 +103,7 @@ for _helper in (
 NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
 # Offsets in a flight's row (module-level integers: numba reads them as constants).
 _X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
+_TRIG = WORK_START["trig"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
 _CFROM = WORK_START["command_from"]
@@ -115,23 +121,19 @@ _AXES = False
 
 
 @jitable
-def _loop_states(v: FloatArray, x: FloatArray) -> float:
-    """The loops' states x_t, x_r from ``x``; returns cos(Phi) cos(Theta)."""
-    return controller_states_into(x, v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6])
-
-
-@jitable
 def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
     """The loops' states at sample ``k`` and cos of the true tilt: from the state the
-    controllers measure (with noise) or the state itself."""
-    x = v[_X : _X + NX]
+    controllers measure (with noise) or the state itself, with the cos and sin of its
+    Euler angles that the plant computed (the row's ``trig``)."""
+    x, c = v[_X : _X + NX], v[_TRIG : _TRIG + 6]
+    xt, xr = v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6]
     if ext.noise.shape[0] == 0:
-        return _loop_states(v, x)
+        return controller_states_of_trig(x, c[0], c[1], c[2], c[3], xt, xr)
     xm = v[_XM : _XM + NX]
     for i in range(NX):
         xm[i] = x[i] + ext.noise[k, i]
-    _loop_states(v, xm)
-    return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
+    controller_states_into(xm, xt, xr)
+    return c[0] * c[2]  # the metric: the true state's cos(Phi) cos(Theta)
 
 
 @jitable
@@ -282,6 +284,7 @@ def _start_py(
         outs.step[r] = -1
         outs.clipped[r] = 0
         v[_CFROM] = _command_from(ins, work, lo, f)
+        attitude_trig_into(v[_X : _X + NX], v[_TRIG : _TRIG + 6])
         v[_CTILT] = _measure(v, ext, 0)
         _reset_loop(v, _LT, ins.S[r, 0])
         _reset_loop(v, _LR, ins.S[r, 1])
@@ -405,17 +408,21 @@ def _plant_py(
                 for i in range(ND):
                     v[_W + W_DISTURBANCE + i] = v[_DK + i]
     # the plant from k to k + 1, across the flights (rpfc.quadrotor.integrators)
-    x, w = lanes.x, lanes.w
+    x, w, trig = lanes.x, lanes.w, lanes.trig
     for f in range(N):
         for i in range(NX):
             x[i, f] = work[f, _X + i]
         for i in range(NW):
             w[i, f] = work[f, _W + i]
-    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, N)
+        for i in range(6):
+            trig[i, f] = work[f, _TRIG + i]
+    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, trig, N, True)
     for f in range(N):
         if alive[f]:
             for i in range(NX):
                 work[f, _X + i] = x[i, f]
+            for i in range(6):
+                work[f, _TRIG + i] = trig[i, f]
     for f in range(N):  # the checks
         if alive[f]:
             r = lo + f
