@@ -249,10 +249,11 @@ def test_work_row_tiles_the_row_without_the_stages():
     assert sum(dict(layout.LOOP_BLOCK).values()) == widths["translational"]
     starts = layout.WORK_START
     assert not {"k1", "k2", "k3", "k4", "tmp"} & set(starts)  # in the plant's lanes
-    # x 16, x_measured 16, w 13, two loop blocks of 36, eta_c 3, zeta_c 3, omega_c 4,
-    # d 9, Fz, ctilt, min_ctilt: 139 floats, padded to 144 (a multiple of 8)
-    assert sum(widths.values()) == 16 + 16 + 13 + 2 * 36 + 3 + 3 + 4 + 9 + 3 == 139
-    assert layout.WORK_WIDTH == 144
+    # x 16, its trig 6, x_measured 16, w 13, two loop blocks of 36, eta_c 3, zeta_c 3,
+    # omega_c 4, d 9, Fz, ctilt, min_ctilt, command_from: 146 floats, padded to 152
+    assert widths["trig"] == 6  # cos, sin of the three Euler angles
+    assert sum(widths.values()) == 16 + 6 + 16 + 13 + 2 * 36 + 3 + 3 + 4 + 9 + 4 == 146
+    assert layout.WORK_WIDTH == 152
     ends = sorted((starts[n], starts[n] + w) for n, w in layout.WORK_ROW)
     assert all(a[1] == b[0] for a, b in itertools.pairwise(ends))  # no gap, no overlap
     assert layout.WORK_WIDTH % 8 == 0

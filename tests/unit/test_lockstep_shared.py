@@ -43,7 +43,7 @@ def test_flights_sharing_a_command_fly_as_blocks_of_one():
     ]
     ref = fly_batch(runs, threads=1, kernel="per-flight")
     assert ref.status[0] == "position_diverged"
-    assert ref.status[1:] == ["ok"] * 8
+    assert ref.status_step[1:] == [None] * 8  # the others fly to the end
     for block in (3, 9):
         out = fly_batch(runs, threads=1, block=block)
         np.testing.assert_array_equal(out.metrics, ref.metrics)

@@ -147,8 +147,8 @@ def _block_variant(limits: bool, axes: bool, maths: str) -> Callable[..., None]:
         parts.update(start=VECTOR_PARTS["start"], plant=VECTOR_PARTS["plant"])
     if limits and not axes and maths == "ieee":
         return _block
-    name = ("" if limits else "free_") + ("axes_" if axes else "") + maths
-    name = {"ieee": "", "free_ieee": "free"}.get(name, name.removesuffix("_ieee"))
+    words = ("" if limits else "free", "axes" if axes else "", "" if maths == "ieee" else maths)
+    name = "_".join(w for w in words if w)  # "free", "vector", "free_vector" as before
     return njit(_block_py, variant=name, constants=parts, refcounts=False)
 
 
