@@ -29,6 +29,7 @@ property.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -261,13 +262,20 @@ def axes_decoupled(*matrices: FloatArray) -> NDArray[np.bool_]:
     >>> axes_decoupled(diag, coupled).tolist()
     [True, False]
     """
-    bad = np.zeros(matrices[0].shape[0], dtype=bool)
+    R = matrices[0].shape[0]
+    bad = np.zeros(R, dtype=bool)
     for a in matrices:
-        m, n = a.shape[-2:]
-        off = (np.arange(n)[None, :] % m) != np.arange(m)[:, None]  # (m, n)
-        nonzero = a[..., off] != 0.0  # (R, ..., entries off the axes)
-        bad |= nonzero.reshape(a.shape[0], -1).any(axis=1)
+        nonzero_off = np.logical_and(a != 0.0, _off_axes(*a.shape[-2:]))
+        bad |= nonzero_off.reshape(R, -1).any(axis=1)
     return ~bad
+
+
+@functools.cache
+def _off_axes(m: int, n: int) -> NDArray[np.bool_]:
+    """The entries (i, j) of an (m, n) matrix with ``j % m != i`` (read-only)."""
+    off = (np.arange(n)[None, :] % m) != np.arange(m)[:, None]
+    off.setflags(write=False)
+    return off
 
 
 class LimitPack(NamedTuple):
