@@ -2,11 +2,13 @@
 flights: a lower bound of any kernel that keeps the IEEE library functions.
 
 One RK4 sample of a paper flight calls, per flight: sin and cos of Phi, Theta and Psi in
-each of the four derivatives (12 ``sincos``; LLVM fuses each pair), sin and cos of Phi,
-cos and tan of Theta for the loops' states, sin and cos of ``w t`` for the command,
-``sqrt``, ``asin`` and ``atan`` for the attitude command, four ``sqrt`` in the mixer and
-one in the position check. These are glibc calls (numba does not vectorise them), so a
-kernel that does all its arithmetic for free still spends this time per flight-step.
+each of the four derivatives (12 ``sincos``; LLVM fuses each pair; the loops' states read
+the first stage's), tan of Theta for the loops' states, sin and cos of ``w t`` for the
+command (once per block in the lockstep kernel when its flights share the command; counted
+here per flight), ``sqrt``, ``asin`` and ``atan`` for the attitude command, four ``sqrt``
+in the mixer and one in the position check. These are glibc calls (numba does not
+vectorise them), so a kernel that does all its arithmetic for free still spends this time
+per flight-step.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def _calls(angles: np.ndarray, steps: int, out: np.ndarray) -> None:
                 s += math.cos(a + h) + math.sin(a + h)
                 s += math.cos(b + h) + math.sin(b + h)
                 s += math.cos(c + h) + math.sin(c + h)
-            s += math.cos(a) + math.sin(a) + math.cos(b) + math.tan(b)  # loops' states
+            s += math.tan(b)  # the loops' states (their sin and cos: the plant's)
             wt = 1e-3 * k
             s += math.sin(wt) + math.cos(wt)  # the command
             q = math.sqrt(96.0 + a * a)  # the attitude command
