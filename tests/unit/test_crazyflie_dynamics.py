@@ -271,7 +271,18 @@ def test_engine_stages_derivative_equals_drone_models(drone_models_results, name
     assert p.shape == (PARAMETER_SIZE, N)
     k = np.zeros((4, 16, N))
     x_before = x.copy()
-    crazyflie_lanes(x, w, p, np.full(N, 1e-3), np.ones(N, bool), k, np.zeros((16, N)), None, N)
+    crazyflie_lanes(
+        x,
+        w,
+        p,
+        np.full(N, 1e-3),
+        np.ones(N, bool),
+        k,
+        np.zeros((16, N)),
+        np.zeros((6, N)),
+        N,
+        False,
+    )
     for i in range(N):
         dx = k[0][:, i]
         np.testing.assert_array_equal(dx, cases[i][2])  # one definition: the same numbers

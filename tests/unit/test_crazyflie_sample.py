@@ -151,7 +151,9 @@ def test_lanes_equal_the_package_steps(integrator):
     step = rk4_step if integrator == "rk4" else euler_step
     expected = [step(crazyflie_derivative, x[:, f], w[:, f], p[:, f], dt[f]) for f in range(N)]
     rk4 = np.full(N, integrator == "rk4")
-    crazyflie_lanes(x, w, p, dt, rk4, np.zeros((4, 16, N)), np.zeros((16, N)), None, N)
+    crazyflie_lanes(
+        x, w, p, dt, rk4, np.zeros((4, 16, N)), np.zeros((16, N)), np.zeros((6, N)), N, False
+    )
     for f in range(N):
         np.testing.assert_array_equal(x[:, f], expected[f])
 

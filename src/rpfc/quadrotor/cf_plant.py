@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from rpfc._jit import jitable
 from rpfc.errors import ScenarioError
 from rpfc.quadrotor.cf_vehicles import RPM, CrazyflieVehicle
-from rpfc.quadrotor.dynamics import euler_rates_into
+from rpfc.quadrotor.dynamics import attitude_trig_lanes, euler_rates_into
 from rpfc.quadrotor.integrators import RK4_STAGES, rk4_value, stage_value
 
 __all__ = [
@@ -239,12 +239,15 @@ def crazyflie_lanes(
     tmp: FloatArray,
     trig: FloatArray,
     N: int,
+    trig_given: bool,
 ) -> None:
     """Advance flights ``0 .. N - 1`` of a block by one step (the signature of
     :func:`rpfc.quadrotor.integrators.step_lanes`, whose place it takes in the flight
     engines' Crazyflie plant), with ``p`` (:data:`PARAMETER_SIZE`, N) the columns of
     :func:`crazyflie_parameters`: RK4 where ``rk4[f]``, else explicit Euler, by the
-    stage arithmetic of :mod:`rpfc.quadrotor.integrators` (``trig`` is unused)."""
+    stage arithmetic of :mod:`rpfc.quadrotor.integrators`. On return ``trig`` holds the
+    cos and sin of the new states' Euler angles, as after ``step_lanes`` (the loops'
+    states read them); the derivative computes its own, so ``trig_given`` is unused."""
     k1, k2, k3, k4 = k[0], k[1], k[2], k[3]
     for f in range(N):
         xf, wf, pf, tf = x[:, f], w[:, f], p[:, f], tmp[:, f]
@@ -261,6 +264,7 @@ def crazyflie_lanes(
         else:
             for i in range(xf.shape[0]):
                 xf[i] = stage_value(xf[i], dt[f], k1[i, f])
+    attitude_trig_lanes(x, trig, N)
 
 
 def crazyflie_derivative(x: FloatArray, w: FloatArray, p: FloatArray) -> FloatArray:

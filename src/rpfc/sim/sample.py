@@ -50,7 +50,9 @@ from rpfc.quadrotor.dynamics import (
     INPUT_SIZE,
     LANE_PARAMETERS,
     STATE_SIZE,
+    attitude_trig_into,
     controller_states_into,
+    controller_states_of_trig,
     lane_parameters_into,
 )
 from rpfc.quadrotor.integrators import step_lanes
@@ -76,7 +78,6 @@ from rpfc.sim.layout import (
     W_DISTURBANCE,
     WORK_START,
     WORK_WIDTH,
-    X_ANGLES,
 )
 from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
@@ -85,6 +86,7 @@ __all__ = [
     "VECTOR_PARTS",
     "controls",
     "controls_free",
+    "controls_variant",
     "finish",
     "lane_rows_into",
     "plain_parts",
@@ -114,8 +116,10 @@ for _helper in (
 NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
 # Offsets in a flight's row (module-level integers: numba reads them as constants).
 _X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
+_TRIG = WORK_START["trig"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
+_CFROM = WORK_START["command_from"]
 _LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
 # Offsets in a loop's block (rpfc.sim.layout.LOOP_BLOCK).
 _LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
@@ -124,6 +128,9 @@ _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
 _LIMITS = True
+#: Every loop couples only the same axis (a compile-time constant; True in the "axes"
+#: variants, for runs whose matrices pass rpfc.control.kernel.axes_decoupled).
+_AXES = False
 #: Rows of the lanes' plant parameters (:class:`~rpfc.sim.packing.Lanes`; a constant,
 #: :data:`~rpfc.quadrotor.cf_plant.PARAMETER_SIZE` in the Crazyflie's variant).
 LANE_SIZE = LANE_PARAMETERS
@@ -143,23 +150,19 @@ def _mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatArray) ->
 
 
 @jitable
-def _loop_states(v: FloatArray, x: FloatArray) -> float:
-    """The loops' states x_t, x_r from ``x``; returns cos(Phi) cos(Theta)."""
-    return controller_states_into(x, v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6])
-
-
-@jitable
 def _measure(v: FloatArray, ext: FlightExtras, k: int) -> float:
     """The loops' states at sample ``k`` and cos of the true tilt: from the state the
-    controllers measure (with noise) or the state itself."""
-    x = v[_X : _X + NX]
+    controllers measure (with noise) or the state itself, with the cos and sin of its
+    Euler angles that the plant computed (the row's ``trig``)."""
+    x, c = v[_X : _X + NX], v[_TRIG : _TRIG + 6]
+    xt, xr = v[_LT + _LX : _LT + _LX + 6], v[_LR + _LX : _LR + _LX + 6]
     if ext.noise.shape[0] == 0:
-        return _loop_states(v, x)
+        return controller_states_of_trig(x, c[0], c[1], c[2], c[3], xt, xr)
     xm = v[_XM : _XM + NX]
     for i in range(NX):
         xm[i] = x[i] + ext.noise[k, i]
-    _loop_states(v, xm)
-    return math.cos(x[X_ANGLES]) * math.cos(x[X_ANGLES + 1])  # the metric: true state
+    controller_states_into(xm, xt, xr)
+    return c[0] * c[2]  # the metric: the true state's cos(Phi) cos(Theta)
 
 
 @jitable
@@ -187,6 +190,26 @@ def _record(v: FloatArray, ext: FlightExtras, K: int, k: int) -> None:
 
 
 @jitable
+def _command_from(ins: RunInputs, work: FloatArray, lo: int, f: int) -> float:
+    """The first flight of the block (index) with the command of flight ``f``: that of
+    flight ``f - 1`` when their command parameters and periods are the same bit for bit
+    (so are their commands, computed once), else ``f`` itself."""
+    if f == 0 or not _same(ins.dt[lo + f], ins.dt[lo + f - 1]):
+        return float(f)
+    a, b = ins.cmd[lo + f], ins.cmd[lo + f - 1]
+    for i in range(a.shape[0]):
+        if not _same(a[i], b[i]):
+            return float(f)
+    return work[f - 1, _CFROM]
+
+
+@jitable
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same number, the sign of a zero included (NaN: never)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@jitable
 def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
     """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
     gain_law_reset(
@@ -200,8 +223,9 @@ def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
 
 
 @jitable
-def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) -> None:
-    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row."""
+def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int, axes: bool) -> None:
+    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row
+    (``axes``: its matrices couple only the same axis)."""
     gain_law_into(
         ins.rp[r, j],
         ins.Kx[r, j],
@@ -220,6 +244,7 @@ def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int) ->
         v[b + _U0 : b + _U0 + 3],
         v[b + _U1 : b + _U1 + 3],
         v[b + _U : b + _U + 3],
+        axes,
     )
 
 
@@ -287,6 +312,8 @@ def _start_py(
         outs.status[r] = 0
         outs.step[r] = -1
         outs.clipped[r] = 0
+        v[_CFROM] = _command_from(ins, work, lo, f)
+        attitude_trig_into(v[_X : _X + NX], v[_TRIG : _TRIG + 6])
         v[_CTILT] = _measure(v, ext, 0)
         _reset_loop(v, _LT, ins.S[r, 0])
         _reset_loop(v, _LR, ins.S[r, 1])
@@ -315,7 +342,12 @@ def _controls_py(
             r = lo + f
             v = work[f]
             t = k * ins.dt[r]
-            command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
+            g = int(v[_CFROM])
+            if g != f and alive[g]:  # the command of an earlier flight: computed already
+                for i in range(3):
+                    v[_YC + i] = work[g, _YC + i]
+            else:
+                command_sample_into(ins.cmd[r], t, v[_YC : _YC + 3])
             disturbance_input_into(ins.dist[r], t, v[_DK : _DK + ND])
             if ext.wind.shape[0] > 0:
                 for i in range(3):
@@ -325,7 +357,7 @@ def _controls_py(
                     ext.zeta_c[k, i] = v[_YC + i]
     for f in range(N):  # translational loop
         if alive[f]:
-            _loop_law(work[f], _LT, _YC, ins, lo + f, 0)
+            _loop_law(work[f], _LT, _YC, ins, lo + f, 0, _AXES)
     for f in range(N):  # its limits and the attitude command
         if alive[f]:
             r = lo + f
@@ -345,7 +377,7 @@ def _controls_py(
                 v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
     for f in range(N):  # rotational loop
         if alive[f]:
-            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1)
+            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1, _AXES)
     for f in range(N):  # its limits and the mixer
         if alive[f]:
             r = lo + f
@@ -405,17 +437,21 @@ def _plant_py(
                 for i in range(ND):
                     v[_W + W_DISTURBANCE + i] = v[_DK + i]
     # the plant from k to k + 1, across the flights (rpfc.quadrotor.integrators)
-    x, w = lanes.x, lanes.w
+    x, w, trig = lanes.x, lanes.w, lanes.trig
     for f in range(N):
         for i in range(NX):
             x[i, f] = work[f, _X + i]
         for i in range(NW):
             w[i, f] = work[f, _W + i]
-    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, lanes.trig, N)
+        for i in range(6):
+            trig[i, f] = work[f, _TRIG + i]
+    step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, trig, N, True)
     for f in range(N):
         if alive[f]:
             for i in range(NX):
                 work[f, _X + i] = x[i, f]
+            for i in range(6):
+                work[f, _TRIG + i] = trig[i, f]
     for f in range(N):  # the checks
         if alive[f]:
             r = lo + f
@@ -442,20 +478,35 @@ def _finish_py(lo: int, N: int, outs: RunOutputs, work: FloatArray) -> None:
 start = njit(_start_py, refcounts=False)
 plant = njit(_plant_py, refcounts=False, noalias=True)
 finish = njit(_finish_py, refcounts=False)
-controls = njit(_controls_py, refcounts=False)
-controls_free = njit(_controls_py, variant="free", constants={"_LIMITS": False}, refcounts=False)
+_CONTROLS: dict[tuple[bool, bool, str], Any] = {}
+
+
+def controls_variant(limits: bool, axes: bool, maths: str) -> Any:
+    """The compiled controls with or without the limits' code, for runs whose loops
+    couple only the same axis (``axes``) or any runs, with the ``maths`` special
+    functions (made once each)."""
+    key = (limits, axes, maths)
+    if key not in _CONTROLS:
+        name = ("" if limits else "free") + ("_axes" if axes else "")
+        name = (name + ("_" + maths if maths != "ieee" else "")).strip("_")
+        constants = {"_LIMITS": limits, "_AXES": axes}
+        if name:
+            _CONTROLS[key] = njit(
+                _controls_py, variant=name, constants=constants, maths=maths, refcounts=False
+            )
+        else:
+            _CONTROLS[key] = njit(_controls_py, refcounts=False)
+    return _CONTROLS[key]
+
+
+controls = controls_variant(True, False, "ieee")
+controls_free = controls_variant(False, False, "ieee")
 #: The parts with the vector special functions (rpfc._vecmath), by name.
 VECTOR_PARTS = {
     "start": njit(_start_py, variant="vector", maths="vector", refcounts=False),
     "plant": njit(_plant_py, variant="vector", maths="vector", refcounts=False, noalias=True),
-    "controls": njit(_controls_py, variant="vector", maths="vector", refcounts=False),
-    "controls_free": njit(
-        _controls_py,
-        variant="free_vector",
-        constants={"_LIMITS": False},
-        maths="vector",
-        refcounts=False,
-    ),
+    "controls": controls_variant(True, False, "vector"),
+    "controls_free": controls_variant(False, False, "vector"),
 }
 
 
