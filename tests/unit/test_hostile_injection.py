@@ -117,8 +117,12 @@ def test_a_tex_looking_name_is_a_plain_title(tmp_path, capsys, name):
     code, err = run_cli(argv, capsys)
     assert code == 0, err
     assert (tmp_path / "f.png").stat().st_size > 1000
-    if name != r"a $\frac{ b":
-        return
+
+
+@pytest.mark.integration  # two flights and a comparison figure (~1.5 s)
+def test_a_tex_looking_name_is_a_plain_comparison_title(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(_named(r"a $\frac{ b"))
     argv = ["compare", str(path), "--controllers", "pfc", "--out", str(tmp_path / "c")]
     code, err = run_cli(argv, capsys)
     assert code == 0, err

@@ -133,6 +133,15 @@ def test_a_gain_margin_minimum_is_met_by_finite_margins(tmp_path):
     assert 6.0 <= gm < math.inf
 
 
+def test_sliding_poles_of_a_siso_plant_with_three_states_are_distinct():
+    """n - m = 2 repeated poles cannot be placed with one input: the sliding time
+    constant gives two distinct ones (closed form: exp(-dt / T), exp(-1.5 dt / T))."""
+    poles = sliding_poles(0.5, 3, 1, 0.05)
+    assert len(set(poles)) == 2
+    np.testing.assert_allclose(poles, [np.exp(-0.05 / 0.5), np.exp(-0.05 * 1.5 / 0.5)])
+
+
+@pytest.mark.integration  # a tune of four trials (~1.5 s with optuna's import)
 def test_sliding_time_constant_on_a_siso_plant_with_three_states(tmp_path):
     """Every trial used to fail: n - m = 2 repeated poles cannot be placed with one input."""
     from rpfc.tuning import tune
@@ -152,9 +161,6 @@ def test_sliding_time_constant_on_a_siso_plant_with_three_states(tmp_path):
     failed = [t for t in res.study.trials if "error" in t.user_attrs]
     assert failed == []
     assert res.chosen is not None
-    poles = sliding_poles(0.5, 3, 1, 0.05)
-    assert len(set(poles)) == 2
-    np.testing.assert_allclose(poles, [np.exp(-0.05 / 0.5), np.exp(-0.05 * 1.5 / 0.5)])
 
 
 @pytest.mark.integration  # a robust tune of the quadruple tank (~1 min)
