@@ -153,7 +153,7 @@ def harness_share(flights: int) -> tuple[float, float, float, float]:
     """CPU s of a serial one-thread campaign: (all of it, inside the kernel calls, inside
     the chunks' computation, the expansion of its runs), measured in the same run.
     :func:`~rpfc.sim.lockstep.fly_runs` (what ``fly_batch`` calls) and
-    :func:`~rpfc.campaign.runner.compute_chunk` are timed around each call; the expansion
+    :func:`~rpfc.campaign.chunk.compute_chunk` are timed around each call; the expansion
     (:meth:`~rpfc.campaign.spec.CampaignSpec.runs`) on a fresh copy of the campaign."""
     inside = {"kernel": 0.0, "chunks": 0.0}
 

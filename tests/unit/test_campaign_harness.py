@@ -205,3 +205,54 @@ def test_compute_chunk_rows_do_not_depend_on_handed_designs():
         designs.clear_design_cache()
     assert [r["status"] for r in plain] == ["ok"] * 4
     assert repr(handed) == repr(plain)
+
+
+def _gc_cycle_made():
+    """A reference cycle, made and dropped: only the collector frees it."""
+    import weakref
+
+    class Node:
+        pass
+
+    a, b = Node(), Node()
+    a.other, b.other = b, a
+    return weakref.ref(a)
+
+
+@pytest.mark.parametrize("frozen_by_caller", [False, True])
+def test_a_chunk_leaves_the_collector_as_it_found_it(monkeypatch, frozen_by_caller):
+    # the objects alive when a chunk starts are left out of the collector's scans while
+    # it runs (gc.freeze), and given back at its end; a caller's own freeze is theirs
+    import gc
+
+    from rpfc.campaign import batch, chunk
+
+    spec = load_campaign(
+        {"name": "t", "base": "paper-pfc-condition1", "grid": {"controller.kind": ["pfc"]}}
+    )
+    spec = type(spec)(name="t", base=_short(), grid=spec.grid, source=spec.source)
+    seen = {}
+
+    def fly(*args, **kwargs):
+        seen["frozen"] = gc.get_freeze_count()
+        seen["cycle"] = _gc_cycle_made()
+        gc.collect()  # the cycle made inside the chunk is collected there
+        seen["freed"] = seen["cycle"]() is None
+        return fly_batch(*args, **kwargs)
+
+    fly_batch = batch.fly_batch
+    monkeypatch.setattr(chunk, "fly_batch", fly)
+    if frozen_by_caller:
+        gc.freeze()
+    try:
+        before = gc.get_freeze_count()
+        rows = chunk.compute_chunk(spec, spec.runs(), threads=1, maths="ieee")
+        after = gc.get_freeze_count()
+    finally:
+        gc.unfreeze()
+    assert rows[0]["status"] == "ok"
+    assert seen["freed"]
+    if frozen_by_caller:  # not frozen again, not unfrozen (frozen objects may die)
+        assert before >= seen["frozen"] >= after > 1000
+    else:  # the process's objects frozen for the chunk, and given back
+        assert before == after == 0 and seen["frozen"] > 1000

@@ -12,16 +12,16 @@ from rpfc._lazy import lazy_names
 
 if TYPE_CHECKING:
     from rpfc.campaign.batch import METRIC_NAMES, fly_batch
-    from rpfc.campaign.runner import CampaignResult, compute_chunk, run_campaign, summarize
+    from rpfc.campaign.chunk import compute_chunk
+    from rpfc.campaign.runner import CampaignResult, run_campaign, summarize
     from rpfc.campaign.spec import CampaignSpec, RunSpec, apply_parameters, load_campaign
 
 #: Where each name lives (the ``if TYPE_CHECKING`` block says the same for the type
 #: checkers; tests/unit/test_imports.py checks that they agree).
 _LAZY: dict[str, str] = {
     **dict.fromkeys(("METRIC_NAMES", "fly_batch"), "rpfc.campaign.batch"),
-    **dict.fromkeys(
-        ("CampaignResult", "compute_chunk", "run_campaign", "summarize"), "rpfc.campaign.runner"
-    ),
+    "compute_chunk": "rpfc.campaign.chunk",
+    **dict.fromkeys(("CampaignResult", "run_campaign", "summarize"), "rpfc.campaign.runner"),
     **dict.fromkeys(
         ("CampaignSpec", "RunSpec", "apply_parameters", "load_campaign"), "rpfc.campaign.spec"
     ),
