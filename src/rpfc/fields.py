@@ -197,6 +197,7 @@ def declared(where: str, error: type[Exception]) -> Callable[[type[T]], type[T]]
     def wrap(cls: type[T]) -> type[T]:
         pcls = pydantic.dataclasses.dataclass(frozen=True, config=CONFIG)(cls)
         init = pcls.__init__
+        validate = pcls.__pydantic_validator__.validate_python
         names = tuple(f.name for f in dataclasses.fields(pcls) if f.init)
 
         @functools.wraps(init)
@@ -212,10 +213,11 @@ def declared(where: str, error: type[Exception]) -> Callable[[type[T]], type[T]]
                 if twice:
                     raise error(f"{where}.{twice[0]} is given twice (by position and by name)")
                 kwargs = {**given, **kwargs}
-            try:
-                init(self, **kwargs)
+            try:  # from the values by name: half the cost of pydantic's own __init__
+                made = validate(kwargs)
             except ValidationError as exc:
                 raise error(error_message(exc, pcls, where)) from None
+            self.__dict__.update(made.__dict__)  # frozen: the fields, set once here
 
         pcls.__init__ = __init__  # type: ignore[method-assign]
         return typing.cast("type[T]", pcls)
