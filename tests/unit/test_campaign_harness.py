@@ -255,4 +255,5 @@ def test_a_chunk_leaves_the_collector_as_it_found_it(monkeypatch, frozen_by_call
     if frozen_by_caller:  # not frozen again, not unfrozen (frozen objects may die)
         assert before >= seen["frozen"] >= after > 1000
     else:  # the process's objects frozen for the chunk, and given back
-        assert before == after == 0 and seen["frozen"] > 1000
+        assert before == after == 0
+        assert seen["frozen"] > 1000
