@@ -15,6 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from hostile_catalogue import Case
+from rpfc.report.html import plotly_library_name
 
 ROOT = Path(__file__).resolve().parents[1]
 _SCEN = (ROOT / "scenarios" / "paper-pfc-condition1.toml").read_text()
@@ -217,7 +218,7 @@ for _opt, _file in _SIM_OUT.items():
 
         CASES.append(Case(f"simulate-{_opt}-{_what}", "escape", _b, expect="refused", quick=True))
 
-for _beside in ("f.npz", "f.csv", "f.units.json", "plotly-7.2.0.min.js"):
+for _beside in ("f.npz", "f.csv", "f.units.json", plotly_library_name()):
     for _what in ("link", "dangling", "fifo"):
 
         def _b(box: Path, beside: str = _beside, what: str = _what) -> list[str]:
@@ -343,7 +344,7 @@ for _what in ("link", "dangling", "fifo"):
 @case("view-out-beside-plotly-link", "escape", expect="refused", quick=True)
 def _(box: Path) -> list[str]:
     _flight_npz(box)
-    special(box, "out/plotly-7.2.0.min.js", "link")
+    special(box, f"out/{plotly_library_name()}", "link")
     return ["view", "f.npz", "--out", "out/page.html"]
 
 

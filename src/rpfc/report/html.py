@@ -35,7 +35,7 @@ from rpfc.io import atomic_write_text
 from rpfc.report.settings import settings_groups
 from rpfc.report.templating import Markup, macros, render
 
-__all__ = ["STYLESHEET", "render_report", "render_tables", "write_report"]
+__all__ = ["STYLESHEET", "plotly_library_name", "render_report", "render_tables", "write_report"]
 
 #: The inline stylesheet of the page.
 STYLESHEET = """
@@ -131,13 +131,30 @@ READY_TEMPLATE = "ready.html.j2"
 PLOTLY_MARKER = "<!--rpfc:plotly-library-->"
 
 
+def plotly_library_name() -> str:
+    """The file name of the Plotly library written beside the pages.
+
+    Returns
+    -------
+    str
+        ``plotly-VERSION.min.js``, with the installed plotly's version.
+
+    Examples
+    --------
+    >>> plotly_library_name().startswith("plotly-") and plotly_library_name().endswith(".min.js")
+    True
+    """
+    from plotly import __version__ as version
+
+    return f"plotly-{version}.min.js"
+
+
 def _shared_plotly(page: Path) -> str:
     """Write the Plotly library beside ``page`` (once per folder: pages in one folder
     share it) and return the tag that loads it."""
-    from plotly import __version__ as version
     from plotly.offline import get_plotlyjs
 
-    name = f"plotly-{version}.min.js"
+    name = plotly_library_name()
     bundle = page.parent / name
     text = get_plotlyjs()
     try:
