@@ -7,6 +7,12 @@ from pathlib import Path
 
 import pytest
 
+# One BLAS thread per test process: pytest-xdist already runs one worker per core, and
+# OpenBLAS's own threads (it reads this when numpy loads, in each worker: the workers
+# start after this file is read) would oversubscribe the cores and spin. Measured on
+# 2 cores: the quick suite 37 s with the default, 26 s with one thread.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 # Modules of the hostile catalogue hold no doctests: collected by --doctest-modules they
 # would be imported a second time under another name and register every case twice.
 collect_ignore = [
