@@ -102,40 +102,29 @@ def compute_chunk(
     (-1, True, True)
     """
     with _frozen_heap():
-        return _chunk_rows(spec, runs, threads, maths, packs)
-
-
-def _chunk_rows(
-    spec: CampaignSpec,
-    runs: list[RunSpec],
-    threads: int | None,
-    maths: str,
-    packs: dict[PackKey, Any] | None,
-) -> list[dict[str, Any]]:
-    """:func:`compute_chunk`'s work."""
-    if packs:
-        adopt_packs(packs)
-    scenarios: list[Any] = []
-    for run in runs:
-        try:
-            scenarios.append(spec.scenario(run))
-        except RpfcError as exc:
-            scenarios.append(exc)
-    out = fly_batch(scenarios, threads=threads, maths=maths)
-    metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
-    names = spec.parameter_names
-    rows = []
-    for j, run in enumerate(runs):
-        sc = scenarios[j]
-        row: dict[str, Any] = {"run": run.index, "seed": run.seed}
-        for key in names:
-            row[key] = _jsonable(run.parameters.get(key))
-        row["controller"] = sc.controller.kind if not isinstance(sc, BaseException) else None
-        row["status"] = out.status[j]
-        row["status_step"] = -1 if out.status_step[j] is None else out.status_step[j]
-        row["message"] = out.messages[j]
-        row.update(zip(METRIC_NAMES, metrics[j], strict=True))
-        row["clipped_steps"] = int(out.clipped[j])
-        row.update(zip(_SATURATION_NAMES, saturation[j], strict=True))
-        rows.append(row)
-    return rows
+        if packs:
+            adopt_packs(packs)
+        scenarios: list[Any] = []
+        for run in runs:
+            try:
+                scenarios.append(spec.scenario(run))
+            except RpfcError as exc:
+                scenarios.append(exc)
+        out = fly_batch(scenarios, threads=threads, maths=maths)
+        metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
+        names = spec.parameter_names
+        rows = []
+        for j, run in enumerate(runs):
+            sc = scenarios[j]
+            row: dict[str, Any] = {"run": run.index, "seed": run.seed}
+            for key in names:
+                row[key] = _jsonable(run.parameters.get(key))
+            row["controller"] = sc.controller.kind if not isinstance(sc, BaseException) else None
+            row["status"] = out.status[j]
+            row["status_step"] = -1 if out.status_step[j] is None else out.status_step[j]
+            row["message"] = out.messages[j]
+            row.update(zip(METRIC_NAMES, metrics[j], strict=True))
+            row["clipped_steps"] = int(out.clipped[j])
+            row.update(zip(_SATURATION_NAMES, saturation[j], strict=True))
+            rows.append(row)
+        return rows
