@@ -244,16 +244,17 @@ def test_in_place_integrators_equal_the_functional_ones():
 def test_work_row_tiles_the_row_without_the_stages():
     widths = dict(layout.WORK_ROW)
     assert widths["x"] == widths["x_measured"] == 16
-    assert widths["w"] == 13  # 4 rotor speeds + 9 disturbance inputs
     assert widths["translational"] == widths["rotational"] == 6 + 10 * 3
     assert sum(dict(layout.LOOP_BLOCK).values()) == widths["translational"]
     starts = layout.WORK_START
-    assert not {"k1", "k2", "k3", "k4", "tmp"} & set(starts)  # in the plant's lanes
-    # x 16, its trig 6, x_measured 16, w 13, two loop blocks of 36, eta_c 3, zeta_c 3,
-    # omega_c 4, d 9, Fz, ctilt, min_ctilt, command_from: 146 floats, padded to 152
+    assert not {"k1", "k2", "k3", "k4", "tmp", "w"} & set(starts)  # in the plant's lanes
+    # x 16, its trig 6, x_measured 16, two loop blocks of 36, eta_c 3, zeta_c 3,
+    # omega_c 4, d 9 (the disturbance inputs, w[4:13]), Fz, ctilt, min_ctilt,
+    # command_from: 133 floats, padded to 136
     assert widths["trig"] == 6  # cos, sin of the three Euler angles
-    assert sum(widths.values()) == 16 + 6 + 16 + 13 + 2 * 36 + 3 + 3 + 4 + 9 + 4 == 146
-    assert layout.WORK_WIDTH == 152
+    assert widths["d"] == 9  # the plant input's disturbance part
+    assert sum(widths.values()) == 16 + 6 + 16 + 2 * 36 + 3 + 3 + 4 + 9 + 4 == 133
+    assert layout.WORK_WIDTH == 136
     ends = sorted((starts[n], starts[n] + w) for n, w in layout.WORK_ROW)
     assert all(a[1] == b[0] for a, b in itertools.pairwise(ends))  # no gap, no overlap
     assert layout.WORK_WIDTH % 8 == 0

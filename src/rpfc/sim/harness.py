@@ -85,7 +85,7 @@ def actuate_into(
     ``[omin, omax]`` (rad/s, ``opts[OPT_OMEGA_MIN]``, ``opts[OPT_OMEGA_MAX]``) into
     ``w[0:4]``; ``saturated`` counts the saturated samples of each rotor."""
     depth = queue.shape[0]
-    slot = k % depth
+    slot = k % depth if depth > 1 else 0  # (no integer division without a delay)
     for i in range(4):
         queue[slot, i] = command[i]
     old = (k + 1) % depth if depth > 1 else slot

@@ -167,17 +167,17 @@ LOOP_BLOCK: tuple[tuple[str, int], ...] = (
 #: One flight's work memory, one row of a block's ``work`` array (every address of a
 #: flight's sample is one base pointer plus a constant): the state with the cos and sin
 #: of its Euler angles (the plant computes them with the state), the state the
-#: controllers measure, the plant input, each loop's block
+#: controllers measure, each loop's block
 #: (:data:`LOOP_BLOCK`), the signals of the sample (eta_c, zeta_c, O_c, the disturbance
 #: inputs, F_z), cos of the tilt with its least value over the flight, and the first
 #: flight of the block with the same command (its index; the command is computed once
 #: per sample for the flights that share it). The integrator's
-#: stages are not in it: the plant runs across the flights (:class:`rpfc.sim.packing.Lanes`).
+#: stages and the plant input are not in it: the plant runs across the flights
+#: (:class:`rpfc.sim.packing.Lanes`), its input written there.
 WORK_ROW: tuple[tuple[str, int], ...] = (
     ("x", STATE_SIZE),
     ("trig", 6),  # cos, sin of x's Euler angles (rpfc.quadrotor.dynamics.attitude_trig_lanes)
     ("x_measured", STATE_SIZE),
-    ("w", INPUT_SIZE),
     *((loop, sum(w for _, w in LOOP_BLOCK)) for loop in ("translational", "rotational")),
     ("eta_c", 3),
     ("zeta_c", 3),

@@ -113,9 +113,9 @@ for _helper in (
 ):
     jitable(_helper)  # inlined into the compiled parts
 
-NX, NW, ND = STATE_SIZE, INPUT_SIZE, INPUT_SIZE - W_DISTURBANCE
+NX, ND = STATE_SIZE, INPUT_SIZE - W_DISTURBANCE
 # Offsets in a flight's row (module-level integers: numba reads them as constants).
-_X, _XM, _W = WORK_START["x"], WORK_START["x_measured"], WORK_START["w"]
+_X, _XM = WORK_START["x"], WORK_START["x_measured"]
 _TRIG = WORK_START["trig"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
@@ -412,10 +412,13 @@ def _plant_py(
 ) -> int:
     """The metrics and the record of sample ``k``, the actuators and the plant from
     ``k`` to ``k + 1`` for the block's flights, then the checks; returns how many
-    flights ended. The plant is integrated across the flights, in ``lanes``."""
+    flights ended. The plant is integrated across the flights, in ``lanes``: the
+    actuators and the disturbance inputs write its input there (``lanes.w``), and the
+    new state and its trig are copied to the flights' rows."""
     if work.shape[1] != WORK_WIDTH or ins.pp.shape[1] != 9:
         raise ValueError("compiled block: unexpected array shapes")
     ended = 0
+    x, w, trig = lanes.x, lanes.w, lanes.trig
     for f in range(N):
         if alive[f]:
             r = lo + f
@@ -428,23 +431,23 @@ def _plant_py(
             _record(v, ext, ins.K[r], k)
             omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
             actuate_into(
-                queue[f, : depth[f]], k, v[_OC : _OC + 4], omin, omax, outs.sat[r], v[_W : _W + NW]
+                queue[f, : depth[f]], k, v[_OC : _OC + 4], omin, omax, outs.sat[r], w[:, f]
             )
             if k == ins.K[r] - 1:  # flown to the end
                 alive[f] = False
                 ended += 1
             else:
                 for i in range(ND):
-                    v[_W + W_DISTURBANCE + i] = v[_DK + i]
-    # the plant from k to k + 1, across the flights (rpfc.quadrotor.integrators)
-    x, w, trig = lanes.x, lanes.w, lanes.trig
+                    w[W_DISTURBANCE + i, f] = v[_DK + i]
+    # the plant from k to k + 1, across the flights (rpfc.quadrotor.integrators); a live
+    # flight's lane holds its state and trig from the step before (copied to its row
+    # then), a flight that has ended is integrated again from its row
     for f in range(N):
-        for i in range(NX):
-            x[i, f] = work[f, _X + i]
-        for i in range(NW):
-            w[i, f] = work[f, _W + i]
-        for i in range(6):
-            trig[i, f] = work[f, _TRIG + i]
+        if k == 0 or not alive[f]:
+            for i in range(NX):
+                x[i, f] = work[f, _X + i]
+            for i in range(6):
+                trig[i, f] = work[f, _TRIG + i]
     step_lanes(x, w, lanes.p, lanes.dt, lanes.rk4, lanes.k, lanes.tmp, trig, N, True)
     for f in range(N):
         if alive[f]:
