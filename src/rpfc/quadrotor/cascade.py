@@ -45,6 +45,8 @@ __all__ = [
     "mixer",
     "mixer_into",
     "rotor_forces",
+    "rotor_speed",
+    "rotor_squares",
     "split_state",
 ]
 
@@ -107,32 +109,38 @@ def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]
     return eta_c, Fz
 
 
+def rotor_squares(
+    Fz: float, mx: float, my: float, mz: float, cl: float, cd: float, arm: float
+) -> tuple[float, float, float, float]:
+    """The squared rotor speeds (rad^2/s^2) that give the thrust ``Fz`` (N) and the moment
+    ``(mx, my, mz)`` (N m), eqs. 86-89, on a vehicle with lift and drag coefficients
+    ``cl``, ``cd`` and arm ``arm`` (m); a negative one cannot be flown (:func:`rotor_speed`).
+    """
+    t = Fz / (4.0 * cl)
+    a = mx / (2.0 * arm * cl)
+    b = my / (2.0 * arm * cl)
+    c = mz / (4.0 * cd)
+    return t + b + c, t - a - c, t - b + c, t + a - c  # (86)-(89)
+
+
+def rotor_speed(sq: float) -> float:
+    """The rotor speed (rad/s) of a squared speed from :func:`rotor_squares`: its square
+    root, 0 where it is negative (the mixer clipped)."""
+    return 0.0 if sq < 0.0 else math.sqrt(sq)
+
+
 def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray) -> bool:
     """Write the rotor speed commands into ``omega_c`` (eqs. 86-89); return True if clipped.
 
-    The one implementation of the mixer (the compiled engine runs it too);
-    :func:`mixer` allocates and calls it.
+    The one implementation of the mixer (:func:`rotor_squares`, :func:`rotor_speed`; the
+    compiled engines run them too, across the flights of a block); :func:`mixer`
+    allocates and calls it.
     """
-    cl, cd, arm = p[P_CL], p[P_CD], p[P_L]
-    t = Fz / (4.0 * cl)
-    mx = moment[0] / (2.0 * arm * cl)
-    my = moment[1] / (2.0 * arm * cl)
-    mz = moment[2] / (4.0 * cd)
+    sq = rotor_squares(Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L])
     clipped = False
     for i in range(4):
-        if i == 0:
-            sq = t + my + mz  # (86)
-        elif i == 1:
-            sq = t - mx - mz  # (87)
-        elif i == 2:
-            sq = t - my + mz  # (88)
-        else:
-            sq = t + mx - mz  # (89)
-        if sq < 0.0:
-            clipped = True
-            omega_c[i] = 0.0
-        else:
-            omega_c[i] = math.sqrt(sq)
+        clipped = clipped or sq[i] < 0.0
+        omega_c[i] = rotor_speed(sq[i])
     return clipped
 
 

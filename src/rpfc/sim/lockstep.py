@@ -36,6 +36,7 @@ from rpfc.sim.packing import (
 )
 from rpfc.sim.sample import (
     LANE_SIZE,
+    MIX_ROWS,
     VECTOR_PARTS,
     controls_variant,
     finish,
@@ -78,7 +79,7 @@ def _block_py(
     for k in range(kmax):
         if n_alive == 0:
             break
-        _controls(lo, N, k, ins, outs, ext, work, alive)
+        _controls(lo, N, k, ins, outs, ext, work, alive, lanes)
         n_alive -= plant(lo, N, k, ins, outs, ext, work, alive, queue, depth, tilt_count, lanes)
     finish(lo, N, outs, work)
 
@@ -124,6 +125,8 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         np.zeros((4, nx, N)),
         np.zeros((nx, N)),
         np.zeros((6, N)),
+        np.zeros((MIX_ROWS, N)),
+        np.zeros((5, N)),
     )
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue, lanes
 

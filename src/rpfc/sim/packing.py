@@ -115,6 +115,8 @@ class Lanes(NamedTuple):
     k: FloatArray  # (4, 16, N) the stages' derivatives
     tmp: FloatArray  # (16, N) a stage's state
     trig: FloatArray  # (6, N) cos, sin of the Euler angles
+    mix: FloatArray  # (8, N) the mixer's inputs (rpfc.sim.sample.MIX_ROWS), the controls'
+    mixed: FloatArray  # (5, N) its rotor speeds and a clipped flag (1.0 when clipped)
 
 
 class FlightExtras(NamedTuple):

@@ -45,7 +45,7 @@ from rpfc.control.kernel import (
     gain_limit_into,
     gain_windup_into,
 )
-from rpfc.quadrotor.cascade import attitude_command_into, mixer_into
+from rpfc.quadrotor.cascade import attitude_command_into, mixer_into, rotor_speed, rotor_squares
 from rpfc.quadrotor.dynamics import (
     INPUT_SIZE,
     LANE_PARAMETERS,
@@ -57,6 +57,7 @@ from rpfc.quadrotor.dynamics import (
 )
 from rpfc.quadrotor.integrators import step_lanes
 from rpfc.quadrotor.limits import gave_up, limit_force_into, priority_mixer_into
+from rpfc.quadrotor.params import P_CD, P_CL, P_L
 from rpfc.sim.commands import command_sample_into
 from rpfc.sim.disturbances import IN_INERTIAL_FORCE, disturbance_input_into
 from rpfc.sim.harness import (
@@ -83,6 +84,7 @@ from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
 __all__ = [
     "LANE_SIZE",
+    "MIX_ROWS",
     "VECTOR_PARTS",
     "controls",
     "controls_free",
@@ -106,6 +108,8 @@ for _helper in (
     gain_windup_into,
     attitude_command_into,
     mixer_into,
+    rotor_squares,
+    rotor_speed,
     limit_force_into,
     priority_mixer_into,
     gave_up,
@@ -145,8 +149,50 @@ def lane_rows_into(ins: RunInputs, r: int, p: FloatArray, f: int) -> None:
 @jitable
 def _mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatArray) -> bool:
     """The rotor commands of run ``r`` (eqs. 86-89, the paper's "+" frame); True if
-    clipped."""
+    clipped. The compiled paper parts run it across the flights (:func:`_mixer_lanes`)."""
     return mixer_into(Fz, ur, ins.pc[r], oc)
+
+
+#: Rows of ``Lanes.mix``: F_z, the moment (3), the vehicle's C_L, C_D and arm, and 1.0
+#: for a flight whose rotor commands the plain mixer gives (0.0: none, or the limits').
+MIX_ROWS = 8
+_MIX_NEED = 7
+#: The paper's mixer runs across the flights (a compile-time constant; False in the
+#: Crazyflie's variant, whose mixer :func:`_mixer` runs per flight).
+_MIX_LANES = True
+
+
+@jitable
+def _mixer_lanes(
+    lo: int, N: int, ins: RunInputs, outs: RunOutputs, work: FloatArray, lanes: Lanes
+) -> None:
+    """:func:`_mixer` for each flight marked in ``lanes.mix``, as the same arithmetic
+    (:func:`~rpfc.quadrotor.cascade.rotor_squares`,
+    :func:`~rpfc.quadrotor.cascade.rotor_speed`) across the flights: gathered into
+    columns, the divisions and square roots are vectorised (one instruction for 4 or 8
+    flights costs as much as for one), then written to the rows."""
+    m, o = lanes.mix, lanes.mixed
+    for f in range(N):
+        if m[_MIX_NEED, f] != 0.0:
+            r = lo + f
+            m[0, f] = work[f, _FZ]
+            for i in range(3):
+                m[1 + i, f] = work[f, _LR + _U + i]
+            m[4, f], m[5, f], m[6, f] = ins.pc[r, P_CL], ins.pc[r, P_CD], ins.pc[r, P_L]
+    for f in range(N):  # vectorised (the columns of a flight not marked: never read)
+        sq = rotor_squares(m[0, f], m[1, f], m[2, f], m[3, f], m[4, f], m[5, f], m[6, f])
+        clipped = 0.0
+        for i in range(4):
+            o[i, f] = rotor_speed(sq[i])
+            if sq[i] < 0.0:
+                clipped = 1.0
+        o[4, f] = clipped
+    for f in range(N):
+        if m[_MIX_NEED, f] != 0.0:
+            for i in range(4):
+                work[f, _OC + i] = o[i, f]
+            if o[4, f] != 0.0:
+                outs.clipped[lo + f] += 1
 
 
 @jitable
@@ -329,8 +375,10 @@ def _controls_py(
     ext: FlightExtras,
     work: FloatArray,
     alive: BoolArray,
+    lanes: Lanes,
 ) -> None:
-    """Sample ``k`` of the block's flights up to the rotor commands."""
+    """Sample ``k`` of the block's flights up to the rotor commands (the mixer's
+    columns in ``lanes``)."""
     if work.shape[1] != WORK_WIDTH or ins.Kx.shape[2] != 3 or ins.Kx.shape[3] != 6:
         raise ValueError("compiled block: unexpected array shapes")  # sizes known past here
     if k > 0:
@@ -379,6 +427,7 @@ def _controls_py(
         if alive[f]:
             _loop_law(work[f], _LR, _ETA, ins, lo + f, 1, _AXES)
     for f in range(N):  # its limits and the mixer
+        lanes.mix[_MIX_NEED, f] = 0.0
         if alive[f]:
             r = lo + f
             v = work[f]
@@ -392,8 +441,12 @@ def _controls_py(
                 if gave_up(ur, ma):
                     outs.clipped[r] += 1
                 _loop_applied(v, _LR, ins, r, 1)
+            elif _MIX_LANES:
+                lanes.mix[_MIX_NEED, f] = 1.0  # below, across the flights
             elif _mixer(v[_FZ], ur, ins, r, oc):
                 outs.clipped[r] += 1
+    if _MIX_LANES:
+        _mixer_lanes(lo, N, ins, outs, work, lanes)
 
 
 def _plant_py(

@@ -6,7 +6,8 @@ these compile-time constants in place of the paper's:
 
 - ``_mixer``: the "x" frame's (:func:`~rpfc.quadrotor.cf_plant.xframe_mixer_into`: rotor
   speeds from the thrust polynomial, clipped to the preset's speed range) on the vehicle
-  the controller knows;
+  the controller knows, run per flight (``_MIX_LANES`` False: the paper's mixer runs
+  across the flights);
 - ``step_lanes``: the integrator stages with the Crazyflie's derivative
   (:func:`~rpfc.quadrotor.cf_plant.crazyflie_lanes`, which calls
   :func:`~rpfc.quadrotor.cf_plant.crazyflie_derivative_into`: one definition);
@@ -72,6 +73,7 @@ XFRAME_PLAIN_LANES: dict[str, Any] = {
 def _xframe_constants(limits: bool) -> dict[str, Any]:
     """The constants of the Crazyflie's variant of the controls (``limits``) or plant."""
     c: dict[str, Any] = {name: jitted(fn) for name, fn in XFRAME_PLAIN.items()}
+    c["_MIX_LANES"] = False  # its mixer per flight
     if not limits:
         c["_LIMITS"] = False
     return c
