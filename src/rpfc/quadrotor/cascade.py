@@ -139,7 +139,8 @@ def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray
     sq = rotor_squares(Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L])
     clipped = False
     for i in range(4):
-        clipped = clipped or sq[i] < 0.0
+        if sq[i] < 0.0:
+            clipped = True
         omega_c[i] = rotor_speed(sq[i])
     return clipped
 
