@@ -38,6 +38,7 @@ __all__ = [
     "HELPERS",
     "asin",
     "atan",
+    "beyond_sincos",
     "cos",
     "sin",
     "sincos",
@@ -177,6 +178,12 @@ def sincos(x: float) -> tuple[float, float]:
     s = kc if n & 1 else ks
     c = ks if n & 1 else kc
     return -s if n & 2 else s, -c if (n + 1) & 2 else c
+
+
+def beyond_sincos(x: float) -> bool:
+    """True where :func:`sincos` does not reduce ``x`` (``|x| >= 1e5``, inf, NaN): there
+    the caller takes the library's sin and cos."""
+    return not abs(x) < _REDUCED_BELOW
 
 
 def sincos_any(x: float) -> tuple[float, float]:

@@ -75,6 +75,30 @@ def test_compiled_step_lanes_is_each_flights_own_step_bit_for_bit():
 
 
 @needs_numba
+def test_ieee_trig_is_the_librarys_at_every_angle():
+    """Compiled with the IEEE library, the fix-up of large angles compiles away and every
+    value is still math.cos / math.sin, bit for bit (large, inf and NaN included)."""
+    rng = np.random.default_rng(12)
+    a = np.concatenate([rng.uniform(-4.0, 4.0, 3_000), [1e5, -3e7, 1e300, np.inf, -np.inf]])
+    a = np.concatenate([a, [np.nan, 0.0, -0.0, 5e-320, 2.0**-30]])
+    n = a.size // 3
+    x = np.zeros((16, n))
+    x[6:9] = a[: 3 * n].reshape(3, n)
+    trig = np.empty((6, n))
+    jitted(attitude_trig_lanes)(x, trig, n)
+    for i in range(3):
+        for f in range(n):
+            v = x[6 + i, f]
+            c, s = trig[2 * i, f], trig[2 * i + 1, f]
+            if math.isnan(v) or math.isinf(v):
+                assert math.isnan(c)
+                assert math.isnan(s)
+            else:
+                assert (c, s) == (math.cos(v), math.sin(v))
+                assert math.copysign(1.0, s) == math.copysign(1.0, math.sin(v))  # -0.0
+
+
+@needs_numba
 def test_vector_trig_is_the_vector_sin_and_cos():
     rng = np.random.default_rng(11)
     k = np.arange(-3000, 3001) * (math.pi / 4)  # the reduction's worst cases

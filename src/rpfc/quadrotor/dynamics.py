@@ -53,6 +53,7 @@ __all__ = [
     "STATE_SIZE",
     "attitude_trig_into",
     "attitude_trig_lanes",
+    "beyond_sin_cos",
     "controller_states_into",
     "controller_states_of_trig",
     "derivative_column",
@@ -257,11 +258,16 @@ def tangent(a: float, s: float, c: float) -> float:
 @vector_alternative("sincos")
 def sin_cos(a: float) -> tuple[float, float]:
     """``(sin a, cos a)``; the vector maths (:mod:`rpfc._vecmath`) compute both from one
-    argument reduction, for ``|a| < 1e5`` (:func:`attitude_trig_lanes` fixes up the rest)."""
+    argument reduction, for ``|a| < 1e5`` (:func:`beyond_sin_cos` says where not)."""
     return math.sin(a), math.cos(a)
 
 
-_SINCOS_BELOW = 1e5  # sin_cos's vector maths reduce arguments below it
+@vector_alternative("beyond_sincos")
+def beyond_sin_cos(a: float) -> bool:
+    """True where :func:`sin_cos` is not the library's sin and cos of ``a``, which are then
+    taken instead: never with the library (so compiled, the check and its loop go); with
+    the vector maths ``|a| >= 1e5``, inf and NaN."""
+    return False
 
 
 @jitable
@@ -276,7 +282,7 @@ def attitude_trig_lanes(x: FloatArray, trig: FloatArray, N: int) -> None:
     for f in range(N):  # large, inf or NaN angles: the library (never in a sane flight)
         for i in range(3):
             a = x[6 + i, f]
-            if not abs(a) < _SINCOS_BELOW:
+            if beyond_sin_cos(a):
                 trig[2 * i, f] = math.cos(a)
                 trig[2 * i + 1, f] = math.sin(a)
 
@@ -288,7 +294,7 @@ def attitude_trig_into(x: FloatArray, trig: FloatArray) -> None:
     for i in range(3):
         a = x[6 + i]
         s, c = sin_cos(a)
-        if not abs(a) < _SINCOS_BELOW:
+        if beyond_sin_cos(a):
             s, c = math.sin(a), math.cos(a)
         trig[2 * i] = c
         trig[2 * i + 1] = s
