@@ -37,6 +37,7 @@ from rpfc.sim.packing import (
 from rpfc.sim.sample import (
     LANE_SIZE,
     MIX_ROWS,
+    MIXED_ROWS,
     VECTOR_PARTS,
     controls_variant,
     finish,
@@ -126,7 +127,7 @@ def _work_py(lo: int, hi: int, ins: RunInputs) -> WorkArrays:
         np.zeros((nx, N)),
         np.zeros((6, N)),
         np.zeros((MIX_ROWS, N)),
-        np.zeros((5, N)),
+        np.zeros((MIXED_ROWS, N)),
     )
     return work, np.zeros(N, dtype=np.int64), depth, np.zeros(N, dtype=np.bool_), queue, lanes
 

@@ -116,7 +116,7 @@ class Lanes(NamedTuple):
     tmp: FloatArray  # (16, N) a stage's state
     trig: FloatArray  # (6, N) cos, sin of the Euler angles
     mix: FloatArray  # (8, N) the mixer's inputs (rpfc.sim.sample.MIX_ROWS), the controls'
-    mixed: FloatArray  # (5, N) its rotor speeds and a clipped flag (1.0 when clipped)
+    mixed: FloatArray  # (5, N) its rotor speeds and a clipped flag (sample.MIXED_ROWS)
 
 
 class FlightExtras(NamedTuple):

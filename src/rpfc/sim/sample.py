@@ -84,6 +84,7 @@ from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
 
 __all__ = [
     "LANE_SIZE",
+    "MIXED_ROWS",
     "MIX_ROWS",
     "VECTOR_PARTS",
     "controls",
@@ -157,6 +158,9 @@ def _mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatArray) ->
 #: for a flight whose rotor commands the plain mixer gives (0.0: none, or the limits').
 MIX_ROWS = 8
 _MIX_NEED = 7
+#: Rows of ``Lanes.mixed``: the four rotor speeds, then 1.0 where the mixer clipped.
+MIXED_ROWS = 5
+_MIX_CLIPPED = 4
 #: The paper's mixer runs across the flights (a compile-time constant; False in the
 #: Crazyflie's variant, whose mixer :func:`_mixer` runs per flight).
 _MIX_LANES = True
@@ -186,12 +190,12 @@ def _mixer_lanes(
             o[i, f] = rotor_speed(sq[i])
             if sq[i] < 0.0:
                 clipped = 1.0
-        o[4, f] = clipped
+        o[_MIX_CLIPPED, f] = clipped
     for f in range(N):
         if m[_MIX_NEED, f] != 0.0:
             for i in range(4):
                 work[f, _OC + i] = o[i, f]
-            if o[4, f] != 0.0:
+            if o[_MIX_CLIPPED, f] != 0.0:
                 outs.clipped[lo + f] += 1
 
 
