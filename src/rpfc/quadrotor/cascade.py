@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rpfc._jit import jitable
 from rpfc.control.constraints import law_applied
 from rpfc.control.law import LoopDesign, LoopState, initial_state, law_step
 from rpfc.control.pfc import check_vector
@@ -45,7 +46,7 @@ __all__ = [
     "mixer",
     "mixer_into",
     "rotor_forces",
-    "rotor_speed",
+    "rotor_speeds",
     "rotor_squares",
     "split_state",
 ]
@@ -109,12 +110,13 @@ def attitude_command(f_u: FloatArray, p: FloatArray) -> tuple[FloatArray, float]
     return eta_c, Fz
 
 
+@jitable
 def rotor_squares(
     Fz: float, mx: float, my: float, mz: float, cl: float, cd: float, arm: float
 ) -> tuple[float, float, float, float]:
     """The squared rotor speeds (rad^2/s^2) that give the thrust ``Fz`` (N) and the moment
     ``(mx, my, mz)`` (N m), eqs. 86-89, on a vehicle with lift and drag coefficients
-    ``cl``, ``cd`` and arm ``arm`` (m); a negative one cannot be flown (:func:`rotor_speed`).
+    ``cl``, ``cd`` and arm ``arm`` (m); a negative one cannot be flown (:func:`rotor_speeds`).
     """
     t = Fz / (4.0 * cl)
     a = mx / (2.0 * arm * cl)
@@ -123,25 +125,33 @@ def rotor_squares(
     return t + b + c, t - a - c, t - b + c, t + a - c  # (86)-(89)
 
 
-def rotor_speed(sq: float) -> float:
-    """The rotor speed (rad/s) of a squared speed from :func:`rotor_squares`: its square
-    root, 0 where it is negative (the mixer clipped)."""
+@jitable
+def _speed(sq: float) -> float:
     return 0.0 if sq < 0.0 else math.sqrt(sq)
+
+
+@jitable
+def rotor_speeds(
+    Fz: float, mx: float, my: float, mz: float, cl: float, cd: float, arm: float
+) -> tuple[float, float, float, float, bool]:
+    """The four rotor speed commands (rad/s) of :func:`rotor_squares`' arguments, each the
+    square root of its squared speed or 0 where that is negative, and True if one was (the
+    mixer clipped). Branch-free, so a compiled loop of it is vectorised."""
+    s0, s1, s2, s3 = rotor_squares(Fz, mx, my, mz, cl, cd, arm)
+    clipped = bool((s0 < 0.0) | (s1 < 0.0) | (s2 < 0.0) | (s3 < 0.0))
+    return _speed(s0), _speed(s1), _speed(s2), _speed(s3), clipped
 
 
 def mixer_into(Fz: float, moment: FloatArray, p: FloatArray, omega_c: FloatArray) -> bool:
     """Write the rotor speed commands into ``omega_c`` (eqs. 86-89); return True if clipped.
 
-    The one implementation of the mixer (:func:`rotor_squares`, :func:`rotor_speed`; the
-    compiled engines run them too, across the flights of a block); :func:`mixer`
-    allocates and calls it.
+    The one implementation of the mixer (:func:`rotor_speeds`; the compiled engines run
+    it too, across the flights of a block); :func:`mixer` allocates and calls it.
     """
-    sq = rotor_squares(Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L])
-    clipped = False
-    for i in range(4):
-        if sq[i] < 0.0:
-            clipped = True
-        omega_c[i] = rotor_speed(sq[i])
+    w0, w1, w2, w3, clipped = rotor_speeds(
+        Fz, moment[0], moment[1], moment[2], p[P_CL], p[P_CD], p[P_L]
+    )
+    omega_c[0], omega_c[1], omega_c[2], omega_c[3] = w0, w1, w2, w3
     return clipped
 
 

@@ -45,7 +45,7 @@ from rpfc.control.kernel import (
     gain_limit_into,
     gain_windup_into,
 )
-from rpfc.quadrotor.cascade import attitude_command_into, mixer_into, rotor_speed, rotor_squares
+from rpfc.quadrotor.cascade import attitude_command_into, mixer_into, rotor_speeds
 from rpfc.quadrotor.dynamics import (
     INPUT_SIZE,
     LANE_PARAMETERS,
@@ -109,8 +109,6 @@ for _helper in (
     gain_windup_into,
     attitude_command_into,
     mixer_into,
-    rotor_squares,
-    rotor_speed,
     limit_force_into,
     priority_mixer_into,
     gave_up,
@@ -150,7 +148,8 @@ def lane_rows_into(ins: RunInputs, r: int, p: FloatArray, f: int) -> None:
 @jitable
 def _mixer(Fz: float, ur: FloatArray, ins: RunInputs, r: int, oc: FloatArray) -> bool:
     """The rotor commands of run ``r`` (eqs. 86-89, the paper's "+" frame); True if
-    clipped. The compiled paper parts run it across the flights (:func:`_mixer_lanes`)."""
+    clipped. The per-flight mixer a variant replaces (the Crazyflie's); the compiled paper
+    parts run the same arithmetic across the flights instead (:func:`_mixer_lanes`)."""
     return mixer_into(Fz, ur, ins.pc[r], oc)
 
 
@@ -170,11 +169,10 @@ _MIX_LANES = True
 def _mixer_lanes(
     lo: int, N: int, ins: RunInputs, outs: RunOutputs, work: FloatArray, lanes: Lanes
 ) -> None:
-    """:func:`_mixer` for each flight marked in ``lanes.mix``, as the same arithmetic
-    (:func:`~rpfc.quadrotor.cascade.rotor_squares`,
-    :func:`~rpfc.quadrotor.cascade.rotor_speed`) across the flights: gathered into
-    columns, the divisions and square roots are vectorised (one instruction for 4 or 8
-    flights costs as much as for one), then written to the rows."""
+    """The paper's mixer for each flight marked in ``lanes.mix``, as the same arithmetic
+    (:func:`~rpfc.quadrotor.cascade.rotor_speeds`, what :func:`_mixer` runs) across the
+    flights: gathered into columns, the divisions and square roots are vectorised (one
+    instruction for 4 or 8 flights costs as much as for one), then written to the rows."""
     m, o = lanes.mix, lanes.mixed
     for f in range(N):
         if m[_MIX_NEED, f] != 0.0:
@@ -184,13 +182,11 @@ def _mixer_lanes(
                 m[1 + i, f] = work[f, _LR + _U + i]
             m[4, f], m[5, f], m[6, f] = ins.pc[r, P_CL], ins.pc[r, P_CD], ins.pc[r, P_L]
     for f in range(N):  # vectorised (the columns of a flight not marked: never read)
-        sq = rotor_squares(m[0, f], m[1, f], m[2, f], m[3, f], m[4, f], m[5, f], m[6, f])
-        clipped = 0.0
-        for i in range(4):
-            o[i, f] = rotor_speed(sq[i])
-            if sq[i] < 0.0:
-                clipped = 1.0
-        o[_MIX_CLIPPED, f] = clipped
+        w0, w1, w2, w3, clipped = rotor_speeds(
+            m[0, f], m[1, f], m[2, f], m[3, f], m[4, f], m[5, f], m[6, f]
+        )
+        o[0, f], o[1, f], o[2, f], o[3, f] = w0, w1, w2, w3
+        o[_MIX_CLIPPED, f] = 1.0 if clipped else 0.0
     for f in range(N):
         if m[_MIX_NEED, f] != 0.0:
             for i in range(4):
