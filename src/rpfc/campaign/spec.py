@@ -49,6 +49,7 @@ import numpy as np
 
 from rpfc.budget import check_campaign
 from rpfc.campaign.parameters import apply_parameters
+from rpfc.campaign.seeds import child_generator, child_words
 from rpfc.errors import CampaignError, ScenarioError
 from rpfc.io import read_toml
 from rpfc.schema.campaign import DISTRIBUTIONS, SPECIAL_KEYS, validate_campaign
@@ -228,8 +229,9 @@ class CampaignSpec:
         return {k: v for k, v in self.__dict__.items() if k != "_runs"}
 
     def _expand(self) -> list[RunSpec]:
-        root = np.random.SeedSequence(self.seed)
-        children = root.spawn(self.draws if self.paired else self.size)
+        # the children of SeedSequence(seed).spawn(n): their state words, all at once
+        words = child_words(self.seed, self.draws if self.paired else self.size)
+        seeds = (words[:, 0] & np.uint64(_SEED_MASK)).tolist()  # generate_state(1, uint64)
         keys = list(self.grid)
         points = list(itertools.product(*(self.grid[k] for k in keys))) or [()]
         out: list[RunSpec] = []
@@ -240,10 +242,12 @@ class CampaignSpec:
                 if self.paired and j < len(paired):  # the same child: the same draws
                     drawn, seed = paired[j]
                 else:
-                    child = children[j if self.paired else i]
-                    rng = np.random.default_rng(child)
-                    drawn = {key: draw_value(rng, dist) for key, dist in self.random.items()}
-                    seed = int(child.generate_state(1, np.uint64)[0]) & _SEED_MASK
+                    c = j if self.paired else i
+                    drawn = {}
+                    if self.random:  # default_rng(child): the child's own stream
+                        rng = child_generator(words[c])
+                        drawn = {key: draw_value(rng, dist) for key, dist in self.random.items()}
+                    seed = seeds[c]
                     if self.paired:
                         paired.append((drawn, seed))
                 params: dict[str, Any] = dict(zip(keys, point, strict=True))
