@@ -45,6 +45,7 @@ __all__ = [
     "key",
     "length_check",
     "plain_number",
+    "replaced",
 ]
 
 #: Unknown keys are refused; assignment is impossible (the dataclasses are frozen).
@@ -220,9 +221,44 @@ def declared(where: str, error: type[Exception]) -> Callable[[type[T]], type[T]]
             self.__dict__.update(made.__dict__)  # frozen: the fields, set once here
 
         pcls.__init__ = __init__  # type: ignore[method-assign]
+        _DECLARED[pcls] = (where, error, names)
         return typing.cast("type[T]", pcls)
 
     return wrap
+
+
+#: Each declared class -> (where, its error, its field names), set by :func:`declared`.
+_DECLARED: dict[type, tuple[str, type[Exception], tuple[str, ...]]] = {}
+
+
+def replaced(obj: T, **changes: Any) -> T:
+    """A :func:`declared` object with some fields changed, validated as its constructor
+    validates (the same typed error, naming ``where.<key>``): what
+    :func:`dataclasses.replace` makes, straight from the validator (a third of its cost:
+    the campaigns make one per run).
+
+    Examples
+    --------
+    >>> from rpfc.quadrotor.params import QuadrotorParams
+    >>> replaced(QuadrotorParams(), mass=0.6).mass
+    0.6
+    >>> replaced(QuadrotorParams(), mass=-1.0)
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: vehicle.mass must be positive (kg), got -1.0
+    """
+    cls = type(obj)
+    where, error, names = _DECLARED[cls]
+    unknown = sorted(set(changes) - set(names))
+    if unknown:
+        raise error(f"{where}: unknown key {unknown[0]!r}")
+    values = {name: getattr(obj, name) for name in names}
+    values.update(changes)
+    try:
+        made: T = cls.__pydantic_validator__.validate_python(values)  # type: ignore[attr-defined]
+    except ValidationError as exc:
+        raise error(error_message(exc, cls, where)) from None
+    return made
 
 
 # ----------------------------------------------------------------------------- messages

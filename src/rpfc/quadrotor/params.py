@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from pydantic_core import ArgsKwargs
 
 from rpfc.errors import ScenarioError
-from rpfc.fields import Number, OneOf, PositiveVec3, declared, key
+from rpfc.fields import Number, OneOf, PositiveVec3, declared, key, replaced
 from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle
 
 __all__ = [
@@ -25,12 +25,27 @@ __all__ = [
     "P_L",
     "P_M",
     "P_TAU",
+    "VECTOR_SIZE",
+    "VECTOR_SLOTS",
     "QuadrotorParams",
+    "factor_vector",
     "preset_values",
+    "valid_vectors",
 ]
 
 # Indices into the packed parameter vector used by the pure (and compiled) dynamics.
 P_M, P_L, P_JXX, P_JYY, P_JZZ, P_CL, P_CD, P_TAU, P_G = range(9)
+VECTOR_SIZE = 9
+#: Where each key of a paper vehicle sits in :meth:`QuadrotorParams.as_vector`.
+VECTOR_SLOTS: dict[str, tuple[int, ...]] = {
+    "mass": (P_M,),
+    "arm_length": (P_L,),
+    "inertia": (P_JXX, P_JYY, P_JZZ),
+    "lift_coefficient": (P_CL,),
+    "drag_coefficient": (P_CD,),
+    "rotor_time_constant": (P_TAU,),
+    "gravity": (P_G,),
+}
 
 
 @declared("vehicle", ScenarioError)
@@ -143,21 +158,10 @@ class QuadrotorParams:
             M (kg), l (m), J_xx, J_yy, J_zz (kg m^2), C_L (N s^2), C_D (N m s^2),
             T_Omega (s), g (m/s^2).
         """
-        jxx, jyy, jzz = self.inertia
-        return np.array(
-            [
-                self.mass,
-                self.arm_length,
-                jxx,
-                jyy,
-                jzz,
-                self.lift_coefficient,
-                self.drag_coefficient,
-                self.rotor_time_constant,
-                self.gravity,
-            ],
-            dtype=np.float64,
-        )
+        v = np.empty(VECTOR_SIZE)
+        for name, slots in VECTOR_SLOTS.items():
+            v[list(slots)] = getattr(self, name)
+        return v
 
     @property
     def crazyflie(self) -> CrazyflieVehicle | None:
@@ -182,15 +186,13 @@ class QuadrotorParams:
                 f"vehicle.preset {self.preset!r}: its plant is scaled by "
                 "rpfc.quadrotor.cf_vehicles.scaled_vehicle (mismatch), not as a paper vehicle"
             )
-        values = {name: getattr(self, name) for name in _field_names(self)}
+        changes = {}
         for name, f in factors.items():
-            if name not in values:
+            if name not in _field_names(self):
                 raise ScenarioError(f"unknown vehicle parameter {name!r}")
-            if name == "inertia":
-                values[name] = tuple(v * f for v in values[name])
-            else:
-                values[name] = values[name] * f
-        return QuadrotorParams(**values)
+            value = getattr(self, name)
+            changes[name] = tuple(v * f for v in value) if name == "inertia" else value * f
+        return replaced(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dictionary (TOML/JSON ready).
@@ -234,6 +236,45 @@ def preset_values(vehicle: CrazyflieVehicle) -> dict[str, Any]:
         "rotor_time_constant": vehicle.rotor_time_constant,
         "gravity": vehicle.gravity,
     }
+
+
+def factor_vector(**factors: float) -> NDArray[np.float64]:
+    """The factors of :meth:`QuadrotorParams.scaled` in :meth:`~QuadrotorParams.as_vector`'s
+    layout: ``v.as_vector() * factor_vector(**f)`` is ``v.scaled(**f).as_vector()``, bit for
+    bit (the same products).
+
+    Examples
+    --------
+    >>> v = QuadrotorParams()
+    >>> bool((v.as_vector() * factor_vector(mass=1.2, inertia=0.9)
+    ...       == v.scaled(mass=1.2, inertia=0.9).as_vector()).all())
+    True
+    """
+    out = [1.0] * VECTOR_SIZE
+    for name, f in factors.items():
+        slots = VECTOR_SLOTS.get(name)
+        if slots is None:
+            raise ScenarioError(f"unknown vehicle parameter {name!r}")
+        for i in slots:
+            out[i] = f
+    return np.array(out, dtype=np.float64)
+
+
+def valid_vectors(vectors: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which rows of ``vectors`` (:meth:`~QuadrotorParams.as_vector` layout, shape (n, 9))
+    a paper vehicle's declaration accepts: every key positive and finite, and a finite
+    hover speed squared (:meth:`QuadrotorParams._finite_hover`). A row it refuses is built
+    as a :class:`QuadrotorParams` to get the error that names its key.
+
+    Examples
+    --------
+    >>> v = QuadrotorParams().as_vector()
+    >>> valid_vectors(np.stack([v, v * 0.0, v * 1e300])).tolist()
+    [True, False, False]
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        hover2 = vectors[:, P_M] * vectors[:, P_G] / (4.0 * vectors[:, P_CL])
+    return (np.isfinite(vectors) & (vectors > 0.0)).all(axis=1) & np.isfinite(hover2)
 
 
 def _field_names(obj: Any) -> tuple[str, ...]:

@@ -28,12 +28,12 @@ class Feature(NamedTuple):
     """One row of :data:`SUPPORT`: a scenario feature and the engines that fly it."""
 
     name: str
-    present: Callable[[Any], str | None]  # None, or what the scenario uses
+    reads: str  # the scenario's section that shows the feature
+    present: Callable[[Any], str | None]  # of that section: None, or what it uses
     engines: frozenset[str]
 
 
-def _loop_kinds(scenario: Any) -> str | None:
-    c = scenario.controller
+def _loop_kinds(c: Any) -> str | None:
     for loop in LOOP_NAMES:
         kind = getattr(c, loop).kind or c.kind
         if kind not in COMPILED_CONTROLLER_KINDS:
@@ -41,14 +41,13 @@ def _loop_kinds(scenario: Any) -> str | None:
     return None
 
 
-def _integrator(scenario: Any) -> str | None:
-    name = scenario.simulation.integrator
+def _integrator(simulation: Any) -> str | None:
+    name = simulation.integrator
     return None if name in INTEGRATOR_CODES else f"integrator {name!r}"
 
 
 def _component(what: str) -> Callable[[Any], str | None]:
-    def present(scenario: Any) -> str | None:
-        section = getattr(scenario, what)
+    def present(section: Any) -> str | None:
         components = getattr(type(section), "components", None)
         if components is not None:  # a declared kind: its component's class answers
             built: Any = components[section.kind]
@@ -59,20 +58,22 @@ def _component(what: str) -> Callable[[Any], str | None]:
     return present
 
 
-def _flag(what: str, label: str) -> Callable[[Any], str | None]:
-    return lambda scenario: label if getattr(scenario, what).active else None
+def _flag(label: str) -> Callable[[Any], str | None]:
+    return lambda section: label if section.active else None
 
 
 _ALL = frozenset(ENGINES)
 #: The table: a feature the scenario has (``present`` returns what) flies on these
 #: engines only.
 SUPPORT: tuple[Feature, ...] = (
-    Feature("controller kinds other than pfc/rpfc", _loop_kinds, frozenset({"python"})),
-    Feature("integrators other than rk4/euler", _integrator, frozenset({"python"})),
-    Feature("custom commands", _component("command"), frozenset({"python"})),
-    Feature("custom disturbances", _component("disturbance"), frozenset({"python"})),
-    Feature("wind", _flag("wind", "wind"), frozenset({"python", "compiled"})),
-    Feature("sensor noise", _flag("sensors", "sensor noise"), frozenset({"python", "compiled"})),
+    Feature(
+        "controller kinds other than pfc/rpfc", "controller", _loop_kinds, frozenset({"python"})
+    ),
+    Feature("integrators other than rk4/euler", "simulation", _integrator, frozenset({"python"})),
+    Feature("custom commands", "command", _component("command"), frozenset({"python"})),
+    Feature("custom disturbances", "disturbance", _component("disturbance"), frozenset({"python"})),
+    Feature("wind", "wind", _flag("wind"), frozenset({"python", "compiled"})),
+    Feature("sensor noise", "sensors", _flag("sensor noise"), frozenset({"python", "compiled"})),
 )
 
 
@@ -107,13 +108,23 @@ def unsupported_reason(scenario: Any, engine: str = "compiled") -> str | None:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     if engine != "python" and not available():
         return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
-    for row in SUPPORT:
+    for i, row in enumerate(SUPPORT):
         if engine in row.engines:
             continue
-        used = row.present(scenario)
-        if used is not None:
-            return f"the {engine} engine does not fly {row.name} ({used})"
+        section = getattr(scenario, row.reads)
+        hit = _ANSWERS.get((i, id(section)))
+        if hit is None or hit[0] is not section:
+            if len(_ANSWERS) >= 4096:
+                _ANSWERS.clear()
+            hit = _ANSWERS[i, id(section)] = (section, row.present(section))
+        if hit[1] is not None:
+            return f"the {engine} engine does not fly {row.name} ({hit[1]})"
     return None
+
+
+#: Each row's answer, remembered by the very (immutable) section it read, which it holds
+#: (its id is not reused meanwhile): the runs of a campaign share most of their sections.
+_ANSWERS: dict[tuple[int, int], tuple[Any, str | None]] = {}
 
 
 def support_markdown() -> str:

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
+from rpfc.quadrotor.params import P_CL, P_G, P_M, VECTOR_SIZE, factor_vector, valid_vectors
 from rpfc.sim.commands import COMMAND_PARAMETERS
 from rpfc.sim.designs import flight_packs
 from rpfc.sim.disturbances import DISTURBANCE_PARAMETERS
@@ -229,14 +230,13 @@ def _pack_row(
         )
         cmd = _remembered((sc.command,), lambda: _parameters(sc.command))
         dist = _remembered((sc.disturbance,), lambda: _parameters(sc.disturbance))
-    x0, pp, pc = _vehicle_rows(sc)
     sim = sc.simulation
     lim = sc.limits if limits is None else limits
     parts = (sc.actuators, sim, sc.limits, lim, sc.vehicle)
     opts = _remembered(parts, lambda: plant_options(sc, lim))
     code = PLANT_CODES["paper" if sc.vehicle.preset is None else "xframe"]
     integ = INTEGRATOR_CODES[sim.integrator]
-    values = (cmd, dist, x0, pp, pc, sim.dt, sim.samples, integ, opts, code)
+    values = (cmd, dist, sim.dt, sim.samples, integ, opts, code)  # the vehicles: after
     if controls:  # last: a row that raised above is in no group
         key = tuple(map(id, packs))  # the designs are cached: equal designs, same objects
         group = groups.get(key)
@@ -248,7 +248,55 @@ def _pack_row(
 
 
 #: The fields :func:`_pack_row` gives, in its order.
-_ROW_FIELDS = ("cmd", "dist", "x0", "pp", "pc", "dt", "K", "integ", "opts", "plant")
+_ROW_FIELDS = ("cmd", "dist", "dt", "K", "integ", "opts", "plant")
+
+
+def _vehicle_columns(
+    scenarios: list[Any], rows: list[int]
+) -> tuple[FloatArray, FloatArray, FloatArray, dict[int, Exception]]:
+    """The hover states, plant vectors (the mismatch applied) and controller vectors of
+    the runs ``rows``, and the runs whose plant is refused (row -> the error).
+
+    A paper plant's vector is computed for all runs at once (the vehicle's vector times
+    the mismatch's :func:`~rpfc.quadrotor.params.factor_vector`, what
+    :attr:`~rpfc.sim.specs.Scenario.plant_vehicle` holds, bit for bit) and checked by
+    :func:`~rpfc.quadrotor.params.valid_vectors`; a run it refuses, and a Crazyflie, is
+    built one by one (:func:`_vehicle_rows`: the declaration's own check and error)."""
+    n = len(rows)
+    x0, pp, pc = np.zeros((n, STATE_SIZE)), np.empty((n, VECTOR_SIZE)), np.empty((n, VECTOR_SIZE))
+    known: dict[int, FloatArray] = {}  # id -> vector (the objects live through the call)
+    paper: list[int] = []
+    for j, r in enumerate(rows):
+        sc = scenarios[r]
+        if sc.vehicle.preset is None:
+            v, m = sc.vehicle, sc.mismatch
+            pv = known.get(id(v))
+            if pv is None:
+                pv = known[id(v)] = v.as_vector()
+            fv = known.get(id(m))
+            if fv is None:
+                names = type(m).__dataclass_fields__
+                fv = known[id(m)] = factor_vector(**{k: getattr(m, k) for k in names})
+            pc[j], pp[j] = pv, fv
+            paper.append(j)
+    own = np.ones(n, dtype=bool)
+    if paper:
+        at = np.asarray(paper, dtype=np.intp)
+        with np.errstate(over="ignore", under="ignore"):  # refused below, as declared
+            pp[at] *= pc[at]
+        ok = valid_vectors(pp[at])
+        good = at[ok]
+        x0[good, 12:16] = np.sqrt(
+            pp[good, P_M] * pp[good, P_G] / (4.0 * pp[good, P_CL])  # hover speed
+        )[:, None]
+        own[good] = False
+    refused: dict[int, Exception] = {}
+    for j in map(int, np.flatnonzero(own)):
+        try:
+            x0[j], pp[j], pc[j] = _vehicle_rows(scenarios[rows[j]])
+        except Exception as exc:  # recorded as the run's status
+            refused[rows[j]] = exc
+    return x0, pp, pc, refused
 
 
 def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -> None:
@@ -336,7 +384,20 @@ def pack_runs(
         else:
             packed.append(r)
             errors.append(None)
+    x0, pp, pc, refused = _vehicle_columns(scenarios, packed)
+    if refused:
+        if strict:
+            raise next(iter(refused.values()))
+        keep = [j for j, r in enumerate(packed) if r not in refused]
+        packed, values = [packed[j] for j in keep], [values[j] for j in keep]
+        x0, pp, pc = x0[keep], pp[keep], pc[keep]
+        for r, why in refused.items():
+            inputs.K[r], errors[r] = 1, str(why)
+        for _, group in groups.values():
+            group[:] = [r for r in group if r not in refused]
     _fill_rows(inputs, packed, values)
+    idx = np.asarray(packed, dtype=np.intp)
+    inputs.x0[idx], inputs.pp[idx], inputs.pc[idx] = x0, pp, pc
     _fill_packs(inputs, groups)
     return _with_xframe_rows(inputs, scenarios, packed), errors
 

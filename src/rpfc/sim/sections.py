@@ -12,7 +12,6 @@ class of the kind named (and ``isinstance(x, CommandSpec)`` holds for every kind
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, Union
 
@@ -20,7 +19,7 @@ from pydantic import Discriminator, Tag, ValidationError, ValidatorFunctionWrapH
 from pydantic_core import PydanticCustomError
 
 from rpfc.errors import ScenarioError
-from rpfc.fields import Number, OneOf, Vec3, declared, key
+from rpfc.fields import Number, OneOf, Vec3, declared, key, replaced
 from rpfc.sim.commands import (
     COMMAND_COMPONENTS,
     COMMAND_KEYS,
@@ -217,7 +216,7 @@ class DisturbanceSpec(_Section):
         if "force" not in self.keys:
             return self
         (fx, fy, fz), (mx, my, mz) = getattr(self, "force"), getattr(self, "moment")  # noqa: B009
-        return dataclasses.replace(
+        return replaced(
             self,
             force=(force * fx, force * fy, force * fz),
             moment=(moment * mx, moment * my, moment * mz),
