@@ -17,7 +17,7 @@ from rpfc.campaign.spec import apply_parameters
 from rpfc.campaign.summary import FLOWN, METRICS_SUMMARIZED, summarize
 from rpfc.cli import main
 from rpfc.errors import ScenarioError
-from rpfc.sim.criteria import CRITERIA_STATUSES, CriteriaSpec, verdict
+from rpfc.sim.criteria import CRITERIA_STATUSES, CriteriaSpec, verdict, within
 from rpfc.sim.scenario import SimulationSettings, load_scenario, scenario_to_toml
 
 pytestmark = pytest.mark.usefixtures("compiled_kernels")  # compiled once per test run
@@ -245,3 +245,60 @@ def test_reports_of_a_flight_flown_whole_outside_its_criteria(tmp_path):
     assert "at step" not in html
     page = write_flight_page(r, tmp_path / "f.html")
     assert "tilt_high" in page.read_text()
+
+
+_METRIC = st.one_of(
+    st.floats(0.0, 1e7),
+    st.sampled_from([0.0, 0.25, 2500.0, 2500.5, math.inf, math.nan]),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    rows=st.lists(
+        st.tuples(
+            _METRIC,  # ise x
+            _METRIC,  # ise y
+            _METRIC,  # ise z
+            st.one_of(st.floats(0.0, 10.0), st.just(math.nan)),  # ise psi
+            st.one_of(st.floats(0.0, 90.0), st.sampled_from([50.0, math.nan])),  # tilt
+            st.lists(st.one_of(st.floats(0.0, 1.0), st.just(math.nan)), min_size=4, max_size=4),
+            st.integers(0, 20000),  # clipped samples
+            st.integers(0, 20000),  # recorded samples
+            st.sampled_from([0.01, 0.005, 0.02]),  # dt
+        ),
+        min_size=1,
+        max_size=12,
+    ),
+    position=st.sampled_from([0.5, 0.1, 2.0]),
+    averaging=st.sampled_from([20.0, 0.0, 200.0]),
+)
+def test_within_is_verdicts_ok_for_every_flight(rows, position, averaging):
+    crit = CriteriaSpec(position_error=position, averaging_time=averaging)
+    cols = list(zip(*rows, strict=True))
+    x, y, z, psi, tilt = (np.array(c, dtype=float) for c in cols[:5])
+    sat = np.array(cols[5], dtype=float)
+    got = within(
+        crit,
+        ise_xyz=x + y + z,
+        ise_psi=psi,
+        max_tilt_deg=tilt,
+        saturation_max=sat.max(axis=1),
+        clipped_steps=np.array(cols[6], dtype=float),
+        samples=np.array(cols[7], dtype=float),
+        dt=np.array(cols[8], dtype=float),
+    )
+    for i, (ix, iy, iz, ip, it, s, c, n, dt) in enumerate(rows):
+        status, _ = verdict(
+            crit,
+            ise={"x": ix, "y": iy, "z": iz, "psi": ip},
+            max_tilt_deg=it,
+            saturation=s,
+            clipped_steps=c,
+            samples=n,
+            dt=dt,
+        )
+        if got[i]:  # a flight `within` passes, verdict passes (the batch trusts it)
+            assert status == "ok", rows[i]
+        elif not any(map(math.isnan, s)):  # without a NaN share both take the same max
+            assert status != "ok", rows[i]

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from rpfc._jit import HAVE_NUMBA, MATHS
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
+from rpfc.sim.criteria import within
 from rpfc.sim.engines import SUPPORT, unsupported_reason
 from rpfc.sim.layout import METRIC_NAMES, finish_metrics
 from rpfc.sim.lockstep import BLOCK, fly_runs
@@ -94,6 +95,41 @@ def batchable(scenario: Scenario) -> bool:
     :mod:`rpfc.sim.engines`: no wind, no sensor noise); the others fly one by one
     through the compiled single flight."""
     return unsupported_reason(scenario, "batch") is None
+
+
+def _within_criteria(
+    scenarios: list[Any],
+    flown: NDArray[np.bool_],
+    metrics: FloatArray,
+    sat: FloatArray,
+    clipped: NDArray[np.int64],
+    n_rec: FloatArray,
+) -> NDArray[np.bool_]:
+    """True for the runs ``flown`` whole that their ``[criteria]`` find ``ok``, judged
+    all at once per criteria (:func:`~rpfc.sim.criteria.within`); the other flown runs are
+    judged one by one (:func:`~rpfc.sim.result.judge`: their status and message)."""
+    out = np.zeros(len(scenarios), dtype=bool)
+    groups: dict[int, tuple[Any, list[int]]] = {}
+    for r in map(int, np.flatnonzero(flown)):
+        criteria = scenarios[r].criteria
+        group = groups.get(id(criteria))
+        if group is None:
+            group = groups[id(criteria)] = (criteria, [])
+        group[1].append(r)
+    for criteria, rows in groups.values():
+        idx = np.asarray(rows, dtype=np.intp)
+        m = metrics[idx]
+        out[idx] = within(
+            criteria,
+            ise_xyz=m[:, _ISE[0][1]] + m[:, _ISE[1][1]] + m[:, _ISE[2][1]],
+            ise_psi=m[:, _ISE[3][1]],
+            max_tilt_deg=m[:, _TILT],
+            saturation_max=sat[idx].max(axis=1),
+            clipped_steps=clipped[idx].astype(float),
+            samples=n_rec[idx],
+            dt=np.array([scenarios[r].simulation.dt for r in rows]),
+        )
+    return out
 
 
 def fly_batch(
@@ -221,6 +257,8 @@ def fly_batch(
     names: list[str] = []
     steps: list[int | None] = []
     said: dict[tuple[int, int], tuple[Any, FlightStatus, str]] = {}  # (code, limits) -> reason
+    flown_ok = ~bad & (status == FlightStatus.OK.code)
+    passed = _within_criteria(scenarios, flown_ok, metrics, sat, clipped, n_rec)
     # Python numbers, converted once (the same values as the arrays' elements)
     rows, sats, codes, stops = metrics.tolist(), sat.tolist(), status.tolist(), step.tolist()
     clips, recorded = clipped.tolist(), n_rec.tolist()
@@ -238,7 +276,7 @@ def fly_batch(
             first = FlightStatus.from_code(code)
             known = said[code, id(sc.limits)] = (sc.limits, first, first.message(sc.limits))
         _, s, messages[r] = known
-        if s is FlightStatus.OK:  # flown whole: judged against [criteria]
+        if s is FlightStatus.OK and not passed[r]:  # flown whole: judged against [criteria]
             m = rows[r]
             s, messages[r] = judge(
                 sc,

@@ -17,13 +17,16 @@ flight.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from rpfc.errors import ScenarioError
 from rpfc.fields import Number, declared, key
 
-__all__ = ["CRITERIA_STATUSES", "CriteriaSpec", "verdict"]
+__all__ = ["CRITERIA_STATUSES", "CriteriaSpec", "verdict", "within"]
 
 #: The statuses of a flight flown whole but outside its criteria, in the order checked.
 CRITERIA_STATUSES = ("position_error", "yaw_error", "tilt_high", "saturated")
@@ -153,30 +156,104 @@ def verdict(
     """
     if samples <= 0:
         return "ok", ""
-    # averaged over at least averaging_time: a short flight is on target for the rest
-    n = max(float(samples), criteria.averaging_time / dt)
-    pos = math.sqrt((ise["x"] + ise["y"] + ise["z"]) / n)  # sums of squares: >= 0 or NaN
-    yaw = math.degrees(math.sqrt(ise["psi"] / n))
-    share = max(max(saturation) * samples, float(clipped_steps)) / n
-    checks = (  # (status, key, what, value, bound, unit)
-        (
-            "position_error",
-            "position_error",
-            "RMS position error",
-            pos,
-            criteria.position_error,
-            "m",
-        ),
-        ("yaw_error", "yaw_error", "RMS yaw error", yaw, criteria.yaw_error, "deg"),
-        ("tilt_high", "tilt", "largest tilt", max_tilt_deg, criteria.tilt, "deg"),
-        ("saturated", "saturation", "saturated share", share, criteria.saturation, ""),
+    values = _judged(
+        criteria,
+        ise["x"] + ise["y"] + ise["z"],
+        ise["psi"],
+        max_tilt_deg,
+        max(saturation),
+        float(clipped_steps),
+        float(samples),
+        dt,
     )
-    failed = [c for c in checks if not c[3] <= c[4]]  # a NaN metric fails too
+    failed = [  # a NaN value fails too
+        (check, v, getattr(criteria, check[1]))
+        for check, v in zip(_CHECKS, values, strict=True)
+        if not v <= getattr(criteria, check[1])
+    ]
     if not failed:
         return "ok", ""
     reasons = "; ".join(
         f"{what} {value:.3g}{' ' + unit if unit else ''} above criteria.{name} = {bound:g}"
         f"{' ' + unit if unit else ''}"
-        for _, name, what, value, bound, unit in failed
+        for (_, name, what, unit), value, bound in failed
     )
-    return failed[0][0], reasons
+    return failed[0][0][0], reasons
+
+
+#: The checks in their order: (status, criteria key, what is judged, unit).
+_CHECKS = (
+    ("position_error", "position_error", "RMS position error", "m"),
+    ("yaw_error", "yaw_error", "RMS yaw error", "deg"),
+    ("tilt_high", "tilt", "largest tilt", "deg"),
+    ("saturated", "saturation", "saturated share", ""),
+)
+
+
+def _judged(
+    criteria: CriteriaSpec,
+    ise_xyz: Any,
+    ise_psi: Any,
+    max_tilt_deg: Any,
+    saturation_max: Any,
+    clipped_steps: Any,
+    samples: Any,
+    dt: Any,
+) -> tuple[Any, Any, Any, Any]:
+    """The values :data:`_CHECKS` bounds, of one flight (floats) or of many (arrays),
+    by the same arithmetic: RMS position error m, RMS yaw error deg, largest tilt deg,
+    saturated share."""
+    # averaged over at least averaging_time: a short flight is on target for the rest
+    n = np.maximum(samples, criteria.averaging_time / dt)
+    pos = np.sqrt(ise_xyz / n)  # sums of squares: >= 0 or NaN
+    yaw = np.degrees(np.sqrt(ise_psi / n))
+    share = np.maximum(saturation_max * samples, clipped_steps) / n
+    return pos, yaw, max_tilt_deg, share
+
+
+def within(
+    criteria: CriteriaSpec,
+    *,
+    ise_xyz: NDArray[np.float64],
+    ise_psi: NDArray[np.float64],
+    max_tilt_deg: NDArray[np.float64],
+    saturation_max: NDArray[np.float64],
+    clipped_steps: NDArray[np.float64],
+    samples: NDArray[np.float64],
+    dt: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Which of many flights flown whole :func:`verdict` finds ``ok``, all at once (a
+    batch judges only the others one by one, for their status and message).
+
+    Parameters
+    ----------
+    criteria : CriteriaSpec
+    ise_xyz, ise_psi : ndarray
+        Per flight: the sum of the x, y and z ISE sums (x + y + z, in that order), m^2;
+        the yaw ISE sum, rad^2.
+    max_tilt_deg, saturation_max, clipped_steps, samples, dt : ndarray
+        Per flight: largest tilt deg, the largest of the rotors' clip shares, the
+        mixer's clipped samples, recorded samples, sample time s.
+
+    Returns
+    -------
+    ndarray of bool
+        True where every bound holds (a NaN value fails; no samples: ``ok``).
+
+    Examples
+    --------
+    >>> one = np.array([1.0])
+    >>> within(CriteriaSpec(), ise_xyz=np.array([10001.0, 0.0]), ise_psi=0 * one,
+    ...        max_tilt_deg=10 * one, saturation_max=0 * one, clipped_steps=0 * one,
+    ...        samples=10001 * one, dt=0.01 * one).tolist()
+    [False, True]
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values = _judged(
+            criteria, ise_xyz, ise_psi, max_tilt_deg, saturation_max, clipped_steps, samples, dt
+        )
+        ok = samples <= 0
+        good = np.ones(np.broadcast(*values).shape, dtype=bool)
+        for (_, name, _, _), v in zip(_CHECKS, values, strict=True):
+            good &= v <= getattr(criteria, name)
+    return ok | good
