@@ -257,3 +257,16 @@ def test_a_chunk_leaves_the_collector_as_it_found_it(monkeypatch, frozen_by_call
     else:  # the process's objects frozen for the chunk, and given back
         assert before == after == 0
         assert seen["frozen"] > 1000
+
+
+def test_a_batch_without_numba_fails_every_run_saying_why(monkeypatch):
+    from rpfc.campaign.batch import fly_batch
+    from rpfc.sim.engines import NO_NUMBA, unsupported_reason
+
+    monkeypatch.setenv("RPFC_DISABLE_NUMBA", "1")
+    s = _short()
+    assert unsupported_reason(s, "batch") == NO_NUMBA
+    out = fly_batch([s, ValueError("bad run"), s], threads=1)
+    assert out.status == ["error", "error", "error"]
+    assert out.messages == [NO_NUMBA, "bad run", NO_NUMBA]
+    assert np.isnan(out.metrics).all()

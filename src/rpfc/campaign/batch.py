@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc._jit import HAVE_NUMBA, MATHS
+from rpfc._jit import HAVE_NUMBA, MATHS, available
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
 from rpfc.sim.criteria import within
-from rpfc.sim.engines import SUPPORT, unsupported_reason
+from rpfc.sim.engines import NO_NUMBA, SUPPORT, table_reason, unsupported_reason
 from rpfc.sim.layout import METRIC_NAMES, finish_metrics
 from rpfc.sim.lockstep import BLOCK, fly_runs
 from rpfc.sim.packing import no_extras, pack_runs, run_outputs
@@ -203,13 +203,17 @@ def fly_batch(
     bad = np.zeros(R, dtype=bool)
     single = np.zeros(R, dtype=bool)
     start = time.perf_counter()
+    compiled_here = available()  # numba, checked once for the runs
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             bad[r], messages[r] = True, str(sc)
             continue
-        if batchable(sc):  # then the compiled engine flies it too (checked at import)
+        if not compiled_here:
+            bad[r], messages[r] = True, NO_NUMBA
             continue
-        reason = compiled.unsupported_reason(sc)
+        if table_reason(sc, "batch") is None:  # then the compiled engine flies it too
+            continue
+        reason = table_reason(sc, "compiled")
         if reason is not None:
             bad[r], messages[r] = True, reason
         else:

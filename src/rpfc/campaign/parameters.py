@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Callable
 from typing import Any
 
 import pydantic
@@ -84,19 +83,11 @@ def _with(obj: Any, changes: dict[str, Any], where: str) -> Any:
     sections are immutable)."""
     if type(obj) is Scenario or not _FAST[0]:
         return _make(obj, changes, where)
-    return _made(obj, repr(changes), lambda: _make(obj, changes, where))
-
-
-def _made(obj: Any, how: str, make: Callable[[], Any]) -> Any:
-    """``make()``, the section made from ``obj`` as ``how`` says (a repr: -0.0 and 0.0
-    are equal, yet differ), remembered while ``obj`` lives (not with ``_FAST`` off)."""
-    if not _FAST[0]:
-        return make()
-    key = (id(obj), how)
+    key = (id(obj), repr(changes))  # repr: -0.0 and 0.0 are equal, yet differ
     hit = _MADE.get(key)
     if hit is not None and hit[0] is obj:
         return hit[1]
-    made = make()
+    made = _make(obj, changes, where)
     if len(_MADE) >= 4096:
         _MADE.clear()
     _MADE[key] = (obj, made)  # holds obj: its id is not reused meanwhile
@@ -193,9 +184,7 @@ def _scale(scenario: Scenario, params: dict[str, Any]) -> Scenario:
     f = fs * _factor(params, "disturbance.force_scale")
     m = fs * _factor(params, "disturbance.moment_scale")
     if f != 1.0 or m != 1.0:
-        d = scenario.disturbance
-        scaled = _made(d, f"*{f!r}, {m!r}", lambda: d.scaled(f, m))  # paired runs: shared
-        scenario = _with_disturbance(scenario, scaled)
+        scenario = _with_disturbance(scenario, scenario.disturbance.scaled(f, m))
     return scenario
 
 

@@ -18,7 +18,15 @@ from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS, CONTROLLER_KINDS, ENGINE_N
 from rpfc.sim.layout import LOOP_NAMES
 from rpfc.sim.packing import INTEGRATOR_CODES
 
-__all__ = ["ENGINES", "SUPPORT", "Feature", "support_markdown", "unsupported_reason"]
+__all__ = [
+    "ENGINES",
+    "NO_NUMBA",
+    "SUPPORT",
+    "Feature",
+    "support_markdown",
+    "table_reason",
+    "unsupported_reason",
+]
 
 #: The engines of the table.
 ENGINES: tuple[str, ...] = ("python", "compiled", "batch")
@@ -107,7 +115,18 @@ def unsupported_reason(scenario: Any, engine: str = "compiled") -> str | None:
     if engine not in _ALL:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     if engine != "python" and not available():
-        return "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
+        return NO_NUMBA
+    return table_reason(scenario, engine)
+
+
+#: Why no compiled engine flies (:func:`rpfc._jit.available` is False).
+NO_NUMBA = "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
+
+
+def table_reason(scenario: Any, engine: str) -> str | None:
+    """The first row of :data:`SUPPORT` that keeps ``engine`` from flying ``scenario``,
+    as :func:`unsupported_reason` says it, or None; numba's presence is not checked
+    (a batch checks it once for all its runs)."""
     for i, row in enumerate(SUPPORT):
         if engine in row.engines:
             continue
