@@ -19,6 +19,10 @@ from rpfc.sim.designs import PackKey, adopt_packs
 
 __all__ = ["compute_chunk"]
 
+#: A row's columns: these, the campaign's parameters, the status columns, the metrics,
+#: the mixer's clipped samples and the rotors' saturated shares.
+_FIRST = ("run", "seed")
+_STATUS = ("controller", "status", "status_step", "message")
 _SATURATION_NAMES = tuple(f"saturation_omega{i + 1}" for i in range(4))
 
 
@@ -112,19 +116,25 @@ def compute_chunk(
                 scenarios.append(exc)
         out = fly_batch(scenarios, threads=threads, maths=maths)
         metrics, saturation = out.metrics.tolist(), out.saturation.tolist()  # Python floats
+        clipped = out.clipped.tolist()
         names = spec.parameter_names
+        columns = (*_FIRST, *names, *_STATUS, *METRIC_NAMES, "clipped_steps", *_SATURATION_NAMES)
         rows = []
         for j, run in enumerate(runs):
             sc = scenarios[j]
-            row: dict[str, Any] = {"run": run.index, "seed": run.seed}
-            for key in names:
-                row[key] = _jsonable(run.parameters.get(key))
-            row["controller"] = sc.controller.kind if not isinstance(sc, BaseException) else None
-            row["status"] = out.status[j]
-            row["status_step"] = -1 if out.status_step[j] is None else out.status_step[j]
-            row["message"] = out.messages[j]
-            row.update(zip(METRIC_NAMES, metrics[j], strict=True))
-            row["clipped_steps"] = int(out.clipped[j])
-            row.update(zip(_SATURATION_NAMES, saturation[j], strict=True))
-            rows.append(row)
+            given = run.parameters
+            step = out.status_step[j]
+            values = (
+                run.index,
+                run.seed,
+                *[_jsonable(given.get(key)) for key in names],
+                sc.controller.kind if not isinstance(sc, BaseException) else None,
+                out.status[j],
+                -1 if step is None else step,
+                out.messages[j],
+                *metrics[j],
+                clipped[j],
+                *saturation[j],
+            )
+            rows.append(dict(zip(columns, values, strict=True)))
         return rows
