@@ -69,6 +69,7 @@ nav:
       - C export: guide/export-c.md
       - How does RPFC compare?: guide/compare.md
       - Performance: guide/performance.md
+      - The IEEE lockstep ratio: guide/performance-lockstep.md
       - Reports and replays: guide/report.md
       - Tuning PFC and RPFC: guide/tuning.md
       - Crazyflie: guide/crazyflie.md
