@@ -50,6 +50,7 @@ __all__ = [
     "I_M",
     "I_TAU",
     "LANE_PARAMETERS",
+    "ROTOR_SPEEDS",
     "STATE_SIZE",
     "attitude_trig_into",
     "attitude_trig_lanes",
@@ -77,6 +78,8 @@ FloatArray = NDArray[np.float64]
 
 STATE_SIZE = 16
 INPUT_SIZE = 13
+#: Where the rotor speeds Omega_1..4 (rad/s) are in the state.
+ROTOR_SPEEDS = slice(12, 16)
 
 
 def rotation_body_to_inertial(phi: float, theta: float, psi: float) -> FloatArray:
@@ -465,5 +468,5 @@ def hover_state(params: QuadrotorParams, position: FloatArray | None = None) -> 
     x = np.zeros(STATE_SIZE)
     if position is not None:
         x[0:3] = position
-    x[12:16] = params.hover_speed
+    x[ROTOR_SPEEDS] = params.hover_speed
     return x

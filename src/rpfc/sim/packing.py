@@ -16,7 +16,7 @@ from typing import Any, NamedTuple, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from rpfc.quadrotor.dynamics import STATE_SIZE, hover_state
+from rpfc.quadrotor.dynamics import ROTOR_SPEEDS, STATE_SIZE, hover_state
 from rpfc.quadrotor.params import P_CL, P_G, P_M, VECTOR_SIZE, factor_vector, valid_vectors
 from rpfc.sim.commands import COMMAND_PARAMETERS
 from rpfc.sim.designs import flight_packs
@@ -286,7 +286,7 @@ def _vehicle_columns(
             pp[at] *= pc[at]
         ok = valid_vectors(pp[at])
         good = at[ok]
-        x0[good, 12:16] = np.sqrt(
+        x0[good, ROTOR_SPEEDS] = np.sqrt(
             pp[good, P_M] * pp[good, P_G] / (4.0 * pp[good, P_CL])  # hover speed
         )[:, None]
         own[good] = False
