@@ -237,6 +237,23 @@ def replaced(obj: T, **changes: Any) -> T:
     :func:`dataclasses.replace` makes, straight from the validator (a third of its cost:
     the campaigns make one per run).
 
+    Parameters
+    ----------
+    obj : object
+        An instance of a :func:`declared` class.
+    **changes
+        Field name -> new value.
+
+    Returns
+    -------
+    object
+        A new, validated instance of the same class.
+
+    Raises
+    ------
+    Exception
+        The class's declared error (e.g. ScenarioError), naming the key at fault.
+
     Examples
     --------
     >>> from rpfc.quadrotor.params import QuadrotorParams

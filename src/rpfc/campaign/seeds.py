@@ -151,6 +151,16 @@ def child_generator(words: NDArray[np.uint64]) -> np.random.Generator:
     """``numpy.random.default_rng(child)`` of the child whose 4 :func:`child_words` are
     ``words``: the same stream, draw for draw.
 
+    Parameters
+    ----------
+    words : ndarray of uint64, shape (4,)
+        One child's row of :func:`child_words`.
+
+    Returns
+    -------
+    numpy.random.Generator
+        A PCG64 generator seeded as ``default_rng`` seeds it from that child.
+
     Examples
     --------
     >>> rng = child_generator(child_words(7, 2)[1])

@@ -243,6 +243,21 @@ def factor_vector(**factors: float) -> NDArray[np.float64]:
     layout: ``v.as_vector() * factor_vector(**f)`` is ``v.scaled(**f).as_vector()``, bit for
     bit (the same products).
 
+    Parameters
+    ----------
+    **factors : float
+        Vehicle key -> dimensionless factor (``inertia`` scales all three moments).
+
+    Returns
+    -------
+    ndarray, shape (9,)
+        The factors in the slots of :data:`VECTOR_SLOTS`, 1 elsewhere.
+
+    Raises
+    ------
+    ScenarioError
+        Naming an unknown key.
+
     Examples
     --------
     >>> v = QuadrotorParams()
@@ -265,6 +280,16 @@ def valid_vectors(vectors: NDArray[np.float64]) -> NDArray[np.bool_]:
     a paper vehicle's declaration accepts: every key positive and finite, and a finite
     hover speed squared (:meth:`QuadrotorParams._finite_hover`). A row it refuses is built
     as a :class:`QuadrotorParams` to get the error that names its key.
+
+    Parameters
+    ----------
+    vectors : ndarray, shape (n, 9)
+        Vehicle vectors, one per row.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        True where the declaration accepts the row.
 
     Examples
     --------

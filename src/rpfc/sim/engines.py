@@ -126,7 +126,20 @@ NO_NUMBA = "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
 def table_reason(scenario: Any, engine: str) -> str | None:
     """The first row of :data:`SUPPORT` that keeps ``engine`` from flying ``scenario``,
     as :func:`unsupported_reason` says it, or None; numba's presence is not checked
-    (a batch checks it once for all its runs)."""
+    (a batch checks it once for all its runs).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    engine : str
+        One of :data:`ENGINES`.
+
+    Returns
+    -------
+    str or None
+        The reason, or None if the table lets ``engine`` fly ``scenario``.
+    """
     for i, row in enumerate(SUPPORT):
         if engine in row.engines:
             continue
