@@ -25,7 +25,7 @@ from rpfc._jit import HAVE_NUMBA, MATHS, available
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
 from rpfc.sim.criteria import within
-from rpfc.sim.engines import NO_NUMBA, SUPPORT, table_reason, unsupported_reason
+from rpfc.sim.engines import NO_NUMBA, SUPPORT, table_reason
 from rpfc.sim.layout import METRIC_NAMES, finish_metrics
 from rpfc.sim.lockstep import BLOCK, fly_runs
 from rpfc.sim.packing import no_extras, pack_runs, run_outputs
@@ -88,13 +88,6 @@ BATCH_KERNELS = ("lockstep", "per-flight")
 # What the batch engine flies, the compiled engine flies (fly_batch checks a run once).
 if any("batch" in row.engines and "compiled" not in row.engines for row in SUPPORT):
     raise RuntimeError("engine table: the batch engine flies a feature the compiled one does not")
-
-
-def batchable(scenario: Scenario) -> bool:
-    """True if the batch kernels fly the scenario in their blocks (the table of
-    :mod:`rpfc.sim.engines`: no wind, no sensor noise); the others fly one by one
-    through the compiled single flight."""
-    return unsupported_reason(scenario, "batch") is None
 
 
 def _within_criteria(

@@ -29,6 +29,7 @@ __all__ = [
     "VECTOR_SLOTS",
     "QuadrotorParams",
     "factor_vector",
+    "hover_squared",
     "preset_values",
     "valid_vectors",
 ]
@@ -130,7 +131,7 @@ class QuadrotorParams:
     def _finite_hover(self) -> Any:
         """The hover rotor speed squared, M g / (4 C_L), must be a finite number: else
         the first sample is already non-finite (on both engines alike)."""
-        squared = self.mass * self.gravity / (4.0 * self.lift_coefficient)
+        squared = hover_squared(self.mass, self.gravity, self.lift_coefficient)
         if not math.isfinite(squared):
             raise ValueError(
                 "gravity: the hover rotor speed squared mass * gravity / (4 lift_coefficient) "
@@ -147,7 +148,7 @@ class QuadrotorParams:
     @property
     def hover_speed(self) -> float:
         """Rotor speed that balances gravity, ``sqrt(M g / (4 C_L))``, rad/s."""
-        return math.sqrt(self.mass * self.gravity / (4.0 * self.lift_coefficient))
+        return math.sqrt(hover_squared(self.mass, self.gravity, self.lift_coefficient))
 
     def as_vector(self) -> NDArray[np.float64]:
         """Pack into the float vector the pure dynamics take (indices ``P_*``).
@@ -238,6 +239,28 @@ def preset_values(vehicle: CrazyflieVehicle) -> dict[str, Any]:
     }
 
 
+def hover_squared(mass: Any, gravity: Any, lift_coefficient: Any) -> Any:
+    """The hover rotor speed squared, ``M g / (4 C_L)``, (rad/s)^2, of one vehicle
+    (floats) or of many (arrays): the one formula of :attr:`QuadrotorParams.hover_speed`,
+    its check and the packed hover states.
+
+    Parameters
+    ----------
+    mass, gravity, lift_coefficient : float or ndarray
+        M (kg), g (m/s^2), C_L (N s^2).
+
+    Returns
+    -------
+    float or ndarray
+
+    Examples
+    --------
+    >>> round(hover_squared(0.5, 9.80665, 5e-6), 1)
+    245166.2
+    """
+    return mass * gravity / (4.0 * lift_coefficient)
+
+
 def factor_vector(**factors: float) -> NDArray[np.float64]:
     """The factors of :meth:`QuadrotorParams.scaled` in :meth:`~QuadrotorParams.as_vector`'s
     layout: ``v.as_vector() * factor_vector(**f)`` is ``v.scaled(**f).as_vector()``, bit for
@@ -298,7 +321,7 @@ def valid_vectors(vectors: NDArray[np.float64]) -> NDArray[np.bool_]:
     [True, False, False]
     """
     with np.errstate(over="ignore", invalid="ignore"):
-        hover2 = vectors[:, P_M] * vectors[:, P_G] / (4.0 * vectors[:, P_CL])
+        hover2 = hover_squared(vectors[:, P_M], vectors[:, P_G], vectors[:, P_CL])
     return (np.isfinite(vectors) & (vectors > 0.0)).all(axis=1) & np.isfinite(hover2)
 
 

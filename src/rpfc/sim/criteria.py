@@ -166,10 +166,9 @@ def verdict(
         float(samples),
         dt,
     )
+    bounds = [getattr(criteria, check[1]) for check in _CHECKS]
     failed = [  # a NaN value fails too
-        (check, v, getattr(criteria, check[1]))
-        for check, v in zip(_CHECKS, values, strict=True)
-        if not v <= getattr(criteria, check[1])
+        (check, v, b) for check, v, b in zip(_CHECKS, values, bounds, strict=True) if not v <= b
     ]
     if not failed:
         return "ok", ""

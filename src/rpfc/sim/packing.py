@@ -17,7 +17,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc.quadrotor.dynamics import ROTOR_SPEEDS, STATE_SIZE, hover_state
-from rpfc.quadrotor.params import P_CL, P_G, P_M, VECTOR_SIZE, factor_vector, valid_vectors
+from rpfc.quadrotor.params import (
+    P_CL,
+    P_G,
+    P_M,
+    VECTOR_SIZE,
+    factor_vector,
+    hover_squared,
+    valid_vectors,
+)
 from rpfc.sim.commands import COMMAND_PARAMETERS
 from rpfc.sim.designs import flight_packs
 from rpfc.sim.disturbances import DISTURBANCE_PARAMETERS
@@ -275,8 +283,7 @@ def _vehicle_columns(
                 pv = known[id(v)] = v.as_vector()
             fv = known.get(id(m))
             if fv is None:
-                names = type(m).__dataclass_fields__
-                fv = known[id(m)] = factor_vector(**{k: getattr(m, k) for k in names})
+                fv = known[id(m)] = factor_vector(**m.factors)
             pc[j], pp[j] = pv, fv
             paper.append(j)
     own = np.ones(n, dtype=bool)
@@ -286,9 +293,8 @@ def _vehicle_columns(
             pp[at] *= pc[at]
         ok = valid_vectors(pp[at])
         good = at[ok]
-        x0[good, ROTOR_SPEEDS] = np.sqrt(
-            pp[good, P_M] * pp[good, P_G] / (4.0 * pp[good, P_CL])  # hover speed
-        )[:, None]
+        hover = np.sqrt(hover_squared(pp[good, P_M], pp[good, P_G], pp[good, P_CL]))
+        x0[good, ROTOR_SPEEDS] = hover[:, None]
         own[good] = False
     refused: dict[int, Exception] = {}
     for j in map(int, np.flatnonzero(own)):

@@ -158,9 +158,15 @@ class MismatchSpec:
     )
 
     @property
+    def factors(self) -> dict[str, float]:
+        """Vehicle key -> factor, as :meth:`QuadrotorParams.scaled` and
+        :func:`~rpfc.quadrotor.params.factor_vector` take them."""
+        return {name: getattr(self, name) for name in _field_names(self)}
+
+    @property
     def is_identity(self) -> bool:
         """True when every factor is 1."""
-        return all(getattr(self, name) == 1.0 for name in type(self).__dataclass_fields__)
+        return all(f == 1.0 for f in self.factors.values())
 
 
 @declared("", ScenarioError)
@@ -232,8 +238,7 @@ class Scenario:
         Crazyflie preset's plant: :func:`rpfc.sim.xframe.plant_crazyflie`)."""
         if self.mismatch.is_identity:
             return self.vehicle
-        m = self.mismatch
-        return self.vehicle.scaled(**{name: getattr(m, name) for name in _field_names(m)})
+        return self.vehicle.scaled(**self.mismatch.factors)
 
     @property
     def limited(self) -> bool:
