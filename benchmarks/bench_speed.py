@@ -117,15 +117,20 @@ KERNELS = (
 )
 
 
-def throughput(scenarios: list, repeats: int) -> dict[str, float]:
-    """Flights per CPU second of each kernel on one thread (interleaved repeats)."""
+def throughput(scenarios: list, repeats: int) -> tuple[dict[str, float], dict[str, list[float]]]:
+    """Flights per CPU second of each kernel on one thread (interleaved repeats), and
+    each kernel's ratio to the per-flight kernel in each repeat (the spread the machine's
+    speed gives a ratio of medians)."""
     times: dict[str, list[float]] = {name: [] for name, _, _ in KERNELS}
     for _ in range(repeats):
         for name, kernel, maths in KERNELS:
             t0 = time.process_time()
             fly_batch(scenarios, threads=1, kernel=kernel, maths=maths)
             times[name].append(time.process_time() - t0)
-    return {k: len(scenarios) / float(np.median(v)) for k, v in times.items()}
+    rates = {k: len(scenarios) / float(np.median(v)) for k, v in times.items()}
+    first = times["per-flight"]
+    each = {k: [a / b for a, b in zip(first, v, strict=True)] for k, v in times.items()}
+    return rates, each
 
 
 def _cpu_seconds() -> float:
@@ -261,7 +266,7 @@ def main() -> None:
     print("       N   per-flight   lockstep   ratio   lockstep+vector   ratio")
     ratios = {"lockstep": 0.0, "lockstep+vector": 0.0}
     for n in (1, 8, 64, 256):
-        rate = throughput(pool[:n], repeats=max(3, 32 // n))
+        rate, each = throughput(pool[:n], repeats=max(3, 32 // n))
         ratios = {k: rate[k] / rate["per-flight"] for k in ratios}
         print(
             f"   {n:5d}   {rate['per-flight']:10.1f}   {rate['lockstep']:8.1f}   "
@@ -271,7 +276,8 @@ def main() -> None:
     for name, target in (("lockstep", TARGET_LOCKSTEP), ("lockstep+vector", TARGET_VECTOR)):
         r = ratios[name]
         line = f"{name} / per-flight at N = 256 = {r:.2f}x per core (target >= {target})"
-        print(f"   {line}  {verdict(r >= target)}")
+        spread = f"{min(each[name]):.2f}-{max(each[name]):.2f}x"
+        print(f"   {line}  {verdict(r >= target)}; repeat by repeat {spread}")
         results.append(f"{line}  {verdict(r >= target)}")
     best = max(rate.values())
     per_core = 10_000 / best / 2

@@ -28,6 +28,7 @@ __all__ = [
     "VECTOR_SIZE",
     "VECTOR_SLOTS",
     "QuadrotorParams",
+    "factor_row",
     "factor_vector",
     "hover_squared",
     "preset_values",
@@ -288,6 +289,32 @@ def factor_vector(**factors: float) -> NDArray[np.float64]:
     ...       == v.scaled(mass=1.2, inertia=0.9).as_vector()).all())
     True
     """
+    return np.array(factor_row(**factors), dtype=np.float64)
+
+
+def factor_row(**factors: float) -> list[float]:
+    """:func:`factor_vector` as a list (many runs' rows become one array at once).
+
+    Parameters
+    ----------
+    **factors : float
+        Vehicle key -> dimensionless factor (``inertia`` scales all three moments).
+
+    Returns
+    -------
+    list of float
+        The factors in the slots of :data:`VECTOR_SLOTS`, 1.0 elsewhere.
+
+    Raises
+    ------
+    ScenarioError
+        Naming an unknown key.
+
+    Examples
+    --------
+    >>> factor_row(mass=1.2)[:2]
+    [1.2, 1.0]
+    """
     out = [1.0] * VECTOR_SIZE
     for name, f in factors.items():
         slots = VECTOR_SLOTS.get(name)
@@ -295,7 +322,7 @@ def factor_vector(**factors: float) -> NDArray[np.float64]:
             raise ScenarioError(f"unknown vehicle parameter {name!r}")
         for i in slots:
             out[i] = f
-    return np.array(out, dtype=np.float64)
+    return out
 
 
 def valid_vectors(vectors: NDArray[np.float64]) -> NDArray[np.bool_]:

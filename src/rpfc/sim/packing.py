@@ -22,7 +22,7 @@ from rpfc.quadrotor.params import (
     P_G,
     P_M,
     VECTOR_SIZE,
-    factor_vector,
+    factor_row,
     hover_squared,
     valid_vectors,
 )
@@ -272,25 +272,30 @@ def _vehicle_columns(
     built one by one (:func:`_vehicle_rows`: the declaration's own check and error)."""
     n = len(rows)
     x0, pp, pc = np.zeros((n, STATE_SIZE)), np.empty((n, VECTOR_SIZE)), np.empty((n, VECTOR_SIZE))
-    known: dict[int, FloatArray] = {}  # id -> vector (the objects live through the call)
+    vectors: dict[int, list[float]] = {}  # id -> vector (the objects live through the call)
+    factors: dict[int, list[float]] = {}
     paper: list[int] = []
+    pcs: list[list[float]] = []
+    pps: list[list[float]] = []
     for j, r in enumerate(rows):
         sc = scenarios[r]
         if sc.vehicle.preset is None:
             v, m = sc.vehicle, sc.mismatch
-            pv = known.get(id(v))
+            pv = vectors.get(id(v))
             if pv is None:
-                pv = known[id(v)] = v.as_vector()
-            fv = known.get(id(m))
+                pv = vectors[id(v)] = v.as_vector().tolist()
+            fv = factors.get(id(m))
             if fv is None:
-                fv = known[id(m)] = factor_vector(**m.factors)
-            pc[j], pp[j] = pv, fv
+                fv = factors[id(m)] = factor_row(**m.factors)
+            pcs.append(pv)
+            pps.append(fv)
             paper.append(j)
     own = np.ones(n, dtype=bool)
     if paper:
         at = np.asarray(paper, dtype=np.intp)
+        pc[at] = np.array(pcs, dtype=np.float64)
         with np.errstate(over="ignore", under="ignore"):  # refused below, as declared
-            pp[at] *= pc[at]
+            pp[at] = np.array(pps, dtype=np.float64) * pc[at]
         ok = valid_vectors(pp[at])
         good = at[ok]
         hover = np.sqrt(hover_squared(pp[good, P_M], pp[good, P_G], pp[good, P_CL]))
