@@ -15,7 +15,8 @@ a flight's sample is one base pointer plus a constant). The order of a sample is
    saturation), the integrator stages from k to k + 1, the checks.
 
 The per-sample functions (:mod:`rpfc.control.kernel`, :mod:`rpfc.quadrotor`,
-:mod:`rpfc.sim.harness`) are plain Python; compiled, they are inlined into the parts
+:mod:`rpfc.sim.harness`, and the loops' blocks of the row: :mod:`rpfc.sim.sample_loops`)
+are plain Python; compiled, they are inlined into the parts
 (:func:`rpfc._jit.jitable`). The inputs are the named tuples of
 :mod:`rpfc.sim.packing`.
 
@@ -38,13 +39,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rpfc._jit import jitable, njit
-from rpfc.control.kernel import (
-    gain_applied_into,
-    gain_law_into,
-    gain_law_reset,
-    gain_limit_into,
-    gain_windup_into,
-)
 from rpfc.quadrotor.cascade import attitude_command_into, mixer_into, rotor_speeds
 from rpfc.quadrotor.dynamics import (
     INPUT_SIZE,
@@ -81,6 +75,14 @@ from rpfc.sim.layout import (
     WORK_WIDTH,
 )
 from rpfc.sim.packing import FlightExtras, Lanes, RunInputs, RunOutputs
+from rpfc.sim.sample_loops import (
+    ROTATIONAL,
+    TRANSLATIONAL,
+    loop_applied,
+    loop_law,
+    loop_limit,
+    reset_loop,
+)
 
 __all__ = [
     "LANE_SIZE",
@@ -102,11 +104,6 @@ BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
 for _helper in (
-    gain_law_into,
-    gain_law_reset,
-    gain_limit_into,
-    gain_applied_into,
-    gain_windup_into,
     attitude_command_into,
     mixer_into,
     limit_force_into,
@@ -123,10 +120,9 @@ _TRIG = WORK_START["trig"]
 _ETA, _YC, _OC, _DK = (WORK_START[n] for n in ("eta_c", "zeta_c", "omega_c", "d"))
 _FZ, _CTILT, _MINCT = WORK_START["Fz"], WORK_START["ctilt"], WORK_START["min_ctilt"]
 _CFROM = WORK_START["command_from"]
-_LT, _LR = WORK_START["translational"], WORK_START["rotational"]  # the loops' blocks
+_LT, _LR = TRANSLATIONAL, ROTATIONAL  # the loops' blocks (rpfc.sim.sample_loops)
 # Offsets in a loop's block (rpfc.sim.layout.LOOP_BLOCK).
-_LX, _SIG, _SXP, _Q, _COMP = (LOOP_START[n] for n in ("x", "sigma", "Sx_prev", "q", "comp"))
-_HOLD, _UPREV, _APPL = LOOP_START["hold"], LOOP_START["u_prev"], LOOP_START["applied"]
+_LX, _SIG, _APPL = LOOP_START["x"], LOOP_START["sigma"], LOOP_START["applied"]
 _U, _U0, _U1 = LOOP_START["u"], LOOP_START["u0"], LOOP_START["u1"]
 
 #: Limits in the controls (a compile-time constant; False in their "free" variant).
@@ -255,78 +251,6 @@ def _same(a: float, b: float) -> bool:
     return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
 
 
-@jitable
-def _reset_loop(v: FloatArray, b: int, S: FloatArray) -> None:
-    """z(0) = S x(0) (eq. 26), i.e. sigma(0) = 0, for the loop whose block starts at b."""
-    gain_law_reset(
-        S,
-        v[b + _LX : b + _LX + 6],
-        v[b + _SIG : b + _SIG + 3],
-        v[b + _SXP : b + _SXP + 3],
-        v[b + _Q : b + _Q + 3],
-        v[b + _COMP : b + _COMP + 3],
-    )
-
-
-@jitable
-def _loop_law(v: FloatArray, b: int, yc: int, ins: RunInputs, r: int, j: int, axes: bool) -> None:
-    """The law of loop ``j`` (block at ``b``) on its reference at ``yc`` in the row
-    (``axes``: its matrices couple only the same axis)."""
-    gain_law_into(
-        ins.rp[r, j],
-        ins.Kx[r, j],
-        ins.Kc[r, j],
-        ins.S[r, j],
-        ins.Ks[r, j],
-        ins.AmI[r, j],
-        ins.Bm[r, j],
-        v[b + _SIG : b + _SIG + 3],
-        v[b + _SXP : b + _SXP + 3],
-        v[b + _Q : b + _Q + 3],
-        v[b + _COMP : b + _COMP + 3],
-        v[b + _HOLD : b + _HOLD + 3],
-        v[b + _LX : b + _LX + 6],
-        v[yc : yc + 3],
-        v[b + _U0 : b + _U0 + 3],
-        v[b + _U1 : b + _U1 + 3],
-        v[b + _U : b + _U + 3],
-        axes,
-    )
-
-
-@jitable
-def _loop_limit(v: FloatArray, b: int, ins: RunInputs, r: int, j: int, k: int) -> None:
-    """Input limits and anti-windup of loop ``j`` (block at ``b``), if it has them."""
-    if ins.lim[r, j]:
-        gain_limit_into(
-            ins.mode[r, j],
-            ins.lower[r, j],
-            ins.upper[r, j],
-            ins.rate_dt[r, j],
-            k > 0,
-            v[b + _UPREV : b + _UPREV + 3],
-            ins.Bm[r, j],
-            v[b + _U : b + _U + 3],
-            v[b + _Q : b + _Q + 3],
-            v[b + _HOLD : b + _HOLD + 3],
-        )
-
-
-@jitable
-def _loop_applied(v: FloatArray, b: int, ins: RunInputs, r: int, j: int) -> None:
-    """Tell limited loop ``j`` the input the cascade really applied (in its block)."""
-    if ins.lim[r, j]:
-        gain_applied_into(
-            ins.mode[r, j],
-            ins.Bm[r, j],
-            v[b + _U : b + _U + 3],
-            v[b + _APPL : b + _APPL + 3],
-            v[b + _UPREV : b + _UPREV + 3],
-            v[b + _Q : b + _Q + 3],
-            v[b + _HOLD : b + _HOLD + 3],
-        )
-
-
 def _start_py(
     lo: int,
     N: int,
@@ -361,8 +285,8 @@ def _start_py(
         v[_CFROM] = _command_from(ins, work, lo, f)
         attitude_trig_into(v[_X : _X + NX], v[_TRIG : _TRIG + 6])
         v[_CTILT] = _measure(v, ext, 0)
-        _reset_loop(v, _LT, ins.S[r, 0])
-        _reset_loop(v, _LR, ins.S[r, 1])
+        reset_loop(v, _LT, ins.S[r, 0])
+        reset_loop(v, _LR, ins.S[r, 1])
     return kmax
 
 
@@ -405,27 +329,27 @@ def _controls_py(
                     ext.zeta_c[k, i] = v[_YC + i]
     for f in range(N):  # translational loop
         if alive[f]:
-            _loop_law(work[f], _LT, _YC, ins, lo + f, 0, _AXES)
+            loop_law(work[f], _LT, _YC, ins, lo + f, 0, _AXES)
     for f in range(N):  # its limits and the attitude command
         if alive[f]:
             r = lo + f
             v = work[f]
             ut, eta_c = v[_LT + _U : _LT + _U + 3], v[_ETA : _ETA + 3]
             if _LIMITS:
-                _loop_limit(v, _LT, ins, r, 0, k)
+                loop_limit(v, _LT, ins, r, 0, k)
             if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # tilt limit, thrust cap
                 fa = v[_LT + _APPL : _LT + _APPL + 3]
                 opt = ins.opts[r]
                 limit_force_into(
                     ut, ins.pc[r], opt[OPT_MAX_TILT], opt[OPT_MIN_THRUST], opt[OPT_MAX_THRUST], fa
                 )
-                _loop_applied(v, _LT, ins, r, 0)
+                loop_applied(v, _LT, ins, r, 0)
                 v[_FZ] = attitude_command_into(fa, ins.pc[r], eta_c)
             else:
                 v[_FZ] = attitude_command_into(ut, ins.pc[r], eta_c)
     for f in range(N):  # rotational loop
         if alive[f]:
-            _loop_law(work[f], _LR, _ETA, ins, lo + f, 1, _AXES)
+            loop_law(work[f], _LR, _ETA, ins, lo + f, 1, _AXES)
     for f in range(N):  # its limits and the mixer
         lanes.mix[_MIX_NEED, f] = 0.0
         if alive[f]:
@@ -433,14 +357,14 @@ def _controls_py(
             v = work[f]
             ur, oc = v[_LR + _U : _LR + _U + 3], v[_OC : _OC + 4]
             if _LIMITS:
-                _loop_limit(v, _LR, ins, r, 1, k)
+                loop_limit(v, _LR, ins, r, 1, k)
             if _LIMITS and math.isfinite(ins.opts[r, OPT_MAX_TILT]):  # mixer priority
                 ma = v[_LR + _APPL : _LR + _APPL + 3]
                 omin, omax = ins.opts[r, OPT_OMEGA_MIN], ins.opts[r, OPT_OMEGA_MAX]
                 priority_mixer_into(v[_FZ], ur, ins.pc[r], omin, omax, oc, ma)
                 if gave_up(ur, ma):
                     outs.clipped[r] += 1
-                _loop_applied(v, _LR, ins, r, 1)
+                loop_applied(v, _LR, ins, r, 1)
             elif _MIX_LANES:
                 lanes.mix[_MIX_NEED, f] = 1.0  # below, across the flights
             elif _mixer(v[_FZ], ur, ins, r, oc):
