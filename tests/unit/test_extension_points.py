@@ -169,3 +169,18 @@ def test_the_guide_example_flies():
     assert r.status.value == "ok"
     assert r.state[-1, 2] < -3.0  # climbed (NED: up is negative) toward -5 m at 10 s
     assert r.state[-1, 0] > 0.0  # pushed north
+
+
+def test_packing_a_user_signal_for_the_kernels_is_a_clear_run_error():
+    # the engines' table refuses a user's signal before the kernels; the packing, if it is
+    # reached, fails that run only, naming what it cannot pack
+    from rpfc.sim.packing import pack_runs
+
+    user = _builtin().replace(command=Step())
+    ins, errors = pack_runs([_builtin(), user])
+    assert errors[0] is None
+    assert errors[1] is not None
+    assert "Step has no parameter vector" in errors[1]
+    assert ins.K[1] == 1  # the placeholder row
+    with pytest.raises(SimulationError, match="compiled engines fly the built-in"):
+        pack_runs([user], strict=True)

@@ -10,12 +10,13 @@ and measurement noise). :func:`pack_runs` builds the inputs from validated scena
 from __future__ import annotations
 
 import operator
-from collections.abc import Callable
-from typing import Any, NamedTuple, TypeVar
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeAlias, TypeVar, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rpfc.errors import SimulationError
 from rpfc.quadrotor.dynamics import ROTOR_SPEEDS, STATE_SIZE, hover_state
 from rpfc.quadrotor.params import (
     P_CL,
@@ -32,6 +33,14 @@ from rpfc.sim.disturbances import DISTURBANCE_PARAMETERS
 from rpfc.sim.layout import METRICS_WIDTH, OPTION_NAMES, RECORD_WIDTH
 from rpfc.sim.signals import measurement_noise, plant_options
 from rpfc.sim.xframe import XFRAME_ROW, xframe_rows
+
+if TYPE_CHECKING:
+    from rpfc.control.kernel import GainPack, LimitPack
+    from rpfc.quadrotor.params import QuadrotorParams
+    from rpfc.sim.conditions import LimitsSpec
+    from rpfc.sim.sections import CommandSpec, DisturbanceSpec
+    from rpfc.sim.specs import MismatchSpec, Scenario
+    from rpfc.sim.user import UserCommand, UserDisturbance
 
 __all__ = [
     "INTEGRATOR_CODES",
@@ -153,7 +162,7 @@ def no_extras() -> FlightExtras:
     return FlightExtras(np.empty(0), np.empty((0, 3)), np.empty((0, 3)), np.empty((0, STATE_SIZE)))
 
 
-def flight_extras(scenario: Any, record: bool) -> FlightExtras:
+def flight_extras(scenario: Scenario, record: bool) -> FlightExtras:
     """The record buffers, the wind force and the measurement noise of one flight."""
     sim = scenario.simulation
     K = sim.samples
@@ -198,11 +207,17 @@ def _empty_inputs(R: int) -> RunInputs:
     )
 
 
-_VEHICLE_ROWS: dict[tuple[Any, Any], tuple[FloatArray, FloatArray, FloatArray]] = {}
-_XFRAME_ROWS: dict[tuple[Any, Any], FloatArray] = {}  # the Crazyflie's RunInputs.xf rows
+_VehicleKey: TypeAlias = "tuple[QuadrotorParams, MismatchSpec]"
+#: A packed row's values (:data:`_ROW_FIELDS`) and the runs of each group of designs.
+_Row: TypeAlias = "tuple[FloatArray | None, FloatArray | None, float, int, int, FloatArray, int]"
+_Groups: TypeAlias = (
+    "dict[tuple[int, ...], tuple[tuple[GainPack, GainPack, LimitPack, LimitPack], list[int]]]"
+)
+_VEHICLE_ROWS: dict[_VehicleKey, tuple[FloatArray, FloatArray, FloatArray]] = {}
+_XFRAME_ROWS: dict[_VehicleKey, FloatArray] = {}  # the Crazyflie's RunInputs.xf rows
 
 
-def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _vehicle_rows(sc: Scenario) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The hover state and vehicle vector of the plant (the mismatch applied) and the
     vehicle vector the controller knows, remembered by (vehicle, mismatch): the runs of a
     campaign share them (a controller grid, paired draws)."""
@@ -224,8 +239,8 @@ def _vehicle_rows(sc: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def _pack_row(
-    sc: Any, r: int, limits: Any, controls: bool, groups: dict[Any, Any]
-) -> tuple[Any, ...]:
+    sc: Scenario, r: int, limits: LimitsSpec | None, controls: bool, groups: _Groups
+) -> _Row:
     """Row ``r``'s values from the validated scenario ``sc``, in :data:`_ROW_FIELDS` order
     (the signal parameters None unless ``controls``). The loops' packs are gathered in
     ``groups`` (packs -> rows) and written by :func:`_fill_packs`, once per distinct
@@ -260,25 +275,24 @@ _ROW_FIELDS = ("cmd", "dist", "dt", "K", "integ", "opts", "plant")
 
 
 def _vehicle_columns(
-    scenarios: list[Any], rows: list[int]
+    scenarios: list[Scenario],
 ) -> tuple[FloatArray, FloatArray, FloatArray, dict[int, Exception]]:
     """The hover states, plant vectors (the mismatch applied) and controller vectors of
-    the runs ``rows``, and the runs whose plant is refused (row -> the error).
+    the packed ``scenarios``, and those whose plant is refused (index -> the error).
 
     A paper plant's vector is computed for all runs at once (the vehicle's vector times
     the mismatch's :func:`~rpfc.quadrotor.params.factor_vector`, what
     :attr:`~rpfc.sim.specs.Scenario.plant_vehicle` holds, bit for bit) and checked by
     :func:`~rpfc.quadrotor.params.valid_vectors`; a run it refuses, and a Crazyflie, is
     built one by one (:func:`_vehicle_rows`: the declaration's own check and error)."""
-    n = len(rows)
+    n = len(scenarios)
     x0, pp, pc = np.zeros((n, STATE_SIZE)), np.empty((n, VECTOR_SIZE)), np.empty((n, VECTOR_SIZE))
     vectors: dict[int, list[float]] = {}  # id -> vector (the objects live through the call)
     factors: dict[int, list[float]] = {}
     paper: list[int] = []
     pcs: list[list[float]] = []
     pps: list[list[float]] = []
-    for j, r in enumerate(rows):
-        sc = scenarios[r]
+    for j, sc in enumerate(scenarios):
         if sc.vehicle.preset is None:
             v, m = sc.vehicle, sc.mismatch
             pv = vectors.get(id(v))
@@ -304,13 +318,13 @@ def _vehicle_columns(
     refused: dict[int, Exception] = {}
     for j in map(int, np.flatnonzero(own)):
         try:
-            x0[j], pp[j], pc[j] = _vehicle_rows(scenarios[rows[j]])
+            x0[j], pp[j], pc[j] = _vehicle_rows(scenarios[j])
         except Exception as exc:  # recorded as the run's status
-            refused[rows[j]] = exc
+            refused[j] = exc
     return x0, pp, pc, refused
 
 
-def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -> None:
+def _fill_rows(ins: RunInputs, rows: list[int], values: list[_Row]) -> None:
     """The packed rows' values into ``ins`` (one assignment per field)."""
     if not rows:
         return
@@ -320,7 +334,7 @@ def _fill_rows(ins: RunInputs, rows: list[int], values: list[tuple[Any, ...]]) -
             getattr(ins, name)[idx] = np.array(column)
 
 
-def _fill_packs(ins: RunInputs, groups: dict[Any, Any]) -> None:
+def _fill_packs(ins: RunInputs, groups: _Groups) -> None:
     """The gains and limits of both loops into the rows of each group of runs that share
     their designs (one assignment per field and group, broadcast over its rows)."""
     for (gt, gr, mt, mr), rows in groups.values():
@@ -338,21 +352,36 @@ def _fill_packs(ins: RunInputs, groups: dict[Any, Any]) -> None:
 #: made from (the base's sections, which every run that does not vary them holds): a
 #: section's signal parameters, and the plant options of (actuators, simulation, limits,
 #: the limits used, vehicle). By identity, not by value: -0.0 and 0.0 are equal values.
-_SHARED: dict[tuple[int, ...], tuple[tuple[Any, ...], Any]] = {}
+_SHARED: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
 _T = TypeVar("_T")
 
 
-def _parameters(section: Any) -> FloatArray:
-    return np.asarray(section.build().parameters(), dtype=np.float64)
+@runtime_checkable
+class _Parameterised(Protocol):
+    """A built-in command or disturbance: its parameter vector is what the kernels read."""
+
+    def parameters(self) -> FloatArray: ...
 
 
-def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
+def _parameters(
+    section: CommandSpec | DisturbanceSpec | UserCommand | UserDisturbance,
+) -> FloatArray:
+    built = section.build()
+    if not isinstance(built, _Parameterised):  # the engines' table refuses it before
+        raise SimulationError(
+            f"a {type(built).__name__} has no parameter vector: the compiled engines fly "
+            "the built-in commands and disturbances (the Python engine flies any)"
+        )
+    return np.asarray(built.parameters(), dtype=np.float64)
+
+
+def _remembered(parts: tuple[object, ...], make: Callable[[], _T]) -> _T:
     """``make()``, remembered while ``parts`` are the same objects (the row is copied
     into the inputs by the caller, never changed)."""
     key = tuple(map(id, parts))
     hit = _SHARED.get(key)
     if hit is not None and all(map(operator.is_, hit[0], parts)):  # the same length: ids
-        return hit[1]
+        return cast(_T, hit[1])
     row = make()
     if len(_SHARED) >= 4096:
         _SHARED.clear()
@@ -361,7 +390,11 @@ def _remembered(parts: tuple[Any, ...], make: Callable[[], _T]) -> _T:
 
 
 def pack_runs(
-    scenarios: list[Any], limits: Any = None, *, strict: bool = False, controls: bool = True
+    scenarios: Sequence[Scenario | BaseException],
+    limits: LimitsSpec | None = None,
+    *,
+    strict: bool = False,
+    controls: bool = True,
 ) -> tuple[RunInputs, list[str | None]]:
     """The kernel inputs of validated scenarios, one row each, and per run None or the
     message of the error that stopped its packing (that row is left as a one-sample
@@ -378,9 +411,10 @@ def pack_runs(
     """
     inputs = _empty_inputs(len(scenarios))
     errors: list[str | None] = []
-    groups: dict[Any, Any] = {}
-    packed: list[int] = []
-    values: list[tuple[Any, ...]] = []
+    groups: _Groups = {}
+    packed: list[int] = []  # the rows packed, and their scenarios
+    flown: list[Scenario] = []
+    values: list[_Row] = []
     for r, sc in enumerate(scenarios):
         if isinstance(sc, BaseException):
             errors.append(str(sc))
@@ -394,34 +428,36 @@ def pack_runs(
             errors.append(str(exc))
         else:
             packed.append(r)
+            flown.append(sc)
             errors.append(None)
-    x0, pp, pc, refused = _vehicle_columns(scenarios, packed)
+    x0, pp, pc, refused = _vehicle_columns(flown)
     if refused:
         if strict:
             raise next(iter(refused.values()))
-        keep = [j for j, r in enumerate(packed) if r not in refused]
-        packed, values = [packed[j] for j in keep], [values[j] for j in keep]
-        x0, pp, pc = x0[keep], pp[keep], pc[keep]
-        for r, why in refused.items():
-            inputs.K[r], errors[r] = 1, str(why)
+        keep = [j for j in range(len(packed)) if j not in refused]
+        for j, why in refused.items():
+            inputs.K[packed[j]], errors[packed[j]] = 1, str(why)
+        gone = {packed[j] for j in refused}
         for _, group in groups.values():
-            group[:] = [r for r in group if r not in refused]
+            group[:] = [r for r in group if r not in gone]
+        packed, flown = [packed[j] for j in keep], [flown[j] for j in keep]
+        values, x0, pp, pc = [values[j] for j in keep], x0[keep], pp[keep], pc[keep]
     _fill_rows(inputs, packed, values)
     idx = np.asarray(packed, dtype=np.intp)
     inputs.x0[idx], inputs.pp[idx], inputs.pc[idx] = x0, pp, pc
     _fill_packs(inputs, groups)
-    return _with_xframe_rows(inputs, scenarios, packed), errors
+    return _with_xframe_rows(inputs, flown, packed), errors
 
 
-def _with_xframe_rows(ins: RunInputs, scenarios: list[Any], packed: list[int]) -> RunInputs:
+def _with_xframe_rows(ins: RunInputs, flown: list[Scenario], packed: list[int]) -> RunInputs:
     """``ins`` with the Crazyflie's parameter rows (``RunInputs.xf``) of its packed
-    Crazyflie runs; unchanged (``xf`` of width 0) without any."""
-    rows = [r for r in packed if ins.plant[r] == PLANT_XFRAME]
+    Crazyflie runs (``flown``, the scenarios of the rows ``packed``); unchanged (``xf`` of
+    width 0) without any."""
+    rows = [(r, sc) for r, sc in zip(packed, flown, strict=True) if ins.plant[r] == PLANT_XFRAME]
     if not rows:
         return ins
     xf = np.zeros((ins.K.shape[0], XFRAME_ROW))
-    for r in rows:
-        sc = scenarios[r]
+    for r, sc in rows:
         row = _XFRAME_ROWS.get((sc.vehicle, sc.mismatch))
         xf[r] = xframe_rows(sc)[1] if row is None else row
     return ins._replace(xf=xf)
