@@ -11,12 +11,16 @@ such a run through the compiled single flight when that one can).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from rpfc._jit import available
 from rpfc.sim.kinds import COMPILED_CONTROLLER_KINDS, CONTROLLER_KINDS, ENGINE_NAMES
 from rpfc.sim.layout import LOOP_NAMES
-from rpfc.sim.packing import INTEGRATOR_CODES
+from rpfc.sim.packing import INTEGRATOR_CODES, packable
+
+if TYPE_CHECKING:
+    from rpfc.sim.loops import ControllerSpec
+    from rpfc.sim.specs import Scenario, SimulationSettings
 
 __all__ = [
     "ENGINES",
@@ -37,11 +41,12 @@ class Feature(NamedTuple):
 
     name: str
     reads: str  # the scenario's section that shows the feature
-    present: Callable[[Any], str | None]  # of that section: None, or what it uses
+    # of that section (whichever its type): None, or what it uses
+    present: Callable[[Any], str | None]
     engines: frozenset[str]
 
 
-def _loop_kinds(c: Any) -> str | None:
+def _loop_kinds(c: ControllerSpec) -> str | None:
     for loop in LOOP_NAMES:
         kind = getattr(c, loop).kind or c.kind
         if kind not in COMPILED_CONTROLLER_KINDS:
@@ -49,7 +54,7 @@ def _loop_kinds(c: Any) -> str | None:
     return None
 
 
-def _integrator(simulation: Any) -> str | None:
+def _integrator(simulation: SimulationSettings) -> str | None:
     name = simulation.integrator
     return None if name in INTEGRATOR_CODES else f"integrator {name!r}"
 
@@ -61,7 +66,7 @@ def _component(what: str) -> Callable[[Any], str | None]:
             built: Any = components[section.kind]
         else:  # a user's object
             built = section.build()
-        return None if hasattr(built, "parameters") else f"a {what} without parameters()"
+        return None if packable(built) else f"a {what} without parameters()"
 
     return present
 
@@ -99,7 +104,7 @@ def _check_table() -> None:
 _check_table()
 
 
-def unsupported_reason(scenario: Any, engine: str = "compiled") -> str | None:
+def unsupported_reason(scenario: Scenario, engine: str = "compiled") -> str | None:
     """Why ``engine`` (one of :data:`ENGINES`) cannot fly ``scenario``, or None.
 
     Examples
@@ -123,7 +128,7 @@ def unsupported_reason(scenario: Any, engine: str = "compiled") -> str | None:
 NO_NUMBA = "numba is not installed (pip install numba) or RPFC_DISABLE_NUMBA=1"
 
 
-def table_reason(scenario: Any, engine: str) -> str | None:
+def table_reason(scenario: Scenario, engine: str) -> str | None:
     """The first row of :data:`SUPPORT` that keeps ``engine`` from flying ``scenario``,
     as :func:`unsupported_reason` says it, or None; numba's presence is not checked
     (a batch checks it once for all its runs).
@@ -156,7 +161,7 @@ def table_reason(scenario: Any, engine: str) -> str | None:
 
 #: Each row's answer, remembered by the very (immutable) section it read, which it holds
 #: (its id is not reused meanwhile): the runs of a campaign share most of their sections.
-_ANSWERS: dict[tuple[int, int], tuple[Any, str | None]] = {}
+_ANSWERS: dict[tuple[int, int], tuple[object, str | None]] = {}
 
 
 def support_markdown() -> str:

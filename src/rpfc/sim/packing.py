@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeAlias, TypeVar, cast, runtime_checkable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, TypeAlias, TypeGuard, TypeVar, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,6 +53,7 @@ __all__ = [
     "flight_extras",
     "no_extras",
     "pack_runs",
+    "packable",
     "run_outputs",
 ]
 
@@ -356,18 +357,41 @@ _SHARED: dict[tuple[int, ...], tuple[tuple[object, ...], object]] = {}
 _T = TypeVar("_T")
 
 
-@runtime_checkable
 class _Parameterised(Protocol):
     """A built-in command or disturbance: its parameter vector is what the kernels read."""
 
     def parameters(self) -> FloatArray: ...
 
 
+def packable(component: object) -> TypeGuard[_Parameterised]:
+    """True if the kernels can generate the signal of ``component`` (a command or a
+    disturbance, or its class): it has a parameter vector, as the built-in kinds do (a
+    user's object does not; :data:`rpfc.sim.engines.SUPPORT` refuses it by this test).
+
+    Parameters
+    ----------
+    component : object
+        A built command or disturbance, or a declared kind's class.
+
+    Returns
+    -------
+    bool
+        Whether it has a ``parameters()`` method.
+
+    Examples
+    --------
+    >>> from rpfc.sim.commands import PaperCommand
+    >>> packable(PaperCommand()), packable(lambda t: t)
+    (True, False)
+    """
+    return callable(getattr(component, "parameters", None))
+
+
 def _parameters(
     section: CommandSpec | DisturbanceSpec | UserCommand | UserDisturbance,
 ) -> FloatArray:
     built = section.build()
-    if not isinstance(built, _Parameterised):  # the engines' table refuses it before
+    if not packable(built):  # the engines' table refuses it before
         raise SimulationError(
             f"a {type(built).__name__} has no parameter vector: the compiled engines fly "
             "the built-in commands and disturbances (the Python engine flies any)"
