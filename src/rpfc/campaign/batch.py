@@ -16,7 +16,6 @@ import numbers
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +23,8 @@ from numpy.typing import NDArray
 from rpfc._jit import HAVE_NUMBA, MATHS, available
 from rpfc.errors import SimulationError
 from rpfc.sim import compiled
-from rpfc.sim.criteria import within
+from rpfc.sim.conditions import LimitsSpec
+from rpfc.sim.criteria import CriteriaSpec, within
 from rpfc.sim.engines import NO_NUMBA, SUPPORT, table_reason
 from rpfc.sim.layout import METRIC_NAMES, finish_metrics
 from rpfc.sim.lockstep import BLOCK, fly_runs
@@ -91,7 +91,7 @@ if any("batch" in row.engines and "compiled" not in row.engines for row in SUPPO
 
 
 def _within_criteria(
-    scenarios: list[Any],
+    scenarios: list[Scenario | BaseException],
     flown: NDArray[np.bool_],
     metrics: FloatArray,
     sat: FloatArray,
@@ -102,14 +102,17 @@ def _within_criteria(
     all at once per criteria (:func:`~rpfc.sim.criteria.within`); the other flown runs are
     judged one by one (:func:`~rpfc.sim.result.judge`: their status and message)."""
     out = np.zeros(len(scenarios), dtype=bool)
-    groups: dict[int, tuple[Any, list[int]]] = {}
+    groups: dict[int, tuple[CriteriaSpec, list[int], list[float]]] = {}
     for r in map(int, np.flatnonzero(flown)):
-        criteria = scenarios[r].criteria
-        group = groups.get(id(criteria))
+        sc = scenarios[r]
+        if isinstance(sc, BaseException):  # never flown
+            continue
+        group = groups.get(id(sc.criteria))
         if group is None:
-            group = groups[id(criteria)] = (criteria, [])
+            group = groups[id(sc.criteria)] = (sc.criteria, [], [])
         group[1].append(r)
-    for criteria, rows in groups.values():
+        group[2].append(sc.simulation.dt)
+    for criteria, rows, dts in groups.values():
         idx = np.asarray(rows, dtype=np.intp)
         m = metrics[idx]
         out[idx] = within(
@@ -120,7 +123,7 @@ def _within_criteria(
             saturation_max=sat[idx].max(axis=1),
             clipped_steps=clipped[idx].astype(float),
             samples=n_rec[idx],
-            dt=np.array([scenarios[r].simulation.dt for r in rows]),
+            dt=np.array(dts),
         )
     return out
 
@@ -253,7 +256,8 @@ def fly_batch(
     sat /= n_rec[:, None]
     names: list[str] = []
     steps: list[int | None] = []
-    said: dict[tuple[int, int], tuple[Any, FlightStatus, str]] = {}  # (code, limits) -> reason
+    # (code, limits) -> the status and its message
+    said: dict[tuple[int, int], tuple[LimitsSpec, FlightStatus, str]] = {}
     flown_ok = ~bad & (status == FlightStatus.OK.code)
     passed = _within_criteria(scenarios, flown_ok, metrics, sat, clipped, n_rec)
     # Python numbers, converted once (the same values as the arrays' elements)

@@ -16,6 +16,7 @@ from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.errors import RpfcError
 from rpfc.sim.designs import PackKey, adopt_packs
+from rpfc.sim.scenario import Scenario
 
 __all__ = ["compute_chunk"]
 
@@ -108,7 +109,7 @@ def compute_chunk(
     with _frozen_heap():
         if packs:
             adopt_packs(packs)
-        scenarios: list[Any] = []
+        scenarios: list[Scenario | BaseException] = []
         for run in runs:
             try:
                 scenarios.append(spec.scenario(run))

@@ -14,7 +14,7 @@ are packed by :func:`~rpfc.sim.packing.pack_runs`; what the engine flies is the 
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,6 +26,10 @@ from rpfc.sim.layout import LOOP_NAMES, record_views
 from rpfc.sim.lockstep import fly_block_of_one
 from rpfc.sim.packing import INTEGRATOR_CODES, flight_extras, pack_runs, run_outputs
 from rpfc.sim.result import STATUS_CODES, FlightStatus
+
+if TYPE_CHECKING:
+    from rpfc.sim.conditions import LimitsSpec
+    from rpfc.sim.specs import Scenario
 
 __all__ = [
     "INTEGRATOR_CODES",
@@ -43,13 +47,13 @@ if HAVE_NUMBA:
     import numba  # noqa: F401  (benchmarks read compiled.numba.__version__)
 
 
-def unsupported_reason(scenario: Any) -> str | None:
+def unsupported_reason(scenario: Scenario) -> str | None:
     """Why the compiled engine cannot fly ``scenario``, or None if it can
     (:func:`rpfc.sim.engines.unsupported_reason`)."""
     return _unsupported(scenario, "compiled")
 
 
-def fly_compiled(scenario: Any, limits: Any, record: bool = True) -> CompiledFlight:
+def fly_compiled(scenario: Scenario, limits: LimitsSpec, record: bool = True) -> CompiledFlight:
     """Run the compiled kernel for a validated scenario (a block of one flight)."""
     inputs, _ = pack_runs([scenario], limits, strict=True)
     outputs, extras = run_outputs(1), flight_extras(scenario, record)
