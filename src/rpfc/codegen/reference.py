@@ -27,9 +27,10 @@ from numpy.typing import ArrayLike, NDArray
 from rpfc.codegen.export import GAIN_RANGE
 from rpfc.codegen.flight import HOLD_TIME, PITCH_MARGIN_DEG
 from rpfc.codegen.gains import matrix_kind
-from rpfc.control.law import initial_state, law_step
+from rpfc.control.law import LoopDesign, LoopLaw, StateT, initial_state, law_step
 from rpfc.quadrotor.cascade import (
     FlightControllerDesign,
+    FlightControllerState,
     flight_control_initial_state,
     flight_control_step,
 )
@@ -56,7 +57,7 @@ ERRORS = frozenset(
 FloatArray = NDArray[np.float64]
 
 
-def _finite_state(state: Any) -> bool:
+def _finite_state(state: object) -> bool:
     for key in ("z", "u0", "u1", "sigma", "u"):
         v = getattr(state, key, None)
         if v is not None and not np.all(np.isfinite(v)):
@@ -64,7 +65,7 @@ def _finite_state(state: Any) -> bool:
     return True
 
 
-def loop_reset_status(design: Any, x0: ArrayLike, *, s_used: list[int] | None = None) -> str:
+def loop_reset_status(design: LoopDesign, x0: ArrayLike, *, s_used: list[int] | None = None) -> str:
     """The status of the exported controller's reset: ``"ok"``, or ``"input_rejected"``
     when an entry of ``x0`` that ``S x0`` reads (``s_used``; all by default) is not
     finite. A PFC reset reads no state."""
@@ -76,15 +77,15 @@ def loop_reset_status(design: Any, x0: ArrayLike, *, s_used: list[int] | None = 
 
 
 def loop_step_status(
-    design: Any,
-    state: Any,
+    design: LoopLaw[StateT],
+    state: StateT,
     u_last: ArrayLike,
     x: ArrayLike,
     yc: ArrayLike,
     *,
     x_used: list[int] | None = None,
     yc_used: list[int] | None = None,
-) -> tuple[FloatArray, str, Any]:
+) -> tuple[FloatArray, str, StateT]:
     """``(u, status, new state)`` of the exported controller's step.
 
     ``x_used`` / ``yc_used``: the inputs the law reads (all by default).
@@ -135,11 +136,11 @@ def flight_reset_status(x0: ArrayLike) -> str:
 
 def flight_step_status(
     design: FlightControllerDesign,
-    state: Any,
+    state: FlightControllerState,
     omega_last: ArrayLike,
     x: ArrayLike,
     zeta_c: ArrayLike,
-) -> tuple[FloatArray, str, Any, FloatArray]:
+) -> tuple[FloatArray, str, FlightControllerState, FloatArray]:
     """``(omega_c, status, new state, new last valid command)`` of the exported flight
     controller's step."""
     xv, zc = np.asarray(x, dtype=float), np.asarray(zeta_c, dtype=float)
