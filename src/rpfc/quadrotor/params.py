@@ -293,22 +293,8 @@ def factor_vector(**factors: float) -> NDArray[np.float64]:
 
 
 def factor_row(**factors: float) -> list[float]:
-    """:func:`factor_vector` as a list (many runs' rows become one array at once).
-
-    Parameters
-    ----------
-    **factors : float
-        Vehicle key -> dimensionless factor (``inertia`` scales all three moments).
-
-    Returns
-    -------
-    list of float
-        The factors in the slots of :data:`VECTOR_SLOTS`, 1.0 elsewhere.
-
-    Raises
-    ------
-    ScenarioError
-        Naming an unknown key.
+    """:func:`factor_vector` as a list of floats (its keys, slots and error), so that many
+    runs' rows become one array at once.
 
     Examples
     --------
