@@ -18,13 +18,14 @@ Crazyflie's constants, :func:`rpfc.sim.sample_xframe.plain_parts`).
 
 ``[mismatch]`` scales the flown plant (:func:`~rpfc.quadrotor.cf_vehicles.scaled_vehicle`),
 the controller keeps the preset. The functions take a validated
-:class:`~rpfc.sim.specs.Scenario`.
+:class:`~rpfc.sim.specs.Scenario` (typed ``Any``: :mod:`rpfc.sim.specs` imports this
+module).
 """
 
 from __future__ import annotations
 
 import functools
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,9 +37,6 @@ from rpfc.quadrotor.cf_design import crazyflie_design, loop_designs
 from rpfc.quadrotor.cf_plant import PARAMETER_SIZE, crazyflie_hover_state, crazyflie_parameters
 from rpfc.quadrotor.cf_vehicles import VEHICLES, CrazyflieVehicle, scaled_vehicle
 from rpfc.sim.layout import LOOP_NAMES
-
-if TYPE_CHECKING:
-    from rpfc.sim.specs import Scenario
 
 __all__ = [
     "XFRAME_KINDS",
@@ -59,7 +57,7 @@ XFRAME_ROW = 2 * PARAMETER_SIZE
 XFRAME_KINDS = ("rpfc", "pfc")
 
 
-def check_scenario(scenario: Scenario) -> None:
+def check_scenario(scenario: Any) -> None:
     """Refuse what a Crazyflie scenario cannot fly (module docstring).
 
     Raises
@@ -91,7 +89,7 @@ def check_scenario(scenario: Scenario) -> None:
         )
 
 
-def xframe_flight_controller(scenario: Scenario) -> FlightControllerDesign:
+def xframe_flight_controller(scenario: Any) -> FlightControllerDesign:
     """Both loops of the library's design for the scenario's preset (at its ``dt``), as
     :meth:`~rpfc.sim.specs.Scenario.flight_controller` gives them (for the design's
     report; the "+" frame's mixer of that object is not what flies: every engine flies
@@ -105,7 +103,7 @@ def xframe_flight_controller(scenario: Scenario) -> FlightControllerDesign:
     )
 
 
-def plant_crazyflie(scenario: Scenario) -> CrazyflieVehicle:
+def plant_crazyflie(scenario: Any) -> CrazyflieVehicle:
     """The Crazyflie that flies: the preset with the scenario's ``[mismatch]``."""
     name = scenario.vehicle.preset
     if name is None:
@@ -121,7 +119,7 @@ def plant_crazyflie(scenario: Scenario) -> CrazyflieVehicle:
     )
 
 
-def xframe_rows(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
+def xframe_rows(scenario: Any) -> tuple[FloatArray, FloatArray]:
     """The initial state (hover at the origin, rotors at the plant's hover speed) and the
     row of ``RunInputs.xf`` (the plant's parameters, then the preset's) of a Crazyflie
     scenario."""
