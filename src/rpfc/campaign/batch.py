@@ -105,8 +105,7 @@ def _within_criteria(
     groups: dict[int, tuple[CriteriaSpec, list[int], list[float]]] = {}
     for r in map(int, np.flatnonzero(flown)):
         sc = scenarios[r]
-        if isinstance(sc, BaseException):  # never flown
-            continue
+        assert not isinstance(sc, BaseException)  # a flown run has its scenario
         group = groups.get(id(sc.criteria))
         if group is None:
             group = groups[id(sc.criteria)] = (sc.criteria, [], [])
