@@ -7,9 +7,7 @@ each error path leaves on disk is described in docs/disk.md.
 from __future__ import annotations
 
 import contextlib
-import glob
 import os
-import re
 import shutil
 import stat
 import sys
@@ -20,6 +18,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from rpfc._leftovers import (
+    STAGING_TAG,
+    remove_stale_staging,
+    remove_stale_temporaries,
+    temporary_beside,
+)
 from rpfc.errors import ScenarioError
 from rpfc.inputs import kind_of
 
@@ -36,9 +40,6 @@ __all__ = [
     "remove_stale_temporaries",
     "temporary_beside",
 ]
-
-_TMP_TAG = ".rpfc-"
-_TMP_PID = re.compile(r"\.rpfc-(\d+)-[^/]*\.tmp\Z")
 
 
 def check_replaceable(path: str | os.PathLike[str], replace_special: bool = False) -> None:
@@ -78,50 +79,6 @@ def check_replaceable(path: str | os.PathLike[str], replace_special: bool = Fals
             f"refusing to write {target}: it is {kind}, not a regular file "
             "(only regular files are replaced; remove it or choose another path)"
         )
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, owned by someone else
-        return True
-    return True
-
-
-def remove_stale_temporaries(path: str | os.PathLike[str]) -> list[Path]:
-    """Remove the temporaries of ``path`` left by writers that no longer run; return them.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> _ = (d / ".r.csv.rpfc-999999999-abc.tmp").write_text("half")  # no such pid
-    >>> [p.name for p in remove_stale_temporaries(d / "r.csv")]
-    ['.r.csv.rpfc-999999999-abc.tmp']
-    """
-    target = Path(path)
-    removed = []
-    pattern = str(target.parent / f"{glob.escape(_tmp_prefix(target.name))}{_TMP_TAG}*.tmp")
-    for name in glob.glob(pattern, include_hidden=True):
-        m = _TMP_PID.search(name)
-        if m is None or _pid_alive(int(m.group(1))):
-            continue
-        p = Path(name)
-        try:
-            if stat.S_ISREG(os.lstat(p).st_mode):
-                p.unlink()
-                removed.append(p)
-        except FileNotFoundError:  # another process cleaned it first
-            pass
-    return removed
-
-
-_STAGING_TAG = ".rpfc-staging-"
-_STAGING_PID = re.compile(r"\A\.rpfc-staging-(\d+)-[^/]+\Z")
 
 
 class _Journal:
@@ -165,7 +122,7 @@ class _Journal:
                 return folder
             _make_dirs(root, self)
             remove_stale_staging(root)
-            folder = Path(tempfile.mkdtemp(prefix=f"{_STAGING_TAG}{os.getpid()}-", dir=root))
+            folder = Path(tempfile.mkdtemp(prefix=f"{STAGING_TAG}{os.getpid()}-", dir=root))
             self.staging[root] = folder
             return folder
 
@@ -233,36 +190,6 @@ def _make_dirs(folder: Path, journal: _Journal | None, durable: bool = False) ->
         if journal is not None and not durable:
             with journal.lock:
                 journal.new_dirs.append(d)
-
-
-def remove_stale_staging(folder: str | os.PathLike[str]) -> list[Path]:
-    """Remove the staging folders (``.rpfc-staging-PID-XXXXXXXX``) that runs killed
-    before their end left in the output folder ``folder``; return them. The staging
-    folder of a process that still runs is left alone.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> (d / ".rpfc-staging-999999999-abc").mkdir()  # no such pid
-    >>> [p.name for p in remove_stale_staging(d)]
-    ['.rpfc-staging-999999999-abc']
-    """
-    removed: list[Path] = []
-    try:
-        names = os.listdir(folder)
-    except (FileNotFoundError, NotADirectoryError):
-        return removed
-    for name in names:
-        m = _STAGING_PID.match(name)
-        if m is None or _pid_alive(int(m.group(1))):
-            continue
-        p = Path(folder, name)
-        with contextlib.suppress(FileNotFoundError):
-            if stat.S_ISDIR(os.lstat(p).st_mode):  # never a link's target
-                shutil.rmtree(p, ignore_errors=True)
-                removed.append(p)
-    return removed
 
 
 def _staged_parts(journal: _Journal, root: Path, parts: tuple[str, ...]) -> bool:
@@ -453,37 +380,6 @@ def add_output_root(path: str | os.PathLike[str]) -> None:
     journal = _active()
     if journal is not None:
         journal.add_root(Path(path))
-
-
-def _tmp_prefix(name: str) -> str:
-    """The temporaries' prefix of a file ``name``; a name too long to carry the suffix
-    (file names are at most 255 bytes) is shortened, by whole characters."""
-    prefix = f".{name}"
-    while len(f"{prefix}{_TMP_TAG}{os.getpid()}-XXXXXXXX.bak.tmp".encode()) > 255:
-        prefix = prefix[:-1]
-    return prefix if prefix == f".{name}" else f"{prefix}~"
-
-
-def temporary_beside(target: Path, suffix: str = ".tmp") -> Path:
-    """A new empty file ``.TARGET.rpfc-PID-XXXXXXXX{suffix}`` in ``target``'s folder (the
-    one place rpfc names its temporaries: :func:`remove_stale_temporaries` finds those of
-    killed writers by this name); made with mode 0600 (``mkstemp``), closed.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib, os
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> tmp = temporary_beside(d / "r.csv")
-    >>> tmp.name.startswith(".r.csv.rpfc-%d-" % os.getpid()), tmp.name.endswith(".tmp")
-    (True, True)
-    """
-    fd, name = tempfile.mkstemp(
-        prefix=f"{_tmp_prefix(target.name)}{_TMP_TAG}{os.getpid()}-",
-        suffix=suffix,
-        dir=target.parent,
-    )
-    os.close(fd)
-    return Path(name)
 
 
 def move_into_place(
