@@ -29,8 +29,9 @@ def test_cli_version_prints_the_metadata_version(capsys):
 
 
 @pytest.mark.integration  # a fresh interpreter (~2 s): kept out of the quick unit run
-def test_console_script_version_in_a_fresh_process():
+@pytest.mark.parametrize("module", ["rpfc.cli", "rpfc"])
+def test_console_script_version_in_a_fresh_process(module):
     out = subprocess.run(
-        [sys.executable, "-m", "rpfc.cli", "--version"], capture_output=True, text=True, check=True
+        [sys.executable, "-m", module, "--version"], capture_output=True, text=True, check=True
     ).stdout
     assert out.strip() == f"rpfc {version('rpfc')}"
