@@ -19,7 +19,7 @@ validates runtime gains as ``NAME_params_check`` does.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Generic, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -205,7 +205,7 @@ class FlightReference:
         self.hover = hover_command(design)
         self.hold_steps = max(1, round(HOLD_TIME / design.translational.model.dt))
         self.initialised = False
-        self.state: Any = None
+        self.state: FlightControllerState | None = None  # set by an accepted reset
         self.omega_last = self.hover.copy()
         self.refusals = 0
         self.reinit = False
@@ -225,6 +225,7 @@ class FlightReference:
             return self.hover.copy(), "not_initialised"
         xv, zc = np.asarray(x, dtype=float), np.asarray(zeta_c, dtype=float)
         state = self.state
+        assert state is not None  # initialised: an accepted reset set it
         if self.reinit and np.all(np.isfinite(zc)) and flight_reset_status(xv) == "ok":
             state = flight_control_initial_state(self.design, xv)
         om, status, new, _ = flight_step_status(self.design, state, self.omega_last, xv, zc)
@@ -239,7 +240,7 @@ class FlightReference:
         return om.copy(), status
 
 
-class ControllerReference:
+class ControllerReference(Generic[StateT]):
     """The exported controller (``NAME_reset`` / ``NAME_step``) with its fail-safe contract:
     before a reset a step returns 0 and ``"not_initialised"``; a refused step keeps the
     last valid command and counts ``refusals``. ``x_used``, ``yc_used``, ``s_used`` as
@@ -247,7 +248,7 @@ class ControllerReference:
 
     def __init__(
         self,
-        design: Any,
+        design: LoopLaw[StateT],
         *,
         x_used: list[int] | None = None,
         yc_used: list[int] | None = None,
@@ -257,7 +258,7 @@ class ControllerReference:
         self.nu = int(np.asarray(design.Kx).shape[0])
         self.x_used, self.yc_used, self.s_used = x_used, yc_used, s_used
         self.initialised = False
-        self.state: Any = None
+        self.state: StateT | None = None  # set by an accepted reset
         self.u_last = np.zeros(self.nu)
         self.refusals = 0
 
@@ -275,8 +276,9 @@ class ControllerReference:
         """``NAME_step``: ``(u, status)``."""
         if not self.initialised:
             return np.zeros(self.nu), "not_initialised"
+        state = cast(StateT, self.state)  # a reset set it (a law's state may be None)
         u, status, new = loop_step_status(
-            self.design, self.state, self.u_last, x, yc, x_used=self.x_used, yc_used=self.yc_used
+            self.design, state, self.u_last, x, yc, x_used=self.x_used, yc_used=self.yc_used
         )
         if status in ERRORS:
             self.refusals = min(self.refusals + 1, REFUSALS_MAX)
