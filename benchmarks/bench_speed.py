@@ -26,7 +26,10 @@ sides alike; CPU times per core where a single thread works):
    and summary files) is printed beside it;
 4. the compile time from an empty numba cache (fresh process, CPU seconds) of
    ``simulate`` plus the campaign kernel, lockstep vs per-flight; with ``--before REV``
-   also that of the package at git revision REV (target: <= 1.25x).
+   also that of the package at git revision REV (target: <= 1.25x);
+5. the start-up of the ``rpfc`` command: ``rpfc --version`` and ``rpfc --help`` against
+   ``python -c "import numpy"``, interleaved, fresh interpreters (:mod:`bench_startup`;
+   target: ``rpfc --version`` <= 2x ``import numpy``).
 
 Every line with a target ends in PASS or FAIL.
 """
@@ -50,6 +53,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 from _special_functions import special_functions_ns
+from bench_startup import median_seconds as startup_seconds
+from bench_startup import startup_commands
 
 import rpfc
 from rpfc.campaign import batch, load_campaign, run_campaign, runner
@@ -65,6 +70,7 @@ TARGET_VECTOR = 3.5  # the vector special functions (rpfc._vecmath)
 TARGET_CAMPAIGN_S = 12.0
 TARGET_HARNESS = 0.05  # the harness's CPU per flight / the kernel's
 TARGET_COMPILE = 1.25
+TARGET_STARTUP = 2.0  # rpfc --version / python -c "import numpy"
 
 
 def verdict(ok: bool) -> str:
@@ -239,6 +245,7 @@ def main() -> None:
     ap.add_argument("--campaign-flights", type=int, default=10_000)
     ap.add_argument("--skip-campaign", action="store_true")
     ap.add_argument("--skip-compile", action="store_true")
+    ap.add_argument("--skip-startup", action="store_true")
     ap.add_argument("--before", metavar="REV", help="also time the compile of revision REV")
     args = ap.parse_args()
     print(
@@ -367,6 +374,20 @@ def main() -> None:
         line = f"compile, lockstep / {what} = {r:.2f} (target <= {TARGET_COMPILE})"
         print(f"   {line}  {verdict(r <= TARGET_COMPILE)}")
         results.append(f"{line}  {verdict(r <= TARGET_COMPILE)}")
+
+    # 5. start-up of the command
+    if not args.skip_startup:
+        times = startup_seconds(startup_commands())
+        numpy_s = times["import numpy"]
+        print("\n5. start-up, fresh interpreters, median of interleaved runs:")
+        for name, seconds in times.items():
+            print(
+                f"   {name:<16} {seconds * 1e3:6.0f} ms  ({seconds / numpy_s:4.2f}x import numpy)"
+            )
+        r = times["rpfc --version"] / numpy_s
+        line = f"rpfc --version / import numpy = {r:.2f} (target <= {TARGET_STARTUP:g})"
+        print(f"   {line}  {verdict(r <= TARGET_STARTUP)}")
+        results.append(f"{line}  {verdict(r <= TARGET_STARTUP)}")
 
     print("\nsummary:")
     for line in results:

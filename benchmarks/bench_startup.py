@@ -53,16 +53,20 @@ def median_seconds(cmds: dict[str, list[str]], repeats: int = REPEATS) -> dict[s
     return {name: statistics.median(t) for name, t in times.items()}
 
 
-def main() -> None:
+def startup_commands() -> dict[str, list[str]]:
+    """The commands timed: an empty interpreter, ``import numpy`` and the ``rpfc``
+    console script of this environment with ``--version`` and ``--help``."""
     rpfc = shutil.which("rpfc") or str(Path(sys.executable).with_name("rpfc"))
-    times = median_seconds(
-        {
-            "python -c pass": [sys.executable, "-c", "pass"],
-            "import numpy": [sys.executable, "-c", "import numpy"],
-            "rpfc --version": [rpfc, "--version"],
-            "rpfc --help": [rpfc, "--help"],
-        }
-    )
+    return {
+        "python -c pass": [sys.executable, "-c", "pass"],
+        "import numpy": [sys.executable, "-c", "import numpy"],
+        "rpfc --version": [rpfc, "--version"],
+        "rpfc --help": [rpfc, "--help"],
+    }
+
+
+def main() -> None:
+    times = median_seconds(startup_commands())
     numpy = times["import numpy"]
     print(f"machine: {os.cpu_count()} cores; {REPEATS} interleaved runs each, median")
     print(f"{'command':<18} {'ms':>8} {'/ import numpy':>16}")
