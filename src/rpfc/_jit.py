@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import functools
 import hashlib
 import importlib.util
 import math
@@ -95,15 +96,28 @@ def compile_timer() -> Iterator[CompileTime]:
         return
     from numba.core import event
 
+    with event.install_listener("numba:compile", _compile_listener()(timer)):
+        yield timer
+
+
+@functools.cache
+def _compile_listener() -> type:
+    """The class of the numba event listener that tells a :class:`CompileTime` when a
+    compilation starts and ends (made once: a class made per flight cost about 0.1 ms
+    of a warm ``simulate()`` after the kernel had run)."""
+    from numba.core import event
+
     class _Listener(event.Listener):
+        def __init__(self, timer: CompileTime) -> None:
+            self.timer = timer
+
         def on_start(self, ev: Any) -> None:
-            timer.start()
+            self.timer.start()
 
         def on_end(self, ev: Any) -> None:
-            timer.end()
+            self.timer.end()
 
-    with event.install_listener("numba:compile", _Listener()):
-        yield timer
+    return _Listener
 
 
 def available() -> bool:
