@@ -15,7 +15,7 @@ from typing import Any
 from rpfc.campaign.batch import METRIC_NAMES, fly_batch
 from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.errors import RpfcError
-from rpfc.sim.designs import PackKey, adopt_packs
+from rpfc.sim.designs import DesignedPacks, adopt_packs
 from rpfc.sim.scenario import Scenario
 
 __all__ = ["compute_chunk"]
@@ -57,7 +57,7 @@ def compute_chunk(
     runs: list[RunSpec],
     threads: int | None = None,
     maths: str = "vector",
-    packs: dict[PackKey, Any] | None = None,
+    packs: DesignedPacks | None = None,
 ) -> list[dict[str, Any]]:
     """Fly the runs of one chunk; one row per run (a run that raises gets status "error").
 

@@ -10,10 +10,15 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc.campaign.errors import CampaignEnvironmentError
 from rpfc.errors import ScenarioError, SimulationError
+
+if TYPE_CHECKING:  # Dask is an extra, imported when a campaign uses it
+    from multiprocessing.context import SpawnContext
+
+    from distributed import Client, Future, LocalCluster
 
 __all__ = ["DASK_CONNECT_TIMEOUT", "DASK_WORKER_WAIT", "die_with_parent", "spawn_context"]
 
@@ -26,7 +31,7 @@ _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _RESUME = "finished chunks are kept; rerun with --resume to finish the campaign"
 
 
-def spawn_context() -> Any:
+def spawn_context() -> SpawnContext:
     """The ``spawn`` multiprocessing context (no fork of a process holding numba threads)."""
     import multiprocessing
 
@@ -63,7 +68,7 @@ def die_with_parent(parent_pid: int, poll: float = 0.5) -> None:
 
 def dask_client(
     scheduler: str | None, dask_local: int | None, connect_timeout: float
-) -> tuple[Any, Any]:
+) -> tuple[Client, LocalCluster | None]:
     """(client, cluster or None); an unreachable scheduler fails within ``connect_timeout``."""
     try:
         from dask.distributed import Client, LocalCluster
@@ -94,7 +99,7 @@ def dask_client(
     return Client(cluster), cluster
 
 
-def _n_workers(client: Any) -> int:
+def _n_workers(client: Client) -> int:
     try:
         return len(client.scheduler_info().get("workers", {}))
     except Exception:  # the scheduler itself went away
@@ -102,10 +107,10 @@ def _n_workers(client: Any) -> int:
 
 
 def run_on_dask(
-    client: Any,
-    submit: Callable[[int], Any],
+    client: Client,
+    submit: Callable[[int], Future],
     pending: list[int],
-    done: Callable[[int, Any], None],
+    done: Callable[[int, list[dict[str, Any]]], None],
     worker_wait: float,
     poll: float = 0.5,
 ) -> None:
@@ -182,7 +187,7 @@ def run_on_dask(
         raise
 
 
-def _lost_worker(exc: Any) -> bool:
+def _lost_worker(exc: BaseException | None) -> bool:
     name = type(exc).__name__
     return name in (
         "KilledWorker",

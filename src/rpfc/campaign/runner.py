@@ -24,7 +24,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc._jit import MATHS
 from rpfc.campaign.chunk import compute_chunk
@@ -49,7 +49,10 @@ from rpfc.campaign.spec import CampaignSpec, RunSpec
 from rpfc.campaign.summary import summarize, write_outputs
 from rpfc.errors import RpfcError, ScenarioError, SimulationError
 from rpfc.io import atomic_path, ensure_dir, write_json
-from rpfc.sim.designs import PackKey, designed_packs
+from rpfc.sim.designs import DesignedPacks, designed_packs
+
+if TYPE_CHECKING:  # Dask is an extra, imported when a campaign uses it
+    from distributed import Client, Future, LocalCluster
 
 __all__ = ["CampaignResult", "run_campaign"]
 
@@ -282,7 +285,7 @@ def _run_locked(
     plots: bool,
     on_chunk: Callable[[int, int], None] | None,
     workers: int | None,
-    client: Any,
+    client: Client | None,
     dask_mode: str,
     worker_wait: float,
     maths: str,
@@ -334,7 +337,7 @@ def _run_locked(
     elif client is not None:
         mode = dask_mode
 
-        def submit(i: int) -> Any:
+        def submit(i: int) -> Future:
             # the spec travels with each task (not scattered): a task whose workers all
             # left still runs when a worker comes back
             return client.submit(
@@ -370,7 +373,7 @@ def _run_locked(
     return result
 
 
-def _shared_packs(spec: CampaignSpec, runs: list[RunSpec]) -> dict[PackKey, Any]:
+def _shared_packs(spec: CampaignSpec, runs: list[RunSpec]) -> DesignedPacks:
     """The loop designs of the first draw of each grid point, made here once for every
     worker (a worker that meets another design, e.g. a drawn loop setting, makes it)."""
     scenarios = []
@@ -382,7 +385,7 @@ def _shared_packs(spec: CampaignSpec, runs: list[RunSpec]) -> dict[PackKey, Any]
     return designed_packs(scenarios)
 
 
-def _close_dask(client: Any, cluster: Any) -> None:
+def _close_dask(client: Client, cluster: LocalCluster | None) -> None:
     import logging
 
     quiet = logging.getLogger("distributed")

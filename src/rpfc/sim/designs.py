@@ -87,10 +87,12 @@ def loop_packs(
 #: The key of one loop's packs: :func:`loop_packs`'s arguments, or for a Crazyflie
 #: preset ``(XFRAME, preset, kind, loop, dt)`` (:func:`~rpfc.sim.xframe.xframe_packs`).
 PackKey = tuple[Any, ...]
+#: The packs of many loops by key (:func:`designed_packs`, :func:`adopt_packs`).
+DesignedPacks = dict[PackKey, tuple[GainPack, LimitPack]]
 XFRAME = "crazyflie"
 
 #: Packs handed over by another process (:func:`adopt_packs`), looked up first.
-_ADOPTED: dict[PackKey, tuple[GainPack, LimitPack]] = {}
+_ADOPTED: DesignedPacks = {}
 
 
 def pack_keys(scenario: Scenario) -> tuple[PackKey, PackKey]:
@@ -132,12 +134,12 @@ def flight_packs(scenario: Scenario) -> tuple[GainPack, GainPack, LimitPack, Lim
     return gt, gr, mt, mr
 
 
-def designed_packs(scenarios: list[Scenario]) -> dict[PackKey, tuple[GainPack, LimitPack]]:
+def designed_packs(scenarios: list[Scenario]) -> DesignedPacks:
     """The packs of every loop of ``scenarios`` (designed here, cached), by key: what a
     campaign hands to its worker processes (:func:`adopt_packs`), so that a worker flies
     without designing (and without loading the design's libraries). A scenario whose
     loops cannot be designed is left out (its run reports the error where it flies)."""
-    out: dict[PackKey, tuple[GainPack, LimitPack]] = {}
+    out: DesignedPacks = {}
     for sc in scenarios:
         try:
             for key in pack_keys(sc):
@@ -148,7 +150,7 @@ def designed_packs(scenarios: list[Scenario]) -> dict[PackKey, tuple[GainPack, L
     return out
 
 
-def adopt_packs(packs: dict[PackKey, tuple[GainPack, LimitPack]]) -> None:
+def adopt_packs(packs: DesignedPacks) -> None:
     """Use ``packs`` (from :func:`designed_packs` in another process, the same designs
     bit for bit) instead of designing those loops again in this process."""
     if len(_ADOPTED) + len(packs) > CACHE_SIZE:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from rpfc.errors import SimulationError
 from rpfc.quadrotor.cascade import (
@@ -36,7 +37,15 @@ from rpfc.sim.layout import (
 )
 from rpfc.sim.lockstep import python_block
 from rpfc.sim.metrics import ISE_KEYS, MSV_KEYS, FlightMetrics
-from rpfc.sim.packing import PLANT_XFRAME, FlightExtras, no_extras, pack_runs, run_outputs
+from rpfc.sim.packing import (
+    PLANT_XFRAME,
+    FlightExtras,
+    RunInputs,
+    RunOutputs,
+    no_extras,
+    pack_runs,
+    run_outputs,
+)
 from rpfc.sim.result import FlightResult, FlightStatus, status_message
 from rpfc.sim.sample_xframe import XFRAME_PLAIN
 from rpfc.sim.sample_xframe import plain_parts as xframe_parts
@@ -156,7 +165,16 @@ class _PythonFlight:
         )
         self.state: FlightControllerState  # set by _start, at the first sample
 
-    def _start(self, lo: int, N: int, ins: Any, outs: Any, ext: Any, work: Any, *rest: Any) -> int:
+    def _start(
+        self,
+        lo: int,
+        N: int,
+        ins: RunInputs,
+        outs: RunOutputs,
+        ext: FlightExtras,
+        work: NDArray[np.float64],
+        *rest: object,
+    ) -> int:
         kmax = self.parts["start"](lo, N, ins, outs, ext, work, *rest)
         x = work[0, _X : _X + STATE_SIZE]
         x_meas = x if self.noise is None else x + self.noise[0]
@@ -164,7 +182,15 @@ class _PythonFlight:
         return int(kmax)
 
     def _controls(
-        self, lo: int, N: int, k: int, ins: Any, outs: Any, ext: Any, work: Any, *_: Any
+        self,
+        lo: int,
+        N: int,
+        k: int,
+        ins: RunInputs,
+        outs: RunOutputs,
+        ext: FlightExtras,
+        work: NDArray[np.float64],
+        *_: object,
     ) -> None:
         v = work[0]
         x = v[_X : _X + STATE_SIZE]
@@ -193,12 +219,12 @@ class _PythonFlight:
         lo: int,
         N: int,
         k: int,
-        ins: Any,
-        outs: Any,
-        ext: Any,
-        work: Any,
-        alive: Any,
-        *rest: Any,
+        ins: RunInputs,
+        outs: RunOutputs,
+        ext: FlightExtras,
+        work: NDArray[np.float64],
+        alive: NDArray[np.bool_],
+        *rest: object,
     ) -> int:
         try:
             return int(self.parts["plant"](lo, N, k, ins, outs, ext, work, alive, *rest))

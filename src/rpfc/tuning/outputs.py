@@ -8,12 +8,18 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rpfc.io import atomic_path, atomic_write_text, write_json
 from rpfc.schema.tune import GOAL_UNITS, KNOB_UNITS, MAXIMIZED, TuneFile
 from rpfc.tuning.problem import TuneProblem, design_dict, flight_goals, fly, scenario_parameters
 from rpfc.tuning.validation import bound_warnings, linear_validation
+
+if TYPE_CHECKING:  # Optuna is an extra, imported when a tune runs
+    from optuna import Study
+    from optuna.trial import FrozenTrial
+
+    from rpfc.tuning.space import Knob
 
 __all__ = [
     "TuneResult",
@@ -99,7 +105,7 @@ class TuneResult:
         Trials evaluated by this invocation (flights: times the per-trial draws).
     """
 
-    study: Any
+    study: Study
     declared: TuneFile
     problem: TuneProblem
     baseline: dict[str, float]
@@ -124,11 +130,11 @@ def _finite(v: Any) -> Any:
     return v
 
 
-def _feasible(t: Any) -> bool:
+def _feasible(t: FrozenTrial) -> bool:
     return all(c <= 0.0 for c in t.user_attrs.get("constraints", [1.0]))
 
 
-def feasible_front(study: Any, declared: TuneFile) -> list[dict[str, Any]]:
+def feasible_front(study: Study, declared: TuneFile) -> list[dict[str, Any]]:
     """The feasible, non-dominated trials, best first objective first."""
     import optuna
 
@@ -139,12 +145,12 @@ def feasible_front(study: Any, declared: TuneFile) -> list[dict[str, Any]]:
     ]
     signs = [-1.0 if g in MAXIMIZED else 1.0 for g in declared.objectives]
 
-    def key(t: Any) -> list[float]:
+    def key(t: FrozenTrial) -> list[float]:
         return [s * v for s, v in zip(signs, t.values, strict=True)]
 
     keys = {t.number: key(t) for t in done}
 
-    def dominated(a: Any) -> bool:
+    def dominated(a: FrozenTrial) -> bool:
         ka = keys[a.number]
         return any(
             all(x <= y for x, y in zip(keys[b.number], ka, strict=True)) and keys[b.number] != ka
@@ -184,7 +190,7 @@ def _table(
     return "\n".join(lines) + "\n"
 
 
-def _figure(study: Any, front: list[dict[str, Any]], baseline: dict[str, float],
+def _figure(study: Study, front: list[dict[str, Any]], baseline: dict[str, float],
             declared: TuneFile, path: Path) -> None:  # fmt: skip
     import matplotlib
 
@@ -199,12 +205,12 @@ def _figure(study: Any, front: list[dict[str, Any]], baseline: dict[str, float],
     ok = [t for t in trials if _feasible(t)]
     bad = [t for t in trials if not _feasible(t)]
 
-    def xy(ts: list[Any]) -> tuple[list[float], list[float]]:
+    def xy(ts: list[FrozenTrial]) -> tuple[list[float], list[float]]:
         xs = [t.user_attrs["goals"][gx] for t in ts]
         ys = [t.user_attrs["goals"][gy] if gy else t.number for t in ts]
         return xs, ys
 
-    styles: tuple[tuple[list[Any], dict[str, Any]], ...] = (
+    styles: tuple[tuple[list[FrozenTrial], dict[str, Any]], ...] = (
         (bad, {"c": "0.8", "label": "infeasible"}),
         (ok, {"c": "tab:blue", "alpha": 0.5, "label": "feasible trials"}),
     )
@@ -329,7 +335,7 @@ def chosen_file_text(problem: TuneProblem, params: dict[str, float], header: str
 
 
 def _header(
-    study: Any,
+    study: Study,
     declared: TuneFile,
     problem: TuneProblem,
     chosen: dict[str, Any],
@@ -376,7 +382,7 @@ def _header(
     return "\n".join(lines)
 
 
-def _importance(study: Any, declared: TuneFile) -> dict[str, float]:
+def _importance(study: Study, declared: TuneFile) -> dict[str, float]:
     import optuna
 
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
@@ -410,7 +416,7 @@ OUTPUT_FILES = (
 
 
 def write_outputs(
-    study: Any,
+    study: Study,
     declared: TuneFile,
     problem: TuneProblem,
     baseline: dict[str, float],
@@ -418,8 +424,8 @@ def write_outputs(
     out: Path,
     validate: bool,
     source: Path | None = None,
-    space_knobs: list[Any] | None = None,
-) -> Any:
+    space_knobs: list[Knob] | None = None,
+) -> TuneResult:
     """Write every output of a finished study; return the :class:`TuneResult`
     (``source``: the tune file, named in the tuned file's header)."""
     front = feasible_front(study, declared)

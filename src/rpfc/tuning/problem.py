@@ -31,12 +31,15 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rpfc.errors import RpfcError
 from rpfc.tuning.space import LoopBase, loop_values
+
+if TYPE_CHECKING:
+    from rpfc.linear import DiscreteModel
 
 __all__ = ["TuneProblem", "evaluate", "flight_goals"]
 
@@ -79,7 +82,7 @@ class TuneProblem:
     """
 
     kind: str
-    target: Any
+    target: dict[str, Any] | str
     bases: dict[str, LoopBase]
     dt: float
     random: dict[str, Any] = field(default_factory=dict)
@@ -102,6 +105,7 @@ def _sliding_matrix(tau: float, rows: int) -> list[list[float]]:
 
 def design_dict(problem: TuneProblem, values: dict[str, float]) -> dict[str, Any]:
     """The design file dictionary of a trial (linear problem)."""
+    assert isinstance(problem.target, dict)  # a linear problem's: its design dictionary
     data = copy.deepcopy(problem.target)
     ctrl = data["controller"]
     new = loop_values(problem.bases[""], values)
@@ -159,7 +163,7 @@ _RUN_GOALS = ("settling_time", "overshoot", "undershoot", "rise_time", "ise", "e
 
 
 def linear_goals(
-    data: dict[str, Any], wanted: tuple[str, ...] = (), plant: Any = None
+    data: dict[str, Any], wanted: tuple[str, ...] = (), plant: DiscreteModel | None = None
 ) -> dict[str, float]:
     """Every linear goal (module docstring) of a design dictionary on ``plant`` (default
     the design model); ``failed`` is 1.0 when the loop is not STABLE or its run not ok."""
@@ -254,7 +258,9 @@ def flight_goals(rows: list[dict[str, Any]], metric: str = "position") -> dict[s
     }
 
 
-def fly(problem: TuneProblem, parameters: dict[str, Any], draws: int, seed: int) -> list[Any]:
+def fly(
+    problem: TuneProblem, parameters: dict[str, Any], draws: int, seed: int
+) -> list[dict[str, Any]]:
     """The rows of a Monte Carlo of the scenario with ``parameters`` (one process, one
     numba thread): ``draws`` vehicles from ``seed``, as a campaign file with
     ``seed`` and ``[random]`` draws them (draw j is the same whatever ``draws``)."""

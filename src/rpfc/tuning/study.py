@@ -13,11 +13,12 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Callable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Protocol
 
 from rpfc.errors import DesignError, ScenarioError
 from rpfc.schema.tune import MAXIMIZED, TuneFile
@@ -25,10 +26,15 @@ from rpfc.tuning.outputs import TuneResult, feasible_front, write_outputs
 from rpfc.tuning.problem import safe_evaluate
 from rpfc.tuning.setup import build_problem, knobs_for, read_tune_file
 
+if TYPE_CHECKING:  # Optuna is an extra, imported when a tune runs
+    from optuna import Study
+    from optuna.samplers import BaseSampler
+    from optuna.trial import FrozenTrial, Trial
+
 __all__ = ["TuneResult", "tune"]
 
 
-def _optuna() -> Any:
+def _optuna() -> ModuleType:
     try:
         import optuna
     except ImportError as exc:
@@ -36,7 +42,12 @@ def _optuna() -> Any:
     return optuna
 
 
-def _sampler(optuna: Any, declared: TuneFile, constraints: Callable[[Any], Any], done: int) -> Any:
+def _sampler(
+    optuna: ModuleType,
+    declared: TuneFile,
+    constraints: Callable[[FrozenTrial], Sequence[float]],
+    done: int,
+) -> BaseSampler:
     """The sampler of the batch that starts after ``done`` finished trials, seeded from the
     file's seed and ``done``: a study resumed at a batch boundary asks the same trials as
     one that never stopped."""
@@ -51,7 +62,7 @@ def _sampler(optuna: Any, declared: TuneFile, constraints: Callable[[Any], Any],
     return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=10, **extra)
 
 
-def _STORES_CONSTRAINTS(optuna: Any) -> bool:
+def _STORES_CONSTRAINTS(optuna: ModuleType) -> bool:
     return hasattr(optuna.trial.Trial, "set_constraint")
 
 
@@ -93,8 +104,14 @@ def _limits(declared: TuneFile, baseline: dict[str, float]) -> dict[str, tuple[f
     return out
 
 
+class _Pending(Protocol):
+    """A trial's evaluation under way: a local or a Dask future."""
+
+    def result(self, timeout: float | None = None) -> Any: ...
+
+
 @contextmanager
-def _executor(workers: int, scheduler: str | None) -> Iterator[Callable[..., Future[Any]] | None]:
+def _executor(workers: int, scheduler: str | None) -> Iterator[Callable[..., _Pending] | None]:
     """A ``submit(fn, *args)`` on local processes or Dask; None: evaluate in this process."""
     if scheduler:
         from rpfc.campaign.executors import DASK_CONNECT_TIMEOUT, dask_client
@@ -200,8 +217,8 @@ def tune(
             raise DesignError(f"the base design cannot be evaluated: {baseline['error']}")
         limits = _limits(declared, baseline)
 
-        def constraints(trial: Any) -> Any:
-            return trial.user_attrs.get("constraints", [1e30] * len(limits))
+        def constraints(trial: FrozenTrial) -> list[float]:
+            return list(trial.user_attrs.get("constraints", [1e30] * len(limits)))
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         # the study is the tune's resumable state: written in place, not staged with the outputs
@@ -252,7 +269,7 @@ def tune(
         return result
 
 
-def _done(optuna: Any, study: Any) -> int:
+def _done(optuna: ModuleType, study: Study) -> int:
     """Trials evaluated: complete, or failed because the package refused the design (a
     trial interrupted while running is failed without an error and asked again)."""
     s = optuna.trial.TrialState
@@ -263,10 +280,10 @@ def _done(optuna: Any, study: Any) -> int:
 
 
 def _tell(
-    optuna: Any,
-    study: Any,
-    trial: Any,
-    goals: dict[str, Any],
+    optuna: ModuleType,
+    study: Study,
+    trial: Trial,
+    goals: dict[str, Any],  # the goals (floats), or {"error": why}
     declared: TuneFile,
     limits: dict[str, tuple[float, float]],
 ) -> None:
@@ -291,6 +308,6 @@ def _tell(
     study.tell(trial, vals)
 
 
-def _best(study: Any, declared: TuneFile) -> dict[str, Any] | None:
+def _best(study: Study, declared: TuneFile) -> dict[str, Any] | None:
     front = feasible_front(study, declared)
     return front[0] if front else None
