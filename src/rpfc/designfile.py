@@ -200,10 +200,27 @@ def simulation_of(
                 f"got {len(values)}"
             )
         steps[name] = Step(tuple(values), at=at)
-    return simulate_linear(
-        controller,
-        table.duration,
-        command=steps["command"],
-        disturbance=steps["disturbance"],
-        plant=plant,
-    )
+    try:
+        return simulate_linear(
+            controller,
+            table.duration,
+            command=steps["command"],
+            disturbance=steps["disturbance"],
+            plant=plant,
+        )
+    except DesignError as exc:  # the file's key for the parameter the message names
+        text = str(exc)
+        for name, key in _SIMULATION_KEYS:
+            if text.startswith(name + " "):
+                raise DesignError(key + text[len(name) :]) from None
+        raise
+
+
+#: The parameters of :func:`simulate_linear` a ``[simulation]`` table sets, by its key
+#: (longest name first).
+_SIMULATION_KEYS = (
+    ("command.at", "simulation.command_at"),
+    ("disturbance.at", "simulation.disturbance_at"),
+    ("command", "simulation.command"),
+    ("disturbance", "simulation.disturbance"),
+)

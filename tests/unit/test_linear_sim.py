@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rpfc import PFC, RPFC, DesignError, DiscreteModel, closed_loop
+from rpfc.errors import UnstableDesignWarning
 from rpfc.analysis import Ramp, Sine, Step, simulate_linear, to_statespace
 
 control = pytest.importorskip("control")
@@ -228,3 +230,80 @@ def test_metrics_equal_control_step_info_on_random_first_order_loops(a, b, point
     assert s.rise_time == pytest.approx(info["RiseTime"], abs=1e-9)
     assert s.settling_time == pytest.approx(info["SettlingTime"], abs=1e-9)
     assert s.overshoot == pytest.approx(info["Overshoot"], abs=1e-6)
+
+
+def _hidden_mode_loop():
+    """A PFC loop whose unstable mode the output hardly shows: y = x0 - x1 stays small while
+    both states grow (spectral radius 1.01005 per sample)."""
+    m = DiscreteModel.from_continuous([[0.0, 1.0], [-1.0, -2.0]], [[0.0], [1.0]], [[1.0, -1.0]],
+                                      dt=0.01)  # fmt: skip
+    with pytest.warns(UnstableDesignWarning, match="spectral radius 1.01"):
+        return PFC(m, [1], 0.2)
+
+
+def test_a_mode_the_output_does_not_show_stops_the_run_as_diverged():
+    c = _hidden_mode_loop()
+    rho = float(np.max(np.abs(closed_loop(c).eigenvalues)))
+    assert rho > 1.01  # UNSTABLE, by the eigenvalues of A + B Kx
+    res = simulate_linear(c, 30.0)
+    assert res.status == "diverged"
+    assert res.message.startswith("|x[") and "exceeded 1e+06" in res.message
+    X = np.column_stack([res.column("x[0]"), res.column("x[1]")])
+    assert np.max(np.abs(X)) <= 1e6 < np.max(np.abs(X[-1])) * rho * 1.01
+    assert np.max(np.abs(res.column("y[0]"))) <= 1e6  # the output alone never tripped
+    # the state grows by the dominant eigenvalue: over the last 100 samples, rho^100
+    growth = np.linalg.norm(X[-1]) / np.linalg.norm(X[-101])
+    assert growth == pytest.approx(rho**100, rel=0.02)
+
+
+def test_signals_whose_metrics_would_overflow_are_refused_below_the_cap_they_fly():
+    c = PFC(first_order(), [1], 0.2)
+    cap = math.sqrt(np.finfo(np.float64).max / 6.0) / 4.0 / 1e6  # 1e6: the divergence factor
+    at_most = re.escape(f"{cap:.3g}")
+    with pytest.raises(DesignError, match=rf"command reaches 1e\+300: at most {at_most} in"):
+        simulate_linear(c, 6.0, command=1e300)
+    with pytest.raises(DesignError, match="disturbance reaches"):
+        simulate_linear(c, 6.0, disturbance=Step(cap * 10, at=1.0))
+    with pytest.raises(DesignError, match="divergence_limit must be"):
+        simulate_linear(c, 6.0, divergence_limit=1e300)
+    res = simulate_linear(c, 6.0, command=cap / 2)
+    assert res.status == "ok"
+    assert math.isfinite(res.metrics[0].ise) and math.isfinite(res.metrics[0].control_effort)
+    assert res.column("y[0]")[-1] == pytest.approx(cap / 2, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("command", "match"),
+    [
+        ("1", "command must be a number"),
+        (True, "command must be a number"),
+        (["1.0"], "command must be a number"),
+        (Step("1"), "amplitude must be a number"),
+        (Step(1.0, at=-1.0), r"command.at must be >= 0 s"),
+        (Ramp(1.0, at=7.0), r"command.at = 7 s is after the run's end \(6 s\)"),
+    ],
+)
+def test_signals_of_the_wrong_kind_or_time_are_refused_naming_them(command, match):
+    with pytest.raises(DesignError, match=match):
+        simulate_linear(PFC(first_order(), [1], 0.2), 6.0, command=command)
+
+
+def test_a_zero_signal_may_start_after_the_run():
+    res = simulate_linear(PFC(first_order(), [1], 0.2), 6.0, disturbance=Step(0.0, at=30.0))
+    assert res.status == "ok" and not np.any(res.column("disturbance[0]"))
+
+
+def test_a_design_file_names_its_keys_for_the_simulation_parameters():
+    from rpfc.designfile import controller_from_dict, simulation_of
+
+    data = {
+        "plant": {"form": "discrete", "A": [[0.8]], "B": [[0.5]], "C": [[1.0]], "dt": 0.05},
+        "controller": {"kind": "pfc", "coincidence_points": [1], "time_constant": 0.2},
+        "simulation": {"duration": 6.0, "disturbance": [0.5], "disturbance_at": 30.0},
+    }
+    c = controller_from_dict(data)
+    with pytest.raises(DesignError, match=r"^simulation.disturbance_at = 30 s is after"):
+        simulation_of(data, c)
+    data["simulation"] = {"duration": 6.0, "command": [1e300]}
+    with pytest.raises(DesignError, match=r"^simulation.command reaches 1e\+300"):
+        simulation_of(data, c)

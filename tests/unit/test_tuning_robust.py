@@ -80,6 +80,7 @@ def test_mismatch_goals_count_the_unstable_draws_like_an_independent_closed_loop
 
     data = _qt()
     data["simulation"]["duration"] = 30.0
+    data["simulation"]["disturbance"] = [0.0, 0.0]  # its step at 300 s: after the run's end
     spec = {"factors": {f"B[{i}][{j}]": {"uniform": [0.6, 1.4]} for i, j in
                         ((0, 0), (1, 1), (2, 1), (3, 0))}, "draws": 4, "seed": 5}  # fmt: skip
     problem = TuneProblem(kind="linear", target=data, dt=1.0, mismatch=spec,

@@ -43,8 +43,9 @@ class LinearResult:
         law's value before the bounds), ``disturbance[i]`` (input units), ``x[j]``;
         for RPFC also ``u0[i]``, ``u1[i]`` and ``sigma[i]`` (eqs. 23, 25).
     status : str
-        "ok"; "diverged" when an output left the divergence limit, "non_finite" when the
-        state overflowed (the record stops before either; :func:`simulate_linear`).
+        "ok"; "diverged" when an output or a state left the divergence limit,
+        "non_finite" when the state overflowed or the input's square would overflow the
+        metrics (the record stops before either; :func:`simulate_linear`).
     message : str
         Why the run stopped ("" for ok).
     setpoint_output : ndarray or None

@@ -161,7 +161,17 @@ class Sine:
 SignalLike = Union[float, Step, Ramp, Sine, ArrayLike]  # noqa: UP007
 
 
+def _numbers(value: object) -> bool:
+    """True if ``value`` is a number or an array of numbers (not text, not booleans)."""
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # ragged
+        return False
+
+
 def _per_channel(value: object, m: int, name: str) -> FloatArray:
+    if not _numbers(value):
+        raise DesignError(f"{name} must be a number or {m} numbers, got {value!r}")
     try:
         a = np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -179,7 +189,9 @@ def signal_values(spec: object, t: FloatArray, m: int, name: str) -> FloatArray:
     Raises
     ------
     DesignError
-        Naming ``name``, if the signal has the wrong shape or non-finite values.
+        Naming ``name``, if the signal has the wrong shape or non-finite values, or a
+        start time ``at`` before 0, or after ``t[-1]`` for a non-zero signal (it would
+        never act).
 
     Examples
     --------
@@ -190,11 +202,27 @@ def signal_values(spec: object, t: FloatArray, m: int, name: str) -> FloatArray:
         if isinstance(spec, kind):
             for field in ("at", "frequency", "phase"):
                 v = getattr(spec, field, 0.0)
-                if isinstance(v, bool) or not np.isfinite(np.asarray(v, dtype=float)).all():
+                if isinstance(v, bool) or not _numbers(v) or not np.isfinite(v):
                     raise DesignError(f"{name}.{field} must be a finite number, got {v!r}")
+            at = getattr(spec, "at", 0.0)
+            if at < 0.0:
+                raise DesignError(
+                    f"{name}.at must be >= 0 s (a step before the start is a step at 0), "
+                    f"got {at!r}"
+                )
             out = spec.values(t, m)
+            size = getattr(spec, "amplitude", getattr(spec, "slope", 0.0))
+            if at > t[-1] + 1e-12 and np.any(_per_channel(size, m, name) != 0.0):
+                raise DesignError(
+                    f"{name}.at = {at:g} s is after the run's end ({t[-1]:g} s): the {name} "
+                    "would never act"
+                )
             break
     else:
+        if not _numbers(spec):
+            raise DesignError(
+                f"{name} must be a number, Step, Ramp, Sine or an array of numbers, got {spec!r}"
+            )
         try:
             arr = np.asarray(spec, dtype=np.float64)
         except (TypeError, ValueError) as exc:

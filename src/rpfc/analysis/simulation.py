@@ -11,8 +11,11 @@ Each sample ``k`` (``t = k dt``):
 anti-windup is the controller's own setting).
 
 The run stops, like a flight (docs/failures.md), at the first sample whose state is not
-finite (status ``non_finite``) or whose output leaves ``|y_i| <= divergence_limit``
-(status ``diverged``); the record keeps the samples before it.
+finite, or whose input's square would overflow the metrics (status ``non_finite``), or
+whose output or state leaves ``|y_i|, |x_j| <= divergence_limit`` (status ``diverged``:
+the state too, so that a mode the output does not show cannot grow unseen); the record
+keeps the samples before it. Signals so large that the metrics of a run within the limit
+would overflow (their squares summed over the run) are refused.
 """
 
 from __future__ import annotations
@@ -34,8 +37,15 @@ __all__ = ["DIVERGENCE_FACTOR", "simulate_linear"]
 FloatArray = NDArray[np.float64]
 
 #: Default divergence limit: this many times the largest of 1 and the magnitudes of the
-#: command, the disturbances and the initial state (output units).
+#: command, the disturbances and the initial state (output and state units).
 DIVERGENCE_FACTOR = 1e6
+_FLOAT_MAX = float(np.finfo(np.float64).max)
+
+
+def _square_cap(T: float) -> float:
+    """The largest magnitude whose square summed over ``T`` seconds stays finite (the
+    integral metrics: ISE, the control effort)."""
+    return float(np.sqrt(_FLOAT_MAX / max(T, 1.0)) / 4.0)
 
 
 def _bounds(value: Any, m: int) -> tuple[FloatArray, FloatArray] | None:
@@ -113,10 +123,11 @@ def simulate_linear(
     seed : int, optional
         Seed of the noise generator (:func:`numpy.random.default_rng`).
     divergence_limit : float, optional
-        An output beyond ``|y_i| > divergence_limit`` stops the run with status
-        ``diverged`` (output units, > 0). Default ``DIVERGENCE_FACTOR`` times the largest
-        of 1 and the magnitudes of ``command``, ``disturbance``, ``output_disturbance``
-        and ``x0``.
+        An output or a state beyond ``|y_i|, |x_j| > divergence_limit`` stops the run
+        with status ``diverged`` (output and state units, > 0). Default
+        ``DIVERGENCE_FACTOR`` times the largest of 1 and the magnitudes of ``command``,
+        ``disturbance``, ``output_disturbance`` and ``x0``; ``inf``: no limit (the run
+        stops only where the state or the input's square is no longer finite).
 
     Returns
     -------
@@ -175,9 +186,21 @@ def simulate_linear(
     x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64).reshape(-1)
     if x.shape != (n,) or not np.all(np.isfinite(x)):
         raise DesignError(f"x0 must be {n} finite numbers, got {x0!r}")
+    cap = _square_cap(T)
     if divergence_limit is None:
-        scale = max(1.0, *(float(np.max(np.abs(a), initial=0.0)) for a in (yc, d, dy, x)))
-        limit = DIVERGENCE_FACTOR * scale
+        sizes = {
+            name: float(np.max(np.abs(a), initial=0.0))
+            for name, a in (("command", yc), ("disturbance", d), ("output_disturbance", dy),
+                            ("x0", x))
+        }  # fmt: skip
+        largest = max(sizes, key=lambda name: sizes[name])
+        if not sizes[largest] * DIVERGENCE_FACTOR <= cap:  # the metrics would overflow
+            raise DesignError(
+                f"{largest} reaches {sizes[largest]:.3g}: at most "
+                f"{cap / DIVERGENCE_FACTOR:.3g} in magnitude for a {T:g} s run (its "
+                "divergence limit and the integral metrics, sums of squares, must stay finite)"
+            )
+        limit = DIVERGENCE_FACTOR * max(1.0, *sizes.values())
     else:
         try:
             limit = float(divergence_limit)
@@ -185,9 +208,11 @@ def simulate_linear(
             raise DesignError(
                 f"divergence_limit must be a number > 0 (output units), got {divergence_limit!r}"
             ) from exc
-        if isinstance(divergence_limit, bool) or not limit > 0.0:
+        if isinstance(divergence_limit, bool) or not (0.0 < limit <= cap or limit == np.inf):
             raise DesignError(
-                f"divergence_limit must be a number > 0 (output units), got {divergence_limit!r}"
+                f"divergence_limit must be a number > 0 and at most {cap:.3g} for a {T:g} s "
+                f"run (output and state units; the integral metrics sum its square), or inf "
+                f"(no limit), got {divergence_limit!r}"
             )
     sliding = isinstance(design, RPFCDesign)
     X, U_law, U = np.zeros((K, n)), np.zeros((K, m)), np.zeros((K, m))
@@ -208,8 +233,22 @@ def simulate_linear(
                 status, last = "diverged", k
                 message = f"|y[{i}]| exceeded {limit:g} at t = {k * dt:g} s"
                 break
-            X[k] = x
+            if np.any(np.abs(x) > limit):  # a mode the output does not show
+                j = int(np.argmax(np.abs(x)))
+                status, last = "diverged", k
+                message = (
+                    f"|x[{j}]| exceeded {limit:g} at t = {k * dt:g} s (the outputs stayed "
+                    "within it: a mode they do not show)"
+                )
+                break
             u, state = design.step(state, x + noise[k], yc[k], check=False)
+            if not np.all(np.abs(u) <= cap):
+                status, last = "non_finite", k
+                message = f"the input reached {np.max(np.abs(u)):.3g} at t = {k * dt:g} s: " + (
+                    f"beyond {cap:.3g}, its square over the run overflows the metrics"
+                )
+                break
+            X[k] = x
             U_law[k] = u
             ua = np.clip(u, bounds[0], bounds[1]) if bounds is not None else u
             U[k] = ua
