@@ -194,6 +194,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     )
 
     from rpfc.campaign import load_campaign, run_campaign
+    from rpfc.campaign.runner import check_out_folder
 
     con = CleanConsole(highlight=False, soft_wrap=True)
     spec = load_campaign(args.campaign)
@@ -201,11 +202,12 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     from rpfc.io import add_output_root
 
     add_output_root(out)
+    check_out_folder(spec, out, resume=args.resume, chunk_size=args.chunk_size)  # refused first
     con.print(
         f"campaign {escape(spec.name)}: {spec.size} flights, parameters "
         f"{escape(', '.join(spec.parameter_names)) or '(none)'} -> {escape(str(out))}/"
     )
-    _note_compiling(con, "rpfc.campaign.batch", "campaign kernels")
+    note_campaign_compiling(con)
     rate_col = TextColumn("{task.fields[rate]}")
     with Progress(
         TextColumn("[bold]{task.description}"),
@@ -311,7 +313,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _flight_kernel_module() -> str:
+def _flight_kernel_module() -> str:  # the campaign's kernels live there too
     """The module whose numba cache holds the flight kernel (a compiled flight is a block
     of one of the lockstep kernel): the cache the compile note looks for."""
     from rpfc.sim.compiled import fly_block_of_one
@@ -337,15 +339,24 @@ def _compare_crazyflie(args: argparse.Namespace, con: Console) -> int:
     return 0
 
 
-def _note_compiling(con: Console, module: str, label: str = "flight kernels") -> bool:
+def note_campaign_compiling(con: Console) -> bool:
+    """:func:`_note_compiling` for a campaign: its kernels are the lockstep kernel's with
+    the vector maths (the campaign's default)."""
+    return _note_compiling(con, _flight_kernel_module(), "campaign kernels", "_runs_py__*vector-*")
+
+
+def _note_compiling(
+    con: Console, module: str, label: str = "flight kernels", kernels: str = "*_one*"
+) -> bool:
     """Say that numba compiles now (the first run only) and where its cache lives; True
-    if it does."""
+    if it does. ``kernels``: the cache entries of ``module`` the command needs (a glob;
+    a single flight's kernels end in ``_one``, the campaign's vector ones in ``vector``)."""
     import importlib.util
 
     from rpfc._cli_view import compile_note
 
     spec = importlib.util.find_spec(module)
-    note = compile_note(spec.origin, label) if spec is not None and spec.origin else None
+    note = compile_note(spec.origin, label, kernels) if spec is not None and spec.origin else None
     if note is not None:
         con.print(f"  {escape(note)}")
     return note is not None

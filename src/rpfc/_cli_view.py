@@ -28,9 +28,11 @@ __all__ = [
 ]
 
 
-def compile_note(module_file: str, label: str = "flight kernels") -> str | None:
+def compile_note(module_file: str, label: str = "flight kernels", kernels: str = "*") -> str | None:
     """A line saying numba compiles the kernels of ``module_file`` now (its first run) and
-    where the cache lives; None when the cache already holds them (or numba is off)."""
+    where the cache lives; None when the cache already holds them (or numba is off).
+    ``kernels``: a glob of the functions' cache names (numba's ``<module>.<function>-<line>``
+    index files) the command needs."""
     from rpfc import _jit
 
     if not _jit.available():
@@ -42,10 +44,10 @@ def compile_note(module_file: str, label: str = "flight kernels") -> str | None:
     custom = getattr(numba_config, "CACHE_DIR", "") or ""
     if custom:
         base = Path(custom)
-        cached = any(base.rglob(f"{stem}.*.nbi")) if base.is_dir() else False
+        cached = any(base.rglob(f"{stem}.{kernels}.nbi")) if base.is_dir() else False
     else:
         base = src.parent / "__pycache__"
-        cached = any(base.glob(f"{stem}.*.nbi"))
+        cached = any(base.glob(f"{stem}.{kernels}.nbi"))
     if cached:
         return None
     return (

@@ -11,8 +11,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from rpfc import PFC, RPFC, DesignError, DiscreteModel, closed_loop
-from rpfc.errors import UnstableDesignWarning
 from rpfc.analysis import Ramp, Sine, Step, simulate_linear, to_statespace
+from rpfc.errors import UnstableDesignWarning
 
 control = pytest.importorskip("control")
 
@@ -247,7 +247,8 @@ def test_a_mode_the_output_does_not_show_stops_the_run_as_diverged():
     assert rho > 1.01  # UNSTABLE, by the eigenvalues of A + B Kx
     res = simulate_linear(c, 30.0)
     assert res.status == "diverged"
-    assert res.message.startswith("|x[") and "exceeded 1e+06" in res.message
+    assert res.message.startswith("|x[")
+    assert "exceeded 1e+06" in res.message
     X = np.column_stack([res.column("x[0]"), res.column("x[1]")])
     assert np.max(np.abs(X)) <= 1e6 < np.max(np.abs(X[-1])) * rho * 1.01
     assert np.max(np.abs(res.column("y[0]"))) <= 1e6  # the output alone never tripped
@@ -268,7 +269,8 @@ def test_signals_whose_metrics_would_overflow_are_refused_below_the_cap_they_fly
         simulate_linear(c, 6.0, divergence_limit=1e300)
     res = simulate_linear(c, 6.0, command=cap / 2)
     assert res.status == "ok"
-    assert math.isfinite(res.metrics[0].ise) and math.isfinite(res.metrics[0].control_effort)
+    assert math.isfinite(res.metrics[0].ise)
+    assert math.isfinite(res.metrics[0].control_effort)
     assert res.column("y[0]")[-1] == pytest.approx(cap / 2, rel=1e-6)
 
 
@@ -290,7 +292,8 @@ def test_signals_of_the_wrong_kind_or_time_are_refused_naming_them(command, matc
 
 def test_a_zero_signal_may_start_after_the_run():
     res = simulate_linear(PFC(first_order(), [1], 0.2), 6.0, disturbance=Step(0.0, at=30.0))
-    assert res.status == "ok" and not np.any(res.column("disturbance[0]"))
+    assert res.status == "ok"
+    assert not np.any(res.column("disturbance[0]"))
 
 
 def test_a_design_file_names_its_keys_for_the_simulation_parameters():

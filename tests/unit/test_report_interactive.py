@@ -315,6 +315,26 @@ def test_compile_note_names_the_cache_and_goes_quiet(tmp_path, monkeypatch):
     (tmp_path / "cache" / "x").mkdir(parents=True)
     (tmp_path / "cache" / "x" / "kernel._fly-1.py311.nbi").write_bytes(b"")
     assert compile_note(str(module)) is None
+    # a command that needs other kernels of the module still says so
+    assert compile_note(str(module), "campaign kernels", "_runs_py__*vector-*") is not None
+    (tmp_path / "cache" / "x" / "kernel._runs_py__free_axes_vector-143.py311.nbi").write_bytes(b"")
+    assert compile_note(str(module), "campaign kernels", "_runs_py__*vector-*") is None
+
+
+def test_the_campaign_command_is_quiet_once_its_kernels_are_cached():
+    import io
+
+    from rich.console import Console
+
+    import rpfc
+    from rpfc._cli_flight import note_campaign_compiling
+    from rpfc.campaign import fly_batch
+
+    s = rpfc.paper_scenario("rpfc", 2)
+    fly_batch([s, s], threads=1, maths="vector")  # compiles and caches the campaign kernel
+    out = io.StringIO()
+    assert note_campaign_compiling(Console(file=out)) is False
+    assert out.getvalue() == ""
 
 
 def test_bad_animation_names_and_design_files_are_refused_before_flying(tmp_path, capsys):

@@ -207,8 +207,7 @@ def signal_values(spec: object, t: FloatArray, m: int, name: str) -> FloatArray:
             at = getattr(spec, "at", 0.0)
             if at < 0.0:
                 raise DesignError(
-                    f"{name}.at must be >= 0 s (a step before the start is a step at 0), "
-                    f"got {at!r}"
+                    f"{name}.at must be >= 0 s (a step before the start is a step at 0), got {at!r}"
                 )
             out = spec.values(t, m)
             size = getattr(spec, "amplitude", getattr(spec, "slope", 0.0))

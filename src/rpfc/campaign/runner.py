@@ -54,7 +54,7 @@ from rpfc.sim.designs import DesignedPacks, designed_packs
 if TYPE_CHECKING:  # Dask is an extra, imported when a campaign uses it
     from distributed import Client, Future, LocalCluster
 
-__all__ = ["CampaignResult", "run_campaign"]
+__all__ = ["CampaignResult", "check_out_folder", "run_campaign"]
 
 DEFAULT_CHUNK = 250
 
@@ -134,17 +134,7 @@ def _prepare(
     new = _manifest(spec, chunk_size, maths)
     old = read_manifest(man_path)
     if old is not None:
-        if not resume:
-            raise SimulationError(
-                f"{out} already holds campaign {old.get('name')!r}; pass --resume to finish it "
-                "or choose another --out folder"
-            )
-        for key in ("digest", "size", "chunk_size", "maths"):
-            if old.get(key, "ieee") != new[key]:
-                raise SimulationError(
-                    f"cannot resume: the campaign changed since {out} was started "
-                    f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder"
-                )
+        _check_resume(old, new, out, resume)
         new["chunks"] = dict(old.get("chunks", {}))
     else:
         ensure_dir(out / "chunks", durable=True)  # a link named chunks/ is refused first
@@ -156,6 +146,68 @@ def _prepare(
     for stale in (out / "chunks").glob(".chunk-*.tmp"):  # left by a killed writer
         stale.unlink(missing_ok=True)
     return new
+
+
+def _check_resume(old: dict[str, Any], new: dict[str, Any], out: Path, resume: bool) -> None:
+    """Refuse to go on in a folder that holds a campaign (``old``, its manifest) unless
+    resuming the same one (``new``)."""
+    if not resume:
+        raise SimulationError(
+            f"{out} already holds campaign {old.get('name')!r}; pass --resume to finish it "
+            "or choose another --out folder"
+        )
+    for key in ("digest", "size", "chunk_size", "maths"):
+        if old.get(key, "ieee") != new[key]:
+            raise SimulationError(
+                f"cannot resume: the campaign changed since {out} was started "
+                f"({key} {old.get(key)!r} -> {new[key]!r}); use another --out folder"
+            )
+
+
+def check_out_folder(
+    spec: CampaignSpec,
+    out_dir: str | Path,
+    *,
+    resume: bool = False,
+    chunk_size: int = DEFAULT_CHUNK,
+    maths: str = "vector",
+) -> None:
+    """Refuse, before any work, an output folder :func:`run_campaign` would refuse with
+    the same arguments: a file, a folder that holds another campaign, or one whose
+    campaign changed (``resume``). Nothing is written; :func:`run_campaign` checks again
+    under its lock.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign.
+    out_dir : str or Path
+        Its output folder (need not exist).
+    resume : bool, optional
+        Whether the campaign will be resumed there.
+    chunk_size : int, optional
+        Runs per chunk, as given to :func:`run_campaign`.
+    maths : {"vector", "ieee"}, optional
+        The kernel's special functions, as given to :func:`run_campaign`.
+
+    Raises
+    ------
+    ScenarioError, SimulationError
+        As :func:`run_campaign` would, naming the folder.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from rpfc.campaign import load_campaign
+    >>> spec = load_campaign({"name": "c", "base": "paper-rpfc-condition2", "grid": {}})
+    >>> check_out_folder(spec, tempfile.mkdtemp())  # an empty folder: fine
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"--out {out} exists and is not a folder")
+    old = read_manifest(out / "manifest.json") if out.is_dir() else None
+    if old is not None:
+        _check_resume(old, _manifest(spec, chunk_size, maths), out, resume)
 
 
 def run_campaign(
