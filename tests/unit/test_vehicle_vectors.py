@@ -120,3 +120,20 @@ def test_remembered_engine_answers_follow_the_sections():
     noisy = base.to_dict()
     noisy["sensors"] = {"position_noise": 0.01}
     assert "sensor noise" in unsupported_reason(load_scenario(noisy), "batch")
+
+
+@pytest.mark.parametrize(
+    ("changes", "key"),
+    [
+        ({"mass": 1e308}, "mass"),
+        ({"gravity": 1e308}, "gravity"),
+        ({"lift_coefficient": 1e-320}, "lift_coefficient"),
+    ],
+)
+def test_an_overflowing_hover_speed_names_the_key_that_makes_it(changes, key):
+    import math
+
+    v = {"mass": 1.0, "gravity": 9.8, "lift_coefficient": 1e-5, **changes}
+    assert not math.isfinite(v["mass"] * v["gravity"] / (4 * v["lift_coefficient"]))
+    with pytest.raises(ScenarioError, match=rf"^vehicle\.{key}: the hover rotor speed .* {key} \("):
+        QuadrotorParams(**v)

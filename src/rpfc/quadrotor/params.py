@@ -133,11 +133,17 @@ class QuadrotorParams:
         """The hover rotor speed squared, M g / (4 C_L), must be a finite number: else
         the first sample is already non-finite (on both engines alike)."""
         squared = hover_squared(self.mass, self.gravity, self.lift_coefficient)
-        if not math.isfinite(squared):
+        if not math.isfinite(squared):  # the key named: the factor furthest from 1
+            factors = {
+                "mass": abs(self.mass),
+                "gravity": abs(self.gravity),
+                "lift_coefficient": 1.0 / abs(self.lift_coefficient),
+            }
+            key = max(factors, key=lambda k: abs(math.log(factors[k])))
+            size = "small" if key == "lift_coefficient" else "large"
             raise ValueError(
-                "gravity: the hover rotor speed squared mass * gravity / (4 lift_coefficient) "
-                f"= {squared} is not a finite number; mass ({self.mass}) or gravity "
-                f"({self.gravity}) is too large"
+                f"{key}: the hover rotor speed squared mass * gravity / (4 lift_coefficient) "
+                f"= {squared} is not a finite number; {key} ({getattr(self, key)}) is too {size}"
             )
         return self
 
