@@ -8,7 +8,7 @@ Call ``reset(x0)`` before the first ``step``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Generic, Self, TypeVar
 
 import numpy as np
@@ -16,12 +16,34 @@ from numpy.typing import ArrayLike, NDArray
 
 from rpfc.control.pfc import PFCDesign, PFCState, check_vector, design_pfc, pfc_step
 from rpfc.control.rpfc import RPFCDesign, RPFCState, design_rpfc, rpfc_initial_state, rpfc_step
-from rpfc.errors import ControllerStateError
+from rpfc.errors import ControllerStateError, DesignError
 from rpfc.linear import DiscreteModel
 
 __all__ = ["PFC", "RPFC"]
 
 FloatArray = NDArray[np.float64]
+
+
+def _check_options(design: Callable[..., object], options: dict[str, object], who: str) -> None:
+    """Refuse a keyword that ``design`` does not take, naming it and the nearest one it
+    does (a misspelt option would otherwise be a bare ``TypeError``).
+
+    Examples
+    --------
+    >>> _check_options(design_pfc, {"time_constnat": 3}, "PFC")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.DesignError: PFC() has no option 'time_constnat'; did you mean 'time_constant'?
+    """
+    import difflib
+    import inspect
+
+    known = [n for n in inspect.signature(design).parameters if n != "model"]
+    for name in options:
+        if name not in known:
+            near = difflib.get_close_matches(name, known, n=1)
+            hint = f"did you mean {near[0]!r}?" if near else "its options: " + ", ".join(known)
+            raise DesignError(f"{who}() has no option {name!r}; {hint}")
 
 
 DesignT = TypeVar("DesignT", PFCDesign, RPFCDesign)
@@ -117,6 +139,7 @@ class PFC(_Controller[PFCDesign, PFCState]):
         coincidence_times: Sequence[float] | None = None,
         **options: object,
     ) -> None:
+        _check_options(design_pfc, options, "PFC")
         self.design = design_pfc(
             model,
             coincidence_points,
@@ -234,6 +257,7 @@ class RPFC(_Controller[RPFCDesign, RPFCState]):
         sigma_coincidence_times: Sequence[float] | None = None,
         **options: object,
     ) -> None:
+        _check_options(design_rpfc, options, "RPFC")
         self.design = design_rpfc(
             model,
             coincidence_points,

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -86,6 +87,11 @@ def load_scenario(source: str | Path | dict[str, Any] | Scenario) -> Scenario:
         return source
     if isinstance(source, dict):
         return validate_scenario(source)
+    if not isinstance(source, (str, os.PathLike)):
+        raise ScenarioError(
+            "a scenario is a Scenario, a dict, a TOML file's path or a preset name, "
+            f"got {type(source).__name__} {source!r:.60}"
+        )
     if is_preset_name(source):
         return paper_scenario(*parse_preset_name(str(source)))
     path = Path(source)
