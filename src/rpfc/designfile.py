@@ -7,6 +7,8 @@ that declaration and builds the controller it describes.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -65,35 +67,52 @@ def controller_from_dict(data: dict[str, Any]) -> PFC | RPFC:
     design = validate_design(data)
     plant, ctrl = design.plant, design.controller
     A, B, C = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
-    if plant.form == "continuous":
-        model = DiscreteModel.from_continuous(A, B, C, plant.dt)
-    else:
-        model = DiscreteModel(A, B, C, plant.dt)
-    if not isinstance(ctrl, RPFCTable):
-        return PFC(
+    with _keys_of("plant", ("A", "B", "C", "dt")):
+        if plant.form == "continuous":
+            model = DiscreteModel.from_continuous(A, B, C, plant.dt)
+        else:
+            model = DiscreteModel(A, B, C, plant.dt)
+    with _keys_of("controller", tuple(type(ctrl).model_fields)):
+        if not isinstance(ctrl, RPFCTable):
+            return PFC(
+                model,
+                ctrl.coincidence_points,
+                ctrl.time_constant,
+                coincidence_times=ctrl.coincidence_times,
+            )
+        spec = ctrl.switching_matrix
+        with _keys_of("controller.switching_matrix", ("poles", "Q", "R")):
+            if isinstance(spec, PlaceMethod):
+                switching: Any = switching_matrix_place(model, spec.poles)
+            elif isinstance(spec, LQMethod):
+                switching = switching_matrix_lq(model, spec.Q, spec.R)
+            else:
+                switching = spec
+        return RPFC(
             model,
             ctrl.coincidence_points,
             ctrl.time_constant,
+            switching,
+            ctrl.sigma_coincidence_points,
+            ctrl.sigma_time_constant,
+            ctrl.sigma_reference,
             coincidence_times=ctrl.coincidence_times,
+            sigma_coincidence_times=ctrl.sigma_coincidence_times,
         )
-    spec = ctrl.switching_matrix
-    if isinstance(spec, PlaceMethod):
-        switching: Any = switching_matrix_place(model, spec.poles)
-    elif isinstance(spec, LQMethod):
-        switching = switching_matrix_lq(model, spec.Q, spec.R)
-    else:
-        switching = spec
-    return RPFC(
-        model,
-        ctrl.coincidence_points,
-        ctrl.time_constant,
-        switching,
-        ctrl.sigma_coincidence_points,
-        ctrl.sigma_time_constant,
-        ctrl.sigma_reference,
-        coincidence_times=ctrl.coincidence_times,
-        sigma_coincidence_times=ctrl.sigma_coincidence_times,
-    )
+
+
+@contextmanager
+def _keys_of(table: str, names: tuple[str, ...]) -> Iterator[None]:
+    """A :class:`DesignError` whose message starts with one of the ``names`` (what the
+    library's functions call their parameters) raised as the file's dotted key,
+    ``table.name`` (once: an inner table's key is left as it is)."""
+    try:
+        yield
+    except DesignError as exc:
+        text = str(exc)
+        if text.split(" ", 1)[0] in names:
+            raise DesignError(f"{table}.{text}") from None
+        raise
 
 
 def load_design_file(path: str | Path) -> PFC | RPFC:

@@ -50,6 +50,8 @@ def as_matrix(value: ArrayLike, name: str, *, ndim: int = 2) -> FloatArray:
     >>> as_matrix(5.0, "B").shape
     (1, 1)
     """
+    if value is None or isinstance(value, (str, bytes)):  # np.array would make NaN or text
+        raise DesignError(f"{name} must be a numeric array, got {value!r}")
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

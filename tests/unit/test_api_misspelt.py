@@ -38,3 +38,20 @@ def test_the_options_that_exist_still_design():
 def test_simulate_refuses_what_is_not_a_scenario(source):
     with pytest.raises(ScenarioError, match="a scenario is a Scenario, a dict, a TOML file's path"):
         rpfc.simulate(source)
+
+
+@pytest.mark.parametrize("A", [None, "1", b"1"])
+def test_a_model_matrix_that_is_not_numbers_is_named_as_such(A):
+    with pytest.raises(DesignError, match=r"^A must be a numeric array, got"):
+        rpfc.DiscreteModel(A, [[1.0]], [[1.0]], 0.1)
+
+
+def test_non_finite_sliding_poles_are_refused_by_the_package_not_by_scipy():
+    import math
+
+    from rpfc.control.hypersurface import switching_matrix_place
+
+    m = rpfc.DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 0.01)
+    for bad in (math.nan, math.inf):
+        with pytest.raises(DesignError, match=r"^poles must be finite numbers"):
+            switching_matrix_place(m, [bad])

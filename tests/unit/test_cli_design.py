@@ -13,6 +13,7 @@ from rpfc.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
+_SIGMA = "sigma_coincidence_points = [100, 110, 200]\nsigma_time_constant = 0.5\n"
 GOOD = """\
 [plant]
 form = "continuous"
@@ -146,14 +147,28 @@ def test_missing_key_exits_2_and_names_it(tmp_path, capsys, text, needle):
         (GOOD.replace("dt = 0.01", "dt = 0.0"), "plant.dt must be positive (s), got 0.0"),
         (GOOD.replace('form = "continuous"', 'form = "analog"'), "plant.form"),
         (GOOD.replace('kind = "pfc"', 'kind = "mpc"'), "controller.kind"),
-        (GOOD.replace("[80, 90, 150]", "[80, 80, 150]"), "strictly increasing"),
+        (GOOD.replace("[80, 90, 150]", "[80, 80, 150]"),
+         "controller.coincidence_points must be strictly increasing"),
+        (GOOD.replace('kind = "pfc"', 'kind = "rpfc"') + _SIGMA
+         + 'switching_matrix = {method = "place", poles = [0.9, 0.8]}\n',
+         "controller.switching_matrix.poles must hold n - m = 1 values, got 2"),
+        (GOOD.replace('kind = "pfc"', 'kind = "rpfc"') + _SIGMA
+         + 'switching_matrix = {method = "lq", Q = [[1.0, 0.0], [0.0, -1.0]]}\n',
+         "controller.switching_matrix.Q must be positive definite"),
+        (GOOD.replace('kind = "pfc"', 'kind = "rpfc"') + _SIGMA
+         + "switching_matrix = [[1.0, 10.0, 3.0]]\n",
+         "controller.switching_matrix must have shape (m, n) = (1, 2), got (1, 3)"),
+        (GOOD.replace("[0.0, 0.0]]\nB", "[0.0, 1000.0]]\nB"),
+         "beta has non-finite entries: the plant's numbers overflow"),
     ],
-)
+)  # fmt: skip
 def test_invalid_content_exits_2(tmp_path, capsys, text, needle):
     f = tmp_path / "bad.toml"
     f.write_text(text)
     assert main(["design", str(f)]) == 2
-    assert needle in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert needle in err
+    assert "RuntimeWarning" not in err  # numpy's own warnings do not reach the user
 
 
 def test_missing_file_exits_2(tmp_path, capsys):

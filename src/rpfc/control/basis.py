@@ -144,18 +144,20 @@ def markov_parameters(M: FloatArray, A: FloatArray, B: FloatArray, count: int) -
     if count <= SEQUENTIAL_MARKOV:  # one product per step (the designs' exact numerics)
         H = np.empty((count, M.shape[0], B.shape[1]))
         AqB = np.array(B, dtype=float)
-        for q in range(count):
-            H[q] = M @ AqB
-            AqB = A @ AqB
+        with np.errstate(over="ignore", invalid="ignore"):  # refused by singular_values
+            for q in range(count):
+                H[q] = M @ AqB
+                AqB = A @ AqB
         return H
     # A^q B for q < count by doubling: [G; A^k G] with k = len(G), vectorised (the loop
     # above over a horizon of millions of samples took minutes).
     G = np.array(B, dtype=float)[None]
     Ak = np.array(A, dtype=float)
-    while G.shape[0] < count:
-        G = np.concatenate([G, np.einsum("ij,qjm->qim", Ak, G[: count - G.shape[0]])])
-        Ak = Ak @ Ak
-    return np.asarray(np.einsum("ri,qim->qrm", M, G[:count]), dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):  # refused by singular_values
+        while G.shape[0] < count:
+            G = np.concatenate([G, np.einsum("ij,qjm->qim", Ak, G[: count - G.shape[0]])])
+            Ak = Ak @ Ak
+        return np.asarray(np.einsum("ri,qim->qrm", M, G[:count]), dtype=np.float64)
 
 
 def power_stack(M: FloatArray, A: FloatArray, points: Sequence[int]) -> FloatArray:
@@ -166,7 +168,8 @@ def power_stack(M: FloatArray, A: FloatArray, points: Sequence[int]) -> FloatArr
     >>> power_stack(np.eye(1), np.array([[2.0]]), [1, 3]).ravel().tolist()
     [2.0, 8.0]
     """
-    rows = [M @ np.linalg.matrix_power(A, int(i)) for i in points]
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow: refused with beta's
+        rows = [M @ np.linalg.matrix_power(A, int(i)) for i in points]
     return np.vstack(rows)
 
 
@@ -243,7 +246,8 @@ def singular_values(matrix: FloatArray, name: str) -> FloatArray:
     if not np.all(np.isfinite(matrix)):
         raise DesignError(
             f"{name} has non-finite entries: the plant's numbers overflow in double "
-            "precision (scale A, B, C or S to moderate magnitudes)"
+            "precision (it holds the powers of A up to the last coincidence point): choose "
+            "earlier coincidence points, or scale A, B, C or S to moderate magnitudes"
         )
     return np.asarray(np.linalg.svd(matrix, compute_uv=False), dtype=np.float64)
 

@@ -118,6 +118,8 @@ def switching_matrix_place(model: DiscreteModel, poles: ArrayLike) -> FloatArray
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     if p.shape != (n - m,):
         raise DesignError(f"poles must hold n - m = {n - m} values, got {p.size}")
+    if not np.all(np.isfinite(p)):
+        raise DesignError(f"poles must be finite numbers, got {p.tolist()}")
     if np.any(np.abs(p) >= 1.0):
         raise DesignError(f"poles must lie inside the unit circle (|z| < 1), got {p.tolist()}")
     T, Ar = regular_form(model)
