@@ -77,10 +77,9 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     else:
         con.print(f"chosen (trial {res.chosen['number']}): " + _fmt(res.chosen["goals"], names),
                   markup=False)  # fmt: skip
-        from rpfc.tuning.outputs import knob_text
+        from rpfc.tuning.outputs import knobs_text
 
-        knobs = ", ".join(knob_text(k, v, res.problem.dt) for k, v in res.chosen["params"].items())
-        con.print("  knobs: " + knobs, markup=False)
+        con.print("  knobs: " + knobs_text(res.chosen, res.problem.dt), markup=False)
         for note in res.warnings:
             con.print(f"  warning: {note}", markup=False)
     if res.importance:

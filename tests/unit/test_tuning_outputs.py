@@ -40,9 +40,11 @@ def test_knob_text_states_the_unit_and_seconds_of_a_point():
 
 
 def test_every_goal_has_a_unit():
-    for goal in LINEAR_OBJECTIVES + FLIGHT_OBJECTIVES:
+    for goal in LINEAR_OBJECTIVES:
         assert goal_unit(goal), goal
-    assert goal_unit("median_ise", "attitude") == "rad² s"
+    for goal in FLIGHT_OBJECTIVES:
+        assert goal_unit(goal, "position"), goal
+    assert goal_unit("median_ise", "attitude") == "rad²"  # a sum over samples (no dt)
     assert goal_unit("overshoot") == "%"
 
 

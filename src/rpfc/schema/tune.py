@@ -40,6 +40,7 @@ from rpfc.fields import Finite, Integer, Matrix, OneOf, Text, key
 from rpfc.schema.campaign import Distribution, parameter_keys
 
 __all__ = [
+    "FLIGHT_GOAL_UNITS",
     "FLIGHT_OBJECTIVES",
     "GOAL_UNITS",
     "KNOBS",
@@ -113,9 +114,9 @@ FLIGHT_OBJECTIVES: tuple[str, ...] = (
     "failed_share",
     "median_max_tilt",
 )
-#: The units of each goal: ISE = integral of the squared error (summed over the
-#: outputs), effort = integral of the squared input; a flight ISE is in m^2 s
-#: (``metric = "position"``) or rad^2 s (``"attitude"``).
+#: The units of each goal of a design file (linear, and the statistics of [mismatch]):
+#: ISE = integral of the squared error (summed over the outputs), effort = integral of
+#: the squared input (sums over the samples times dt).
 GOAL_UNITS: dict[str, str] = {
     "settling_time": "s",
     "overshoot": "%",
@@ -130,8 +131,14 @@ GOAL_UNITS: dict[str, str] = {
     "gain_margin": "dB",
     "phase_margin": "deg",
     "delay_margin": "s",
-    "median_ise": "m² s",
-    "p95_ise": "m² s",
+    "failed_share": "fraction",
+}
+#: The units of each flight goal (a scenario): a flight's ISE is the paper's sum over
+#: the samples of the squared error (no dt), in m² (``metric = "position"``) or rad²
+#: (``"attitude"``, :func:`rpfc.tuning.outputs.goal_unit`).
+FLIGHT_GOAL_UNITS: dict[str, str] = {
+    "median_ise": "m²",
+    "p95_ise": "m²",
     "failed_share": "fraction",
     "median_max_tilt": "deg",
 }
@@ -395,7 +402,12 @@ class TuneFile(BaseModel):
 
     @pydantic.model_validator(mode="after")
     def _consistent(self) -> Any:
-        if (self.design is None) == (self.scenario is None):
+        if self.design is None and self.scenario is None:
+            raise PydanticCustomError(
+                "tune_target",
+                "the target is missing: give design (a design file) or scenario (flights)",
+            )
+        if self.design is not None and self.scenario is not None:
             raise PydanticCustomError(
                 "tune_target", "give design (a design file) or scenario (flights), not both"
             )

@@ -11,9 +11,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rpfc.io import atomic_path, atomic_write_text, write_json
-from rpfc.schema.tune import GOAL_UNITS, KNOB_UNITS, MAXIMIZED, TuneFile
+from rpfc.schema.tune import FLIGHT_GOAL_UNITS, GOAL_UNITS, KNOB_UNITS, MAXIMIZED, TuneFile
+from rpfc.tuning._toml import compact_toml
 from rpfc.tuning.problem import TuneProblem, design_dict, flight_goals, fly, scenario_parameters
-from rpfc.tuning.validation import bound_warnings, linear_validation
+from rpfc.tuning.validation import bound_warnings, held_knobs, linear_validation
 
 if TYPE_CHECKING:  # Optuna is an extra, imported when a tune runs
     from optuna import Study
@@ -28,6 +29,7 @@ __all__ = [
     "feasible_front",
     "goal_unit",
     "knob_text",
+    "knobs_text",
     "number",
     "write_outputs",
 ]
@@ -49,29 +51,63 @@ def number(value: float, digits: int = 4) -> str:
     return f"{value:.{digits}g}"
 
 
-def goal_unit(goal: str, metric: str = "position") -> str:
-    """The unit of a goal (:data:`rpfc.schema.tune.GOAL_UNITS`); a flight ISE of the
-    attitude metric is in rad^2 s."""
+def goal_unit(goal: str, metric: str | None = None) -> str:
+    """The unit of a goal: of a design file (``metric`` None,
+    :data:`rpfc.schema.tune.GOAL_UNITS`) or of flights (``metric`` "position" or
+    "attitude", :data:`rpfc.schema.tune.FLIGHT_GOAL_UNITS`; an attitude ISE is in rad²).
+
+    Examples
+    --------
+    >>> goal_unit("median_ise"), goal_unit("median_ise", "position")
+    ('output² s', 'm²')
+    >>> goal_unit("p95_ise", "attitude")
+    'rad²'
+    """
+    if metric is None:
+        return GOAL_UNITS.get(goal, "")
     if metric == "attitude" and goal in ("median_ise", "p95_ise"):
-        return "rad² s"
-    return GOAL_UNITS.get(goal, "")
+        return "rad²"
+    return FLIGHT_GOAL_UNITS.get(goal, "")
 
 
-def knob_text(name: str, value: float, dt: float) -> str:
-    """``name = value unit``; a point also in seconds (``first_point = 4 samples (0.04 s)``).
+def knob_text(name: str, value: float, dt: float, sampled: float | None = None) -> str:
+    """``name = value unit``; a point also in seconds (``first_point = 4 samples (0.04 s)``);
+    ``sampled``: the value Optuna sampled, named when it prints otherwise than ``value``
+    (the value the tuned controller holds, :func:`~rpfc.tuning.validation.held_knobs`).
 
     Examples
     --------
     >>> knob_text("first_point", 4, 0.01), knob_text("translational.time_constant", 0.2, 0.01)
     ('first_point = 4 samples (0.04 s)', 'translational.time_constant = 0.2 s')
+    >>> knob_text("point_spread", 3.0, 0.01, sampled=2.089)
+    'point_spread = 3 (ratio; sampled 2.089, rounded to the points in whole samples)'
     """
     unit = KNOB_UNITS.get(name.rsplit(".", 1)[-1], "")
     text = f"{name} = {number(value)}"
+    note = ""
+    if sampled is not None and number(sampled) != number(value):
+        note = f"sampled {number(sampled)}, rounded to the points in whole samples"
     if unit == "samples":
-        return f"{text} samples ({number(value * dt)} s)"
+        return f"{text} samples ({number(value * dt)} s{'; ' + note if note else ''})"
     if unit == "ratio":
-        return f"{text} (ratio)"
-    return f"{text} {unit}" if unit else text
+        return f"{text} (ratio{'; ' + note if note else ''})"
+    text = f"{text} {unit}" if unit else text
+    return f"{text} ({note})" if note else text
+
+
+def knobs_text(chosen: dict[str, Any], dt: float) -> str:
+    """The chosen trial's knobs (:func:`knob_text`): the values the tuned file holds
+    (``chosen["knobs"]``), each with the sampled one where they differ.
+
+    Parameters
+    ----------
+    chosen : dict
+        A Pareto row: ``params`` (as sampled) and ``knobs`` (as held; optional).
+    dt : float
+        Sampling time, s (a point is also given in seconds).
+    """
+    held = chosen.get("knobs", chosen["params"])
+    return ", ".join(knob_text(k, held.get(k, v), dt, v) for k, v in chosen["params"].items())
 
 
 @dataclass
@@ -86,10 +122,12 @@ class TuneResult:
     baseline : dict
         The base design's goals (the same evaluation as a trial).
     chosen : dict
-        ``{"number", "params", "goals"}`` of the chosen trial (feasible, on the Pareto
-        front, best first objective); None if no trial was feasible.
+        ``{"number", "params", "goals", "knobs"}`` of the chosen trial (feasible, on the
+        Pareto front, best first objective): ``params`` as Optuna sampled them, ``knobs``
+        the values the tuned file holds (a spread after its points are rounded to whole
+        samples); None if no trial was feasible.
     pareto : list of dict
-        The feasible Pareto front, one dict per trial.
+        The feasible Pareto front, one dict per trial (the same keys).
     importance : dict
         Knob -> importance (0-1) for the first objective (``optuna.importance``).
     validation : dict
@@ -165,7 +203,10 @@ def feasible_front(study: Study, declared: TuneFile) -> list[dict[str, Any]]:
 
 
 def _table(
-    front: list[dict[str, Any]], baseline: dict[str, float], declared: TuneFile, metric: str
+    front: list[dict[str, Any]],
+    baseline: dict[str, float],
+    declared: TuneFile,
+    metric: str | None,
 ) -> str:
     goals = list(declared.objectives) + [
         g for g in declared.constraints if g not in declared.objectives
@@ -185,7 +226,8 @@ def _table(
     lines.append("| " + " | ".join(base) + " |")
     for row in front:
         cells = [str(row["number"]), *(number(row["goals"][g]) for g in goals)]
-        cells += [number(row["params"][k]) if k in row["params"] else "" for k in knobs]
+        held = row.get("knobs", row["params"])
+        cells += [number(held[k]) if k in held else "" for k in knobs]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -237,7 +279,7 @@ def _figure(study: Study, front: list[dict[str, Any]], baseline: dict[str, float
         pad_y = 0.25 * (max(ys_) - min(ys_)) or 0.1 * abs(max(ys_)) or 1.0
         ax.set_xlim(min(xs_) - pad_x, max(xs_) + 2 * pad_x)
         ax.set_ylim(min(ys_) - pad_y, max(ys_) + 2 * pad_y)
-    metric = declared.flights.metric if declared.scenario is not None else "position"
+    metric = declared.flights.metric if declared.scenario is not None else None
 
     def label(goal: str) -> str:
         unit = goal_unit(goal, metric)
@@ -252,73 +294,6 @@ def _figure(study: Study, front: list[dict[str, Any]], baseline: dict[str, float
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
-
-
-def _inline(value: Any) -> str:
-    """``value`` as an inline TOML value; scalars are written by tomli-w."""
-    import tomli_w
-
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_key(k)} = {_inline(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_inline(v) for v in value) + "]"
-    return tomli_w.dumps({"v": value}).removeprefix("v = ").rstrip("\n")
-
-
-def _key(name: str) -> str:
-    import tomli_w
-
-    return tomli_w.dumps({name: 0}).rsplit(" = ", 1)[0]
-
-
-def compact_toml(data: dict[str, Any], header: str = "") -> str:
-    """A design file's dictionary as TOML text a person reads: one ``[table]`` per
-    section, a vector on one line, a matrix one row per line; ``header`` (lines without
-    the ``#``) as comments on top. Falls back to tomli-w's layout for anything that would
-    not read back equal.
-
-    Examples
-    --------
-    >>> print(compact_toml({"plant": {"A": [[0.0, 1.0], [0.0, 0.0]], "dt": 0.01}}, "hi"))
-    # hi
-    <BLANKLINE>
-    [plant]
-    A = [
-        [0.0, 1.0],
-        [0.0, 0.0],
-    ]
-    dt = 0.01
-    <BLANKLINE>
-    """
-    import tomllib
-
-    import tomli_w
-
-    def entry(k: str, v: Any) -> str:
-        rows = isinstance(v, list) and len(v) > 1 and all(isinstance(r, list) for r in v)
-        if rows:
-            return f"{_key(k)} = [\n" + "".join(f"    {_inline(r)},\n" for r in v) + "]"
-        return f"{_key(k)} = {_inline(v)}"
-
-    out = [f"# {line}".rstrip() for line in header.splitlines()]
-    if out:
-        out.append("")
-    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
-    out += [entry(k, v) for k, v in top.items()]
-    for name, table in data.items():
-        if isinstance(table, dict):
-            if out and out[-1] != "":
-                out.append("")
-            out.append(f"[{_key(name)}]")
-            out += [entry(k, v) for k, v in table.items()]
-    text = "\n".join(out) + "\n"
-    if tomllib.loads(text) != tomllib.loads(tomli_w.dumps(data)):  # never expected
-        return (
-            "\n".join(f"# {line}".rstrip() for line in header.splitlines())
-            + ("\n\n" if header else "")
-            + tomli_w.dumps(data)
-        )
-    return text
 
 
 def chosen_file_text(problem: TuneProblem, params: dict[str, float], header: str = "") -> str:
@@ -343,7 +318,7 @@ def _header(
     source: Path | None,
 ) -> str:
     """What the tuned file is: the tune, its source, seed, goals and knobs."""
-    metric = problem.metric if problem.kind == "flights" else "position"
+    metric = problem.metric if problem.kind == "flights" else None
     goals = list(dict.fromkeys([*declared.objectives, *declared.constraints]))
 
     def values(g: dict[str, float]) -> str:
@@ -374,11 +349,7 @@ def _header(
         lines.append("Constraints: " + ", ".join(limits) + ".")
     lines.append("Goals: " + values(chosen["goals"]) + ".")
     lines.append("Base design: " + values(baseline) + ".")
-    lines.append(
-        "Knobs: "
-        + ", ".join(knob_text(k, v, problem.dt) for k, v in chosen["params"].items())
-        + "."
-    )
+    lines.append("Knobs: " + knobs_text(chosen, problem.dt) + ".")
     return "\n".join(lines)
 
 
@@ -429,6 +400,8 @@ def write_outputs(
     """Write every output of a finished study; return the :class:`TuneResult`
     (``source``: the tune file, named in the tuned file's header)."""
     front = feasible_front(study, declared)
+    for row in front:  # the values the design of each trial holds
+        row["knobs"] = held_knobs(problem, row["params"])
     chosen = front[0] if front else None
     files: dict[str, Path] = {"study": out / "study.sqlite3"}
     with atomic_path(out / "pareto.csv") as tmp, open(tmp, "w", newline="") as fh:
@@ -438,10 +411,10 @@ def write_outputs(
         w.writerow(["trial", *goals, *knobs])
         for r in front:
             w.writerow(
-                [r["number"], *(r["goals"][g] for g in goals), *(r["params"][k] for k in knobs)]
+                [r["number"], *(r["goals"][g] for g in goals), *(r["knobs"][k] for k in knobs)]
             )
     files["pareto.csv"] = out / "pareto.csv"
-    metric = problem.metric if problem.kind == "flights" else "position"
+    metric = problem.metric if problem.kind == "flights" else None
     atomic_write_text(out / "pareto.md", _table(front, baseline, declared, metric))
     files["pareto.md"] = out / "pareto.md"
     _figure(study, front, baseline, declared, out / "pareto.png")
@@ -469,7 +442,11 @@ def write_outputs(
     if validate and mm is not None and chosen is not None and mm.validate_draws > 0:
         validation = linear_validation(problem, chosen["params"], mm.validate_draws,
                                        mm.validate_seed)  # fmt: skip
-    notes = [] if chosen is None else bound_warnings(space_knobs or [], chosen["params"])
+    notes = (
+        []
+        if chosen is None
+        else bound_warnings(space_knobs or [], chosen["params"], chosen["knobs"])
+    )
     summary = {
         "study": study.study_name,
         "objectives": list(declared.objectives),

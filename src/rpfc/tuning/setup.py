@@ -12,7 +12,7 @@ from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.schema.tune import TuneFile
 from rpfc.tuning.problem import TuneProblem
-from rpfc.tuning.space import Knob, LoopBase, knobs_of
+from rpfc.tuning.space import Knob, LoopBase, check_knobs, knobs_of
 
 __all__ = ["build_problem", "knobs_for", "read_tune_file", "validate_tune"]
 
@@ -77,6 +77,8 @@ def build_problem(declared: TuneFile, here: Path) -> TuneProblem:
         d = controller.design
         pfc: Any = getattr(d, "pfc", d)
         ctrl = validate_design(data).controller
+        what = f"the design file's controller (kind {ctrl.kind})"
+        check_knobs(declared.space, type(ctrl).model_fields, what)
         table = ctrl.model_copy(
             update={
                 "coincidence_points": pfc.coincidence_points,
@@ -122,6 +124,11 @@ def build_problem(declared: TuneFile, here: Path) -> TuneProblem:
             "scenario: controller.kind must be pfc or rpfc to tune, "
             f"got {scenario.controller.kind!r}"
         )
+    for loop in ("translational", "rotational"):
+        space, settings = getattr(declared.space, loop), getattr(scenario.controller, loop)
+        if space is not None:
+            what = f"the scenario's {loop} loop (kind {settings.KIND})"
+            check_knobs(space, settings.keys, what, f"{loop}.")
     flights = declared.flights
     return TuneProblem(
         kind="flights",

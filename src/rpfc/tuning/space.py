@@ -8,16 +8,25 @@ are evenly spaced from ``i_1`` to ``i_N`` and kept strictly increasing.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from rpfc.errors import DesignError
-from rpfc.schema.tune import Bounds, KnobSpace
+from rpfc.errors import DesignError, TuneError
+from rpfc.schema.tune import KNOBS, Bounds, KnobSpace
 
-__all__ = ["Knob", "LoopBase", "evenly_spread", "knobs_of", "loop_values"]
+__all__ = [
+    "KNOB_KEYS",
+    "Knob",
+    "LoopBase",
+    "check_knobs",
+    "evenly_spread",
+    "held_values",
+    "knobs_of",
+    "loop_values",
+]
 
 _POINT_KNOBS = ("first_point", "sigma_first_point")
 _SPREAD_KNOBS = ("point_spread", "sigma_point_spread")
@@ -25,19 +34,78 @@ _SPREAD_KNOBS = ("point_spread", "sigma_point_spread")
 
 @dataclass(frozen=True)
 class Knob:
-    """One Optuna parameter: its name (``loop.knob``), bounds in the sampled units, kind."""
+    """One Optuna parameter: its name (``loop.knob``), bounds in the sampled units, kind,
+    and ``least``, the smallest value the knob can take whatever the space (a point: 1
+    sample; a spread: 1), None when the knob can go as near 0 as wanted."""
 
     name: str
     low: float
     high: float
     log: bool
     integer: bool
+    least: float | None = None
 
     def suggest(self, trial: Any) -> float:
         """Ask the trial for this knob's value."""
         if self.integer:
             return int(trial.suggest_int(self.name, int(self.low), int(self.high), log=self.log))
         return float(trial.suggest_float(self.name, self.low, self.high, log=self.log))
+
+
+#: The controller keys each knob sets: a knob is only for a loop that has them all.
+KNOB_KEYS: dict[str, tuple[str, ...]] = {
+    "first_point": ("coincidence_points",),
+    "point_spread": ("coincidence_points",),
+    "time_constant": ("time_constant",),
+    "sliding_time_constant": ("switching_matrix",),
+    "sigma_first_point": ("sigma_coincidence_points",),
+    "sigma_point_spread": ("sigma_coincidence_points",),
+    "sigma_time_constant": ("sigma_time_constant",),
+    "max_downward_force": ("input_limits", "anti_windup"),
+}
+
+
+def check_knobs(space: KnobSpace, keys: Collection[str], what: str, prefix: str = "") -> None:
+    """Refuse a knob of ``space`` whose controller keys the loop has not.
+
+    Parameters
+    ----------
+    space : KnobSpace
+        One loop's knobs (``[space]`` of a design file, ``[space.LOOP]`` of a scenario).
+    keys : collection of str
+        The keys of that loop's controller table (its kind's).
+    what : str
+        The loop as the message names it, e.g. ``"the design file's controller (kind pfc)"``.
+    prefix : str
+        ``""`` or ``"LOOP."``: the knobs' dotted names below ``space``.
+
+    Raises
+    ------
+    TuneError
+        Naming ``space.<prefix><knob>``, the key the loop lacks and the knobs it has.
+
+    Examples
+    --------
+    >>> check_knobs(KnobSpace(sigma_time_constant={"low": 0.1, "high": 1.0}),
+    ...             ("coincidence_points", "time_constant"), "the controller (kind pfc)")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.TuneError: space.sigma_time_constant: the controller (kind pfc) has no key
+    sigma_time_constant (what this knob sets); its knobs are first_point, point_spread, ...
+    """
+    has = set(keys)
+    for knob in space.given():
+        if knob == "max_downward_force" and prefix != "translational.":
+            continue  # refused by knobs_of, with its own reason
+        missing = [k for k in KNOB_KEYS[knob] if k not in has]
+        if missing:
+            fit = [k for k in KNOBS if all(key in has for key in KNOB_KEYS[k])]
+            if prefix != "translational.":
+                fit = [k for k in fit if k != "max_downward_force"]
+            raise TuneError(
+                f"space.{prefix}{knob}: {what} has no key {' or '.join(missing)} (what this "
+                f"knob sets); its knobs are {', '.join(fit) or 'none'}"
+            )
 
 
 #: The last coincidence point a tune may ask for, samples (a longer horizon is refused).
@@ -61,7 +129,7 @@ def _knob(name: str, knob: str, b: Bounds, dt: float) -> Knob:
             raise DesignError(
                 f"space.{name}: [{b.low}, {b.high}] {unit} holds no sample at dt = {dt} s"
             )
-        return Knob(name, ilo, ihi, b.log, True)
+        return Knob(name, ilo, ihi, b.log, True, least=1)
     if knob in _SPREAD_KNOBS:
         if unit not in (None, "ratio"):
             raise DesignError(f"space.{name}.unit must be 'ratio' (last point / first point)")
@@ -69,7 +137,7 @@ def _knob(name: str, knob: str, b: Bounds, dt: float) -> Knob:
             raise DesignError(f"space.{name}.low must be >= 1 (a ratio of points), got {b.low}")
         if not b.high <= MAX_POINT:
             raise DesignError(f"space.{name}.high must be <= {MAX_POINT:,} (a ratio), got {b.high}")
-        return Knob(name, b.low, b.high, b.log, False)
+        return Knob(name, b.low, b.high, b.log, False, least=1.0)
     if knob == "max_downward_force":
         if unit not in (None, "ratio"):
             raise DesignError(f"space.{name}.unit must be 'ratio' (a fraction of M g)")
@@ -147,4 +215,47 @@ def loop_values(base: LoopBase, values: Mapping[str, float], prefix: str = "") -
     for k in ("sliding_time_constant", "max_downward_force"):
         if get(k) is not None:
             out[k] = float(get(k))
+    return out
+
+
+def held_values(base: LoopBase, values: Mapping[str, float], prefix: str = "") -> dict[str, float]:
+    """The knob values (by name with ``prefix``) the loop's controller holds for a trial:
+    a spread as ``last / first`` of the points :func:`loop_values` gives (rounded to whole
+    samples and kept increasing), the other knobs as sampled.
+
+    Parameters
+    ----------
+    base : LoopBase
+        The loop's base design (what a knob left out keeps).
+    values : mapping
+        The trial's sampled knob values by name (points in samples, a spread a ratio,
+        time constants in s).
+    prefix : str
+        ``""`` or ``"LOOP."``: the loop's knobs are those named ``prefix + knob``.
+
+    Returns
+    -------
+    dict
+        Knob name -> held value, in the units of the sampled one.
+
+    Examples
+    --------
+    Three points cannot start at 1 sample and spread less than 3 (1, 2, 3):
+
+    >>> held_values(LoopBase((80, 90, 150), 0.2), {"first_point": 1, "point_spread": 2.089})
+    {'first_point': 1, 'point_spread': 3.0}
+    """
+    new = loop_values(base, values, prefix)
+    out: dict[str, float] = {}
+    for knob in KNOBS:
+        name = prefix + knob
+        if name not in values:
+            continue
+        key = "sigma_coincidence_points" if knob.startswith("sigma_") else "coincidence_points"
+        if knob in _POINT_KNOBS and key in new:
+            out[name] = new[key][0]
+        elif knob in _SPREAD_KNOBS and key in new:
+            out[name] = new[key][-1] / new[key][0]
+        else:
+            out[name] = values[name]
     return out

@@ -5,12 +5,14 @@ The study runs in batches: ``batch`` trials are asked together, evaluated in par
 were asked, so a seed gives the same trials whatever the number of workers and however
 long each trial takes. The study lives in SQLite (``OUT/study.sqlite3``): rerunning the
 same tune resumes it (trials that were running when it stopped are marked failed and
-asked again).
+asked again). The study records the tune's objectives, space and constraints; a rerun
+with any of them changed is refused.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -181,7 +183,8 @@ def tune(
     Raises
     ------
     ScenarioError, DesignError
-        A bad tune file (naming the key) or target.
+        A bad tune file (naming the key) or target (a knob it has not), or ``out`` holding
+        the study of a tune with other objectives, space or constraints.
     """
     optuna = _optuna()
 
@@ -236,6 +239,7 @@ def tune(
                 f"{Path(out) / 'study.sqlite3'} holds study {name!r} with other objectives; "
                 "use another --out or name"
             )
+        _same_tune(study, declared, Path(out) / "study.sqlite3")
         running = optuna.trial.TrialState.RUNNING
         for t in study.get_trials(deepcopy=False, states=(running,)):
             study.tell(t.number, state=optuna.trial.TrialState.FAIL)  # interrupted: asked again
@@ -267,6 +271,62 @@ def tune(
         result.seconds = time.perf_counter() - start
         result.evaluated = evaluated
         return result
+
+
+#: The parts of a tune file a resumed study must share with the one that made it
+#: (recorded in the study's user attributes when it is made).
+RECORDED = ("objectives", "space", "constraints")
+
+
+def _tune_record(declared: TuneFile) -> dict[str, Any]:
+    """What :data:`RECORDED` holds for ``declared``, as JSON reads it back.
+
+    Examples
+    --------
+    >>> from rpfc.tuning.setup import validate_tune
+    >>> d = validate_tune({"design": "d.toml", "objectives": ["ise"],
+    ...                    "space": {"time_constant": {"low": 0.1, "high": 1}}})
+    >>> _tune_record(d)["space"]
+    {'time_constant': {'low': 0.1, 'high': 1.0, 'log': True}}
+    """
+    record = {
+        "objectives": list(declared.objectives),
+        "space": declared.space.model_dump(mode="json", exclude_none=True),
+        "constraints": {
+            goal: limit.model_dump(mode="json", exclude_none=True)
+            for goal, limit in declared.constraints.items()
+        },
+    }
+    return dict(json.loads(json.dumps(record)))
+
+
+def _changes(old: Any, new: Any, where: str) -> list[str]:
+    """The dotted keys where ``new`` differs from ``old``, each ``key: old -> new``."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for k in [*old, *(k for k in new if k not in old)]:
+            out += _changes(old.get(k, "(none)"), new.get(k, "(none)"), f"{where}.{k}")
+        return out
+    return [] if old == new else [f"{where}: {old} -> {new}"]
+
+
+def _same_tune(study: Study, declared: TuneFile, path: Path) -> None:
+    """Refuse to resume ``study`` with another space, constraints or objectives than the
+    tune that made it; record them on a study that has none (a new one)."""
+    record = _tune_record(declared)
+    held = study.user_attrs
+    if not all(part in held for part in RECORDED):  # new, or made before the record
+        for part in RECORDED:
+            study.set_user_attr(part, record[part])
+        return
+    changed = [c for part in RECORDED for c in _changes(held[part], record[part], part)]
+    if changed:
+        shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
+        raise ScenarioError(
+            f"{path} holds study {study.study_name!r} of another tune ({shown}); its trials "
+            "were asked in the old space and judged by the old goals: use another --out or "
+            "name, or the old tune file to resume it"
+        )
 
 
 def _done(optuna: ModuleType, study: Study) -> int:
