@@ -13,7 +13,9 @@ import concurrent.futures
 import contextlib
 import errno
 import math
+import os
 import re
+import shlex
 import sys
 import warnings
 from collections.abc import Iterator
@@ -30,18 +32,24 @@ from rpfc.errors import (
     EXIT_RESOURCE_BUDGET,
     RpfcError,
 )
-from rpfc.io import check_replaceable
+from rpfc.io import check_replaceable, figure_format, real_place
 
 __all__ = [
     "CleanConsole",
     "OneLineParser",
+    "check_distinct_outputs",
     "check_paths",
     "clean",
+    "close_stdout",
     "failure",
     "input_path",
     "memory_size",
+    "non_negative_int",
     "one_line_warnings",
     "output_roots",
+    "shell_path",
+    "stdout_closed",
+    "write_stdout",
 ]
 
 #: Optional dependencies (top-level module name) -> the extra that installs them.
@@ -78,10 +86,73 @@ def clean(text: object) -> str:
 
 class CleanConsole(Console):
     """A rich console that prints every string argument :func:`clean` (tabs and newlines
-    kept)."""
+    kept). When its reader closes standard output (``rpfc simulate ... | head -1``) the
+    command goes on quietly (:func:`close_stdout`): its output files do not depend on it."""
 
     def print(self, *objects: Any, **kwargs: Any) -> None:
         super().print(*(clean(o) if isinstance(o, str) else o for o in objects), **kwargs)
+
+    def on_broken_pipe(self) -> None:
+        """Stop printing and go on (rich's default ends the process with exit code 1)."""
+        self.quiet = True
+        close_stdout()
+
+
+#: Whether the running command's standard output was closed by its reader.
+_STDOUT = {"closed": False}
+
+
+def close_stdout() -> None:
+    """Standard output's reader went away: the rest of what the command prints, and
+    Python's flush at exit, go to ``os.devnull`` (the Python docs' note on SIGPIPE), and
+    :func:`stdout_closed` is true until the next command."""
+    _STDOUT["closed"] = True
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # not a file (a test's capture)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
+
+
+def write_stdout(text: str) -> None:
+    """Write ``text`` to standard output and flush it; a closed one is noted
+    (:func:`close_stdout`), never an error."""
+    if _STDOUT["closed"]:
+        return
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        close_stdout()
+
+
+def stdout_closed(reset: bool = False) -> bool:
+    """Whether the running command's standard output was closed (:func:`close_stdout`);
+    ``reset`` forgets it (a new command starts)."""
+    closed = _STDOUT["closed"]
+    if reset:
+        _STDOUT["closed"] = False
+    return closed
+
+
+def shell_path(path: object) -> str:
+    """``path`` as one word of a shell command printed for the user to paste: quoted when
+    it holds a space, a quote or another character the shell reads (:func:`shlex.quote`),
+    and ``./``-prefixed when it starts with ``-`` (never read as an option).
+
+    Examples
+    --------
+    >>> print(shell_path("out/c"), shell_path("sp ace/q'x"), shell_path("-o"))
+    out/c 'sp ace/q'"'"'x' ./-o
+    """
+    text = str(path)
+    if text.startswith("-"):
+        text = f"./{text}"
+    return shlex.quote(text)
 
 
 def _line(text: object) -> str:
@@ -143,8 +214,8 @@ def failure(exc: BaseException, source: Path | None = None) -> tuple[int, str]:
         return EXIT_ENVIRONMENT, (
             f"a worker process died ({_line(exc)}); finished chunks are kept, rerun with --resume"
         )
-    if isinstance(exc, OSError):
-        where = f": {exc.filename}" if exc.filename else ""
+    if isinstance(exc, OSError):  # a staged file is named by its place (the user's path)
+        where = f": {real_place(exc.filename)}" if exc.filename else ""
         reason = exc.strerror or _line(exc) or type(exc).__name__
         if isinstance(exc, TimeoutError) and not exc.strerror:
             reason = f"timed out ({_line(exc) if str(exc) else 'no answer'})"
@@ -200,6 +271,12 @@ def _output_file(path: Path) -> None:
     check_replaceable(path)
 
 
+def _figure_file(path: Path) -> None:
+    """A figure (``--plot``): an output file whose suffix names a figure format."""
+    figure_format(path, "--plot")
+    _output_file(path)
+
+
 def _output_folder(path: Path) -> None:
     if path.exists() and not path.is_dir():
         raise RpfcError(f"{path} exists and is not a folder")
@@ -216,6 +293,7 @@ _PATH_CHECKS = {
     "scenario": _input_file,
     "campaign": _input_file,
     **dict.fromkeys(_OUTPUT_FILES, _output_file),
+    "plot": _figure_file,
     "out": _output_folder,
 }
 
@@ -242,14 +320,63 @@ def input_path(args: argparse.Namespace) -> Path | None:
 
 
 def check_paths(args: argparse.Namespace) -> None:
-    """Refuse, naming the path, an input that is not a readable file or an output that
-    is of the wrong kind (a folder as ``--json``, a file as ``--out``)."""
+    """Refuse, naming the path, an input that is not a readable file, an output that
+    is of the wrong kind (a folder as ``--json``, a file as ``--out``, ``--plot`` in no
+    figure format) or two outputs that are one file (:func:`check_distinct_outputs`)."""
     for name, check in _PATH_CHECKS.items():
         value = getattr(args, name, None)
         if isinstance(value, Path):
             if name == "out" and args.command not in FOLDER_OUT:
                 check = _output_file
             check(value)
+    check_distinct_outputs(args)
+
+
+def _output_files(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """(option, file) of every output file a command's options name: the output-file
+    options, ``--out`` where it is a file (``rpfc view``), and the files ``rpfc simulate``
+    writes beside them (the flight files beside ``--html PAGE``, the column units beside
+    ``--csv``)."""
+    files = []
+    for name in (*_OUTPUT_FILES, "out"):
+        value = getattr(args, name, None)
+        if not isinstance(value, Path) or (name == "out" and args.command in FOLDER_OUT):
+            continue
+        option = f"--{name}"
+        files.append((option, value))
+        if name == "html" and args.command == "simulate":
+            for suffix in (".npz", ".csv", ".units.json"):
+                beside = value.parent / f"{value.stem}{suffix}"  # as save_flight_files names it
+                files.append((f"{option} (its {suffix} beside it)", beside))
+        if name == "csv" and args.command == "simulate":  # a flight's column units sidecar
+            stem = Path(value.stem).stem if value.suffix == ".gz" else value.stem
+            files.append(
+                (f"{option} (its .units.json beside it)", value.with_name(f"{stem}.units.json"))
+            )
+    return files
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)  # hard links of one file
+    except OSError:  # one of them does not exist yet
+        return False
+
+
+def check_distinct_outputs(args: argparse.Namespace) -> None:
+    """Refuse two output options that name one file (after resolving the paths: ``a.out``
+    and ``./d/../a.out``, a link to it, a hard link), naming both options: the second
+    write would silently replace the first."""
+    files = _output_files(args)
+    for i, (option, path) in enumerate(files):
+        for other, earlier in files[:i]:
+            if _same_file(path, earlier):
+                raise RpfcError(
+                    f"{other} and {option} name the same file {os.path.realpath(path)}; "
+                    "give each output its own path"
+                )
 
 
 def positive_int(text: str) -> int:
@@ -260,6 +387,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """A whole number >= 0 (``rpfc compare --monte-carlo``, ``--seed``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {value}")
     return value
 
 

@@ -12,7 +12,13 @@ from typing import Any
 from rich.console import Console
 from rich.markup import escape
 
-from rpfc._cli_boundary import CleanConsole, clean, positive_int, positive_seconds
+from rpfc._cli_boundary import (
+    CleanConsole,
+    clean,
+    non_negative_int,
+    positive_int,
+    positive_seconds,
+)
 from rpfc.campaign.executors import DASK_CONNECT_TIMEOUT, DASK_WORKER_WAIT
 from rpfc.sim.kinds import CONTROLLER_KINDS, ENGINE_NAMES
 
@@ -31,7 +37,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                 "loop has --json, --csv and --plot"
             )
         return simulate_design(args)
-    from rpfc.io import write_json
+    from rpfc.io import figure_format, write_json
     from rpfc.sim.runner import simulate
     from rpfc.sim.scenario import load_scenario
 
@@ -88,7 +94,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         page: Path = args.html
         links = save_flight_files(result, page.parent, page.stem)
         if args.plot:
-            links.append(("static figure (PNG)", args.plot))
+            links.append((f"static figure ({figure_format(args.plot).upper()})", args.plot))
         write_flight_page(result, page, data_files=links)
         con.print(f"[bold]page: {escape(str(page))}[/] (data files beside it)")
     if args.animation:
@@ -267,11 +273,18 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from rich.table import Table
 
+    from rpfc._cli_compare import (
+        SCENARIO_CONTROLLERS,
+        check_compare_options,
+        compare_crazyflie_cli,
+        controller_names,
+    )
     from rpfc.io import write_json
     from rpfc.report.compare import (
         check_controller_kinds,
         compare,
         comparison_rows,
+        ratio_caption,
         write_comparison,
     )
     from rpfc.sim.scenario import load_scenario
@@ -279,22 +292,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     con = CleanConsole(
         highlight=False, soft_wrap=True, width=max(120, shutil.get_terminal_size().columns)
     )
+    check_compare_options(args)
     if args.vehicle is not None:
-        return _compare_crazyflie(args, con)
-    if args.scenario is None:
-        from rpfc.errors import ScenarioError
-
-        raise ScenarioError("compare: name a scenario TOML file, or a Crazyflie --vehicle")
-    scenario = load_scenario(args.scenario)
-    controllers = args.controllers or "pfc,rpfc,mpc,pid,ismc"
-    kinds = [k.strip() for k in controllers.split(",") if k.strip()]
+        return compare_crazyflie_cli(args, con)
+    kinds = controller_names(args.controllers, SCENARIO_CONTROLLERS)
     check_controller_kinds(kinds)  # before the banner
+    scenario = load_scenario(args.scenario)
     con.print(
         f"comparing {escape(', '.join(kinds))} on {escape(scenario.name)} "
         "(Python engine, timed) ..."
     )
     cmp = compare(scenario, kinds)
-    title = f"{escape(clean(scenario.name))}: value (ratio to RPFC)"
+    title = f"{escape(clean(scenario.name))}: {ratio_caption(cmp)}"
     tab = Table(title=title, title_justify="left")
     head, rows = comparison_rows(cmp)
     for i, name in enumerate(head):
@@ -317,24 +326,6 @@ def _flight_kernel_module() -> str:
     from rpfc.sim.compiled import fly_block_of_one
 
     return str(fly_block_of_one.__module__)
-
-
-def _compare_crazyflie(args: argparse.Namespace, con: Console) -> int:
-    """``rpfc compare --vehicle``: rpfc, PFC and the firmware's controllers on a Crazyflie."""
-    from rpfc.crazyflie.compare import CONTROLLERS, compare_crazyflie
-
-    names = args.controllers.split(",") if args.controllers else list(CONTROLLERS)
-    con.print(
-        f"flying {escape(', '.join(n.strip() for n in names))} on {escape(args.vehicle)} "
-        f"(Monte Carlo of {args.monte_carlo} vehicles) ..."
-    )
-    cmp = compare_crazyflie(
-        args.vehicle, names, args.firmware, monte_carlo=args.monte_carlo, seed=args.seed
-    )
-    con.print(escape(cmp.markdown()))
-    for path in cmp.write(args.out or Path("compare-crazyflie")).values():
-        con.print(f"  wrote {escape(str(path))}")
-    return 0
 
 
 def _note_compiling(con: Console, module: str, label: str = "flight kernels") -> bool:
@@ -377,7 +368,7 @@ def register(sub: Any) -> None:
     p.add_argument("scenario", type=Path, help="scenario TOML file (see scenarios/) or DESIGN.toml")
     p.add_argument("--json", type=Path, help="write {'runs': [...]} as JSON")
     p.add_argument("--csv", type=Path, help="write the time series as CSV")
-    p.add_argument("--plot", type=Path, help="write a PNG figure of the flight")
+    p.add_argument("--plot", type=Path, help="write a figure of the flight (.png, .pdf, .svg, ...)")
     p.add_argument(
         "--html",
         type=Path,
@@ -445,12 +436,17 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--monte-carlo",
-        type=int,
-        default=500,
-        help="with --vehicle: perturbed vehicles per controller (default: %(default)s)",
+        type=non_negative_int,
+        metavar="N",
+        help="with --vehicle: perturbed vehicles per controller, 0 for none (default: 500)",
     )
-    p.add_argument("--seed", type=int, default=0, help="with --vehicle: Monte Carlo seed")
-    p.add_argument("--json", type=Path, help="write the comparison as JSON")
+    p.add_argument(
+        "--seed",
+        type=non_negative_int,
+        metavar="S",
+        help="with --vehicle: Monte Carlo seed, a whole number >= 0 (default: 0)",
+    )
+    p.add_argument("--json", type=Path, help="write a scenario comparison as JSON")
     p.add_argument(
         "--out",
         type=Path,

@@ -123,7 +123,11 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         pages.write_flight_page(result, page, data_files=[*links, (src.name, src)])
         return page, result
     if (src / "compare.json").is_file():
-        from rpfc.report.compare import comparison_from_flights, comparison_markdown_html
+        from rpfc.report.compare import (
+            comparison_from_flights,
+            comparison_markdown_html,
+            ratio_caption,
+        )
 
         flights = _load_folder_flights(src)
         if not flights:
@@ -133,7 +137,11 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         links = _data_links(src, ("compare.json", "compare.md", "compare.png"))
         links += _data_links(src / FLIGHTS_DIR, ("*.npz", "*.csv", "*.csv.gz", "*.units.json"))
         pages.write_comparison_page(
-            cmp, page, table_html=comparison_markdown_html(cmp), data_files=links
+            cmp,
+            page,
+            table_html=comparison_markdown_html(cmp),
+            table_caption=ratio_caption(cmp),
+            data_files=links,
         )
         return page, next(iter(flights.values()))
     if (src / "summary.json").is_file() and (src / "results.parquet").is_file():

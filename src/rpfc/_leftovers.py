@@ -19,6 +19,7 @@ from pathlib import Path
 
 __all__ = [
     "STAGING_TAG",
+    "real_place",
     "remove_stale_staging",
     "remove_stale_temporaries",
     "temporary_beside",
@@ -26,6 +27,7 @@ __all__ = [
 
 _TMP_TAG = ".rpfc-"
 _TMP_PID = re.compile(r"\.rpfc-(\d+)-[^/]*\.tmp\Z")
+_TMP_NAME = re.compile(r"\A\.(.+)\.rpfc-\d+-[a-z0-9_]+(?:\.bak)?\.tmp\Z")
 STAGING_TAG = ".rpfc-staging-"
 _STAGING_PID = re.compile(r"\A\.rpfc-staging-(\d+)-[^/]+\Z")
 
@@ -129,3 +131,26 @@ def temporary_beside(target: Path, suffix: str = ".tmp") -> Path:
     )
     os.close(fd)
     return Path(name)
+
+
+def real_place(path: str | os.PathLike[str]) -> str:
+    """The path a user asked for, named by a path of rpfc's own: a file in a staging
+    folder (``.rpfc-staging-PID-XXXXXXXX``) named by its place in the output folder, a
+    temporary (``.NAME.rpfc-PID-XXXXXXXX.tmp``) by its target; any other path unchanged.
+    For the messages: a write error names the user's file, never rpfc's hidden ones.
+
+    Examples
+    --------
+    >>> real_place("out/.rpfc-staging-12-abc/flights/.r.csv.rpfc-12-x1y2.tmp")
+    'out/flights/r.csv'
+    >>> real_place("out/r.csv")
+    'out/r.csv'
+    """
+    text = os.fspath(path)
+    parts = [p for p in Path(text).parts if not _STAGING_PID.match(p)]
+    if not parts:
+        return text
+    m = _TMP_NAME.match(parts[-1])
+    if m is not None:
+        parts[-1] = m.group(1)
+    return str(Path(*parts))

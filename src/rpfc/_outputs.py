@@ -20,11 +20,12 @@ from typing import Any
 
 from rpfc._leftovers import (
     STAGING_TAG,
+    real_place,
     remove_stale_staging,
     remove_stale_temporaries,
     temporary_beside,
 )
-from rpfc.errors import ScenarioError
+from rpfc.errors import EnvironmentFailureError, ScenarioError
 from rpfc.inputs import kind_of
 
 __all__ = [
@@ -36,6 +37,7 @@ __all__ = [
     "move_into_place",
     "output_path",
     "output_transaction",
+    "real_place",
     "remove_stale_staging",
     "remove_stale_temporaries",
     "temporary_beside",
@@ -217,7 +219,14 @@ def output_path(
     real = _refuse_link_below(root, parts, target, folder) if parts else root
     if durable:
         return real
-    return journal.staged(root).joinpath(*parts)
+    try:
+        staging = journal.staged(root)
+    except OSError as exc:  # named by the user's path, not the staging folder's
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise EnvironmentFailureError(
+            f"cannot write {target}: making a file in {root} failed: {reason}"
+        ) from exc
+    return staging.joinpath(*parts)
 
 
 def _real_target(path: Path) -> Path | None:

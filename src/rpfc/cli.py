@@ -45,7 +45,11 @@ from rpfc._cli_boundary import (
     memory_size,
     one_line_warnings,
     output_roots,
+    shell_path,
+    stdout_closed,
+    write_stdout,
 )
+from rpfc.errors import EXIT_CLOSED_STDOUT
 
 __all__ = ["OPTIONAL_EXTRAS", "main"]
 
@@ -157,12 +161,13 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
                 "a scenario file needs --flight-controller (the whole cascade) or "
                 "--loop translational|rotational (one controller)"
             )
-    out_dir = escape(str(res.out_dir))
-    con.print(f"exported {escape(res.name)} ({res.precision}) to {out_dir}/:")
+    con.print(f"exported {escape(res.name)} ({res.precision}) to {escape(str(res.out_dir))}/:")
     for fname in sorted(res.files):
         con.print(f"  {escape(str(fname))}")
-    con.print(f"build: make -C {out_dir} example && {out_dir}/example")
-    con.print(f"bare metal (Cortex-M4F): make -C {out_dir} firmware")
+    # commands to paste: every path one shell word
+    folder, example = shell_path(res.out_dir), shell_path(f"{res.out_dir}/example")
+    con.print(escape(f"build: make -C {folder} example && {example}"))
+    con.print(escape(f"bare metal (Cortex-M4F): make -C {folder} firmware"))
     return 0
 
 
@@ -190,7 +195,7 @@ def _export_crazyflie(args: argparse.Namespace, con: Console) -> int:
     for rel in sorted(app.files):
         con.print(f"  {escape(rel)}")
     base = "CRAZYFLIE_BASE=/path/to/crazyflie-firmware"
-    con.print(f"build: make -C {escape(str(app.out_dir))} {base}")
+    con.print(escape(f"build: make -C {shell_path(app.out_dir)} {base}"))
     return 0
 
 
@@ -205,7 +210,7 @@ def _cmd_schema(args: argparse.Namespace) -> int:
         )
         return 2
     if args.markdown:
-        sys.stdout.write(markdown_reference(args.kind or None))
+        write_stdout(markdown_reference(args.kind or None))
         return 0
     if not args.kind:
         print(
@@ -213,7 +218,7 @@ def _cmd_schema(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    sys.stdout.write(json_schema_text(args.kind))
+    write_stdout(json_schema_text(args.kind))
     return 0
 
 
@@ -317,11 +322,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     7 over the memory budget, 8 an environment failure (disk, permission, scheduler),
     1 an internal error, 130 interrupted; ``--debug`` shows the traceback instead.
     Python warnings are one line each. Every code is listed in docs/failures.md.
+
+    A standard output closed by its reader (``rpfc simulate S.toml --json r.json | head
+    -1``) does not stop the command: it finishes quietly, writes every output file, and
+    exits 141 (128 + SIGPIPE, as a shell reports a program a closed pipe stopped) if it
+    would have exited 0; any other code (an error, a flight's status) is kept.
     """
-    from rpfc import budget
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    stdout_closed(reset=True)
+    code = _run(args)
+    write_stdout("")  # flush now: a closed stdout is found here, not at exit
+    if stdout_closed(reset=True) and code == 0:
+        return EXIT_CLOSED_STDOUT
+    return code
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the parsed command inside the error boundary (:func:`main`)."""
+    from rpfc import budget
+
     budget.set_memory_budget(args.memory_budget)
     saved_env = os.environ.get(budget.BUDGET_ENV)
     if args.memory_budget is not None:  # pool workers inherit the budget

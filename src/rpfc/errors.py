@@ -24,9 +24,14 @@ EXIT_ENVIRONMENT = 8
 EXIT_INTERNAL = 1
 #: Exit code after Ctrl-C (128 + SIGINT).
 EXIT_INTERRUPTED = 130
+#: Exit code of a command that finished its work (every output file written) but whose
+#: standard output was closed by its reader (``rpfc simulate ... | head -1``): 128 + SIGPIPE,
+#: what a shell reports for a program a closed pipe stopped.
+EXIT_CLOSED_STDOUT = 141
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_CLOSED_STDOUT",
     "EXIT_ENVIRONMENT",
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",

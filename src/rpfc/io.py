@@ -30,10 +30,12 @@ from rpfc._outputs import (
     move_into_place,
     output_path,
     output_transaction,
+    real_place,
     remove_stale_staging,
     remove_stale_temporaries,
     temporary_beside,
 )
+from rpfc.errors import ScenarioError
 from rpfc.inputs import MAX_TEXT_BYTES, open_input, read_input, read_toml
 
 __all__ = [
@@ -45,6 +47,7 @@ __all__ = [
     "current_glob",
     "current_path",
     "ensure_dir",
+    "figure_format",
     "json_safe",
     "move_into_place",
     "open_input",
@@ -52,11 +55,45 @@ __all__ = [
     "output_transaction",
     "read_input",
     "read_toml",
+    "real_place",
     "remove_stale_staging",
     "remove_stale_temporaries",
     "write_json",
     "write_with",
 ]
+
+#: The figure formats a figure's path may name by its suffix: those matplotlib writes
+#: itself (Agg, its PDF, SVG and PostScript writers, Pillow), without LaTeX or any other
+#: program. A path without a suffix is a PNG.
+FIGURE_FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+
+
+def figure_format(path: str | os.PathLike[str], option: str = "the figure") -> str:
+    """The format a figure written to ``path`` has: the one its suffix names
+    (:data:`FIGURE_FORMATS`, any case), ``png`` without a suffix.
+
+    Raises
+    ------
+    ScenarioError
+        A suffix that is not a figure format, naming ``option`` and the formats.
+
+    Examples
+    --------
+    >>> figure_format("fig.PDF"), figure_format("fig")
+    ('pdf', 'png')
+    >>> figure_format("fig.xyz", "--plot")
+    Traceback (most recent call last):
+    ...
+    rpfc.errors.ScenarioError: --plot fig.xyz: .xyz is not a figure format; end the name in ...
+    """
+    suffix = Path(path).suffix
+    fmt = suffix.lstrip(".").lower() or "png"
+    if fmt not in FIGURE_FORMATS:
+        raise ScenarioError(
+            f"{option} {Path(path).name}: {suffix} is not a figure format; end the name in "
+            f"one of {', '.join('.' + f for f in FIGURE_FORMATS)}"
+        )
+    return fmt
 
 
 @contextmanager
@@ -92,8 +129,10 @@ def atomic_path(
         move_into_place(tmp, target, durable=durable, replace_special=replace_special)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        if exc.filename is None and exc.errno is not None:  # e.g. ENOSPC from a write
-            raise OSError(exc.errno, exc.strerror or str(exc), str(target)) from exc
+        named = exc.filename
+        ours = named is None or (isinstance(named, str) and real_place(named) != named)
+        if ours and exc.errno is not None:  # ENOSPC from a write, or naming the temporary
+            raise OSError(exc.errno, exc.strerror or str(exc), os.fspath(path)) from exc
         raise
     except BaseException:
         tmp.unlink(missing_ok=True)

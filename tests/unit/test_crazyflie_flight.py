@@ -105,7 +105,7 @@ def test_flight_input_errors_name_the_parameter():
         fly(Constant(1.0), V, bad)
     with pytest.raises(ScenarioError, match="controllers: unknown Crazyflie controller 'x'"):
         check_crazyflie_controllers(["rpfc", "x"])
-    with pytest.raises(ScenarioError, match="names one twice"):
+    with pytest.raises(ScenarioError, match="controllers: rpfc given twice"):
         check_crazyflie_controllers(["rpfc", "rpfc"])
     with pytest.raises(ScenarioError, match="monte_carlo must be a whole number"):
         perturbed_vehicles(V, -1)

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from rpfc.io import atomic_path
+from rpfc.io import atomic_path, figure_format
 
 __all__ = ["compare_figure", "plot_result", "save_figure"]
 
@@ -18,10 +18,11 @@ CHANNEL_COLOURS = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Save ``fig`` atomically; the format follows the suffix (default PNG)."""
+    """Save ``fig`` atomically in the format its suffix names (:func:`rpfc.io.figure_format`;
+    PNG without one)."""
     p = Path(path)
     FigureCanvasAgg(fig)
-    fmt = p.suffix.lstrip(".").lower() or "png"
+    fmt = figure_format(p)
     with atomic_path(p) as tmp:
         fig.savefig(tmp, format=fmt, dpi=120, bbox_inches="tight")
     return p

@@ -66,8 +66,11 @@ def check_crazyflie_controllers(names: Sequence[str]) -> list[str]:
             raise ScenarioError(
                 f"controllers: unknown Crazyflie controller {n!r}; one of {', '.join(CONTROLLERS)}"
             )
-    if len(set(out)) != len(out):
-        raise ScenarioError(f"controllers: {', '.join(out)} names one twice")
+    twice = list(dict.fromkeys(n for i, n in enumerate(out) if n in out[:i]))
+    if twice:
+        raise ScenarioError(
+            f"controllers: {', '.join(twice)} given twice; each controller is flown once"
+        )
     return out
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "comparison_markdown_html",
     "comparison_rows",
     "plot_comparison",
+    "ratio_caption",
     "write_comparison",
 ]
 
@@ -98,7 +99,7 @@ def _ratio(value: float, ref: float) -> float | None:
 
 def check_controller_kinds(controllers: Sequence[str]) -> None:
     """Raise :class:`~rpfc.errors.ScenarioError` unless ``controllers`` is a non-empty
-    list of kinds of :data:`~rpfc.sim.kinds.CONTROLLER_KINDS`.
+    list of kinds of :data:`~rpfc.sim.kinds.CONTROLLER_KINDS`, none of them twice.
 
     >>> check_controller_kinds(["pid", "lqr"])
     Traceback (most recent call last):
@@ -112,6 +113,11 @@ def check_controller_kinds(controllers: Sequence[str]) -> None:
         )
     if not controllers:
         raise ScenarioError("give at least one controller")
+    twice = list(dict.fromkeys(c for i, c in enumerate(controllers) if c in controllers[:i]))
+    if twice:
+        raise ScenarioError(
+            f"controllers: {', '.join(twice)} given twice; each controller is flown once"
+        )
 
 
 def compare(scenario: Scenario, controllers: list[str]) -> Comparison:
@@ -275,7 +281,8 @@ def plot_comparison(cmp: Comparison) -> Figure:
 
 
 def comparison_rows(cmp: Comparison) -> tuple[list[str], list[list[str]]]:
-    """The comparison table's header and rows (value, and the ratio to RPFC in brackets),
+    """The comparison table's header and rows (value, and the ratio to RPFC in brackets
+    when RPFC was flown: :func:`ratio_caption`),
     the one source of the Markdown, the HTML and the terminal table; each metric's row
     label carries its unit (``TV rotor, rad/s^2``: total variation per second)."""
     kinds = list(cmp.metrics)
@@ -299,12 +306,32 @@ def comparison_rows(cmp: Comparison) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
+def ratio_caption(cmp: Comparison) -> str:
+    """What the table's cells hold: each value and, when RPFC was flown, its ratio to RPFC
+    in brackets (the title of the terminal table, the Markdown and the page).
+
+    Examples
+    --------
+    >>> import rpfc
+    >>> from rpfc.sim.scenario import SimulationSettings
+    >>> s = rpfc.paper_scenario("rpfc", 2).replace(simulation=SimulationSettings(duration=0.2))
+    >>> ratio_caption(compare(s, ["pfc", "rpfc"])), ratio_caption(compare(s, ["pfc"]))
+    ('value (ratio to RPFC)', 'value (no ratio: RPFC not flown)')
+    """
+    return "value (ratio to RPFC)" if "rpfc" in cmp.metrics else "value (no ratio: RPFC not flown)"
+
+
 def comparison_markdown(cmp: Comparison) -> str:
     """The comparison table (:func:`comparison_rows`) as Markdown."""
     head, rows = comparison_rows(cmp)
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out) + "\n\n(value, and in brackets the ratio to RPFC)\n"
+    note = (
+        "value, and in brackets the ratio to RPFC"
+        if "rpfc" in cmp.metrics
+        else "values; no ratios: RPFC was not flown"
+    )
+    return "\n".join(out) + f"\n\n({note})\n"
 
 
 def comparison_markdown_html(cmp: Comparison) -> Markup:
@@ -363,6 +390,10 @@ def write_comparison(cmp: Comparison, out_dir: str | Path) -> dict[str, Path]:
         files[f"flight_{kind}"] = next(path for _, path in saved if path.suffix == ".npz")
         links += saved
     files["page"] = write_comparison_page(
-        cmp, out / "compare.html", table_html=comparison_markdown_html(cmp), data_files=links
+        cmp,
+        out / "compare.html",
+        table_html=comparison_markdown_html(cmp),
+        table_caption=ratio_caption(cmp),
+        data_files=links,
     )
     return files

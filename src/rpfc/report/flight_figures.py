@@ -32,7 +32,7 @@ from matplotlib.lines import Line2D
 from mpl_toolkits.mplot3d.axes3d import Axes3D
 from numpy.typing import NDArray
 
-from rpfc.io import atomic_path
+from rpfc.io import atomic_path, figure_format
 from rpfc.report.figstyle import (
     COMMAND_STYLE,
     OUTPUT_STYLE,
@@ -300,13 +300,15 @@ def plot_trajectory(result: FlightResult, ax: Axes3D | None = None) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Path:
-    """Write ``fig`` as a PNG at ``path`` atomically (whole or not at all).
+    """Write ``fig`` at ``path`` atomically (whole or not at all), in the format its
+    suffix names (:func:`rpfc.io.figure_format`: PNG, PDF, SVG, ...; PNG without one).
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
     path : str or path-like
-        Target file; parent folders are created.
+        Target file; parent folders are created. A suffix that is not a figure format is
+        refused (:class:`~rpfc.errors.ScenarioError`) before anything is written.
     dpi : int, optional
         Resolution, dots per inch.
 
@@ -323,6 +325,7 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> Pa
     >>> p.read_bytes()[:4]
     b'\\x89PNG'
     """
+    fmt = figure_format(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
+        fig.savefig(tmp, format=fmt, dpi=dpi)
     return Path(path)

@@ -281,16 +281,19 @@ def write_comparison_page(
     path: str | os.PathLike[str],
     *,
     table_html: str = "",
+    table_caption: str = "",
     data_files: Sequence[tuple[str, str | os.PathLike[str]]] = (),
 ) -> Path:
     """Write the interactive page of a :class:`~rpfc.report.compare.Comparison`: every
-    controller's vehicle in one replay, the signals overlaid, each controller's outcome."""
+    controller's vehicle in one replay, the signals overlaid, each controller's outcome.
+    ``table_caption`` says what the table's cells hold
+    (:func:`rpfc.report.compare.ratio_caption`)."""
     page = Path(path)
     outcomes = _fragments().outcomes(
         [(k.upper(), flight_summary_html(r)) for k, r in cmp.results.items()]
     )
     sections = [
-        ("Metrics (value, and the ratio to RPFC)", table_html),
+        (f"Metrics: {table_caption}" if table_caption else "Metrics", table_html),
         *interactive_sections(cmp.results),
         ("Outcomes", outcomes),
     ]
