@@ -23,6 +23,9 @@ from rpfc._cli_boundary import CleanConsole
 __all__ = [
     "check_animation_target",
     "compile_note",
+    "flight_kernel_module",
+    "note_campaign_compiling",
+    "note_compiling",
     "register",
     "write_animation_cli",
 ]
@@ -54,6 +57,35 @@ def compile_note(module_file: str, label: str = "flight kernels", kernels: str =
         f"compiling the {label} with numba (first run only, 15-30 s; the cache "
         f"lives in {base}, NUMBA_CACHE_DIR moves it) ..."
     )
+
+
+def flight_kernel_module() -> str:  # the campaign's kernels live there too
+    """The module whose numba cache holds the flight kernel (a compiled flight is a block
+    of one of the lockstep kernel): the cache the compile note looks for."""
+    from rpfc.sim.compiled import fly_block_of_one
+
+    return str(fly_block_of_one.__module__)
+
+
+def note_campaign_compiling(con: Console) -> bool:
+    """:func:`note_compiling` for a campaign: its kernels are the lockstep kernel's with
+    the vector maths (the campaign's default)."""
+    return note_compiling(con, flight_kernel_module(), "campaign kernels", "_runs_py__*vector-*")
+
+
+def note_compiling(
+    con: Console, module: str, label: str = "flight kernels", kernels: str = "*_one*"
+) -> bool:
+    """Say that numba compiles now (the first run only) and where its cache lives; True
+    if it does. ``kernels``: the cache entries of ``module`` the command needs (a glob;
+    a single flight's kernels end in ``_one``, the campaign's vector ones in ``vector``)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec(module)
+    note = compile_note(spec.origin, label, kernels) if spec is not None and spec.origin else None
+    if note is not None:
+        con.print(f"  {escape(note)}")
+    return note is not None
 
 
 def check_animation_target(target: Path | None) -> None:
@@ -125,7 +157,11 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         pages.write_flight_page(result, page, data_files=[*links, (src.name, src)])
         return page, result
     if (src / "compare.json").is_file():
-        from rpfc.report.compare import comparison_from_flights, comparison_markdown_html
+        from rpfc.report.compare import (
+            comparison_from_flights,
+            comparison_markdown_html,
+            ratio_caption,
+        )
 
         flights = _load_folder_flights(src)
         if not flights:
@@ -135,7 +171,11 @@ def _view(args: argparse.Namespace, con: Console) -> tuple[Path, Any]:
         links = _data_links(src, ("compare.json", "compare.md", "compare.png"))
         links += _data_links(src / FLIGHTS_DIR, ("*.npz", "*.csv", "*.csv.gz", "*.units.json"))
         pages.write_comparison_page(
-            cmp, page, table_html=comparison_markdown_html(cmp), data_files=links
+            cmp,
+            page,
+            table_html=comparison_markdown_html(cmp),
+            table_caption=ratio_caption(cmp),
+            data_files=links,
         )
         return page, next(iter(flights.values()))
     if (src / "summary.json").is_file() and (src / "results.parquet").is_file():

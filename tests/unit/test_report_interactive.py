@@ -327,7 +327,7 @@ def test_the_campaign_command_is_quiet_once_its_kernels_are_cached():
     from rich.console import Console
 
     import rpfc
-    from rpfc._cli_flight import note_campaign_compiling
+    from rpfc._cli_view import note_campaign_compiling
     from rpfc.campaign import fly_batch
 
     s = rpfc.paper_scenario("rpfc", 2)
