@@ -8,6 +8,8 @@ import json
 import math
 import shutil
 import tomllib
+import warnings
+from importlib import metadata
 from pathlib import Path
 
 import control
@@ -88,6 +90,21 @@ def test_same_seed_same_trials_serial(tmp_path):
     assert [t.values for t in a.study.trials] == [t.values for t in b.study.trials]
 
 
+@pytest.mark.parametrize("sampler", ["tpe", "nsga2", "random"])
+def test_making_a_sampler_warns_nothing(tmp_path, sampler):
+    """rpfc chooses the sampler's arguments (Optuna 4.x called multivariate and
+    constraints_func experimental and warned once a batch: 30 lines in a small tune)."""
+    import optuna
+
+    from rpfc.tuning.study import _sampler
+
+    declared = validate_tune(small_tune(tmp_path, sampler=sampler))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        made = _sampler(optuna, declared, lambda trial: [0.0], 8)
+    assert isinstance(made, optuna.samplers.BaseSampler)
+
+
 def test_point_bounds_in_seconds_become_samples(tmp_path):
     """The knobs a tune asks Optuna for (the whole tune: the integration test below)."""
     data = small_tune(tmp_path, trials=4)
@@ -134,6 +151,7 @@ def test_tuned_pfc_meets_the_spec_by_python_control(tmp_path):
     res = tune(data, tmp_path / "out", folder=tmp_path)
     assert res.chosen is not None
     tuned = load_design_file(res.files["tuned.toml"])
+    tuned_text = res.files["tuned.toml"].read_text()
     d = tuned.design
     # the closed loop yc -> y: x+ = (A + B Kx) x + B Kc yc, y = C x
     sys = control.ss(d.model.A + d.model.B @ d.Kx, d.model.B @ d.Kc, d.model.C, 0, d.model.dt)
@@ -147,6 +165,10 @@ def test_tuned_pfc_meets_the_spec_by_python_control(tmp_path):
     assert control.step_info(sb, T=np.arange(0, 3.0, 0.01))["SettlingTime"] > 0.25
     summary = json.loads(res.files["summary.json"].read_text())
     assert summary["chosen"]["number"] == res.chosen["number"]
+    # the trials depend on these releases (Optuna's samplers ask others from one to the next)
+    made = {"rpfc": metadata.version("rpfc"), "optuna": metadata.version("optuna")}
+    assert summary["versions"] == made
+    assert f"(rpfc {made['rpfc']}, Optuna {made['optuna']})." in tuned_text.splitlines()[0]
     assert set(summary["importance"]) <= {"first_point", "point_spread", "time_constant"}
     assert math.isclose(sum(summary["importance"].values()), 1.0, rel_tol=1e-6)
     table = res.files["pareto.md"].read_text().splitlines()

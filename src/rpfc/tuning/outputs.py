@@ -309,6 +309,23 @@ def chosen_file_text(problem: TuneProblem, params: dict[str, float], header: str
     return comments + ("\n" if comments else "") + scenario_to_toml(scenario)
 
 
+def versions() -> dict[str, str]:
+    """The versions a study's trials depend on: rpfc's (the designs and flights) and
+    Optuna's (its samplers ask other trials from one release to the next: the same tune
+    file and seed can choose another trial)."""
+    import optuna
+
+    import rpfc
+
+    return {"rpfc": rpfc.__version__, "optuna": optuna.__version__}
+
+
+def made_with() -> str:
+    """:func:`versions` as text, e.g. ``"rpfc 0.9.0, Optuna 5.1.0"``."""
+    v = versions()
+    return f"rpfc {v['rpfc']}, Optuna {v['optuna']}"
+
+
 def _header(
     study: Study,
     declared: TuneFile,
@@ -333,7 +350,8 @@ def _header(
     where = f" ({source})" if source is not None else ""
     lines = [
         f"Tuned by rpfc tune: study {study.study_name!r}{where}, trial {chosen['number']} "
-        f"of {len(study.trials)}, sampler {declared.sampler}, seed {declared.seed}.",
+        f"of {len(study.trials)}, sampler {declared.sampler}, seed {declared.seed} "
+        f"({made_with()}).",
         f"Base: {target}. Objectives: {', '.join(declared.objectives)} (the first chooses "
         "on the Pareto front).",
     ]
@@ -452,6 +470,7 @@ def write_outputs(
         "objectives": list(declared.objectives),
         "constraints": {k: list(v) for k, v in limits.items()},
         "trials": len(study.trials),
+        "versions": versions(),
         "baseline": baseline,
         "chosen": copy.deepcopy(chosen),
         "pareto": front,

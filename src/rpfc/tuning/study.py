@@ -15,6 +15,7 @@ import contextlib
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
@@ -57,11 +58,17 @@ def _sampler(
     # Optuna >= 5 reads the constraints the trial stores (Trial.set_constraint); 4.x needs
     # constraints_func (deprecated in 5).
     extra = {} if _STORES_CONSTRAINTS(optuna) else {"constraints_func": constraints}
-    if declared.sampler == "nsga2":
-        return optuna.samplers.NSGAIISampler(seed=seed, **extra)
-    if declared.sampler == "random":
-        return optuna.samplers.RandomSampler(seed=seed)
-    return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=10, **extra)
+    # Optuna 4.x flags multivariate and constraints_func as experimental on every sampler
+    # made (one a batch): chosen on purpose here, so not the user's warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if declared.sampler == "nsga2":
+            return optuna.samplers.NSGAIISampler(seed=seed, **extra)
+        if declared.sampler == "random":
+            return optuna.samplers.RandomSampler(seed=seed)
+        return optuna.samplers.TPESampler(
+            seed=seed, multivariate=True, n_startup_trials=10, **extra
+        )
 
 
 def _STORES_CONSTRAINTS(optuna: ModuleType) -> bool:
