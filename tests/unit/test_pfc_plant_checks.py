@@ -73,3 +73,17 @@ def test_cli_design_with_zero_b(tmp_path, capsys):
     assert len(err) == 1
     assert "the input has no effect on the plant: B is all zero" in err[0]
     assert "spread the points" not in err[0]
+
+
+def test_ill_conditioned_basis_gives_the_points_times():
+    """A period far too short for the plant (a 0.1 s lag sampled at 1 ns): the points
+    (80, 90, 150) span 80 ns to 150 ns, where the plant hardly moves; the error says so
+    in seconds (80 x 1e-9 s, 150 x 1e-9 s) beside the points in samples."""
+    m = DiscreteModel.from_continuous([[-10.01]], [[1.0]], [[1.0]], 1e-9)
+    with pytest.raises(DesignError, match=r"span 8e-08 to 1\.5e-07 s at dt = 1e-09 s") as info:
+        design_pfc(m, (80, 90, 150), 0.2)
+    assert "beta is singular or ill-conditioned" in str(info.value)
+    # gamma: sliding points (100, 200, 300) at 1 ns through the paper's kind of surface
+    di = DiscreteModel.from_continuous([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], 1e-9)
+    with pytest.raises(DesignError, match=r"(beta|gamma) .*span [0-9.e+-]+ to [0-9.e+-]+ s"):
+        design_rpfc(di, (2, 3), 1e-9, [[1.0, 10.0]], (100, 200, 300), 0.5)

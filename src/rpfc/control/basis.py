@@ -258,8 +258,11 @@ def invert_checked(
     points_name: str,
     points: Sequence[int],
     max_condition: float = DEFAULT_MAX_CONDITION,
+    dt: float | None = None,
 ) -> tuple[FloatArray, float]:
-    """Invert beta or gamma, refusing singular or ill-conditioned matrices.
+    """Invert beta or gamma, refusing singular or ill-conditioned matrices (the message
+    gives the points' times when the sampling period ``dt`` (s) is given: a dt far too
+    small or large for the plant shows there).
 
     Returns
     -------
@@ -281,10 +284,17 @@ def invert_checked(
     s = singular_values(matrix, name)
     cond = float(s[0] / s[-1]) if s[-1] > 0.0 else float("inf")
     if not np.isfinite(cond) or cond > max_condition:
+        span = ""
+        if dt is not None and len(points):
+            first, last = points[0] * dt, points[-1] * dt
+            span = (
+                f" (they span {first:.4g} to {last:.4g} s at dt = {dt:g} s; the plant's "
+                "responses must differ between them)"
+            )
         raise DesignError(
             f"{name} is singular or ill-conditioned (condition number {cond:.3g} > "
             f"{max_condition:.0e}) for {points_name}={tuple(points)!r}; spread the points "
-            "further apart or change their number"
+            f"further apart or change their number{span}"
         )
     return cast(FloatArray, np.linalg.inv(matrix)), cond
 

@@ -252,7 +252,7 @@ def design_pfc(
     limits = check_input_limits(input_limits, m)
     check_input_reaches_output(model)
     beta = basis_matrix(C, A, B, points, dt)
-    beta_inv, cond = invert_checked(beta, "beta", "coincidence_points", points, max_condition)
+    beta_inv, cond = invert_checked(beta, "beta", "coincidence_points", points, max_condition, dt)
     lam = response_lambda(points, dt, T)
     free = power_stack(C, A, points)
     rows = beta_inv[:m, :]  # I_u beta^-1

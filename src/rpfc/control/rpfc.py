@@ -351,7 +351,7 @@ def design_rpfc(
     Ts = check_time_constant(sigma_time_constant, "sigma_time_constant")
     gamma = basis_matrix(S, A, B, spoints, dt, "sigma_coincidence_points")
     gamma_inv, gcond = invert_checked(
-        gamma, "gamma", "sigma_coincidence_points", spoints, max_condition
+        gamma, "gamma", "sigma_coincidence_points", spoints, max_condition, dt
     )
     lam_s = response_lambda(spoints, dt, Ts)
     c = sigma_coefficients(sigma_reference, lam_s)
