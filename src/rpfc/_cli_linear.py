@@ -29,14 +29,37 @@ LINEAR_EXIT_CODES = {"ok": 0, "non_finite": 3, "diverged": 5}
 
 
 def is_design_file(path: str | Path) -> bool:
-    """True if ``path`` is a readable TOML file with a ``[plant]`` table (a design file)."""
+    """True if ``path`` is a readable TOML file that reads as a design file
+    (:func:`is_design_data`)."""
     from rpfc.io import read_toml
 
     try:
         data = read_toml(path, DesignError, "design")
     except RpfcError:
         return False  # the scenario loader reports the problem
-    return "plant" in data
+    return is_design_data(data)
+
+
+def is_design_data(data: dict[str, Any]) -> bool:
+    """True for a design file's table: a ``[plant]``, or (``[plant]`` misspelt or missing,
+    which the design loader then names) a ``[controller]`` with a design's keys and none
+    of a scenario's loops (``translational``, ``rotational``).
+
+    Examples
+    --------
+    >>> is_design_data({"plnat": {}, "controller": {"kind": "pfc", "time_constant": 0.2}})
+    True
+    >>> is_design_data({"controller": {"kind": "rpfc", "translational": {}}})
+    False
+    """
+    if "plant" in data:
+        return True
+    ctrl = data.get("controller")
+    return (
+        isinstance(ctrl, dict)
+        and not {"translational", "rotational"} & ctrl.keys()
+        and bool(ctrl.keys() - {"kind"})
+    )
 
 
 def design_diagnostics_lines(con: Console, report: Any) -> None:

@@ -108,6 +108,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_c(args: argparse.Namespace) -> int:
+    from rpfc._cli_linear import is_design_data
     from rpfc.codegen import export_c, export_flight_controller
     from rpfc.errors import DesignError
     from rpfc.io import read_toml
@@ -122,8 +123,12 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     args.precision = args.precision or "double"
     options = {"runtime_gains": args.runtime_gains, "eliminate_zeros": args.eliminate_zeros}
     data = read_toml(args.file, DesignError, "design or scenario")
-    is_design = "plant" in data
-    if is_design:
+    if args.flight_controller and args.loop:
+        raise DesignError(
+            "--flight-controller (the whole cascade) and --loop (one controller) exclude "
+            "each other; give one"
+        )
+    if is_design_data(data):
         if args.flight_controller or args.loop:
             raise DesignError("--flight-controller and --loop need a SCENARIO file, not a design")
         from rpfc.designfile import controller_from_dict
@@ -131,7 +136,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
         res = export_c(
             controller_from_dict(data),
             args.out,
-            name=args.name or "rpfc_controller",
+            name="rpfc_controller" if args.name is None else args.name,
             precision=args.precision,
             **options,
         )
@@ -143,7 +148,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
             res = export_flight_controller(
                 scenario,
                 args.out,
-                name=args.name or "rpfc_flight",
+                name="rpfc_flight" if args.name is None else args.name,
                 precision=args.precision,
                 **options,
             )
@@ -152,7 +157,7 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
             res = export_c(
                 getattr(fc, args.loop),
                 args.out,
-                name=args.name or f"rpfc_{args.loop}",
+                name=f"rpfc_{args.loop}" if args.name is None else args.name,
                 precision=args.precision,
                 **options,
             )
@@ -188,8 +193,8 @@ def _export_crazyflie(args: argparse.Namespace, con: Console) -> int:
             f"--target crazyflie is single precision, both loops: "
             f"{', '.join(other) or '--precision double'} does not apply"
         )
-    app = export_crazyflie_app(args.vehicle, args.out, name=args.name or "rpfc_cf",
-                               kind=args.kind)  # fmt: skip
+    name = "rpfc_cf" if args.name is None else args.name
+    app = export_crazyflie_app(args.vehicle, args.out, name=name, kind=args.kind)
     con.print(f"exported {escape(app.name)} ({escape(args.kind)}, {escape(args.vehicle)}) "
               f"to {escape(str(app.out_dir))}/:")  # fmt: skip
     for rel in sorted(app.files):

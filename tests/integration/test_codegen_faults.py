@@ -204,6 +204,13 @@ def _hostile(default):
         cases["lower_above_upper"] = {lo: np.full_like(default[lo], 1.0),
                                       up: np.full_like(default[up], -1.0)}  # fmt: skip
         cases["nan_bound"] = {lo: np.full_like(default[lo], math.nan)}
+        # lower = upper = +inf (or both -inf) satisfies lower <= upper but no input fits
+        cases["both_plus_inf"] = {lo: np.full_like(default[lo], math.inf),
+                                  up: np.full_like(default[up], math.inf)}  # fmt: skip
+        cases["both_minus_inf"] = {lo: np.full_like(default[lo], -math.inf),
+                                   up: np.full_like(default[up], -math.inf)}  # fmt: skip
+        cases["unbounded"] = {lo: np.full_like(default[lo], -math.inf),
+                              up: np.full_like(default[up], math.inf)}  # fmt: skip
     return cases
 
 
@@ -230,8 +237,10 @@ def test_hostile_runtime_gains_are_refused_on_set_as_the_reference_says(fc):
         else:
             assert c.params.set(default) == STATUS["ok"]  # back to the design
     assert statuses["twice"] == statuses["half"] == statuses["all_rotational_x3"] == "ok"
+    assert statuses.get("unbounded", "ok") == "ok"  # -inf <= u <= +inf: no limit
     refused = {"nan", "inf", "huge", "sign_flipped", "zeroed", "where_zero", "eleven_times",
-               "a_twelfth", "lower_above_upper", "nan_bound"}  # fmt: skip
+               "a_twelfth", "lower_above_upper", "nan_bound", "both_plus_inf",
+               "both_minus_inf"}  # fmt: skip
     assert {k for k, v in statuses.items() if v == "gains_rejected"} == refused & set(statuses)
     c.reset(x)
     np.testing.assert_array_equal(c.step(x, zc), baseline)  # the design's gains again

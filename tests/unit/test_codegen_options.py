@@ -229,3 +229,26 @@ def test_internal_symbols_list_every_symbol_the_export_declares_for_itself(tmp_p
     assert "split_state" in own  # the scan sees the helpers
     assert "loop_reset" in own
     assert own <= INTERNAL_SYMBOLS, sorted(own - INTERNAL_SYMBOLS)
+
+
+def test_cli_refuses_what_it_would_otherwise_ignore(tmp_path, capsys):
+    """--flight-controller with --loop, an empty --name and a design file whose [plant] is
+    misspelt each get a one-line error naming the cause (exit 2), and nothing is written."""
+    from rpfc.cli import main
+
+    scen = str(paper_file_with_limits(tmp_path))
+    out = tmp_path / "out"
+    both = ["export-c", scen, "--flight-controller", "--loop", "rotational", "--out", str(out)]
+    assert main(both) == 2
+    assert "--flight-controller (the whole cascade) and --loop" in capsys.readouterr().err
+    assert main(["export-c", scen, "--flight-controller", "--out", str(out), "--name", ""]) == 2
+    err = capsys.readouterr().err
+    assert "name must be a C identifier" in err and "got ''" in err
+    design = (ROOT / "examples" / "paper_translational.toml").read_text()
+    assert "[plant]" in design
+    bad = tmp_path / "plnat.toml"
+    bad.write_text(design.replace("[plant]", "[plnat]"))
+    assert main(["export-c", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown key plnat" in err and "did you mean 'plant'" in err
+    assert not out.exists()

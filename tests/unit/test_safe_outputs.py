@@ -138,6 +138,8 @@ def test_dead_pid_temporary_is_removed(tmp_path):
         ("_Bool", "C keyword or C library name"),
         ("__x", "reserved to the C implementation"),
         ("_Foo", "reserved to the C implementation"),
+        ("_private", "reserved to the C implementation"),  # _private_reset, _PRIVATE_NX
+        ("_", "reserved to the C implementation"),
         ("a" * 32, "at most 31 characters"),
     ],
 )
@@ -147,7 +149,7 @@ def test_bad_export_names_are_refused_naming_the_option(name, why):
     assert "--name" in str(info.value)
 
 
-@pytest.mark.parametrize("name", ["di", "rpfc_flight", "_private", "a" * 31, "Example_main2"])
+@pytest.mark.parametrize("name", ["di", "rpfc_flight", "a_", "a" * 31, "Example_main2"])
 def test_good_export_names_pass(name):
     assert check_c_name(name) == name
 

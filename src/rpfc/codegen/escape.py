@@ -237,9 +237,11 @@ def check_c_name(name: Any, option: str = "name") -> str:
         raise DesignError(
             f"{option} {name!r} is a C keyword or C library name; choose another --name"
         )
-    if name.startswith("__") or re.match(r"_[A-Z]", name):
+    if name.startswith("_"):  # C99 7.1.3: _x at file scope; the macros would be _X_...
         raise DesignError(
-            f"{option} {name!r} is reserved to the C implementation; choose another --name"
+            f"{option} {name!r} is reserved to the C implementation (a leading underscore: "
+            "its functions at file scope, its macros and include guard as _ and a capital "
+            "letter); choose another --name"
         )
     if name in GENERATED_FILE_STEMS or name.lower() in {s.lower() for s in GENERATED_FILE_STEMS}:
         raise DesignError(

@@ -327,6 +327,8 @@ def params_status(
                 up: Any = np.asarray(candidate[key[: -len("lower")] + "upper"], dtype=dt)
                 if not np.all(v <= up):  # NaN fails
                     return "gains_rejected"
+                if np.any(v == np.inf) or np.any(up == -np.inf):  # no input would be allowed
+                    return "gains_rejected"
             elif kind == "rate" and not np.all(v >= 0):
                 return "gains_rejected"
     return "ok"
