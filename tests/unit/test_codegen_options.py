@@ -243,12 +243,14 @@ def test_cli_refuses_what_it_would_otherwise_ignore(tmp_path, capsys):
     assert "--flight-controller (the whole cascade) and --loop" in capsys.readouterr().err
     assert main(["export-c", scen, "--flight-controller", "--out", str(out), "--name", ""]) == 2
     err = capsys.readouterr().err
-    assert "name must be a C identifier" in err and "got ''" in err
+    assert "name must be a C identifier" in err
+    assert "got ''" in err
     design = (ROOT / "examples" / "paper_translational.toml").read_text()
     assert "[plant]" in design
     bad = tmp_path / "plnat.toml"
     bad.write_text(design.replace("[plant]", "[plnat]"))
     assert main(["export-c", str(bad), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "unknown key plnat" in err and "did you mean 'plant'" in err
+    assert "unknown key plnat" in err
+    assert "did you mean 'plant'" in err
     assert not out.exists()
