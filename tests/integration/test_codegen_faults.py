@@ -27,6 +27,14 @@ pytestmark = [
 
 TOL = 1e-12
 HOLD = 50  # NAME_HOLD_STEPS: 0.5 s at dt = 0.01 s
+# The reference (the library's cascade) sums z of eq. 37 without compensation; the C
+# carries the compensated sigma of the gain form. Their rotor commands part by rounding,
+# growing with the square of the flight time: on the fault-free realistic-limits flight,
+# 1.8e-13 relative at 10 s, 9.0e-13 at 25 s and 1.4e-11 at 100 s on an AMD EPYC without
+# AVX-512 (numpy 2.4, OpenBLAS), 1.0e-11 at 100 s on another host
+# (tests/integration/test_codegen.py holds the C to the gain form itself within 1e-12).
+# A flight's commands must agree within TOL plus that drift, with a margin of 1.5:
+DRIFT_AT_100_S = 2e-11
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +63,10 @@ def _check_run(run, lim):
     assert np.all(run.omega_c >= lim.omega_min)
     assert np.all(run.omega_c <= lim.omega_max)
     scale = np.abs(run.omega_ref).max()
-    assert float(np.abs(run.omega_c - run.omega_ref).max()) <= TOL * scale
+    t = np.arange(run.omega_c.shape[0]) * 0.01  # s: the flights' dt
+    bound = (TOL + DRIFT_AT_100_S * (t / 100.0) ** 2) * scale
+    excess = np.abs(run.omega_c - run.omega_ref).max(axis=1) - bound
+    assert float(excess.max()) <= 0.0, f"step {int(excess.argmax())} beyond the bound"
 
 
 @pytest.fixture(scope="module")
