@@ -278,8 +278,20 @@ def _figure_file(path: Path) -> None:
 
 
 def _output_folder(path: Path) -> None:
+    """An output folder may be new or a folder: never a file, nor below a file, nor in a
+    folder this process may not write (refused before the work: a Monte Carlo of minutes
+    used to fail at its first write)."""
     if path.exists() and not path.is_dir():
         raise RpfcError(f"{path} exists and is not a folder")
+    if path.is_dir():
+        return
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise RpfcError(f"cannot make the folder {path}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise RpfcError(f"cannot make the folder {path}: {parent} is not writable")
 
 
 #: The subcommands whose ``--out`` is a folder (``rpfc view --out`` is a page).

@@ -117,7 +117,8 @@ def _cmd_export_c(args: argparse.Namespace) -> int:
     if args.target == "crazyflie":
         return _export_crazyflie(args, con)
     if args.file is None:
-        raise DesignError("export-c needs a DESIGN.toml or SCENARIO.toml file")
+        hint = " (or, for a Crazyflie preset, --target crazyflie)" if args.vehicle else ""
+        raise DesignError(f"export-c needs a DESIGN.toml or SCENARIO.toml file{hint}")
     if args.vehicle is not None:
         raise DesignError("--vehicle is for --target crazyflie")
     args.precision = args.precision or "double"

@@ -165,3 +165,37 @@ def test_sil_app_flies_as_rpfc_own_flight(tmp_path, kind):
     hover = float(np.float32(v.mass) * np.float32(v.gravity))  # M g in float
     assert fs["last"] == hover  # ... then the hover thrust
     assert fs["switch"] == 250  # after HOLD_UPDATES = 0.5 s x 500 Hz refused updates
+
+
+@pytest.mark.parametrize(
+    ("name", "platform", "option"),
+    [("cf21B_500", "CONFIG_PLATFORM_CF21BL=y", None),
+     ("cf2x_L250", "CONFIG_PLATFORM_CF2=y", "CONFIG_CRAZYFLIE_LEGACY_PROPELLERS=y")],
+)  # fmt: skip
+def test_app_makefile_configures_its_vehicle_under_make_dash_c(tmp_path, name, platform, option):
+    """``make -C APP`` (the documented command, run from another folder) builds in APP and
+    configures the vehicle's platform and options with the app's own layer: the firmware's
+    kbuild writes ``APP/build/.config`` from the preset's defconfig with ``app-config``
+    merged in. Only the configuration is checked: the compile needs the firmware's CMSIS
+    submodule, which a checkout without submodules lacks."""
+    root = firmware_checkout()
+    for tool in ("make", "gcc", "flex", "bison"):
+        if shutil.which(tool) is None:
+            text = f"needs {tool} (Debian make gcc flex bison)"
+            if os.environ.get("CI") == "true":
+                pytest.fail(f"CI must run this test; {text}")
+            pytest.skip(text)
+    app = tmp_path / "app"
+    export_crazyflie_app(vehicle(name), app)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    run = subprocess.run(["make", "-C", str(app), f"CRAZYFLIE_BASE={root}"], cwd=elsewhere,
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert f"Merging {app}/app-config" in run.stdout, run.stdout[-2000:] + run.stderr[-2000:]
+    config = (app / "build" / ".config").read_text().splitlines()
+    assert platform in config
+    assert "CONFIG_CONTROLLER_OOT=y" in config
+    assert "CONFIG_APP_ENABLE=y" in config
+    if option is not None:
+        assert option in config
+    assert not (elsewhere / "build").exists()  # $(PWD) would have built here

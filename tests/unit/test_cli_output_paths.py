@@ -330,3 +330,23 @@ def test_crazyflie_export_build_hint_quotes_the_folder(tmp_path, capsys):
     assert (code, err) == (0, "")
     expected = ["make", "-C", str(out_dir), "CRAZYFLIE_BASE=/path/to/crazyflie-firmware"]
     assert _hint(out, "build: ") == expected
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["reproduce"],
+        ["campaign", str(ROOT / "campaigns" / "vehicle-monte-carlo.toml")],
+        ["compare", "--vehicle", "cf21B_500", "--controllers", "rpfc", "--monte-carlo", "0"],
+        ["tune", str(ROOT / "examples" / "tuning" / "dc-motor-pfc.toml")],
+    ],
+)
+def test_an_out_folder_below_a_file_is_refused_before_any_work(tmp_path, capsys, argv):
+    """``--out afile/sub``: the folder can never be made; said before the first flight
+    (compare --vehicle used to fly every controller, then fail at the write, exit 8)."""
+    (tmp_path / "afile").write_text("")
+    out = tmp_path / "afile" / "sub"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"cannot make the folder {out}: {tmp_path / 'afile'} is not a folder" in err
+    assert (tmp_path / "afile").read_text() == ""

@@ -82,3 +82,9 @@ def test_cli_refuses_what_the_crazyflie_target_cannot_do(tmp_path, capsys, args,
     assert message in err
     assert "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_vehicle_without_target_points_to_the_crazyflie_target(tmp_path, capsys):
+    assert main(["export-c", "--vehicle", "cf21B_500", "--out", str(tmp_path / "a")]) == 2
+    assert "for a Crazyflie preset, --target crazyflie" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists()

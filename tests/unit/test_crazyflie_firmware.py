@@ -35,8 +35,11 @@ def test_checkout_from_environment(monkeypatch, tmp_path):
 
 
 def test_missing_folder_and_missing_file(tmp_path):
-    with pytest.raises(cf.FirmwareCheckoutError, match="is not a folder"):
+    with pytest.raises(cf.FirmwareCheckoutError, match="absent does not exist"):
         cf.resolve_firmware(tmp_path / "absent")
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(cf.FirmwareCheckoutError, match="a_file is not a folder"):
+        cf.resolve_firmware(tmp_path / "a_file")
     root = fake_checkout(tmp_path / "fw")
     (root / "src/modules/src/controller/controller_lee.c").unlink()
     with pytest.raises(

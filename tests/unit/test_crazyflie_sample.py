@@ -48,6 +48,10 @@ def scenario(**sections):
         ({"vehicle": {"preset_name": "cf21B_500"}}, "vehicle.preset_name"),
         ({"controller": {"kind": "mpc"}}, "controller.kind"),
         ({"controller": {"translational": {"time_constant": 0.3}}}, "controller.translational"),
+        # a key at the scenario's default is refused too: the preset's design differs
+        # from those defaults (its RPFC loops use anti_windup "applied")
+        ({"controller": {"translational": {"anti_windup": "none"}}}, "controller.translational"),
+        ({"controller": {"rotational": {}}}, "controller.rotational"),
         ({"limits": {"max_tilt": 30.0}}, "limits.max_tilt"),
     ],
 )
@@ -69,6 +73,7 @@ def test_preset_fills_the_vehicle_and_round_trips():
     assert 4.0 * v.rotor_thrust(p.hover_speed) == pytest.approx(v.mass * v.gravity, rel=1e-12)
     sc = scenario()
     assert rpfc.load_scenario(sc.to_dict()) == sc  # the filled keys equal the preset's
+    assert sc.to_dict()["controller"] == {"kind": sc.controller.kind}  # no loop written
     assert "preset" not in rpfc.paper_scenario("rpfc", 1).to_dict()["vehicle"]
 
 

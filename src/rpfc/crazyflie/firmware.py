@@ -167,13 +167,14 @@ def resolve_firmware(firmware: str | os.PathLike[str] | None = None) -> Path:
         firmware = os.environ.get(FIRMWARE_ENV) or None
         if firmware is None:
             raise FirmwareCheckoutError(
-                f"no Crazyflie firmware checkout named: pass firmware=DIR or set "
-                f"{FIRMWARE_ENV} to a clone of bitcraze/crazyflie-firmware"
+                f"no Crazyflie firmware checkout named: pass --firmware DIR (firmware=DIR "
+                f"in Python) or set {FIRMWARE_ENV} to a clone of bitcraze/crazyflie-firmware"
             )
     root = Path(firmware).expanduser().resolve()
     if not root.is_dir():
+        what = "is not a folder" if root.exists() else "does not exist"
         raise FirmwareCheckoutError(
-            f"firmware checkout {root} is not a folder (from firmware= or {FIRMWARE_ENV})"
+            f"firmware checkout {root} {what} (from --firmware / firmware= or {FIRMWARE_ENV})"
         )
     wanted = [*SOURCES, *KBUILD_INPUTS[:2], "src/modules/interface/stabilizer_types.h"]
     for rel in wanted:

@@ -42,9 +42,19 @@ def validate_scenario(data: Any) -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(f"a scenario must be a table, got {type(data).__name__}")
     try:
-        return _ADAPTER.validate_python(data)
+        scenario = _ADAPTER.validate_python(data)
     except pydantic.ValidationError as exc:
         raise ScenarioError(error_message(exc, Scenario)) from None
+    controller = data.get("controller")
+    if scenario.vehicle.preset is not None and isinstance(controller, dict):
+        for loop in ("translational", "rotational"):  # its defaults are not what flies
+            if loop in controller:
+                raise ScenarioError(
+                    f"controller.{loop}: a Crazyflie preset ({scenario.vehicle.preset!r}) "
+                    "flies the library's design derived from the preset "
+                    f"(rpfc.quadrotor.cf_design); leave [controller.{loop}] out"
+                )
+    return scenario
 
 
 def is_preset_name(source: str | Path) -> bool:

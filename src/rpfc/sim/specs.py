@@ -335,6 +335,8 @@ class Scenario:
             d["condition"] = self.condition
         for section in ("simulation", "vehicle", "command", "disturbance", "controller"):
             d[section] = _plain(_table(getattr(self, section)))
+        if self.vehicle.preset is not None:  # the preset's own design flies: no loop table
+            d["controller"] = {"kind": self.controller.kind}
         if not self.mismatch.is_identity:
             d["mismatch"] = asdict(self.mismatch)
         for section in ("actuators", "sensors", "limits", "criteria"):
