@@ -142,8 +142,11 @@ class DiscreteModel:
     def from_continuous(cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, dt: float) -> DiscreteModel:
         """Discretise ``x' = A x + B u, y = C x`` by zero-order hold.
 
-        Uses :func:`scipy.signal.cont2discrete` (``method="zoh"``), i.e.
-        ``Ad = expm(A dt)``, ``Bd = int_0^dt expm(A s) ds B``.
+        ``Ad = expm(A dt)``, ``Bd = int_0^dt expm(A s) ds B``: the upper rows of
+        ``expm(dt [[A, B], [0, 0]])``, computed as :func:`scipy.signal.cont2discrete`
+        (``method="zoh"``) computes them, bit for bit, with :func:`scipy.linalg.expm`
+        alone (``scipy.signal`` takes about a second of CPU to import: every campaign
+        worker paid it for this).
 
         Parameters
         ----------
@@ -166,12 +169,14 @@ class DiscreteModel:
             raise DesignError(f"dt must be a positive number of seconds, got {dt!r}")
         Ac, Bc, Cc = as_matrix(A, "A"), as_matrix(B, "B"), as_matrix(C, "C")
         cls(Ac, Bc, Cc, float(dt))  # validates the dimensions before scipy sees them
-        D = np.zeros((Cc.shape[0], Bc.shape[1]))
-        import scipy.signal  # here, not at import: the declarations load no scipy
+        import scipy.linalg  # here, not at import: the declarations load no scipy
 
+        n, m = Ac.shape[0], Bc.shape[1]
+        em = np.vstack((np.hstack((Ac, Bc)), np.hstack((np.zeros((m, n)), np.zeros((m, m))))))
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow: refused below
-            Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete((Ac, Bc, Cc, D), float(dt), method="zoh")
+            ms = scipy.linalg.expm(float(dt) * em)[:n, :]
+        Ad, Bd, Cd = ms[:, :n], ms[:, n:], Cc
         if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
             raise DesignError(
                 f"the zero-order hold of A, B at dt = {dt} s overflows (exp(A dt) is not "

@@ -56,9 +56,11 @@ def test_from_continuous_matches_scipy_cont2discrete(seed, n, m, dt):
     Ad, Bd, Cd, _, dt_out = scipy.signal.cont2discrete(
         (A, B, C, np.zeros((m, m))), dt, method="zoh"
     )
-    np.testing.assert_allclose(model.A, Ad, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(model.B, Bd, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(model.C, Cd, rtol=0, atol=0)
+    # bit for bit: the same expm of the same augmented matrix, without importing
+    # scipy.signal in rpfc (the flights' bit-identity rests on it)
+    np.testing.assert_array_equal(model.A, Ad)
+    np.testing.assert_array_equal(model.B, Bd)
+    np.testing.assert_array_equal(model.C, Cd)
     assert model.dt == dt_out
     # Independent of scipy.signal: Van Loan, expm([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]].
     M = np.zeros((n + m, n + m))
