@@ -3,6 +3,7 @@ missing tool, and the build digest (what changes it, what does not)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -93,3 +94,26 @@ def test_configuration_is_checked_before_building(tmp_path):
     base = cf.source_digest(root)
     assert cf.source_digest(root, options=["CONFIG_CRAZYFLIE_LEGACY_PROPELLERS=y"]) != base
     assert cf.source_digest(root, defconfig="cf21bl_defconfig") != base
+
+
+def test_a_second_build_is_refused_before_it_is_built(tmp_path, monkeypatch):
+    """With a ``cffirmware`` of another build imported, load_extension refuses before it
+    builds (a build takes about 10 s and could never be imported in this process)."""
+    import types
+
+    root = fake_checkout(tmp_path / "fw")
+    other = types.ModuleType(cf.MODULE)
+    other.__file__ = str(tmp_path / "elsewhere" / "cffirmware.py")
+    monkeypatch.setitem(sys.modules, cf.MODULE, other)
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("built before refusing")
+
+    monkeypatch.setattr(cf, "build_extension", no_build)
+    monkeypatch.setattr(cf, "require_tools", no_build)
+    with pytest.raises(cf.FirmwareToolError, match="one firmware build per process"):
+        cf.load_extension(root, tmp_path / "cache")
+    digest = cf.source_digest(root)
+    # the same build's folder is the loaded module: returned as it is, nothing built
+    other.__file__ = str(tmp_path / "cache" / digest[:16] / "cffirmware.py")
+    assert cf.load_extension(root, tmp_path / "cache") is other

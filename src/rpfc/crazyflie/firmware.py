@@ -279,6 +279,28 @@ def _is_build(folder: Path, digest: str) -> bool:
         return False
 
 
+def _plan(
+    firmware: str | os.PathLike[str] | None,
+    cache_dir: str | os.PathLike[str] | None,
+    defconfig: str,
+    options: Sequence[str],
+    app: Sequence[str | os.PathLike[str]],
+) -> tuple[Path, tuple[str, ...], tuple[Path, ...], str, Path]:
+    """What :func:`build_extension` would build, checked, before any build: the checkout,
+    the options, the app sources, the digest and the build's folder in the cache."""
+    root = resolve_firmware(firmware)
+    options = tuple(options)
+    sources = tuple(Path(a).expanduser().resolve() for a in app)
+    for a in sources:
+        if not a.is_file():
+            raise FirmwareCheckoutError(f"app source {a} is not a file")
+    check_config(root, defconfig, options)
+    digest = source_digest(root, defconfig, options, sources)
+    cache = _cache_root(cache_dir)
+    final = cache / digest[:16]
+    return root, options, sources, digest, final
+
+
 def build_extension(
     firmware: str | os.PathLike[str] | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
@@ -324,17 +346,9 @@ def build_extension(
     ScenarioError
         ``defconfig`` or an option is not valid, or the firmware's Kconfig refused an option.
     """
-    root = resolve_firmware(firmware)
-    options = tuple(options)
-    sources = tuple(Path(a).expanduser().resolve() for a in app)
-    for a in sources:
-        if not a.is_file():
-            raise FirmwareCheckoutError(f"app source {a} is not a file")
-    check_config(root, defconfig, options)
+    root, options, sources, digest, final = _plan(firmware, cache_dir, defconfig, options, app)
     require_tools()
-    digest = source_digest(root, defconfig, options, sources)
-    cache = _cache_root(cache_dir)
-    final = cache / digest[:16]
+    cache = final.parent
     if not force and _is_build(final, digest):
         return FirmwareBuild(final, digest, root, cached=True)
     try:
@@ -386,16 +400,17 @@ def load_extension(
     FirmwareCheckoutError, FirmwareToolError
         As :func:`build_extension`; also if another ``cffirmware`` is already imported.
     """
-    build = build_extension(firmware, cache_dir, defconfig=defconfig, options=options, app=app)
     loaded = sys.modules.get(MODULE)
-    if loaded is not None:
+    if loaded is not None:  # refused before building what could not be imported
         where = Path(getattr(loaded, "__file__", "") or "").parent
-        if where != build.directory:
+        final = _plan(firmware, cache_dir, defconfig, options, app)[4]
+        if where != final:
             raise FirmwareToolError(
                 f"another {MODULE} module is already imported (from {where}); one firmware "
-                f"build per process, start a new one to load {build.directory}"
+                f"build per process, start a new one to load {final}"
             )
         return loaded
+    build = build_extension(firmware, cache_dir, defconfig=defconfig, options=options, app=app)
     sys.path.insert(0, str(build.directory))
     try:
         module = importlib.import_module(MODULE)
