@@ -391,26 +391,25 @@ def check_distinct_outputs(args: argparse.Namespace) -> None:
                 )
 
 
-def positive_int(text: str) -> int:
-    """A positive integer option (``--workers``, ``--chunk-size``)."""
+def _whole_number(text: str, low: int, what: str) -> int:
+    """``text`` as an integer ``>= low``, else argparse's error saying ``what`` it must be."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"must be {what}, got {value}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """A positive integer option (``--workers``, ``--chunk-size``)."""
+    return _whole_number(text, 1, "a positive integer")
 
 
 def non_negative_int(text: str) -> int:
     """A whole number >= 0 (``rpfc compare --monte-carlo``, ``--seed``)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {value}")
-    return value
+    return _whole_number(text, 0, "a whole number >= 0")
 
 
 def positive_seconds(text: str) -> float:

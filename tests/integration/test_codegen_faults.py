@@ -58,12 +58,12 @@ def _c(fc, key="static"):
                              matrices=res.matrices)  # fmt: skip
 
 
-def _check_run(run, lim):
+def _check_run(run, lim, dt):
     np.testing.assert_array_equal(run.status_c, run.status_ref)
     assert np.all(run.omega_c >= lim.omega_min)
     assert np.all(run.omega_c <= lim.omega_max)
     scale = np.abs(run.omega_ref).max()
-    t = np.arange(run.omega_c.shape[0]) * 0.01  # s: the flights' dt
+    t = np.arange(run.omega_c.shape[0]) * dt  # s
     bound = (TOL + DRIFT_AT_100_S * (t / 100.0) ** 2) * scale
     excess = np.abs(run.omega_c - run.omega_ref).max(axis=1) - bound
     assert float(excess.max()) <= 0.0, f"step {int(excess.argmax())} beyond the bound"
@@ -83,7 +83,7 @@ def test_attitude_dropout_is_held_and_the_vehicle_recovers(fc, clean_flight, ms)
     scen, _ = fc
     n = ms // 10
     run = fly_with_faults(_c(fc), scen, 2500, dropout(slice(6, 12), 1000, n))
-    _check_run(run, scen.flight_controller().limits)
+    _check_run(run, scen.flight_controller().limits, scen.simulation.dt)
     assert np.all(run.status_c[1000 : 1000 + n] == STATUS["input_rejected"])
     np.testing.assert_array_equal(run.refusals[1000 : 1000 + n], np.arange(1, n + 1))
     assert run.refusals[1000 + n] == 0  # accepted again
@@ -98,7 +98,7 @@ def test_dropout_longer_than_the_hold_falls_back_to_hover_and_resumes_reinitiali
     scen, _ = fc
     design = scen.flight_controller()
     run = fly_with_faults(_c(fc), scen, 1300, dropout(slice(0, 12), 1000, 100))
-    _check_run(run, design.limits)
+    _check_run(run, design.limits, scen.simulation.dt)
     hover = np.full(4, design.params.hover_speed)
     np.testing.assert_array_equal(run.omega_c[1000 + HOLD : 1100], np.tile(hover, (100 - HOLD, 1)))
     np.testing.assert_array_equal(run.omega_c[1000 : 1000 + HOLD],
@@ -124,7 +124,7 @@ def test_a_bad_value_on_each_input_gives_the_reference_status_and_bounded_comman
             return x, zc
 
         run = fly_with_faults(_c(fc), scen, 320, fault)
-        _check_run(run, lim)
+        _check_run(run, lim, scen.simulation.dt)
         seen.add(int(run.status_c[200]))
         assert run.status_c[201] in (STATUS["ok"], STATUS["saturated"])  # the next sample
     if not math.isfinite(value):
