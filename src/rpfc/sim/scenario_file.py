@@ -16,9 +16,11 @@ from rpfc.fields import error_message
 from rpfc.io import read_toml
 from rpfc.sim.commands import COMMAND_KEYS
 from rpfc.sim.disturbances import DISTURBANCE_KEYS
+from rpfc.sim.layout import LOOP_NAMES
 from rpfc.sim.loops import LOOP_KEYS_BY_KIND
 from rpfc.sim.presets import paper_scenario, parse_preset_name
 from rpfc.sim.specs import CommandSpec, DisturbanceSpec, Scenario
+from rpfc.sim.xframe import preset_loop_error
 
 __all__ = [
     "is_preset_name",
@@ -45,15 +47,11 @@ def validate_scenario(data: Any) -> Scenario:
         scenario = _ADAPTER.validate_python(data)
     except pydantic.ValidationError as exc:
         raise ScenarioError(error_message(exc, Scenario)) from None
-    controller = data.get("controller")
-    if scenario.vehicle.preset is not None and isinstance(controller, dict):
-        for loop in ("translational", "rotational"):  # its defaults are not what flies
+    controller, preset = data.get("controller"), scenario.vehicle.preset
+    if preset is not None and isinstance(controller, dict):
+        for loop in LOOP_NAMES:  # even at its defaults: they are not what flies
             if loop in controller:
-                raise ScenarioError(
-                    f"controller.{loop}: a Crazyflie preset ({scenario.vehicle.preset!r}) "
-                    "flies the library's design derived from the preset "
-                    f"(rpfc.quadrotor.cf_design); leave [controller.{loop}] out"
-                )
+                raise preset_loop_error(preset, loop)
     return scenario
 
 

@@ -57,6 +57,16 @@ XFRAME_ROW = 2 * PARAMETER_SIZE
 XFRAME_KINDS = ("rpfc", "pfc")
 
 
+def preset_loop_error(preset: str, loop: str) -> ScenarioError:
+    """The error for a ``[controller.LOOP]`` given with a Crazyflie ``preset`` (the
+    scenario file's loader refuses the table whatever its keys; :func:`check_scenario` a
+    Scenario whose loop differs from the defaults)."""
+    return ScenarioError(
+        f"controller.{loop}: a Crazyflie preset ({preset!r}) flies the library's design "
+        f"derived from the preset (rpfc.quadrotor.cf_design); leave [controller.{loop}] out"
+    )
+
+
 def check_scenario(scenario: Any) -> None:
     """Refuse what a Crazyflie scenario cannot fly (module docstring).
 
@@ -77,11 +87,7 @@ def check_scenario(scenario: Any) -> None:
     default = type(c)(kind=c.kind)
     for loop in LOOP_NAMES:
         if getattr(c, loop) != getattr(default, loop):
-            raise ScenarioError(
-                f"controller.{loop}: a Crazyflie preset ({name!r}) flies the library's "
-                "design derived from the preset (rpfc.quadrotor.cf_design); leave "
-                f"[controller.{loop}] out"
-            )
+            raise preset_loop_error(name, loop)
     if scenario.limits.max_tilt is not None:
         raise ScenarioError(
             f"limits.max_tilt: not flown with a Crazyflie preset ({name!r}): the cascade "
